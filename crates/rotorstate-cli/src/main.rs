@@ -1,0 +1,2 @@
+//! The `rotorstate` command-line tool.
+fn main() {}

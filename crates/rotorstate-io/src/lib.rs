@@ -1,0 +1,2 @@
+//! File formats for rotorstate.
+#![warn(missing_docs)]

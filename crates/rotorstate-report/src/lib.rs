@@ -1,0 +1,2 @@
+//! SVG plots and HTML reports.
+#![warn(missing_docs)]

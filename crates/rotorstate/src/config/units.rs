@@ -1,0 +1,286 @@
+//! Physical quantities in configuration files: a number in SI, or a string with a unit.
+//!
+//! The string form is parsed by the [`uom`] crate (`"2 ft"`, `"5.7 in"`, `"48 g"`, `"480 rpm"`).
+//! A few spellings engineers type that `uom` does not know are mapped to its abbreviations first
+//! (`deg` → `°`, `^2` → `²`); rotational speeds and modal frequencies also accept a frequency
+//! (`"4.05 Hz"` means 4.05 rev/s, stored as 2π·4.05 rad/s). Everything is stored in SI.
+
+use std::fmt;
+use std::marker::PhantomData;
+
+use serde::de::{self, Deserializer, Visitor};
+use serde::Deserialize;
+use uom::si::f64 as q;
+
+/// A kind of physical quantity: how to read a unit string into an SI value.
+pub trait QuantityKind {
+    /// Name used in error messages ("length").
+    const NAME: &'static str;
+    /// The SI unit the value is stored in ("m").
+    const SI_UNIT: &'static str;
+    /// Examples of accepted strings, for error messages.
+    const EXAMPLES: &'static str;
+    /// Parse `"<number> <unit>"` into the SI value, or `None` when the unit does not fit.
+    fn parse(text: &str) -> Option<f64>;
+}
+
+/// Map common spellings that `uom` does not know to its abbreviations.
+fn normalise(text: &str) -> String {
+    let mut s = text.trim().to_string();
+    for (from, to) in [("^2", "²"), ("^3", "³"), ("**2", "²"), ("**3", "³")] {
+        s = s.replace(from, to);
+    }
+    // Split the number from the unit so that "8deg" and "8 deg" both work.
+    let split = s
+        .char_indices()
+        .find(|&(i, c)| {
+            !(c.is_ascii_digit() || c == '.' || c == '-' || c == '+')
+                && !((c == 'e' || c == 'E') && i > 0 && s[i + 1..].starts_with(|d: char| d.is_ascii_digit() || d == '-' || d == '+'))
+        })
+        .map(|(i, _)| i)
+        .unwrap_or(s.len());
+    let (number, unit) = s.split_at(split);
+    let unit = unit.trim();
+    let unit = match unit {
+        "deg" | "degree" | "degrees" => "°",
+        "rev/min" | "r/min" | "RPM" => "rpm",
+        "rev/s" | "r/s" | "rps" => "Hz",
+        "kg/m3" => "kg/m³",
+        "1/s" | "/s" => "Hz",
+        other => other,
+    };
+    format!("{} {}", number.trim(), unit)
+}
+
+macro_rules! uom_kind {
+    ($(#[$doc:meta])* $name:ident, $uom:ty, $label:expr, $si:expr, $examples:expr) => {
+        $(#[$doc])*
+        #[derive(Debug, Clone, Copy, PartialEq)]
+        pub enum $name {}
+        impl QuantityKind for $name {
+            const NAME: &'static str = $label;
+            const SI_UNIT: &'static str = $si;
+            const EXAMPLES: &'static str = $examples;
+            fn parse(text: &str) -> Option<f64> {
+                normalise(text).parse::<$uom>().ok().map(|v| v.value)
+            }
+        }
+    };
+}
+
+uom_kind!(
+    /// Length, stored in m.
+    LengthKind, q::Length, "length", "m", "\"0.6 m\", \"2 ft\", \"5.7 in\"");
+uom_kind!(
+    /// Mass, stored in kg.
+    MassKind, q::Mass, "mass", "kg", "\"0.048 kg\", \"48 g\", \"0.1 lb\"");
+uom_kind!(
+    /// Plane angle, stored in rad.
+    AngleKind, q::Angle, "angle", "rad", "\"0.14 rad\", \"8 deg\"");
+uom_kind!(
+    /// Mass per unit length, stored in kg/m.
+    MassPerLengthKind, q::LinearMassDensity, "mass per length", "kg/m", "\"12 kg/m\", \"0.1 lb/ft\"");
+uom_kind!(
+    /// Mass density, stored in kg/m³.
+    DensityKind, q::MassDensity, "density", "kg/m³", "\"1.225 kg/m^3\"");
+uom_kind!(
+    /// Time, stored in s.
+    TimeKind, q::Time, "time", "s", "\"20 s\", \"500 ms\", \"2 min\"");
+uom_kind!(
+    /// Moment of inertia, stored in kg·m².
+    InertiaKind, q::MomentOfInertia, "moment of inertia", "kg·m²", "\"0.006 kg · m²\"");
+
+/// Rotational speed or circular frequency, stored in rad/s. Accepts angular velocities
+/// (`"27 rad/s"`, `"480 rpm"`) and frequencies in cycles (`"4.05 Hz"` = 2π·4.05 rad/s).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum RateKind {}
+impl QuantityKind for RateKind {
+    const NAME: &'static str = "rotational speed or frequency";
+    const SI_UNIT: &'static str = "rad/s";
+    const EXAMPLES: &'static str = "\"27 rad/s\", \"480 rpm\", \"4.05 Hz\"";
+    fn parse(text: &str) -> Option<f64> {
+        let text = normalise(text);
+        if let Ok(w) = text.parse::<q::AngularVelocity>() {
+            return Some(w.value);
+        }
+        text.parse::<q::Frequency>().ok().map(|f| 2.0 * std::f64::consts::PI * f.value)
+    }
+}
+
+/// Flexural stiffness EI, stored in N·m². Accepts a force unit times an area unit
+/// (`"1e5 N m^2"`, `"1e5 N·m²"`, `"300 lbf in^2"`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum FlexuralStiffnessKind {}
+impl QuantityKind for FlexuralStiffnessKind {
+    const NAME: &'static str = "flexural stiffness";
+    const SI_UNIT: &'static str = "N·m²";
+    const EXAMPLES: &'static str = "\"1e5 N m^2\", \"300 lbf in^2\"";
+    fn parse(text: &str) -> Option<f64> {
+        let text = normalise(text);
+        let (number, unit) = text.split_once(' ')?;
+        let number: f64 = number.parse().ok()?;
+        let unit = unit.replace(['·', '*'], " ");
+        let mut parts = unit.split_whitespace();
+        let force = parts.next()?;
+        let area = parts.next()?;
+        if parts.next().is_some() {
+            return None;
+        }
+        let force = format!("1 {force}").parse::<q::Force>().ok()?.value;
+        let area = format!("1 {area}").parse::<q::Area>().ok()?.value;
+        Some(number * force * area)
+    }
+}
+
+/// Dimensionless number; a string is not accepted.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Dimensionless {}
+impl QuantityKind for Dimensionless {
+    const NAME: &'static str = "dimensionless number";
+    const SI_UNIT: &'static str = "";
+    const EXAMPLES: &'static str = "0.3";
+    fn parse(text: &str) -> Option<f64> {
+        text.trim().parse().ok()
+    }
+}
+
+/// A quantity read from a configuration file: an SI number or a string with a unit. Keeps what
+/// the user wrote so that error messages can quote it.
+#[derive(Clone, PartialEq)]
+pub struct Quantity<K> {
+    si: f64,
+    written: String,
+    kind: PhantomData<K>,
+}
+
+impl<K: QuantityKind> Quantity<K> {
+    /// A quantity given in SI units.
+    pub fn si(value: f64) -> Self {
+        Quantity { si: value, written: format_si::<K>(value), kind: PhantomData }
+    }
+    /// Parse a string with a unit (or a bare number, taken as SI).
+    pub fn parse(text: &str) -> Result<Self, String> {
+        if let Ok(v) = text.trim().parse::<f64>() {
+            return Ok(Quantity { si: v, written: text.trim().to_string(), kind: PhantomData });
+        }
+        match K::parse(text) {
+            Some(v) => Ok(Quantity { si: v, written: format!("\"{}\"", text.trim()), kind: PhantomData }),
+            None => Err(format!(
+                "\"{}\" is not a {}: expected a number in {} or a string such as {}",
+                text.trim(),
+                K::NAME,
+                if K::SI_UNIT.is_empty() { "SI" } else { K::SI_UNIT },
+                K::EXAMPLES
+            )),
+        }
+    }
+    /// The value in SI units.
+    pub fn value(&self) -> f64 {
+        self.si
+    }
+    /// What the user wrote, for messages (`8.0 m`, `"2 ft"`).
+    pub fn written(&self) -> &str {
+        &self.written
+    }
+}
+
+fn format_si<K: QuantityKind>(value: f64) -> String {
+    if K::SI_UNIT.is_empty() {
+        format!("{value}")
+    } else {
+        format!("{value} {}", K::SI_UNIT)
+    }
+}
+
+impl<K> fmt::Debug for Quantity<K> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}", self.written)
+    }
+}
+
+impl<'de, K: QuantityKind> Deserialize<'de> for Quantity<K> {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct V<K>(PhantomData<K>);
+        impl<K: QuantityKind> Visitor<'_> for V<K> {
+            type Value = Quantity<K>;
+            fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                write!(f, "a {} as a number in SI or a string with a unit", K::NAME)
+            }
+            fn visit_f64<E: de::Error>(self, v: f64) -> Result<Self::Value, E> {
+                Ok(Quantity { si: v, written: format_si::<K>(v), kind: PhantomData })
+            }
+            fn visit_i64<E: de::Error>(self, v: i64) -> Result<Self::Value, E> {
+                self.visit_f64(v as f64)
+            }
+            fn visit_u64<E: de::Error>(self, v: u64) -> Result<Self::Value, E> {
+                self.visit_f64(v as f64)
+            }
+            fn visit_str<E: de::Error>(self, v: &str) -> Result<Self::Value, E> {
+                Quantity::parse(v).map_err(E::custom)
+            }
+        }
+        deserializer.deserialize_any(V(PhantomData))
+    }
+}
+
+impl<K: QuantityKind> serde::Serialize for Quantity<K> {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_f64(self.si)
+    }
+}
+
+/// Length in m.
+pub type Length = Quantity<LengthKind>;
+/// Mass in kg.
+pub type Mass = Quantity<MassKind>;
+/// Angle in rad.
+pub type Angle = Quantity<AngleKind>;
+/// Rotational speed or circular frequency in rad/s.
+pub type Rate = Quantity<RateKind>;
+/// Mass per length in kg/m.
+pub type MassPerLength = Quantity<MassPerLengthKind>;
+/// Flexural stiffness in N·m².
+pub type FlexuralStiffness = Quantity<FlexuralStiffnessKind>;
+/// Density in kg/m³.
+pub type Density = Quantity<DensityKind>;
+/// Time in s.
+pub type Time = Quantity<TimeKind>;
+/// Moment of inertia in kg·m².
+pub type Inertia = Quantity<InertiaKind>;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+    use std::f64::consts::PI;
+
+    #[test]
+    fn parses_units_engineers_write() {
+        assert_relative_eq!(Length::parse("2 ft").unwrap().value(), 0.6096, max_relative = 1e-12);
+        assert_relative_eq!(Length::parse("5.7 in").unwrap().value(), 0.14478, max_relative = 1e-12);
+        assert_relative_eq!(Rate::parse("480 rpm").unwrap().value(), 480.0 * 2.0 * PI / 60.0, max_relative = 1e-12);
+        assert_relative_eq!(Rate::parse("4.05 Hz").unwrap().value(), 2.0 * PI * 4.05, max_relative = 1e-12);
+        assert_relative_eq!(Rate::parse("27 rad/s").unwrap().value(), 27.0, max_relative = 1e-12);
+        assert_relative_eq!(Angle::parse("8 deg").unwrap().value(), 8f64.to_radians(), max_relative = 1e-12);
+        assert_relative_eq!(Angle::parse("-8deg").unwrap().value(), -8f64.to_radians(), max_relative = 1e-12);
+        assert_relative_eq!(Mass::parse("48 g").unwrap().value(), 0.048, max_relative = 1e-12);
+        assert_relative_eq!(Density::parse("1.225 kg/m^3").unwrap().value(), 1.225, max_relative = 1e-12);
+        assert_relative_eq!(FlexuralStiffness::parse("1e5 N m^2").unwrap().value(), 1e5, max_relative = 1e-12);
+        // 1 lbf·in² = 4.4482216152605 N × 0.00064516 m²
+        assert_relative_eq!(
+            FlexuralStiffness::parse("1 lbf in^2").unwrap().value(),
+            4.448_221_615_260_5 * 0.000_645_16,
+            max_relative = 1e-9
+        );
+        assert_relative_eq!(Time::parse("500 ms").unwrap().value(), 0.5, max_relative = 1e-12);
+    }
+
+    #[test]
+    fn a_unit_that_does_not_fit_is_refused_with_examples() {
+        let err = Length::parse("3 Hz").unwrap_err();
+        assert_eq!(
+            err,
+            "\"3 Hz\" is not a length: expected a number in m or a string such as \"0.6 m\", \"2 ft\", \"5.7 in\""
+        );
+    }
+}

@@ -1,0 +1,31 @@
+//! # rotorstate — what the blades of a spinning rotor are doing
+//!
+//! The core library: blade modal models, the blade-mounted accelerometer, rotor simulation,
+//! state estimators, spillover and sensor placement, identification and spectral analysis.
+//! It does no file I/O and prints nothing; files live in `rotorstate-io`, plots and reports in
+//! `rotorstate-report`, the command line in `rotorstate-cli`.
+//!
+//! ## Conventions (MODEL.md §0)
+//!
+//! - **Units**: SI everywhere inside the library (m, kg, s, rad, N). Configuration files may write
+//!   a quantity as a string with a unit (`"2 ft"`, `"4.05 Hz"`, `"8 deg"`); see [`config::units`].
+//!   Rotor speed `Ω` and modal frequencies `ω` are circular, in rad/s.
+//! - **Radii**: `r` is measured from the rotation axis; `R` is the rotor radius, `e` the flap hinge
+//!   offset (articulated) or point of fixity (hingeless), `r0 ≥ e` the aerodynamic root cut-out.
+//!   `ξ = (r − e)/(R − e)` is the span fraction from the blade root to the tip.
+//! - **Modes**: the out-of-plane deflection of a blade is `z(r, t) = R Σ_j η_j(r) q_j(t)`, so `η`
+//!   is dimensionless (deflection over `R` per unit modal coordinate). Computed elastic modes are
+//!   normalised to `η(R) = 1`; the rigid flap is `η = (r − e)/R` with `q = β` in rad.
+//!   `η' = dη/dr` is in 1/m.
+//! - **Azimuth**: `ψ = Ωt` of the reference blade; blade `k = 1..b` sits at `ψ_k = ψ + 2π(k−1)/b`.
+//!   Blades, modes and sensors are numbered from 1 in everything a user sees, from 0 in code.
+//! - **Sensors**: accelerometer stations are radii `x` in m inside the library; users give radius
+//!   fractions `x/R` (or span fractions in configuration files).
+//!
+#![warn(missing_docs)]
+#![deny(clippy::float_cmp)]
+
+pub mod config;
+pub mod error;
+
+pub use error::Error;
