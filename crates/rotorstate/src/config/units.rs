@@ -266,11 +266,11 @@ mod tests {
         assert_relative_eq!(Mass::parse("48 g").unwrap().value(), 0.048, max_relative = 1e-12);
         assert_relative_eq!(Density::parse("1.225 kg/m^3").unwrap().value(), 1.225, max_relative = 1e-12);
         assert_relative_eq!(FlexuralStiffness::parse("1e5 N m^2").unwrap().value(), 1e5, max_relative = 1e-12);
-        // 1 lbf·in² = 4.4482216152605 N × 0.00064516 m²
+        // 1 lbf·in² = 4.4482216152605 N × 0.00064516 m² (NIST SP 811); uom rounds lbf to 7 digits.
         assert_relative_eq!(
             FlexuralStiffness::parse("1 lbf in^2").unwrap().value(),
             4.448_221_615_260_5 * 0.000_645_16,
-            max_relative = 1e-9
+            max_relative = 1e-6
         );
         assert_relative_eq!(Time::parse("500 ms").unwrap().value(), 0.5, max_relative = 1e-12);
     }
