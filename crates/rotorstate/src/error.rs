@@ -10,4 +10,10 @@ pub enum Error {
     /// A configuration file or override is wrong.
     #[error(transparent)]
     Config(#[from] crate::config::ConfigError),
+    /// The blade description cannot produce modes.
+    #[error(transparent)]
+    Blade(#[from] crate::blade::BladeError),
+    /// The sensor set is unusable.
+    #[error(transparent)]
+    Sensor(#[from] crate::sensor::SensorError),
 }

@@ -22,10 +22,24 @@
 //! - **Sensors**: accelerometer stations are radii `x` in m inside the library; users give radius
 //!   fractions `x/R` (or span fractions in configuration files).
 //!
+//! ## Usage
+//!
+//! ```
+//! use rotorstate::config::Config;
+//!
+//! let setup = Config::preset("prdl").unwrap().check().unwrap();
+//! let modes = setup.blade.modes_at(setup.rotor.speed()).unwrap();
+//! // Thesis: flap frequency ratio 1.38 at 4.05 Hz.
+//! assert!((modes.frequency_ratio(0) - 1.38).abs() < 0.01);
+//! ```
 #![warn(missing_docs)]
 #![deny(clippy::float_cmp)]
 
+pub mod blade;
 pub mod config;
 pub mod error;
+pub mod numerics;
+pub mod rotor;
+pub mod sensor;
 
 pub use error::Error;

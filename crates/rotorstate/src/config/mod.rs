@@ -1,8 +1,18 @@
-//! Configuration files: TOML sections parsed into `*Config` structs, checked into parameters.
+//! Configuration files (ARCHITECTURE.md, "Configuration → checked parameters").
+//!
+//! A TOML document with sections `[rotor]`, `[air]`, `[blade]`, `[sensors]` and `[flight]` is
+//! parsed into [`Config`] (unknown keys are refused), optionally modified by `key=value`
+//! overrides, and checked into a [`Setup`] of parameters in SI. Every error names the field, the
+//! value and what was expected. Two configurations are embedded ([`PRESETS`], MODEL.md §9).
 
 pub mod units;
 
+use serde::Deserialize;
 use thiserror::Error;
+
+use crate::blade::{Blade, BladeConfig};
+use crate::rotor::{AirConfig, FlightConfig, FlightParams, RotorConfig, RotorParams};
+use crate::sensor::SensorConfig;
 
 /// A configuration that cannot be used: names the field, the value and what was expected.
 #[derive(Debug, Error, Clone, PartialEq)]
@@ -18,4 +28,179 @@ pub enum ConfigError {
         /// What was expected (`must be smaller than rotor.radius = 8.0 m`).
         expected: String,
     },
+    /// The text is not valid TOML, or a key is unknown or of the wrong type.
+    #[error("{0}")]
+    Parse(String),
+    /// An override is not of the form `key=value`, or names an unknown key.
+    #[error("--set {text}: {reason}")]
+    Override {
+        /// The override as given.
+        text: String,
+        /// What is wrong.
+        reason: String,
+    },
+    /// No embedded configuration of that name.
+    #[error("no preset named \"{0}\": the presets are {presets}", presets = preset_names())]
+    UnknownPreset(String),
 }
+
+/// The embedded configurations: name, one-line description, TOML text (MODEL.md §9).
+pub const PRESETS: &[(&str, &str, &str)] = &[
+    (
+        "bittanti-lovera",
+        "5-bladed articulated rotor like Bittanti & Lovera's simulation: R = 8 m, e = 0.3 m, 4 modes",
+        include_str!("../../presets/bittanti-lovera.toml"),
+    ),
+    (
+        "prdl",
+        "Princeton Rotorcraft Dynamics Laboratory 3-bladed hingeless Froude-scaled model rotor (thesis)",
+        include_str!("../../presets/prdl.toml"),
+    ),
+];
+
+fn preset_names() -> String {
+    PRESETS.iter().map(|p| p.0).collect::<Vec<_>>().join(", ")
+}
+
+/// A whole configuration as written.
+#[derive(Debug, Clone, PartialEq, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct Config {
+    /// `[rotor]`: geometry and speed.
+    #[serde(default)]
+    pub rotor: RotorConfig,
+    /// `[air]`: density.
+    #[serde(default)]
+    pub air: AirConfig,
+    /// `[blade]`: the blade modal model.
+    #[serde(default)]
+    pub blade: BladeConfig,
+    /// `[sensors]`: accelerometer stations.
+    #[serde(default)]
+    pub sensors: SensorConfig,
+    /// `[flight]`: flight condition.
+    #[serde(default)]
+    pub flight: FlightConfig,
+}
+
+/// The checked parameters of a configuration, in SI.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Setup {
+    /// Rotor geometry and speed.
+    pub rotor: RotorParams,
+    /// Air density `ρ`, kg/m³.
+    pub air_density: f64,
+    /// The blade.
+    pub blade: Blade,
+    /// Accelerometer stations, radii `x` from the rotation axis, m (may be empty).
+    pub sensors: Vec<f64>,
+    /// Flight condition.
+    pub flight: FlightParams,
+}
+
+impl Config {
+    /// Parse a TOML document.
+    pub fn from_toml(text: &str) -> Result<Config, ConfigError> {
+        Self::from_toml_with_overrides(text, &[])
+    }
+
+    /// Parse a TOML document and apply `key=value` overrides (`rotor.speed="8 Hz"`) before
+    /// checking types. A value is read as TOML (`8`, `"8 Hz"`, `[0.1, 0.9]`), or as a string
+    /// when it is not valid TOML (`8 Hz`).
+    pub fn from_toml_with_overrides(
+        text: &str,
+        overrides: &[String],
+    ) -> Result<Config, ConfigError> {
+        let mut table: toml::Table = text
+            .parse()
+            .map_err(|e: toml::de::Error| ConfigError::Parse(e.to_string()))?;
+        for o in overrides {
+            apply_override(&mut table, o)?;
+        }
+        let value = toml::Value::Table(table);
+        Config::deserialize(value).map_err(|e| {
+            // The TOML deserializer ends its message with "in `section.key`"; lead with the key.
+            let text = e.to_string();
+            let text = text.trim_end();
+            match text.rsplit_once("\nin `") {
+                Some((msg, path)) => ConfigError::Parse(format!(
+                    "{}: {}",
+                    path.trim_end_matches('`'),
+                    msg.trim_end()
+                )),
+                None => ConfigError::Parse(text.to_string()),
+            }
+        })
+    }
+
+    /// An embedded configuration by name (see [`PRESETS`]).
+    pub fn preset(name: &str) -> Result<Config, ConfigError> {
+        Self::preset_with_overrides(name, &[])
+    }
+
+    /// An embedded configuration with overrides.
+    pub fn preset_with_overrides(name: &str, overrides: &[String]) -> Result<Config, ConfigError> {
+        Self::from_toml_with_overrides(preset_text(name)?, overrides)
+    }
+
+    /// Check every section and the fields that depend on each other.
+    pub fn check(&self) -> Result<Setup, ConfigError> {
+        let rotor = self.rotor.check()?;
+        let air_density = self.air.check()?;
+        let blade = self.blade.check(rotor.radius(), rotor.hinge_offset())?;
+        let sensors = self.sensors.check(rotor.radius(), rotor.hinge_offset())?;
+        let flight = self.flight.check()?;
+        Ok(Setup {
+            rotor,
+            air_density,
+            blade,
+            sensors,
+            flight,
+        })
+    }
+}
+
+/// The TOML text of an embedded configuration.
+pub fn preset_text(name: &str) -> Result<&'static str, ConfigError> {
+    PRESETS
+        .iter()
+        .find(|p| p.0 == name)
+        .map(|p| p.2)
+        .ok_or_else(|| ConfigError::UnknownPreset(name.to_string()))
+}
+
+fn apply_override(table: &mut toml::Table, text: &str) -> Result<(), ConfigError> {
+    let bad = |reason: &str| ConfigError::Override {
+        text: text.to_string(),
+        reason: reason.to_string(),
+    };
+    let (key, value) = text
+        .split_once('=')
+        .ok_or_else(|| bad("expected key=value, e.g. rotor.speed=\"8 Hz\""))?;
+    let key = key.trim();
+    let value = value.trim();
+    let parts: Vec<&str> = key.split('.').collect();
+    if parts.len() < 2 || parts.iter().any(|p| p.is_empty()) {
+        return Err(bad("the key must be section.field, e.g. rotor.speed"));
+    }
+    let parsed: toml::Value = match format!("v = {value}").parse::<toml::Table>() {
+        Ok(mut t) => t
+            .remove("v")
+            .unwrap_or(toml::Value::String(value.to_string())),
+        Err(_) => toml::Value::String(value.trim_matches('"').to_string()),
+    };
+    let mut node = table;
+    for p in &parts[..parts.len() - 1] {
+        let entry = node
+            .entry(p.to_string())
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        node = entry
+            .as_table_mut()
+            .ok_or_else(|| bad(&format!("`{p}` is not a section")))?;
+    }
+    node.insert(parts[parts.len() - 1].to_string(), parsed);
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,143 @@
+use super::*;
+use approx::assert_relative_eq;
+
+fn err(text: &str) -> String {
+    match Config::from_toml(text).and_then(|c| c.check()) {
+        Ok(_) => panic!("accepted: {text}"),
+        Err(e) => e.to_string(),
+    }
+}
+
+const BASE: &str = r#"
+[rotor]
+blades = 4
+radius = 8.0
+hinge_offset = 0.3
+chord = 0.5
+speed = 27.0
+[blade]
+root = "hinged"
+mass_per_length = 12.0
+flap_stiffness = 1e5
+"#;
+
+#[test]
+fn presets_parse_and_check() {
+    for (name, _, _) in PRESETS {
+        let setup = Config::preset(name).unwrap().check().unwrap();
+        assert!(setup.rotor.radius() > 0.0, "{name}");
+    }
+    let prdl = Config::preset("prdl").unwrap().check().unwrap();
+    assert_relative_eq!(prdl.rotor.radius(), 0.6096, max_relative = 1e-12);
+    assert_relative_eq!(
+        prdl.rotor.hinge_offset(),
+        5.7 * 0.0254,
+        max_relative = 1e-12
+    );
+    assert_relative_eq!(
+        prdl.rotor.speed(),
+        2.0 * std::f64::consts::PI * 4.05,
+        max_relative = 1e-12
+    );
+    assert_eq!(prdl.sensors.len(), 4);
+}
+
+#[test]
+fn overrides_replace_values_with_units() {
+    let c = Config::preset_with_overrides("prdl", &["rotor.speed=\"8 Hz\"".into()]).unwrap();
+    let s = c.check().unwrap();
+    assert_relative_eq!(
+        s.rotor.speed(),
+        2.0 * std::f64::consts::PI * 8.0,
+        max_relative = 1e-12
+    );
+    // Without quotes the value is taken as a string.
+    let s = Config::preset_with_overrides("prdl", &["rotor.speed=480 rpm".into()])
+        .unwrap()
+        .check()
+        .unwrap();
+    assert_relative_eq!(
+        s.rotor.speed(),
+        480.0 * std::f64::consts::PI / 30.0,
+        max_relative = 1e-12
+    );
+    let s =
+        Config::preset_with_overrides("bittanti-lovera", &["sensors.stations=[0.2, 0.5]".into()])
+            .unwrap()
+            .check()
+            .unwrap();
+    assert_eq!(s.sensors, vec![1.6, 4.0]);
+}
+
+#[test]
+fn hinge_offset_must_be_inside_the_radius() {
+    assert_eq!(
+        err(&BASE.replace("hinge_offset = 0.3", "hinge_offset = 9.0")),
+        "rotor.hinge_offset = 9 m must be smaller than rotor.radius = 8 m"
+    );
+}
+
+#[test]
+fn stiffness_must_be_positive() {
+    assert_eq!(
+        err(&BASE.replace("flap_stiffness = 1e5", "flap_stiffness = -3.0")),
+        "blade.flap_stiffness = -3 N·m² must be > 0"
+    );
+    assert_eq!(
+        err(&BASE.replace("flap_stiffness = 1e5", "flap_stiffness = 0")),
+        "blade.flap_stiffness = 0 N·m² must be > 0"
+    );
+}
+
+#[test]
+fn table_stations_must_increase() {
+    let text = BASE.replace(
+        "mass_per_length = 12.0",
+        "mass_per_length = { span_fraction = [0.0, 0.5, 0.4, 1.0], values = [12, 11, 10, 9] }",
+    );
+    assert_eq!(
+        err(&text),
+        "blade.mass_per_length.span_fraction[3] = 0.4 must be greater than the station before it (0.5): stations must be increasing"
+    );
+}
+
+#[test]
+fn a_sensor_off_the_blade_is_refused() {
+    let text = format!("{BASE}\n[sensors]\nstations = [0.5, 1.2]\n");
+    assert_eq!(
+        err(&text),
+        "sensors.stations[2] = 1.2 is off the blade: a station must lie between the root at 0.0375 R (0.3000 m) and the tip at 1.0 R (8.0000 m)"
+    );
+    let text = format!("{BASE}\n[sensors]\nstations = [0.02]\n");
+    assert!(err(&text).starts_with("sensors.stations[1] = 0.02 is off the blade"));
+}
+
+#[test]
+fn unknown_keys_are_refused_with_their_path() {
+    let e = err(&BASE.replace("speed = 27.0", "speed = 27.0\nsped = 3"));
+    assert!(
+        e.starts_with("rotor: unknown field `sped`, expected one of"),
+        "{e}"
+    );
+    let e = Config::preset_with_overrides("prdl", &["blade.stifness=3".into()])
+        .unwrap_err()
+        .to_string();
+    assert!(e.starts_with("blade: unknown field `stifness`"), "{e}");
+}
+
+#[test]
+fn a_unit_that_does_not_fit_the_field_is_refused() {
+    let e = err(&BASE.replace("radius = 8.0", "radius = \"3 Hz\""));
+    assert_eq!(
+        e,
+        "rotor.radius: \"3 Hz\" is not a length: expected a number in m or a string such as \"0.6 m\", \"2 ft\", \"5.7 in\""
+    );
+}
+
+#[test]
+fn unknown_preset_names_the_ones_that_exist() {
+    assert_eq!(
+        Config::preset("nope").unwrap_err().to_string(),
+        "no preset named \"nope\": the presets are bittanti-lovera, prdl"
+    );
+}
