@@ -1,2 +1,8 @@
-//! File formats for rotorstate.
+//! File formats for rotorstate: configuration loading, atomic output files, and (with the
+//! simulator) time-series tables in CSV and Parquet.
 #![warn(missing_docs)]
+
+pub mod atomic;
+pub mod config;
+
+pub use atomic::write_atomically;

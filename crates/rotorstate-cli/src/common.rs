@@ -1,0 +1,65 @@
+//! What every subcommand shares: configuration arguments, JSON output, error printing.
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result};
+use clap::Args;
+use rotorstate::config::{Config, Setup};
+use rotorstate_io::config::{load, Source};
+
+/// `--preset NAME | --config FILE [--set key=value]...`
+#[derive(Args, Debug, Clone)]
+pub struct ConfigArgs {
+    /// An embedded configuration (see `rotorstate preset list`).
+    #[arg(long, conflicts_with = "config", default_value = None)]
+    pub preset: Option<String>,
+    /// A TOML configuration file.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Override a configuration key, e.g. --set rotor.speed="8 Hz" (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub overrides: Vec<String>,
+}
+
+impl ConfigArgs {
+    /// The configuration as written (with overrides), defaulting to `default_preset`.
+    pub fn load(&self, default_preset: &str) -> Result<Config> {
+        let source = match (&self.preset, &self.config) {
+            (_, Some(path)) => Source::File(path),
+            (Some(name), None) => Source::Preset(name),
+            (None, None) => Source::Preset(default_preset),
+        };
+        Ok(load(source, &self.overrides)?)
+    }
+
+    /// The checked configuration.
+    pub fn setup(&self, default_preset: &str) -> Result<Setup> {
+        let config = self.load(default_preset)?;
+        let name = self
+            .config
+            .as_ref()
+            .map(|p| p.display().to_string())
+            .unwrap_or_else(|| {
+                format!(
+                    "preset {}",
+                    self.preset.as_deref().unwrap_or(default_preset)
+                )
+            });
+        config.check().with_context(|| name)
+    }
+}
+
+/// Print a value as pretty JSON on stdout.
+pub fn print_json<T: serde::Serialize>(value: &T) -> Result<()> {
+    println!("{}", serde_json::to_string_pretty(value)?);
+    Ok(())
+}
+
+/// Print an error and its causes on one line to stderr.
+pub fn report_error(e: &anyhow::Error) {
+    let mut line = format!("error: {e}");
+    for cause in e.chain().skip(1) {
+        line.push_str(&format!(": {cause}"));
+    }
+    eprintln!("{line}");
+}
