@@ -2,7 +2,12 @@
 //! modal sensitivity matrix and the sensor polynomial matrix `D(s)`.
 
 mod error;
+mod model;
 mod params;
 
 pub use error::SensorError;
+pub use model::{condition_number, SensorArray};
 pub use params::{check_stations, SensorConfig, StationConfig};
+
+#[cfg(test)]
+mod tests;
