@@ -63,3 +63,27 @@ pub fn report_error(e: &anyhow::Error) {
     }
     eprintln!("{line}");
 }
+
+/// Parse a rotor speed given on the command line (`"8 Hz"`, `"480 rpm"`, `27` rad/s).
+pub fn parse_speed(text: &str, option: &str) -> Result<f64> {
+    let q = rotorstate::config::units::Rate::parse(text)
+        .map_err(|e| anyhow::anyhow!("{option} {e}"))?;
+    if !(q.value() > 0.0 && q.value().is_finite()) {
+        anyhow::bail!("{option} = {text} must be a rotor speed > 0");
+    }
+    Ok(q.value())
+}
+
+/// Hz from rad/s.
+pub fn hz(omega: f64) -> f64 {
+    omega / (2.0 * std::f64::consts::PI)
+}
+
+/// A number for JSON: `null` when not finite (JSON has no infinity).
+pub fn finite(v: f64) -> serde_json::Value {
+    if v.is_finite() {
+        serde_json::json!(v)
+    } else {
+        serde_json::Value::Null
+    }
+}

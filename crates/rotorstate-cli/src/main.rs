@@ -15,6 +15,10 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Blade modes: frequencies, ratios, Southwell coefficients, Lock number.
+    Blade(commands::blade::Args),
+    /// What accelerometers at given stations see: sensitivity matrix, condition number.
+    Sensors(commands::sensors::Args),
     /// List or print the embedded configurations.
     Preset(commands::preset::Args),
 }
@@ -22,6 +26,8 @@ enum Command {
 fn main() {
     let cli = Cli::parse();
     let result = match cli.command {
+        Command::Blade(a) => commands::blade::run(a),
+        Command::Sensors(a) => commands::sensors::run(a),
         Command::Preset(a) => commands::preset::run(a),
     };
     if let Err(e) = result {

@@ -1,2 +1,9 @@
-//! SVG plots and HTML reports.
+//! SVG plots and HTML reports from rotorstate results.
+//!
+//! Plots are self-contained SVG strings (text as SVG `<text>`, no fonts embedded), so they can
+//! be written to a file or inlined in an HTML page that needs no network.
 #![warn(missing_docs)]
+
+pub mod plot;
+
+pub use plot::{LineChart, PlotError, Series};

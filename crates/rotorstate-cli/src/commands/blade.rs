@@ -1,0 +1,115 @@
+//! `rotorstate blade`: the blade's modes, frequencies and design numbers (MODEL.md §1).
+
+use anyhow::{Context, Result};
+use rotorstate::blade::{Description, RootCondition};
+use serde_json::json;
+
+use crate::common::{hz, parse_speed, print_json, ConfigArgs};
+
+/// Arguments of `rotorstate blade`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    #[command(flatten)]
+    config: ConfigArgs,
+    /// Evaluate at another rotor speed, e.g. "8 Hz", "480 rpm" (default: rotor.speed).
+    #[arg(long)]
+    omega: Option<String>,
+    /// Print JSON instead of tables.
+    #[arg(long)]
+    json: bool,
+}
+
+/// Run the subcommand.
+pub fn run(args: Args) -> Result<()> {
+    let setup = args.config.setup("prdl")?;
+    let omega = match &args.omega {
+        Some(t) => parse_speed(t, "--omega")?,
+        None => setup.rotor.speed(),
+    };
+    let blade = &setup.blade;
+    let modes = blade.modes_at(omega).context("computing blade modes")?;
+    let rotor = setup.rotor.with_speed(omega);
+    let lock = setup.air_density * rotor.lift_slope() * rotor.chord() * rotor.radius().powi(4)
+        / blade.flap_inertia();
+    let kind = match blade.description() {
+        Description::Structural => format!("structural, {} finite elements", blade.elements()),
+        Description::Modal(_) => "modal (user shapes)".to_string(),
+    };
+    let root = match blade.root() {
+        RootCondition::Hinged => "hinged",
+        RootCondition::Cantilever => "cantilever",
+    };
+    if args.json {
+        return print_json(&json!({
+            "rotor_speed_rad_s": omega,
+            "rotor_speed_hz": hz(omega),
+            "root": root,
+            "description": kind,
+            "radius_m": rotor.radius(),
+            "hinge_offset_m": rotor.hinge_offset(),
+            "blade_mass_kg": blade.mass(),
+            "flap_inertia_kg_m2": blade.flap_inertia(),
+            "lock_number": lock,
+            "solidity": rotor.solidity(),
+            "modes": modes.modes.iter().enumerate().map(|(j, m)| json!({
+                "index": j + 1,
+                "frequency_hz": hz(m.frequency),
+                "frequency_rad_s": m.frequency,
+                "nonrotating_frequency_hz": hz(m.nonrotating_frequency),
+                "frequency_ratio": m.frequency / omega,
+                "southwell": m.southwell,
+                "generalised_mass_kg": m.generalised_mass,
+                "damping_ratio": m.damping_ratio,
+                "tip_value": m.shape.value(rotor.radius()),
+            })).collect::<Vec<_>>(),
+        }));
+    }
+    println!(
+        "Blade: {root} root at e = {:.4} m ({:.4} R), R = {:.4} m, {kind}; Ω = {:.4} rad/s ({:.3} Hz, {:.1} rpm)",
+        rotor.hinge_offset(),
+        rotor.hinge_offset() / rotor.radius(),
+        rotor.radius(),
+        omega,
+        hz(omega),
+        omega * 30.0 / std::f64::consts::PI
+    );
+    println!();
+    println!(
+        "{:>4} {:>14} {:>17} {:>10} {:>12} {:>14} {:>8}",
+        "mode",
+        "rotating (Hz)",
+        "non-rotating (Hz)",
+        "ν (/rev)",
+        "Southwell K",
+        "gen. mass (kg)",
+        "ζ"
+    );
+    for (j, m) in modes.modes.iter().enumerate() {
+        println!(
+            "{:>4} {:>14.4} {:>17.4} {:>10.4} {:>12.4} {:>14.5} {:>8.4}",
+            j + 1,
+            hz(m.frequency),
+            hz(m.nonrotating_frequency),
+            m.frequency / omega,
+            m.southwell,
+            m.generalised_mass,
+            m.damping_ratio
+        );
+    }
+    println!();
+    let inertia_source = if blade.flap_inertia_override().is_some() {
+        "from blade.flap_inertia"
+    } else {
+        "∫ m (r − e)² dr about the root"
+    };
+    println!(
+        "Lock number γ = ρacR⁴/I_b = {lock:.3}   (I_b = {:.5} kg·m², {inertia_source})",
+        blade.flap_inertia()
+    );
+    println!(
+        "Solidity σ = bc/(πR) = {:.4}   Blade mass outboard of the root = {:.4} kg",
+        rotor.solidity(),
+        blade.mass()
+    );
+    Ok(())
+}
