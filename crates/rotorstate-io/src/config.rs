@@ -10,20 +10,20 @@ use thiserror::Error;
 #[non_exhaustive]
 pub enum LoadError {
     /// The file could not be read.
-    #[error("cannot read configuration {path}: {source}")]
+    #[error("cannot read configuration {path}: {error}")]
     Read {
         /// The file.
         path: String,
         /// Why.
-        source: std::io::Error,
+        error: std::io::Error,
     },
     /// The configuration is wrong.
-    #[error("{path}: {source}")]
+    #[error("{path}: {error}")]
     Config {
         /// The file or `preset NAME`.
         path: String,
         /// What is wrong.
-        source: ConfigError,
+        error: ConfigError,
     },
 }
 
@@ -40,19 +40,19 @@ pub enum Source<'a> {
 pub fn load(source: Source<'_>, overrides: &[String]) -> Result<Config, LoadError> {
     match source {
         Source::Preset(name) => {
-            Config::preset_with_overrides(name, overrides).map_err(|source| LoadError::Config {
+            Config::preset_with_overrides(name, overrides).map_err(|error| LoadError::Config {
                 path: format!("preset {name}"),
-                source,
+                error,
             })
         }
         Source::File(path) => {
-            let text = std::fs::read_to_string(path).map_err(|source| LoadError::Read {
+            let text = std::fs::read_to_string(path).map_err(|error| LoadError::Read {
                 path: path.display().to_string(),
-                source,
+                error,
             })?;
-            Config::from_toml_with_overrides(&text, overrides).map_err(|source| LoadError::Config {
+            Config::from_toml_with_overrides(&text, overrides).map_err(|error| LoadError::Config {
                 path: path.display().to_string(),
-                source,
+                error,
             })
         }
     }

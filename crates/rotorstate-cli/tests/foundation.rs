@@ -1,0 +1,122 @@
+//! The foundation subcommands run as a user runs them: exit status, JSON keys, error lines.
+
+use std::process::Command;
+
+fn rotorstate(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_rotorstate"))
+        .args(args)
+        .output()
+        .expect("run rotorstate");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn json(args: &[&str]) -> serde_json::Value {
+    let (code, out, err) = rotorstate(args);
+    assert_eq!(code, 0, "{args:?} failed: {err}");
+    serde_json::from_str(&out).unwrap_or_else(|e| panic!("{args:?}: not JSON ({e}): {out}"))
+}
+
+#[test]
+fn blade_json_has_the_documented_keys_and_thesis_ratios() {
+    let v = json(&["blade", "--preset", "prdl", "--json"]);
+    let modes = v["modes"].as_array().unwrap();
+    assert_eq!(modes.len(), 2);
+    for key in ["index", "frequency_hz", "frequency_ratio", "southwell"] {
+        assert!(modes[0].get(key).is_some(), "missing modes[].{key}");
+    }
+    // Thesis: 1.38 and 4.80 at 4.05 Hz; Lock number 8.3 for the 48 g blade.
+    assert!((modes[0]["frequency_ratio"].as_f64().unwrap() - 1.38).abs() < 0.005);
+    assert!((modes[1]["frequency_ratio"].as_f64().unwrap() - 4.80).abs() < 0.01);
+    assert!((v["lock_number"].as_f64().unwrap() - 8.3).abs() < 0.05);
+    let v = json(&["blade", "--preset", "prdl", "--omega", "8 Hz", "--json"]);
+    assert!((v["modes"][0]["frequency_ratio"].as_f64().unwrap() - 1.28).abs() < 0.005);
+}
+
+#[test]
+fn sensors_json_reports_the_nondimensional_matrix() {
+    let v = json(&[
+        "sensors",
+        "--preset",
+        "prdl",
+        "--at",
+        "0.3,0.6,0.9",
+        "--modes",
+        "1",
+        "--json",
+    ]);
+    let m = v["sensitivity_matrix"].as_array().unwrap();
+    assert_eq!(m.len(), 3);
+    assert_eq!(m[0].as_array().unwrap().len(), 2);
+    assert!(v["condition_number"].as_f64().unwrap() > 1.0);
+    assert_eq!(
+        v["characteristic_frequency_per_rev"]
+            .as_array()
+            .unwrap()
+            .len(),
+        3
+    );
+}
+
+#[test]
+fn overrides_change_the_result() {
+    let v = json(&[
+        "blade",
+        "--preset",
+        "prdl",
+        "--set",
+        "rotor.speed=\"8 Hz\"",
+        "--json",
+    ]);
+    assert!((v["rotor_speed_hz"].as_f64().unwrap() - 8.0).abs() < 1e-12);
+}
+
+#[test]
+fn bad_input_fails_with_one_clear_line() {
+    let (code, out, err) = rotorstate(&["sensors", "--preset", "prdl", "--at", "0.1"]);
+    assert_eq!(code, 1);
+    assert!(out.is_empty());
+    assert_eq!(
+        err.trim(),
+        "error: --at[1] = 0.1 is off the blade: a station must lie between the root at 0.2375 R (0.1448 m) and the tip at 1.0 R (0.6096 m)"
+    );
+    let (code, _, err) = rotorstate(&[
+        "blade",
+        "--preset",
+        "prdl",
+        "--set",
+        "rotor.radius=\"3 Hz\"",
+    ]);
+    assert_eq!(code, 1);
+    assert_eq!(
+        err.trim(),
+        "error: preset prdl: rotor.radius: \"3 Hz\" is not a length: expected a number in m or a string such as \"0.6 m\", \"2 ft\", \"5.7 in\""
+    );
+    let (code, _, err) = rotorstate(&[
+        "blade",
+        "--preset",
+        "prdl",
+        "--set",
+        "rotor.hinge_offset=\"3 ft\"",
+    ]);
+    assert_eq!(code, 1);
+    assert_eq!(err.trim(), "error: preset prdl: rotor.hinge_offset = \"3 ft\" must be smaller than rotor.radius = \"2 ft\"");
+    let (code, _, err) = rotorstate(&[
+        "sensors", "--preset", "prdl", "--at", "0.5,0.5", "--modes", "1",
+    ]);
+    assert_eq!(code, 1);
+    assert!(err.contains("is singular (condition number inf)"), "{err}");
+}
+
+#[test]
+fn presets_list_and_show() {
+    let (code, out, _) = rotorstate(&["preset", "list"]);
+    assert_eq!(code, 0);
+    assert!(out.contains("bittanti-lovera") && out.contains("prdl"));
+    let (code, out, _) = rotorstate(&["preset", "show", "prdl"]);
+    assert_eq!(code, 0);
+    assert!(out.contains("[rotor]") && out.contains("\"4.05 Hz\""));
+}
