@@ -158,58 +158,59 @@ impl LineChart {
         Ok((x, y))
     }
 
-    /// Render to an SVG document.
+    /// Render to an SVG document. The drawing is made at twice the nominal size and scaled down
+    /// by the SVG `viewBox`, so lines are placed to half a pixel (plotters works in whole pixels).
     pub fn to_svg(&self) -> Result<String, PlotError> {
         let ((x0, x1), (y0, y1)) = self.ranges()?;
+        let k = 2u32;
+        let font = |px: u32| ("sans-serif", (px * k) as f64);
         let draw_err = |e: &dyn std::fmt::Display| PlotError::Draw {
             title: self.title.clone(),
             reason: e.to_string(),
         };
         let mut out = String::new();
         {
-            let root = SVGBackend::with_string(&mut out, self.size).into_drawing_area();
+            let root = SVGBackend::with_string(&mut out, (self.size.0 * k, self.size.1 * k))
+                .into_drawing_area();
             root.fill(&WHITE).map_err(|e| draw_err(&e))?;
             let mut chart = ChartBuilder::on(&root)
-                .caption(&self.title, ("sans-serif", 18))
-                .margin(12)
-                .x_label_area_size(42)
-                .y_label_area_size(64)
+                .caption(&self.title, font(17))
+                .margin(12 * k)
+                .x_label_area_size(44 * k)
+                .y_label_area_size(68 * k)
                 .build_cartesian_2d(x0..x1, y0..y1)
                 .map_err(|e| draw_err(&e))?;
             chart
                 .configure_mesh()
                 .x_desc(&self.x_label)
                 .y_desc(&self.y_label)
-                .light_line_style(RGBColor(235, 235, 235))
+                .light_line_style(RGBColor(240, 240, 240))
+                .bold_line_style(RGBColor(215, 215, 215))
+                .label_style(font(12))
+                .axis_desc_style(font(13))
                 .draw()
                 .map_err(|e| draw_err(&e))?;
             let mut colour = 0;
+            let legend_len = 20 * k as i32;
             for s in &self.series {
-                let pts = s
-                    .points
-                    .iter()
-                    .copied()
-                    .filter(|&(x, y)| x >= x0 && x <= x1 && y.is_finite());
-                if s.reference {
-                    let style = RGBColor(150, 150, 150).stroke_width(1);
-                    let series = chart
-                        .draw_series(DashedLineSeries::new(pts, 6, 4, style))
-                        .map_err(|e| draw_err(&e))?;
-                    if !s.label.is_empty() {
-                        series.label(&s.label).legend(move |(x, y)| {
-                            PathElement::new(vec![(x, y), (x + 18, y)], style)
-                        });
-                    }
+                let pieces = clip_polyline(&s.points, (x0, x1), (y0, y1));
+                let (style, dashed) = if s.reference {
+                    (RGBColor(140, 140, 140).stroke_width(k), true)
                 } else {
                     let c = PALETTE[colour % PALETTE.len()];
                     colour += 1;
-                    let style = c.stroke_width(2);
-                    let series = chart
-                        .draw_series(LineSeries::new(pts, style))
-                        .map_err(|e| draw_err(&e))?;
-                    if !s.label.is_empty() {
-                        series.label(&s.label).legend(move |(x, y)| {
-                            PathElement::new(vec![(x, y), (x + 18, y)], style)
+                    (c.stroke_width(2 * k), false)
+                };
+                for (n, piece) in pieces.into_iter().enumerate() {
+                    let anno = if dashed {
+                        chart.draw_series(DashedLineSeries::new(piece, 7 * k, 5 * k, style))
+                    } else {
+                        chart.draw_series(LineSeries::new(piece, style))
+                    }
+                    .map_err(|e| draw_err(&e))?;
+                    if n == 0 && !s.label.is_empty() {
+                        anno.label(&s.label).legend(move |(x, y)| {
+                            PathElement::new(vec![(x, y), (x + legend_len, y)], style)
                         });
                     }
                 }
@@ -219,14 +220,87 @@ impl LineChart {
                     .configure_series_labels()
                     .background_style(WHITE.mix(0.85))
                     .border_style(RGBColor(200, 200, 200))
+                    .label_font(font(12))
+                    .legend_area_size(26 * k)
                     .position(SeriesLabelPosition::UpperLeft)
                     .draw()
                     .map_err(|e| draw_err(&e))?;
             }
             root.present().map_err(|e| draw_err(&e))?;
         }
+        // Show at the nominal size; the viewBox keeps the doubled drawing coordinates.
+        let (w, h) = self.size;
+        let out = out.replacen(
+            &format!("width=\"{}\" height=\"{}\"", w * k, h * k),
+            &format!("width=\"{w}\" height=\"{h}\""),
+            1,
+        );
         Ok(out)
     }
+}
+
+/// Clip a polyline to a rectangle (Liang–Barsky per segment), returning the visible pieces.
+fn clip_polyline(
+    points: &[(f64, f64)],
+    (x0, x1): (f64, f64),
+    (y0, y1): (f64, f64),
+) -> Vec<Vec<(f64, f64)>> {
+    let mut pieces: Vec<Vec<(f64, f64)>> = Vec::new();
+    let mut current: Vec<(f64, f64)> = Vec::new();
+    let inside = |(x, y): (f64, f64)| x >= x0 && x <= x1 && y >= y0 && y <= y1;
+    if points.len() == 1 && inside(points[0]) {
+        return vec![points.to_vec()];
+    }
+    for w in points.windows(2) {
+        let ((ax, ay), (bx, by)) = (w[0], w[1]);
+        if !(ax.is_finite() && ay.is_finite() && bx.is_finite() && by.is_finite()) {
+            if current.len() > 1 {
+                pieces.push(std::mem::take(&mut current));
+            }
+            current.clear();
+            continue;
+        }
+        let (dx, dy) = (bx - ax, by - ay);
+        let (mut t0, mut t1) = (0.0f64, 1.0f64);
+        let mut visible = true;
+        for (p, q) in [(-dx, ax - x0), (dx, x1 - ax), (-dy, ay - y0), (dy, y1 - ay)] {
+            if p == 0.0 {
+                if q < 0.0 {
+                    visible = false;
+                }
+            } else {
+                let t = q / p;
+                if p < 0.0 {
+                    t0 = t0.max(t);
+                } else {
+                    t1 = t1.min(t);
+                }
+            }
+        }
+        if !visible || t0 > t1 {
+            if current.len() > 1 {
+                pieces.push(std::mem::take(&mut current));
+            }
+            current.clear();
+            continue;
+        }
+        let a = (ax + t0 * dx, ay + t0 * dy);
+        let b = (ax + t1 * dx, ay + t1 * dy);
+        if current.is_empty() || t0 > 0.0 {
+            if current.len() > 1 {
+                pieces.push(std::mem::take(&mut current));
+            }
+            current = vec![a];
+        }
+        current.push(b);
+        if t1 < 1.0 {
+            pieces.push(std::mem::take(&mut current));
+        }
+    }
+    if current.len() > 1 {
+        pieces.push(current);
+    }
+    pieces
 }
 
 #[cfg(test)]
@@ -256,6 +330,20 @@ mod tests {
             svg.contains("<polyline") || svg.contains("<path"),
             "no line drawn"
         );
+    }
+
+    #[test]
+    fn clipping_keeps_what_is_inside_and_cuts_at_the_edges() {
+        let pieces = clip_polyline(&[(-1.0, 0.5), (2.0, 0.5)], (0.0, 1.0), (0.0, 1.0));
+        assert_eq!(pieces, vec![vec![(0.0, 0.5), (1.0, 0.5)]]);
+        // A line leaving and re-entering gives two pieces.
+        let pieces = clip_polyline(
+            &[(0.1, 0.5), (0.5, 2.0), (0.9, 0.5)],
+            (0.0, 1.0),
+            (0.0, 1.0),
+        );
+        assert_eq!(pieces.len(), 2);
+        assert!(clip_polyline(&[(2.0, 2.0), (3.0, 3.0)], (0.0, 1.0), (0.0, 1.0)).is_empty());
     }
 
     #[test]
