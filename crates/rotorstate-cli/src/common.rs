@@ -49,6 +49,24 @@ impl ConfigArgs {
     }
 }
 
+/// `--omega SPEED`: evaluate at another rotor speed.
+#[derive(Args, Debug, Clone)]
+pub struct SpeedArg {
+    /// Rotor speed, e.g. "8 Hz", "480 rpm", 27 (rad/s) (default: rotor.speed).
+    #[arg(long)]
+    pub omega: Option<String>,
+}
+
+impl SpeedArg {
+    /// The speed given, or `default` (rad/s).
+    pub fn or(&self, default: f64) -> Result<f64> {
+        match &self.omega {
+            Some(t) => parse_speed(t, "--omega"),
+            None => Ok(default),
+        }
+    }
+}
+
 /// Print a value as pretty JSON on stdout.
 pub fn print_json<T: serde::Serialize>(value: &T) -> Result<()> {
     println!("{}", serde_json::to_string_pretty(value)?);

@@ -4,16 +4,15 @@ use anyhow::{Context, Result};
 use rotorstate::blade::{Description, RootCondition};
 use serde_json::json;
 
-use crate::common::{hz, parse_speed, print_json, ConfigArgs};
+use crate::common::{hz, print_json, ConfigArgs, SpeedArg};
 
 /// Arguments of `rotorstate blade`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
     #[command(flatten)]
     config: ConfigArgs,
-    /// Evaluate at another rotor speed, e.g. "8 Hz", "480 rpm" (default: rotor.speed).
-    #[arg(long)]
-    omega: Option<String>,
+    #[command(flatten)]
+    speed: SpeedArg,
     /// Print JSON instead of tables.
     #[arg(long)]
     json: bool,
@@ -22,10 +21,7 @@ pub struct Args {
 /// Run the subcommand.
 pub fn run(args: Args) -> Result<()> {
     let setup = args.config.setup("prdl")?;
-    let omega = match &args.omega {
-        Some(t) => parse_speed(t, "--omega")?,
-        None => setup.rotor.speed(),
-    };
+    let omega = args.speed.or(setup.rotor.speed())?;
     let blade = &setup.blade;
     let modes = blade.modes_at(omega).context("computing blade modes")?;
     let rotor = setup.rotor.with_speed(omega);

@@ -4,7 +4,7 @@ use anyhow::{Context, Result};
 use rotorstate::sensor::{check_stations, SensorArray, StationConfig};
 use serde_json::json;
 
-use crate::common::{finite, hz, parse_speed, print_json, ConfigArgs};
+use crate::common::{finite, hz, print_json, ConfigArgs, SpeedArg};
 
 /// Arguments of `rotorstate sensors`.
 #[derive(clap::Args, Debug)]
@@ -19,9 +19,8 @@ pub struct Args {
     /// two sensors per mode, up to the blade's modes).
     #[arg(long)]
     modes: Option<usize>,
-    /// Rotor speed, e.g. "8 Hz" (default: rotor.speed).
-    #[arg(long)]
-    omega: Option<String>,
+    #[command(flatten)]
+    speed: SpeedArg,
     /// Also print the dimensional (SI) sensitivity matrix and its condition number.
     #[arg(long)]
     dimensional: bool,
@@ -33,10 +32,7 @@ pub struct Args {
 /// Run the subcommand.
 pub fn run(args: Args) -> Result<()> {
     let setup = args.config.setup("prdl")?;
-    let omega = match &args.omega {
-        Some(t) => parse_speed(t, "--omega")?,
-        None => setup.rotor.speed(),
-    };
+    let omega = args.speed.or(setup.rotor.speed())?;
     let (r, e) = (setup.rotor.radius(), setup.rotor.hinge_offset());
     let stations = if args.at.is_empty() {
         setup.sensors.clone()

@@ -4,7 +4,7 @@ use serde::Deserialize;
 
 use super::shape::ModeShape;
 use crate::config::units::{Inertia, Mass, Quantity, QuantityKind, Rate};
-use crate::config::ConfigError;
+use crate::config::{field, ConfigError};
 use crate::numerics::LinearTable;
 
 /// Root condition of the blade at `e` (`rotor.hinge_offset`).
@@ -170,14 +170,6 @@ pub struct Blade {
     elements: usize,
     flap_inertia: Option<f64>,
     description: Description,
-}
-
-fn field(field: &str, value: impl std::fmt::Display, expected: impl Into<String>) -> ConfigError {
-    ConfigError::Field {
-        field: field.to_string(),
-        value: value.to_string(),
-        expected: expected.into(),
-    }
 }
 
 fn check_stations(name: &str, xi: &[f64]) -> Result<(), ConfigError> {

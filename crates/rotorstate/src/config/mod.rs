@@ -44,6 +44,19 @@ pub enum ConfigError {
     UnknownPreset(String),
 }
 
+/// A [`ConfigError::Field`] for `field = value` with what was expected.
+pub fn field(
+    field: &str,
+    value: impl std::fmt::Display,
+    expected: impl Into<String>,
+) -> ConfigError {
+    ConfigError::Field {
+        field: field.to_string(),
+        value: value.to_string(),
+        expected: expected.into(),
+    }
+}
+
 /// The embedded configurations: name, one-line description, TOML text (MODEL.md §9).
 pub const PRESETS: &[(&str, &str, &str)] = &[
     (

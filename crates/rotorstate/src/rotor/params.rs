@@ -3,15 +3,7 @@
 use serde::Deserialize;
 
 use crate::config::units::{Angle, Density, Length, Rate};
-use crate::config::ConfigError;
-
-fn field(field: &str, value: impl std::fmt::Display, expected: impl Into<String>) -> ConfigError {
-    ConfigError::Field {
-        field: field.to_string(),
-        value: value.to_string(),
-        expected: expected.into(),
-    }
-}
+use crate::config::{field, ConfigError};
 
 /// The `[rotor]` section.
 #[derive(Debug, Clone, PartialEq, Deserialize, Default)]

@@ -3,15 +3,7 @@
 use serde::Deserialize;
 
 use crate::config::units::Length;
-use crate::config::ConfigError;
-
-fn field(field: &str, value: impl std::fmt::Display, expected: impl Into<String>) -> ConfigError {
-    ConfigError::Field {
-        field: field.to_string(),
-        value: value.to_string(),
-        expected: expected.into(),
-    }
-}
+use crate::config::{field, ConfigError};
 
 /// One station as written: a radius fraction `x/R` (a bare number) or a radius with a unit
 /// (`"0.36 m"`).
