@@ -38,6 +38,12 @@ pub enum BladeError {
         /// Southwell coefficient used.
         southwell: f64,
     },
+    /// A computation that needs a structural blade (tables of `m` and `EI`) was asked of a modal one.
+    #[error("{what} needs a structural blade (blade.mass_per_length and blade.flap_stiffness), but this blade is described by its mode shapes ([[blade.shape]])")]
+    NotStructural {
+        /// What was asked.
+        what: &'static str,
+    },
     /// A polynomial fit that cannot be made.
     #[error("shape fit: {reason}")]
     Fit {

@@ -1,10 +1,9 @@
-//! Rotating modes of a structural blade by Hermite-cubic finite elements (MODEL.md §1.2).
+//! Rotating modes of a structural blade by Hermite-cubic finite elements (MODEL.md §1.2):
+//! the assembled model ([`FemModel`], built once, solved at many speeds) and the banded
+//! generalised eigen-solver with its dense oracle ([`band`]).
 
-use super::{Blade, BladeError, BladeModes};
+pub mod band;
+mod model;
 
-/// Rotating modes of a structural blade at rotor speed `omega` (rad/s).
-pub fn structural_modes(_blade: &Blade, _omega: f64) -> Result<BladeModes, BladeError> {
-    Err(BladeError::Eigen {
-        reason: "FEM under construction".into(),
-    })
-}
+pub use band::{dense_eigenpairs, lowest_eigenpairs, EigenInfo, EigenPairs, SymBand};
+pub use model::{structural_modes, FemModel};
