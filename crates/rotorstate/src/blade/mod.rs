@@ -1,13 +1,21 @@
 //! The blade modal model (MODEL.md §1): structural tables or user mode shapes, rotating modes by
-//! the FEM, Southwell coefficients, design numbers.
+//! the FEM ([`fem`]), Southwell coefficients, Campbell data ([`campbell`]), shape fitting and
+//! ElastoDyn export ([`fit`]), design numbers ([`design`]).
 
+pub mod campbell;
+pub mod design;
 mod error;
 pub mod fem;
+pub mod fit;
 mod modes;
 mod params;
 mod shape;
 
+pub use campbell::{campbell, CampbellData};
+pub use design::{DesignNumbers, ThrustNumbers};
 pub use error::BladeError;
+pub use fem::FemModel;
+pub use fit::{fit_shape, FitOptions, FitStep, ShapeFit};
 pub use modes::{BladeModes, Mode};
 pub use params::{
     Blade, BladeConfig, Description, Distribution, FrequencySpec, ModalSpec, OneOrMany,

@@ -1,0 +1,263 @@
+//! Campbell data: blade frequencies over a range of rotor speeds with modes tracked by their
+//! shapes (MODEL.md §1.3). Plotting lives in `rotorstate-report`; this gives the numbers.
+
+use super::fem::FemModel;
+use super::params::{Blade, Description};
+use super::BladeError;
+
+/// Extra eigenpairs solved at each speed beyond the tracked modes, so that a tracked mode that
+/// veers above its neighbour is still found.
+const EXTRA_CANDIDATES: usize = 2;
+
+/// Frequencies of the kept modes over rotor speed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CampbellData {
+    /// Rotor speeds `Ω_k`, rad/s, as given.
+    pub speeds: Vec<f64>,
+    /// `frequencies[j][k]` = `ω_j(Ω_k)`, rad/s, mode `j` (from 0) followed by shape.
+    pub frequencies: Vec<Vec<f64>>,
+    /// `mac[j][k]`: modal assurance criterion between mode `j`'s shape at `Ω_k` and at
+    /// `Ω_{k−1}` (1 at the first speed and for modal blades, whose shapes do not change).
+    pub mac: Vec<Vec<f64>>,
+}
+
+impl CampbellData {
+    /// Number of modes.
+    pub fn mode_count(&self) -> usize {
+        self.frequencies.len()
+    }
+
+    /// Frequency ratios `ω_j(Ω_k)/Ω_k` of mode `j`, per rev (infinite at `Ω = 0`).
+    ///
+    /// # Panics
+    /// If `j` is not a mode index.
+    #[track_caller]
+    pub fn frequency_ratios(&self, j: usize) -> Vec<f64> {
+        self.frequencies[j]
+            .iter()
+            .zip(&self.speeds)
+            .map(|(w, s)| w / s)
+            .collect()
+    }
+
+    /// The `n/rev` line `ω = n Ω` at the speeds, rad/s.
+    pub fn per_rev_line(&self, n: f64) -> Vec<f64> {
+        self.speeds.iter().map(|s| n * s).collect()
+    }
+
+    /// Speeds (rad/s) at which mode `j` crosses the `n/rev` line, by linear interpolation of
+    /// `ω_j − nΩ` between consecutive speeds (the resonance points of the Campbell diagram).
+    ///
+    /// # Panics
+    /// If `j` is not a mode index.
+    #[track_caller]
+    pub fn crossings(&self, j: usize, n: f64) -> Vec<f64> {
+        let g: Vec<f64> = self.frequencies[j]
+            .iter()
+            .zip(&self.speeds)
+            .map(|(w, s)| w - n * s)
+            .collect();
+        let mut out = Vec::new();
+        for k in 1..g.len() {
+            let (a, b) = (g[k - 1], g[k]);
+            if (a < 0.0 && b >= 0.0) || (a > 0.0 && b <= 0.0) {
+                let t = a / (a - b);
+                out.push(self.speeds[k - 1] + t * (self.speeds[k] - self.speeds[k - 1]));
+            }
+        }
+        out
+    }
+}
+
+/// Modal assurance criterion `MAC(a, b) = (aᵀb)² / ((aᵀa)(bᵀb))` of two shapes sampled at the
+/// same stations; 0 when either is zero.
+///
+/// # Panics
+/// If the lengths differ.
+#[track_caller]
+pub fn mac(a: &[f64], b: &[f64]) -> f64 {
+    assert_eq!(
+        a.len(),
+        b.len(),
+        "MAC of shapes with different station counts"
+    );
+    let dot = |x: &[f64], y: &[f64]| x.iter().zip(y).map(|(p, q)| p * q).sum::<f64>();
+    let (ab, aa, bb) = (dot(a, b), dot(a, a), dot(b, b));
+    if aa > 0.0 && bb > 0.0 {
+        ab * ab / (aa * bb)
+    } else {
+        0.0
+    }
+}
+
+/// Assign each previous shape to a distinct current shape by MAC: repeatedly take the pair
+/// with the highest MAC among the unassigned (greedy matching). Returns, for each previous
+/// shape, the index of its current shape and the MAC. Needs at least as many current shapes
+/// as previous ones.
+///
+/// # Panics
+/// If there are fewer current shapes than previous ones, or the station counts differ.
+#[track_caller]
+pub fn track_by_mac(previous: &[Vec<f64>], current: &[Vec<f64>]) -> Vec<(usize, f64)> {
+    assert!(
+        current.len() >= previous.len(),
+        "fewer current shapes than tracked ones"
+    );
+    let mut pairs: Vec<(f64, usize, usize)> = Vec::with_capacity(previous.len() * current.len());
+    for (i, p) in previous.iter().enumerate() {
+        for (j, c) in current.iter().enumerate() {
+            pairs.push((mac(p, c), i, j));
+        }
+    }
+    // Highest MAC first; ties broken by the lower frequency index.
+    pairs.sort_by(|x, y| y.0.total_cmp(&x.0).then(x.2.cmp(&y.2)));
+    let mut out = vec![(usize::MAX, 0.0); previous.len()];
+    let mut taken = vec![false; current.len()];
+    for (m, i, j) in pairs {
+        if out[i].0 == usize::MAX && !taken[j] {
+            out[i] = (j, m);
+            taken[j] = true;
+        }
+    }
+    out
+}
+
+/// Campbell data of a blade at rotor speeds `speeds` (rad/s, each finite and ≥ 0, in the order
+/// the modes are to be followed — usually increasing).
+///
+/// A structural blade is solved by one [`FemModel`] (assembled once; `K(Ω) = K_EI + Ω² K_T1`
+/// per speed), with `mode_count + 2` candidates per speed; each tracked mode follows the
+/// candidate whose shape (the nodal deflections) has the highest MAC with its shape at the
+/// previous speed, so at a veering the curves are ordered by shape, not by frequency. At the
+/// first speed the modes are taken in frequency order. A modal blade uses the Southwell form
+/// `ω_j² = ω_NR,j² + K_j Ω²` (MODEL.md §1.3).
+///
+/// # Errors
+/// [`BladeError::BadSpeed`] for a negative or non-finite speed (or none at all, reported as
+/// `NaN`); otherwise as [`FemModel::new`] and [`FemModel::eigenpairs`].
+pub fn campbell(blade: &Blade, speeds: &[f64]) -> Result<CampbellData, BladeError> {
+    if speeds.is_empty() {
+        return Err(BladeError::BadSpeed { value: f64::NAN });
+    }
+    if let Some(&bad) = speeds.iter().find(|s| !s.is_finite() || **s < 0.0) {
+        return Err(BladeError::BadSpeed { value: bad });
+    }
+    let n = blade.mode_count();
+    let mut frequencies = vec![Vec::with_capacity(speeds.len()); n];
+    let mut macs = vec![Vec::with_capacity(speeds.len()); n];
+    match blade.description() {
+        Description::Modal(_) => {
+            for &s in speeds {
+                let modes = blade.modes_at(s)?;
+                for (j, mode) in modes.modes.iter().enumerate() {
+                    frequencies[j].push(mode.frequency);
+                    macs[j].push(1.0);
+                }
+            }
+        }
+        Description::Structural => {
+            let fem = FemModel::new(blade)?;
+            let candidates = (n + EXTRA_CANDIDATES).min(fem.dofs());
+            // Nodal deflections w_i: the even free dofs of a cantilever (w₁, w₁', w₂, …); a
+            // hinged blade's first free dof is the root slope, so there they are the odd ones.
+            let offset = fem.dofs() % 2;
+            let deflections =
+                |v: &[f64]| -> Vec<f64> { v.iter().skip(offset).step_by(2).copied().collect() };
+            let mut previous: Vec<Vec<f64>> = Vec::new();
+            for &s in speeds {
+                let pairs = fem.eigenpairs(s, candidates)?;
+                let shapes: Vec<Vec<f64>> = pairs.vectors.iter().map(|v| deflections(v)).collect();
+                let assignment: Vec<(usize, f64)> = if previous.is_empty() {
+                    (0..n).map(|j| (j, 1.0)).collect()
+                } else {
+                    track_by_mac(&previous, &shapes)
+                };
+                previous = assignment.iter().map(|&(c, _)| shapes[c].clone()).collect();
+                for (j, &(c, m)) in assignment.iter().enumerate() {
+                    frequencies[j].push(pairs.values[c].max(0.0).sqrt());
+                    macs[j].push(m);
+                }
+            }
+        }
+    }
+    Ok(CampbellData {
+        speeds: speeds.to_vec(),
+        frequencies,
+        mac: macs,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::Config;
+    use approx::assert_relative_eq;
+
+    #[test]
+    fn mac_is_one_for_parallel_and_zero_for_orthogonal_shapes() {
+        assert_relative_eq!(
+            mac(&[1.0, 2.0, 3.0], &[-2.0, -4.0, -6.0]),
+            1.0,
+            epsilon = 1e-15
+        );
+        assert_relative_eq!(mac(&[1.0, 0.0], &[0.0, 3.0]), 0.0);
+        assert_relative_eq!(mac(&[0.0, 0.0], &[0.0, 3.0]), 0.0);
+    }
+
+    /// Two modes that swap frequency order between speeds (a crossing/veering) keep their
+    /// identities: the assignment follows the shapes.
+    #[test]
+    fn tracking_follows_shapes_not_frequency_order() {
+        let bending = vec![0.1, 0.4, 1.0];
+        let torsion_like = vec![1.0, -0.5, 0.2];
+        let third = vec![0.3, -1.0, 0.8];
+        let previous = vec![bending.clone(), torsion_like.clone()];
+        // At the new speed the frequency order is (torsion-like, third, bending-ish).
+        let current = vec![
+            torsion_like.iter().map(|v| v * 1.01).collect(),
+            third,
+            vec![0.12, 0.41, 0.98],
+        ];
+        let a = track_by_mac(&previous, &current);
+        assert_eq!(a[0].0, 2);
+        assert_eq!(a[1].0, 0);
+        assert!(a[0].1 > 0.99 && a[1].1 > 0.999);
+    }
+
+    /// The sweep with one FEM plan equals separate solves, and the Southwell-form crossing of a
+    /// modal blade's mode 2 with 3/rev is `Ω = ω_NR/√(9 − K)`.
+    #[test]
+    fn campbell_matches_pointwise_solves_and_analytic_crossings() {
+        let setup = Config::preset("bittanti-lovera").unwrap().check().unwrap();
+        let speeds: Vec<f64> = (0..=12).map(|k| 3.0 * k as f64).collect();
+        let data = campbell(&setup.blade, &speeds).unwrap();
+        assert_eq!(data.mode_count(), 4);
+        for (k, &s) in speeds.iter().enumerate() {
+            let modes = setup.blade.modes_at(s).unwrap();
+            for j in 0..4 {
+                assert_relative_eq!(
+                    data.frequencies[j][k],
+                    modes.modes[j].frequency,
+                    max_relative = 1e-10,
+                    // The hinged flap mode at rest: ω = √λ with λ at rounding level.
+                    epsilon = 1e-4
+                );
+                assert!(data.mac[j][k] > 0.9);
+            }
+        }
+        assert_relative_eq!(data.per_rev_line(2.0)[3], 18.0);
+        let prdl = Config::preset("prdl").unwrap().check().unwrap();
+        let speeds: Vec<f64> = (0..=300).map(|k| k as f64 * 0.5).collect();
+        let d = campbell(&prdl.blade, &speeds).unwrap();
+        let w_nr = 15.62 * 2.0 * std::f64::consts::PI;
+        let exact = w_nr / (9.0f64 - 8.13).sqrt();
+        let found = d.crossings(1, 3.0);
+        assert_eq!(found.len(), 1);
+        // Linear interpolation of a smooth curve on a 0.5 rad/s grid.
+        assert_relative_eq!(found[0], exact, max_relative = 1e-4);
+        assert!(matches!(
+            campbell(&prdl.blade, &[1.0, -2.0]),
+            Err(BladeError::BadSpeed { value }) if value < 0.0
+        ));
+    }
+}

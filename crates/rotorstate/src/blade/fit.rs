@@ -1,0 +1,458 @@
+//! Mode-shape polynomial fitting with the thesis's F-test order selection, and OpenFAST
+//! ElastoDyn coefficient sets (MODEL.md §1.4).
+//!
+//! Shapes are fitted as functions of the span fraction `ξ = (r − e)/(R − e)` (MODEL.md §0, the
+//! convention of [`ModeShape`] polynomials and of ElastoDyn's `BlFract`), with powers from 2
+//! upward — no constant or linear term, as for a cantilever:
+//! `η(ξ) = Σ_{p=2..P} c_p ξ^p`. The least-squares problem is solved by Householder QR of the
+//! design matrix (never the normal equations, whose condition number is the square).
+
+use super::shape::{ModeShape, ShapeCurve};
+use super::BladeError;
+
+/// Critical value of the F statistic below which the thesis stops raising the order.
+pub const THESIS_CRITICAL_F: f64 = 4.7;
+
+/// The powers of an OpenFAST ElastoDyn mode-shape polynomial: `x², …, x⁶`.
+pub const ELASTODYN_POWERS: [i32; 5] = [2, 3, 4, 5, 6];
+
+/// Options of [`fit_shape`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FitOptions {
+    /// Lowest power (default 2).
+    pub first_power: i32,
+    /// Highest power tried (default 8); also limited by the number of points.
+    pub max_power: i32,
+    /// Critical F value (default [`THESIS_CRITICAL_F`] = 4.7).
+    pub critical_f: f64,
+}
+
+impl Default for FitOptions {
+    fn default() -> Self {
+        FitOptions {
+            first_power: 2,
+            max_power: 8,
+            critical_f: THESIS_CRITICAL_F,
+        }
+    }
+}
+
+/// One row of the order-selection table.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FitStep {
+    /// Highest power `P` of this fit.
+    pub order: i32,
+    /// Number of coefficients `n` (`P − first_power + 1`).
+    pub coefficients: usize,
+    /// Residual sum of squares `V_n = Σ (η_i − η̂(ξ_i))²`.
+    pub residual_sum_squares: f64,
+    /// `F = ((V_{n−1} − V_n)/V_n) · (N − n)/1` against the previous row (MODEL.md §1.4); `None`
+    /// for the first row. Infinite when `V_n = 0` with `V_{n−1} > 0`.
+    pub f_statistic: Option<f64>,
+}
+
+/// A polynomial shape fit and its order-selection table.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ShapeFit {
+    /// Powers of the selected fit, ascending.
+    pub powers: Vec<i32>,
+    /// Their coefficients `c_p`.
+    pub coefficients: Vec<f64>,
+    /// Selected order (highest power).
+    pub order: i32,
+    /// Number of points `N`.
+    pub points: usize,
+    /// Every order tried, lowest first; the last row is the one whose F fell below the critical
+    /// value (not selected) unless the highest order was reached.
+    pub table: Vec<FitStep>,
+}
+
+impl ShapeFit {
+    /// The fitted shape on a blade with root `e` and radius `R` (m).
+    pub fn shape(&self, root: f64, radius: f64) -> ModeShape {
+        ModeShape::new(
+            ShapeCurve::Polynomial {
+                powers: self.powers.clone(),
+                coefficients: self.coefficients.clone(),
+            },
+            root,
+            radius,
+        )
+    }
+
+    /// `η̂(ξ)`.
+    pub fn eval(&self, xi: f64) -> f64 {
+        self.powers
+            .iter()
+            .zip(&self.coefficients)
+            .map(|(&p, c)| c * xi.powi(p))
+            .sum()
+    }
+}
+
+fn fit_error(reason: impl Into<String>) -> BladeError {
+    BladeError::Fit {
+        reason: reason.into(),
+    }
+}
+
+/// Check fitting data: equal lengths, at least `min_points`, finite, `ξ` strictly increasing.
+fn check_points(xi: &[f64], eta: &[f64], min_points: usize) -> Result<(), BladeError> {
+    if xi.len() != eta.len() {
+        return Err(fit_error(format!(
+            "{} span fractions but {} shape values: they must pair up",
+            xi.len(),
+            eta.len()
+        )));
+    }
+    if xi.len() < min_points {
+        return Err(fit_error(format!(
+            "{} points is too few: at least {min_points} are needed",
+            xi.len()
+        )));
+    }
+    for (i, (&x, &y)) in xi.iter().zip(eta).enumerate() {
+        if !x.is_finite() || !y.is_finite() {
+            return Err(fit_error(format!(
+                "point {} (ξ = {x}, η = {y}) must be finite",
+                i + 1
+            )));
+        }
+        if i > 0 && x <= xi[i - 1] {
+            return Err(fit_error(format!(
+                "ξ[{}] = {x} must be greater than ξ[{}] = {}: span fractions must be increasing",
+                i + 1,
+                i,
+                xi[i - 1]
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// Least-squares coefficients of `η ≈ Σ c_p ξ^p` over `powers`, by Householder QR of the
+/// design matrix `A_ip = ξ_i^p`: `c = R⁻¹ Qᵀ η`. Returns the coefficients and the residual sum
+/// of squares `V = ‖η − A c‖²`.
+///
+/// # Errors
+/// [`BladeError::Fit`] for fewer points than powers, non-finite data, non-increasing `ξ`, or a
+/// rank-deficient design (e.g. every `ξ = 0`).
+pub fn least_squares_polynomial(
+    xi: &[f64],
+    eta: &[f64],
+    powers: &[i32],
+) -> Result<(Vec<f64>, f64), BladeError> {
+    check_points(xi, eta, powers.len().max(1))?;
+    let a = nalgebra::DMatrix::from_fn(xi.len(), powers.len(), |i, j| xi[i].powi(powers[j]));
+    let y = nalgebra::DVector::from_column_slice(eta);
+    let qr = a.clone().qr();
+    let r = qr.r();
+    let biggest = (0..powers.len())
+        .map(|i| r[(i, i)].abs())
+        .fold(0.0, f64::max);
+    if (0..powers.len()).any(|i| r[(i, i)].abs() <= 1e-12 * biggest) || biggest <= 0.0 {
+        return Err(fit_error(format!(
+            "the design matrix of powers {powers:?} is rank deficient at these span fractions"
+        )));
+    }
+    let qty = qr.q().transpose() * &y;
+    let c = r
+        .solve_upper_triangular(&qty)
+        .ok_or_else(|| fit_error("the triangular factor of the design matrix is singular"))?;
+    let v = (&y - &a * &c).norm_squared();
+    Ok((c.iter().copied().collect(), v))
+}
+
+/// Fit `η(ξ)` with powers `first_power..=P`, raising `P` while the F-test of the thesis
+/// (MODEL.md §1.4) finds the extra coefficient significant:
+/// `F = ((V_n1 − V_n2)/V_n2) · (N − n2)/(n2 − n1)` with `n2 = n1 + 1`; the order stops at `n1`
+/// when `F < critical_f`. The highest order is `max_power`, and at most `N − 1` coefficients.
+///
+/// # Errors
+/// [`BladeError::Fit`] for fewer than 3 points, non-finite values, non-increasing `ξ`, options
+/// out of range, or a rank-deficient design.
+pub fn fit_shape(xi: &[f64], eta: &[f64], options: &FitOptions) -> Result<ShapeFit, BladeError> {
+    check_points(xi, eta, 3)?;
+    if !(0..=12).contains(&options.first_power) || options.max_power < options.first_power {
+        return Err(fit_error(format!(
+            "powers {}..={} must satisfy 0 ≤ first ≤ max, first ≤ 12",
+            options.first_power, options.max_power
+        )));
+    }
+    if !(options.critical_f.is_finite() && options.critical_f > 0.0) {
+        return Err(fit_error(format!(
+            "critical F = {} must be finite and > 0",
+            options.critical_f
+        )));
+    }
+    let n_points = xi.len();
+    let max_coefficients =
+        ((options.max_power - options.first_power + 1) as usize).min(n_points - 1);
+    let mut table = Vec::new();
+    let mut best: Option<(Vec<i32>, Vec<f64>)> = None;
+    let mut previous_v = f64::NAN;
+    for n in 1..=max_coefficients {
+        let powers: Vec<i32> = (0..n as i32).map(|i| options.first_power + i).collect();
+        let (c, v) = least_squares_polynomial(xi, eta, &powers)?;
+        let f = if n == 1 {
+            None
+        } else if v > 0.0 {
+            Some(((previous_v - v) / v) * (n_points - n) as f64)
+        } else if previous_v > 0.0 {
+            Some(f64::INFINITY)
+        } else {
+            Some(0.0)
+        };
+        table.push(FitStep {
+            order: *powers.last().unwrap_or(&options.first_power),
+            coefficients: n,
+            residual_sum_squares: v,
+            f_statistic: f,
+        });
+        if let Some(f) = f {
+            if f < options.critical_f {
+                break;
+            }
+        }
+        best = Some((powers, c));
+        previous_v = v;
+    }
+    let (powers, coefficients) =
+        best.ok_or_else(|| fit_error("no fit could be made (no admissible order)"))?;
+    Ok(ShapeFit {
+        order: *powers.last().unwrap_or(&options.first_power),
+        powers,
+        coefficients,
+        points: n_points,
+        table,
+    })
+}
+
+/// OpenFAST ElastoDyn coefficients of a shape given at points: the least-squares fit over
+/// `x², …, x⁶` ([`ELASTODYN_POWERS`], `x = ξ`), rescaled to sum to 1 (ElastoDyn's
+/// normalisation `η(1) = 1`, MODEL.md §0).
+///
+/// # Errors
+/// [`BladeError::Fit`] for fewer than 5 points, bad data (as [`least_squares_polynomial`]), or
+/// a fit whose tip value `Σ c_p` vanishes (it cannot be scaled to 1).
+pub fn elastodyn_coefficients(xi: &[f64], eta: &[f64]) -> Result<[f64; 5], BladeError> {
+    let (c, _) = least_squares_polynomial(xi, eta, &ELASTODYN_POWERS)?;
+    let sum: f64 = c.iter().sum();
+    let size: f64 = c.iter().map(|v| v.abs()).sum();
+    if !(sum.abs() > 1e-10 * size) {
+        return Err(fit_error(format!(
+            "the fitted tip value Σc = {sum:e} is zero: the coefficients cannot be scaled to sum to 1"
+        )));
+    }
+    Ok(std::array::from_fn(|i| c[i] / sum))
+}
+
+/// ElastoDyn coefficients of a [`ModeShape`], sampled at `samples` equally spaced `ξ` in
+/// `[0, 1]` (see [`elastodyn_coefficients`]).
+///
+/// # Errors
+/// [`BladeError::Fit`] for fewer than 6 samples or as [`elastodyn_coefficients`].
+pub fn elastodyn_coefficients_of(
+    shape: &ModeShape,
+    samples: usize,
+) -> Result<[f64; 5], BladeError> {
+    if samples < 6 {
+        return Err(fit_error(format!(
+            "{samples} samples is too few for the 5 ElastoDyn coefficients: at least 6 are needed"
+        )));
+    }
+    let xi: Vec<f64> = (0..samples)
+        .map(|i| i as f64 / (samples - 1) as f64)
+        .collect();
+    let eta: Vec<f64> = xi.iter().map(|&x| shape.eval_span(x)[0]).collect();
+    elastodyn_coefficients(&xi, &eta)
+}
+
+/// The five lines of an ElastoDyn blade file for one mode, e.g. `name = "BldFl1Sh"`,
+/// `title = "Flap mode 1"`:
+///
+/// ```text
+///     0.062200   BldFl1Sh(2) - Flap mode 1, coeff of x^2
+///     1.725400   BldFl1Sh(3) -            , coeff of x^3
+/// ```
+pub fn elastodyn_lines(name: &str, title: &str, coefficients: &[f64; 5]) -> String {
+    let blank = " ".repeat(title.chars().count());
+    let mut out = String::new();
+    for (i, (c, p)) in coefficients.iter().zip(ELASTODYN_POWERS).enumerate() {
+        let t = if i == 0 { title } else { blank.as_str() };
+        out.push_str(&format!("{c:12.6}   {name}({p}) - {t}, coeff of x^{p}\n"));
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+    use rand::SeedableRng;
+    use rand_chacha::ChaCha8Rng;
+    use rand_distr::{Distribution, Normal};
+
+    /// Noise standard deviation on shapes of unit tip value.
+    const NOISE: f64 = 0.003;
+
+    fn sample(shape: impl Fn(f64) -> f64, seed: u64) -> (Vec<f64>, Vec<f64>) {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let noise = Normal::new(0.0, NOISE).unwrap();
+        let xi: Vec<f64> = (1..=20).map(|i| i as f64 / 20.0).collect();
+        let eta = xi
+            .iter()
+            .map(|&x| shape(x) + noise.sample(&mut rng))
+            .collect();
+        (xi, eta)
+    }
+
+    #[test]
+    fn least_squares_recovers_an_exact_polynomial() {
+        let xi: Vec<f64> = (0..9).map(|i| i as f64 / 8.0).collect();
+        let eta: Vec<f64> = xi
+            .iter()
+            .map(|x| 0.3 * x * x - 1.1 * x.powi(3) + 1.8 * x.powi(5))
+            .collect();
+        let (c, v) = least_squares_polynomial(&xi, &eta, &[2, 3, 4, 5]).unwrap();
+        for (got, want) in c.iter().zip([0.3, -1.1, 0.0, 1.8]) {
+            assert_relative_eq!(*got, want, epsilon = 1e-11);
+        }
+        assert!(v < 1e-24);
+    }
+
+    /// F-test on a cubic-like shape `0.4ξ² + 0.6ξ³` and a quartic-like one
+    /// `1.6ξ² − 1.5ξ³ + 0.9ξ⁴` with Gaussian noise σ = 0.003: over ten seeds, the cubic order
+    /// is chosen at least 8 times and never a lower one (a 4.7 critical value lets an extra
+    /// coefficient through in roughly 5% of cases).
+    #[test]
+    fn f_test_picks_order_three_and_four() {
+        for (shape, order) in [
+            (
+                Box::new(|x: f64| 0.4 * x * x + 0.6 * x.powi(3)) as Box<dyn Fn(f64) -> f64>,
+                3,
+            ),
+            (
+                Box::new(|x: f64| 1.6 * x * x - 1.5 * x.powi(3) + 0.9 * x.powi(4)),
+                4,
+            ),
+        ] {
+            let mut right = 0;
+            for seed in 1..=10 {
+                let (xi, eta) = sample(&shape, seed);
+                let fit = fit_shape(&xi, &eta, &FitOptions::default()).unwrap();
+                assert!(
+                    fit.order >= order,
+                    "seed {seed}: order {} < {order}",
+                    fit.order
+                );
+                if fit.order == order {
+                    right += 1;
+                }
+                // The table: one row per order tried, F missing only on the first.
+                assert!(fit.table[0].f_statistic.is_none());
+                assert!(fit.table[1..].iter().all(|s| s.f_statistic.is_some()));
+            }
+            assert!(right >= 8, "order {order} chosen {right}/10 times");
+        }
+    }
+
+    #[test]
+    fn f_statistic_follows_the_thesis_formula() {
+        let (xi, eta) = sample(|x| 0.4 * x * x + 0.6 * x.powi(3), 7);
+        let fit = fit_shape(&xi, &eta, &FitOptions::default()).unwrap();
+        let (v1, v2) = (
+            fit.table[0].residual_sum_squares,
+            fit.table[1].residual_sum_squares,
+        );
+        let n = xi.len() as f64;
+        assert_relative_eq!(
+            fit.table[1].f_statistic.unwrap(),
+            (v1 - v2) / v2 * (n - 2.0) / 1.0,
+            max_relative = 1e-12
+        );
+        // A huge critical value stops at the first order.
+        let strict = FitOptions {
+            critical_f: 1e30,
+            ..FitOptions::default()
+        };
+        assert_eq!(fit_shape(&xi, &eta, &strict).unwrap().order, 2);
+    }
+
+    #[test]
+    fn elastodyn_coefficients_sum_to_one_and_reproduce_the_shape() {
+        // η = 2ξ² − ξ³ + 0.5ξ⁶ has tip value 1.5; ElastoDyn scales it to 1.
+        let xi: Vec<f64> = (0..=15).map(|i| i as f64 / 15.0).collect();
+        let eta: Vec<f64> = xi
+            .iter()
+            .map(|x| 2.0 * x * x - x.powi(3) + 0.5 * x.powi(6))
+            .collect();
+        let c = elastodyn_coefficients(&xi, &eta).unwrap();
+        assert_relative_eq!(c.iter().sum::<f64>(), 1.0, epsilon = 1e-12);
+        for (got, want) in c.iter().zip([2.0, -1.0, 0.0, 0.0, 0.5]) {
+            assert_relative_eq!(*got, want / 1.5, epsilon = 1e-9);
+        }
+        let shape = ModeShape::new(
+            ShapeCurve::Polynomial {
+                powers: vec![2, 3, 5],
+                coefficients: vec![0.0335, 3.925, -4.914],
+            },
+            0.0,
+            1.0,
+        );
+        let c = elastodyn_coefficients_of(&shape, 30).unwrap();
+        assert_relative_eq!(c.iter().sum::<f64>(), 1.0, epsilon = 1e-12);
+        let text = elastodyn_lines("BldFl1Sh", "Flap mode 1", &c);
+        assert_eq!(text.lines().count(), 5);
+        assert!(text
+            .lines()
+            .next()
+            .unwrap()
+            .contains("BldFl1Sh(2) - Flap mode 1, coeff of x^2"));
+        assert!(text
+            .lines()
+            .nth(4)
+            .unwrap()
+            .ends_with("BldFl1Sh(6) -            , coeff of x^6"));
+    }
+
+    #[test]
+    fn bad_data_are_errors_naming_the_problem() {
+        let msg = |r: Result<ShapeFit, BladeError>| r.unwrap_err().to_string();
+        assert_eq!(
+            msg(fit_shape(&[0.1, 0.5], &[0.01, 0.2], &FitOptions::default())),
+            "shape fit: 2 points is too few: at least 3 are needed"
+        );
+        assert_eq!(
+            msg(fit_shape(&[0.1, 0.5, 0.5], &[0.01, 0.2, 0.3], &FitOptions::default())),
+            "shape fit: ξ[3] = 0.5 must be greater than ξ[2] = 0.5: span fractions must be increasing"
+        );
+        assert_eq!(
+            msg(fit_shape(
+                &[0.1, 0.5, 0.9],
+                &[0.01, f64::NAN, 0.3],
+                &FitOptions::default()
+            )),
+            "shape fit: point 2 (ξ = 0.5, η = NaN) must be finite"
+        );
+        assert_eq!(
+            msg(fit_shape(
+                &[0.1, 0.5, 0.9],
+                &[0.01, 0.2],
+                &FitOptions::default()
+            )),
+            "shape fit: 3 span fractions but 2 shape values: they must pair up"
+        );
+        // A shape whose tip does not move cannot be scaled to sum to 1.
+        let xi: Vec<f64> = (0..=10).map(|i| i as f64 / 10.0).collect();
+        let eta: Vec<f64> = xi.iter().map(|x| x * x - x.powi(3)).collect();
+        assert!(matches!(
+            elastodyn_coefficients(&xi, &eta),
+            Err(BladeError::Fit { .. })
+        ));
+        assert!(matches!(
+            elastodyn_coefficients(&xi[..4], &eta[..4]),
+            Err(BladeError::Fit { .. })
+        ));
+    }
+}
