@@ -110,7 +110,11 @@ fn hinged_uniform_blade_flap_mode() {
     let blade = uniform(RootCondition::Hinged, e, big_r, 12.0, 1.0e5, 40, 3);
     let fem = FemModel::new(&blade).unwrap();
     assert_relative_eq!(fem.southwell_coefficients()[0], nu2, max_relative = 1e-10);
-    assert!(fem.nonrotating_frequencies()[0] < 1e-6);
+    assert!(
+        fem.nonrotating_frequencies()[0] < 1e-6,
+        "{:?}",
+        fem.nonrotating_frequencies()
+    );
     // Normalisation: η₁(R) = (R − e)/R, so q₁ ≈ β; elastic modes η(R) = 1.
     let modes = blade.modes_at(27.0).unwrap();
     assert_relative_eq!(

@@ -208,7 +208,8 @@ impl Ldl {
 }
 
 /// The lowest eigenpairs of `K φ = λ M φ`: eigenvalues ascending, vectors M-orthonormal
-/// (`φ_iᵀ M φ_j = δ_ij`), plus how the solve went.
+/// (`φ_iᵀ M φ_j = δ_ij`), plus how the solve went. An eigenvalue that the Sturm counts place
+/// within `±10⁻¹³ max(K_ii)/max(M_ii)` of zero is returned as exactly 0.
 #[derive(Debug, Clone, PartialEq)]
 pub struct EigenPairs {
     /// Eigenvalues `λ_j = ω_j²`, (rad/s)², ascending.
@@ -230,9 +231,13 @@ pub struct EigenInfo {
     pub max_residual: f64,
 }
 
-/// Relative width to which the Sturm bisection brackets each eigenvalue before the vector
-/// iteration takes over.
-const BISECTION_RELATIVE_WIDTH: f64 = 1e-5;
+/// Relative width of a bracket holding one eigenvalue at which the vector iteration takes over:
+/// with the shift at its centre, inverse iteration gains at least a factor
+/// `0.01 λ / gap` per step.
+const ISOLATED_WIDTH: f64 = 0.02;
+/// Relative width at which bisection stops for eigenvalues it cannot separate (a cluster); the
+/// M-orthogonalisation then separates their vectors.
+const CLUSTER_WIDTH: f64 = 1e-12;
 /// Inverse iteration stops when the M-norm change of the normalised iterate is below this.
 const ITERATION_TOLERANCE: f64 = 1e-13;
 /// Most inverse-iteration steps per mode.
@@ -307,27 +312,52 @@ pub fn lowest_eigenpairs(k: &SymBand, m: &SymBand, count: usize) -> Result<Eigen
                 .into(),
         });
     }
-    // Brackets lower[j] < λ_j ≤ upper[j].
+    // Brackets lower[j] < λ_j ≤ upper[j], with the Sturm counts at their ends.
     let mut lower = vec![-floor; count];
     let mut upper = vec![f64::INFINITY; count];
-    let update = |sigma: f64, c: usize, lower: &mut [f64], upper: &mut [f64]| {
+    let mut count_lower = vec![0; count];
+    let mut count_upper = vec![n; count];
+    let update = |sigma: f64,
+                  c: usize,
+                  lower: &mut [f64],
+                  upper: &mut [f64],
+                  cl: &mut [usize],
+                  cu: &mut [usize]| {
         for j in 0..count {
             if j < c {
-                upper[j] = upper[j].min(sigma);
-            } else {
-                lower[j] = lower[j].max(sigma);
+                if sigma < upper[j] {
+                    upper[j] = sigma;
+                    cu[j] = c;
+                }
+            } else if sigma > lower[j] {
+                lower[j] = sigma;
+                cl[j] = c;
             }
         }
     };
     // Eigenvalues at zero (a hinged blade at rest: rigid flap).
     let c0 = sturm(floor, &mut info);
-    update(floor, c0, &mut lower, &mut upper);
+    update(
+        floor,
+        c0,
+        &mut lower,
+        &mut upper,
+        &mut count_lower,
+        &mut count_upper,
+    );
     // An upper bound for the highest wanted eigenvalue.
     if count > 0 {
         let mut sigma = scale;
         for _ in 0..200 {
             let c = sturm(sigma, &mut info);
-            update(sigma, c, &mut lower, &mut upper);
+            update(
+                sigma,
+                c,
+                &mut lower,
+                &mut upper,
+                &mut count_lower,
+                &mut count_upper,
+            );
             if c >= count {
                 break;
             }
@@ -339,11 +369,14 @@ pub fn lowest_eigenpairs(k: &SymBand, m: &SymBand, count: usize) -> Result<Eigen
             });
         }
     }
-    // Bisection, geometric once the bracket is positive.
+    // Bisection (geometric once the bracket is positive) until each eigenvalue is alone in a
+    // bracket of relative width ISOLATED_WIDTH, or a cluster is bracketed to CLUSTER_WIDTH.
     for j in 0..count {
         for _ in 0..200 {
             let (lo, hi) = (lower[j], upper[j]);
-            if hi - lo <= BISECTION_RELATIVE_WIDTH * hi.abs().max(floor) {
+            let size = hi.abs().max(floor);
+            let isolated = count_lower[j] == j && count_upper[j] == j + 1;
+            if (isolated && hi - lo <= ISOLATED_WIDTH * size) || hi - lo <= CLUSTER_WIDTH * size {
                 break;
             }
             let sigma = if lo > 0.0 {
@@ -352,7 +385,14 @@ pub fn lowest_eigenpairs(k: &SymBand, m: &SymBand, count: usize) -> Result<Eigen
                 0.5 * (lo + hi)
             };
             let c = sturm(sigma, &mut info);
-            update(sigma, c, &mut lower, &mut upper);
+            update(
+                sigma,
+                c,
+                &mut lower,
+                &mut upper,
+                &mut count_lower,
+                &mut count_upper,
+            );
         }
     }
     // Vectors by shift-invert inverse iteration.
@@ -435,6 +475,13 @@ pub fn lowest_eigenpairs(k: &SymBand, m: &SymBand, count: usize) -> Result<Eigen
             });
         }
         info.max_residual = info.max_residual.max(residual);
+        // Below the resolution of the Sturm counts the eigenvalue is zero (a hinged blade at
+        // rest); its Rayleigh quotient there is the rounding of K's largest entries.
+        let lambda = if upper[j] <= floor && lambda.abs() <= floor {
+            0.0
+        } else {
+            lambda
+        };
         values.push(lambda);
         vectors.push(x);
     }
