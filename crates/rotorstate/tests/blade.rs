@@ -317,3 +317,47 @@ fn fem_of_a_modal_blade_is_an_error() {
         "rotor speed = NaN rad/s must be finite and ≥ 0"
     );
 }
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig { cases: 16, ..Default::default() })]
+    /// Random tapered blades, either root, random speed and tip mass: the banded modes are
+    /// M-orthonormal and equal the dense oracle's.
+    #[test]
+    fn random_blades_give_orthogonal_modes_equal_to_the_oracle(
+        hinged in proptest::bool::ANY,
+        m_root in 5.0f64..30.0, m_tip in 2.0f64..15.0,
+        ei_root in 1e4f64..1e6, ei_tip in 1e3f64..1e5,
+        tip in 0.0f64..5.0, omega in 0.0f64..60.0, elements in 6usize..30,
+    ) {
+        let cfg = BladeConfig {
+            root: Some(if hinged { RootCondition::Hinged } else { RootCondition::Cantilever }),
+            modes: Some(4),
+            mass_per_length: Some(Distribution::Table {
+                span_fraction: vec![0.0, 1.0],
+                values: vec![Quantity::si(m_root), Quantity::si(m_tip)],
+            }),
+            flap_stiffness: Some(Distribution::Table {
+                span_fraction: vec![0.0, 1.0],
+                values: vec![Quantity::si(ei_root), Quantity::si(ei_tip)],
+            }),
+            elements: Some(elements),
+            ..Default::default()
+        };
+        let blade = with_tip_mass(cfg, tip, 6.0, 0.4);
+        let fem = FemModel::new(&blade).unwrap();
+        let pairs = fem.eigenpairs(omega, 4).unwrap();
+        let (values, _) =
+            dense_eigenpairs(&fem.stiffness_at(omega).to_dense(), &fem.mass().to_dense()).unwrap();
+        for i in 0..4 {
+            approx::assert_relative_eq!(pairs.values[i], values[i], max_relative = 1e-8, epsilon = 1e-6);
+            for j in 0..4 {
+                let expected = if i == j { 1.0 } else { 0.0 };
+                approx::assert_relative_eq!(
+                    fem.mass().quad(&pairs.vectors[i], &pairs.vectors[j]),
+                    expected,
+                    epsilon = 1e-9
+                );
+            }
+        }
+    }
+}
