@@ -348,8 +348,8 @@ proptest::proptest! {
         let pairs = fem.eigenpairs(omega, 4).unwrap();
         let (values, _) =
             dense_eigenpairs(&fem.stiffness_at(omega).to_dense(), &fem.mass().to_dense()).unwrap();
-        for i in 0..4 {
-            approx::assert_relative_eq!(pairs.values[i], values[i], max_relative = 1e-8, epsilon = 1e-6);
+        for (i, (&got, &want)) in pairs.values.iter().zip(&values).enumerate() {
+            approx::assert_relative_eq!(got, want, max_relative = 1e-8, epsilon = 1e-6);
             for j in 0..4 {
                 let expected = if i == j { 1.0 } else { 0.0 };
                 approx::assert_relative_eq!(
