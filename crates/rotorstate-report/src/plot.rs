@@ -109,7 +109,7 @@ impl LineChart {
         self
     }
 
-    fn ranges(&self) -> Result<((f64, f64), (f64, f64)), PlotError> {
+    fn ranges(&self) -> Result<[(f64, f64); 2], PlotError> {
         let data: Vec<(f64, f64)> = self
             .series
             .iter()
@@ -155,13 +155,13 @@ impl LineChart {
             let m = 0.05 * (hi - lo);
             (lo - m, hi + m)
         });
-        Ok((x, y))
+        Ok([x, y])
     }
 
     /// Render to an SVG document. The drawing is made at twice the nominal size and scaled down
     /// by the SVG `viewBox`, so lines are placed to half a pixel (plotters works in whole pixels).
     pub fn to_svg(&self) -> Result<String, PlotError> {
-        let ((x0, x1), (y0, y1)) = self.ranges()?;
+        let [(x0, x1), (y0, y1)] = self.ranges()?;
         let k = 2u32;
         let font = |px: u32| ("sans-serif", (px * k) as f64);
         let draw_err = |e: &dyn std::fmt::Display| PlotError::Draw {
