@@ -105,3 +105,9 @@ pub fn finite(v: f64) -> serde_json::Value {
         serde_json::Value::Null
     }
 }
+
+/// Write a text file atomically (temporary name, then rename).
+pub fn write_text(path: &std::path::Path, text: &str) -> Result<()> {
+    rotorstate_io::write_atomically::<std::io::Error>(path, |w| w.write_all(text.as_bytes()))
+        .with_context(|| format!("writing {}", path.display()))
+}

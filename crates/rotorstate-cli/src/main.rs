@@ -17,6 +17,10 @@ struct Cli {
 enum Command {
     /// Blade modes: frequencies, ratios, Southwell coefficients, Lock number.
     Blade(commands::blade::Args),
+    /// Campbell diagram: frequencies over rotor speed, n/rev crossings, SVG.
+    Campbell(commands::campbell::Args),
+    /// Polynomial fit of a measured mode shape with the thesis's F-test; ElastoDyn coefficients.
+    FitShape(commands::fit_shape::Args),
     /// What accelerometers at given stations see: sensitivity matrix, condition number.
     Sensors(commands::sensors::Args),
     /// List or print the embedded configurations.
@@ -27,6 +31,8 @@ fn main() {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Blade(a) => commands::blade::run(a),
+        Command::Campbell(a) => commands::campbell::run(a),
+        Command::FitShape(a) => commands::fit_shape::run(a),
         Command::Sensors(a) => commands::sensors::run(a),
         Command::Preset(a) => commands::preset::run(a),
     };

@@ -120,3 +120,61 @@ fn presets_list_and_show() {
     assert_eq!(code, 0);
     assert!(out.contains("[rotor]") && out.contains("\"4.05 Hz\""));
 }
+
+#[test]
+fn fit_shape_selects_the_order_of_the_data_and_campbell_writes_svg() {
+    let dir = tempfile::tempdir().unwrap();
+    // A quartic shape sampled at 15 points (exact data): the F-test keeps raising the order until
+    // the residual vanishes at order 4, then stops.
+    let csv = dir.path().join("shape.csv");
+    let mut text = String::from("xi,eta\n");
+    for i in 0..15 {
+        let x = i as f64 / 14.0;
+        text.push_str(&format!(
+            "{x},{}\n",
+            0.4 * x * x + 0.9 * x.powi(3) - 0.3 * x.powi(4)
+        ));
+    }
+    std::fs::write(&csv, text).unwrap();
+    let v = json(&["fit-shape", csv.to_str().unwrap(), "--json"]);
+    assert_eq!(v["order"], 4);
+    let c: Vec<f64> = v["coefficients"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c.as_f64().unwrap())
+        .collect();
+    for (got, want) in c.iter().zip([0.4, 0.9, -0.3]) {
+        assert!((got - want).abs() < 1e-9, "{c:?}");
+    }
+    let e: f64 = v["elastodyn_coefficients"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c.as_f64().unwrap())
+        .sum();
+    assert!((e - 1.0).abs() < 1e-12);
+    let svg = dir.path().join("campbell.svg");
+    let (code, out, err) = rotorstate(&[
+        "campbell",
+        "--preset",
+        "prdl",
+        "--points",
+        "20",
+        "--svg",
+        svg.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("mode 2 crosses"), "{out}");
+    let text = std::fs::read_to_string(&svg).unwrap();
+    assert!(text.starts_with("<svg") && text.contains("rotor speed Ω (Hz)"));
+    let (code, _, err) = rotorstate(&[
+        "fit-shape",
+        dir.path().join("missing.csv").to_str().unwrap(),
+    ]);
+    assert_eq!(code, 1);
+    assert!(
+        err.starts_with("error: cannot read ") && err.contains("missing.csv"),
+        "{err}"
+    );
+}

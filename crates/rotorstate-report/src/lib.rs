@@ -7,3 +7,4 @@
 pub mod plot;
 
 pub use plot::{LineChart, PlotError, Series};
+pub mod campbell;

@@ -1,7 +1,9 @@
 //! `rotorstate blade`: the blade's modes, frequencies and design numbers (MODEL.md §1).
 
 use anyhow::{Context, Result};
-use rotorstate::blade::{Description, RootCondition};
+use rotorstate::blade::fit::{elastodyn_coefficients_of, elastodyn_lines};
+use rotorstate::blade::{Description, DesignNumbers, RootCondition};
+use rotorstate::config::Setup;
 use serde_json::json;
 
 use crate::common::{hz, print_json, ConfigArgs, SpeedArg};
@@ -13,6 +15,9 @@ pub struct Args {
     config: ConfigArgs,
     #[command(flatten)]
     speed: SpeedArg,
+    /// Also print each mode as OpenFAST ElastoDyn coefficients (x² … x⁶, summing to 1).
+    #[arg(long)]
+    elastodyn: bool,
     /// Print JSON instead of tables.
     #[arg(long)]
     json: bool,
@@ -25,8 +30,16 @@ pub fn run(args: Args) -> Result<()> {
     let blade = &setup.blade;
     let modes = blade.modes_at(omega).context("computing blade modes")?;
     let rotor = setup.rotor.with_speed(omega);
-    let lock = setup.air_density * rotor.lift_slope() * rotor.chord() * rotor.radius().powi(4)
-        / blade.flap_inertia();
+    let design = DesignNumbers::from_setup(&Setup {
+        rotor: rotor.clone(),
+        ..setup.clone()
+    })?;
+    let lock = design.lock_number;
+    let elastodyn: Vec<Option<[f64; 5]>> = modes
+        .modes
+        .iter()
+        .map(|m| elastodyn_coefficients_of(&m.shape, 41).ok())
+        .collect();
     let kind = match blade.description() {
         Description::Structural => format!("structural, {} finite elements", blade.elements()),
         Description::Modal(_) => "modal (user shapes)".to_string(),
@@ -57,7 +70,9 @@ pub fn run(args: Args) -> Result<()> {
                 "generalised_mass_kg": m.generalised_mass,
                 "damping_ratio": m.damping_ratio,
                 "tip_value": m.shape.value(rotor.radius()),
+                "elastodyn_coefficients": elastodyn[j],
             })).collect::<Vec<_>>(),
+            "tip_speed_m_s": design.tip_speed,
         }));
     }
     println!(
@@ -103,9 +118,35 @@ pub fn run(args: Args) -> Result<()> {
         blade.flap_inertia()
     );
     println!(
-        "Solidity σ = bc/(πR) = {:.4}   Blade mass outboard of the root = {:.4} kg",
-        rotor.solidity(),
+        "Solidity σ = bc/(πR) = {:.4}   Tip speed ΩR = {:.2} m/s   Blade mass outboard of the root = {:.4} kg",
+        design.solidity,
+        design.tip_speed,
         blade.mass()
     );
+    if args.elastodyn {
+        println!();
+        println!("OpenFAST ElastoDyn mode-shape coefficients (least squares over x² … x⁶, x = ξ, rescaled to sum to 1):");
+        if blade.root() == RootCondition::Hinged {
+            println!(
+                "  note: ElastoDyn shapes are for cantilevered blades; a hinged blade's mode 1 is the flap about the\n  hinge, which x² … x⁶ cannot represent (its fit below is least squares only)."
+            );
+        }
+        for (j, c) in elastodyn.iter().enumerate() {
+            match c {
+                Some(c) => print!(
+                    "{}",
+                    elastodyn_lines(
+                        &format!("BldFl{}Sh", j + 1),
+                        &format!("Flap mode {}", j + 1),
+                        c
+                    )
+                ),
+                None => println!(
+                    "  mode {}: its tip value is zero; it cannot be scaled to sum to 1",
+                    j + 1
+                ),
+            }
+        }
+    }
     Ok(())
 }

@@ -1,0 +1,200 @@
+//! Numeric CSV tables: a header row of column names, then rows of numbers.
+
+use std::path::Path;
+
+use thiserror::Error;
+
+/// A CSV table that could not be read.
+#[derive(Debug, Error)]
+#[non_exhaustive]
+pub enum TableError {
+    /// The file could not be opened or read.
+    #[error("cannot read {path}: {error}")]
+    Read {
+        /// The file.
+        path: String,
+        /// Why.
+        error: std::io::Error,
+    },
+    /// The CSV is malformed.
+    #[error("{path}: {error}")]
+    Csv {
+        /// The file.
+        path: String,
+        /// The parser's message (with its line).
+        error: csv::Error,
+    },
+    /// A cell is not a finite number.
+    #[error("{path}: line {line}, column \"{column}\": \"{value}\" is not a finite number")]
+    NotANumber {
+        /// The file.
+        path: String,
+        /// Line number (from 1, the header is line 1).
+        line: u64,
+        /// Column name.
+        column: String,
+        /// The text found.
+        value: String,
+    },
+    /// A row has the wrong number of cells.
+    #[error("{path}: line {line} has {found} values but the header names {expected} columns")]
+    Ragged {
+        /// The file.
+        path: String,
+        /// Line number.
+        line: u64,
+        /// Cells found.
+        found: usize,
+        /// Columns in the header.
+        expected: usize,
+    },
+    /// A column that was asked for is not there.
+    #[error("{path}: no column \"{column}\"; the columns are {available}")]
+    NoColumn {
+        /// The file.
+        path: String,
+        /// The column asked for.
+        column: String,
+        /// The columns present.
+        available: String,
+    },
+}
+
+/// A table of numbers read from CSV, by column.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Table {
+    /// Where it came from, for messages.
+    pub source: String,
+    /// Column names from the header.
+    pub names: Vec<String>,
+    /// `columns[c][row]`.
+    pub columns: Vec<Vec<f64>>,
+}
+
+impl Table {
+    /// Number of rows.
+    pub fn rows(&self) -> usize {
+        self.columns.first().map_or(0, Vec::len)
+    }
+
+    /// A column by name.
+    pub fn column(&self, name: &str) -> Result<&[f64], TableError> {
+        self.names
+            .iter()
+            .position(|n| n == name)
+            .map(|i| self.columns[i].as_slice())
+            .ok_or_else(|| TableError::NoColumn {
+                path: self.source.clone(),
+                column: name.to_string(),
+                available: self.names.join(", "),
+            })
+    }
+
+    /// The first column whose name is one of `names`.
+    pub fn column_any(&self, names: &[&str]) -> Result<&[f64], TableError> {
+        for n in names {
+            if let Ok(c) = self.column(n) {
+                return Ok(c);
+            }
+        }
+        self.column(names.join("\" or \"").as_str())
+    }
+}
+
+/// Read a numeric CSV file with a header row. `#` starts a comment line.
+pub fn read_table(path: &Path) -> Result<Table, TableError> {
+    let source = path.display().to_string();
+    let file = std::fs::File::open(path).map_err(|error| TableError::Read {
+        path: source.clone(),
+        error,
+    })?;
+    read_table_from(file, &source)
+}
+
+/// Read a numeric CSV table from any reader; `source` names it in messages.
+pub fn read_table_from(reader: impl std::io::Read, source: &str) -> Result<Table, TableError> {
+    let mut rdr = csv::ReaderBuilder::new()
+        .comment(Some(b'#'))
+        .trim(csv::Trim::All)
+        .flexible(true)
+        .from_reader(reader);
+    let names: Vec<String> = rdr
+        .headers()
+        .map_err(|error| TableError::Csv {
+            path: source.to_string(),
+            error,
+        })?
+        .iter()
+        .map(str::to_string)
+        .collect();
+    let mut columns = vec![Vec::new(); names.len()];
+    for record in rdr.records() {
+        let record = record.map_err(|error| TableError::Csv {
+            path: source.to_string(),
+            error,
+        })?;
+        let line = record.position().map_or(0, |p| p.line());
+        if record.len() != names.len() {
+            return Err(TableError::Ragged {
+                path: source.to_string(),
+                line,
+                found: record.len(),
+                expected: names.len(),
+            });
+        }
+        for (c, cell) in record.iter().enumerate() {
+            let v: f64 = cell
+                .parse()
+                .ok()
+                .filter(|v: &f64| v.is_finite())
+                .ok_or_else(|| TableError::NotANumber {
+                    path: source.to_string(),
+                    line,
+                    column: names[c].clone(),
+                    value: cell.to_string(),
+                })?;
+            columns[c].push(v);
+        }
+    }
+    Ok(Table {
+        source: source.to_string(),
+        names,
+        columns,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn reads_columns_and_names_bad_cells() {
+        let t = read_table_from(
+            "# shape\nxi, eta\n0.5, 0.25\n1.0, 1.0\n".as_bytes(),
+            "s.csv",
+        )
+        .unwrap();
+        assert_eq!(t.names, vec!["xi", "eta"]);
+        assert_eq!(t.column("eta").unwrap(), &[0.25, 1.0]);
+        assert_eq!(t.rows(), 2);
+        let e = read_table_from("xi,eta\n0.5,abc\n".as_bytes(), "s.csv").unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "s.csv: line 2, column \"eta\": \"abc\" is not a finite number"
+        );
+        let e = read_table_from("xi,eta\n0.5,NaN\n".as_bytes(), "s.csv").unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "s.csv: line 2, column \"eta\": \"NaN\" is not a finite number"
+        );
+        let e = read_table_from("xi,eta\n0.5\n".as_bytes(), "s.csv").unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "s.csv: line 2 has 1 values but the header names 2 columns"
+        );
+        assert_eq!(
+            t.column("q").unwrap_err().to_string(),
+            "s.csv: no column \"q\"; the columns are xi, eta"
+        );
+    }
+}
