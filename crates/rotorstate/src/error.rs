@@ -10,4 +10,13 @@ pub enum Error {
     /// A configuration file or override is wrong.
     #[error(transparent)]
     Config(#[from] crate::config::ConfigError),
+    /// A polynomial or filter is wrong.
+    #[error(transparent)]
+    Lti(#[from] crate::lti::LtiError),
+    /// A spectral specification or its data is wrong.
+    #[error(transparent)]
+    Spectral(#[from] crate::spectral::SpectralError),
+    /// An identification problem or its data is wrong.
+    #[error(transparent)]
+    Ident(#[from] crate::ident::IdentError),
 }

@@ -27,5 +27,8 @@
 
 pub mod config;
 pub mod error;
+pub mod ident;
+pub mod lti;
+pub mod spectral;
 
 pub use error::Error;

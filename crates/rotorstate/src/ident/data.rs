@@ -1,0 +1,182 @@
+//! Input/output data for identification (MODEL.md §6).
+
+use super::IdentError;
+
+/// Sampled output(s) `y` and input(s) `u` on a common uniform time grid `t_k = k·ts`, with
+/// channel names. Checked at construction: positive sample time, equal lengths, finite samples.
+#[derive(Debug, Clone, PartialEq)]
+pub struct IoData {
+    y: Vec<Vec<f64>>,
+    u: Vec<Vec<f64>>,
+    ts: f64,
+    y_names: Vec<String>,
+    u_names: Vec<String>,
+}
+
+fn check_finite(name: &str, x: &[f64]) -> Result<(), IdentError> {
+    match x.iter().position(|v| !v.is_finite()) {
+        Some(index) => Err(IdentError::NotFinite {
+            channel: name.to_string(),
+            index,
+            value: x[index],
+        }),
+        None => Ok(()),
+    }
+}
+
+impl IoData {
+    /// Data with several channels; `y_names`/`u_names` name them (one name per channel).
+    ///
+    /// # Errors
+    /// [`IdentError::Field`] for `ts` not finite and positive, [`IdentError::Channels`] for no
+    /// output or a wrong number of names, [`IdentError::LengthMismatch`],
+    /// [`IdentError::NotFinite`] naming the channel and sample.
+    pub fn new(
+        y: Vec<Vec<f64>>,
+        u: Vec<Vec<f64>>,
+        ts: f64,
+        y_names: Vec<String>,
+        u_names: Vec<String>,
+    ) -> Result<Self, IdentError> {
+        if !(ts.is_finite() && ts > 0.0) {
+            return Err(IdentError::Field {
+                field: "ts".into(),
+                value: format!("{ts} s"),
+                expected: "must be finite and positive".into(),
+            });
+        }
+        if y.is_empty() {
+            return Err(IdentError::Channels {
+                what: "outputs".into(),
+                got: 0,
+                expected: "at least 1".into(),
+            });
+        }
+        if y_names.len() != y.len() {
+            return Err(IdentError::Channels {
+                what: "output names".into(),
+                got: y_names.len(),
+                expected: y.len().to_string(),
+            });
+        }
+        if u_names.len() != u.len() {
+            return Err(IdentError::Channels {
+                what: "input names".into(),
+                got: u_names.len(),
+                expected: u.len().to_string(),
+            });
+        }
+        let n = y[0].len();
+        for (x, name) in y.iter().zip(&y_names).chain(u.iter().zip(&u_names)) {
+            if x.len() != n {
+                return Err(IdentError::LengthMismatch {
+                    channel: name.clone(),
+                    len: x.len(),
+                    expected: n,
+                });
+            }
+            check_finite(name, x)?;
+        }
+        Ok(IoData {
+            y,
+            u,
+            ts,
+            y_names,
+            u_names,
+        })
+    }
+
+    /// Single output `y` and single input `u`, named `"y"` and `"u"`.
+    ///
+    /// # Errors
+    /// As [`IoData::new`].
+    pub fn siso(y: Vec<f64>, u: Vec<f64>, ts: f64) -> Result<Self, IdentError> {
+        Self::new(vec![y], vec![u], ts, vec!["y".into()], vec!["u".into()])
+    }
+
+    /// Single output `y`, several inputs named `u1, u2, …`.
+    ///
+    /// # Errors
+    /// As [`IoData::new`].
+    pub fn miso(y: Vec<f64>, u: Vec<Vec<f64>>, ts: f64) -> Result<Self, IdentError> {
+        let names = (1..=u.len()).map(|i| format!("u{i}")).collect();
+        Self::new(vec![y], u, ts, vec!["y".into()], names)
+    }
+
+    /// Output channel `i`.
+    pub fn y(&self, i: usize) -> &[f64] {
+        &self.y[i]
+    }
+
+    /// Input channel `i`.
+    pub fn u(&self, i: usize) -> &[f64] {
+        &self.u[i]
+    }
+
+    /// All inputs as slices.
+    pub fn inputs(&self) -> Vec<&[f64]> {
+        self.u.iter().map(|v| v.as_slice()).collect()
+    }
+
+    /// Number of samples `N`.
+    pub fn len(&self) -> usize {
+        self.y[0].len()
+    }
+
+    /// Whether there are no samples.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Number of outputs.
+    pub fn n_outputs(&self) -> usize {
+        self.y.len()
+    }
+
+    /// Number of inputs.
+    pub fn n_inputs(&self) -> usize {
+        self.u.len()
+    }
+
+    /// Sample time `ts` in s.
+    pub fn ts(&self) -> f64 {
+        self.ts
+    }
+
+    /// Output names.
+    pub fn y_names(&self) -> &[String] {
+        &self.y_names
+    }
+
+    /// Input names.
+    pub fn u_names(&self) -> &[String] {
+        &self.u_names
+    }
+
+    /// Require exactly one output (the polynomial models here are single-output).
+    pub(crate) fn require_single_output(&self) -> Result<(), IdentError> {
+        if self.n_outputs() != 1 {
+            return Err(IdentError::Channels {
+                what: "outputs".into(),
+                got: self.n_outputs(),
+                expected: "1 (single-output models)".into(),
+            });
+        }
+        Ok(())
+    }
+
+    /// Error if an input channel is exactly constant.
+    pub(crate) fn require_nonconstant_inputs(&self) -> Result<(), IdentError> {
+        for (x, name) in self.u.iter().zip(&self.u_names) {
+            if let Some(&first) = x.first() {
+                if x.iter().all(|&v| v.to_bits() == first.to_bits()) {
+                    return Err(IdentError::ConstantInput {
+                        channel: name.clone(),
+                        value: first,
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+}

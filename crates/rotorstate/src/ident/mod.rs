@@ -1,0 +1,22 @@
+//! System identification (MODEL.md §6): ARX by streaming QR, prediction-error models
+//! (Box–Jenkins, output error, ARMAX), periodic ARX, recursive UDUᵀ least squares with the
+//! periodic-coefficient regression of the flap and bending equations, and validation.
+//!
+//! Models are single-output; ARX and the polynomial models take several inputs.
+//! Every estimate comes with a [`FitReport`]: loss `V = (1/N)Σε²`, `FPE = V(1+d/N)/(1−d/N)`,
+//! `AIC = N ln V + 2d`, parameter covariance, and two fits that are never confused —
+//! one-step *prediction* (uses measured past outputs) and *simulation* (inputs only).
+
+mod arx;
+mod data;
+mod error;
+mod model;
+pub mod qr;
+
+pub use arx::{
+    arx, arx_order_search, select_order, ArxAccumulator, ArxFit, ArxOrders, OrderCriterion,
+    OrderRow, MAX_ORDER,
+};
+pub use data::IoData;
+pub use error::IdentError;
+pub use model::{fit_percent, FitReport, PolyModel};

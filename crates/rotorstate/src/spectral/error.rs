@@ -1,0 +1,60 @@
+//! Errors of the spectral module.
+
+use thiserror::Error;
+
+/// What is wrong with a spectral specification or its data.
+#[derive(Debug, Error, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum SpectralError {
+    /// A specification field is out of range.
+    #[error("{field} = {value} {expected}")]
+    Field {
+        /// Field name (`nperseg`, `noverlap`, `fs`, …).
+        field: &'static str,
+        /// The value given.
+        value: String,
+        /// What was expected.
+        expected: String,
+    },
+    /// The record is shorter than one segment.
+    #[error("{channel} has {len} samples, fewer than one segment of nperseg = {nperseg}")]
+    SegmentLongerThanData {
+        /// Channel name (`x`, `y`, `u`).
+        channel: &'static str,
+        /// Number of samples.
+        len: usize,
+        /// Segment length asked for.
+        nperseg: usize,
+    },
+    /// Two channels that must have equal lengths do not.
+    #[error("{first} has {len_first} samples but {second} has {len_second}")]
+    LengthMismatch {
+        /// First channel name.
+        first: &'static str,
+        /// Its length.
+        len_first: usize,
+        /// Second channel name.
+        second: &'static str,
+        /// Its length.
+        len_second: usize,
+    },
+    /// A sample is NaN or infinite; it is not propagated into the spectrum.
+    #[error("{channel}[{index}] = {value} is not finite")]
+    NotFinite {
+        /// Channel name.
+        channel: &'static str,
+        /// Sample index.
+        index: usize,
+        /// The value found.
+        value: f64,
+    },
+    /// Too few 1/rev pulses or not strictly increasing pulse times.
+    #[error("pulse times: {0}")]
+    Pulses(String),
+    /// The azimuth record does not cover a single whole revolution.
+    #[error("azimuth spans {span_rad} rad, less than one whole revolution between multiples of 2π")]
+    NoWholeRevolution {
+        /// `ψ_last − ψ_first` in rad.
+        span_rad: f64,
+    },
+}
