@@ -11,7 +11,9 @@ mod arx;
 mod data;
 mod error;
 mod model;
+mod periodic;
 pub mod qr;
+mod rls;
 
 pub use arx::{
     arx, arx_order_search, select_order, ArxAccumulator, ArxFit, ArxOrders, OrderCriterion,
@@ -20,3 +22,8 @@ pub use arx::{
 pub use data::IoData;
 pub use error::IdentError;
 pub use model::{fit_percent, FitReport, PolyModel};
+pub use periodic::{
+    fit_periodic, FourierCoefficient, ModeCoefficients, PeriodicFit, PeriodicRegression,
+    PeriodicSamples, PeriodicSpec,
+};
+pub use rls::{min_eigenvalue_sym, CovarianceRls, UduRls};
