@@ -12,6 +12,7 @@ mod data;
 mod error;
 mod model;
 mod periodic;
+mod pem;
 pub mod qr;
 mod rls;
 
@@ -27,3 +28,4 @@ pub use periodic::{
     PeriodicSamples, PeriodicSpec,
 };
 pub use rls::{min_eigenvalue_sym, CovarianceRls, UduRls};
+pub use pem::{armax, bj, oe, pem, Convergence, PemFit, PemOptions, PemOrders};
