@@ -11,10 +11,12 @@ mod arx;
 mod data;
 mod error;
 mod model;
+mod parx;
 mod periodic;
 mod pem;
 pub mod qr;
 mod rls;
+mod validation;
 
 pub use arx::{
     arx, arx_order_search, select_order, ArxAccumulator, ArxFit, ArxOrders, OrderCriterion,
@@ -29,3 +31,8 @@ pub use periodic::{
 };
 pub use rls::{min_eigenvalue_sym, CovarianceRls, UduRls};
 pub use pem::{armax, bj, oe, pem, Convergence, PemFit, PemOptions, PemOrders};
+pub use validation::{
+    residual_autocorrelation, residual_input_correlation, validate, CorrelationTest, Validation,
+    BAND_99,
+};
+pub use parx::{parx, parx_order_search, resample_to_azimuth, ParxFit, ParxForm, ParxOrderRow};
