@@ -80,11 +80,19 @@ fn prbs(n: usize, mut s: u32) -> Vec<f64> {
 fn noise_free_siso_and_miso_recovered_exactly() {
     let n = 400;
     let u1 = prbs(n, 1);
-    let u2: Vec<f64> = prbs(n, 77).iter().enumerate().map(|(k, v)| v + (k as f64 * 0.37).sin()).collect();
+    let u2: Vec<f64> = prbs(n, 77)
+        .iter()
+        .enumerate()
+        .map(|(k, v)| v + (k as f64 * 0.37).sin())
+        .collect();
     let a = [1.0, -1.5, 0.7, -0.1, 0.05];
     let b1 = [0.0, 1.0, 0.5];
     let y = filter(&b1, &a, &u1).unwrap();
-    let fit = arx(&IoData::siso(y, u1.clone(), 0.01).unwrap(), &ArxOrders::siso(4, 2, 1)).unwrap();
+    let fit = arx(
+        &IoData::siso(y, u1.clone(), 0.01).unwrap(),
+        &ArxOrders::siso(4, 2, 1),
+    )
+    .unwrap();
     for (x, e) in theta_of(&fit).iter().zip([-1.5, 0.7, -0.1, 0.05, 1.0, 0.5]) {
         assert_relative_eq!(*x, e, epsilon = 1e-10);
     }
@@ -133,10 +141,18 @@ fn streaming_in_chunks_equals_batch() {
     }
     let s = acc.finish(1.0).unwrap();
     assert_eq!(s.model, batch.model);
-    assert_relative_eq!(s.report.fit_one_step_percent, batch.report.fit_one_step_percent, max_relative = 1e-12);
+    assert_relative_eq!(
+        s.report.fit_one_step_percent,
+        batch.report.fit_one_step_percent,
+        max_relative = 1e-12
+    );
     // one-step fit from the sums equals the fit of the one-step predictor
     let yhat = batch.model.predict(&y, &[&u], 1).unwrap();
-    assert_relative_eq!(fit_percent(&y, &yhat, 2), batch.report.fit_one_step_percent, max_relative = 1e-10);
+    assert_relative_eq!(
+        fit_percent(&y, &yhat, 2),
+        batch.report.fit_one_step_percent,
+        max_relative = 1e-10
+    );
 }
 
 #[test]
@@ -178,8 +194,15 @@ fn bad_input_gives_clear_errors() {
     // a single sinusoid is persistently exciting of order 2 only: FIR with nb = 3 is singular
     let s: Vec<f64> = (0..200).map(|k| (0.3 * k as f64).sin()).collect();
     let ys = filter(&[0.0, 1.0, 0.5], &[1.0], &s).unwrap();
-    let e = arx(&IoData::siso(ys, s, 1.0).unwrap(), &ArxOrders::siso(0, 3, 1)).unwrap_err();
-    assert!(matches!(e, IdentError::NotPersistentlyExciting { .. }), "{e}");
+    let e = arx(
+        &IoData::siso(ys, s, 1.0).unwrap(),
+        &ArxOrders::siso(0, 3, 1),
+    )
+    .unwrap_err();
+    assert!(
+        matches!(e, IdentError::NotPersistentlyExciting { .. }),
+        "{e}"
+    );
     assert!(e.to_string().starts_with("the regressors are not persistently exciting: the column-scaled R factor has condition number"));
     // NaN
     let mut yn = y.clone();
@@ -190,21 +213,34 @@ fn bad_input_gives_clear_errors() {
     );
     // absurd and negative orders, wrong number of orders
     assert_eq!(
-        arx(&data, &ArxOrders::siso(5000, 2, 1)).unwrap_err().to_string(),
+        arx(&data, &ArxOrders::siso(5000, 2, 1))
+            .unwrap_err()
+            .to_string(),
         "na = 5000 is absurd: orders and delays must be at most 1000"
     );
     assert_eq!(
-        ArxOrders::from_signed(2, &[-1], &[1]).unwrap_err().to_string(),
+        ArxOrders::from_signed(2, &[-1], &[1])
+            .unwrap_err()
+            .to_string(),
         "nb[0] = -1 must be a non-negative integer"
     );
     assert_eq!(
-        arx(&data, &ArxOrders { na: 2, nb: vec![1, 1], nk: vec![1, 1] })
-            .unwrap_err()
-            .to_string(),
+        arx(
+            &data,
+            &ArxOrders {
+                na: 2,
+                nb: vec![1, 1],
+                nk: vec![1, 1]
+            }
+        )
+        .unwrap_err()
+        .to_string(),
         "orders nb/nk (one per input): got 2, expected 1"
     );
     assert_eq!(
-        IoData::siso(y, u[..99].to_vec(), 0.01).unwrap_err().to_string(),
+        IoData::siso(y, u[..99].to_vec(), 0.01)
+            .unwrap_err()
+            .to_string(),
         "channel `u` has 99 samples, expected 100 like the first output"
     );
 }

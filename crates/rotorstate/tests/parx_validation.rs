@@ -23,7 +23,9 @@ fn coeffs(psi: f64) -> [f64; 3] {
 fn periodic_data(n: usize, period: usize, sigma: f64) -> (IoData, Vec<f64>) {
     let u = gauss(n, 1);
     let e = gauss(n, 2);
-    let psi: Vec<f64> = (0..n).map(|t| 2.0 * PI * t as f64 / period as f64).collect();
+    let psi: Vec<f64> = (0..n)
+        .map(|t| 2.0 * PI * t as f64 / period as f64)
+        .collect();
     let mut y = vec![0.0; n];
     for t in 2..n {
         let c = coeffs(psi[t]);
@@ -71,13 +73,22 @@ fn resampling_to_whole_samples_per_revolution() {
     // samples uniform in time while the rotor speeds up slightly: ψ = 2π(5t + 0.5t²)
     let n = 3000;
     let ts = 1e-3;
-    let psi: Vec<f64> = (0..n).map(|k| { let t = k as f64 * ts; 2.0 * PI * (5.0 * t + 0.5 * t * t) + 0.3 }).collect();
+    let psi: Vec<f64> = (0..n)
+        .map(|k| {
+            let t = k as f64 * ts;
+            2.0 * PI * (5.0 * t + 0.5 * t * t) + 0.3
+        })
+        .collect();
     let y: Vec<f64> = psi.iter().map(|p| p.cos()).collect();
     let u: Vec<f64> = psi.iter().map(|p| (2.0 * p).sin()).collect();
     let data = IoData::siso(y, u, ts).unwrap();
     let (r, grid) = resample_to_azimuth(&data, &psi, 32).unwrap();
     assert_eq!(r.len() % 32, 0);
-    assert_relative_eq!(grid[0] / (2.0 * PI), (grid[0] / (2.0 * PI)).round(), epsilon = 1e-12);
+    assert_relative_eq!(
+        grid[0] / (2.0 * PI),
+        (grid[0] / (2.0 * PI)).round(),
+        epsilon = 1e-12
+    );
     for (k, g) in grid.iter().enumerate() {
         assert!((r.y(0)[k] - g.cos()).abs() < 2e-3);
         assert!((r.u(0)[k] - (2.0 * g).sin()).abs() < 5e-3);
@@ -91,13 +102,22 @@ fn residual_tests_and_frequency_response_against_h1() {
     let u = gauss(n, 3);
     let b = [0.0, 0.5, 0.3];
     let fpoly = [1.0, -1.2, 0.6];
-    let y: Vec<f64> = filter(&b, &fpoly, &u).unwrap().iter().zip(gauss(n, 4)).map(|(a, e)| a + 0.1 * e).collect();
+    let y: Vec<f64> = filter(&b, &fpoly, &u)
+        .unwrap()
+        .iter()
+        .zip(gauss(n, 4))
+        .map(|(a, e)| a + 0.1 * e)
+        .collect();
     let data = IoData::siso(y.clone(), u.clone(), 0.01).unwrap();
     let fit = oe(&data, 2, 2, 1).unwrap();
     let v = validate(&fit.model, &data, 25).unwrap();
     assert!(v.autocorrelation.outside <= 2, "{:?}", v.autocorrelation);
     assert!(v.cross_correlation[0].outside <= 3);
-    assert_relative_eq!(v.autocorrelation.band, 2.58 / (n as f64).sqrt(), max_relative = 1e-12);
+    assert_relative_eq!(
+        v.autocorrelation.band,
+        2.58 / (n as f64).sqrt(),
+        max_relative = 1e-12
+    );
     assert_eq!(v.poles[0].len(), 2);
     for p in &v.poles[0] {
         assert_relative_eq!(p.norm(), 0.6f64.sqrt(), max_relative = 0.01);
@@ -117,6 +137,12 @@ fn residual_tests_and_frequency_response_against_h1() {
         // 4 sd plus 1 % for window bias
         let sd = ((1.0 - coh[k]) / (2.0 * cs.segments as f64 * coh[k])).sqrt();
         let rel = (h1[k] - g[k]).norm() / g[k].norm();
-        assert!(rel < 4.0 * sd + 0.01, "{} Hz: H1 {} vs model {} (sd {sd})", cs.frequencies[k], h1[k], g[k]);
+        assert!(
+            rel < 4.0 * sd + 0.01,
+            "{} Hz: H1 {} vs model {} (sd {sd})",
+            cs.frequencies[k],
+            h1[k],
+            g[k]
+        );
     }
 }

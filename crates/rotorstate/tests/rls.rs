@@ -79,12 +79,14 @@ fn udu_versus_covariance(updates: usize) {
                 udu.d_factor().iter().all(|&d| d > 0.0 && d.is_finite()),
                 "D lost positivity at {t}"
             );
-            if textbook_lost_at.is_none() && !(min_eigenvalue_sym(&cov.covariance()) > 0.0) {
+            let m = min_eigenvalue_sym(&cov.covariance());
+            if textbook_lost_at.is_none() && (m.is_nan() || m <= 0.0) {
                 textbook_lost_at = Some(t);
             }
         }
     }
-    let lost = textbook_lost_at.expect("the textbook form was expected to lose positive definiteness");
+    let lost =
+        textbook_lost_at.expect("the textbook form was expected to lose positive definiteness");
     assert!(lost < 20_000, "lost at {lost}");
     // a-priori errors of the UDU form stay at the noise level (λ = 0.99: ~100-sample memory)
     let rms = (sq / count as f64).sqrt();
@@ -117,10 +119,12 @@ impl Flap {
         self.gamma / 8.0 * (1.0 + 4.0 / 3.0 * self.mu * p.sin())
     }
     fn mk(&self, p: f64) -> f64 {
-        self.nu2 + self.gamma / 8.0 * (4.0 / 3.0 * self.mu * p.cos() + self.mu.powi(2) * (2.0 * p).sin())
+        self.nu2
+            + self.gamma / 8.0 * (4.0 / 3.0 * self.mu * p.cos() + self.mu.powi(2) * (2.0 * p).sin())
     }
     fn mth(&self, p: f64) -> f64 {
-        self.gamma / 8.0 * (1.0 + 8.0 / 3.0 * self.mu * p.sin() + 2.0 * self.mu.powi(2) * p.sin().powi(2))
+        self.gamma / 8.0
+            * (1.0 + 8.0 / 3.0 * self.mu * p.sin() + 2.0 * self.mu.powi(2) * p.sin().powi(2))
     }
     fn c(&self, p: f64) -> f64 {
         -self.gamma / 8.0 * (4.0 / 3.0 * self.lambda + 2.0 * self.lambda * self.mu * p.sin())
@@ -132,13 +136,21 @@ impl Flap {
 
 fn pitch(p: f64) -> f64 {
     // collective + multiharmonic perturbation at frequencies incommensurate with 1/rev
-    0.1 + 0.02 * (0.37 * p).sin() + 0.015 * (1.73 * p + 0.4).sin() + 0.012 * (2.91 * p + 1.0).sin()
-        + 0.01 * (0.83 * p + 2.0).sin() + 0.008 * (4.3 * p).sin()
+    0.1 + 0.02 * (0.37 * p).sin()
+        + 0.015 * (1.73 * p + 0.4).sin()
+        + 0.012 * (2.91 * p + 1.0).sin()
+        + 0.01 * (0.83 * p + 2.0).sin()
+        + 0.008 * (4.3 * p).sin()
 }
 
 #[test]
 fn periodic_regression_recovers_rigid_flap_coefficients() {
-    let f = Flap { gamma: 8.0, nu2: 1.0, mu: 0.3, lambda: 0.05 };
+    let f = Flap {
+        gamma: 8.0,
+        nu2: 1.0,
+        mu: 0.3,
+        lambda: 0.05,
+    };
     let g8 = f.gamma / 8.0;
     let omega = 40.0; // rad/s: the regression normalises q̇ by Ω and q̈ by Ω²
     let per_rev = 64;
@@ -169,10 +181,24 @@ fn periodic_regression_recovers_rigid_flap_coefficients() {
         bd += h / 6.0 * (k1d + 2.0 * k2d + 2.0 * k3d + k4d);
     }
     let om = vec![omega; psi.len()];
-    let spec = PeriodicSpec { n_modes: 1, harmonics: 2, coupled: false, with_constant: true, lambda: 1.0, p0: 1e6 };
+    let spec = PeriodicSpec {
+        n_modes: 1,
+        harmonics: 2,
+        coupled: false,
+        with_constant: true,
+        lambda: 1.0,
+        p0: 1e6,
+    };
     let fit = fit_periodic(
         spec,
-        PeriodicSamples { psi: &psi, omega: &om, q: &[&q], qdot: &[&qd], qddot: &[&qdd], theta: &th },
+        PeriodicSamples {
+            psi: &psi,
+            omega: &om,
+            q: &[&q],
+            qdot: &[&qd],
+            qddot: &[&qdd],
+            theta: &th,
+        },
     )
     .unwrap();
     let c = &fit.coefficients[0];
@@ -180,8 +206,20 @@ fn periodic_regression_recovers_rigid_flap_coefficients() {
     // closed form (sin²ψ = (1 − cos 2ψ)/2): [c0, 1c, 1s, 2c, 2s]
     let mk = [f.nu2, g8 * 4.0 / 3.0 * mu, 0.0, 0.0, g8 * mu * mu];
     let mc = [g8, 0.0, g8 * 4.0 / 3.0 * mu, 0.0, 0.0];
-    let mth = [g8 * (1.0 + mu * mu), 0.0, g8 * 8.0 / 3.0 * mu, -g8 * mu * mu, 0.0];
-    let cf = [-g8 * 4.0 / 3.0 * f.lambda, 0.0, -g8 * 2.0 * f.lambda * mu, 0.0, 0.0];
+    let mth = [
+        g8 * (1.0 + mu * mu),
+        0.0,
+        g8 * 8.0 / 3.0 * mu,
+        -g8 * mu * mu,
+        0.0,
+    ];
+    let cf = [
+        -g8 * 4.0 / 3.0 * f.lambda,
+        0.0,
+        -g8 * 2.0 * f.lambda * mu,
+        0.0,
+        0.0,
+    ];
     let flat = |x: &FourierCoefficient| [x.constant, x.cos[0], x.sin[0], x.cos[1], x.sin[1]];
     for (name, est, exact) in [
         ("M_k", flat(&c.stiffness[0]), mk),
@@ -191,8 +229,18 @@ fn periodic_regression_recovers_rigid_flap_coefficients() {
     ] {
         for i in 0..5 {
             // 2 % of the closed-form value; zero entries within 2 % of the constant part
-            let tol = 0.02 * if exact[i].abs() > 0.0 { exact[i].abs() } else { exact[0].abs() };
-            assert!((est[i] - exact[i]).abs() <= tol, "{name}[{i}] = {} vs closed form {}", est[i], exact[i]);
+            let tol = 0.02
+                * if exact[i].abs() > 0.0 {
+                    exact[i].abs()
+                } else {
+                    exact[0].abs()
+                };
+            assert!(
+                (est[i] - exact[i]).abs() <= tol,
+                "{name}[{i}] = {} vs closed form {}",
+                est[i],
+                exact[i]
+            );
         }
     }
     // time history: last samples follow the closed form along ψ
@@ -214,4 +262,88 @@ fn rls_rejects_bad_samples_and_settings() {
         "phi[1] = NaN is not finite"
     );
     assert_eq!(r.updates(), 0);
+}
+
+#[test]
+fn coupled_two_mode_regression_recovers_cross_terms() {
+    // flap (ν² = 1) and first bending (ν² = 7.5) coupled through stiffness and damping, in ψ
+    let k = [[1.0, 0.2], [0.3, 7.5]];
+    let c = [[1.0, 0.1], [0.05, 0.3]];
+    let m = [1.0, 0.4];
+    let f0 = [-0.1, 0.02];
+    let acc = |q: [f64; 2], qd: [f64; 2], th: f64| {
+        let mut a = [0.0; 2];
+        for j in 0..2 {
+            a[j] = -k[j][0] * q[0] - k[j][1] * q[1] - c[j][0] * qd[0] - c[j][1] * qd[1]
+                + m[j] * th
+                + f0[j];
+        }
+        a
+    };
+    let omega = 35.0;
+    let h = 2.0 * std::f64::consts::PI / 64.0;
+    let (mut q, mut qd) = ([0.0f64; 2], [0.0f64; 2]);
+    let mut s: Vec<Vec<f64>> = vec![Vec::new(); 8];
+    for n in 0..64 * 40 {
+        let p = n as f64 * h;
+        let th = pitch(p);
+        let a = acc(q, qd, th);
+        s[0].push(p);
+        for j in 0..2 {
+            s[1 + j].push(q[j]);
+            s[3 + j].push(omega * qd[j]);
+            s[5 + j].push(omega * omega * a[j]);
+        }
+        s[7].push(th);
+        // RK4 in ψ on (q, q')
+        let d = |p: f64, q: [f64; 2], qd: [f64; 2]| (qd, acc(q, qd, pitch(p)));
+        let add = |x: [f64; 2], y: [f64; 2], s: f64| [x[0] + s * y[0], x[1] + s * y[1]];
+        let (k1q, k1d) = d(p, q, qd);
+        let (k2q, k2d) = d(p + h / 2.0, add(q, k1q, h / 2.0), add(qd, k1d, h / 2.0));
+        let (k3q, k3d) = d(p + h / 2.0, add(q, k2q, h / 2.0), add(qd, k2d, h / 2.0));
+        let (k4q, k4d) = d(p + h, add(q, k3q, h), add(qd, k3d, h));
+        for j in 0..2 {
+            q[j] += h / 6.0 * (k1q[j] + 2.0 * k2q[j] + 2.0 * k3q[j] + k4q[j]);
+            qd[j] += h / 6.0 * (k1d[j] + 2.0 * k2d[j] + 2.0 * k3d[j] + k4d[j]);
+        }
+    }
+    let om = vec![omega; s[0].len()];
+    let spec = PeriodicSpec {
+        n_modes: 2,
+        harmonics: 1,
+        coupled: true,
+        with_constant: true,
+        lambda: 1.0,
+        p0: 1e8,
+    };
+    let fit = fit_periodic(
+        spec,
+        PeriodicSamples {
+            psi: &s[0],
+            omega: &om,
+            q: &[&s[1], &s[2]],
+            qdot: &[&s[3], &s[4]],
+            qddot: &[&s[5], &s[6]],
+            theta: &s[7],
+        },
+    )
+    .unwrap();
+    for j in 0..2 {
+        let mc = &fit.coefficients[j];
+        for i in 0..2 {
+            assert!(
+                (mc.stiffness[i].constant - k[j][i]).abs() < 1e-5,
+                "k{j}{i} = {}",
+                mc.stiffness[i].constant
+            );
+            assert!(
+                (mc.damping[i].constant - c[j][i]).abs() < 1e-5,
+                "c{j}{i} = {}",
+                mc.damping[i].constant
+            );
+            assert!(mc.stiffness[i].cos[0].abs() < 1e-5 && mc.damping[i].sin[0].abs() < 1e-5);
+        }
+        assert!((mc.pitch.constant - m[j]).abs() < 1e-5);
+        assert!((mc.forcing.as_ref().unwrap().constant - f0[j]).abs() < 1e-5);
+    }
 }

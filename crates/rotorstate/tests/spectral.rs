@@ -66,8 +66,16 @@ fn welch_csd_coherence_equal_scipy() {
         };
         let mut plan = spec.plan().unwrap();
         close(&plan.frequencies(), &vecf(&c["f"]), &format!("{name} f"));
-        close(&plan.psd(&x).unwrap(), &vecf(&c["pxx"]), &format!("{name} pxx"));
-        close(&plan.psd(&y).unwrap(), &vecf(&c["pyy"]), &format!("{name} pyy"));
+        close(
+            &plan.psd(&x).unwrap(),
+            &vecf(&c["pxx"]),
+            &format!("{name} pxx"),
+        );
+        close(
+            &plan.psd(&y).unwrap(),
+            &vecf(&c["pyy"]),
+            &format!("{name} pyy"),
+        );
         let pxy = plan.csd(&x, &y).unwrap();
         let re: Vec<f64> = pxy.iter().map(|z| z.re).collect();
         let im: Vec<f64> = pxy.iter().map(|z| z.im).collect();
@@ -77,7 +85,11 @@ fn welch_csd_coherence_equal_scipy() {
         both.extend(im);
         close(&both, &both_ref, &format!("{name} pxy"));
         // scipy's coherence uses the default (density) scaling; coherence is scale-free
-        close(&plan.coherence(&x, &y).unwrap(), &vecf(&c["cxy"]), &format!("{name} cxy"));
+        close(
+            &plan.coherence(&x, &y).unwrap(),
+            &vecf(&c["cxy"]),
+            &format!("{name} cxy"),
+        );
     }
 }
 
@@ -96,7 +108,9 @@ fn h1_of_a_delay_has_phase_minus_omega_tau() {
             (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
         })
         .collect();
-    let y: Vec<f64> = (0..n).map(|t| if t >= d { x[t - d] } else { 0.0 }).collect();
+    let y: Vec<f64> = (0..n)
+        .map(|t| if t >= d { x[t - d] } else { 0.0 })
+        .collect();
     let mut plan = WelchSpec::new(fs, 512).plan().unwrap();
     let cs = plan.cross_spectra(&x, &y).unwrap();
     let h1 = cs.h1();
@@ -185,7 +199,9 @@ fn pulse_signal(times: &[f64], fs: f64, n: usize) -> Vec<f64> {
             let t = k as f64 / fs;
             times
                 .iter()
-                .map(|&ti| ((t - ti) / w + 0.5).clamp(0.0, 1.0) * if t < ti + w { 1.0 } else { 0.0 })
+                .map(|&ti| {
+                    ((t - ti) / w + 0.5).clamp(0.0, 1.0) * if t < ti + w { 1.0 } else { 0.0 }
+                })
                 .fold(0.0, f64::max)
         })
         .collect()
@@ -222,7 +238,9 @@ fn azimuth_from_pulses_with_varying_speed() {
     assert_eq!(sampled.first, (0.0123 * fs).ceil() as usize);
     assert!(sampled.psi.windows(2).all(|w| w[1] > w[0]));
     assert_eq!(
-        AzimuthTrack::from_pulses(vec![1.0], 0.0).unwrap_err().to_string(),
+        AzimuthTrack::from_pulses(vec![1.0], 0.0)
+            .unwrap_err()
+            .to_string(),
         "pulse times: 1 pulse(s) found, at least 2 are needed for one revolution"
     );
 }
@@ -235,7 +253,9 @@ fn test_signal(psi: f64) -> f64 {
 fn harmonics_convention_on_exact_grid() {
     // x(ψ) = a0 + Σ Re(a_n e^{jnψ}): a1 = 2 + 0.5j, a2 = −0.7j, a3 = 0.3
     let n = 32;
-    let psi: Vec<f64> = (0..3 * n + 1).map(|m| 2.0 * PI * m as f64 / n as f64).collect();
+    let psi: Vec<f64> = (0..3 * n + 1)
+        .map(|m| 2.0 * PI * m as f64 / n as f64)
+        .collect();
     let x: Vec<f64> = psi.iter().map(|&p| test_signal(p)).collect();
     let rs = resample_uniform_azimuth(&x, &psi, n).unwrap();
     assert_eq!(rs.revolutions(), 3);

@@ -35,7 +35,9 @@ fn normalise(text: &str) -> String {
         .char_indices()
         .find(|&(i, c)| {
             !(c.is_ascii_digit() || c == '.' || c == '-' || c == '+')
-                && !((c == 'e' || c == 'E') && i > 0 && s[i + 1..].starts_with(|d: char| d.is_ascii_digit() || d == '-' || d == '+'))
+                && !((c == 'e' || c == 'E')
+                    && i > 0
+                    && s[i + 1..].starts_with(|d: char| d.is_ascii_digit() || d == '-' || d == '+'))
         })
         .map(|(i, _)| i)
         .unwrap_or(s.len());
@@ -103,7 +105,9 @@ impl QuantityKind for RateKind {
         if let Ok(w) = text.parse::<q::AngularVelocity>() {
             return Some(w.value);
         }
-        text.parse::<q::Frequency>().ok().map(|f| 2.0 * std::f64::consts::PI * f.value)
+        text.parse::<q::Frequency>()
+            .ok()
+            .map(|f| 2.0 * std::f64::consts::PI * f.value)
     }
 }
 
@@ -156,20 +160,36 @@ pub struct Quantity<K> {
 impl<K: QuantityKind> Quantity<K> {
     /// A quantity given in SI units.
     pub fn si(value: f64) -> Self {
-        Quantity { si: value, written: format_si::<K>(value), kind: PhantomData }
+        Quantity {
+            si: value,
+            written: format_si::<K>(value),
+            kind: PhantomData,
+        }
     }
     /// Parse a string with a unit (or a bare number, taken as SI).
     pub fn parse(text: &str) -> Result<Self, String> {
         if let Ok(v) = text.trim().parse::<f64>() {
-            return Ok(Quantity { si: v, written: text.trim().to_string(), kind: PhantomData });
+            return Ok(Quantity {
+                si: v,
+                written: text.trim().to_string(),
+                kind: PhantomData,
+            });
         }
         match K::parse(text) {
-            Some(v) => Ok(Quantity { si: v, written: format!("\"{}\"", text.trim()), kind: PhantomData }),
+            Some(v) => Ok(Quantity {
+                si: v,
+                written: format!("\"{}\"", text.trim()),
+                kind: PhantomData,
+            }),
             None => Err(format!(
                 "\"{}\" is not a {}: expected a number in {} or a string such as {}",
                 text.trim(),
                 K::NAME,
-                if K::SI_UNIT.is_empty() { "SI" } else { K::SI_UNIT },
+                if K::SI_UNIT.is_empty() {
+                    "SI"
+                } else {
+                    K::SI_UNIT
+                },
                 K::EXAMPLES
             )),
         }
@@ -207,7 +227,11 @@ impl<'de, K: QuantityKind> Deserialize<'de> for Quantity<K> {
                 write!(f, "a {} as a number in SI or a string with a unit", K::NAME)
             }
             fn visit_f64<E: de::Error>(self, v: f64) -> Result<Self::Value, E> {
-                Ok(Quantity { si: v, written: format_si::<K>(v), kind: PhantomData })
+                Ok(Quantity {
+                    si: v,
+                    written: format_si::<K>(v),
+                    kind: PhantomData,
+                })
             }
             fn visit_i64<E: de::Error>(self, v: i64) -> Result<Self::Value, E> {
                 self.visit_f64(v as f64)
@@ -256,23 +280,67 @@ mod tests {
 
     #[test]
     fn parses_units_engineers_write() {
-        assert_relative_eq!(Length::parse("2 ft").unwrap().value(), 0.6096, max_relative = 1e-12);
-        assert_relative_eq!(Length::parse("5.7 in").unwrap().value(), 0.14478, max_relative = 1e-12);
-        assert_relative_eq!(Rate::parse("480 rpm").unwrap().value(), 480.0 * 2.0 * PI / 60.0, max_relative = 1e-12);
-        assert_relative_eq!(Rate::parse("4.05 Hz").unwrap().value(), 2.0 * PI * 4.05, max_relative = 1e-12);
-        assert_relative_eq!(Rate::parse("27 rad/s").unwrap().value(), 27.0, max_relative = 1e-12);
-        assert_relative_eq!(Angle::parse("8 deg").unwrap().value(), 8f64.to_radians(), max_relative = 1e-12);
-        assert_relative_eq!(Angle::parse("-8deg").unwrap().value(), -8f64.to_radians(), max_relative = 1e-12);
-        assert_relative_eq!(Mass::parse("48 g").unwrap().value(), 0.048, max_relative = 1e-12);
-        assert_relative_eq!(Density::parse("1.225 kg/m^3").unwrap().value(), 1.225, max_relative = 1e-12);
-        assert_relative_eq!(FlexuralStiffness::parse("1e5 N m^2").unwrap().value(), 1e5, max_relative = 1e-12);
+        assert_relative_eq!(
+            Length::parse("2 ft").unwrap().value(),
+            0.6096,
+            max_relative = 1e-12
+        );
+        assert_relative_eq!(
+            Length::parse("5.7 in").unwrap().value(),
+            0.14478,
+            max_relative = 1e-12
+        );
+        assert_relative_eq!(
+            Rate::parse("480 rpm").unwrap().value(),
+            480.0 * 2.0 * PI / 60.0,
+            max_relative = 1e-12
+        );
+        assert_relative_eq!(
+            Rate::parse("4.05 Hz").unwrap().value(),
+            2.0 * PI * 4.05,
+            max_relative = 1e-12
+        );
+        assert_relative_eq!(
+            Rate::parse("27 rad/s").unwrap().value(),
+            27.0,
+            max_relative = 1e-12
+        );
+        assert_relative_eq!(
+            Angle::parse("8 deg").unwrap().value(),
+            8f64.to_radians(),
+            max_relative = 1e-12
+        );
+        assert_relative_eq!(
+            Angle::parse("-8deg").unwrap().value(),
+            -8f64.to_radians(),
+            max_relative = 1e-12
+        );
+        assert_relative_eq!(
+            Mass::parse("48 g").unwrap().value(),
+            0.048,
+            max_relative = 1e-12
+        );
+        assert_relative_eq!(
+            Density::parse("1.225 kg/m^3").unwrap().value(),
+            1.225,
+            max_relative = 1e-12
+        );
+        assert_relative_eq!(
+            FlexuralStiffness::parse("1e5 N m^2").unwrap().value(),
+            1e5,
+            max_relative = 1e-12
+        );
         // 1 lbf·in² = 4.4482216152605 N × 0.00064516 m² (NIST SP 811); uom rounds lbf to 7 digits.
         assert_relative_eq!(
             FlexuralStiffness::parse("1 lbf in^2").unwrap().value(),
             4.448_221_615_260_5 * 0.000_645_16,
             max_relative = 1e-6
         );
-        assert_relative_eq!(Time::parse("500 ms").unwrap().value(), 0.5, max_relative = 1e-12);
+        assert_relative_eq!(
+            Time::parse("500 ms").unwrap().value(),
+            0.5,
+            max_relative = 1e-12
+        );
     }
 
     #[test]

@@ -211,7 +211,11 @@ impl ArxAccumulator {
     /// If the channel lengths differ or the number of inputs is wrong.
     #[track_caller]
     pub fn push_block(&mut self, y: &[f64], u: &[&[f64]]) {
-        assert_eq!(u.len(), self.hist_u.len(), "ArxAccumulator::push_block: inputs");
+        assert_eq!(
+            u.len(),
+            self.hist_u.len(),
+            "ArxAccumulator::push_block: inputs"
+        );
         let mut buf = [0.0f64; 16];
         assert!(u.len() <= 16, "push_block supports at most 16 inputs");
         for k in 0..y.len() {

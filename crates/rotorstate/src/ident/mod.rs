@@ -12,8 +12,8 @@ mod data;
 mod error;
 mod model;
 mod parx;
-mod periodic;
 mod pem;
+mod periodic;
 pub mod qr;
 mod rls;
 mod validation;
@@ -25,14 +25,14 @@ pub use arx::{
 pub use data::IoData;
 pub use error::IdentError;
 pub use model::{fit_percent, FitReport, PolyModel};
+pub use parx::{parx, parx_order_search, resample_to_azimuth, ParxFit, ParxForm, ParxOrderRow};
+pub use pem::{armax, bj, oe, pem, Convergence, PemFit, PemOptions, PemOrders};
 pub use periodic::{
     fit_periodic, FourierCoefficient, ModeCoefficients, PeriodicFit, PeriodicRegression,
     PeriodicSamples, PeriodicSpec,
 };
 pub use rls::{min_eigenvalue_sym, CovarianceRls, UduRls};
-pub use pem::{armax, bj, oe, pem, Convergence, PemFit, PemOptions, PemOrders};
 pub use validation::{
     residual_autocorrelation, residual_input_correlation, validate, CorrelationTest, Validation,
     BAND_99,
 };
-pub use parx::{parx, parx_order_search, resample_to_azimuth, ParxFit, ParxForm, ParxOrderRow};

@@ -262,7 +262,13 @@ pub(crate) fn parameter_names(
 ) -> Vec<String> {
     let mut v: Vec<String> = (1..=na).map(|k| format!("a{k}")).collect();
     let multi = nb.len() > 1;
-    let tag = |i: usize| if multi { format!("_{}", i + 1) } else { String::new() };
+    let tag = |i: usize| {
+        if multi {
+            format!("_{}", i + 1)
+        } else {
+            String::new()
+        }
+    };
     for (i, &n) in nb.iter().enumerate() {
         v.extend((1..=n).map(|k| format!("b{k}{}", tag(i))));
     }

@@ -92,7 +92,12 @@ impl ParxFit {
                 basis(harmonics, psi, &mut b);
                 let d = self.coefficients[0].len();
                 (0..d)
-                    .map(|j| b.iter().zip(&self.coefficients).map(|(bk, c)| bk * c[j]).sum())
+                    .map(|j| {
+                        b.iter()
+                            .zip(&self.coefficients)
+                            .map(|(bk, c)| bk * c[j])
+                            .sum()
+                    })
                     .collect()
             }
         }
@@ -136,7 +141,12 @@ impl ParxFit {
 /// # Errors
 /// As [`super::arx`], plus [`IdentError::LengthMismatch`] for `psi`, [`IdentError::Field`] for
 /// `P = 0` or `H > 50`, [`IdentError::TooFewSamples`] per phase.
-pub fn parx(data: &IoData, psi: &[f64], orders: &ArxOrders, form: ParxForm) -> Result<ParxFit, IdentError> {
+pub fn parx(
+    data: &IoData,
+    psi: &[f64],
+    orders: &ArxOrders,
+    form: ParxForm,
+) -> Result<ParxFit, IdentError> {
     data.require_single_output()?;
     orders.check(data.n_inputs(), Some(data.len()))?;
     data.require_nonconstant_inputs()?;
@@ -149,7 +159,11 @@ pub fn parx(data: &IoData, psi: &[f64], orders: &ArxOrders, form: ParxForm) -> R
     match form {
         ParxForm::PerPhase { period } => {
             if period == 0 || period > 100_000 {
-                return Err(IdentError::Field { field: "period".into(), value: period.to_string(), expected: "must be between 1 and 100000 samples per revolution".into() });
+                return Err(IdentError::Field {
+                    field: "period".into(),
+                    value: period.to_string(),
+                    expected: "must be between 1 and 100000 samples per revolution".into(),
+                });
             }
             let mut accs = vec![QrAccumulator::new(d0); period];
             let mut full = vec![0.0; d0 + 1];
@@ -159,14 +173,18 @@ pub fn parx(data: &IoData, psi: &[f64], orders: &ArxOrders, form: ParxForm) -> R
                 full[d0] = y[t];
                 accs[t % period].add_row(&mut full);
             }
-            let sols = accs.iter().map(|a| a.solve(CONDITION_LIMIT)).collect::<Result<Vec<_>, _>>()?;
+            let sols = accs
+                .iter()
+                .map(|a| a.solve(CONDITION_LIMIT))
+                .collect::<Result<Vec<_>, _>>()?;
             let rows: usize = sols.iter().map(|s| s.rows).sum();
             let rss: f64 = sols.iter().map(|s| s.rss).sum();
             let d = d0 * period;
             let loss = rss / rows as f64;
             let mut cov = DMatrix::zeros(d, d);
             for (p, s) in sols.iter().enumerate() {
-                cov.view_mut((p * d0, p * d0), (d0, d0)).copy_from(&(&s.inv_gram * loss));
+                cov.view_mut((p * d0, p * d0), (d0, d0))
+                    .copy_from(&(&s.inv_gram * loss));
             }
             Ok(ParxFit {
                 orders: orders.clone(),
@@ -184,18 +202,33 @@ pub fn parx(data: &IoData, psi: &[f64], orders: &ArxOrders, form: ParxForm) -> R
         }
         ParxForm::Fourier { harmonics } => {
             if harmonics > 50 {
-                return Err(IdentError::Field { field: "harmonics".into(), value: harmonics.to_string(), expected: "is absurd: must be at most 50".into() });
+                return Err(IdentError::Field {
+                    field: "harmonics".into(),
+                    value: harmonics.to_string(),
+                    expected: "is absurd: must be at most 50".into(),
+                });
             }
             if psi.len() != n {
-                return Err(IdentError::LengthMismatch { channel: "psi".into(), len: psi.len(), expected: n });
+                return Err(IdentError::LengthMismatch {
+                    channel: "psi".into(),
+                    len: psi.len(),
+                    expected: n,
+                });
             }
             if let Some(index) = psi.iter().position(|v| !v.is_finite()) {
-                return Err(IdentError::NotFinite { channel: "psi".into(), index, value: psi[index] });
+                return Err(IdentError::NotFinite {
+                    channel: "psi".into(),
+                    index,
+                    value: psi[index],
+                });
             }
             let nb = 2 * harmonics + 1;
             let d = d0 * nb;
             if n - lag <= d {
-                return Err(IdentError::TooFewSamples { rows: n - lag, params: d });
+                return Err(IdentError::TooFewSamples {
+                    rows: n - lag,
+                    params: d,
+                });
             }
             let mut acc = QrAccumulator::new(d);
             let mut full = vec![0.0; d + 1];
@@ -269,7 +302,15 @@ pub fn parx_order_search(
             for h in harmonics.clone() {
                 let o = ArxOrders::siso(a, b, nk);
                 match parx(data, psi, &o, ParxForm::Fourier { harmonics: h }) {
-                    Ok(f) => out.push(ParxOrderRow { na: a, nb: b, nk, harmonics: h, n_params: f.n_params, loss: f.loss, fpe: f.fpe }),
+                    Ok(f) => out.push(ParxOrderRow {
+                        na: a,
+                        nb: b,
+                        nk,
+                        harmonics: h,
+                        n_params: f.n_params,
+                        loss: f.loss,
+                        fpe: f.fpe,
+                    }),
                     Err(IdentError::TooFewSamples { .. }) => continue,
                     Err(e) => return Err(e),
                 }
@@ -287,7 +328,11 @@ pub fn parx_order_search(
 ///
 /// # Errors
 /// [`IdentError::Spectral`] from the resampler, [`IdentError::Channels`].
-pub fn resample_to_azimuth(data: &IoData, psi: &[f64], period: usize) -> Result<(IoData, Vec<f64>), IdentError> {
+pub fn resample_to_azimuth(
+    data: &IoData,
+    psi: &[f64],
+    period: usize,
+) -> Result<(IoData, Vec<f64>), IdentError> {
     let mut ys = Vec::new();
     let mut us = Vec::new();
     let mut grid = Vec::new();

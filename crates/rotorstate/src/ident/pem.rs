@@ -40,7 +40,14 @@ pub struct PemOrders {
 impl PemOrders {
     /// Box–Jenkins `y = (B/F)u + (C/D)e` (the paper: nb 2, nc 2, nd 4, nf 4).
     pub fn bj(nb: usize, nc: usize, nd: usize, nf: usize, nk: usize) -> Self {
-        PemOrders { na: 0, nb, nc, nd, nf, nk }
+        PemOrders {
+            na: 0,
+            nb,
+            nc,
+            nd,
+            nf,
+            nk,
+        }
     }
     /// Output error `y = (B/F)u + e`.
     pub fn oe(nb: usize, nf: usize, nk: usize) -> Self {
@@ -48,7 +55,14 @@ impl PemOrders {
     }
     /// ARMAX `A y = B u + C e`.
     pub fn armax(na: usize, nb: usize, nc: usize, nk: usize) -> Self {
-        PemOrders { na, nb, nc, nd: 0, nf: 0, nk }
+        PemOrders {
+            na,
+            nb,
+            nc,
+            nd: 0,
+            nf: 0,
+            nk,
+        }
     }
     /// Number of parameters.
     pub fn n_params(&self) -> usize {
@@ -69,7 +83,11 @@ pub struct PemOptions {
 
 impl Default for PemOptions {
     fn default() -> Self {
-        PemOptions { max_iterations: 100, tolerance: 1e-10, initial_damping: 1e-3 }
+        PemOptions {
+            max_iterations: 100,
+            tolerance: 1e-10,
+            initial_damping: 1e-3,
+        }
     }
 }
 
@@ -108,6 +126,9 @@ struct Problem<'a> {
     y: &'a [f64],
     u: &'a [f64],
 }
+
+/// `(w, v, ε)`: `w = (B/F)u`, `v = Ay − w`, `ε = (D/C)v`.
+type Signals = (Vec<f64>, Vec<f64>, Vec<f64>);
 
 struct Polys {
     a: Vec<f64>,
@@ -165,7 +186,7 @@ impl Problem<'_> {
     }
 
     /// (w, v, ε).
-    fn errors(&self, p: &Polys) -> Result<(Vec<f64>, Vec<f64>, Vec<f64>), IdentError> {
+    fn errors(&self, p: &Polys) -> Result<Signals, IdentError> {
         let w = filter(&p.b, &p.f, self.u)?;
         let mut v = filter(&p.a, &[1.0], self.y)?;
         v.iter_mut().zip(&w).for_each(|(a, b)| *a -= b);
@@ -179,16 +200,33 @@ impl Problem<'_> {
     }
 
     /// Triangular factor of `[J, −ε]`.
+    #[allow(clippy::needless_range_loop)] // lags index several signals at once
     fn jacobian_r(&self, th: &[f64]) -> Result<QrAccumulator, IdentError> {
         let o = self.o;
         let p = self.unpack(th);
         let (w, v, e) = self.errors(&p)?;
         let cf = poly_mul(&p.c, &p.f);
-        let yf = if o.na > 0 { filter(&p.d, &p.c, self.y)? } else { Vec::new() };
+        let yf = if o.na > 0 {
+            filter(&p.d, &p.c, self.y)?
+        } else {
+            Vec::new()
+        };
         let uf = filter(&p.d, &cf, self.u)?;
-        let ec = if o.nc > 0 { filter(&[1.0], &p.c, &e)? } else { Vec::new() };
-        let vc = if o.nd > 0 { filter(&[1.0], &p.c, &v)? } else { Vec::new() };
-        let wf = if o.nf > 0 { filter(&p.d, &cf, &w)? } else { Vec::new() };
+        let ec = if o.nc > 0 {
+            filter(&[1.0], &p.c, &e)?
+        } else {
+            Vec::new()
+        };
+        let vc = if o.nd > 0 {
+            filter(&[1.0], &p.c, &v)?
+        } else {
+            Vec::new()
+        };
+        let wf = if o.nf > 0 {
+            filter(&p.d, &cf, &w)?
+        } else {
+            Vec::new()
+        };
         let d = o.n_params();
         let mut acc = QrAccumulator::new(d);
         let mut row = vec![0.0; d + 1];
@@ -346,7 +384,9 @@ fn initial_estimate(pr: &Problem<'_>, ts: f64) -> Result<Vec<f64>, IdentError> {
             }
             match iv_solve(&zeta, &phi, &pr.y[start..]) {
                 Some(th) => {
-                    f = std::iter::once(1.0).chain(th[..o.nf].iter().copied()).collect();
+                    f = std::iter::once(1.0)
+                        .chain(th[..o.nf].iter().copied())
+                        .collect();
                     b = th[o.nf..].to_vec();
                 }
                 None => break,
@@ -359,7 +399,13 @@ fn initial_estimate(pr: &Problem<'_>, ts: f64) -> Result<Vec<f64>, IdentError> {
     let w = filter(&bfull, &f, pr.u)?;
     let v: Vec<f64> = pr.y.iter().zip(&w).map(|(a, b)| a - b).collect();
     let (c, d) = arma_init(&v, o.nc, o.nd)?;
-    let p = Polys { a: vec![1.0], b: bfull, c, d, f };
+    let p = Polys {
+        a: vec![1.0],
+        b: bfull,
+        c,
+        d,
+        f,
+    };
     Ok(pr.pack(&p))
 }
 
@@ -373,16 +419,36 @@ fn initial_estimate(pr: &Problem<'_>, ts: f64) -> Result<Vec<f64>, IdentError> {
 pub fn pem(data: &IoData, orders: PemOrders, options: PemOptions) -> Result<PemFit, IdentError> {
     data.require_single_output()?;
     if data.n_inputs() != 1 {
-        return Err(IdentError::Channels { what: "inputs".into(), got: data.n_inputs(), expected: "1 (SISO prediction-error models)".into() });
+        return Err(IdentError::Channels {
+            what: "inputs".into(),
+            got: data.n_inputs(),
+            expected: "1 (SISO prediction-error models)".into(),
+        });
     }
     let o = orders;
-    for (name, v) in [("na", o.na), ("nb", o.nb), ("nc", o.nc), ("nd", o.nd), ("nf", o.nf), ("nk", o.nk)] {
+    for (name, v) in [
+        ("na", o.na),
+        ("nb", o.nb),
+        ("nc", o.nc),
+        ("nd", o.nd),
+        ("nf", o.nf),
+        ("nk", o.nk),
+    ] {
         if v > 100 {
-            return Err(IdentError::Field { field: name.into(), value: v.to_string(), expected: "is absurd: prediction-error orders and delays must be at most 100".into() });
+            return Err(IdentError::Field {
+                field: name.into(),
+                value: v.to_string(),
+                expected: "is absurd: prediction-error orders and delays must be at most 100"
+                    .into(),
+            });
         }
     }
     if o.nb == 0 {
-        return Err(IdentError::Field { field: "nb".into(), value: "0".into(), expected: "must be at least 1".into() });
+        return Err(IdentError::Field {
+            field: "nb".into(),
+            value: "0".into(),
+            expected: "must be at least 1".into(),
+        });
     }
     if o.na > 0 && (o.nd > 0 || o.nf > 0) {
         return Err(IdentError::Field {
@@ -393,12 +459,22 @@ pub fn pem(data: &IoData, orders: PemOrders, options: PemOptions) -> Result<PemF
     }
     let n = data.len();
     let dpar = o.n_params();
-    let lag = [o.na, o.nc, o.nd, o.nf, o.nk + o.nb - 1].into_iter().max().unwrap_or(0);
+    let lag = [o.na, o.nc, o.nd, o.nf, o.nk + o.nb - 1]
+        .into_iter()
+        .max()
+        .unwrap_or(0);
     if n <= dpar + lag + 10 {
-        return Err(IdentError::TooFewSamples { rows: n.saturating_sub(lag), params: dpar });
+        return Err(IdentError::TooFewSamples {
+            rows: n.saturating_sub(lag),
+            params: dpar,
+        });
     }
     data.require_nonconstant_inputs()?;
-    let pr = Problem { o, y: data.y(0), u: data.u(0) };
+    let pr = Problem {
+        o,
+        y: data.y(0),
+        u: data.u(0),
+    };
     let mut theta = initial_estimate(&pr, data.ts())?;
     let mut reflected = pr.stabilise(&mut theta)?;
     let mut v = pr.loss(&theta)?;
@@ -412,12 +488,19 @@ pub fn pem(data: &IoData, orders: PemOrders, options: PemOptions) -> Result<PemF
         let scale: Vec<f64> = (0..dpar)
             .map(|j| {
                 let s: f64 = (0..=j).map(|i| acc.r(i, j).powi(2)).sum::<f64>().sqrt();
-                if s > 0.0 { s } else { 1.0 }
+                if s > 0.0 {
+                    s
+                } else {
+                    1.0
+                }
             })
             .collect();
         let mut accepted = false;
         while mu <= 1e12 {
-            let Some(delta) = acc.solve_damped(mu, &scale) else { mu *= 10.0; continue };
+            let Some(delta) = acc.solve_damped(mu, &scale) else {
+                mu *= 10.0;
+                continue;
+            };
             let mut trial: Vec<f64> = theta.iter().zip(&delta).map(|(a, b)| a + b).collect();
             let nref = pr.stabilise(&mut trial)?;
             let vt = pr.loss(&trial)?;
@@ -432,7 +515,8 @@ pub fn pem(data: &IoData, orders: PemOrders, options: PemOptions) -> Result<PemF
                 accepted = true;
                 if rel < options.tolerance {
                     convergence = Convergence::LossChange;
-                } else if step < options.tolerance.sqrt() * (size + options.tolerance.sqrt()) * 1e-3 {
+                } else if step < options.tolerance.sqrt() * (size + options.tolerance.sqrt()) * 1e-3
+                {
                     convergence = Convergence::StepSize;
                 }
                 break;
@@ -450,7 +534,15 @@ pub fn pem(data: &IoData, orders: PemOrders, options: PemOptions) -> Result<PemF
     let acc = pr.jacobian_r(&theta)?;
     let sol = acc.solve(CONDITION_LIMIT)?;
     let p = pr.unpack(&theta);
-    let model = PolyModel { a: p.a, b: vec![p.b[o.nk..].to_vec()], nk: vec![o.nk], c: p.c, d: p.d, f: vec![p.f], ts: data.ts() };
+    let model = PolyModel {
+        a: p.a,
+        b: vec![p.b[o.nk..].to_vec()],
+        nk: vec![o.nk],
+        c: p.c,
+        d: p.d,
+        f: vec![p.f],
+        ts: data.ts(),
+    };
     let y = data.y(0);
     let e = model.residuals(y, &[data.u(0)])?;
     let yhat: Vec<f64> = y.iter().zip(&e).map(|(a, b)| a - b).collect();
@@ -467,15 +559,33 @@ pub fn pem(data: &IoData, orders: PemOrders, options: PemOptions) -> Result<PemF
         fit_simulation_percent: Some(fit_percent(y, &ys, 0)),
         condition_number: sol.condition,
     };
-    Ok(PemFit { model, report, iterations, convergence, initial_loss, reflected_roots: reflected })
+    Ok(PemFit {
+        model,
+        report,
+        iterations,
+        convergence,
+        initial_loss,
+        reflected_roots: reflected,
+    })
 }
 
 /// Box–Jenkins `y = (B/F)u + (C/D)e` ([`pem`] with `na = 0`).
 ///
 /// # Errors
 /// As [`pem`].
-pub fn bj(data: &IoData, nb: usize, nc: usize, nd: usize, nf: usize, nk: usize) -> Result<PemFit, IdentError> {
-    pem(data, PemOrders::bj(nb, nc, nd, nf, nk), PemOptions::default())
+pub fn bj(
+    data: &IoData,
+    nb: usize,
+    nc: usize,
+    nd: usize,
+    nf: usize,
+    nk: usize,
+) -> Result<PemFit, IdentError> {
+    pem(
+        data,
+        PemOrders::bj(nb, nc, nd, nf, nk),
+        PemOptions::default(),
+    )
 }
 
 /// Output error `y = (B/F)u + e`.
@@ -490,6 +600,16 @@ pub fn oe(data: &IoData, nb: usize, nf: usize, nk: usize) -> Result<PemFit, Iden
 ///
 /// # Errors
 /// As [`pem`].
-pub fn armax(data: &IoData, na: usize, nb: usize, nc: usize, nk: usize) -> Result<PemFit, IdentError> {
-    pem(data, PemOrders::armax(na, nb, nc, nk), PemOptions::default())
+pub fn armax(
+    data: &IoData,
+    na: usize,
+    nb: usize,
+    nc: usize,
+    nk: usize,
+) -> Result<PemFit, IdentError> {
+    pem(
+        data,
+        PemOrders::armax(na, nb, nc, nk),
+        PemOptions::default(),
+    )
 }

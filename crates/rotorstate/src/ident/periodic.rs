@@ -141,6 +141,7 @@ impl PeriodicRegression {
     /// # Panics
     /// If `q`, `qdot`, `qddot` do not have `n_modes` entries.
     #[track_caller]
+    #[allow(clippy::needless_range_loop)] // mode j's equation reads the states of modes i
     pub fn update(
         &mut self,
         psi: f64,
@@ -151,7 +152,10 @@ impl PeriodicRegression {
         theta: f64,
     ) -> Result<(), IdentError> {
         let m = self.spec.n_modes;
-        assert!(q.len() == m && qdot.len() == m && qddot.len() == m, "PeriodicRegression::update: one state per mode");
+        assert!(
+            q.len() == m && qdot.len() == m && qddot.len() == m,
+            "PeriodicRegression::update: one state per mode"
+        );
         if !(omega.is_finite() && omega > 0.0) {
             return Err(IdentError::Field {
                 field: "omega".into(),
@@ -162,12 +166,20 @@ impl PeriodicRegression {
         let scalars = [("psi", psi), ("theta", theta)];
         for (name, v) in scalars {
             if !v.is_finite() {
-                return Err(IdentError::NotFinite { channel: name.into(), index: 0, value: v });
+                return Err(IdentError::NotFinite {
+                    channel: name.into(),
+                    index: 0,
+                    value: v,
+                });
             }
         }
         for (name, v) in [("q", q), ("qdot", qdot), ("qddot", qddot)] {
             if let Some(j) = v.iter().position(|x| !x.is_finite()) {
-                return Err(IdentError::NotFinite { channel: format!("{name}{}", j + 1), index: 0, value: v[j] });
+                return Err(IdentError::NotFinite {
+                    channel: format!("{name}{}", j + 1),
+                    index: 0,
+                    value: v[j],
+                });
             }
         }
         self.basis[0] = 1.0;
@@ -207,7 +219,11 @@ impl PeriodicRegression {
     /// The current coefficients of every mode's equation.
     pub fn coefficients(&self) -> Vec<ModeCoefficients> {
         let nb = self.basis.len();
-        let states = if self.spec.coupled { self.spec.n_modes } else { 1 };
+        let states = if self.spec.coupled {
+            self.spec.n_modes
+        } else {
+            1
+        };
         self.rls
             .iter()
             .map(|r| {
@@ -264,22 +280,35 @@ pub struct PeriodicFit {
 /// # Errors
 /// [`IdentError::LengthMismatch`], [`IdentError::Channels`], [`IdentError::NotFinite`]
 /// naming the sample, and the errors of [`PeriodicRegression::new`].
+#[allow(clippy::needless_range_loop)] // per-mode gather from column slices
 pub fn fit_periodic(spec: PeriodicSpec, s: PeriodicSamples<'_>) -> Result<PeriodicFit, IdentError> {
     let n = s.psi.len();
     let m = spec.n_modes;
     for (name, v) in [("q", s.q), ("qdot", s.qdot), ("qddot", s.qddot)] {
         if v.len() != m {
-            return Err(IdentError::Channels { what: format!("{name} modes"), got: v.len(), expected: m.to_string() });
+            return Err(IdentError::Channels {
+                what: format!("{name} modes"),
+                got: v.len(),
+                expected: m.to_string(),
+            });
         }
         for (j, x) in v.iter().enumerate() {
             if x.len() != n {
-                return Err(IdentError::LengthMismatch { channel: format!("{name}{}", j + 1), len: x.len(), expected: n });
+                return Err(IdentError::LengthMismatch {
+                    channel: format!("{name}{}", j + 1),
+                    len: x.len(),
+                    expected: n,
+                });
             }
         }
     }
     for (name, x) in [("omega", s.omega), ("theta", s.theta)] {
         if x.len() != n {
-            return Err(IdentError::LengthMismatch { channel: name.into(), len: x.len(), expected: n });
+            return Err(IdentError::LengthMismatch {
+                channel: name.into(),
+                len: x.len(),
+                expected: n,
+            });
         }
     }
     let own = |j: usize| if spec.coupled { j } else { 0 };
@@ -294,10 +323,15 @@ pub fn fit_periodic(spec: PeriodicSpec, s: PeriodicSamples<'_>) -> Result<Period
             qd[j] = s.qdot[j][t];
             qdd[j] = s.qddot[j][t];
         }
-        reg.update(s.psi[t], s.omega[t], &q, &qd, &qdd, s.theta[t]).map_err(|e| match e {
-            IdentError::NotFinite { channel, value, .. } => IdentError::NotFinite { channel, index: t, value },
-            other => other,
-        })?;
+        reg.update(s.psi[t], s.omega[t], &q, &qd, &qdd, s.theta[t])
+            .map_err(|e| match e {
+                IdentError::NotFinite { channel, value, .. } => IdentError::NotFinite {
+                    channel,
+                    index: t,
+                    value,
+                },
+                other => other,
+            })?;
         let c = reg.coefficients();
         for (j, mc) in c.iter().enumerate() {
             let p = s.psi[t];
@@ -309,5 +343,8 @@ pub fn fit_periodic(spec: PeriodicSpec, s: PeriodicSamples<'_>) -> Result<Period
             ]);
         }
     }
-    Ok(PeriodicFit { coefficients: reg.coefficients(), history })
+    Ok(PeriodicFit {
+        coefficients: reg.coefficients(),
+        history,
+    })
 }

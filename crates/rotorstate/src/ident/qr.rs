@@ -121,8 +121,12 @@ impl QrAccumulator {
         }
         let sv = scaled.singular_values();
         let (smax, smin) = (sv.max(), sv.min());
-        let condition = if smin > 0.0 { smax / smin } else { f64::INFINITY };
-        if !(condition <= limit) {
+        let condition = if smin > 0.0 {
+            smax / smin
+        } else {
+            f64::INFINITY
+        };
+        if condition.is_nan() || condition > limit {
             return Err(IdentError::NotPersistentlyExciting { condition, limit });
         }
         let rhs = DVector::from_iterator(d, (0..d).map(|i| self.r(i, d)));

@@ -138,6 +138,7 @@ impl UduRls {
     /// # Panics
     /// If `phi.len() != n`.
     #[track_caller]
+    #[allow(clippy::needless_range_loop)] // triangular index arithmetic, as in Bierman's text
     pub fn update_weighted(&mut self, phi: &[f64], y: f64, weight: f64) -> Result<f64, IdentError> {
         assert_eq!(phi.len(), self.n, "UduRls::update: phi length");
         check_sample(phi, y, weight)?;
@@ -200,7 +201,15 @@ impl UduRls {
     /// `P = U D Uᵀ` (allocates; not for the streaming loop).
     pub fn covariance(&self) -> DMatrix<f64> {
         let n = self.n;
-        let u = DMatrix::from_fn(n, n, |i, j| if i == j { 1.0 } else if i < j { self.u[i * n + j] } else { 0.0 });
+        let u = DMatrix::from_fn(n, n, |i, j| {
+            if i == j {
+                1.0
+            } else if i < j {
+                self.u[i * n + j]
+            } else {
+                0.0
+            }
+        });
         let d = DMatrix::from_diagonal(&nalgebra::DVector::from_column_slice(&self.d));
         &u * d * u.transpose()
     }
@@ -261,7 +270,8 @@ impl CovarianceRls {
         for i in 0..n {
             self.theta[i] += self.pphi[i] / den * e;
             for j in 0..n {
-                self.p[i * n + j] = (self.p[i * n + j] - self.pphi[i] * self.phip[j] / den) / self.lambda;
+                self.p[i * n + j] =
+                    (self.p[i * n + j] - self.pphi[i] * self.phip[j] / den) / self.lambda;
             }
         }
         Ok(e)

@@ -31,13 +31,20 @@ fn centred(x: &[f64]) -> Vec<f64> {
 
 fn check(name: &str, x: &[f64], max_lag: usize) -> Result<(), IdentError> {
     if let Some(index) = x.iter().position(|v| !v.is_finite()) {
-        return Err(IdentError::NotFinite { channel: name.into(), index, value: x[index] });
+        return Err(IdentError::NotFinite {
+            channel: name.into(),
+            index,
+            value: x[index],
+        });
     }
     if max_lag == 0 || max_lag >= x.len() {
         return Err(IdentError::Field {
             field: "max_lag".into(),
             value: max_lag.to_string(),
-            expected: format!("must be between 1 and N − 1 = {}", x.len().saturating_sub(1)),
+            expected: format!(
+                "must be between 1 and N − 1 = {}",
+                x.len().saturating_sub(1)
+            ),
         });
     }
     Ok(())
@@ -54,11 +61,24 @@ pub fn residual_autocorrelation(e: &[f64], max_lag: usize) -> Result<Correlation
     let n = x.len();
     let r0: f64 = x.iter().map(|v| v * v).sum();
     let values: Vec<f64> = (0..=max_lag)
-        .map(|k| x[..n - k].iter().zip(&x[k..]).map(|(a, b)| a * b).sum::<f64>() / r0)
+        .map(|k| {
+            x[..n - k]
+                .iter()
+                .zip(&x[k..])
+                .map(|(a, b)| a * b)
+                .sum::<f64>()
+                / r0
+        })
         .collect();
     let band = BAND_99 / (n as f64).sqrt();
     let outside = values[1..].iter().filter(|v| v.abs() > band).count();
-    Ok(CorrelationTest { lags: (0..=max_lag as i64).collect(), values, band, outside, n })
+    Ok(CorrelationTest {
+        lags: (0..=max_lag as i64).collect(),
+        values,
+        band,
+        outside,
+        n,
+    })
 }
 
 /// Residual–input cross-correlation `r_εu(k) = Σ_t ε̃(t+k) ũ(t) / √(Σε̃² Σũ²)`,
@@ -67,11 +87,19 @@ pub fn residual_autocorrelation(e: &[f64], max_lag: usize) -> Result<Correlation
 ///
 /// # Errors
 /// As [`residual_autocorrelation`], plus [`IdentError::LengthMismatch`].
-pub fn residual_input_correlation(e: &[f64], u: &[f64], max_lag: usize) -> Result<CorrelationTest, IdentError> {
+pub fn residual_input_correlation(
+    e: &[f64],
+    u: &[f64],
+    max_lag: usize,
+) -> Result<CorrelationTest, IdentError> {
     check("residual", e, max_lag)?;
     check("u", u, max_lag)?;
     if e.len() != u.len() {
-        return Err(IdentError::LengthMismatch { channel: "u".into(), len: u.len(), expected: e.len() });
+        return Err(IdentError::LengthMismatch {
+            channel: "u".into(),
+            len: u.len(),
+            expected: e.len(),
+        });
     }
     let (x, w) = (centred(e), centred(u));
     let n = x.len();
@@ -93,7 +121,13 @@ pub fn residual_input_correlation(e: &[f64], u: &[f64], max_lag: usize) -> Resul
         .collect();
     let band = BAND_99 / (n as f64).sqrt();
     let outside = values.iter().filter(|v| v.abs() > band).count();
-    Ok(CorrelationTest { lags, values, band, outside, n })
+    Ok(CorrelationTest {
+        lags,
+        values,
+        band,
+        outside,
+        n,
+    })
 }
 
 /// Everything [`validate`] reports.
@@ -123,7 +157,11 @@ pub struct Validation {
 ///
 /// # Errors
 /// [`IdentError::Channels`], [`IdentError::Field`], [`IdentError::Lti`].
-pub fn validate(model: &PolyModel, data: &IoData, max_lag: usize) -> Result<Validation, IdentError> {
+pub fn validate(
+    model: &PolyModel,
+    data: &IoData,
+    max_lag: usize,
+) -> Result<Validation, IdentError> {
     data.require_single_output()?;
     let u = data.inputs();
     let y = data.y(0);
@@ -132,11 +170,18 @@ pub fn validate(model: &PolyModel, data: &IoData, max_lag: usize) -> Result<Vali
     let ys = model.simulate(&u)?;
     Ok(Validation {
         autocorrelation: residual_autocorrelation(&e, max_lag)?,
-        cross_correlation: u.iter().map(|ui| residual_input_correlation(&e, ui, max_lag)).collect::<Result<_, _>>()?,
+        cross_correlation: u
+            .iter()
+            .map(|ui| residual_input_correlation(&e, ui, max_lag))
+            .collect::<Result<_, _>>()?,
         fit_one_step_percent: fit_percent(y, &yhat, 0),
         fit_simulation_percent: fit_percent(y, &ys, 0),
-        poles: (0..model.n_inputs()).map(|i| model.poles(i)).collect::<Result<_, _>>()?,
-        zeros: (0..model.n_inputs()).map(|i| model.zeros(i)).collect::<Result<_, _>>()?,
+        poles: (0..model.n_inputs())
+            .map(|i| model.poles(i))
+            .collect::<Result<_, _>>()?,
+        zeros: (0..model.n_inputs())
+            .map(|i| model.zeros(i))
+            .collect::<Result<_, _>>()?,
         noise_poles: model.noise_poles()?,
         noise_zeros: model.noise_zeros()?,
     })

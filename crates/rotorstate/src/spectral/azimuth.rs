@@ -198,7 +198,12 @@ pub fn resample_uniform_azimuth(
     if let Some(i) = (1..psi.len()).find(|&i| psi[i] <= psi[i - 1]) {
         return Err(SpectralError::Field {
             field: "psi",
-            value: format!("psi[{i}] = {} rad after psi[{}] = {} rad", psi[i], i - 1, psi[i - 1]),
+            value: format!(
+                "psi[{i}] = {} rad after psi[{}] = {} rad",
+                psi[i],
+                i - 1,
+                psi[i - 1]
+            ),
             expected: "must increase strictly (unwrapped azimuth)".into(),
         });
     }

@@ -52,7 +52,9 @@ pub enum SpectralError {
     #[error("pulse times: {0}")]
     Pulses(String),
     /// The azimuth record does not cover a single whole revolution.
-    #[error("azimuth spans {span_rad} rad, less than one whole revolution between multiples of 2π")]
+    #[error(
+        "azimuth spans {span_rad} rad, less than one whole revolution between multiples of 2π"
+    )]
     NoWholeRevolution {
         /// `ψ_last − ψ_first` in rad.
         span_rad: f64,
