@@ -21,6 +21,11 @@
 //!   Blades, modes and sensors are numbered from 1 in everything a user sees, from 0 in code.
 //! - **Sensors**: accelerometer stations are radii `x` in m inside the library; users give radius
 //!   fractions `x/R` (or span fractions in configuration files).
+//! - **Spectra** ([`spectral`], MODEL.md §7): scipy.signal's conventions — one-sided, `density`
+//!   (unit²/Hz) or `spectrum` (unit²) scaling, `csd(x, y) = ⟨conj(X)·Y⟩`, so `H1 = G_uy/G_uu`
+//!   has phase `−ωτ` for a delay `τ`. Harmonics per revolution: `x(ψ) = a_0 + Σ Re(a_n e^{jnψ})`.
+//! - **Identification** ([`ident`], MODEL.md §6): polynomials in `q⁻¹` ([`lti`]); *prediction*
+//!   uses measured past outputs, *simulation* inputs only — the two fits are reported apart.
 //!
 #![warn(missing_docs)]
 #![deny(clippy::float_cmp)]

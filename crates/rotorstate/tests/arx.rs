@@ -139,7 +139,7 @@ fn streaming_in_chunks_equals_batch() {
     for (yc, uc) in y.chunks(37).zip(u.chunks(37)) {
         acc.push_block(yc, &[uc]);
     }
-    let s = acc.finish(1.0).unwrap();
+    let s = acc.finish().unwrap();
     assert_eq!(s.model, batch.model);
     assert_relative_eq!(
         s.report.fit_one_step_percent,

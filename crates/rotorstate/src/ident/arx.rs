@@ -129,10 +129,14 @@ pub struct ArxFit {
     pub report: FitReport,
 }
 
+/// Rows buffered before a blocked Householder update of the triangular factor.
+const BLOCK: usize = 128;
+
 /// Streaming ARX: push samples one at a time (or in blocks); each regression row
-/// `[−y(t−1) … −y(t−na), u_i(t−nk_i) … u_i(t−nk_i−nb_i+1) …, y(t)]`, `t ≥ max_lag`, is rotated
-/// into the `(d+1)×(d+1)` triangular factor at once, so memory does not grow with `N`.
-/// No allocation in [`ArxAccumulator::push`].
+/// `[−y(t−1) … −y(t−na), u_i(t−nk_i) … u_i(t−nk_i−nb_i+1) …, y(t)]`, `t ≥ max_lag`, is
+/// buffered and rotated into the `(d+1)×(d+1)` triangular factor [`QrAccumulator`] 128 rows at
+/// a time (one Householder reflection per column), so memory does not grow with `N`.
+/// No allocation in [`ArxAccumulator::push`] or [`ArxAccumulator::push_block`].
 #[derive(Debug, Clone)]
 pub struct ArxAccumulator {
     orders: ArxOrders,
@@ -141,7 +145,9 @@ pub struct ArxAccumulator {
     hist_y: Vec<f64>,
     hist_u: Vec<Vec<f64>>,
     count: usize,
-    row: Vec<f64>,
+    block: Vec<f64>,
+    pending: usize,
+    rows: usize,
     mean: f64,
     m2: f64,
 }
@@ -159,13 +165,28 @@ impl ArxAccumulator {
             hist_y: vec![0.0; lag + 1],
             hist_u: vec![vec![0.0; lag + 1]; orders.nb.len()],
             qr: QrAccumulator::new(d),
-            row: vec![0.0; d + 1],
+            block: vec![0.0; BLOCK * (d + 1)],
+            pending: 0,
+            rows: 0,
             lag,
             orders,
             count: 0,
             mean: 0.0,
             m2: 0.0,
         })
+    }
+
+    fn stats(&mut self, y: f64) {
+        self.rows += 1;
+        let delta = y - self.mean;
+        self.mean += delta / self.rows as f64;
+        self.m2 += delta * (y - self.mean);
+    }
+
+    fn flush(&mut self) {
+        self.qr
+            .add_block(&mut self.block, BLOCK.min(self.pending.max(1)));
+        self.pending = 0;
     }
 
     /// Add sample `t`: output `y(t)` and inputs `u_i(t)`.
@@ -183,47 +204,93 @@ impl ArxAccumulator {
         }
         if self.count >= self.lag {
             let at = |k: usize| (self.count + m - k) % m;
+            let r = self.pending;
             let mut j = 0;
             for k in 1..=self.orders.na {
-                self.row[j] = -self.hist_y[at(k)];
+                self.block[j * BLOCK + r] = -self.hist_y[at(k)];
                 j += 1;
             }
             for (i, h) in self.hist_u.iter().enumerate() {
                 let nk = self.orders.nk[i];
                 for k in 0..self.orders.nb[i] {
-                    self.row[j] = h[at(nk + k)];
+                    self.block[j * BLOCK + r] = h[at(nk + k)];
                     j += 1;
                 }
             }
-            self.row[j] = y;
-            self.qr.add_row(&mut self.row);
-            let rows = self.qr.rows() as f64;
-            let delta = y - self.mean;
-            self.mean += delta / rows;
-            self.m2 += delta * (y - self.mean);
+            self.block[j * BLOCK + r] = y;
+            self.pending += 1;
+            if self.pending == BLOCK {
+                self.flush();
+            }
+            self.stats(y);
         }
         self.count += 1;
     }
 
-    /// Add a block of samples, `y[k]` with inputs `u[i][k]`.
+    /// Add a block of samples, `y[k]` with inputs `u[i][k]`. Rows whose lags fall inside the
+    /// block are built straight from the slices.
     ///
     /// # Panics
-    /// If the channel lengths differ or the number of inputs is wrong.
+    /// If the channel lengths differ or the number of inputs is wrong (at most 16 inputs).
     #[track_caller]
     pub fn push_block(&mut self, y: &[f64], u: &[&[f64]]) {
-        assert_eq!(
-            u.len(),
-            self.hist_u.len(),
-            "ArxAccumulator::push_block: inputs"
+        let ni = self.hist_u.len();
+        assert_eq!(u.len(), ni, "ArxAccumulator::push_block: inputs");
+        assert!(
+            u.iter().all(|x| x.len() == y.len()),
+            "ArxAccumulator::push_block: lengths"
         );
+        assert!(ni <= 16, "push_block supports at most 16 inputs");
         let mut buf = [0.0f64; 16];
-        assert!(u.len() <= 16, "push_block supports at most 16 inputs");
-        for k in 0..y.len() {
+        let lag = self.lag;
+        let head = lag.min(y.len());
+        for k in 0..head {
             for (b, ui) in buf.iter_mut().zip(u) {
                 *b = ui[k];
             }
-            self.push(y[k], &buf[..u.len()]);
+            self.push(y[k], &buf[..ni]);
         }
+        if head == y.len() {
+            return;
+        }
+        // rows t = lag..len, all lags inside the slices (t − lag ≥ 0)
+        for t in head..y.len() {
+            if self.count + t - head < lag {
+                // fewer than `lag` samples seen in total: no row yet (only at the very start)
+                continue;
+            }
+            let r = self.pending;
+            let mut j = 0;
+            for k in 1..=self.orders.na {
+                self.block[j * BLOCK + r] = -y[t - k];
+                j += 1;
+            }
+            for (i, ui) in u.iter().enumerate() {
+                let nk = self.orders.nk[i];
+                for k in 0..self.orders.nb[i] {
+                    self.block[j * BLOCK + r] = ui[t - nk - k];
+                    j += 1;
+                }
+            }
+            self.block[j * BLOCK + r] = y[t];
+            self.pending += 1;
+            if self.pending == BLOCK {
+                self.flush();
+            }
+            self.stats(y[t]);
+        }
+        // bring the ring history up to date with the last lag + 1 samples
+        let m = lag + 1;
+        let start = self.count;
+        let len = y.len() - head;
+        for t in y.len().saturating_sub(m).max(head)..y.len() {
+            let pos = (start + t - head) % m;
+            self.hist_y[pos] = y[t];
+            for (h, ui) in self.hist_u.iter_mut().zip(u) {
+                h[pos] = ui[t];
+            }
+        }
+        self.count += len;
     }
 
     /// Samples pushed so far.
@@ -236,8 +303,27 @@ impl ArxAccumulator {
     ///
     /// # Errors
     /// [`IdentError::TooFewSamples`], [`IdentError::NotPersistentlyExciting`].
-    pub fn finish(&self, ts: f64) -> Result<ArxFit, IdentError> {
-        let sol = self.qr.solve(CONDITION_LIMIT)?;
+    pub fn finish(&self) -> Result<ArxFit, IdentError> {
+        self.finish_with_ts(1.0)
+    }
+
+    /// [`ArxAccumulator::finish`] with the sample time `ts` (s) stored in the model.
+    ///
+    /// # Errors
+    /// As [`ArxAccumulator::finish`].
+    pub fn finish_with_ts(&self, ts: f64) -> Result<ArxFit, IdentError> {
+        let mut qr = self.qr.clone();
+        if self.pending > 0 {
+            // compact the pending rows to a contiguous column-major block of `pending` rows
+            let d1 = self.orders.n_params() + 1;
+            let p = self.pending;
+            let mut blk = vec![0.0; p * d1];
+            for j in 0..d1 {
+                blk[j * p..(j + 1) * p].copy_from_slice(&self.block[j * BLOCK..j * BLOCK + p]);
+            }
+            qr.add_block(&mut blk, p);
+        }
+        let sol = qr.solve(CONDITION_LIMIT)?;
         let n = sol.rows;
         let d = self.orders.n_params();
         let loss = sol.rss / n as f64;
@@ -290,7 +376,7 @@ pub fn arx(data: &IoData, orders: &ArxOrders) -> Result<ArxFit, IdentError> {
     let mut acc = ArxAccumulator::new(orders.clone())?;
     let u = data.inputs();
     acc.push_block(data.y(0), &u);
-    let mut fit = acc.finish(data.ts())?;
+    let mut fit = acc.finish_with_ts(data.ts())?;
     let ys = fit.model.simulate(&u)?;
     fit.report.fit_simulation_percent = Some(fit_percent(data.y(0), &ys, orders.max_lag()));
     Ok(fit)

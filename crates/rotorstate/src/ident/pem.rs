@@ -200,7 +200,6 @@ impl Problem<'_> {
     }
 
     /// Triangular factor of `[J, −ε]`.
-    #[allow(clippy::needless_range_loop)] // lags index several signals at once
     fn jacobian_r(&self, th: &[f64]) -> Result<QrAccumulator, IdentError> {
         let o = self.o;
         let p = self.unpack(th);
@@ -229,32 +228,41 @@ impl Problem<'_> {
         };
         let d = o.n_params();
         let mut acc = QrAccumulator::new(d);
-        let mut row = vec![0.0; d + 1];
+        const M: usize = 128;
+        let mut blk = vec![0.0; M * (d + 1)];
         let lag = |x: &[f64], t: usize, k: usize| if t >= k { x[t - k] } else { 0.0 };
-        for t in 0..self.y.len() {
-            let mut j = 0;
-            for k in 1..=o.na {
-                row[j] = lag(&yf, t, k);
-                j += 1;
+        let n = self.y.len();
+        let mut t0 = 0;
+        while t0 < n {
+            let m = M.min(n - t0);
+            let mut put = |j: usize, r: usize, v: f64| blk[j * m + r] = v;
+            for r in 0..m {
+                let t = t0 + r;
+                let mut j = 0;
+                for k in 1..=o.na {
+                    put(j, r, lag(&yf, t, k));
+                    j += 1;
+                }
+                for k in 0..o.nb {
+                    put(j, r, -lag(&uf, t, o.nk + k));
+                    j += 1;
+                }
+                for k in 1..=o.nc {
+                    put(j, r, -lag(&ec, t, k));
+                    j += 1;
+                }
+                for k in 1..=o.nd {
+                    put(j, r, lag(&vc, t, k));
+                    j += 1;
+                }
+                for k in 1..=o.nf {
+                    put(j, r, lag(&wf, t, k));
+                    j += 1;
+                }
+                put(d, r, -e[t]);
             }
-            for k in 0..o.nb {
-                row[j] = -lag(&uf, t, o.nk + k);
-                j += 1;
-            }
-            for k in 1..=o.nc {
-                row[j] = -lag(&ec, t, k);
-                j += 1;
-            }
-            for k in 1..=o.nd {
-                row[j] = lag(&vc, t, k);
-                j += 1;
-            }
-            for k in 1..=o.nf {
-                row[j] = lag(&wf, t, k);
-                j += 1;
-            }
-            row[d] = -e[t];
-            acc.add_row(&mut row);
+            acc.add_block(&mut blk, m);
+            t0 += m;
         }
         Ok(acc)
     }

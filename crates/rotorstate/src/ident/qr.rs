@@ -92,6 +92,49 @@ impl QrAccumulator {
         self.rows += 1;
     }
 
+    /// Rotate a block of `m` rows into `R` with one Householder reflection per column
+    /// (`O(m n²)`, no square roots per row). `block` holds the rows column-major: column `j` of
+    /// the block (regressor `j`, or the right-hand side for `j = d`) is
+    /// `block[j*m .. (j+1)*m]`. The block is overwritten as scratch. No allocation.
+    ///
+    /// # Panics
+    /// If `block.len() < m (d + 1)`.
+    #[track_caller]
+    pub fn add_block(&mut self, block: &mut [f64], m: usize) {
+        let n = self.n;
+        assert!(
+            block.len() >= m * n,
+            "QrAccumulator::add_block: block too short"
+        );
+        if m == 0 {
+            return;
+        }
+        for j in 0..n {
+            let (head, tail) = block.split_at_mut((j + 1) * m);
+            let col = &head[j * m..];
+            let sigma: f64 = col.iter().map(|v| v * v).sum();
+            if sigma == 0.0 {
+                continue;
+            }
+            let x0 = self.r[j * n + j];
+            let norm = (x0 * x0 + sigma).sqrt();
+            let alpha = if x0 > 0.0 { -norm } else { norm };
+            let v0 = x0 - alpha;
+            let tau = 2.0 / (v0 * v0 + sigma);
+            self.r[j * n + j] = alpha;
+            for k in j + 1..n {
+                let other = &mut tail[(k - j - 1) * m..(k - j) * m];
+                let dot: f64 = col.iter().zip(other.iter()).map(|(a, b)| a * b).sum();
+                let s = tau * (v0 * self.r[j * n + k] + dot);
+                self.r[j * n + k] -= s * v0;
+                for (b, a) in other.iter_mut().zip(col) {
+                    *b -= s * a;
+                }
+            }
+        }
+        self.rows += m;
+    }
+
     /// Solve the least-squares problem from `R`.
     ///
     /// # Errors

@@ -1,0 +1,37 @@
+//! Spectral benchmarks: Welch PSD, CSD and coherence on 10⁶ samples (Hann, nperseg 1024, 50%
+//! overlap). `cargo bench -p rotorstate --bench spectral`.
+
+use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+use rotorstate::spectral::WelchSpec;
+use std::hint::black_box;
+
+fn lcg(n: usize, seed: u64) -> Vec<f64> {
+    let mut s = seed;
+    (0..n)
+        .map(|_| {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((s >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 12f64.sqrt()
+        })
+        .collect()
+}
+
+fn welch_bench(c: &mut Criterion) {
+    let n = 1_000_000;
+    let x = lcg(n, 1);
+    let y = lcg(n, 2);
+    let mut plan = WelchSpec::new(175.0, 1024).plan().unwrap();
+    let mut g = c.benchmark_group("welch_1e6");
+    g.sample_size(20);
+    g.throughput(Throughput::Elements(n as u64));
+    g.bench_function("psd", |b| b.iter(|| black_box(plan.psd(&x).unwrap())));
+    g.bench_function("csd", |b| b.iter(|| black_box(plan.csd(&x, &y).unwrap())));
+    g.bench_function("coherence", |b| {
+        b.iter(|| black_box(plan.coherence(&x, &y).unwrap()))
+    });
+    g.finish();
+}
+
+criterion_group!(benches, welch_bench);
+criterion_main!(benches);

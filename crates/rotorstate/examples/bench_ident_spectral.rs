@@ -1,0 +1,116 @@
+//! Times the identification and spectral work that `peers/bench_ident_spectral.py` runs in
+//! numpy/scipy, on the same deterministic data (an LCG both sides implement), and prints one
+//! JSON object with median times (s) and accuracies. Run:
+//! `cargo run --release -p rotorstate --example bench_ident_spectral`.
+
+use rotorstate::ident::*;
+use rotorstate::lti::{filter, poly_mul};
+use rotorstate::spectral::WelchSpec;
+use std::time::Instant;
+
+/// Uniform(−0.5, 0.5)·√12 (unit variance) from the 64-bit LCG
+/// `s ← 6364136223846793005 s + 1442695040888963407`, value `(s >> 11)/2⁵³`.
+fn lcg(n: usize, seed: u64) -> Vec<f64> {
+    let mut s = seed;
+    (0..n)
+        .map(|_| {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((s >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 12f64.sqrt()
+        })
+        .collect()
+}
+
+/// The BJ system of the tests (nb 2, nc 2, nd 4, nf 4, nk 1), noise σ = 0.5.
+fn bj_data(n: usize) -> (Vec<f64>, Vec<f64>) {
+    let u = lcg(n, 1);
+    let e: Vec<f64> = lcg(n, 2).iter().map(|v| 0.5 * v).collect();
+    let f = poly_mul(&[1.0, -1.5, 0.7], &[1.0, -0.4, 0.3]);
+    let d = poly_mul(&[1.0, -1.2, 0.6], &[1.0, 0.3, 0.4]);
+    let y = filter(&[0.0, 1.0, 0.5], &f, &u)
+        .unwrap()
+        .iter()
+        .zip(filter(&[1.0, 0.5, 0.2], &d, &e).unwrap())
+        .map(|(a, b)| a + b)
+        .collect();
+    (y, u)
+}
+
+fn median<F: FnMut()>(reps: usize, mut f: F) -> f64 {
+    let mut t: Vec<f64> = (0..reps)
+        .map(|_| {
+            let s = Instant::now();
+            f();
+            s.elapsed().as_secs_f64()
+        })
+        .collect();
+    t.sort_by(f64::total_cmp);
+    t[reps / 2]
+}
+
+fn main() {
+    let (y, u) = bj_data(1_000_000);
+    let orders = ArxOrders::siso(4, 2, 1);
+    let mut theta = Vec::new();
+    let t_arx = median(7, || {
+        let mut acc = ArxAccumulator::new(orders.clone()).unwrap();
+        acc.push_block(&y, &[&u]);
+        let fit = acc.finish().unwrap();
+        theta = fit.model.a[1..].to_vec();
+        theta.extend_from_slice(&fit.model.b[0]);
+    });
+    let mut plan = WelchSpec::new(175.0, 1024).plan().unwrap();
+    let t_welch = median(7, || {
+        std::hint::black_box(plan.psd(&y).unwrap());
+    });
+    let t_csd = median(7, || {
+        std::hint::black_box(plan.csd(&u, &y).unwrap());
+    });
+    let t_coh = median(7, || {
+        std::hint::black_box(plan.coherence(&u, &y).unwrap());
+    });
+    let (yb, ub) = bj_data(10_000);
+    let data = IoData::siso(yb, ub, 1.0 / 175.0).unwrap();
+    let mut bjfit = None;
+    let t_bj = median(7, || {
+        bjfit = Some(bj(&data, 2, 2, 4, 4, 1).unwrap());
+    });
+    let bjfit = bjfit.unwrap();
+    let truth_f = poly_mul(&[1.0, -1.5, 0.7], &[1.0, -0.4, 0.3]);
+    let truth_d = poly_mul(&[1.0, -1.2, 0.6], &[1.0, 0.3, 0.4]);
+    let mut truth = vec![1.0, 0.5, 0.5, 0.2];
+    truth.extend_from_slice(&truth_d[1..]);
+    truth.extend_from_slice(&truth_f[1..]);
+    let m = &bjfit.model;
+    let mut est = m.b[0].clone();
+    est.extend_from_slice(&m.c[1..]);
+    est.extend_from_slice(&m.d[1..]);
+    est.extend_from_slice(&m.f[0][1..]);
+    let err = est
+        .iter()
+        .zip(&truth)
+        .map(|(a, b)| (a - b).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    // RLS updates per second, n = 6 (ARX(4,2)) and n = 20
+    let mut rates = Vec::new();
+    for n in [6usize, 20] {
+        let phi = lcg(n * 1000, 7);
+        let ys = lcg(1000, 8);
+        let mut r = UduRls::new(n, 0.999, 1e3).unwrap();
+        let reps = 200;
+        let t = median(5, || {
+            for _ in 0..reps {
+                for k in 0..1000 {
+                    r.update(&phi[k * n..(k + 1) * n], ys[k]).unwrap();
+                }
+            }
+        });
+        rates.push((n, 1000.0 * reps as f64 / t));
+    }
+    println!(
+        "{{\"arx_4_2_1e6_s\": {t_arx:.6e}, \"arx_theta\": {theta:?}, \"welch_1e6_s\": {t_welch:.6e}, \"csd_1e6_s\": {t_csd:.6e}, \"coherence_1e6_s\": {t_coh:.6e}, \"bj_1e4_s\": {t_bj:.6e}, \"bj_loss\": {:.8}, \"bj_param_error\": {err:.6e}, \"bj_iterations\": {}, \"udu_rls_updates_per_s\": {{\"6\": {:.4e}, \"20\": {:.4e}}}}}",
+        bjfit.report.loss, bjfit.iterations, rates[0].1, rates[1].1
+    );
+}
