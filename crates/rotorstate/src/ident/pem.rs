@@ -14,7 +14,7 @@
 
 use super::arx::{arx, ArxOrders};
 use super::model::{aic, fit_percent, fpe, parameter_names, FitReport, PolyModel};
-use super::qr::{QrAccumulator, CONDITION_LIMIT};
+use super::qr::{QrAccumulator, RowBlock, CONDITION_LIMIT};
 use super::{IdentError, IoData};
 use crate::lti::{filter, poly_mul, reflect_unstable_roots};
 use nalgebra::{DMatrix, DVector};
@@ -268,20 +268,34 @@ impl Problem<'_> {
     }
 }
 
-/// Solve the square instrumental-variable equations `(Σ ζ φᵀ) θ = Σ ζ y`.
-fn iv_solve(zeta: &[Vec<f64>], phi: &[Vec<f64>], y: &[f64]) -> Option<Vec<f64>> {
-    let d = phi.first()?.len();
-    let mut m = DMatrix::<f64>::zeros(d, d);
-    let mut r = DVector::<f64>::zeros(d);
-    for ((z, p), &yt) in zeta.iter().zip(phi).zip(y) {
+/// Accumulates and solves the square instrumental-variable equations `(Σ ζ φᵀ) θ = Σ ζ y`.
+struct IvSystem {
+    m: DMatrix<f64>,
+    r: DVector<f64>,
+}
+
+impl IvSystem {
+    fn new(d: usize) -> Self {
+        IvSystem {
+            m: DMatrix::zeros(d, d),
+            r: DVector::zeros(d),
+        }
+    }
+    fn add(&mut self, z: &[f64], p: &[f64], y: f64) {
+        let d = z.len();
         for i in 0..d {
-            r[i] += z[i] * yt;
+            self.r[i] += z[i] * y;
             for j in 0..d {
-                m[(i, j)] += z[i] * p[j];
+                self.m[(i, j)] += z[i] * p[j];
             }
         }
     }
-    m.lu().solve(&r).map(|v| v.iter().copied().collect())
+    fn solve(self) -> Option<Vec<f64>> {
+        self.m
+            .lu()
+            .solve(&self.r)
+            .map(|v| v.iter().copied().collect())
+    }
 }
 
 fn lagged(x: &[f64], t: usize, k: usize) -> f64 {
@@ -301,20 +315,23 @@ fn arma_init(v: &[f64], nc: usize, nd: usize) -> Result<(Vec<f64>, Vec<f64>), Id
     let n = v.len();
     let long = (nc + nd + 10).min(n / 10).max(1);
     let mut acc = QrAccumulator::new(long);
+    let mut blk = RowBlock::new(long, 128);
     let mut row = vec![0.0; long + 1];
     for t in long..n {
         for k in 1..=long {
             row[k - 1] = -v[t - k];
         }
         row[long] = v[t];
-        acc.add_row(&mut row);
+        blk.push(&mut acc, &row);
     }
+    blk.flush(&mut acc);
     let ar = acc.solve(1e14)?;
     let mut ar_poly = vec![1.0];
     ar_poly.extend_from_slice(&ar.theta);
     let e = filter(&ar_poly, &[1.0], v)?;
     let d = nc + nd;
     let mut acc = QrAccumulator::new(d);
+    let mut blk = RowBlock::new(d, 128);
     let mut row = vec![0.0; d + 1];
     for t in long.max(nc).max(nd)..n {
         for k in 1..=nd {
@@ -324,8 +341,9 @@ fn arma_init(v: &[f64], nc: usize, nd: usize) -> Result<(Vec<f64>, Vec<f64>), Id
             row[nd + k - 1] = e[t - k];
         }
         row[d] = v[t];
-        acc.add_row(&mut row);
+        blk.push(&mut acc, &row);
     }
+    blk.flush(&mut acc);
     let s = acc.solve(1e14)?;
     let mut dp = vec![1.0];
     dp.extend_from_slice(&s.theta[..nd]);
@@ -344,6 +362,7 @@ fn initial_estimate(pr: &Problem<'_>, ts: f64) -> Result<Vec<f64>, IdentError> {
         let e = hi.model.residuals(pr.y, &[pr.u])?;
         let d = o.na + o.nb + o.nc;
         let mut acc = QrAccumulator::new(d);
+        let mut blk = RowBlock::new(d, 128);
         let mut row = vec![0.0; d + 1];
         let start = long.max_lag().max(o.nc);
         for t in start..pr.y.len() {
@@ -361,8 +380,9 @@ fn initial_estimate(pr: &Problem<'_>, ts: f64) -> Result<Vec<f64>, IdentError> {
                 j += 1;
             }
             row[d] = pr.y[t];
-            acc.add_row(&mut row);
+            blk.push(&mut acc, &row);
         }
+        blk.flush(&mut acc);
         return Ok(acc.solve(CONDITION_LIMIT)?.theta);
     }
     // B/F by ARX(nf, nb, nk), then one pass of instrumental variables with instruments from
@@ -378,19 +398,22 @@ fn initial_estimate(pr: &Problem<'_>, ts: f64) -> Result<Vec<f64>, IdentError> {
             bfull.extend_from_slice(&b);
             let x = filter(&bfull, &fs, pr.u)?;
             let start = ao.max_lag();
-            let mut zeta = Vec::new();
-            let mut phi = Vec::new();
+            let dd = o.nf + o.nb;
+            let mut iv = IvSystem::new(dd);
+            let mut z = vec![0.0; dd];
+            let mut p = vec![0.0; dd];
             for t in start..pr.y.len() {
-                let mut z: Vec<f64> = (1..=o.nf).map(|k| -x[t - k]).collect();
-                let mut p: Vec<f64> = (1..=o.nf).map(|k| -pr.y[t - k]).collect();
-                for k in 0..o.nb {
-                    z.push(lagged(pr.u, t, o.nk + k));
-                    p.push(lagged(pr.u, t, o.nk + k));
+                for k in 1..=o.nf {
+                    z[k - 1] = -x[t - k];
+                    p[k - 1] = -pr.y[t - k];
                 }
-                zeta.push(z);
-                phi.push(p);
+                for k in 0..o.nb {
+                    z[o.nf + k] = lagged(pr.u, t, o.nk + k);
+                    p[o.nf + k] = z[o.nf + k];
+                }
+                iv.add(&z, &p, pr.y[t]);
             }
-            match iv_solve(&zeta, &phi, &pr.y[start..]) {
+            match iv.solve() {
                 Some(th) => {
                     f = std::iter::once(1.0)
                         .chain(th[..o.nf].iter().copied())

@@ -213,3 +213,56 @@ impl QrAccumulator {
             .map(|v| v.iter().copied().collect())
     }
 }
+
+/// A buffer of rows that are rotated into a [`QrAccumulator`] in blocks of `m` with
+/// [`QrAccumulator::add_block`]. Allocated once; [`RowBlock::push`] does not allocate.
+#[derive(Debug, Clone)]
+pub struct RowBlock {
+    buf: Vec<f64>,
+    m: usize,
+    n: usize,
+    filled: usize,
+}
+
+impl RowBlock {
+    /// A buffer of `m` rows of `d + 1` entries.
+    pub fn new(d: usize, m: usize) -> Self {
+        RowBlock {
+            buf: vec![0.0; m.max(1) * (d + 1)],
+            m: m.max(1),
+            n: d + 1,
+            filled: 0,
+        }
+    }
+
+    /// Append the row `[φᵀ, y]`, flushing into `acc` when the buffer is full.
+    ///
+    /// # Panics
+    /// If `row.len() != d + 1`.
+    #[track_caller]
+    pub fn push(&mut self, acc: &mut QrAccumulator, row: &[f64]) {
+        assert_eq!(row.len(), self.n, "RowBlock::push: row length");
+        for (j, &v) in row.iter().enumerate() {
+            self.buf[j * self.m + self.filled] = v;
+        }
+        self.filled += 1;
+        if self.filled == self.m {
+            acc.add_block(&mut self.buf, self.m);
+            self.filled = 0;
+        }
+    }
+
+    /// Rotate the rows still buffered into `acc`.
+    pub fn flush(&mut self, acc: &mut QrAccumulator) {
+        let p = self.filled;
+        if p == 0 {
+            return;
+        }
+        // compact to a contiguous block of p rows (in place, column by column)
+        for j in 1..self.n {
+            self.buf.copy_within(j * self.m..j * self.m + p, j * p);
+        }
+        acc.add_block(&mut self.buf, p);
+        self.filled = 0;
+    }
+}

@@ -174,24 +174,44 @@ pub fn filter_into(
     let n = b.len().max(a.len());
     assert!(z.len() >= n, "filter_into: state z too short");
     let a0 = a[0];
-    let coef = |p: &[f64], k: usize| if k < p.len() { p[k] / a0 } else { 0.0 };
-    z[..n].iter_mut().for_each(|v| *v = 0.0);
-    let b0 = coef(b, 0);
-    if n == 1 {
-        for (yi, &xi) in y.iter_mut().zip(x) {
-            *yi = b0 * xi;
+    // normalised, zero-padded coefficients on the stack for the usual small orders
+    const SMALL: usize = 32;
+    if n <= SMALL {
+        let mut bb = [0.0f64; SMALL];
+        let mut aa = [0.0f64; SMALL];
+        for (k, v) in b.iter().enumerate() {
+            bb[k] = v / a0;
         }
-        return Ok(());
-    }
-    for (yi, &xi) in y.iter_mut().zip(x) {
-        let yt = b0 * xi + z[0];
-        for k in 1..n - 1 {
-            z[k - 1] = coef(b, k) * xi - coef(a, k) * yt + z[k];
+        for (k, v) in a.iter().enumerate() {
+            aa[k] = v / a0;
         }
-        z[n - 2] = coef(b, n - 1) * xi - coef(a, n - 1) * yt;
-        *yi = yt;
+        filter_core(&bb[..n], &aa[..n], x, y, &mut z[..n]);
+    } else {
+        let bb: Vec<f64> = (0..n).map(|k| b.get(k).map_or(0.0, |v| v / a0)).collect();
+        let aa: Vec<f64> = (0..n).map(|k| a.get(k).map_or(0.0, |v| v / a0)).collect();
+        filter_core(&bb, &aa, x, y, &mut z[..n]);
     }
     Ok(())
+}
+
+/// Direct-form II transposed recursion with normalised coefficients of equal length `n`.
+fn filter_core(b: &[f64], a: &[f64], x: &[f64], y: &mut [f64], z: &mut [f64]) {
+    let n = b.len();
+    z.iter_mut().for_each(|v| *v = 0.0);
+    if n == 1 {
+        for (yi, &xi) in y.iter_mut().zip(x) {
+            *yi = b[0] * xi;
+        }
+        return;
+    }
+    for (yi, &xi) in y.iter_mut().zip(x) {
+        let yt = b[0] * xi + z[0];
+        for k in 1..n - 1 {
+            z[k - 1] = b[k] * xi - a[k] * yt + z[k];
+        }
+        z[n - 2] = b[n - 1] * xi - a[n - 1] * yt;
+        *yi = yt;
+    }
 }
 
 #[cfg(test)]
