@@ -107,14 +107,13 @@ def main():
         import warnings
         warnings.filterwarnings("ignore")
         t0 = time.perf_counter()
-        s = system_identification(yb, ub, "BJ", BJ_orders=[2, 2, 4, 4, 1], max_iter=200)
+        s = system_identification(yb, ub, "BJ", BJ_orders=[2, 2, 4, 4, 1], max_iterations=200)
         t_s = time.perf_counter() - t0
-        h_den = np.atleast_1d(np.squeeze(s.H.den))
-        g_den = np.atleast_1d(np.squeeze(s.G.den))
-        hr = max(abs(np.roots(np.asarray(h_den[0] if h_den.dtype == object else h_den, dtype=float))))
-        gr = max(abs(np.roots(np.asarray(g_den[0] if g_den.dtype == object else g_den, dtype=float))))
-        eps = yb - s.Yid.ravel() if hasattr(s, "Yid") else None
-        vn = float(np.mean(eps ** 2)) if eps is not None else float("nan")
+        h_den = np.asarray(s.H.den[0][0], dtype=float)
+        g_den = np.asarray(s.G.den[0][0], dtype=float)
+        hr = max(abs(np.roots(h_den)))
+        gr = max(abs(np.roots(g_den)))
+        vn = float(np.mean((yb - np.ravel(s.Yid)) ** 2))
         print(f"SIPPY BJ (sippy_unipi): {t_s:.3g} s once, ratio {t_s / r['bj_1e4_s']:.1f}; "
               f"max |root| of H denominator {hr:.4f}, of G denominator {gr:.4f}; mean (y − Yid)² {vn:.6f}")
     except Exception as ex:  # noqa: BLE001 - optional peer
