@@ -191,6 +191,15 @@ fn bad_input_gives_clear_errors() {
         arx(&c, &ArxOrders::siso(2, 2, 1)).unwrap_err().to_string(),
         "input `u` is constant (2.5): not persistently exciting, the parameters of its B polynomial cannot be identified"
     );
+    // the streaming accumulator has no record to scan: a constant input is caught by the
+    // conditioning of the R factor instead
+    let mut acc = ArxAccumulator::new(ArxOrders::siso(2, 2, 1)).unwrap();
+    acc.push_block(&y, &[&[2.5; 100]]);
+    let e = acc.finish().unwrap_err();
+    assert!(
+        matches!(e, IdentError::NotPersistentlyExciting { .. }),
+        "{e}"
+    );
     // a single sinusoid is persistently exciting of order 2 only: FIR with nb = 3 is singular
     let s: Vec<f64> = (0..200).map(|k| (0.3 * k as f64).sin()).collect();
     let ys = filter(&[0.0, 1.0, 0.5], &[1.0], &s).unwrap();

@@ -282,11 +282,10 @@ impl IvSystem {
         }
     }
     fn add(&mut self, z: &[f64], p: &[f64], y: f64) {
-        let d = z.len();
-        for i in 0..d {
-            self.r[i] += z[i] * y;
-            for j in 0..d {
-                self.m[(i, j)] += z[i] * p[j];
+        for (i, &zi) in z.iter().enumerate() {
+            self.r[i] += zi * y;
+            for (j, &pj) in p.iter().enumerate() {
+                self.m[(i, j)] += zi * pj;
             }
         }
     }

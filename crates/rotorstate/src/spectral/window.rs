@@ -44,3 +44,21 @@ impl Window {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::Window;
+
+    #[test]
+    fn force_and_exponential_windows() {
+        assert_eq!(
+            Window::Force { width: 3 }.coefficients(6),
+            [1.0, 1.0, 1.0, 0.0, 0.0, 0.0]
+        );
+        let w = Window::Exponential { tau: 2.0 }.coefficients(3);
+        assert!((w[0] - 1.0).abs() < 1e-15 && (w[2] - (-1.0f64).exp()).abs() < 1e-15);
+        assert_eq!(Window::Hann.coefficients(1), [1.0]);
+        let h = Window::Hann.coefficients(4);
+        assert!((h[0]).abs() < 1e-15 && (h[2] - 1.0).abs() < 1e-15);
+    }
+}
