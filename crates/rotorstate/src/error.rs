@@ -16,4 +16,13 @@ pub enum Error {
     /// The sensor set is unusable.
     #[error(transparent)]
     Sensor(#[from] crate::sensor::SensorError),
+    /// A polynomial or filter is wrong.
+    #[error(transparent)]
+    Lti(#[from] crate::lti::LtiError),
+    /// A spectral specification or its data is wrong.
+    #[error(transparent)]
+    Spectral(#[from] crate::spectral::SpectralError),
+    /// An identification problem or its data is wrong.
+    #[error(transparent)]
+    Ident(#[from] crate::ident::IdentError),
 }
