@@ -23,6 +23,10 @@ enum Command {
     FitShape(commands::fit_shape::Args),
     /// What accelerometers at given stations see: sensitivity matrix, condition number.
     Sensors(commands::sensors::Args),
+    /// Identify ARX, Box–Jenkins, OE, ARMAX, PARX models or the periodic flap/bending coefficients.
+    Identify(commands::identify::Args),
+    /// Spectra: PSD, CSD, FRF (H1, H2) and coherence by Welch averaging.
+    Spectrum(commands::spectrum::Args),
     /// List or print the embedded configurations.
     Preset(commands::preset::Args),
 }
@@ -34,6 +38,8 @@ fn main() {
         Command::Campbell(a) => commands::campbell::run(a),
         Command::FitShape(a) => commands::fit_shape::run(a),
         Command::Sensors(a) => commands::sensors::run(a),
+        Command::Identify(a) => commands::identify::run(a),
+        Command::Spectrum(a) => commands::spectrum::run(a),
         Command::Preset(a) => commands::preset::run(a),
     };
     if let Err(e) = result {

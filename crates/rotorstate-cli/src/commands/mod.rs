@@ -2,6 +2,9 @@
 
 pub mod blade;
 pub mod campbell;
+pub mod data;
 pub mod fit_shape;
+pub mod identify;
 pub mod preset;
 pub mod sensors;
+pub mod spectrum;

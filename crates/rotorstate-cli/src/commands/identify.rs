@@ -1,0 +1,502 @@
+//! `rotorstate identify`: ARX, Box–Jenkins, OE, ARMAX, PARX and the thesis's periodic flap and
+//! bending coefficients from recorded or estimated states (MODEL.md §6).
+
+use anyhow::{bail, Context, Result};
+use clap::Subcommand;
+use rotorstate::ident::{
+    armax, arx, bj, fit_percent, fit_periodic, oe, parx, ArxOrders, FitReport, IoData, ParxForm,
+    PeriodicSamples, PeriodicSpec, PolyModel,
+};
+use serde_json::json;
+
+use super::data::{Input, InputArgs};
+use crate::common::{finite, print_json};
+
+/// Arguments of `rotorstate identify`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    #[command(subcommand)]
+    kind: Kind,
+}
+
+#[derive(Subcommand, Debug)]
+enum Kind {
+    /// ARX `A y = B u + e` by QR least squares; `--orders na,nb,nk` (the paper uses 4,2,1).
+    Arx(PolyArgs),
+    /// Box–Jenkins `y = (B/F) u + (C/D) e` by prediction error; `--orders nb,nc,nd,nf,nk` (paper 2,2,4,4,1).
+    Bj(PolyArgs),
+    /// Output error `y = (B/F) u + e`; `--orders nb,nf,nk`.
+    Oe(PolyArgs),
+    /// ARMAX `A y = B u + C e`; `--orders na,nb,nc,nk`.
+    Armax(PolyArgs),
+    /// Periodic ARX with coefficients periodic in azimuth; `--orders na,nb,nk` and `--harmonics H` or `--per-phase N`.
+    Parx(ParxArgs),
+    /// The thesis's periodic flap/bending coefficients by recursive UDUᵀ least squares.
+    Periodic(PeriodicArgs),
+}
+
+#[derive(clap::Args, Debug)]
+struct PolyArgs {
+    #[command(flatten)]
+    input: InputArgs,
+    /// Output column.
+    #[arg(long)]
+    y: String,
+    /// Input column(s), comma-separated.
+    #[arg(long, value_delimiter = ',', required = true)]
+    u: Vec<String>,
+    /// Model orders, comma-separated (see the model's help).
+    #[arg(
+        long,
+        value_delimiter = ',',
+        required = true,
+        allow_negative_numbers = true
+    )]
+    orders: Vec<i64>,
+    /// Print JSON instead of tables.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(clap::Args, Debug)]
+struct ParxArgs {
+    #[command(flatten)]
+    poly: PolyArgs,
+    /// Azimuth column, rad.
+    #[arg(long, default_value = "azimuth_rad")]
+    azimuth: String,
+    /// Fourier form: each coefficient a Fourier series in ψ with this many harmonics.
+    #[arg(long, conflicts_with = "per_phase")]
+    harmonics: Option<usize>,
+    /// Per-phase form: one coefficient set per phase, N samples per revolution.
+    #[arg(long)]
+    per_phase: Option<usize>,
+}
+
+#[derive(clap::Args, Debug)]
+struct PeriodicArgs {
+    #[command(flatten)]
+    input: InputArgs,
+    /// Blade whose states are used (columns b{K}_q{j}, b{K}_qd{j}, b{K}_qdd{j}, b{K}_pitch_rad).
+    #[arg(long, default_value_t = 1)]
+    blade: usize,
+    /// Number of blades (to place blade K at ψ + 2π(K−1)/b; default: counted from the columns).
+    #[arg(long)]
+    blades: Option<usize>,
+    /// Modes in the regression.
+    #[arg(long, default_value_t = 1)]
+    modes: usize,
+    /// Harmonics H of each periodic coefficient.
+    #[arg(long, default_value_t = 2)]
+    harmonics: usize,
+    /// Forgetting factor λ of the recursive least squares (1 = none).
+    #[arg(long, default_value_t = 1.0)]
+    forgetting: f64,
+    /// Let each mode's equation use the states of every mode.
+    #[arg(long)]
+    coupled: bool,
+    /// Column suffix of the states, e.g. `_est` to use estimated states.
+    #[arg(long, default_value = "")]
+    suffix: String,
+    /// Print JSON instead of tables.
+    #[arg(long)]
+    json: bool,
+}
+
+/// Run the subcommand.
+pub fn run(args: Args) -> Result<()> {
+    match args.kind {
+        Kind::Arx(a) => poly("arx", a),
+        Kind::Bj(a) => poly("bj", a),
+        Kind::Oe(a) => poly("oe", a),
+        Kind::Armax(a) => poly("armax", a),
+        Kind::Parx(a) => run_parx(a),
+        Kind::Periodic(a) => run_periodic(a),
+    }
+}
+
+fn io_data(input: &Input, y: &str, u: &[String]) -> Result<IoData> {
+    let yv = input.table.column(y)?.to_vec();
+    let uv = u
+        .iter()
+        .map(|c| Ok(input.table.column(c)?.to_vec()))
+        .collect::<Result<Vec<_>>>()?;
+    Ok(IoData::new(
+        vec![yv],
+        uv,
+        input.ts,
+        vec![y.to_string()],
+        u.to_vec(),
+    )?)
+}
+
+fn orders_usize(orders: &[i64], names: &str) -> Result<Vec<usize>> {
+    let expected = names.split(',').count();
+    if orders.len() != expected {
+        bail!(
+            "--orders {} gives {} numbers; expected {expected}: {names}",
+            join(orders),
+            orders.len()
+        );
+    }
+    orders
+        .iter()
+        .zip(names.split(','))
+        .map(|(&o, n)| {
+            if !(0..=1000).contains(&o) {
+                bail!("--orders: {n} = {o} must be between 0 and 1000");
+            }
+            Ok(o as usize)
+        })
+        .collect()
+}
+
+fn join(v: &[i64]) -> String {
+    v.iter()
+        .map(|o| o.to_string())
+        .collect::<Vec<_>>()
+        .join(",")
+}
+
+fn poly(kind: &str, a: PolyArgs) -> Result<()> {
+    let input = a.input.load()?;
+    let data = io_data(&input, &a.y, &a.u)?;
+    let context = || {
+        format!(
+            "identifying a {} model of {} from {}",
+            kind.to_uppercase(),
+            a.y,
+            a.input.input.display()
+        )
+    };
+    let (model, report, extra) = match kind {
+        "arx" => {
+            if a.orders.len() != 3 {
+                bail!(
+                    "--orders {} gives {} numbers; expected 3: na,nb,nk",
+                    join(&a.orders),
+                    a.orders.len()
+                );
+            }
+            let m = data.n_inputs();
+            let orders =
+                ArxOrders::from_signed(a.orders[0], &vec![a.orders[1]; m], &vec![a.orders[2]; m])?;
+            let fit = arx(&data, &orders).with_context(context)?;
+            (fit.model, fit.report, json!({}))
+        }
+        "bj" | "oe" | "armax" => {
+            if data.n_inputs() != 1 {
+                bail!(
+                    "{kind} models take one input; --u names {}",
+                    data.n_inputs()
+                );
+            }
+            let fit = match kind {
+                "bj" => {
+                    let o = orders_usize(&a.orders, "nb,nc,nd,nf,nk")?;
+                    bj(&data, o[0], o[1], o[2], o[3], o[4])
+                }
+                "oe" => {
+                    let o = orders_usize(&a.orders, "nb,nf,nk")?;
+                    oe(&data, o[0], o[1], o[2])
+                }
+                _ => {
+                    let o = orders_usize(&a.orders, "na,nb,nc,nk")?;
+                    armax(&data, o[0], o[1], o[2], o[3])
+                }
+            }
+            .with_context(context)?;
+            let extra = json!({
+                "iterations": fit.iterations,
+                "convergence": format!("{:?}", fit.convergence),
+                "initial_loss": fit.initial_loss,
+                "reflected_roots": fit.reflected_roots,
+            });
+            (fit.model, fit.report, extra)
+        }
+        _ => unreachable!("model kinds are fixed by the subcommands"),
+    };
+    report_model(kind, &model, &report, extra, &a)
+}
+
+fn report_model(
+    kind: &str,
+    model: &PolyModel,
+    report: &FitReport,
+    extra: serde_json::Value,
+    a: &PolyArgs,
+) -> Result<()> {
+    let std = report.std_errors();
+    if a.json {
+        let mut out = json!({
+            "model": kind,
+            "output": a.y,
+            "inputs": a.u,
+            "sample_time_s": model.ts,
+            "a": model.a,
+            "b": model.b,
+            "c": model.c,
+            "d": model.d,
+            "f": model.f,
+            "nk": model.nk,
+            "loss": report.loss,
+            "fpe": report.fpe,
+            "aic": report.aic,
+            "fit_percent": report.fit_simulation_percent.map(finite).unwrap_or(finite(report.fit_one_step_percent)),
+            "fit_one_step_percent": finite(report.fit_one_step_percent),
+            "fit_simulation_percent": report.fit_simulation_percent.map(finite),
+            "samples": report.n_samples,
+            "parameters": report.parameter_names.iter().enumerate().map(|(i, n)| json!({
+                "name": n, "std_error": finite(std[i]),
+            })).collect::<Vec<_>>(),
+            "condition_number": finite(report.condition_number),
+        });
+        if let (Some(o), Some(e)) = (out.as_object_mut(), extra.as_object()) {
+            o.extend(e.clone());
+        }
+        return print_json(&out);
+    }
+    println!(
+        "{} model of {} from {} ({} samples, Ts = {} s)",
+        kind.to_uppercase(),
+        a.y,
+        a.u.join(", "),
+        report.n_samples,
+        model.ts
+    );
+    println!();
+    let value_of = |name: &str| -> Option<f64> { parameter_value(model, name) };
+    println!("{:>10} {:>16} {:>14}", "parameter", "value", "std. error");
+    for (i, n) in report.parameter_names.iter().enumerate() {
+        match value_of(n) {
+            Some(v) => println!("{n:>10} {v:>16.6} {:>14.3e}", std[i]),
+            None => println!("{n:>10} {:>16} {:>14.3e}", "?", std[i]),
+        }
+    }
+    println!();
+    println!(
+        "loss V = {:.6e}   FPE = {:.6e}   AIC = {:.2}",
+        report.loss, report.fpe, report.aic
+    );
+    println!(
+        "fit, one-step prediction = {:.2} %",
+        report.fit_one_step_percent
+    );
+    if let Some(f) = report.fit_simulation_percent {
+        println!("fit, simulation (input only) = {f:.2} %");
+    }
+    if let Some(o) = extra.as_object() {
+        if let (Some(it), Some(c)) = (o.get("iterations"), o.get("convergence")) {
+            println!("iterations = {it}, stopped on {}", c.as_str().unwrap_or(""));
+        }
+    }
+    Ok(())
+}
+
+/// The value of a named parameter (`a1`, `b1_2`, `c1`, `d3`, `f1_2`) in a model.
+fn parameter_value(model: &PolyModel, name: &str) -> Option<f64> {
+    let (head, rest) = name.split_at(1);
+    let idx = |s: &str| s.parse::<usize>().ok();
+    match head {
+        "a" => model.a.get(idx(rest)?).copied(),
+        "c" => model.c.get(idx(rest)?).copied(),
+        "d" => model.d.get(idx(rest)?).copied(),
+        "b" | "f" => {
+            // `b2` for a single input, `b1_2` (input 1, coefficient 2) for several.
+            let (input, k) = rest.split_once('_').unwrap_or(("1", rest));
+            let (input, k) = (idx(input)?, idx(k)?);
+            if head == "b" {
+                model
+                    .b
+                    .get(input.checked_sub(1)?)?
+                    .get(k.checked_sub(1)?)
+                    .copied()
+            } else {
+                model.f.get(input.checked_sub(1)?)?.get(k).copied()
+            }
+        }
+        _ => None,
+    }
+}
+
+fn run_parx(a: ParxArgs) -> Result<()> {
+    let input = a.poly.input.load()?;
+    let data = io_data(&input, &a.poly.y, &a.poly.u)?;
+    let psi = input.table.column(&a.azimuth)?;
+    let o = orders_usize(&a.poly.orders, "na,nb,nk")?;
+    let form = match (a.harmonics, a.per_phase) {
+        (Some(h), None) => ParxForm::Fourier { harmonics: h },
+        (None, Some(n)) => ParxForm::PerPhase { period: n },
+        _ => bail!("give --harmonics H (Fourier form) or --per-phase N (samples per revolution)"),
+    };
+    let m = data.n_inputs();
+    let orders = ArxOrders::from_signed(o[0] as i64, &vec![o[1] as i64; m], &vec![o[2] as i64; m])?;
+    let fit = parx(&data, psi, &orders, form).context("identifying a PARX model")?;
+    let y = data.y(0);
+    let inputs = data.inputs();
+    let from = orders.max_lag();
+    let one_step = fit_percent(y, &fit.predict(y, &inputs, psi), from);
+    let simulation = fit_percent(y, &fit.simulate(&inputs, psi), from);
+    if a.poly.json {
+        return print_json(&json!({
+            "model": "parx",
+            "form": format!("{form:?}"),
+            "loss": fit.loss, "fpe": fit.fpe, "aic": fit.aic,
+            "fit_one_step_percent": finite(one_step),
+            "fit_simulation_percent": finite(simulation),
+            "fit_percent": finite(simulation),
+            "coefficients": fit.coefficients,
+            "samples": fit.n_samples,
+            "parameters": fit.n_params,
+            "condition_number": finite(fit.condition_number),
+        }));
+    }
+    println!(
+        "PARX ({form:?}) model of {} from {}: {} parameters, {} samples",
+        a.poly.y,
+        a.poly.u.join(", "),
+        fit.n_params,
+        fit.n_samples
+    );
+    println!(
+        "loss V = {:.6e}   FPE = {:.6e}   AIC = {:.2}",
+        fit.loss, fit.fpe, fit.aic
+    );
+    println!("fit, one-step prediction = {one_step:.2} %");
+    println!("fit, simulation (input only) = {simulation:.2} %");
+    Ok(())
+}
+
+fn run_periodic(a: PeriodicArgs) -> Result<()> {
+    let input = a.input.load()?;
+    let t = &input.table;
+    let blades = match a.blades {
+        Some(b) => b,
+        None => (1..=12)
+            .take_while(|k| t.column(&format!("b{k}_q1{}", a.suffix)).is_ok())
+            .count()
+            .max(1),
+    };
+    if a.blade == 0 || a.blade > blades {
+        bail!(
+            "--blade = {} must be between 1 and the {blades} blades",
+            a.blade
+        );
+    }
+    let k = a.blade;
+    let psi_ref = t.column("azimuth_rad")?;
+    let offset = 2.0 * std::f64::consts::PI * (k - 1) as f64 / blades as f64;
+    let psi: Vec<f64> = psi_ref.iter().map(|p| p + offset).collect();
+    // Rotor speed from the azimuth record: dψ/dt by central differences of the unwrapped azimuth.
+    let unwrapped = unwrap(psi_ref);
+    let n = unwrapped.len();
+    let omega: Vec<f64> = (0..n)
+        .map(|i| {
+            let (i0, i1) = (i.saturating_sub(1), (i + 1).min(n - 1));
+            (unwrapped[i1] - unwrapped[i0]) / ((i1 - i0) as f64 * input.ts)
+        })
+        .collect();
+    let col = |name: String| -> Result<&[f64]> { Ok(t.column(&name)?) };
+    let q: Vec<&[f64]> = (1..=a.modes)
+        .map(|j| col(format!("b{k}_q{j}{}", a.suffix)))
+        .collect::<Result<_>>()?;
+    let qd: Vec<&[f64]> = (1..=a.modes)
+        .map(|j| col(format!("b{k}_qd{j}{}", a.suffix)))
+        .collect::<Result<_>>()?;
+    let qdd: Vec<&[f64]> = (1..=a.modes)
+        .map(|j| col(format!("b{k}_qdd{j}{}", a.suffix)))
+        .collect::<Result<_>>()?;
+    let theta = col(format!("b{k}_pitch_rad"))?;
+    let spec = PeriodicSpec {
+        n_modes: a.modes,
+        harmonics: a.harmonics,
+        coupled: a.coupled,
+        with_constant: true,
+        lambda: a.forgetting,
+        p0: 1e6,
+    };
+    let samples = PeriodicSamples {
+        psi: &psi,
+        omega: &omega,
+        q: &q,
+        qdot: &qd,
+        qddot: &qdd,
+        theta,
+    };
+    let fit = fit_periodic(spec, samples).context("periodic-coefficient regression")?;
+    let series = |c: &rotorstate::ident::FourierCoefficient| json!({"constant": c.constant, "cos": c.cos, "sin": c.sin});
+    if a.json {
+        return print_json(&json!({
+            "blade": k,
+            "rotor_speed_rad_s": omega.iter().sum::<f64>() / n as f64,
+            "modes": fit.coefficients.iter().enumerate().map(|(j, m)| json!({
+                "mode": j + 1,
+                "stiffness": m.stiffness.iter().map(series).collect::<Vec<_>>(),
+                "damping": m.damping.iter().map(series).collect::<Vec<_>>(),
+                "pitch": series(&m.pitch),
+                "forcing": m.forcing.as_ref().map(series),
+            })).collect::<Vec<_>>(),
+        }));
+    }
+    println!(
+        "Periodic coefficients of blade {k} (UDUᵀ recursive least squares, λ = {}, {} harmonics), MODEL.md §6.4:",
+        a.forgetting, a.harmonics
+    );
+    println!("  q̈_j/Ω² = −M_k(ψ) q − M_c(ψ) q̇/Ω + M_θ(ψ) θ + C(ψ)");
+    for (j, m) in fit.coefficients.iter().enumerate() {
+        println!();
+        print!("mode {} {:>14} {:>10}", j + 1, "coefficient", "constant");
+        for h in 1..=a.harmonics {
+            print!(" {:>10} {:>10}", format!("cos {h}ψ"), format!("sin {h}ψ"));
+        }
+        println!();
+        let mut rows: Vec<(String, &rotorstate::ident::FourierCoefficient)> = Vec::new();
+        for (i, c) in m.stiffness.iter().enumerate() {
+            rows.push((
+                if m.stiffness.len() > 1 {
+                    format!("M_k,{}", i + 1)
+                } else {
+                    "M_k".into()
+                },
+                c,
+            ));
+        }
+        for (i, c) in m.damping.iter().enumerate() {
+            rows.push((
+                if m.damping.len() > 1 {
+                    format!("M_c,{}", i + 1)
+                } else {
+                    "M_c".into()
+                },
+                c,
+            ));
+        }
+        rows.push(("M_θ".into(), &m.pitch));
+        if let Some(c) = &m.forcing {
+            rows.push(("C".into(), c));
+        }
+        for (name, c) in rows {
+            print!("       {name:>14} {:>10.4}", c.constant);
+            for (cc, ss) in c.cos.iter().zip(&c.sin) {
+                print!(" {cc:>10.4} {ss:>10.4}");
+            }
+            println!();
+        }
+    }
+    Ok(())
+}
+
+/// Unwrap an angle record (rad) so that it has no jumps of more than π.
+fn unwrap(psi: &[f64]) -> Vec<f64> {
+    let two_pi = 2.0 * std::f64::consts::PI;
+    let mut out = Vec::with_capacity(psi.len());
+    let mut shift = 0.0;
+    for (i, &p) in psi.iter().enumerate() {
+        if i > 0 {
+            let d = p - psi[i - 1];
+            shift -= two_pi * (d / two_pi).round();
+        }
+        out.push(p + shift);
+    }
+    out
+}

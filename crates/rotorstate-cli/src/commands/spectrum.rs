@@ -1,0 +1,187 @@
+//! `rotorstate spectrum`: Welch PSD, CSD, FRF and coherence with scipy.signal's conventions
+//! (MODEL.md §7).
+
+use std::path::PathBuf;
+
+use anyhow::{bail, Context, Result};
+use clap::ValueEnum;
+use rotorstate::spectral::{Detrend, Scaling, WelchSpec, Window};
+use serde_json::json;
+
+use super::data::InputArgs;
+use crate::common::{print_json, write_text};
+
+/// What to estimate.
+#[derive(ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
+pub enum What {
+    /// Power spectral density of `--x` (unit²/Hz; unit² with `--scaling spectrum`).
+    Psd,
+    /// Cross spectral density `conj(X)·Y` of `--x` and `--y`.
+    Csd,
+    /// Frequency response from `--x` (input) to `--y` (output): H1, H2 and coherence.
+    Frf,
+    /// Magnitude-squared coherence of `--x` and `--y`.
+    Coherence,
+}
+
+/// Arguments of `rotorstate spectrum`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// psd, csd, frf or coherence.
+    what: What,
+    #[command(flatten)]
+    input: InputArgs,
+    /// First (input) channel.
+    #[arg(long)]
+    x: String,
+    /// Second (output) channel, for csd, frf and coherence.
+    #[arg(long)]
+    y: Option<String>,
+    /// Segment length in samples (also the FFT length).
+    #[arg(long, default_value_t = 1024)]
+    nperseg: usize,
+    /// Overlap in samples (default: half a segment).
+    #[arg(long)]
+    overlap: Option<usize>,
+    /// Window: hann or boxcar.
+    #[arg(long, default_value = "hann")]
+    window: String,
+    /// Scaling: density (unit²/Hz) or spectrum (unit²).
+    #[arg(long, default_value = "density")]
+    scaling: String,
+    /// Remove each segment's mean (constant) or not (none).
+    #[arg(long, default_value = "constant")]
+    detrend: String,
+    /// Write the spectrum as CSV (frequency_hz and one column per quantity).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Print JSON instead of a summary.
+    #[arg(long)]
+    json: bool,
+}
+
+/// Run the subcommand.
+pub fn run(args: Args) -> Result<()> {
+    let input = args.input.load()?;
+    let x = input.table.column(&args.x)?;
+    let y = match (&args.y, args.what) {
+        (Some(c), _) => Some(input.table.column(c)?),
+        (None, What::Psd) => None,
+        (None, w) => bail!("spectrum {w:?} needs --y (the second channel)"),
+    };
+    let spec = WelchSpec {
+        fs: 1.0 / input.ts,
+        nperseg: args.nperseg,
+        noverlap: args.overlap,
+        window: match args.window.as_str() {
+            "hann" => Window::Hann,
+            "boxcar" => Window::Boxcar,
+            w => bail!("--window = {w}: expected hann or boxcar"),
+        },
+        detrend: match args.detrend.as_str() {
+            "constant" => Detrend::Constant,
+            "none" => Detrend::None,
+            d => bail!("--detrend = {d}: expected constant or none"),
+        },
+        scaling: match args.scaling.as_str() {
+            "density" => Scaling::Density,
+            "spectrum" => Scaling::Spectrum,
+            s => bail!("--scaling = {s}: expected density or spectrum"),
+        },
+    };
+    let mut plan = spec.plan()?;
+    let f = plan.frequencies();
+    let unit = if spec.scaling == Scaling::Density {
+        "unit²/Hz"
+    } else {
+        "unit²"
+    };
+    let mut columns: Vec<(String, Vec<f64>)> = Vec::new();
+    match args.what {
+        What::Psd => columns.push(("psd".into(), plan.psd(x).context("PSD")?)),
+        What::Csd => {
+            let g = plan.csd(x, y.unwrap_or_default()).context("CSD")?;
+            columns.push(("csd_re".into(), g.iter().map(|c| c.re).collect()));
+            columns.push(("csd_im".into(), g.iter().map(|c| c.im).collect()));
+        }
+        What::Coherence => columns.push((
+            "coherence".into(),
+            plan.coherence(x, y.unwrap_or_default())
+                .context("coherence")?,
+        )),
+        What::Frf => {
+            let s = plan
+                .cross_spectra(x, y.unwrap_or_default())
+                .context("FRF")?;
+            let (h1, h2, c) = (s.h1(), s.h2(), s.coherence());
+            columns.push(("h1_magnitude".into(), h1.iter().map(|h| h.norm()).collect()));
+            columns.push((
+                "h1_phase_deg".into(),
+                h1.iter().map(|h| h.arg().to_degrees()).collect(),
+            ));
+            columns.push(("h2_magnitude".into(), h2.iter().map(|h| h.norm()).collect()));
+            columns.push((
+                "h2_phase_deg".into(),
+                h2.iter().map(|h| h.arg().to_degrees()).collect(),
+            ));
+            columns.push(("coherence".into(), c));
+        }
+    }
+    if let Some(path) = &args.out {
+        let mut text = String::from("frequency_hz");
+        for (n, _) in &columns {
+            text.push(',');
+            text.push_str(n);
+        }
+        text.push('\n');
+        for (i, fi) in f.iter().enumerate() {
+            text.push_str(&format!("{fi}"));
+            for (_, v) in &columns {
+                text.push_str(&format!(",{}", v[i]));
+            }
+            text.push('\n');
+        }
+        write_text(path, &text)?;
+    }
+    if args.json {
+        let mut out = json!({
+            "what": format!("{:?}", args.what).to_lowercase(),
+            "sample_rate_hz": spec.fs,
+            "nperseg": spec.nperseg,
+            "frequency_hz": f,
+        });
+        for (n, v) in &columns {
+            out[n.as_str()] = json!(v);
+        }
+        return print_json(&out);
+    }
+    let first = &columns[0].1;
+    println!(
+        "{:?} of {}{} from {}: {} bins, Δf = {:.4} Hz, fs = {} Hz, {} segments of {} samples ({} window)",
+        args.what,
+        args.x,
+        args.y.as_ref().map(|y| format!(" and {y}")).unwrap_or_default(),
+        args.input.input.display(),
+        f.len(),
+        spec.fs / spec.nperseg as f64,
+        spec.fs,
+        plan.segments(x.len()),
+        spec.nperseg,
+        args.window
+    );
+    if matches!(args.what, What::Psd) {
+        // The strongest peaks: local maxima, largest first.
+        let mut peaks: Vec<usize> = (1..first.len().saturating_sub(1))
+            .filter(|&i| first[i] > first[i - 1] && first[i] >= first[i + 1])
+            .collect();
+        peaks.sort_by(|&a, &b| first[b].total_cmp(&first[a]));
+        println!("strongest peaks ({unit}):");
+        for &i in peaks.iter().take(8) {
+            println!("  {:>10.4} Hz   {:.4e}", f[i], first[i]);
+        }
+    }
+    if let Some(path) = &args.out {
+        println!("Wrote {}", path.display());
+    }
+    Ok(())
+}

@@ -1,0 +1,199 @@
+//! The identification and spectrum subcommands on data with known answers.
+
+use std::process::Command;
+
+fn rotorstate(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_rotorstate"))
+        .args(args)
+        .output()
+        .expect("run rotorstate");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn json(args: &[&str]) -> serde_json::Value {
+    let (code, out, err) = rotorstate(args);
+    assert_eq!(code, 0, "{args:?} failed: {err}");
+    serde_json::from_str(&out).unwrap_or_else(|e| panic!("{args:?}: not JSON ({e}): {out}"))
+}
+
+/// y(t) = 1.5 y(t−1) − 0.7 y(t−2) + 1.0 u(t−1) + 0.5 u(t−2), noise-free, with a deterministic
+/// pseudo-random input; also a 12 Hz sine for the spectrum.
+fn write_data(path: &std::path::Path) {
+    let n = 4000;
+    let fs = 200.0;
+    let mut u = vec![0.0; n];
+    let mut state: u64 = 12345;
+    for v in u.iter_mut() {
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        *v = ((state >> 11) as f64 / (1u64 << 53) as f64) - 0.5;
+    }
+    let mut y = vec![0.0; n];
+    // From rest: terms before t = 0 are zero.
+    let at = |v: &[f64], t: usize, lag: usize| if t >= lag { v[t - lag] } else { 0.0 };
+    for t in 1..n {
+        y[t] = 1.5 * at(&y, t, 1) - 0.7 * at(&y, t, 2) + 1.0 * at(&u, t, 1) + 0.5 * at(&u, t, 2);
+    }
+    let mut text = String::from("time_s,u,y,sine\n");
+    for t in 0..n {
+        let time = t as f64 / fs;
+        text.push_str(&format!(
+            "{time},{},{},{}\n",
+            u[t],
+            y[t],
+            (2.0 * std::f64::consts::PI * 12.0 * time).sin()
+        ));
+    }
+    std::fs::write(path, text).unwrap();
+}
+
+#[test]
+fn arx_recovers_a_known_noise_free_system() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("io.csv");
+    write_data(&csv);
+    let v = json(&[
+        "identify",
+        "arx",
+        "--input",
+        csv.to_str().unwrap(),
+        "--y",
+        "y",
+        "--u",
+        "u",
+        "--orders",
+        "2,2,1",
+        "--json",
+    ]);
+    let a: Vec<f64> = v["a"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    let b: Vec<f64> = v["b"][0]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    for (got, want) in a.iter().zip([1.0, -1.5, 0.7]) {
+        assert!((got - want).abs() < 1e-9, "a = {a:?}");
+    }
+    for (got, want) in b.iter().zip([1.0, 0.5]) {
+        assert!((got - want).abs() < 1e-9, "b = {b:?}");
+    }
+    for key in [
+        "loss",
+        "fpe",
+        "aic",
+        "fit_percent",
+        "fit_one_step_percent",
+        "fit_simulation_percent",
+    ] {
+        assert!(v.get(key).is_some(), "missing {key}");
+    }
+    assert!(v["fit_simulation_percent"].as_f64().unwrap() > 99.9);
+    assert!((v["sample_time_s"].as_f64().unwrap() - 0.005).abs() < 1e-12);
+}
+
+#[test]
+fn output_error_model_of_the_same_system() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("io.csv");
+    write_data(&csv);
+    // y = (q⁻¹ + 0.5 q⁻²)/(1 − 1.5 q⁻¹ + 0.7 q⁻²) u exactly: an OE(2,2,1) model.
+    let v = json(&[
+        "identify",
+        "oe",
+        "--input",
+        csv.to_str().unwrap(),
+        "--y",
+        "y",
+        "--u",
+        "u",
+        "--orders",
+        "2,2,1",
+        "--json",
+    ]);
+    let f: Vec<f64> = v["f"][0]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    for (got, want) in f.iter().zip([1.0, -1.5, 0.7]) {
+        // Prediction-error iterations stop on a relative loss change of 1e-10.
+        assert!((got - want).abs() < 1e-4, "f = {f:?}");
+    }
+}
+
+#[test]
+fn psd_peaks_at_the_sine_and_bad_columns_are_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("io.csv");
+    write_data(&csv);
+    let out = dir.path().join("psd.csv");
+    let v = json(&[
+        "spectrum",
+        "psd",
+        "--input",
+        csv.to_str().unwrap(),
+        "--x",
+        "sine",
+        "--nperseg",
+        "400",
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ]);
+    let f: Vec<f64> = v["frequency_hz"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    let p: Vec<f64> = v["psd"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    let imax = (0..p.len()).max_by(|&a, &b| p[a].total_cmp(&p[b])).unwrap();
+    assert!((f[imax] - 12.0).abs() < 1e-9, "peak at {} Hz", f[imax]);
+    assert!(std::fs::read_to_string(&out)
+        .unwrap()
+        .starts_with("frequency_hz,psd\n"));
+    let (code, _, err) = rotorstate(&[
+        "spectrum",
+        "psd",
+        "--input",
+        csv.to_str().unwrap(),
+        "--x",
+        "nope",
+    ]);
+    assert_eq!(code, 1);
+    assert!(
+        err.contains("no column \"nope\"; the columns are time_s, u, y, sine"),
+        "{err}"
+    );
+    let (code, _, err) = rotorstate(&[
+        "identify",
+        "arx",
+        "--input",
+        csv.to_str().unwrap(),
+        "--y",
+        "y",
+        "--u",
+        "u",
+        "--orders",
+        "2,2",
+    ]);
+    assert_eq!(code, 1);
+    assert!(err.contains("expected 3: na,nb,nk"), "{err}");
+}
