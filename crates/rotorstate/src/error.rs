@@ -16,4 +16,10 @@ pub enum Error {
     /// The sensor set is unusable.
     #[error(transparent)]
     Sensor(#[from] crate::sensor::SensorError),
+    /// Rotor inflow or pitch input problem.
+    #[error(transparent)]
+    Rotor(#[from] crate::rotor::RotorError),
+    /// The simulation cannot be built or run.
+    #[error(transparent)]
+    Sim(#[from] crate::sim::SimError),
 }

@@ -41,5 +41,6 @@ pub mod error;
 pub mod numerics;
 pub mod rotor;
 pub mod sensor;
+pub mod sim;
 
 pub use error::Error;

@@ -12,7 +12,10 @@ use thiserror::Error;
 
 use crate::blade::{Blade, BladeConfig};
 use crate::rotor::{AirConfig, FlightConfig, FlightParams, RotorConfig, RotorParams};
+use crate::rotor::PitchConfig;
 use crate::sensor::SensorConfig;
+use crate::sim::params::{check_simulation, InitialConfig, MeasurementConfig, SimulationConfig};
+use crate::sim::SimulationSpec;
 
 /// A configuration that cannot be used: names the field, the value and what was expected.
 #[derive(Debug, Error, Clone, PartialEq)]
@@ -81,6 +84,18 @@ pub struct Config {
     /// `[flight]`: flight condition.
     #[serde(default)]
     pub flight: FlightConfig,
+    /// `[simulation]`: run length, rates, integrator, seed.
+    #[serde(default)]
+    pub simulation: SimulationConfig,
+    /// `[initial]`: initial conditions of a run.
+    #[serde(default)]
+    pub initial: InitialConfig,
+    /// `[[pitch]]`: individual and higher-harmonic pitch inputs.
+    #[serde(default)]
+    pub pitch: Vec<PitchConfig>,
+    /// `[measurement]`: noise, anti-alias filter, resampling, ADC, sensor location error.
+    #[serde(default)]
+    pub measurement: MeasurementConfig,
 }
 
 /// The checked parameters of a configuration, in SI.
@@ -96,6 +111,8 @@ pub struct Setup {
     pub sensors: Vec<f64>,
     /// Flight condition.
     pub flight: FlightParams,
+    /// What a simulation run needs besides (MODEL.md §5).
+    pub simulation: SimulationSpec,
 }
 
 impl Config {
@@ -150,7 +167,17 @@ impl Config {
         let blade = self.blade.check(rotor.radius(), rotor.hinge_offset())?;
         let sensors = self.sensors.check(rotor.radius(), rotor.hinge_offset())?;
         let flight = self.flight.check()?;
+        let simulation = check_simulation(
+            &self.simulation,
+            &self.initial,
+            &self.pitch,
+            &self.measurement,
+            rotor.blades(),
+            blade.mode_count(),
+            sensors.len(),
+        )?;
         Ok(Setup {
+            simulation,
             rotor,
             air_density,
             blade,
@@ -158,6 +185,18 @@ impl Config {
             flight,
         })
     }
+}
+
+/// The TOML text of a configuration after `key=value` overrides, so that a run can be repeated
+/// from its output file alone (the simulator stores it with the data).
+pub fn merged_toml(text: &str, overrides: &[String]) -> Result<String, ConfigError> {
+    let mut table: toml::Table = text
+        .parse()
+        .map_err(|e: toml::de::Error| ConfigError::Parse(e.to_string()))?;
+    for o in overrides {
+        apply_override(&mut table, o)?;
+    }
+    toml::to_string(&table).map_err(|e| ConfigError::Parse(e.to_string()))
 }
 
 /// The TOML text of an embedded configuration.

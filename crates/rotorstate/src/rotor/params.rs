@@ -224,6 +224,12 @@ pub struct FlightConfig {
     pub cyclic_sin: Option<Angle>,
     /// `"momentum"` (default) or a uniform inflow ratio `λ`.
     pub inflow: Option<toml::Value>,
+    /// Shaft (disc) tilt `α`, positive forward (nose down), rad (default 0): the free stream
+    /// adds `μ tan α` to the inflow, `λ = λ_i + μ tan α` (Glauert; used with `inflow = "momentum"`).
+    pub shaft_tilt: Option<Angle>,
+    /// Target thrust coefficient `C_T = T/(ρπR²(ΩR)²)`: when given, collective and cyclic are
+    /// trimmed to it with zero 1/rev flapping of mode 1 (`collective`, `cyclic_*` are then ignored).
+    pub thrust_coefficient: Option<f64>,
 }
 
 /// Checked flight condition.
@@ -239,10 +245,15 @@ pub struct FlightParams {
     pub cyclic_sin: f64,
     /// Inflow model.
     pub inflow: Inflow,
+    /// Shaft tilt `α`, positive forward, rad.
+    pub shaft_tilt: f64,
+    /// Trim target `C_T`, when trimming is asked for.
+    pub thrust_coefficient: Option<f64>,
 }
 
 impl FlightConfig {
-    /// Check: `0 ≤ μ ≤ 1`, pitch angles within ±45 deg, inflow `"momentum"` or a finite number.
+    /// Check: `0 ≤ μ ≤ 1`, pitch angles within ±45 deg, inflow `"momentum"` or a finite number,
+    /// shaft tilt within ±30 deg, target `C_T` in (0, 0.1).
     pub fn check(&self) -> Result<FlightParams, ConfigError> {
         let mu = self.advance_ratio.unwrap_or(0.0);
         if !(0.0..=1.0).contains(&mu) {
@@ -274,7 +285,29 @@ impl FlightConfig {
                 ))
             }
         };
+        let shaft_tilt = self.shaft_tilt.as_ref().map(|a| a.value()).unwrap_or(0.0);
+        if !(shaft_tilt.abs() <= std::f64::consts::FRAC_PI_6) {
+            return Err(field(
+                "flight.shaft_tilt",
+                self.shaft_tilt
+                    .as_ref()
+                    .map(|a| a.written().to_string())
+                    .unwrap_or_default(),
+                "must be within ±30 deg",
+            ));
+        }
+        if let Some(ct) = self.thrust_coefficient {
+            if !(ct > 0.0 && ct < 0.1) {
+                return Err(field(
+                    "flight.thrust_coefficient",
+                    ct,
+                    "must be in (0, 0.1) (typical rotors trim at 0.003 to 0.015)",
+                ));
+            }
+        }
         Ok(FlightParams {
+            shaft_tilt,
+            thrust_coefficient: self.thrust_coefficient,
             advance_ratio: mu,
             collective: angle(&self.collective, "flight.collective")?,
             cyclic_cos: angle(&self.cyclic_cos, "flight.cyclic_cos")?,

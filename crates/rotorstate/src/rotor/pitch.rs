@@ -1,0 +1,694 @@
+//! Blade pitch: pilot controls through the swashplate plus individual and higher-harmonic inputs
+//! `θ_k^ind(t)` (MODEL.md §5), configured by `[[pitch]]` entries.
+//!
+//! The pitch of blade `k` at the rotation axis (twist excluded) is
+//! `θ_k = u_0 + u_1c cos ψ_k + u_1s sin ψ_k + Σ θ_k^ind`, where `(u_0, u_1c, u_1s)` are the pilot
+//! controls `(θ_0, θ_1c, θ_1s)` plus every input whose `target` is a swashplate channel
+//! (`collective`, `cyclic_cos`, `cyclic_sin`; HHC), and `θ_k^ind` the inputs with
+//! `target = "blades"` (IBC), applied to the blades listed in `blades` (all by default).
+//!
+//! Signals `s(t)`, zero before `start` (`τ = t − start`):
+//! - `harmonic`: `A cos(n ψ_arg + φ)` with `ψ_arg = ψ_k` for blade inputs (n/rev in the rotating
+//!   frame) and `ψ` (reference azimuth) for swashplate inputs.
+//! - `multisine`: `A Σ_{m=1..M} cos(ω_m τ + φ_m)` with Schroeder's low-crest-factor phases
+//!   `φ_m = −π m (m − 1)/M` (Schroeder 1970) — the multiharmonic identification input.
+//! - `step`: `A`.
+//! - `chirp`: `A sin(ω_0 τ + (ω_1 − ω_0) τ²/(2T))` for `0 ≤ τ ≤ T`, zero after (linear sweep).
+//! - `prbs`: `±A`, a new pseudo-random sign every `period`, from a seeded counter-based generator
+//!   (SplitMix64 of `seed` and the bit index; not a maximal-length LFSR sequence).
+//! - `file`: a time series read from a CSV file by `rotorstate-io` (`time_s` plus one column
+//!   `pitch_rad`, or `b{k}_pitch_rad` per blade for `target = "blades"`), sampled at the output
+//!   rate with one row per output sample, linear in between.
+
+use std::f64::consts::PI;
+use std::sync::Arc;
+
+use serde::Deserialize;
+
+use super::RotorError;
+use crate::config::units::{Angle, Rate, Time};
+use crate::config::ConfigError;
+
+fn field(field: &str, value: impl std::fmt::Display, expected: impl Into<String>) -> ConfigError {
+    ConfigError::Field {
+        field: field.to_string(),
+        value: value.to_string(),
+        expected: expected.into(),
+    }
+}
+
+/// One `[[pitch]]` entry as written.
+#[derive(Debug, Clone, PartialEq, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct PitchConfig {
+    /// `harmonic`, `multisine`, `step`, `chirp`, `prbs` or `file`.
+    pub kind: Option<String>,
+    /// `collective` (default), `cyclic_cos`, `cyclic_sin` (swashplate) or `blades` (individual).
+    pub target: Option<String>,
+    /// Blades (from 1) for `target = "blades"`; all when omitted.
+    pub blades: Option<Vec<usize>>,
+    /// Amplitude `A` (rad, or `"0.5 deg"`); for `multisine` the amplitude of each component.
+    pub amplitude: Option<Angle>,
+    /// Start time, s (default 0).
+    pub start: Option<Time>,
+    /// `harmonic`: harmonic number `n` per rev (may be fractional).
+    pub per_rev: Option<f64>,
+    /// `harmonic`: phase `φ`, rad.
+    pub phase: Option<Angle>,
+    /// `multisine`: component frequencies (`"1.5 Hz"`; a number is rad/s).
+    pub frequencies: Option<Vec<Rate>>,
+    /// `chirp`: start frequency.
+    pub from: Option<Rate>,
+    /// `chirp`: end frequency.
+    pub to: Option<Rate>,
+    /// `chirp`: sweep duration `T`, s.
+    pub duration: Option<Time>,
+    /// `prbs`: clock period, s.
+    pub period: Option<Time>,
+    /// `prbs`: seed (default `simulation.seed`).
+    pub seed: Option<u64>,
+    /// `file`: CSV file path.
+    pub path: Option<String>,
+}
+
+/// Where a pitch input acts.
+#[derive(Debug, Clone, PartialEq)]
+pub enum PitchTarget {
+    /// Added to `θ_0`.
+    Collective,
+    /// Added to `θ_1c`.
+    CyclicCos,
+    /// Added to `θ_1s`.
+    CyclicSin,
+    /// Added to the pitch of these blades (indices from 0).
+    Blades(Vec<usize>),
+}
+
+/// A pitch time series from a file: samples at a fixed rate from `t = 0`, one column (all target
+/// blades) or one per blade.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PitchSeries {
+    /// Sample rate, Hz.
+    pub rate: f64,
+    /// Columns of pitch values, rad: one, or one per blade (blade 1 first).
+    pub columns: Vec<Vec<f64>>,
+}
+
+impl PitchSeries {
+    /// Value of column `col` at time `t` (s), linear between samples, held beyond the ends.
+    pub fn at(&self, col: usize, t: f64) -> f64 {
+        let v = &self.columns[col];
+        let x = t * self.rate;
+        if x <= 0.0 {
+            return v[0];
+        }
+        let i = x.floor() as usize;
+        if i + 1 >= v.len() {
+            return v[v.len() - 1];
+        }
+        let f = x - i as f64;
+        v[i] + f * (v[i + 1] - v[i])
+    }
+}
+
+/// The signal of a pitch input.
+#[derive(Debug, Clone, PartialEq)]
+pub enum PitchSignal {
+    /// `A cos(n ψ_arg + φ)`.
+    Harmonic {
+        /// Amplitude, rad.
+        amplitude: f64,
+        /// Harmonic per rev.
+        per_rev: f64,
+        /// Phase, rad.
+        phase: f64,
+    },
+    /// `A Σ cos(ω_m τ + φ_m)`, Schroeder phases.
+    Multisine {
+        /// Amplitude of each component, rad.
+        amplitude: f64,
+        /// Frequencies `ω_m`, rad/s.
+        frequencies: Vec<f64>,
+        /// Phases `φ_m`, rad.
+        phases: Vec<f64>,
+    },
+    /// `A` from `start`.
+    Step {
+        /// Amplitude, rad.
+        amplitude: f64,
+    },
+    /// Linear sweep.
+    Chirp {
+        /// Amplitude, rad.
+        amplitude: f64,
+        /// Start frequency, rad/s.
+        from: f64,
+        /// End frequency, rad/s.
+        to: f64,
+        /// Sweep duration, s.
+        duration: f64,
+    },
+    /// Pseudo-random binary sequence `±A`.
+    Prbs {
+        /// Amplitude, rad.
+        amplitude: f64,
+        /// Clock period, s.
+        period: f64,
+        /// Seed.
+        seed: u64,
+    },
+    /// A time series from a file (loaded by the caller).
+    File {
+        /// The path as configured.
+        path: String,
+        /// The data, once attached.
+        data: Option<Arc<PitchSeries>>,
+    },
+}
+
+/// Schroeder's phases `φ_m = −π m (m − 1)/M`, m = 1..M, for a flat multisine of `count`
+/// components with a low crest factor.
+pub fn schroeder_phases(count: usize) -> Vec<f64> {
+    let m = count as f64;
+    (1..=count)
+        .map(|k| -PI * k as f64 * (k as f64 - 1.0) / m)
+        .collect()
+}
+
+/// SplitMix64: a counter-based 64-bit mix (Steele, Lea & Flood 2014).
+fn splitmix64(mut z: u64) -> u64 {
+    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+impl PitchSignal {
+    /// The signal at time since start `tau` (s, ≥ 0), with `psi_arg` the azimuth it follows
+    /// (harmonics) and `col` the file column to read. Rad.
+    fn value(&self, tau: f64, psi_arg: f64, col: usize) -> f64 {
+        match self {
+            PitchSignal::Harmonic {
+                amplitude,
+                per_rev,
+                phase,
+            } => amplitude * (per_rev * psi_arg + phase).cos(),
+            PitchSignal::Multisine {
+                amplitude,
+                frequencies,
+                phases,
+            } => {
+                amplitude
+                    * frequencies
+                        .iter()
+                        .zip(phases)
+                        .map(|(w, p)| (w * tau + p).cos())
+                        .sum::<f64>()
+            }
+            PitchSignal::Step { amplitude } => *amplitude,
+            PitchSignal::Chirp {
+                amplitude,
+                from,
+                to,
+                duration,
+            } => {
+                if tau > *duration {
+                    0.0
+                } else {
+                    amplitude * (from * tau + (to - from) * tau * tau / (2.0 * duration)).sin()
+                }
+            }
+            PitchSignal::Prbs {
+                amplitude,
+                period,
+                seed,
+            } => {
+                let index = (tau / period).floor() as u64;
+                let bit = splitmix64(seed ^ splitmix64(index)) >> 63;
+                if bit == 1 {
+                    *amplitude
+                } else {
+                    -amplitude
+                }
+            }
+            PitchSignal::File { data, .. } => data.as_ref().map(|d| d.at(col, tau)).unwrap_or(0.0),
+        }
+    }
+}
+
+/// A checked pitch input.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PitchInput {
+    /// The signal.
+    pub signal: PitchSignal,
+    /// Where it acts.
+    pub target: PitchTarget,
+    /// Start time, s.
+    pub start: f64,
+}
+
+const KINDS: &str = "\"harmonic\", \"multisine\", \"step\", \"chirp\", \"prbs\" or \"file\"";
+
+impl PitchConfig {
+    /// Check entry `index` (from 1) of `[[pitch]]` for a rotor of `blades` blades; `default_seed`
+    /// seeds a PRBS without its own seed.
+    pub fn check(
+        &self,
+        index: usize,
+        blades: usize,
+        default_seed: u64,
+    ) -> Result<PitchInput, ConfigError> {
+        let name = |f: &str| format!("pitch[{index}].{f}");
+        let kind = self
+            .kind
+            .as_deref()
+            .ok_or_else(|| field(&name("kind"), "(missing)", format!("must be {KINDS}")))?;
+        // Which optional keys each kind uses; any other given key is an error.
+        let used: &[&str] = match kind {
+            "harmonic" => &["amplitude", "per_rev", "phase"],
+            "multisine" => &["amplitude", "frequencies"],
+            "step" => &["amplitude"],
+            "chirp" => &["amplitude", "from", "to", "duration"],
+            "prbs" => &["amplitude", "period", "seed"],
+            "file" => &["path"],
+            other => return Err(field(&name("kind"), format!("\"{other}\""), format!("must be {KINDS}"))),
+        };
+        let given = [
+            ("amplitude", self.amplitude.is_some()),
+            ("per_rev", self.per_rev.is_some()),
+            ("phase", self.phase.is_some()),
+            ("frequencies", self.frequencies.is_some()),
+            ("from", self.from.is_some()),
+            ("to", self.to.is_some()),
+            ("duration", self.duration.is_some()),
+            ("period", self.period.is_some()),
+            ("seed", self.seed.is_some()),
+            ("path", self.path.is_some()),
+        ];
+        for (key, present) in given {
+            if present && !used.contains(&key) {
+                return Err(field(
+                    &name(key),
+                    "(given)",
+                    format!("is not used by kind = \"{kind}\" (it uses {})", used.join(", ")),
+                ));
+            }
+        }
+        let target = match self.target.as_deref().unwrap_or("collective") {
+            "collective" => PitchTarget::Collective,
+            "cyclic_cos" => PitchTarget::CyclicCos,
+            "cyclic_sin" => PitchTarget::CyclicSin,
+            "blades" => {
+                let list = match &self.blades {
+                    None => (0..blades).collect(),
+                    Some(v) => {
+                        let mut out = Vec::with_capacity(v.len());
+                        for &k in v {
+                            if !(1..=blades).contains(&k) {
+                                return Err(field(
+                                    &name("blades"),
+                                    format!("{v:?}"),
+                                    format!("must list blades between 1 and rotor.blades = {blades}"),
+                                ));
+                            }
+                            out.push(k - 1);
+                        }
+                        out
+                    }
+                };
+                PitchTarget::Blades(list)
+            }
+            other => {
+                return Err(field(
+                    &name("target"),
+                    format!("\"{other}\""),
+                    "must be \"collective\", \"cyclic_cos\", \"cyclic_sin\" or \"blades\"",
+                ))
+            }
+        };
+        if self.blades.is_some() && !matches!(target, PitchTarget::Blades(_)) {
+            return Err(field(&name("blades"), "(given)", "is only used with target = \"blades\""));
+        }
+        let start = match &self.start {
+            None => 0.0,
+            Some(t) if t.value().is_finite() && t.value() >= 0.0 => t.value(),
+            Some(t) => return Err(field(&name("start"), t.written(), "must be ≥ 0 s")),
+        };
+        let amplitude = || -> Result<f64, ConfigError> {
+            match &self.amplitude {
+                None => Err(field(&name("amplitude"), "(missing)", "must be given (rad or \"0.5 deg\")")),
+                Some(a) if a.value().is_finite() && a.value().abs() <= PI / 4.0 => Ok(a.value()),
+                Some(a) => Err(field(&name("amplitude"), a.written(), "must be within ±45 deg")),
+            }
+        };
+        let positive_rate = |q: &Option<Rate>, f: &str| -> Result<f64, ConfigError> {
+            match q {
+                None => Err(field(&name(f), "(missing)", "must be given (e.g. \"2 Hz\")")),
+                Some(w) if w.value().is_finite() && w.value() > 0.0 => Ok(w.value()),
+                Some(w) => Err(field(&name(f), w.written(), "must be > 0")),
+            }
+        };
+        let positive_time = |q: &Option<Time>, f: &str| -> Result<f64, ConfigError> {
+            match q {
+                None => Err(field(&name(f), "(missing)", "must be given (e.g. \"0.05 s\")")),
+                Some(t) if t.value().is_finite() && t.value() > 0.0 => Ok(t.value()),
+                Some(t) => Err(field(&name(f), t.written(), "must be > 0 s")),
+            }
+        };
+        let signal = match kind {
+            "harmonic" => {
+                let per_rev = self
+                    .per_rev
+                    .ok_or_else(|| field(&name("per_rev"), "(missing)", "must be given"))?;
+                if !(per_rev.is_finite() && per_rev >= 0.0 && per_rev <= 100.0) {
+                    return Err(field(&name("per_rev"), per_rev, "must be in [0, 100]"));
+                }
+                PitchSignal::Harmonic {
+                    amplitude: amplitude()?,
+                    per_rev,
+                    phase: self.phase.as_ref().map(|p| p.value()).unwrap_or(0.0),
+                }
+            }
+            "multisine" => {
+                let f = self.frequencies.as_ref().ok_or_else(|| {
+                    field(&name("frequencies"), "(missing)", "must list the component frequencies")
+                })?;
+                if f.is_empty() {
+                    return Err(field(&name("frequencies"), "[]", "must list at least one frequency"));
+                }
+                let mut w = Vec::with_capacity(f.len());
+                for (i, q) in f.iter().enumerate() {
+                    if !(q.value().is_finite() && q.value() > 0.0) {
+                        return Err(field(
+                            &format!("pitch[{index}].frequencies[{}]", i + 1),
+                            q.written(),
+                            "must be > 0",
+                        ));
+                    }
+                    w.push(q.value());
+                }
+                PitchSignal::Multisine {
+                    amplitude: amplitude()?,
+                    phases: schroeder_phases(w.len()),
+                    frequencies: w,
+                }
+            }
+            "step" => PitchSignal::Step {
+                amplitude: amplitude()?,
+            },
+            "chirp" => PitchSignal::Chirp {
+                amplitude: amplitude()?,
+                from: positive_rate(&self.from, "from")?,
+                to: positive_rate(&self.to, "to")?,
+                duration: positive_time(&self.duration, "duration")?,
+            },
+            "prbs" => PitchSignal::Prbs {
+                amplitude: amplitude()?,
+                period: positive_time(&self.period, "period")?,
+                seed: self.seed.unwrap_or(default_seed.wrapping_add(index as u64)),
+            },
+            "file" => {
+                let path = self
+                    .path
+                    .clone()
+                    .ok_or_else(|| field(&name("path"), "(missing)", "must name a CSV file"))?;
+                if start > 0.0 {
+                    return Err(field(&name("start"), start, "must be 0 for a file input (the file starts at t = 0)"));
+                }
+                PitchSignal::File { path, data: None }
+            }
+            _ => unreachable!("kind checked above"),
+        };
+        Ok(PitchInput {
+            signal,
+            target,
+            start,
+        })
+    }
+}
+
+/// Pilot controls and pitch inputs: everything that sets blade pitch during a run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PitchSchedule {
+    blades: usize,
+    controls: [f64; 3],
+    inputs: Vec<PitchInput>,
+}
+
+impl PitchSchedule {
+    /// A schedule for `blades` blades with pilot controls `(θ_0, θ_1c, θ_1s)` (rad) and inputs.
+    pub fn new(blades: usize, controls: [f64; 3], inputs: Vec<PitchInput>) -> Self {
+        PitchSchedule {
+            blades,
+            controls,
+            inputs,
+        }
+    }
+
+    /// The pilot controls `(θ_0, θ_1c, θ_1s)`, rad.
+    pub fn controls(&self) -> [f64; 3] {
+        self.controls
+    }
+
+    /// The same schedule with other pilot controls (trim).
+    pub fn with_controls(&self, controls: [f64; 3]) -> Self {
+        PitchSchedule {
+            controls,
+            ..self.clone()
+        }
+    }
+
+    /// The same pilot controls without any input (the steady flight condition).
+    pub fn controls_only(&self) -> Self {
+        PitchSchedule::new(self.blades, self.controls, Vec::new())
+    }
+
+    /// The inputs.
+    pub fn inputs(&self) -> &[PitchInput] {
+        &self.inputs
+    }
+
+    /// Attach the data of input `i`'s file (from 0), checked against an output grid of `samples`
+    /// samples at `rate` Hz: the file must have exactly one row per output sample at that rate
+    /// (`file_rate` Hz, `series.columns` of `file_rows` rows), one column for a swashplate target
+    /// or a `b{k}` column per blade for `target = "blades"`.
+    pub fn attach_series(
+        &mut self,
+        i: usize,
+        series: PitchSeries,
+        rate: f64,
+        samples: usize,
+    ) -> Result<(), RotorError> {
+        let blades = self.blades;
+        let input = &mut self.inputs[i];
+        let path = match &input.signal {
+            PitchSignal::File { path, .. } => path.clone(),
+            _ => panic!("pitch input {} does not read a file", i + 1),
+        };
+        let bad = |reason: String| RotorError::PitchFile {
+            input: i + 1,
+            path: path.clone(),
+            reason,
+        };
+        if ((series.rate - rate) / rate).abs() > 1e-6 {
+            return Err(bad(format!(
+                "sampled at {} Hz, but the simulation writes {} samples per second: resample the file to the output rate",
+                fmt_g(series.rate),
+                fmt_g(rate)
+            )));
+        }
+        let rows = series.columns.first().map(|c| c.len()).unwrap_or(0);
+        if rows != samples {
+            return Err(bad(format!(
+                "has {rows} rows, but the run needs {samples} (one per output sample from t = 0 to the end)"
+            )));
+        }
+        let want = match input.target {
+            PitchTarget::Blades(_) => [1, blades],
+            _ => [1, 1],
+        };
+        if !want.contains(&series.columns.len()) {
+            return Err(bad(format!(
+                "has {} pitch columns; expected {}",
+                series.columns.len(),
+                if want[1] == 1 {
+                    "1 (pitch_rad)".to_string()
+                } else {
+                    format!("1 (pitch_rad) or {blades} (b1_pitch_rad … b{blades}_pitch_rad)")
+                }
+            )));
+        }
+        if let Some(v) = series.columns.iter().flatten().find(|v| !v.is_finite() || v.abs() > PI / 2.0) {
+            return Err(bad(format!("contains the pitch value {v} rad; values must be finite and within ±90 deg")));
+        }
+        input.signal = PitchSignal::File {
+            path,
+            data: Some(Arc::new(series)),
+        };
+        Ok(())
+    }
+
+    /// Check that every file input has its data.
+    pub fn check_loaded(&self) -> Result<(), RotorError> {
+        for (i, input) in self.inputs.iter().enumerate() {
+            if let PitchSignal::File { path, data: None } = &input.signal {
+                return Err(RotorError::PitchFileNotLoaded {
+                    input: i + 1,
+                    path: path.clone(),
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// Blade pitch at the rotation axis (rad, twist excluded) at time `t` (s) with the reference
+    /// blade at azimuth `psi` (rad), into `out` (one per blade).
+    ///
+    /// # Panics
+    /// If `out` does not have one entry per blade.
+    #[track_caller]
+    #[inline]
+    pub fn pitch(&self, t: f64, psi: f64, out: &mut [f64]) {
+        assert_eq!(out.len(), self.blades, "one pitch per blade");
+        let mut u = self.controls;
+        out.iter_mut().for_each(|o| *o = 0.0);
+        let bf = self.blades as f64;
+        for input in &self.inputs {
+            let tau = t - input.start;
+            if tau < 0.0 {
+                continue;
+            }
+            match &input.target {
+                PitchTarget::Collective => u[0] += input.signal.value(tau, psi, 0),
+                PitchTarget::CyclicCos => u[1] += input.signal.value(tau, psi, 0),
+                PitchTarget::CyclicSin => u[2] += input.signal.value(tau, psi, 0),
+                PitchTarget::Blades(list) => {
+                    let per_blade = matches!(&input.signal, PitchSignal::File { data: Some(d), .. } if d.columns.len() > 1);
+                    for &k in list {
+                        let psi_k = psi + std::f64::consts::TAU * k as f64 / bf;
+                        let col = if per_blade { k } else { 0 };
+                        out[k] += input.signal.value(tau, psi_k, col);
+                    }
+                }
+            }
+        }
+        for (k, o) in out.iter_mut().enumerate() {
+            let (s, c) = (psi + std::f64::consts::TAU * k as f64 / bf).sin_cos();
+            *o += u[0] + u[1] * c + u[2] * s;
+        }
+    }
+}
+
+/// A number in its shortest round-trip form.
+fn fmt_g(v: f64) -> String {
+    format!("{v}")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    fn input(text: &str) -> Result<PitchInput, ConfigError> {
+        let c: PitchConfig = toml::from_str(text).unwrap();
+        c.check(1, 3, 7)
+    }
+
+    #[test]
+    fn schroeder_phases_keep_the_crest_factor_low() {
+        // 16 equal cosines: in phase the crest factor is sqrt(2·16) ≈ 5.66; Schroeder's phases
+        // bring it near the single sine's sqrt(2) (below 2 is the usual figure).
+        let m = 16;
+        let ph = schroeder_phases(m);
+        let (mut peak, mut power) = (0.0f64, 0.0);
+        let n = 4096;
+        for i in 0..n {
+            let t = std::f64::consts::TAU * i as f64 / n as f64;
+            let s: f64 = (1..=m).zip(&ph).map(|(k, p)| (k as f64 * t + p).cos()).sum();
+            peak = peak.max(s.abs());
+            power += s * s / n as f64;
+        }
+        let crest = peak / power.sqrt();
+        assert!(crest < 2.0, "crest factor {crest}");
+        assert_relative_eq!(power, m as f64 / 2.0, max_relative = 1e-9);
+    }
+
+    #[test]
+    fn swashplate_and_blade_inputs_add_to_the_controls() {
+        let step = input("kind = \"step\"\namplitude = 0.01\nstart = 1.0").unwrap();
+        let ibc = input("kind = \"harmonic\"\ntarget = \"blades\"\nblades = [2]\namplitude = 0.02\nper_rev = 2.0").unwrap();
+        let s = PitchSchedule::new(3, [0.1, 0.0, 0.05], vec![step, ibc]);
+        let mut th = [0.0; 3];
+        let psi = 0.4;
+        s.pitch(2.0, psi, &mut th);
+        for k in 0..3 {
+            let psi_k = psi + std::f64::consts::TAU * k as f64 / 3.0;
+            let ibc = if k == 1 { 0.02 * (2.0 * psi_k).cos() } else { 0.0 };
+            assert_relative_eq!(th[k], 0.11 + 0.05 * psi_k.sin() + ibc, epsilon = 1e-15);
+        }
+        s.pitch(0.5, psi, &mut th);
+        assert_relative_eq!(th[0], 0.1 + 0.05 * psi.sin(), epsilon = 1e-15);
+    }
+
+    #[test]
+    fn prbs_is_binary_seeded_and_balanced() {
+        let p = input("kind = \"prbs\"\namplitude = 0.01\nperiod = 0.1\nseed = 3").unwrap();
+        let q = input("kind = \"prbs\"\namplitude = 0.01\nperiod = 0.1\nseed = 4").unwrap();
+        let (mut sum, mut diff) = (0.0, 0);
+        for i in 0..10000 {
+            let t = 0.1 * i as f64 + 0.05;
+            let v = p.signal.value(t, 0.0, 0);
+            assert_relative_eq!(v.abs(), 0.01);
+            sum += v;
+            if (v - q.signal.value(t, 0.0, 0)).abs() > 0.0 {
+                diff += 1;
+            }
+            // Constant within a clock period.
+            assert_relative_eq!(v, p.signal.value(t + 0.04, 0.0, 0));
+        }
+        assert!((sum / 0.01).abs() < 300.0, "unbalanced: {sum}");
+        assert!((4000..6000).contains(&diff));
+    }
+
+    #[test]
+    fn bad_pitch_entries_name_the_field() {
+        assert_eq!(
+            input("kind = \"sine\"").unwrap_err().to_string(),
+            "pitch[1].kind = \"sine\" must be \"harmonic\", \"multisine\", \"step\", \"chirp\", \"prbs\" or \"file\""
+        );
+        assert_eq!(
+            input("kind = \"step\"\namplitude = 0.1\nper_rev = 2.0").unwrap_err().to_string(),
+            "pitch[1].per_rev = (given) is not used by kind = \"step\" (it uses amplitude)"
+        );
+        assert_eq!(
+            input("kind = \"harmonic\"\ntarget = \"blades\"\nblades = [4]\namplitude = 0.1\nper_rev = 2.0")
+                .unwrap_err()
+                .to_string(),
+            "pitch[1].blades = [4] must list blades between 1 and rotor.blades = 3"
+        );
+    }
+
+    #[test]
+    fn a_pitch_file_must_match_the_output_grid() {
+        let f = input("kind = \"file\"\npath = \"p.csv\"").unwrap();
+        let mut s = PitchSchedule::new(3, [0.0; 3], vec![f]);
+        assert!(s.check_loaded().is_err());
+        let series = |rate: f64, n: usize| PitchSeries {
+            rate,
+            columns: vec![vec![0.01; n]],
+        };
+        assert_eq!(
+            s.attach_series(0, series(500.0, 2001), 1000.0, 2001).unwrap_err().to_string(),
+            "pitch[1].path = \"p.csv\": sampled at 500 Hz, but the simulation writes 1000 samples per second: resample the file to the output rate"
+        );
+        assert_eq!(
+            s.attach_series(0, series(1000.0, 1999), 1000.0, 2001).unwrap_err().to_string(),
+            "pitch[1].path = \"p.csv\": has 1999 rows, but the run needs 2001 (one per output sample from t = 0 to the end)"
+        );
+        s.attach_series(0, series(1000.0, 2001), 1000.0, 2001).unwrap();
+        s.check_loaded().unwrap();
+        let mut th = [0.0; 3];
+        s.pitch(0.3, 0.0, &mut th);
+        assert_relative_eq!(th[2], 0.01);
+    }
+}

@@ -1,0 +1,53 @@
+//! Errors of the simulator.
+
+use thiserror::Error;
+
+/// Why a simulation cannot be built or run.
+#[derive(Debug, Error)]
+#[non_exhaustive]
+pub enum SimError {
+    /// The blade cannot produce modes.
+    #[error(transparent)]
+    Blade(#[from] crate::blade::BladeError),
+    /// The sensors are unusable on the true blade.
+    #[error(transparent)]
+    Sensor(#[from] crate::sensor::SensorError),
+    /// Inflow or pitch input problem.
+    #[error(transparent)]
+    Rotor(#[from] crate::rotor::RotorError),
+    /// A user-chosen step is too coarse for the fastest mode.
+    #[error("simulation.substeps = {substeps} gives a step of {step_ms:.4} ms, too coarse for the fastest blade mode ({rate:.1} rad/s): its ω·h = {omega_h:.3} must be at most {limit} (use more substeps, or omit simulation.substeps to choose them automatically)")]
+    StepTooCoarse {
+        /// Substeps given.
+        substeps: usize,
+        /// Resulting step, ms.
+        step_ms: f64,
+        /// Fastest eigenvalue magnitude, rad/s.
+        rate: f64,
+        /// `ω h`.
+        omega_h: f64,
+        /// The limit on `ω h`.
+        limit: f64,
+    },
+    /// The periodic response does not exist (an undamped mode resonant with the rotation).
+    #[error("blade {blade} has no periodic response to the pilot controls (an undamped mode at a multiple of the rotor speed?); use initial.from = \"rest\"")]
+    NoPeriodicResponse {
+        /// Blade (from 1).
+        blade: usize,
+    },
+    /// Trim failed.
+    #[error("trim to flight.thrust_coefficient failed: {reason}")]
+    Trim {
+        /// Why.
+        reason: String,
+    },
+    /// The state became NaN or infinite.
+    #[error("the simulation diverged at t = {time:.6} s (the state is not finite): the step is too coarse or the model unstable")]
+    NonFinite {
+        /// Time, s.
+        time: f64,
+    },
+    /// The output sink failed.
+    #[error("writing the output failed: {0}")]
+    Sink(#[source] Box<dyn std::error::Error + Send + Sync>),
+}

@@ -1,0 +1,46 @@
+//! Time-domain rotor simulation (MODEL.md §5) with the measurement chain of §2.
+//!
+//! `b` blades × `N` modes with structural damping and quasi-steady strip aerodynamics
+//! ([`crate::rotor::aero`]), uniform inflow (given, or momentum theory iterated with the periodic
+//! thrust), advance ratio, shaft tilt, twist, collective and cyclic pitch with optional trim, and
+//! individual / higher-harmonic pitch inputs ([`crate::rotor::pitch`]). The run starts on the
+//! steady periodic response ([`periodic`]) unless told otherwise, integrates with a fixed-step
+//! method chosen by [`Integrator`], and streams rows (states, accelerations after the
+//! [`measurement`] chain, hub loads) to a [`SampleSink`].
+//!
+//! ```
+//! use rotorstate::config::Config;
+//! use rotorstate::sim::{MemorySink, Simulation};
+//!
+//! let setup = Config::preset_with_overrides("prdl", &["simulation.duration=0.2".into()])
+//!     .unwrap()
+//!     .check()
+//!     .unwrap();
+//! let mut sim = Simulation::new(&setup).unwrap();
+//! let mut sink = MemorySink::new(sim.columns());
+//! let summary = sim.run(&mut sink, &mut |_| {}).unwrap();
+//! assert_eq!(sink.rows(), 201);
+//! assert!(summary.thrust_coefficient > 0.0);
+//! ```
+
+mod error;
+pub mod filter;
+pub mod integrator;
+pub mod measurement;
+pub mod model;
+pub mod params;
+pub mod periodic;
+mod run;
+
+pub use error::SimError;
+pub use integrator::{Integrator, Stepper};
+pub use model::{Input, Misc, Model, Output};
+pub use params::{
+    AdcSpec, InitialConfig, InitialSpec, MeasurementConfig, MeasurementSpec, SimulationConfig,
+    SimulationSpec,
+};
+pub use periodic::SteadyState;
+pub use run::{MemorySink, NullSink, RunSummary, SampleSink, Simulation, MAX_OMEGA_H};
+
+#[cfg(test)]
+mod tests;
