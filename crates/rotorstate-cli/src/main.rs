@@ -17,12 +17,15 @@ struct Cli {
 enum Command {
     /// List or print the embedded configurations.
     Preset(commands::preset::Args),
+    /// Simulate the rotor and write its time series (CSV or Parquet).
+    Simulate(commands::simulate::Args),
 }
 
 fn main() {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Preset(a) => commands::preset::run(a),
+        Command::Simulate(a) => commands::simulate::run(a),
     };
     if let Err(e) = result {
         common::report_error(&e);

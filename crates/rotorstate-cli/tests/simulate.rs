@@ -1,0 +1,82 @@
+//! `rotorstate simulate` end to end: run the binary on a small configuration and read the
+//! output back.
+
+use std::process::Command;
+
+use rotorstate_io::timeseries::{read_time_series, sidecar_path};
+
+const CONFIG: &str = r#"
+[rotor]
+blades = 3
+radius = 5.0
+hinge_offset = 0.0
+chord = 0.47
+lift_slope = 5.7
+speed = 30.0
+[air]
+density = 1.2
+[blade]
+root = "hinged"
+mass_per_length = 6.0
+[[blade.shape]]
+rigid = true
+[sensors]
+stations = [0.5, 0.9]
+[flight]
+collective = "8 deg"
+inflow = 0.05
+"#;
+
+#[test]
+fn simulate_writes_parquet_and_csv_that_read_back_with_their_configuration() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = dir.path().join("rotor.toml");
+    std::fs::write(&cfg, CONFIG).unwrap();
+    for name in ["run.parquet", "run.csv"] {
+        let out = dir.path().join(name);
+        let o = Command::new(env!("CARGO_BIN_EXE_rotorstate"))
+            .args(["simulate", "--config"])
+            .arg(&cfg)
+            .args(["--duration", "0.5s", "--rate", "400", "--snr", "30", "--seed", "9", "--out"])
+            .arg(&out)
+            .output()
+            .unwrap();
+        let stdout = String::from_utf8_lossy(&o.stdout);
+        assert!(o.status.success(), "{stdout}{}", String::from_utf8_lossy(&o.stderr));
+        assert!(stdout.contains("3 blades x 1 modes"), "{stdout}");
+        assert!(stdout.contains(&format!("wrote {}", out.display())), "{stdout}");
+        let t = read_time_series(&out).unwrap();
+        assert_eq!(t.rows(), 201);
+        assert_eq!(&t.columns[..4], ["time_s", "azimuth_rad", "b1_pitch_rad", "b1_q1"]);
+        assert!(t.column("b3_acc2_mps2").is_some() && t.column("hub_my_nm").is_some());
+        // Hover coning (γ/ν²)(θ0/8 − λ/6) from the periodic start, γ = 8.037, ν = 1.
+        let beta0 = 8.037 * (8f64.to_radians() / 8.0 - 0.05 / 6.0);
+        let q = t.column("b2_q1").unwrap();
+        assert!((q[100] - beta0).abs() < 1e-3 * beta0, "coning {}", q[100]);
+        // The configuration and seed travel with the data.
+        assert_eq!(t.metadata["rotorstate.seed"], "9");
+        assert!(t.metadata["rotorstate.config"].contains("snr_db = 30"));
+        let cfg_back = rotorstate::config::Config::from_toml(&t.metadata["rotorstate.config"])
+            .unwrap()
+            .check()
+            .unwrap();
+        assert_eq!(cfg_back.simulation.samples(), 201);
+        assert!(sidecar_path(&out).exists());
+    }
+    // A bad SNR fails with one clear line and writes nothing.
+    let out = dir.path().join("bad.parquet");
+    let o = Command::new(env!("CARGO_BIN_EXE_rotorstate"))
+        .args(["simulate", "--config"])
+        .arg(&cfg)
+        .args(["--snr", "NaN", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("measurement.snr_db = NaN must be a finite number of dB"),
+        "{err}"
+    );
+    assert!(!out.exists());
+}

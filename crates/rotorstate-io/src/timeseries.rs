@@ -1,0 +1,622 @@
+//! Time-series tables in CSV and Parquet: the simulator's output, streamed row by row so memory
+//! stays flat, written atomically (a temporary file beside the target, renamed at the end), with
+//! the configuration and seed carried along (Parquet key-value metadata, and a sidecar
+//! `<file>.json` for both formats); and the readers the estimators use.
+//!
+//! Parquet files have one `REQUIRED DOUBLE` column per series, uncompressed (the crate is built
+//! without codecs to keep compile times low), in row groups of [`ROW_GROUP_ROWS`] rows.
+
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::{BufRead, BufReader, BufWriter};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use parquet::basic::{Repetition, Type as PhysicalType};
+use parquet::column::reader::ColumnReader;
+use parquet::data_type::DoubleType;
+use parquet::file::metadata::KeyValue;
+use parquet::file::properties::{EnabledStatistics, WriterProperties};
+use parquet::file::reader::{FileReader, SerializedFileReader};
+use parquet::file::writer::SerializedFileWriter;
+use parquet::schema::types::Type;
+use rotorstate::rotor::PitchSeries;
+use rotorstate::sim::SampleSink;
+use tempfile::NamedTempFile;
+use thiserror::Error;
+
+/// Rows per Parquet row group (memory held while writing: this times the columns times 8 bytes).
+pub const ROW_GROUP_ROWS: usize = 16_384;
+
+/// A time-series file that cannot be written or read.
+#[derive(Debug, Error)]
+#[non_exhaustive]
+pub enum TimeSeriesError {
+    /// File system error.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: String,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// Parquet encoding or decoding error.
+    #[error("{path}: {source}")]
+    Parquet {
+        /// The file.
+        path: String,
+        /// Why.
+        source: parquet::errors::ParquetError,
+    },
+    /// CSV error.
+    #[error("{path}: {source}")]
+    Csv {
+        /// The file.
+        path: String,
+        /// Why.
+        source: csv::Error,
+    },
+    /// The extension names no known format.
+    #[error("{path}: unknown output format; use a .csv or .parquet file name")]
+    Format {
+        /// The file.
+        path: String,
+    },
+    /// The content is not what was expected.
+    #[error("{path}: {reason}")]
+    Content {
+        /// The file.
+        path: String,
+        /// What is wrong.
+        reason: String,
+    },
+}
+
+/// File format of a table.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Format {
+    /// Comma-separated text with a header row.
+    Csv,
+    /// Apache Parquet.
+    Parquet,
+}
+
+impl Format {
+    /// The format named by a path's extension (`.csv`, `.parquet`/`.pq`).
+    pub fn of(path: &Path) -> Result<Format, TimeSeriesError> {
+        match path.extension().and_then(|e| e.to_str()).map(|e| e.to_ascii_lowercase()).as_deref() {
+            Some("csv") => Ok(Format::Csv),
+            Some("parquet") | Some("pq") => Ok(Format::Parquet),
+            _ => Err(TimeSeriesError::Format {
+                path: path.display().to_string(),
+            }),
+        }
+    }
+}
+
+/// The sidecar metadata path of a table: `<file>.json`.
+pub fn sidecar_path(path: &Path) -> PathBuf {
+    let mut s = path.as_os_str().to_owned();
+    s.push(".json");
+    PathBuf::from(s)
+}
+
+enum Inner {
+    Csv(csv::Writer<BufWriter<File>>),
+    Parquet {
+        writer: SerializedFileWriter<BufWriter<File>>,
+        buffers: Vec<Vec<f64>>,
+    },
+}
+
+/// A streaming table writer: rows go to a temporary file that replaces `path` on
+/// [`TimeSeriesWriter::finish`]; dropped unfinished, it leaves nothing behind.
+pub struct TimeSeriesWriter {
+    path: PathBuf,
+    tmp: NamedTempFile,
+    inner: Option<Inner>,
+    columns: usize,
+    rows: usize,
+    metadata: BTreeMap<String, String>,
+}
+
+impl std::fmt::Debug for TimeSeriesWriter {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("TimeSeriesWriter")
+            .field("path", &self.path)
+            .field("rows", &self.rows)
+            .finish()
+    }
+}
+
+impl TimeSeriesWriter {
+    /// Start writing `columns` to `path` (format by extension), with key-value `metadata` (stored
+    /// in the Parquet footer and in the sidecar JSON).
+    pub fn create(
+        path: &Path,
+        columns: &[String],
+        metadata: BTreeMap<String, String>,
+    ) -> Result<TimeSeriesWriter, TimeSeriesError> {
+        let format = Format::of(path)?;
+        let p = path.display().to_string();
+        let io = |source| TimeSeriesError::Io {
+            path: p.clone(),
+            source,
+        };
+        let dir = match path.parent() {
+            Some(d) if !d.as_os_str().is_empty() => d,
+            _ => Path::new("."),
+        };
+        let tmp = tempfile::Builder::new()
+            .prefix(".rotorstate-")
+            .suffix(".part")
+            .tempfile_in(dir)
+            .map_err(io)?;
+        let file = tmp.reopen().map_err(io)?;
+        let out = BufWriter::new(file);
+        let inner = match format {
+            Format::Csv => {
+                let mut w = csv::Writer::from_writer(out);
+                w.write_record(columns).map_err(|source| TimeSeriesError::Csv {
+                    path: p.clone(),
+                    source,
+                })?;
+                Inner::Csv(w)
+            }
+            Format::Parquet => {
+                let pq = |source| TimeSeriesError::Parquet {
+                    path: p.clone(),
+                    source,
+                };
+                let fields = columns
+                    .iter()
+                    .map(|c| {
+                        Type::primitive_type_builder(c, PhysicalType::DOUBLE)
+                            .with_repetition(Repetition::REQUIRED)
+                            .build()
+                            .map(Arc::new)
+                    })
+                    .collect::<Result<Vec<_>, _>>()
+                    .map_err(pq)?;
+                let schema = Type::group_type_builder("rotorstate")
+                    .with_fields(fields)
+                    .build()
+                    .map_err(pq)?;
+                let kv = metadata
+                    .iter()
+                    .map(|(k, v)| KeyValue::new(k.clone(), v.clone()))
+                    .collect();
+                let props = WriterProperties::builder()
+                    .set_key_value_metadata(Some(kv))
+                    .set_dictionary_enabled(false)
+                    .set_statistics_enabled(EnabledStatistics::Chunk)
+                    .build();
+                let writer =
+                    SerializedFileWriter::new(out, Arc::new(schema), Arc::new(props)).map_err(pq)?;
+                Inner::Parquet {
+                    writer,
+                    buffers: vec![Vec::with_capacity(ROW_GROUP_ROWS); columns.len()],
+                }
+            }
+        };
+        Ok(TimeSeriesWriter {
+            path: path.to_path_buf(),
+            tmp,
+            inner: Some(inner),
+            columns: columns.len(),
+            rows: 0,
+            metadata,
+        })
+    }
+
+    /// Rows written so far.
+    pub fn rows(&self) -> usize {
+        self.rows
+    }
+
+    fn flush_row_group(&mut self) -> Result<(), TimeSeriesError> {
+        let p = self.path.display().to_string();
+        if let Some(Inner::Parquet { writer, buffers }) = &mut self.inner {
+            if buffers[0].is_empty() {
+                return Ok(());
+            }
+            let pq = |source| TimeSeriesError::Parquet {
+                path: p.clone(),
+                source,
+            };
+            let mut rg = writer.next_row_group().map_err(pq)?;
+            let mut i = 0;
+            while let Some(mut col) = rg.next_column().map_err(pq)? {
+                col.typed::<DoubleType>()
+                    .write_batch(&buffers[i], None, None)
+                    .map_err(pq)?;
+                col.close().map_err(pq)?;
+                buffers[i].clear();
+                i += 1;
+            }
+            rg.close().map_err(pq)?;
+        }
+        Ok(())
+    }
+
+    /// Write one row.
+    pub fn write(&mut self, row: &[f64]) -> Result<(), TimeSeriesError> {
+        if row.len() != self.columns {
+            return Err(TimeSeriesError::Content {
+                path: self.path.display().to_string(),
+                reason: format!("a row of {} values for {} columns", row.len(), self.columns),
+            });
+        }
+        let p = self.path.display().to_string();
+        let full = match self.inner.as_mut() {
+            Some(Inner::Csv(w)) => {
+                let mut buf = ryu_free_record(row);
+                w.write_record(buf.drain(..))
+                    .map_err(|source| TimeSeriesError::Csv { path: p, source })?;
+                false
+            }
+            Some(Inner::Parquet { buffers, .. }) => {
+                for (b, v) in buffers.iter_mut().zip(row) {
+                    b.push(*v);
+                }
+                buffers[0].len() >= ROW_GROUP_ROWS
+            }
+            None => false,
+        };
+        self.rows += 1;
+        if full {
+            self.flush_row_group()?;
+        }
+        Ok(())
+    }
+
+    /// Finish: flush, close, move the file into place, write the sidecar `<file>.json` (the
+    /// metadata plus `rows` and `data_file`, atomically too).
+    pub fn finish(self) -> Result<(), TimeSeriesError> {
+        self.finish_with(BTreeMap::new())
+    }
+
+    /// [`Self::finish`], adding metadata known only at the end (a run summary) to the Parquet
+    /// footer and the sidecar.
+    pub fn finish_with(mut self, extra: BTreeMap<String, String>) -> Result<(), TimeSeriesError> {
+        self.flush_row_group()?;
+        if let Some(Inner::Parquet { writer, .. }) = &mut self.inner {
+            for (k, v) in &extra {
+                writer.append_key_value_metadata(KeyValue::new(k.clone(), v.clone()));
+            }
+        }
+        self.metadata.extend(extra);
+        let p = self.path.display().to_string();
+        let io = |source| TimeSeriesError::Io {
+            path: p.clone(),
+            source,
+        };
+        match self.inner.take() {
+            Some(Inner::Csv(mut w)) => {
+                w.flush().map_err(io)?;
+                let out = w.into_inner().map_err(|e| io(e.into_error()))?;
+                out.into_inner().map_err(|e| io(e.into_error()))?.sync_all().map_err(io)?;
+            }
+            Some(Inner::Parquet { writer, .. }) => {
+                let out = writer.into_inner().map_err(|source| TimeSeriesError::Parquet {
+                    path: p.clone(),
+                    source,
+                })?;
+                out.into_inner().map_err(|e| io(e.into_error()))?.sync_all().map_err(io)?;
+            }
+            None => {}
+        }
+        self.tmp.persist(&self.path).map_err(|e| io(e.error))?;
+        let mut side: BTreeMap<String, serde_json::Value> = self
+            .metadata
+            .iter()
+            .map(|(k, v)| {
+                let v = serde_json::from_str(v).unwrap_or_else(|_| serde_json::Value::String(v.clone()));
+                (k.clone(), v)
+            })
+            .collect();
+        side.insert("rows".into(), self.rows.into());
+        side.insert(
+            "data_file".into(),
+            self.path
+                .file_name()
+                .map(|f| f.to_string_lossy().to_string())
+                .unwrap_or_default()
+                .into(),
+        );
+        let json = serde_json::to_string_pretty(&side).map_err(|e| io(e.into()))?;
+        crate::write_atomically(&sidecar_path(&self.path), |w| w.write_all(json.as_bytes()))
+            .map_err(io)?;
+        Ok(())
+    }
+}
+
+/// Shortest round-trip text of each value (`f64`'s `Display` is exact and round-trips).
+fn ryu_free_record(row: &[f64]) -> Vec<String> {
+    row.iter().map(|v| format!("{v}")).collect()
+}
+
+impl SampleSink for TimeSeriesWriter {
+    fn write_row(&mut self, row: &[f64]) -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
+        self.write(row).map_err(|e| Box::new(e) as _)
+    }
+}
+
+/// A table read back: columns by name, values column-major, and its metadata.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TimeSeries {
+    /// Column names.
+    pub columns: Vec<String>,
+    /// Values, one vector per column.
+    pub data: Vec<Vec<f64>>,
+    /// Key-value metadata (Parquet footer, or the sidecar JSON of a CSV file; empty if none).
+    pub metadata: BTreeMap<String, String>,
+}
+
+impl TimeSeries {
+    /// A column by name.
+    pub fn column(&self, name: &str) -> Option<&[f64]> {
+        self.columns
+            .iter()
+            .position(|c| c == name)
+            .map(|i| self.data[i].as_slice())
+    }
+    /// Number of rows.
+    pub fn rows(&self) -> usize {
+        self.data.first().map(|c| c.len()).unwrap_or(0)
+    }
+}
+
+/// Read a CSV or Parquet table of numbers (format by extension).
+pub fn read_time_series(path: &Path) -> Result<TimeSeries, TimeSeriesError> {
+    let p = path.display().to_string();
+    match Format::of(path)? {
+        Format::Csv => {
+            let mut r = csv::Reader::from_path(path).map_err(|source| TimeSeriesError::Csv {
+                path: p.clone(),
+                source,
+            })?;
+            let columns: Vec<String> = r
+                .headers()
+                .map_err(|source| TimeSeriesError::Csv {
+                    path: p.clone(),
+                    source,
+                })?
+                .iter()
+                .map(|s| s.trim().to_string())
+                .collect();
+            let mut data = vec![Vec::new(); columns.len()];
+            for (line, rec) in r.records().enumerate() {
+                let rec = rec.map_err(|source| TimeSeriesError::Csv {
+                    path: p.clone(),
+                    source,
+                })?;
+                for (i, (field, col)) in rec.iter().zip(&mut data).enumerate() {
+                    let v: f64 = field.trim().parse().map_err(|_| TimeSeriesError::Content {
+                        path: p.clone(),
+                        reason: format!(
+                            "row {} column {}: \"{field}\" is not a number",
+                            line + 1,
+                            columns[i]
+                        ),
+                    })?;
+                    col.push(v);
+                }
+            }
+            let metadata = match std::fs::read_to_string(sidecar_path(path)) {
+                Ok(text) => serde_json::from_str::<BTreeMap<String, serde_json::Value>>(&text)
+                    .map(|m| {
+                        m.into_iter()
+                            .map(|(k, v)| {
+                                let s = match v {
+                                    serde_json::Value::String(s) => s,
+                                    other => other.to_string(),
+                                };
+                                (k, s)
+                            })
+                            .collect()
+                    })
+                    .unwrap_or_default(),
+                Err(_) => BTreeMap::new(),
+            };
+            Ok(TimeSeries {
+                columns,
+                data,
+                metadata,
+            })
+        }
+        Format::Parquet => {
+            let pq = |source| TimeSeriesError::Parquet {
+                path: p.clone(),
+                source,
+            };
+            let file = File::open(path).map_err(|source| TimeSeriesError::Io {
+                path: p.clone(),
+                source,
+            })?;
+            let reader = SerializedFileReader::new(file).map_err(pq)?;
+            let meta = reader.metadata();
+            let schema = meta.file_metadata().schema_descr();
+            let columns: Vec<String> = schema.columns().iter().map(|c| c.name().to_string()).collect();
+            let metadata = meta
+                .file_metadata()
+                .key_value_metadata()
+                .map(|kv| {
+                    kv.iter()
+                        .map(|k| (k.key.clone(), k.value.clone().unwrap_or_default()))
+                        .collect()
+                })
+                .unwrap_or_default();
+            let mut data = vec![Vec::new(); columns.len()];
+            for g in 0..meta.num_row_groups() {
+                let rg = reader.get_row_group(g).map_err(pq)?;
+                let rows = rg.metadata().num_rows() as usize;
+                for (c, col) in data.iter_mut().enumerate() {
+                    match rg.get_column_reader(c).map_err(pq)? {
+                        ColumnReader::DoubleColumnReader(mut r) => {
+                            let mut values = Vec::with_capacity(rows);
+                            let mut read = 0;
+                            while read < rows {
+                                let (records, _, _) = r
+                                    .read_records(rows - read, None, None, &mut values)
+                                    .map_err(pq)?;
+                                if records == 0 {
+                                    break;
+                                }
+                                read += records;
+                            }
+                            col.extend_from_slice(&values);
+                        }
+                        _ => {
+                            return Err(TimeSeriesError::Content {
+                                path: p.clone(),
+                                reason: format!("column {} is not DOUBLE", columns[c]),
+                            })
+                        }
+                    }
+                }
+            }
+            Ok(TimeSeries {
+                columns,
+                data,
+                metadata,
+            })
+        }
+    }
+}
+
+/// Read an individual-pitch time series from a CSV file for a `[[pitch]] kind = "file"` input:
+/// a `time_s` column (uniformly spaced from 0) and either one `pitch_rad` column or
+/// `b1_pitch_rad`, `b2_pitch_rad`, … per blade. The rate is `1/Δt` of `time_s`.
+pub fn read_pitch_csv(path: &Path) -> Result<PitchSeries, TimeSeriesError> {
+    let p = path.display().to_string();
+    let bad = |reason: String| TimeSeriesError::Content {
+        path: p.clone(),
+        reason,
+    };
+    // A quick check that it is text with a header before the full read.
+    let f = File::open(path).map_err(|source| TimeSeriesError::Io {
+        path: p.clone(),
+        source,
+    })?;
+    let mut first = String::new();
+    BufReader::new(f)
+        .read_line(&mut first)
+        .map_err(|source| TimeSeriesError::Io {
+            path: p.clone(),
+            source,
+        })?;
+    if !first.contains("time_s") {
+        return Err(bad("the first line must be a header with a time_s column".into()));
+    }
+    let table = read_time_series(path)?;
+    let time = table
+        .column("time_s")
+        .ok_or_else(|| bad("no time_s column".into()))?;
+    if time.len() < 2 {
+        return Err(bad(format!("{} rows; a pitch series needs at least 2", time.len())));
+    }
+    let dt = time[1] - time[0];
+    if !(dt > 0.0) || time[0].abs() > 1e-9 * dt.max(1e-300) {
+        return Err(bad("time_s must start at 0 and increase".into()));
+    }
+    for (i, w) in time.windows(2).enumerate() {
+        if ((w[1] - w[0]) - dt).abs() > 1e-6 * dt {
+            return Err(bad(format!(
+                "time_s is not uniformly spaced: step {} is {} s, the first is {dt} s",
+                i + 1,
+                w[1] - w[0]
+            )));
+        }
+    }
+    let columns: Vec<Vec<f64>> = if let Some(c) = table.column("pitch_rad") {
+        vec![c.to_vec()]
+    } else {
+        let mut cols = Vec::new();
+        while let Some(c) = table.column(&format!("b{}_pitch_rad", cols.len() + 1)) {
+            cols.push(c.to_vec());
+        }
+        if cols.is_empty() {
+            return Err(bad("no pitch_rad or b1_pitch_rad column".into()));
+        }
+        cols
+    };
+    let rate = 1.0 / ((time[time.len() - 1] - time[0]) / (time.len() - 1) as f64);
+    Ok(PitchSeries { rate, columns })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn write(path: &Path, rows: usize) {
+        let cols: Vec<String> = ["time_s", "a", "b"].iter().map(|s| s.to_string()).collect();
+        let mut meta = BTreeMap::new();
+        meta.insert("rotorstate.seed".to_string(), "7".to_string());
+        let mut w = TimeSeriesWriter::create(path, &cols, meta).unwrap();
+        for i in 0..rows {
+            let t = i as f64 * 0.001;
+            w.write(&[t, (t * 3.0).sin(), 1.0 / 3.0 + i as f64]).unwrap();
+        }
+        w.finish().unwrap();
+    }
+
+    #[test]
+    fn csv_and_parquet_round_trip_exactly_with_metadata() {
+        let dir = tempfile::tempdir().unwrap();
+        for name in ["run.csv", "run.parquet"] {
+            let path = dir.path().join(name);
+            let rows = 2 * ROW_GROUP_ROWS + 17;
+            write(&path, rows);
+            let t = read_time_series(&path).unwrap();
+            assert_eq!(t.columns, ["time_s", "a", "b"]);
+            assert_eq!(t.rows(), rows);
+            for i in [0, 5, ROW_GROUP_ROWS, rows - 1] {
+                let ti = i as f64 * 0.001;
+                assert_eq!(t.column("a").unwrap()[i].to_bits(), (ti * 3.0).sin().to_bits());
+                assert_eq!(t.column("b").unwrap()[i].to_bits(), (1.0 / 3.0 + i as f64).to_bits());
+            }
+            assert_eq!(t.metadata.get("rotorstate.seed").map(String::as_str), Some("7"));
+            let side: serde_json::Value =
+                serde_json::from_str(&std::fs::read_to_string(sidecar_path(&path)).unwrap()).unwrap();
+            assert_eq!(side["rows"], rows);
+            assert_eq!(side["rotorstate.seed"], 7);
+        }
+        // Nothing but the two tables and their sidecars is left in the directory.
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 4);
+    }
+
+    #[test]
+    fn an_unfinished_writer_leaves_nothing() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("x.parquet");
+        {
+            let mut w = TimeSeriesWriter::create(&path, &["t".to_string()], BTreeMap::new()).unwrap();
+            w.write(&[1.0]).unwrap();
+        }
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
+        assert!(TimeSeriesWriter::create(&dir.path().join("x.txt"), &[], BTreeMap::new()).is_err());
+    }
+
+    #[test]
+    fn pitch_csv_gives_the_rate_and_columns() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("p.csv");
+        let mut text = String::from("time_s,b1_pitch_rad,b2_pitch_rad,b3_pitch_rad\n");
+        for i in 0..11 {
+            text.push_str(&format!("{},{},0.1,0.2\n", i as f64 / 500.0, i as f64 * 0.001));
+        }
+        std::fs::write(&path, text).unwrap();
+        let s = read_pitch_csv(&path).unwrap();
+        assert!((s.rate - 500.0).abs() < 1e-9);
+        assert_eq!(s.columns.len(), 3);
+        std::fs::write(&path, "time_s,pitch_rad\n0,0.1\n0.001,0.1\n0.003,0.1\n").unwrap();
+        assert_eq!(
+            read_pitch_csv(&path).unwrap_err().to_string(),
+            format!(
+                "{}: time_s is not uniformly spaced: step 2 is 0.002 s, the first is 0.001 s",
+                path.display()
+            )
+        );
+    }
+}
