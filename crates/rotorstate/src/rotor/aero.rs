@@ -30,16 +30,21 @@ pub const SPAN_GAUSS_POINTS: usize = 8;
 /// quadrature error below 1e-10 relative for them).
 pub const SPAN_PANELS: usize = 64;
 
+/// Most modes per blade the simulator handles (stack buffers in the right-hand side).
+pub const MAX_MODES: usize = 20;
+
 /// The spanwise integrals of one blade for the weights `η_1..η_N, 1, r` over `[r0, R]`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SpanIntegrals {
     modes: usize,
     /// `A_n = ∫ w rⁿ dr`, per weight, m^(n+1).
     a: Vec<[f64; 4]>,
-    /// `[B⁰, B¹]` per (weight, mode j), index `w·N + j`, m^(n+1).
-    b: Vec<[f64; 2]>,
-    /// `[C⁰, C¹]` per (weight, mode j), index `w·N + j`, m^n.
-    c: Vec<[f64; 2]>,
+    /// `B⁰`, `B¹` per (weight, mode j), index `w·N + j`, m^(n+1).
+    b0: Vec<f64>,
+    b1: Vec<f64>,
+    /// `C⁰`, `C¹` per (weight, mode j), index `w·N + j`, m^n.
+    c0: Vec<f64>,
+    c1: Vec<f64>,
 }
 
 impl SpanIntegrals {
@@ -80,7 +85,14 @@ impl SpanIntegrals {
                 ]);
             }
         }
-        SpanIntegrals { modes: n, a, b, c }
+        SpanIntegrals {
+            modes: n,
+            a,
+            b0: b.iter().map(|v| v[0]).collect(),
+            b1: b.iter().map(|v| v[1]).collect(),
+            c0: c.iter().map(|v| v[0]).collect(),
+            c1: c.iter().map(|v| v[1]).collect(),
+        }
     }
 
     /// Number of modes `N`.
@@ -95,12 +107,14 @@ impl SpanIntegrals {
 
     /// `∫ w η_j rⁿ dr`, n = 0, 1.
     pub fn b(&self, w: usize, j: usize) -> [f64; 2] {
-        self.b[w * self.modes + j]
+        let i = w * self.modes + j;
+        [self.b0[i], self.b1[i]]
     }
 
     /// `∫ w η_j' rⁿ dr`, n = 0, 1.
     pub fn c(&self, w: usize, j: usize) -> [f64; 2] {
-        self.c[w * self.modes + j]
+        let i = w * self.modes + j;
+        [self.c0[i], self.c1[i]]
     }
 }
 
@@ -158,16 +172,16 @@ impl StripAerodynamics {
     /// Weighted lift integrals `F_w = ∫_{r0}^R w L dr` for the first `out.len()` weights
     /// (`η_1..η_N` give the generalised forces `Q_i` in N; weight `N` gives the lift `∫ L dr` in
     /// N; weight `N+1` the moment `∫ r L dr` about the rotation axis in N·m) on a blade at
-    /// azimuth `psi` (rad) with pitch at the axis `theta` (rad), inflow ratio `lambda`, modal
-    /// coordinates `q` and rates `qd` (1/s).
+    /// azimuth `ψ_k` given by `sin_cos = (sin ψ_k, cos ψ_k)`, with pitch at the axis `theta`
+    /// (rad), inflow ratio `lambda`, modal coordinates `q` and rates `qd` (1/s).
     ///
     /// # Panics
-    /// If `q`, `qd` do not have N entries or `out` has more than N + 2.
+    /// If `q`, `qd` do not have N entries, N exceeds [`MAX_MODES`], or `out` has more than N + 2.
     #[track_caller]
     #[inline]
     pub fn weighted_lift(
         &self,
-        psi: f64,
+        sin_cos: (f64, f64),
         theta: f64,
         lambda: f64,
         q: &[f64],
@@ -175,8 +189,8 @@ impl StripAerodynamics {
         out: &mut [f64],
     ) {
         let n = self.span.modes;
-        assert!(q.len() == n && qd.len() == n && out.len() <= n + 2);
-        let (s, c) = psi.sin_cos();
+        assert!(q.len() == n && qd.len() == n && out.len() <= n + 2 && n <= MAX_MODES);
+        let (s, c) = sin_cos;
         let (r, mu, tau) = (self.radius, self.mu, self.twist_rate);
         let mrs = mu * r * s;
         let c0 = theta * mrs * mrs - lambda * r * mrs;
@@ -186,17 +200,25 @@ impl StripAerodynamics {
         let d_scale = r / self.omega;
         let f_scale = mu * r * r * c;
         let scale = self.half_rho_c_a * self.omega * self.omega;
+        let mut d = [0.0; MAX_MODES];
+        let mut f = [0.0; MAX_MODES];
+        for j in 0..n {
+            d[j] = d_scale * qd[j];
+            f[j] = f_scale * q[j];
+        }
+        let (d, f) = (&d[..n], &f[..n]);
         for (w, o) in out.iter_mut().enumerate() {
             let a = &self.span.a[w];
-            let mut sum = c0 * a[0] + c1 * a[1] + c2 * a[2] + c3 * a[3];
-            let b = &self.span.b[w * n..(w + 1) * n];
-            let cc = &self.span.c[w * n..(w + 1) * n];
+            let sum = c0 * a[0] + c1 * a[1] + c2 * a[2] + c3 * a[3];
+            let rows = w * n..(w + 1) * n;
+            let (b0, b1) = (&self.span.b0[rows.clone()], &self.span.b1[rows.clone()]);
+            let (cc0, cc1) = (&self.span.c0[rows.clone()], &self.span.c1[rows]);
+            let (mut s1, mut s0) = (0.0, 0.0);
             for j in 0..n {
-                let d = d_scale * qd[j];
-                let f = f_scale * q[j];
-                sum -= d * (b[j][1] + mrs * b[j][0]) + f * (cc[j][1] + mrs * cc[j][0]);
+                s1 += d[j] * b1[j] + f[j] * cc1[j];
+                s0 += d[j] * b0[j] + f[j] * cc0[j];
             }
-            *o = scale * sum;
+            *o = scale * (sum - s1 - mrs * s0);
         }
     }
 

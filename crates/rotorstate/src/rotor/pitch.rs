@@ -433,6 +433,8 @@ pub struct PitchSchedule {
     blades: usize,
     controls: [f64; 3],
     inputs: Vec<PitchInput>,
+    /// `(sin, cos)` of the blade offsets `2πk/b`.
+    offsets: Vec<(f64, f64)>,
 }
 
 impl PitchSchedule {
@@ -442,6 +444,9 @@ impl PitchSchedule {
             blades,
             controls,
             inputs,
+            offsets: (0..blades)
+                .map(|k| (std::f64::consts::TAU * k as f64 / blades as f64).sin_cos())
+                .collect(),
         }
     }
 
@@ -572,8 +577,9 @@ impl PitchSchedule {
                 }
             }
         }
-        for (k, o) in out.iter_mut().enumerate() {
-            let (s, c) = (psi + std::f64::consts::TAU * k as f64 / bf).sin_cos();
+        let (s0, c0) = psi.sin_cos();
+        for (o, &(so, co)) in out.iter_mut().zip(&self.offsets) {
+            let (s, c) = (s0 * co + c0 * so, c0 * co - s0 * so);
             *o += u[0] + u[1] * c + u[2] * s;
         }
     }

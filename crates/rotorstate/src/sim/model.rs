@@ -21,7 +21,9 @@
 
 use crate::blade::BladeModes;
 use crate::numerics::{gauss_legendre, integrate};
-use crate::rotor::{hub_loads, HubLoads, SpanIntegrals, StripAerodynamics};
+use crate::rotor::{HubLoads, SpanIntegrals, StripAerodynamics};
+#[cfg(doc)]
+use crate::rotor::hub_loads;
 
 /// Inputs of the model at one instant.
 #[derive(Debug, Clone, PartialEq)]
@@ -78,6 +80,14 @@ pub struct Model {
     mass_coupling: f64,
     fastest_rate: f64,
     blade_modes: BladeModes,
+    /// `(sin, cos)` of each blade's offset `2πk/b`, to rotate `ψ` into `ψ_k` without trigonometry.
+    offsets: Vec<(f64, f64)>,
+}
+
+/// `(sin, cos)` of `a + b` from those of `a` and `b`.
+#[inline]
+pub fn rotate(a: (f64, f64), b: (f64, f64)) -> (f64, f64) {
+    (a.0 * b.1 + a.1 * b.0, a.1 * b.1 - a.0 * b.0)
 }
 
 /// Mass data of a blade the model needs: `m(r)` (kg/m) and the tip mass (kg).
@@ -157,6 +167,9 @@ impl Model {
             mass_coupling: coupling,
             fastest_rate,
             blade_modes: modes.clone(),
+            offsets: (0..blades)
+                .map(|k| (std::f64::consts::TAU * k as f64 / blades as f64).sin_cos())
+                .collect(),
         }
     }
 
@@ -237,13 +250,19 @@ impl Model {
         }
     }
 
-    /// State derivative of blade `k` alone: `x_k = [q, q̇]` (2N), pitch `theta` (rad), inflow
-    /// `lambda`, into `dx_k = [q̇, q̈]`.
+    /// `(sin ψ_k, cos ψ_k)` of blade `k` from `(sin ψ, cos ψ)` of the reference blade.
+    #[inline]
+    pub fn blade_sin_cos(&self, k: usize, reference: (f64, f64)) -> (f64, f64) {
+        rotate(reference, self.offsets[k])
+    }
+
+    /// State derivative of blade `k` alone at azimuth `(sin ψ_k, cos ψ_k)`: `x_k = [q, q̇]`
+    /// (2N), pitch `theta` (rad), inflow `lambda`, into `dx_k = [q̇, q̈]`.
+    #[allow(clippy::too_many_arguments)]
     #[inline]
     pub fn blade_derivative(
         &self,
-        k: usize,
-        t: f64,
+        sin_cos: (f64, f64),
         x_k: &[f64],
         theta: f64,
         lambda: f64,
@@ -253,8 +272,7 @@ impl Model {
         let n = self.modes;
         let (q, qd) = x_k.split_at(n);
         let forces = &mut misc.forces[..n];
-        self.aero
-            .weighted_lift(self.blade_azimuth(k, t), theta, lambda, q, qd, forces);
+        self.aero.weighted_lift(sin_cos, theta, lambda, q, qd, forces);
         let (dq, dqd) = dx_k.split_at_mut(n);
         dq.copy_from_slice(qd);
         for j in 0..n {
@@ -271,10 +289,10 @@ impl Model {
     pub fn derivative(&self, t: f64, x: &[f64], input: &Input, misc: &mut Misc, dx: &mut [f64]) {
         let m = 2 * self.modes;
         assert!(x.len() == self.state_len() && dx.len() == x.len() && input.pitch.len() == self.blades);
+        let reference = self.azimuth(t).sin_cos();
         for k in 0..self.blades {
             self.blade_derivative(
-                k,
-                t,
+                self.blade_sin_cos(k, reference),
                 &x[k * m..(k + 1) * m],
                 input.pitch[k],
                 input.inflow,
@@ -284,14 +302,13 @@ impl Model {
         }
     }
 
-    /// Root shear (N) and moment about the axis (N·m) of blade `k` with accelerations `qdd`
-    /// already computed into `qdd_k`.
+    /// Root shear (N) and moment about the axis (N·m) of a blade at azimuth
+    /// `(sin ψ_k, cos ψ_k)`, its modal accelerations written into `qdd_k`.
     #[allow(clippy::too_many_arguments)]
     #[inline]
     pub fn blade_output(
         &self,
-        k: usize,
-        t: f64,
+        sin_cos: (f64, f64),
         x_k: &[f64],
         theta: f64,
         lambda: f64,
@@ -301,7 +318,7 @@ impl Model {
         let n = self.modes;
         let (q, qd) = x_k.split_at(n);
         self.aero
-            .weighted_lift(self.blade_azimuth(k, t), theta, lambda, q, qd, &mut misc.forces);
+            .weighted_lift(sin_cos, theta, lambda, q, qd, &mut misc.forces);
         let f = &misc.forces;
         let (mut shear, mut moment) = (f[n], f[n + 1]);
         for j in 0..n {
@@ -324,14 +341,23 @@ impl Model {
         out.time = t;
         out.azimuth = self.azimuth(t);
         out.pitch.copy_from_slice(&input.pitch);
+        let reference = out.azimuth.sin_cos();
         for k in 0..self.blades {
             let xk = &x[2 * n * k..2 * n * (k + 1)];
             out.q[n * k..n * (k + 1)].copy_from_slice(&xk[..n]);
             out.qd[n * k..n * (k + 1)].copy_from_slice(&xk[n..]);
-            let (s, m) = self.blade_output(k, t, xk, input.pitch[k], input.inflow, misc, &mut out.qdd[n * k..n * (k + 1)]);
+            let (s, m) = self.blade_output(self.blade_sin_cos(k, reference), xk, input.pitch[k], input.inflow, misc, &mut out.qdd[n * k..n * (k + 1)]);
             out.shear[k] = s;
             out.moment[k] = m;
         }
-        out.hub = hub_loads(&out.shear, &out.moment, out.azimuth);
+        // Σ_k S_k and Σ_k M_k (sin ψ_k, cos ψ_k), as [`hub_loads`] but without trigonometry.
+        let mut hub = HubLoads::default();
+        for k in 0..self.blades {
+            let (sn, cs) = self.blade_sin_cos(k, reference);
+            hub.fz += out.shear[k];
+            hub.mx += out.moment[k] * sn;
+            hub.my += out.moment[k] * cs;
+        }
+        out.hub = hub;
     }
 }

@@ -67,8 +67,9 @@ pub fn periodic_blade(
     let mut stepper = Stepper::new(method, m);
     let mut misc = model.misc();
     let mut f = |t: f64, x: &[f64], dx: &mut [f64]| {
-        let theta = pitch_of(controls, model.blade_azimuth(k, t));
-        model.blade_derivative(k, t, x, theta, lambda, &mut misc, dx);
+        let psi = model.blade_azimuth(k, t);
+        let theta = pitch_of(controls, psi);
+        model.blade_derivative(psi.sin_cos(), x, theta, lambda, &mut misc, dx);
     };
     // One revolution of the (affine) discrete map: x(T) = Φ x(0) + g.
     let mut rev = |x: &mut [f64]| {
@@ -102,7 +103,7 @@ pub fn periodic_blade(
         let t = i as f64 * h;
         let psi = model.blade_azimuth(k, t);
         let theta = pitch_of(controls, psi);
-        let (s, _) = model.blade_output(k, t, &x, theta, lambda, &mut misc2, &mut qdd);
+        let (s, _) = model.blade_output(psi.sin_cos(), &x, theta, lambda, &mut misc2, &mut qdd);
         shear += s;
         c1 += x[0] * psi.cos();
         s1 += x[0] * psi.sin();
