@@ -50,6 +50,7 @@ impl ConfigArgs {
 }
 
 /// Print a value as pretty JSON on stdout.
+#[allow(dead_code)] // for the subcommands that print JSON (none on this branch yet)
 pub fn print_json<T: serde::Serialize>(value: &T) -> Result<()> {
     println!("{}", serde_json::to_string_pretty(value)?);
     Ok(())

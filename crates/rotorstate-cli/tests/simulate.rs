@@ -37,17 +37,37 @@ fn simulate_writes_parquet_and_csv_that_read_back_with_their_configuration() {
         let o = Command::new(env!("CARGO_BIN_EXE_rotorstate"))
             .args(["simulate", "--config"])
             .arg(&cfg)
-            .args(["--duration", "0.5s", "--rate", "400", "--snr", "30", "--seed", "9", "--out"])
+            .args([
+                "--duration",
+                "0.5s",
+                "--rate",
+                "400",
+                "--snr",
+                "30",
+                "--seed",
+                "9",
+                "--out",
+            ])
             .arg(&out)
             .output()
             .unwrap();
         let stdout = String::from_utf8_lossy(&o.stdout);
-        assert!(o.status.success(), "{stdout}{}", String::from_utf8_lossy(&o.stderr));
+        assert!(
+            o.status.success(),
+            "{stdout}{}",
+            String::from_utf8_lossy(&o.stderr)
+        );
         assert!(stdout.contains("3 blades x 1 modes"), "{stdout}");
-        assert!(stdout.contains(&format!("wrote {}", out.display())), "{stdout}");
+        assert!(
+            stdout.contains(&format!("wrote {}", out.display())),
+            "{stdout}"
+        );
         let t = read_time_series(&out).unwrap();
         assert_eq!(t.rows(), 201);
-        assert_eq!(&t.columns[..4], ["time_s", "azimuth_rad", "b1_pitch_rad", "b1_q1"]);
+        assert_eq!(
+            &t.columns[..4],
+            ["time_s", "azimuth_rad", "b1_pitch_rad", "b1_q1"]
+        );
         assert!(t.column("b3_acc2_mps2").is_some() && t.column("hub_my_nm").is_some());
         // Hover coning (γ/ν²)(θ0/8 − λ/6) from the periodic start, γ = 8.037, ν = 1.
         let beta0 = 8.037 * (8f64.to_radians() / 8.0 - 0.05 / 6.0);

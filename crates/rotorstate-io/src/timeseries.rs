@@ -84,7 +84,12 @@ pub enum Format {
 impl Format {
     /// The format named by a path's extension (`.csv`, `.parquet`/`.pq`).
     pub fn of(path: &Path) -> Result<Format, TimeSeriesError> {
-        match path.extension().and_then(|e| e.to_str()).map(|e| e.to_ascii_lowercase()).as_deref() {
+        match path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(|e| e.to_ascii_lowercase())
+            .as_deref()
+        {
             Some("csv") => Ok(Format::Csv),
             Some("parquet") | Some("pq") => Ok(Format::Parquet),
             _ => Err(TimeSeriesError::Format {
@@ -157,10 +162,11 @@ impl TimeSeriesWriter {
         let inner = match format {
             Format::Csv => {
                 let mut w = csv::Writer::from_writer(out);
-                w.write_record(columns).map_err(|source| TimeSeriesError::Csv {
-                    path: p.clone(),
-                    source,
-                })?;
+                w.write_record(columns)
+                    .map_err(|source| TimeSeriesError::Csv {
+                        path: p.clone(),
+                        source,
+                    })?;
                 Inner::Csv(w)
             }
             Format::Parquet => {
@@ -191,8 +197,8 @@ impl TimeSeriesWriter {
                     .set_dictionary_enabled(false)
                     .set_statistics_enabled(EnabledStatistics::Chunk)
                     .build();
-                let writer =
-                    SerializedFileWriter::new(out, Arc::new(schema), Arc::new(props)).map_err(pq)?;
+                let writer = SerializedFileWriter::new(out, Arc::new(schema), Arc::new(props))
+                    .map_err(pq)?;
                 Inner::Parquet {
                     writer,
                     buffers: vec![Vec::with_capacity(ROW_GROUP_ROWS); columns.len()],
@@ -295,14 +301,22 @@ impl TimeSeriesWriter {
             Some(Inner::Csv(mut w)) => {
                 w.flush().map_err(io)?;
                 let out = w.into_inner().map_err(|e| io(e.into_error()))?;
-                out.into_inner().map_err(|e| io(e.into_error()))?.sync_all().map_err(io)?;
+                out.into_inner()
+                    .map_err(|e| io(e.into_error()))?
+                    .sync_all()
+                    .map_err(io)?;
             }
             Some(Inner::Parquet { writer, .. }) => {
-                let out = writer.into_inner().map_err(|source| TimeSeriesError::Parquet {
-                    path: p.clone(),
-                    source,
-                })?;
-                out.into_inner().map_err(|e| io(e.into_error()))?.sync_all().map_err(io)?;
+                let out = writer
+                    .into_inner()
+                    .map_err(|source| TimeSeriesError::Parquet {
+                        path: p.clone(),
+                        source,
+                    })?;
+                out.into_inner()
+                    .map_err(|e| io(e.into_error()))?
+                    .sync_all()
+                    .map_err(io)?;
             }
             None => {}
         }
@@ -311,7 +325,8 @@ impl TimeSeriesWriter {
             .metadata
             .iter()
             .map(|(k, v)| {
-                let v = serde_json::from_str(v).unwrap_or_else(|_| serde_json::Value::String(v.clone()));
+                let v = serde_json::from_str(v)
+                    .unwrap_or_else(|_| serde_json::Value::String(v.clone()));
                 (k.clone(), v)
             })
             .collect();
@@ -437,7 +452,11 @@ pub fn read_time_series(path: &Path) -> Result<TimeSeries, TimeSeriesError> {
             let reader = SerializedFileReader::new(file).map_err(pq)?;
             let meta = reader.metadata();
             let schema = meta.file_metadata().schema_descr();
-            let columns: Vec<String> = schema.columns().iter().map(|c| c.name().to_string()).collect();
+            let columns: Vec<String> = schema
+                .columns()
+                .iter()
+                .map(|c| c.name().to_string())
+                .collect();
             let metadata = meta
                 .file_metadata()
                 .key_value_metadata()
@@ -507,17 +526,22 @@ pub fn read_pitch_csv(path: &Path) -> Result<PitchSeries, TimeSeriesError> {
             source,
         })?;
     if !first.contains("time_s") {
-        return Err(bad("the first line must be a header with a time_s column".into()));
+        return Err(bad(
+            "the first line must be a header with a time_s column".into()
+        ));
     }
     let table = read_time_series(path)?;
     let time = table
         .column("time_s")
         .ok_or_else(|| bad("no time_s column".into()))?;
     if time.len() < 2 {
-        return Err(bad(format!("{} rows; a pitch series needs at least 2", time.len())));
+        return Err(bad(format!(
+            "{} rows; a pitch series needs at least 2",
+            time.len()
+        )));
     }
     let dt = time[1] - time[0];
-    if !(dt > 0.0) || time[0].abs() > 1e-9 * dt.max(1e-300) {
+    if dt.is_nan() || dt <= 0.0 || time[0].abs() > 1e-9 * dt.max(1e-300) {
         return Err(bad("time_s must start at 0 and increase".into()));
     }
     for (i, w) in time.windows(2).enumerate() {
@@ -556,7 +580,8 @@ mod tests {
         let mut w = TimeSeriesWriter::create(path, &cols, meta).unwrap();
         for i in 0..rows {
             let t = i as f64 * 0.001;
-            w.write(&[t, (t * 3.0).sin(), 1.0 / 3.0 + i as f64]).unwrap();
+            w.write(&[t, (t * 3.0).sin(), 1.0 / 3.0 + i as f64])
+                .unwrap();
         }
         w.finish().unwrap();
     }
@@ -573,12 +598,22 @@ mod tests {
             assert_eq!(t.rows(), rows);
             for i in [0, 5, ROW_GROUP_ROWS, rows - 1] {
                 let ti = i as f64 * 0.001;
-                assert_eq!(t.column("a").unwrap()[i].to_bits(), (ti * 3.0).sin().to_bits());
-                assert_eq!(t.column("b").unwrap()[i].to_bits(), (1.0 / 3.0 + i as f64).to_bits());
+                assert_eq!(
+                    t.column("a").unwrap()[i].to_bits(),
+                    (ti * 3.0).sin().to_bits()
+                );
+                assert_eq!(
+                    t.column("b").unwrap()[i].to_bits(),
+                    (1.0 / 3.0 + i as f64).to_bits()
+                );
             }
-            assert_eq!(t.metadata.get("rotorstate.seed").map(String::as_str), Some("7"));
+            assert_eq!(
+                t.metadata.get("rotorstate.seed").map(String::as_str),
+                Some("7")
+            );
             let side: serde_json::Value =
-                serde_json::from_str(&std::fs::read_to_string(sidecar_path(&path)).unwrap()).unwrap();
+                serde_json::from_str(&std::fs::read_to_string(sidecar_path(&path)).unwrap())
+                    .unwrap();
             assert_eq!(side["rows"], rows);
             assert_eq!(side["rotorstate.seed"], 7);
         }
@@ -591,7 +626,8 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("x.parquet");
         {
-            let mut w = TimeSeriesWriter::create(&path, &["t".to_string()], BTreeMap::new()).unwrap();
+            let mut w =
+                TimeSeriesWriter::create(&path, &["t".to_string()], BTreeMap::new()).unwrap();
             w.write(&[1.0]).unwrap();
         }
         assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
@@ -604,7 +640,11 @@ mod tests {
         let path = dir.path().join("p.csv");
         let mut text = String::from("time_s,b1_pitch_rad,b2_pitch_rad,b3_pitch_rad\n");
         for i in 0..11 {
-            text.push_str(&format!("{},{},0.1,0.2\n", i as f64 / 500.0, i as f64 * 0.001));
+            text.push_str(&format!(
+                "{},{},0.1,0.2\n",
+                i as f64 / 500.0,
+                i as f64 * 0.001
+            ));
         }
         std::fs::write(&path, text).unwrap();
         let s = read_pitch_csv(&path).unwrap();

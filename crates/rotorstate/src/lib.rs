@@ -34,6 +34,8 @@
 //! ```
 #![warn(missing_docs)]
 #![deny(clippy::float_cmp)]
+// Checks are written `!(x > 0.0)` on purpose: the negated form also rejects NaN.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod blade;
 pub mod config;

@@ -42,7 +42,11 @@ fn toml_number(v: f64) -> String {
     if v.is_nan() {
         "nan".into()
     } else if v.is_infinite() {
-        if v > 0.0 { "inf".into() } else { "-inf".into() }
+        if v > 0.0 {
+            "inf".into()
+        } else {
+            "-inf".into()
+        }
     } else {
         format!("{v:?}")
     }
@@ -52,13 +56,16 @@ fn toml_number(v: f64) -> String {
 pub fn run(args: Args) -> Result<()> {
     let mut cfg = args.config.clone();
     if let Some(d) = &args.duration {
-        cfg.overrides.push(format!("simulation.duration=\"{}\"", d.trim_matches('"')));
+        cfg.overrides
+            .push(format!("simulation.duration=\"{}\"", d.trim_matches('"')));
     }
     if let Some(r) = args.rate {
-        cfg.overrides.push(format!("simulation.rate={}", toml_number(r)));
+        cfg.overrides
+            .push(format!("simulation.rate={}", toml_number(r)));
     }
     if let Some(s) = args.snr {
-        cfg.overrides.push(format!("measurement.snr_db={}", toml_number(s)));
+        cfg.overrides
+            .push(format!("measurement.snr_db={}", toml_number(s)));
     }
     if let Some(s) = args.seed {
         cfg.overrides.push(format!("simulation.seed={s}"));
@@ -67,7 +74,8 @@ pub fn run(args: Args) -> Result<()> {
     let (source, text) = match (&cfg.config, &cfg.preset) {
         (Some(path), _) => (
             path.display().to_string(),
-            std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?,
+            std::fs::read_to_string(path)
+                .with_context(|| format!("cannot read {}", path.display()))?,
         ),
         (None, name) => {
             let name = name.as_deref().unwrap_or(default);
@@ -89,10 +97,16 @@ pub fn run(args: Args) -> Result<()> {
     }
     let columns = sim.columns();
     let mut meta = BTreeMap::new();
-    meta.insert("rotorstate.version".to_string(), env!("CARGO_PKG_VERSION").to_string());
+    meta.insert(
+        "rotorstate.version".to_string(),
+        env!("CARGO_PKG_VERSION").to_string(),
+    );
     meta.insert("rotorstate.source".to_string(), source.clone());
     meta.insert("rotorstate.config".to_string(), merged);
-    meta.insert("rotorstate.seed".to_string(), setup.simulation.seed.to_string());
+    meta.insert(
+        "rotorstate.seed".to_string(),
+        setup.simulation.seed.to_string(),
+    );
     meta.insert(
         "rotorstate.units".to_string(),
         "SI; q in rad for a rigid flap, tip deflection over R for computed elastic modes, the shape's own scale for user shapes; qd 1/s, qdd 1/s^2".to_string(),
@@ -117,7 +131,10 @@ pub fn run(args: Args) -> Result<()> {
     let wall = started.elapsed().as_secs_f64();
     bar.finish_and_clear();
     let mut extra = BTreeMap::new();
-    extra.insert("rotorstate.summary".to_string(), serde_json::to_string(&summary)?);
+    extra.insert(
+        "rotorstate.summary".to_string(),
+        serde_json::to_string(&summary)?,
+    );
     writer.finish_with(extra)?;
 
     let deg = |r: f64| r.to_degrees();
@@ -136,7 +153,11 @@ pub fn run(args: Args) -> Result<()> {
         if summary.substeps == 1 { "" } else { "s" },
         summary.step_s * 1e3
     );
-    let freqs: Vec<String> = summary.frequencies_per_rev.iter().map(|f| format!("{f:.3}")).collect();
+    let freqs: Vec<String> = summary
+        .frequencies_per_rev
+        .iter()
+        .map(|f| format!("{f:.3}"))
+        .collect();
     println!("  mode frequencies {} /rev", freqs.join(", "));
     println!(
         "  inflow ratio {:.5}, C_T {:.6}, controls θ0 {:.3}°, θ1c {:.3}°, θ1s {:.3}°",
@@ -150,9 +171,20 @@ pub fn run(args: Args) -> Result<()> {
         println!("  peak |q{}| {:.6}", j + 1, p);
     }
     if !summary.achieved_snr_db.is_empty() {
-        let lo = summary.achieved_snr_db.iter().cloned().fold(f64::INFINITY, f64::min);
-        let hi = summary.achieved_snr_db.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
-        println!("  noise: SNR achieved {lo:.2} to {hi:.2} dB (seed {})", summary.seed);
+        let lo = summary
+            .achieved_snr_db
+            .iter()
+            .cloned()
+            .fold(f64::INFINITY, f64::min);
+        let hi = summary
+            .achieved_snr_db
+            .iter()
+            .cloned()
+            .fold(f64::NEG_INFINITY, f64::max);
+        println!(
+            "  noise: SNR achieved {lo:.2} to {hi:.2} dB (seed {})",
+            summary.seed
+        );
     }
     if summary.saturated_samples > 0 {
         println!("  ADC saturated {} samples", summary.saturated_samples);

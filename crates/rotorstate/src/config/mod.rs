@@ -11,8 +11,8 @@ use serde::Deserialize;
 use thiserror::Error;
 
 use crate::blade::{Blade, BladeConfig};
-use crate::rotor::{AirConfig, FlightConfig, FlightParams, RotorConfig, RotorParams};
 use crate::rotor::PitchConfig;
+use crate::rotor::{AirConfig, FlightConfig, FlightParams, RotorConfig, RotorParams};
 use crate::sensor::SensorConfig;
 use crate::sim::params::{check_simulation, InitialConfig, MeasurementConfig, SimulationConfig};
 use crate::sim::SimulationSpec;

@@ -26,7 +26,11 @@ pub struct HubLoads {
 /// If the slices differ in length.
 #[track_caller]
 pub fn hub_loads(shear: &[f64], moment: &[f64], psi: f64) -> HubLoads {
-    assert_eq!(shear.len(), moment.len(), "one shear and one moment per blade");
+    assert_eq!(
+        shear.len(),
+        moment.len(),
+        "one shear and one moment per blade"
+    );
     let bf = shear.len() as f64;
     let mut h = HubLoads::default();
     for (k, (s, m)) in shear.iter().zip(moment).enumerate() {

@@ -67,6 +67,7 @@ pub fn momentum_inflow(c0: f64, c1: f64, mu: f64, alpha: f64) -> Result<(f64, f6
 }
 
 #[cfg(test)]
+#[allow(clippy::needless_range_loop)]
 mod tests {
     use super::*;
     use approx::assert_relative_eq;

@@ -271,7 +271,13 @@ impl PitchConfig {
             "chirp" => &["amplitude", "from", "to", "duration"],
             "prbs" => &["amplitude", "period", "seed"],
             "file" => &["path"],
-            other => return Err(field(&name("kind"), format!("\"{other}\""), format!("must be {KINDS}"))),
+            other => {
+                return Err(field(
+                    &name("kind"),
+                    format!("\"{other}\""),
+                    format!("must be {KINDS}"),
+                ))
+            }
         };
         let given = [
             ("amplitude", self.amplitude.is_some()),
@@ -290,7 +296,10 @@ impl PitchConfig {
                 return Err(field(
                     &name(key),
                     "(given)",
-                    format!("is not used by kind = \"{kind}\" (it uses {})", used.join(", ")),
+                    format!(
+                        "is not used by kind = \"{kind}\" (it uses {})",
+                        used.join(", ")
+                    ),
                 ));
             }
         }
@@ -308,7 +317,9 @@ impl PitchConfig {
                                 return Err(field(
                                     &name("blades"),
                                     format!("{v:?}"),
-                                    format!("must list blades between 1 and rotor.blades = {blades}"),
+                                    format!(
+                                        "must list blades between 1 and rotor.blades = {blades}"
+                                    ),
                                 ));
                             }
                             out.push(k - 1);
@@ -327,7 +338,11 @@ impl PitchConfig {
             }
         };
         if self.blades.is_some() && !matches!(target, PitchTarget::Blades(_)) {
-            return Err(field(&name("blades"), "(given)", "is only used with target = \"blades\""));
+            return Err(field(
+                &name("blades"),
+                "(given)",
+                "is only used with target = \"blades\"",
+            ));
         }
         let start = match &self.start {
             None => 0.0,
@@ -336,21 +351,37 @@ impl PitchConfig {
         };
         let amplitude = || -> Result<f64, ConfigError> {
             match &self.amplitude {
-                None => Err(field(&name("amplitude"), "(missing)", "must be given (rad or \"0.5 deg\")")),
+                None => Err(field(
+                    &name("amplitude"),
+                    "(missing)",
+                    "must be given (rad or \"0.5 deg\")",
+                )),
                 Some(a) if a.value().is_finite() && a.value().abs() <= PI / 4.0 => Ok(a.value()),
-                Some(a) => Err(field(&name("amplitude"), a.written(), "must be within ±45 deg")),
+                Some(a) => Err(field(
+                    &name("amplitude"),
+                    a.written(),
+                    "must be within ±45 deg",
+                )),
             }
         };
         let positive_rate = |q: &Option<Rate>, f: &str| -> Result<f64, ConfigError> {
             match q {
-                None => Err(field(&name(f), "(missing)", "must be given (e.g. \"2 Hz\")")),
+                None => Err(field(
+                    &name(f),
+                    "(missing)",
+                    "must be given (e.g. \"2 Hz\")",
+                )),
                 Some(w) if w.value().is_finite() && w.value() > 0.0 => Ok(w.value()),
                 Some(w) => Err(field(&name(f), w.written(), "must be > 0")),
             }
         };
         let positive_time = |q: &Option<Time>, f: &str| -> Result<f64, ConfigError> {
             match q {
-                None => Err(field(&name(f), "(missing)", "must be given (e.g. \"0.05 s\")")),
+                None => Err(field(
+                    &name(f),
+                    "(missing)",
+                    "must be given (e.g. \"0.05 s\")",
+                )),
                 Some(t) if t.value().is_finite() && t.value() > 0.0 => Ok(t.value()),
                 Some(t) => Err(field(&name(f), t.written(), "must be > 0 s")),
             }
@@ -360,7 +391,7 @@ impl PitchConfig {
                 let per_rev = self
                     .per_rev
                     .ok_or_else(|| field(&name("per_rev"), "(missing)", "must be given"))?;
-                if !(per_rev.is_finite() && per_rev >= 0.0 && per_rev <= 100.0) {
+                if !(0.0..=100.0).contains(&per_rev) {
                     return Err(field(&name("per_rev"), per_rev, "must be in [0, 100]"));
                 }
                 PitchSignal::Harmonic {
@@ -371,10 +402,18 @@ impl PitchConfig {
             }
             "multisine" => {
                 let f = self.frequencies.as_ref().ok_or_else(|| {
-                    field(&name("frequencies"), "(missing)", "must list the component frequencies")
+                    field(
+                        &name("frequencies"),
+                        "(missing)",
+                        "must list the component frequencies",
+                    )
                 })?;
                 if f.is_empty() {
-                    return Err(field(&name("frequencies"), "[]", "must list at least one frequency"));
+                    return Err(field(
+                        &name("frequencies"),
+                        "[]",
+                        "must list at least one frequency",
+                    ));
                 }
                 let mut w = Vec::with_capacity(f.len());
                 for (i, q) in f.iter().enumerate() {
@@ -413,7 +452,11 @@ impl PitchConfig {
                     .clone()
                     .ok_or_else(|| field(&name("path"), "(missing)", "must name a CSV file"))?;
                 if start > 0.0 {
-                    return Err(field(&name("start"), start, "must be 0 for a file input (the file starts at t = 0)"));
+                    return Err(field(
+                        &name("start"),
+                        start,
+                        "must be 0 for a file input (the file starts at t = 0)",
+                    ));
                 }
                 PitchSignal::File { path, data: None }
             }
@@ -523,8 +566,15 @@ impl PitchSchedule {
                 }
             )));
         }
-        if let Some(v) = series.columns.iter().flatten().find(|v| !v.is_finite() || v.abs() > PI / 2.0) {
-            return Err(bad(format!("contains the pitch value {v} rad; values must be finite and within ±90 deg")));
+        if let Some(v) = series
+            .columns
+            .iter()
+            .flatten()
+            .find(|v| !v.is_finite() || v.abs() > PI / 2.0)
+        {
+            return Err(bad(format!(
+                "contains the pitch value {v} rad; values must be finite and within ±90 deg"
+            )));
         }
         input.signal = PitchSignal::File {
             path,
@@ -591,6 +641,7 @@ fn fmt_g(v: f64) -> String {
 }
 
 #[cfg(test)]
+#[allow(clippy::needless_range_loop)]
 mod tests {
     use super::*;
     use approx::assert_relative_eq;
@@ -610,7 +661,10 @@ mod tests {
         let n = 4096;
         for i in 0..n {
             let t = std::f64::consts::TAU * i as f64 / n as f64;
-            let s: f64 = (1..=m).zip(&ph).map(|(k, p)| (k as f64 * t + p).cos()).sum();
+            let s: f64 = (1..=m)
+                .zip(&ph)
+                .map(|(k, p)| (k as f64 * t + p).cos())
+                .sum();
             peak = peak.max(s.abs());
             power += s * s / n as f64;
         }
@@ -629,7 +683,11 @@ mod tests {
         s.pitch(2.0, psi, &mut th);
         for k in 0..3 {
             let psi_k = psi + std::f64::consts::TAU * k as f64 / 3.0;
-            let ibc = if k == 1 { 0.02 * (2.0 * psi_k).cos() } else { 0.0 };
+            let ibc = if k == 1 {
+                0.02 * (2.0 * psi_k).cos()
+            } else {
+                0.0
+            };
             assert_relative_eq!(th[k], 0.11 + 0.05 * psi_k.sin() + ibc, epsilon = 1e-15);
         }
         s.pitch(0.5, psi, &mut th);
@@ -663,7 +721,9 @@ mod tests {
             "pitch[1].kind = \"sine\" must be \"harmonic\", \"multisine\", \"step\", \"chirp\", \"prbs\" or \"file\""
         );
         assert_eq!(
-            input("kind = \"step\"\namplitude = 0.1\nper_rev = 2.0").unwrap_err().to_string(),
+            input("kind = \"step\"\namplitude = 0.1\nper_rev = 2.0")
+                .unwrap_err()
+                .to_string(),
             "pitch[1].per_rev = (given) is not used by kind = \"step\" (it uses amplitude)"
         );
         assert_eq!(
@@ -691,7 +751,8 @@ mod tests {
             s.attach_series(0, series(1000.0, 1999), 1000.0, 2001).unwrap_err().to_string(),
             "pitch[1].path = \"p.csv\": has 1999 rows, but the run needs 2001 (one per output sample from t = 0 to the end)"
         );
-        s.attach_series(0, series(1000.0, 2001), 1000.0, 2001).unwrap();
+        s.attach_series(0, series(1000.0, 2001), 1000.0, 2001)
+            .unwrap();
         s.check_loaded().unwrap();
         let mut th = [0.0; 3];
         s.pitch(0.3, 0.0, &mut th);

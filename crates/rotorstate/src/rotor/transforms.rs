@@ -108,6 +108,7 @@ pub fn multiblade_names(b: usize) -> Vec<String> {
 }
 
 #[cfg(test)]
+#[allow(clippy::needless_range_loop)]
 mod tests {
     use super::*;
     use approx::assert_relative_eq;
@@ -115,7 +116,9 @@ mod tests {
     #[test]
     fn multiblade_round_trips_for_every_blade_count() {
         for b in 1..=7 {
-            let beta: Vec<f64> = (0..b).map(|k| 0.1 * (k as f64 + 1.0).powi(2) - 0.3).collect();
+            let beta: Vec<f64> = (0..b)
+                .map(|k| 0.1 * (k as f64 + 1.0).powi(2) - 0.3)
+                .collect();
             let psi = 0.731;
             let mut mbc = vec![0.0; b];
             let mut back = vec![0.0; b];

@@ -80,7 +80,9 @@ impl Butterworth {
         let z2 = z1 * z1;
         self.sections
             .iter()
-            .map(|s| ((s.b[0] + s.b[1] * z1 + s.b[2] * z2) / (1.0 + s.a[0] * z1 + s.a[1] * z2)).norm())
+            .map(|s| {
+                ((s.b[0] + s.b[1] * z1 + s.b[2] * z2) / (1.0 + s.a[0] * z1 + s.a[1] * z2)).norm()
+            })
             .product()
     }
 
@@ -133,6 +135,7 @@ impl FilterState {
 }
 
 #[cfg(test)]
+#[allow(clippy::needless_range_loop)]
 mod tests {
     use super::*;
     use approx::assert_relative_eq;
@@ -144,7 +147,11 @@ mod tests {
             assert_relative_eq!(f.magnitude(0.0), 1.0, epsilon = 1e-12);
             assert_relative_eq!(f.magnitude(25.0), 0.5f64.sqrt(), epsilon = 1e-12);
             for freq in [1.0, 10.0, 20.0, 30.0, 60.0, 200.0, 450.0] {
-                assert_relative_eq!(f.magnitude(freq), f.analytic_magnitude(freq), max_relative = 1e-9);
+                assert_relative_eq!(
+                    f.magnitude(freq),
+                    f.analytic_magnitude(freq),
+                    max_relative = 1e-9
+                );
             }
             // Well below Nyquist the bilinear design follows the analog 1/sqrt(1 + (f/fc)^2n).
             let analog = 1.0 / (1.0 + (10.0f64 / 25.0).powi(2 * order as i32)).sqrt();

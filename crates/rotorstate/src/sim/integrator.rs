@@ -88,8 +88,8 @@ impl Stepper {
                 }
                 f(t + h, &self.tmp, &mut self.k4);
                 let h6 = h / 6.0;
-                for i in 0..x.len() {
-                    x[i] += h6 * (self.k1[i] + 2.0 * (self.k2[i] + self.k3[i]) + self.k4[i]);
+                for (i, xi) in x.iter_mut().enumerate() {
+                    *xi += h6 * (self.k1[i] + 2.0 * (self.k2[i] + self.k3[i]) + self.k4[i]);
                 }
             }
             Integrator::Heun => {
@@ -98,8 +98,8 @@ impl Stepper {
                     *y = x + h * k;
                 }
                 f(t + h, &self.tmp, &mut self.k2);
-                for i in 0..x.len() {
-                    x[i] += 0.5 * h * (self.k1[i] + self.k2[i]);
+                for (i, xi) in x.iter_mut().enumerate() {
+                    *xi += 0.5 * h * (self.k1[i] + self.k2[i]);
                 }
             }
         }

@@ -31,7 +31,10 @@ pub fn quantise(a: f64, adc: &AdcSpec) -> (f64, bool) {
     let raw = ((v + adc.full_scale) / delta).floor();
     let saturated = !(raw >= 0.0 && raw < levels);
     let code = raw.clamp(0.0, levels - 1.0);
-    ((-adc.full_scale + (code + 0.5) * delta) / adc.gain, saturated)
+    (
+        (-adc.full_scale + (code + 0.5) * delta) / adc.gain,
+        saturated,
+    )
 }
 
 /// The chain for a set of channels (`b × sensors`, blade-major).
@@ -132,7 +135,11 @@ impl MeasurementChain {
     /// quadratic interpolation through the last three samples (linear with only two).
     pub fn resample(&self, u: f64, clean: &mut [f64]) {
         let c = self.channels;
-        let (y2, y1, y0) = (&self.history[..c], &self.history[c..2 * c], &self.history[2 * c..]);
+        let (y2, y1, y0) = (
+            &self.history[..c],
+            &self.history[c..2 * c],
+            &self.history[2 * c..],
+        );
         if u.abs() <= 1e-12 || self.recorded < 2 {
             clean.copy_from_slice(y0);
         } else if self.recorded == 2 {
@@ -140,7 +147,11 @@ impl MeasurementChain {
                 clean[i] = y0[i] * (1.0 + u) - y1[i] * u;
             }
         } else {
-            let (l2, l1, l0) = (0.5 * u * (u + 1.0), -u * (u + 2.0), 0.5 * (u + 1.0) * (u + 2.0));
+            let (l2, l1, l0) = (
+                0.5 * u * (u + 1.0),
+                -u * (u + 2.0),
+                0.5 * (u + 1.0) * (u + 2.0),
+            );
             for i in 0..c {
                 clean[i] = l2 * y2[i] + l1 * y1[i] + l0 * y0[i];
             }
@@ -192,6 +203,7 @@ impl MeasurementChain {
 }
 
 #[cfg(test)]
+#[allow(clippy::needless_range_loop)]
 mod tests {
     use super::*;
     use approx::assert_relative_eq;

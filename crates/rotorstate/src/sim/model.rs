@@ -21,9 +21,9 @@
 
 use crate::blade::BladeModes;
 use crate::numerics::{gauss_legendre, integrate};
-use crate::rotor::{HubLoads, SpanIntegrals, StripAerodynamics};
 #[cfg(doc)]
 use crate::rotor::hub_loads;
+use crate::rotor::{HubLoads, SpanIntegrals, StripAerodynamics};
 
 /// Inputs of the model at one instant.
 #[derive(Debug, Clone, PartialEq)]
@@ -122,23 +122,35 @@ impl Model {
         let rule = gauss_legendre(crate::rotor::aero::SPAN_GAUSS_POINTS);
         let panels = crate::rotor::aero::SPAN_PANELS;
         let m = mass.mass_per_length;
-        let tip: Vec<f64> = modes.modes.iter().map(|md| md.shape.value(radius)).collect();
-        let mass_int = |f: &dyn Fn(f64) -> f64| integrate(e, radius, panels, &rule, |r| m(r) * f(r));
+        let tip: Vec<f64> = modes
+            .modes
+            .iter()
+            .map(|md| md.shape.value(radius))
+            .collect();
+        let mass_int =
+            |f: &dyn Fn(f64) -> f64| integrate(e, radius, panels, &rule, |r| m(r) * f(r));
         let mut shear_mass = Vec::with_capacity(n);
         let mut moment_mass = Vec::with_capacity(n);
         for (j, md) in modes.modes.iter().enumerate() {
             shear_mass.push(mass_int(&|r| md.shape.value(r)) + mass.tip_mass * tip[j]);
-            moment_mass.push(mass_int(&|r| r * md.shape.value(r)) + mass.tip_mass * radius * tip[j]);
+            moment_mass
+                .push(mass_int(&|r| r * md.shape.value(r)) + mass.tip_mass * radius * tip[j]);
         }
         let mut coupling = 0.0f64;
         for i in 0..n {
             for j in 0..i {
                 let (a, b) = (&modes.modes[i], &modes.modes[j]);
-                let mij = mass_int(&|r| a.shape.value(r) * b.shape.value(r)) + mass.tip_mass * tip[i] * tip[j];
-                coupling = coupling.max(mij.abs() / (a.generalised_mass * b.generalised_mass).sqrt());
+                let mij = mass_int(&|r| a.shape.value(r) * b.shape.value(r))
+                    + mass.tip_mass * tip[i] * tip[j];
+                coupling =
+                    coupling.max(mij.abs() / (a.generalised_mass * b.generalised_mass).sqrt());
             }
         }
-        let inv_r_mass: Vec<f64> = modes.modes.iter().map(|md| 1.0 / (radius * md.generalised_mass)).collect();
+        let inv_r_mass: Vec<f64> = modes
+            .modes
+            .iter()
+            .map(|md| 1.0 / (radius * md.generalised_mass))
+            .collect();
         // Fastest eigenvalue magnitude of a mode: sqrt(ω² + c²), c its aerodynamic damping rate
         // ½ρcaΩR B¹_jj/(R M_j) plus structural 2ζω (hover; forward flight adds O(μ) terms).
         let half_rho_c_a = 0.5 * rho * chord * lift_slope;
@@ -159,8 +171,16 @@ impl Model {
             omega,
             azimuth0,
             aero,
-            omega2: modes.modes.iter().map(|md| md.frequency * md.frequency).collect(),
-            two_zeta_omega: modes.modes.iter().map(|md| 2.0 * md.damping_ratio * md.frequency).collect(),
+            omega2: modes
+                .modes
+                .iter()
+                .map(|md| md.frequency * md.frequency)
+                .collect(),
+            two_zeta_omega: modes
+                .modes
+                .iter()
+                .map(|md| 2.0 * md.damping_ratio * md.frequency)
+                .collect(),
             inv_r_mass,
             shear_mass,
             moment_mass,
@@ -272,11 +292,14 @@ impl Model {
         let n = self.modes;
         let (q, qd) = x_k.split_at(n);
         let forces = &mut misc.forces[..n];
-        self.aero.weighted_lift(sin_cos, theta, lambda, q, qd, forces);
+        self.aero
+            .weighted_lift(sin_cos, theta, lambda, q, qd, forces);
         let (dq, dqd) = dx_k.split_at_mut(n);
         dq.copy_from_slice(qd);
         for j in 0..n {
-            dqd[j] = forces[j] * self.inv_r_mass[j] - self.two_zeta_omega[j] * qd[j] - self.omega2[j] * q[j];
+            dqd[j] = forces[j] * self.inv_r_mass[j]
+                - self.two_zeta_omega[j] * qd[j]
+                - self.omega2[j] * q[j];
         }
     }
 
@@ -288,7 +311,9 @@ impl Model {
     #[inline]
     pub fn derivative(&self, t: f64, x: &[f64], input: &Input, misc: &mut Misc, dx: &mut [f64]) {
         let m = 2 * self.modes;
-        assert!(x.len() == self.state_len() && dx.len() == x.len() && input.pitch.len() == self.blades);
+        assert!(
+            x.len() == self.state_len() && dx.len() == x.len() && input.pitch.len() == self.blades
+        );
         let reference = self.azimuth(t).sin_cos();
         for k in 0..self.blades {
             self.blade_derivative(
@@ -322,7 +347,8 @@ impl Model {
         let f = &misc.forces;
         let (mut shear, mut moment) = (f[n], f[n + 1]);
         for j in 0..n {
-            let a = f[j] * self.inv_r_mass[j] - self.two_zeta_omega[j] * qd[j] - self.omega2[j] * q[j];
+            let a =
+                f[j] * self.inv_r_mass[j] - self.two_zeta_omega[j] * qd[j] - self.omega2[j] * q[j];
             qdd_k[j] = a;
             shear -= self.radius * self.shear_mass[j] * a;
             moment -= self.radius * self.moment_mass[j] * a;
@@ -346,7 +372,14 @@ impl Model {
             let xk = &x[2 * n * k..2 * n * (k + 1)];
             out.q[n * k..n * (k + 1)].copy_from_slice(&xk[..n]);
             out.qd[n * k..n * (k + 1)].copy_from_slice(&xk[n..]);
-            let (s, m) = self.blade_output(self.blade_sin_cos(k, reference), xk, input.pitch[k], input.inflow, misc, &mut out.qdd[n * k..n * (k + 1)]);
+            let (s, m) = self.blade_output(
+                self.blade_sin_cos(k, reference),
+                xk,
+                input.pitch[k],
+                input.inflow,
+                misc,
+                &mut out.qdd[n * k..n * (k + 1)],
+            );
             out.shear[k] = s;
             out.moment[k] = m;
         }

@@ -366,11 +366,7 @@ pub fn check_simulation(
             }
             let full_scale = measurement.full_scale.unwrap_or(5.0);
             if !(full_scale > 0.0 && full_scale.is_finite()) {
-                return Err(field(
-                    "measurement.full_scale",
-                    full_scale,
-                    "must be > 0 V",
-                ));
+                return Err(field("measurement.full_scale", full_scale, "must be > 0 V"));
             }
             let gain = measurement.gain.ok_or_else(|| {
                 field(

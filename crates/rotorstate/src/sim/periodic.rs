@@ -178,13 +178,17 @@ pub fn steady_state(
                 .solve(&DVector::from_column_slice(&r0))
                 .filter(|v| v.iter().all(|x| x.is_finite()))
                 .ok_or(SimError::Trim {
-                    reason: "the controls cannot change thrust and 1/rev flapping independently".into(),
+                    reason: "the controls cannot change thrust and 1/rev flapping independently"
+                        .into(),
                 })?;
             for i in 0..3 {
                 controls[i] -= du[i];
             }
         }
-        if controls.iter().any(|c| c.abs() > std::f64::consts::FRAC_PI_4) {
+        if controls
+            .iter()
+            .any(|c| c.abs() > std::f64::consts::FRAC_PI_4)
+        {
             return Err(SimError::Trim {
                 reason: format!(
                     "the trimmed controls θ_0 = {:.2}°, θ_1c = {:.2}°, θ_1s = {:.2}° exceed ±45°",

@@ -15,8 +15,8 @@ use serde::Serialize;
 use super::integrator::Stepper;
 use super::measurement::MeasurementChain;
 use super::model::{Input, MassData, Misc, Model, Output};
-use super::periodic::{steady_state, SteadyState};
 use super::params::SimulationSpec;
+use super::periodic::{steady_state, SteadyState};
 use super::SimError;
 use crate::config::Setup;
 use crate::rotor::{PitchSchedule, PitchSeries, PitchSignal};
@@ -226,7 +226,14 @@ impl Simulation {
                 .sensors
                 .iter()
                 .enumerate()
-                .map(|(i, x)| x + spec.measurement.station_error.get(i).copied().unwrap_or(0.0))
+                .map(|(i, x)| {
+                    x + spec
+                        .measurement
+                        .station_error
+                        .get(i)
+                        .copied()
+                        .unwrap_or(0.0)
+                })
                 .collect();
             Some(SensorArray::new(&modes, &stations)?)
         };
@@ -307,7 +314,11 @@ impl Simulation {
     }
 
     /// Attach the data of file input `input` (from 0), checked against the output grid.
-    pub fn attach_pitch_series(&mut self, input: usize, series: PitchSeries) -> Result<(), SimError> {
+    pub fn attach_pitch_series(
+        &mut self,
+        input: usize,
+        series: PitchSeries,
+    ) -> Result<(), SimError> {
         let samples = self.spec.samples();
         self.schedule
             .attach_series(input, series, self.spec.rate, samples)?;
@@ -368,7 +379,9 @@ impl Simulation {
             blades: self.model.blades(),
             modes: self.model.modes(),
             sensors: self.sensors.as_ref().map(|a| a.sensor_count()).unwrap_or(0),
-            frequencies_per_rev: (0..modes.count()).map(|j| modes.frequency_ratio(j)).collect(),
+            frequencies_per_rev: (0..modes.count())
+                .map(|j| modes.frequency_ratio(j))
+                .collect(),
             inflow_ratio: self.steady.inflow,
             controls_rad: self.steady.controls,
             thrust_coefficient: self.steady.thrust_coefficient,
@@ -434,7 +447,12 @@ impl Simulation {
         let s = sensors.as_ref().map(|a| a.sensor_count()).unwrap_or(0);
 
         // Outputs at time t for state xs into o, and the raw accelerations into raw.
-        let outputs = |t: f64, xs: &[f64], o: &mut Output, input: &mut Input, misc: &mut Misc, raw: &mut [f64]| {
+        let outputs = |t: f64,
+                       xs: &[f64],
+                       o: &mut Output,
+                       input: &mut Input,
+                       misc: &mut Misc,
+                       raw: &mut [f64]| {
             schedule.pitch(t, model.azimuth(t), &mut input.pitch);
             model.calc_output(t, xs, input, misc, o);
             if let Some(a) = sensors.as_ref() {
@@ -447,7 +465,12 @@ impl Simulation {
                 }
             }
         };
-        let mut emit = |o: &Output, u: f64, chain: &mut MeasurementChain, row: &mut Vec<f64>, sink: &mut dyn SampleSink| -> Result<(), SimError> {
+        let mut emit = |o: &Output,
+                        u: f64,
+                        chain: &mut MeasurementChain,
+                        row: &mut Vec<f64>,
+                        sink: &mut dyn SampleSink|
+         -> Result<(), SimError> {
             chain.resample(u, clean);
             chain.measure(clean, measured);
             row[0] = o.time;
@@ -462,8 +485,8 @@ impl Simulation {
                 }
                 row[c..c + s].copy_from_slice(&measured[s * k..s * (k + 1)]);
                 c += s;
-                for j in 0..nm {
-                    peak[j] = peak[j].max(o.q[nm * k + j].abs());
+                for (p, q) in peak.iter_mut().zip(&o.q[nm * k..nm * (k + 1)]) {
+                    *p = p.max(q.abs());
                 }
             }
             row[c] = o.hub.fz;

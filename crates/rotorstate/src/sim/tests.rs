@@ -1,3 +1,4 @@
+#![allow(clippy::needless_range_loop)]
 //! Checks of the simulator against independent references: the closed-form rigid-flap results
 //! of MODEL.md §5, a reference integrator of the closed-form forward-flight flap equation,
 //! analytic free vibration, and the symmetry of identical blades.
@@ -60,8 +61,13 @@ const CLOSED_FORM_TOLERANCE: f64 = 1e-8;
 #[test]
 fn hover_coning_matches_the_closed_form() {
     // β_0 = (γ/ν²)(θ_0/8 − λ/6), from rest after 12 revolutions, and the periodic start itself.
-    for extra in ["", "[[blade.shape]]\nrigid = true\nnonrotating_frequency = 12.0\n"] {
-        let setup = rigid_rotor(&format!("[simulation]\nduration = 2.5\n[initial]\nfrom = \"rest\"\n{extra}"));
+    for extra in [
+        "",
+        "[[blade.shape]]\nrigid = true\nnonrotating_frequency = 12.0\n",
+    ] {
+        let setup = rigid_rotor(&format!(
+            "[simulation]\nduration = 2.5\n[initial]\nfrom = \"rest\"\n{extra}"
+        ));
         let gamma = lock_number(&setup);
         assert_relative_eq!(gamma, 8.037, max_relative = 1e-4);
         let modes = setup.blade.modes_at(30.0).unwrap();
@@ -70,9 +76,17 @@ fn hover_coning_matches_the_closed_form() {
         let beta0 = gamma / nu2 * (theta0 / 8.0 - 0.05 / 6.0);
         let sink = run(&setup);
         let q = sink.column("b2_q1").unwrap();
-        assert_relative_eq!(*q.last().unwrap(), beta0, max_relative = CLOSED_FORM_TOLERANCE);
+        assert_relative_eq!(
+            *q.last().unwrap(),
+            beta0,
+            max_relative = CLOSED_FORM_TOLERANCE
+        );
         let periodic = Simulation::new(&rigid_rotor(extra)).unwrap();
-        assert_relative_eq!(periodic.start()[0], beta0, max_relative = CLOSED_FORM_TOLERANCE);
+        assert_relative_eq!(
+            periodic.start()[0],
+            beta0,
+            max_relative = CLOSED_FORM_TOLERANCE
+        );
     }
 }
 
@@ -98,14 +112,22 @@ fn hover_flap_response_to_collective_matches_the_transfer_function() {
             "[simulation]\nduration = 5.0\nrate = 2000\n[[pitch]]\nkind = \"harmonic\"\ntarget = \"collective\"\namplitude = {amplitude}\nper_rev = {wbar}\n"
         ));
         let gamma = lock_number(&setup);
-        let nu2 = setup.blade.modes_at(30.0).unwrap().frequency_ratio(0).powi(2);
+        let nu2 = setup
+            .blade
+            .modes_at(30.0)
+            .unwrap()
+            .frequency_ratio(0)
+            .powi(2);
         let h = num_complex::Complex64::new(gamma / 8.0, 0.0)
             / num_complex::Complex64::new(nu2 - wbar * wbar, gamma / 8.0 * wbar);
         let sink = run(&setup);
         let t = sink.column("time_s").unwrap();
         let q = sink.column("b1_q1").unwrap();
         // Drop 12 revolutions of transient (it decays as e^(−γψ/16)): e^(−0.5·75) ≈ 1e-16.
-        let skip = t.iter().position(|&x| x * 30.0 > 12.0 * std::f64::consts::TAU).unwrap();
+        let skip = t
+            .iter()
+            .position(|&x| x * 30.0 > 12.0 * std::f64::consts::TAU)
+            .unwrap();
         let (a, b) = fit_sinusoid(&t[skip..], &q[skip..], wbar * 30.0);
         // β = Re(H A e^{iω̄ψ}) = A(Re H cos − Im H sin).
         let got = num_complex::Complex64::new(a, -b) / amplitude;
@@ -144,8 +166,14 @@ fn closed_form_flap(
     for i in 0..steps {
         let p = i as f64 * h;
         let k1 = f(p, y);
-        let k2 = f(p + h / 2.0, [y[0] + h / 2.0 * k1[0], y[1] + h / 2.0 * k1[1]]);
-        let k3 = f(p + h / 2.0, [y[0] + h / 2.0 * k2[0], y[1] + h / 2.0 * k2[1]]);
+        let k2 = f(
+            p + h / 2.0,
+            [y[0] + h / 2.0 * k1[0], y[1] + h / 2.0 * k1[1]],
+        );
+        let k3 = f(
+            p + h / 2.0,
+            [y[0] + h / 2.0 * k2[0], y[1] + h / 2.0 * k2[1]],
+        );
         let k4 = f(p + h, [y[0] + h * k3[0], y[1] + h * k3[1]]);
         for d in 0..2 {
             y[d] += h / 6.0 * (k1[d] + 2.0 * k2[d] + 2.0 * k3[d] + k4[d]);
@@ -167,7 +195,12 @@ fn forward_flight_flap_matches_the_closed_form_equation_at_mu_0_3() {
         controls[0], controls[1], controls[2]
     ));
     let gamma = lock_number(&setup);
-    let nu2 = setup.blade.modes_at(30.0).unwrap().frequency_ratio(0).powi(2);
+    let nu2 = setup
+        .blade
+        .modes_at(30.0)
+        .unwrap()
+        .frequency_ratio(0)
+        .powi(2);
     // Reference step 4e-4 rad: 50 steps per output sample (ψ = 0.02 rad apart).
     let reference = closed_form_flap(gamma, nu2, mu, lambda, controls, 18.0, 45_000);
     let sink = run(&setup);
@@ -239,13 +272,18 @@ fn rk4_converges_at_fourth_order_and_heun_at_second_on_free_vibration() {
         let q2 = sink.column("b1_q2").unwrap();
         t.iter()
             .zip(q1.iter().zip(&q2))
-            .map(|(t, (a, b))| ((a - 0.01 * (w1 * t).cos()).abs()).max((b - 0.002 * (w2 * t).cos()).abs()))
+            .map(|(t, (a, b))| {
+                ((a - 0.01 * (w1 * t).cos()).abs()).max((b - 0.002 * (w2 * t).cos()).abs())
+            })
             .fold(0.0, f64::max)
     };
     // ω_2 h = 0.66 / substeps; halving h divides the error by 2^order.
     let (e1, e2) = (error(3, false), error(6, false));
     let order = (e1 / e2).log2();
-    assert!((3.8..4.3).contains(&order), "RK4 order {order} ({e1:e}, {e2:e})");
+    assert!(
+        (3.8..4.3).contains(&order),
+        "RK4 order {order} ({e1:e}, {e2:e})"
+    );
     let (e1, e2) = (error(6, true), error(12, true));
     let order = (e1 / e2).log2();
     assert!((1.8..2.3).contains(&order), "Heun order {order}");
@@ -270,7 +308,11 @@ fn undamped_modes_keep_their_energy() {
             let z = num_complex::Complex64::new(0.0, w / rate);
             let r = 1.0 + z + z * z / 2.0 + z * z * z / 6.0 + z * z * z * z / 24.0;
             assert_relative_eq!(ratio, r.norm_sqr().powi(steps), max_relative = 1e-8);
-            assert!((1.0 - ratio).abs() < bound, "mode {} energy ratio {ratio}", j + 1);
+            assert!(
+                (1.0 - ratio).abs() < bound,
+                "mode {} energy ratio {ratio}",
+                j + 1
+            );
         }
     }
 }
@@ -306,16 +348,24 @@ fn identical_blades_pass_only_multiples_of_b_per_rev_to_the_hub_and_steady_mbc_i
     // The last 10 revolutions (3000 samples, the final sample excluded).
     let n = fz.len();
     let (a, b) = (n - 1 - 3000, n - 1);
-    let psi: Vec<f64> = t[a..b].iter().map(|t| std::f64::consts::TAU * rev_hz * t).collect();
+    let psi: Vec<f64> = t[a..b]
+        .iter()
+        .map(|t| std::f64::consts::TAU * rev_hz * t)
+        .collect();
     let f3 = harmonic(&fz[a..b], &psi, 3.0);
-    assert!(f3 > 1e-3 * harmonic(&fz[a..b], &psi, 0.0), "3/rev too small to test");
+    assert!(
+        f3 > 1e-3 * harmonic(&fz[a..b], &psi, 0.0),
+        "3/rev too small to test"
+    );
     for h in [1.0, 2.0, 4.0, 5.0, 7.0, 8.0] {
         let fh = harmonic(&fz[a..b], &psi, h);
         assert!(fh < 1e-9 * f3, "{h}/rev of F_z: {fh:e} vs 3/rev {f3:e}");
     }
     // Forward flight: multiblade coordinates are periodic at b/rev only (blade 2/rev and 4/rev
     // flapping appear in the fixed frame at 3/rev).
-    let q: Vec<Vec<f64>> = (1..=3).map(|k| sink.column(&format!("b{k}_q1")).unwrap()).collect();
+    let q: Vec<Vec<f64>> = (1..=3)
+        .map(|k| sink.column(&format!("b{k}_q1")).unwrap())
+        .collect();
     let mut mbc = vec![[0.0; 3]; b - a];
     for i in a..b {
         to_multiblade(&[q[0][i], q[1][i], q[2][i]], psi[i - a], &mut mbc[i - a]);
@@ -324,23 +374,36 @@ fn identical_blades_pass_only_multiples_of_b_per_rev_to_the_hub_and_steady_mbc_i
         let series: Vec<f64> = mbc.iter().map(|m| m[c]).collect();
         let scale = harmonic(&series, &psi, 0.0);
         for h in [1.0, 2.0, 4.0] {
-            assert!(harmonic(&series, &psi, h) < 1e-9 * scale, "MBC {c} at {h}/rev");
+            assert!(
+                harmonic(&series, &psi, h) < 1e-9 * scale,
+                "MBC {c} at {h}/rev"
+            );
         }
     }
     // Hover with cyclic: the blade response is exactly 1/rev, so coning and cyclic are constant.
     let setup = Config::preset_with_overrides(
         "prdl",
-        &["flight.advance_ratio=0.0".into(), "flight.cyclic_cos=0.02".into(), "flight.cyclic_sin=-0.03".into(), "simulation.duration=1.0".into()],
+        &[
+            "flight.advance_ratio=0.0".into(),
+            "flight.cyclic_cos=0.02".into(),
+            "flight.cyclic_sin=-0.03".into(),
+            "simulation.duration=1.0".into(),
+        ],
     )
     .unwrap()
     .check()
     .unwrap();
     let sink = run(&setup);
     let az = sink.column("azimuth_rad").unwrap();
-    let q: Vec<Vec<f64>> = (1..=3).map(|k| sink.column(&format!("b{k}_q1")).unwrap()).collect();
+    let q: Vec<Vec<f64>> = (1..=3)
+        .map(|k| sink.column(&format!("b{k}_q1")).unwrap())
+        .collect();
     let mut first = [0.0; 3];
     to_multiblade(&[q[0][0], q[1][0], q[2][0]], az[0], &mut first);
-    assert!(first[1].abs() > 1e-3 && first[2].abs() > 1e-3, "cyclic flapping {first:?}");
+    assert!(
+        first[1].abs() > 1e-3 && first[2].abs() > 1e-3,
+        "cyclic flapping {first:?}"
+    );
     for i in 0..az.len() {
         let mut m = [0.0; 3];
         to_multiblade(&[q[0][i], q[1][i], q[2][i]], az[i], &mut m);
@@ -356,7 +419,11 @@ fn momentum_inflow_and_trim_satisfy_their_equations() {
     let setup = rigid_rotor("[flight]\ncollective = \"8 deg\"\ninflow = \"momentum\"\n");
     let sim = Simulation::new(&setup).unwrap();
     let s = sim.steady();
-    assert_relative_eq!(s.inflow * s.inflow, s.thrust_coefficient / 2.0, max_relative = 1e-9);
+    assert_relative_eq!(
+        s.inflow * s.inflow,
+        s.thrust_coefficient / 2.0,
+        max_relative = 1e-9
+    );
     // Rigid flap, e = 0, no twist: C_T = (σa/2)(θ_0/3 − λ/2) (blade element theory).
     let sigma = setup.rotor.solidity();
     let bet = sigma * 5.7 / 2.0 * (8f64.to_radians() / 3.0 - s.inflow / 2.0);
@@ -405,10 +472,17 @@ fn hub_shear_is_lift_minus_inertia_from_the_slow_reference() {
         let lift = |rr: f64| {
             let eta: Vec<f64> = modes.modes.iter().map(|m| m.shape.value(rr)).collect();
             let slope: Vec<f64> = modes.modes.iter().map(|m| m.shape.slope(rr)).collect();
-            model.aerodynamics().lift_at(rr, psi, input.pitch[k], input.inflow, q, qd, &eta, &slope)
+            model
+                .aerodynamics()
+                .lift_at(rr, psi, input.pitch[k], input.inflow, q, qd, &eta, &slope)
         };
         let inertia = |rr: f64| {
-            let zdd: f64 = r * modes.modes.iter().zip(qdd).map(|(m, a)| m.shape.value(rr) * a).sum::<f64>();
+            let zdd: f64 = r * modes
+                .modes
+                .iter()
+                .zip(qdd)
+                .map(|(m, a)| m.shape.value(rr) * a)
+                .sum::<f64>();
             setup.blade.mass_per_length(rr) * zdd
         };
         let e = setup.rotor.hinge_offset();
@@ -420,11 +494,20 @@ fn hub_shear_is_lift_minus_inertia_from_the_slow_reference() {
 
 #[test]
 fn noise_at_a_requested_snr_measures_within_0_2_db() {
-    let base = ["simulation.duration=20".to_string(), "simulation.seed=11".into()];
-    let clean_setup = Config::preset_with_overrides("prdl", &base).unwrap().check().unwrap();
+    let base = [
+        "simulation.duration=20".to_string(),
+        "simulation.seed=11".into(),
+    ];
+    let clean_setup = Config::preset_with_overrides("prdl", &base)
+        .unwrap()
+        .check()
+        .unwrap();
     let mut noisy = base.to_vec();
     noisy.push("measurement.snr_db=20".into());
-    let noisy_setup = Config::preset_with_overrides("prdl", &noisy).unwrap().check().unwrap();
+    let noisy_setup = Config::preset_with_overrides("prdl", &noisy)
+        .unwrap()
+        .check()
+        .unwrap();
     let clean = run(&clean_setup);
     let noisy = run(&noisy_setup);
     for k in 1..=3 {
@@ -466,7 +549,10 @@ fn resampled_filtered_record_follows_the_filter_and_the_adc_grid() {
     let delta = 10.0 / 1024.0 / 0.05;
     for v in sink.column("b1_acc3_mps2").unwrap() {
         let code = (v + 5.0 / 0.05) / delta - 0.5;
-        assert!((code - code.round()).abs() < 1e-6, "{v} is not a code centre");
+        assert!(
+            (code - code.round()).abs() < 1e-6,
+            "{v} is not a code centre"
+        );
     }
 }
 
@@ -514,5 +600,8 @@ fn automatic_substeps_keep_the_fastest_mode_resolved() {
     let sim = Simulation::new(&setup).unwrap();
     let h = 1.0 / (50.0 * sim.substeps() as f64);
     assert!(sim.model().fastest_rate() * h <= MAX_OMEGA_H);
-    assert!(sim.model().fastest_rate() * h * (sim.substeps() as f64) / (sim.substeps() as f64 - 1.0) > MAX_OMEGA_H);
+    assert!(
+        sim.model().fastest_rate() * h * (sim.substeps() as f64) / (sim.substeps() as f64 - 1.0)
+            > MAX_OMEGA_H
+    );
 }
