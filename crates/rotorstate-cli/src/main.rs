@@ -29,6 +29,8 @@ enum Command {
     Spectrum(commands::spectrum::Args),
     /// List or print the embedded configurations.
     Preset(commands::preset::Args),
+    /// Simulate the rotor and write its time series (CSV or Parquet).
+    Simulate(commands::simulate::Args),
 }
 
 fn main() {
@@ -41,6 +43,7 @@ fn main() {
         Command::Identify(a) => commands::identify::run(a),
         Command::Spectrum(a) => commands::spectrum::run(a),
         Command::Preset(a) => commands::preset::run(a),
+        Command::Simulate(a) => commands::simulate::run(a),
     };
     if let Err(e) = result {
         common::report_error(&e);

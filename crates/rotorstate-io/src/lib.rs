@@ -5,5 +5,6 @@
 pub mod atomic;
 pub mod config;
 pub mod table;
+pub mod timeseries;
 
 pub use atomic::write_atomically;

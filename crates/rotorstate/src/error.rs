@@ -25,4 +25,10 @@ pub enum Error {
     /// An identification problem or its data is wrong.
     #[error(transparent)]
     Ident(#[from] crate::ident::IdentError),
+    /// Rotor inflow or pitch input problem.
+    #[error(transparent)]
+    Rotor(#[from] crate::rotor::RotorError),
+    /// The simulation cannot be built or run.
+    #[error(transparent)]
+    Sim(#[from] crate::sim::SimError),
 }

@@ -7,4 +7,5 @@ pub mod fit_shape;
 pub mod identify;
 pub mod preset;
 pub mod sensors;
+pub mod simulate;
 pub mod spectrum;
