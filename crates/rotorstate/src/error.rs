@@ -16,4 +16,10 @@ pub enum Error {
     /// The sensor set is unusable.
     #[error(transparent)]
     Sensor(#[from] crate::sensor::SensorError),
+    /// An LTI construction failed.
+    #[error(transparent)]
+    Lti(#[from] crate::lti::LtiError),
+    /// An estimator cannot be designed.
+    #[error(transparent)]
+    Estimate(#[from] crate::estimate::EstimateError),
 }

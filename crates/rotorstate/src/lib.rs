@@ -38,8 +38,14 @@
 pub mod blade;
 pub mod config;
 pub mod error;
+pub mod estimate;
+pub mod lti;
 pub mod numerics;
+pub mod placement;
 pub mod rotor;
 pub mod sensor;
+pub mod spillover;
+#[cfg(test)]
+pub(crate) mod testing;
 
 pub use error::Error;

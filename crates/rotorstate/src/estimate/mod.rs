@@ -1,0 +1,21 @@
+//! State estimators (MODEL.md §3): the inverse-model filter, the kinematic observer and the
+//! harmonic estimator, all behind one streaming [`Estimator`] trait with a documented bad-sample
+//! policy, plus batch helpers and the robustness evaluation (paper §VIII).
+
+mod error;
+mod inverse;
+mod motion;
+mod stream;
+
+pub use error::EstimateError;
+pub use inverse::{
+    AlphaSpec, ChannelSections, ErrorMetric, HarmonicError, InverseFilter, InverseFilterReport,
+    InverseFilterSpec, PoleReport,
+};
+pub use motion::{PeriodicMotion, SampledMotion};
+pub use stream::{
+    estimate_batch, BadSamplePolicy, BatchEstimate, Estimator, ModalEstimate, StreamDiagnostics,
+};
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,1 @@
+//! Sensor placement (MODEL.md §4).

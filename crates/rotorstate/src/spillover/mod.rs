@@ -1,0 +1,1 @@
+//! Spillover transfer matrices and bias at the harmonics (MODEL.md §4).
