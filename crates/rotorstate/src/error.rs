@@ -22,4 +22,7 @@ pub enum Error {
     /// An estimator cannot be designed.
     #[error(transparent)]
     Estimate(#[from] crate::estimate::EstimateError),
+    /// A spillover analysis cannot be done.
+    #[error(transparent)]
+    Spillover(#[from] crate::spillover::SpilloverError),
 }

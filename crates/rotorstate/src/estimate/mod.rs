@@ -3,15 +3,22 @@
 //! policy, plus batch helpers and the robustness evaluation (paper §VIII).
 
 mod error;
+mod harmonic;
 mod inverse;
+mod kinematic;
 mod motion;
 mod stream;
 
 pub use error::EstimateError;
+pub use harmonic::{
+    Arrangement, AzimuthSource, ComplexValue, HarmonicAnalysis, HarmonicEstimator,
+    HarmonicEstimatorSpec,
+};
 pub use inverse::{
     AlphaSpec, ChannelSections, ErrorMetric, HarmonicError, InverseFilter, InverseFilterReport,
     InverseFilterSpec, PoleReport,
 };
+pub use kinematic::{KinematicObserver, KinematicObserverSpec, KinematicReport, ObserverGains};
 pub use motion::{PeriodicMotion, SampledMotion};
 pub use stream::{
     estimate_batch, BadSamplePolicy, BatchEstimate, Estimator, ModalEstimate, StreamDiagnostics,

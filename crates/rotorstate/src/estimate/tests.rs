@@ -422,3 +422,305 @@ fn nan_samples_are_held_flagged_and_reset_after_too_many() {
         assert_relative_eq!(out.position[0][k], reference.position[0][k], epsilon = 0.0);
     }
 }
+
+#[test]
+fn kalman_gains_solve_the_riccati_equation_of_the_double_integrator() {
+    // Independent oracle: integrate Ṗ = AP + PAᵀ + G Q Gᵀ − P Cᵀ C P / Rv to steady state
+    // (A = [[0, 1], [0, 0]], G = [0, 1]ᵀ, C = [1, 0]); the Kalman gain is L = P Cᵀ / Rv.
+    let (q, rv) = (4.0e3, 2.0e-2);
+    let mut p = [[1.0, 0.0], [0.0, 1.0]];
+    let dt = 1e-5;
+    for _ in 0..400_000 {
+        let (p11, p12, p22) = (p[0][0], p[0][1], p[1][1]);
+        let d11 = 2.0 * p12 - p11 * p11 / rv;
+        let d12 = p22 - p11 * p12 / rv;
+        let d22 = q - p12 * p12 / rv;
+        p = [
+            [p11 + dt * d11, p12 + dt * d12],
+            [p12 + dt * d12, p22 + dt * d22],
+        ];
+    }
+    let (l1, l2) = ObserverGains::kalman(q, rv);
+    assert_relative_eq!(l1, p[0][0] / rv, max_relative = 1e-6);
+    assert_relative_eq!(l2, p[0][1] / rv, max_relative = 1e-6);
+}
+
+#[test]
+fn kinematic_observer_on_a_rigid_blade_converges_to_the_truth() {
+    let blade = bl_blade(1);
+    let r = blade.radius;
+    let stations = vec![0.3 * r, 0.9 * r];
+    let array = SensorArray::new(&blade, &stations).unwrap();
+    let fs = 1000.0;
+    let obs =
+        KinematicObserverSpec::new(1, stations, ObserverGains::PerRev(vec![(3.0, 4.0)]), 4, fs)
+            .design(&blade)
+            .unwrap();
+    // Thesis gains (3, 4) per rev: observer poles s̄² + 3s̄ + 4 = 0, |s̄| = 2 (bandwidth 2/rev).
+    assert_relative_eq!(obs.gains()[0].0, 3.0 * 27.0, max_relative = 1e-14);
+    assert_relative_eq!(obs.gains()[0].1, 4.0 * 27.0 * 27.0, max_relative = 1e-14);
+    let m = motion(1, 4);
+    let settle = 2000; // 8.6 revs: e^{−1.5 ψ} ≈ e^{−81} of the start-up transient left
+    let total = settle + 10 * 233;
+    let rec = m.sample(&array, fs, total);
+    let mut est = obs.clone();
+    let out = estimate_batch(&mut est, &rec.channel_slices(), &rec.azimuth);
+    let amp = rec.position[0].iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    let worst = (settle..total)
+        .map(|t| (out.position[0][t] - rec.position[0][t]).abs())
+        .fold(0.0, f64::max);
+    assert!(
+        worst < 1e-3 * amp,
+        "worst error {worst} against amplitude {amp}"
+    );
+    // More precisely: the steady state is the digital observer's response to the exact
+    // (q_m, q̈_m) = (q, q̈) at every harmonic.
+    let got = fit(&out.position[0][settle..], &rec.azimuth[settle..], 4);
+    for (n, g) in got.iter().enumerate() {
+        let w = n as f64 * 27.0;
+        let d = obs.discrete_response(0, w);
+        let predicted = (d[0] - d[1] * w * w) * m.harmonics[0][n];
+        assert!(
+            (g - predicted).norm() <= 1e-7 * m.harmonics[0][n].norm(),
+            "harmonic {n}: {g} vs {predicted}"
+        );
+    }
+}
+
+#[test]
+fn kinematic_observer_flexible_blade_least_squares_and_streaming_agree() {
+    // Two modes from five sensors (least squares), thesis gains; streaming = batch = chunked.
+    let blade = bl_blade(2);
+    let r = blade.radius;
+    let stations: Vec<f64> = [0.2, 0.4, 0.6, 0.8, 0.95].iter().map(|f| f * r).collect();
+    let array = SensorArray::new(&blade, &stations).unwrap();
+    let obs = KinematicObserverSpec::new(2, stations, ObserverGains::thesis(), 4, 6000.0)
+        .design(&blade)
+        .unwrap();
+    let rec = motion(2, 4).sample(&array, 6000.0, 2500);
+    assert_stream_batch_chunked(&obs, &rec);
+    // With no spillover M⁺ a recovers (q, q̈) exactly at every sample.
+    let mut est = obs.clone();
+    let mut out = ModalEstimate::new(2);
+    let a: Vec<f64> = rec.channels.iter().map(|c| c[1234]).collect();
+    est.step(&a, rec.azimuth[1234], &mut out);
+    let (mut q, mut qd, mut qdd) = ([0.0; 2], [0.0; 2], [0.0; 2]);
+    motion(2, 4).state(1234.0 / 6000.0, &mut q, &mut qd, &mut qdd);
+    for j in 0..2 {
+        assert_relative_eq!(est.measured()[2 * j], q[j], max_relative = 1e-9);
+        assert_relative_eq!(est.measured()[2 * j + 1], qdd[j], max_relative = 1e-9);
+    }
+}
+
+#[test]
+fn kinematic_observer_bad_sensor_sets() {
+    let blade = bl_blade(2);
+    let r = blade.radius;
+    let gains = ObserverGains::thesis();
+    let err = KinematicObserverSpec::new(1, vec![0.5 * r, 0.5 * r], gains.clone(), 4, 1000.0)
+        .design(&blade)
+        .unwrap_err();
+    assert_eq!(err.to_string(), "the modal sensitivity matrix of the sensors at [0.500, 0.500] R is singular (condition number inf): two sensors at one station, or a sensor at a node of a mode?");
+    let err =
+        KinematicObserverSpec::new(2, vec![0.5 * r, 0.7 * r, 0.9 * r], gains.clone(), 4, 1000.0)
+            .design(&blade)
+            .unwrap_err();
+    assert_eq!(
+        err.to_string(),
+        "the kinematic observer needs at least 4 sensors for 2 modes, but 3 were given"
+    );
+    // Mode 2 gains (30, 10) per rev: poles at s̄ = −15 ± 14.66: |p| = 29.65/rev (the fast pole
+    // of s̄² + 30 s̄ + 10 is 29.66): 8 × 29.66 × 27/2π = 1019.6 Hz needed.
+    let err = KinematicObserverSpec::new(
+        2,
+        vec![0.2 * r, 0.5 * r, 0.7 * r, 0.9 * r],
+        gains,
+        4,
+        1000.0,
+    )
+    .design(&blade)
+    .unwrap_err();
+    assert!(
+        matches!(err, EstimateError::SampleRateTooLow { required, .. } if (required - 8.0 * (15.0 + 215f64.sqrt()) * 27.0 / std::f64::consts::TAU).abs() < 1e-6),
+        "{err}"
+    );
+}
+
+fn harmonic_estimates(est: &mut HarmonicEstimator, rec: &SampledMotion) -> HarmonicAnalysis {
+    est.analyse(&rec.channel_slices(), &rec.azimuth)
+}
+
+#[test]
+fn harmonic_estimator_recovers_harmonics_without_spillover() {
+    // N = K, no noise: both arrangements recover every harmonic to 1e-9 (relative to the
+    // largest), with the azimuth from the data (wrapped to [0, 2π)) or from the speed, and at a
+    // sample rate that is not an integer number of samples per revolution.
+    let blade = bl_blade(2);
+    let r = blade.radius;
+    let h = 4;
+    let fs = 1000.0;
+    let m = motion(2, h);
+    for (arr, stations) in [
+        (Arrangement::Inverse, vec![0.3 * r, 0.9 * r]),
+        (
+            Arrangement::Kinematic,
+            vec![0.2 * r, 0.45 * r, 0.7 * r, 0.95 * r],
+        ),
+    ] {
+        let array = SensorArray::new(&blade, &stations).unwrap();
+        let mut rec = m.sample(&array, fs, 2400);
+        for source in [AzimuthSource::Measured, AzimuthSource::Speed] {
+            let mut spec = HarmonicEstimatorSpec::new(2, stations.clone(), arr, h, fs);
+            spec.azimuth = source;
+            let mut est = spec.design(&blade).unwrap();
+            if source == AzimuthSource::Measured {
+                rec.azimuth
+                    .iter_mut()
+                    .for_each(|p| *p = p.rem_euclid(std::f64::consts::TAU));
+            }
+            let res = harmonic_estimates(&mut est, &rec);
+            assert_eq!(res.revolutions, 9);
+            for j in 0..2 {
+                for n in 0..=h {
+                    let got = res.harmonics[j][n];
+                    let want = m.harmonics[j][n];
+                    assert!(
+                        (Complex64::new(got.re, got.im) - want).norm() < 1e-9 * 0.05,
+                        "{arr:?} {source:?} mode {j} n {n}: {got:?} vs {want}"
+                    );
+                }
+            }
+        }
+        let est = HarmonicEstimatorSpec::new(2, stations.clone(), arr, h, fs)
+            .design(&blade)
+            .unwrap();
+        assert_stream_batch_chunked(&est, &m.sample(&array, fs, 1500));
+    }
+}
+
+#[test]
+fn harmonic_estimator_streams_the_last_revolution() {
+    let blade = bl_blade(1);
+    let array = SensorArray::new(&blade, &[4.0]).unwrap();
+    let m = motion(1, 3);
+    let rec = m.sample(&array, 500.0, 800);
+    let mut est = HarmonicEstimatorSpec::new(1, vec![4.0], Arrangement::Inverse, 3, 500.0)
+        .design(&blade)
+        .unwrap();
+    let out = estimate_batch(&mut est, &rec.channel_slices(), &rec.azimuth);
+    // ψ0 = 0.4: the first full revolution starts at ψ = 2π (k = 137) and ends at 4π (k = 253).
+    let first = out.valid.iter().position(|v| *v).unwrap();
+    assert_eq!(
+        first,
+        ((2.0 * std::f64::consts::TAU - 0.4) / 27.0 * 500.0).ceil() as usize
+    );
+    for k in first..800 {
+        assert_relative_eq!(out.position[0][k], rec.position[0][k], epsilon = 1e-10);
+        assert_relative_eq!(out.velocity[0][k], rec.velocity[0][k], epsilon = 1e-8);
+    }
+}
+
+#[test]
+fn harmonic_estimator_bias_is_the_spillover_matrix_times_the_spillover_harmonics() {
+    // N = 4 > K = 2: the error of the harmonic estimator equals T(jnΩ) q_S,n to 1e-6 relative.
+    use crate::spillover::{bias, inverse_spillover_matrix, kinematic_spillover_matrix};
+    let blade = bl_blade(4);
+    let r = blade.radius;
+    let h = 4;
+    let m = motion(4, h);
+    for (arr, stations) in [
+        (Arrangement::Inverse, vec![0.3 * r, 0.8 * r]),
+        (
+            Arrangement::Kinematic,
+            vec![0.2 * r, 0.45 * r, 0.7 * r, 0.95 * r],
+        ),
+    ] {
+        let array = SensorArray::new(&blade, &stations).unwrap();
+        let rec = m.sample(&array, 1000.0, 2400);
+        let mut est = HarmonicEstimatorSpec::new(2, stations.clone(), arr, h, 1000.0)
+            .design(&blade.truncated(2).unwrap())
+            .unwrap();
+        let res = harmonic_estimates(&mut est, &rec);
+        for n in 0..=h {
+            let t = match arr {
+                Arrangement::Inverse => inverse_spillover_matrix(&array, 2, n).unwrap(),
+                Arrangement::Kinematic => kinematic_spillover_matrix(&array, 2, n).unwrap(),
+            };
+            let qs: Vec<Complex64> = (2..4).map(|s| m.harmonics[s][n]).collect();
+            let b = bias(&t, &qs);
+            for j in 0..2 {
+                let got = Complex64::new(res.harmonics[j][n].re, res.harmonics[j][n].im)
+                    - m.harmonics[j][n];
+                assert!(
+                    (got - b[j]).norm() <= 1e-6 * b[j].norm(),
+                    "{arr:?} n {n} mode {j}: bias {got} vs T q_S {}",
+                    b[j]
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn table_1_root_sensor_is_close_and_tip_sensor_far_off() {
+    // MODEL.md §3.3, paper Table 1 (first-harmonic flapping from one sensor, K = 1, direct
+    // harmonic inversion): true 0.6951 − 0.0234i, 10% R 0.6904 + 0.0379i, 90% R 0.6717 − 2.3106i.
+    // Blade: rigid flap + 3 bending modes with the bittanti-lovera geometry (R = 8 m, e = 0.3 m).
+    use crate::spillover::inverse_spillover_matrix;
+    let blade = bl_blade(4);
+    let r = blade.radius;
+    let truth = Complex64::new(0.6951, -0.0234);
+    let root_est = Complex64::new(0.6904, 0.0379);
+    let tip_est = Complex64::new(0.6717, -2.3106);
+    let arr10 = SensorArray::new(&blade, &[0.1 * r]).unwrap();
+    let arr90 = SensorArray::new(&blade, &[0.9 * r]).unwrap();
+    let t10 = inverse_spillover_matrix(&arr10, 1, 1).unwrap();
+    let t90 = inverse_spillover_matrix(&arr90, 1, 1).unwrap();
+    // (a) With the same, plausible 1/rev bending amplitude on every bending mode, the tip sensor
+    // is far worse: the rigid flap is seen at 1/rev only through e Ω² β (MODEL.md §2).
+    let q_s = [Complex64::new(0.01, -0.005); 3];
+    let b10: Complex64 = (0..3).map(|s| t10[(0, s)] * q_s[s]).sum();
+    let b90: Complex64 = (0..3).map(|s| t90[(0, s)] * q_s[s]).sum();
+    eprintln!("Table 1 (a): equal bending amplitudes: root bias {b10:.5}, tip bias {b90:.5}");
+    assert!(
+        b90.norm() > 20.0 * b10.norm(),
+        "tip bias {b90} vs root bias {b10}"
+    );
+    // (b) Bending amplitudes of modes 2 and 3 chosen so that the two biases are the paper's; the
+    // harmonic estimator run on time data then reproduces the whole table.
+    let (d10, d90) = (root_est - truth, tip_est - truth);
+    let det = t10[(0, 0)] * t90[(0, 1)] - t10[(0, 1)] * t90[(0, 0)];
+    let q2 = (d10 * t90[(0, 1)] - t10[(0, 1)] * d90) / det;
+    let q3 = (t10[(0, 0)] * d90 - d10 * t90[(0, 0)]) / det;
+    eprintln!(
+        "Table 1 (b): bending 1/rev amplitudes reproducing the paper: q2 = {q2:.5}, q3 = {q3:.5}"
+    );
+    assert!(
+        q2.norm() < 0.5 && q3.norm() < 0.5,
+        "bending amplitudes {q2}, {q3}"
+    );
+    let mut harm = harmonics(4, 3);
+    harm[0][1] = truth;
+    harm[1][1] = q2;
+    harm[2][1] = q3;
+    harm[3][1] = Complex64::new(0.0, 0.0);
+    let m = PeriodicMotion {
+        rotor_speed: 27.0,
+        azimuth0: 0.0,
+        harmonics: harm,
+    };
+    let flap = blade.truncated(1).unwrap();
+    for (station, expected) in [(0.1 * r, root_est), (0.9 * r, tip_est)] {
+        let array = SensorArray::new(&blade, &[station]).unwrap();
+        let rec = m.sample(&array, 1000.0, 1500);
+        let mut est = HarmonicEstimatorSpec::new(1, vec![station], Arrangement::Inverse, 3, 1000.0)
+            .design(&flap)
+            .unwrap();
+        let res = harmonic_estimates(&mut est, &rec);
+        let got = Complex64::new(res.harmonics[0][1].re, res.harmonics[0][1].im);
+        assert!(
+            (got - expected).norm() < 1e-8,
+            "station {station}: {got} vs {expected}"
+        );
+    }
+}
