@@ -26,3 +26,5 @@ pub use stream::{
 
 #[cfg(test)]
 mod tests;
+#[cfg(test)]
+pub(crate) use tests::fit as tests_support_fit;
