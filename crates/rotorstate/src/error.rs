@@ -25,4 +25,7 @@ pub enum Error {
     /// A spillover analysis cannot be done.
     #[error(transparent)]
     Spillover(#[from] crate::spillover::SpilloverError),
+    /// A placement search cannot be done.
+    #[error(transparent)]
+    Placement(#[from] crate::placement::PlacementError),
 }

@@ -1,5 +1,8 @@
 use super::*;
-use crate::estimate::{estimate_batch, AlphaSpec, InverseFilterSpec, KinematicObserverSpec, ObserverGains, PeriodicMotion};
+use crate::estimate::{
+    estimate_batch, AlphaSpec, InverseFilterSpec, KinematicObserverSpec, ObserverGains,
+    PeriodicMotion,
+};
 use crate::testing::{bl_blade, harmonics};
 
 fn fit(signal: &[f64], azimuth: &[f64], h: usize) -> Vec<Complex64> {
@@ -15,9 +18,15 @@ fn designed_inverse_filter_error_is_approximation_plus_spillover() {
     let x = 0.25 * blade.radius;
     let array = SensorArray::new(&blade, &[x]).unwrap();
     let fs = 27.0 / std::f64::consts::TAU * 128.0;
-    let f = InverseFilterSpec::new(1, vec![x], AlphaSpec::Given(0.4 * 27.0), 4, fs).design(&blade).unwrap();
+    let f = InverseFilterSpec::new(1, vec![x], AlphaSpec::Given(0.4 * 27.0), 4, fs)
+        .design(&blade)
+        .unwrap();
     let h = 4;
-    let m = PeriodicMotion { rotor_speed: 27.0, azimuth0: 0.0, harmonics: harmonics(3, h) };
+    let m = PeriodicMotion {
+        rotor_speed: 27.0,
+        azimuth0: 0.0,
+        harmonics: harmonics(3, h),
+    };
     let start = 128 * 40;
     let rec = m.sample(&array, fs, start + 128 * 4);
     let mut est = f.clone();
@@ -32,7 +41,10 @@ fn designed_inverse_filter_error_is_approximation_plus_spillover() {
         let spill = bias(&t, &[m.harmonics[1][n], m.harmonics[2][n]])[0];
         let predicted = approx + spill;
         let error = got[n] - m.harmonics[0][n];
-        assert!((error - predicted).norm() <= 1e-3 * predicted.norm(), "n {n}: {error} vs {predicted}");
+        assert!(
+            (error - predicted).norm() <= 1e-3 * predicted.norm(),
+            "n {n}: {error} vs {predicted}"
+        );
         // The analog spillover is close to the digital one at 128 samples per rev.
         let ta = filter_spillover_matrix(&f, &array, n, false);
         assert!((ta[(0, 0)] - t[(0, 0)]).norm() < 0.02 * ta[(0, 0)].norm());
@@ -46,9 +58,16 @@ fn kinematic_observer_bias_follows_the_observer_spillover_matrix() {
     let stations = vec![0.3 * r, 0.9 * r];
     let array = SensorArray::new(&blade, &stations).unwrap();
     let fs = 2000.0;
-    let obs = KinematicObserverSpec::new(1, stations, ObserverGains::PerRev(vec![(3.0, 4.0)]), 4, fs).design(&blade).unwrap();
+    let obs =
+        KinematicObserverSpec::new(1, stations, ObserverGains::PerRev(vec![(3.0, 4.0)]), 4, fs)
+            .design(&blade)
+            .unwrap();
     let h = 3;
-    let m = PeriodicMotion { rotor_speed: 27.0, azimuth0: 0.0, harmonics: harmonics(3, h) };
+    let m = PeriodicMotion {
+        rotor_speed: 27.0,
+        azimuth0: 0.0,
+        harmonics: harmonics(3, h),
+    };
     let start = 4000;
     let rec = m.sample(&array, fs, start + 3000);
     let mut est = obs.clone();
@@ -61,7 +80,10 @@ fn kinematic_observer_bias_follows_the_observer_spillover_matrix() {
         let t = observer_spillover_matrix(&obs, &array, n).unwrap();
         let predicted = own + bias(&t, &[m.harmonics[1][n], m.harmonics[2][n]])[0];
         let error = got[n] - m.harmonics[0][n];
-        assert!((error - predicted).norm() <= 1e-6 * predicted.norm().max(1e-6), "n {n}: {error} vs {predicted}");
+        assert!(
+            (error - predicted).norm() <= 1e-6 * predicted.norm().max(1e-6),
+            "n {n}: {error} vs {predicted}"
+        );
     }
 }
 
@@ -79,7 +101,20 @@ fn rigid_flap_spillover_at_one_per_rev_is_the_closed_form() {
         assert!((t[(0, s - 1)] - expected).norm() < 1e-10 * expected.abs());
     }
     let rep = spillover_report(&array, 1, SpilloverArrangement::Inverse, 2, None).unwrap();
-    assert!((rep.harmonics[0].gain[0] - (t[(0, 0)].norm() + t[(0, 1)].norm())).abs() < 1e-12 * rep.harmonics[0].gain[0]);
-    let err = spillover_report(&array, 1, SpilloverArrangement::Inverse, 2, Some(&[vec![Complex64::new(1.0, 0.0)]])).unwrap_err();
-    assert_eq!(err.to_string(), "spillover amplitudes: need 2 spillover modes × 2 harmonics, got 1 modes × [1] harmonics");
+    assert!(
+        (rep.harmonics[0].gain[0] - (t[(0, 0)].norm() + t[(0, 1)].norm())).abs()
+            < 1e-12 * rep.harmonics[0].gain[0]
+    );
+    let err = spillover_report(
+        &array,
+        1,
+        SpilloverArrangement::Inverse,
+        2,
+        Some(&[vec![Complex64::new(1.0, 0.0)]]),
+    )
+    .unwrap_err();
+    assert_eq!(
+        err.to_string(),
+        "spillover amplitudes: need 2 spillover modes × 2 harmonics, got 1 modes × [1] harmonics"
+    );
 }

@@ -1,0 +1,138 @@
+use super::*;
+use crate::sensor::SensorArray;
+use crate::spillover::spillover_report;
+use crate::testing::bl_blade;
+
+fn spill(h: usize) -> Objective {
+    Objective::Spillover {
+        harmonics: h,
+        weights: Vec::new(),
+        amplitudes: None,
+    }
+}
+
+/// The spillover objective computed independently through `spillover_report` (complex
+/// pseudo-inverse of the dimensional D_K on a `SensorArray`): `Σ_n Σ_j gain²`.
+fn reference_j(
+    blade: &BladeModes,
+    xs: &[f64],
+    k: usize,
+    arr: SpilloverArrangement,
+    h: usize,
+) -> f64 {
+    let stations: Vec<f64> = xs.iter().map(|x| x * blade.radius).collect();
+    let array = SensorArray::new(blade, &stations).unwrap();
+    spillover_report(&array, k, arr, h, None).unwrap().objective
+}
+
+#[test]
+fn one_sensor_profile_matches_the_spillover_report_and_the_best_is_its_minimum() {
+    let blade = bl_blade(4);
+    let mut spec = PlacementSpec::new(1, 1, SpilloverArrangement::Inverse, spill(4));
+    spec.grid = 30;
+    spec.top = 3;
+    let rep = place(&blade, &spec).unwrap();
+    let profile = rep.profile.as_ref().unwrap();
+    assert_eq!(profile.len(), 30);
+    for &(x, j) in profile {
+        let r = reference_j(&blade, &[x], 1, SpilloverArrangement::Inverse, 4);
+        assert!((j - r).abs() <= 1e-9 * r, "x = {x}: {j} vs {r}");
+    }
+    let min = profile
+        .iter()
+        .cloned()
+        .fold((0.0, f64::INFINITY), |a, b| if b.1 < a.1 { b } else { a });
+    assert!((rep.best_candidate.stations[0] - min.0).abs() < 1e-15);
+    assert!(rep.best.objective <= rep.best_candidate.objective);
+    assert_eq!(rep.runners_up.len(), 3);
+    assert!(rep
+        .runners_up
+        .windows(2)
+        .all(|w| w[0].objective <= w[1].objective));
+    // MODEL.md §2: at 1/rev the rigid flap is seen only through e Ω² β, so outboard sensors
+    // suffer most from spillover: the best single sensor is inboard.
+    assert!(rep.best.stations[0] < 0.5, "{:?}", rep.best);
+    assert!(rep.evaluations >= 30 + 30);
+}
+
+#[test]
+fn exhaustive_search_equals_brute_force_with_fixed_sensor_and_spacing() {
+    let blade = bl_blade(4);
+    let cands: Vec<f64> = (0..12).map(|i| 0.15 + 0.07 * i as f64).collect();
+    let mut spec = PlacementSpec::new(3, 2, SpilloverArrangement::Inverse, spill(3));
+    spec.candidates = Some(cands.clone());
+    spec.fixed = vec![0.95];
+    spec.min_spacing = 0.1;
+    spec.refine = false;
+    spec.top = 4;
+    let rep = place(&blade, &spec).unwrap();
+    let mut brute: Vec<(f64, Vec<f64>)> = Vec::new();
+    for a in 0..cands.len() {
+        for b in a + 1..cands.len() {
+            let xs = [cands[a], cands[b], 0.95];
+            if cands[b] - cands[a] < 0.1 - 1e-12 || 0.95 - cands[b] < 0.1 - 1e-12 {
+                continue;
+            }
+            brute.push((
+                reference_j(&blade, &xs, 2, SpilloverArrangement::Inverse, 3),
+                xs.to_vec(),
+            ));
+        }
+    }
+    brute.sort_by(|a, b| a.0.total_cmp(&b.0));
+    assert_eq!(rep.best.stations, brute[0].1);
+    assert!((rep.best.objective - brute[0].0).abs() <= 1e-9 * brute[0].0);
+    for (p, b) in rep.runners_up.iter().zip(&brute[1..]) {
+        assert_eq!(p.stations, b.1);
+    }
+    assert_eq!(rep.evaluations, brute.len() as u64);
+}
+
+#[test]
+fn refinement_improves_within_bounds_and_spacing() {
+    let blade = bl_blade(3);
+    let mut spec = PlacementSpec::new(2, 1, SpilloverArrangement::Kinematic, spill(4));
+    spec.grid = 15;
+    spec.bounds = (0.1, 0.95);
+    spec.min_spacing = 0.05;
+    let rep = place(&blade, &spec).unwrap();
+    assert!(rep.best.objective <= rep.best_candidate.objective);
+    let s = &rep.best.stations;
+    assert!(
+        s[0] >= 0.1 && s[1] <= 0.95 && s[1] - s[0] >= 0.05 - 1e-9,
+        "{s:?}"
+    );
+    let r = reference_j(&blade, s, 1, SpilloverArrangement::Kinematic, 4);
+    assert!((rep.best.objective - r).abs() <= 1e-8 * r);
+}
+
+#[test]
+fn condition_and_effective_independence_objectives() {
+    let blade = bl_blade(2);
+    let mut spec = PlacementSpec::new(2, 1, SpilloverArrangement::Kinematic, Objective::Condition);
+    spec.grid = 10;
+    spec.refine = false;
+    let rep = place(&blade, &spec).unwrap();
+    let stations: Vec<f64> = rep.best.stations.iter().map(|x| x * blade.radius).collect();
+    let array = SensorArray::new(&blade, &stations).unwrap();
+    assert!((rep.best.objective - array.condition_number(1)).abs() <= 1e-10 * rep.best.objective);
+    // EfI with the inverse arrangement, 2 modes: −ln det(ΦᵀΦ), Φ = [η_j(x_i)].
+    let mut spec = PlacementSpec::new(
+        2,
+        2,
+        SpilloverArrangement::Inverse,
+        Objective::EffectiveIndependence,
+    );
+    spec.grid = 10;
+    spec.refine = false;
+    let rep = place(&blade, &spec).unwrap();
+    let xs: Vec<f64> = rep.best.stations.iter().map(|x| x * blade.radius).collect();
+    let phi = nalgebra::DMatrix::from_fn(2, 2, |i, j| blade.modes[j].shape.value(xs[i]));
+    assert!((rep.best.objective + phi.determinant().powi(2).ln()).abs() < 1e-10);
+    let err = place(
+        &blade,
+        &PlacementSpec::new(1, 1, SpilloverArrangement::Inverse, Objective::Condition),
+    )
+    .unwrap_err();
+    assert_eq!(err.to_string(), "the condition-number objective with 1 modes needs at least 2 sensors, but 1 were asked for");
+}
