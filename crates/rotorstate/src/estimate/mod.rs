@@ -7,6 +7,7 @@ mod harmonic;
 mod inverse;
 mod kinematic;
 mod motion;
+mod robustness;
 mod stream;
 
 pub use error::EstimateError;
@@ -20,6 +21,7 @@ pub use inverse::{
 };
 pub use kinematic::{KinematicObserver, KinematicObserverSpec, KinematicReport, ObserverGains};
 pub use motion::{PeriodicMotion, SampledMotion};
+pub use robustness::{evaluate, fit_harmonics, ErrorStats, RobustnessReport};
 pub use stream::{
     estimate_batch, BadSamplePolicy, BatchEstimate, Estimator, ModalEstimate, StreamDiagnostics,
 };

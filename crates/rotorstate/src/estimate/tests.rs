@@ -2,38 +2,15 @@
 //! the true sensor array, MODEL.md §2), published numbers and closed forms.
 
 use approx::assert_relative_eq;
-use nalgebra::{DMatrix, DVector};
 use num_complex::Complex64;
 
 use super::*;
 use crate::sensor::SensorArray;
 use crate::testing::{bl_blade, harmonics};
 
-/// Least-squares fit of harmonics `0..=h` of `signal` against `azimuth` (SVD solve): the
-/// independent oracle used to read steady-state harmonics off a filter's output.
+/// The batch harmonic oracle (SVD least squares), shared with the spillover tests.
 pub(crate) fn fit(signal: &[f64], azimuth: &[f64], h: usize) -> Vec<Complex64> {
-    let p = 2 * h + 1;
-    let x = DMatrix::from_fn(signal.len(), p, |k, c| {
-        let psi = azimuth[k];
-        if c == 0 {
-            1.0
-        } else if c % 2 == 1 {
-            (((c + 1) / 2) as f64 * psi).cos()
-        } else {
-            ((c / 2) as f64 * psi).sin()
-        }
-    });
-    let y = DVector::from_column_slice(signal);
-    let beta = x.svd(true, true).solve(&y, 1e-14).unwrap();
-    (0..=h)
-        .map(|n| {
-            if n == 0 {
-                Complex64::new(beta[0], 0.0)
-            } else {
-                Complex64::new(beta[2 * n - 1], -beta[2 * n])
-            }
-        })
-        .collect()
+    fit_harmonics(signal, azimuth, h)
 }
 
 /// Streaming sample by sample, one batch call, and batch calls on three uneven chunks agree.
@@ -721,6 +698,95 @@ fn table_1_root_sensor_is_close_and_tip_sensor_far_off() {
         assert!(
             (got - expected).norm() < 1e-8,
             "station {station}: {got} vs {expected}"
+        );
+    }
+}
+
+/// The blade with each bending shape replaced by its least-squares fit with powers ξ, ξ² on 41
+/// points (the paper's "low-order polynomial fits"; the true shapes are odd polynomials up to
+/// ξ³, ξ⁵), rescaled to η(R) = 1.
+fn fitted_blade(truth: &crate::blade::BladeModes) -> crate::blade::BladeModes {
+    use crate::blade::{ModeShape, ShapeCurve};
+    let mut b = truth.clone();
+    for m in b.modes.iter_mut().skip(1) {
+        let xi: Vec<f64> = (0..41).map(|i| i as f64 / 40.0).collect();
+        let a = nalgebra::DMatrix::from_fn(41, 2, |i, p| xi[i].powi(p as i32 + 1));
+        let y = nalgebra::DVector::from_iterator(41, xi.iter().map(|x| m.shape.eval_span(*x)[0]));
+        let c = a.svd(true, true).solve(&y, 1e-14).unwrap();
+        let tip: f64 = c.iter().sum();
+        m.shape = ModeShape::new(
+            ShapeCurve::Polynomial {
+                powers: vec![1, 2],
+                coefficients: c.iter().map(|v| v / tip).collect(),
+            },
+            truth.root,
+            truth.radius,
+        );
+    }
+    b
+}
+
+#[test]
+fn robustness_of_the_inverse_filter_to_shape_fits_and_station_errors() {
+    // K = 2 (rigid flap + first bending, whose shape the fit changes), N = 3 true modes.
+    use crate::spillover::filter_spillover_matrix;
+    let truth = bl_blade(3);
+    let r = truth.radius;
+    let xs = [0.25 * r, 0.85 * r];
+    let array = SensorArray::new(&truth, &xs).unwrap();
+    let fs = 27.0 / std::f64::consts::TAU * 128.0;
+    let spec = |d: f64| {
+        InverseFilterSpec::new(
+            2,
+            vec![xs[0] + d, xs[1] + d],
+            AlphaSpec::Given(0.4 * 27.0),
+            4,
+            fs,
+        )
+    };
+    let m = motion(3, 4);
+    let settle = 128 * 30;
+    let reference_filter = spec(0.0).design(&truth).unwrap();
+    let reference = evaluate(&mut reference_filter.clone(), &array, &m, fs, settle, 4, 4);
+    let fitted = fitted_blade(&truth);
+    for (name, nominal_filter) in [
+        ("shape fit", spec(0.0).design(&fitted).unwrap()),
+        ("stations +0.02R", spec(0.02 * r).design(&truth).unwrap()),
+        ("stations +0.01R", spec(0.01 * r).design(&truth).unwrap()),
+    ] {
+        let nominal = evaluate(&mut nominal_filter.clone(), &array, &m, fs, settle, 4, 4);
+        // The nominal filter's steady-state error is predicted by its own response on the true
+        // sensors: (F_d D_true,K − I) q_K + F_d D_true,S q_S.
+        for n in 1..=4 {
+            let w = n as f64 * 27.0;
+            let dk = array.polynomial_matrix(Complex64::new(0.0, w), 0..2);
+            let fd = nominal_filter.discrete_response(w).rows(0, 2).into_owned();
+            let t = filter_spillover_matrix(&nominal_filter, &array, n, true);
+            let qk = nalgebra::DVector::from_iterator(2, (0..2).map(|j| m.harmonics[j][n]));
+            let qs = nalgebra::DVector::from_element(1, m.harmonics[2][n]);
+            let predicted =
+                (&fd * &dk - nalgebra::DMatrix::<Complex64>::identity(2, 2)) * &qk + &t * &qs;
+            for j in 0..2 {
+                let got = Complex64::new(
+                    nominal.harmonic_errors[j][n].re,
+                    nominal.harmonic_errors[j][n].im,
+                );
+                assert!(
+                    (got - predicted[j]).norm() <= 1e-3 * predicted[j].norm(),
+                    "{name} n {n} mode {j}: {got} vs {}",
+                    predicted[j]
+                );
+            }
+        }
+        let rep = RobustnessReport::new(nominal, reference.clone());
+        eprintln!(
+            "robustness, {name}: RMS q1 {:.4e} (true-designed {:.4e}, ratio {:.3}), q2 {:.4e} ({:.4e}, ratio {:.3})",
+            rep.nominal.rms[0], rep.reference.rms[0], rep.rms_ratio[0], rep.nominal.rms[1], rep.reference.rms[1], rep.rms_ratio[1]
+        );
+        assert!(
+            rep.rms_ratio.iter().all(|v| v.is_finite())
+                && rep.rms_ratio.iter().any(|v| (v - 1.0).abs() > 1e-3),
+            "{name}: no change at all?"
         );
     }
 }
