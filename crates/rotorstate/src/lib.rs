@@ -34,6 +34,10 @@
 //! ```
 #![warn(missing_docs)]
 #![deny(clippy::float_cmp)]
+// `!(x > 0.0)` is the idiom that also rejects NaN, used on purpose in every check.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+// Index loops mirror the matrix formulas they implement.
+#![allow(clippy::needless_range_loop)]
 
 pub mod blade;
 pub mod config;

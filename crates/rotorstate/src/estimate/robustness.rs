@@ -25,7 +25,7 @@ pub fn fit_harmonics(signal: &[f64], azimuth: &[f64], h: usize) -> Vec<Complex64
         if c == 0 {
             1.0
         } else if c % 2 == 1 {
-            (((c + 1) / 2) as f64 * psi).cos()
+            (c.div_ceil(2) as f64 * psi).cos()
         } else {
             ((c / 2) as f64 * psi).sin()
         }
