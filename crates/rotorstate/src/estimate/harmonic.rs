@@ -463,12 +463,15 @@ impl Estimator for HarmonicEstimator {
         if self.have {
             let h = self.h;
             let psi = self.psi_now();
+            let e1 = Complex64::new(psi.cos(), psi.sin());
             for j in 0..self.k {
                 let (mut q, mut qd) = (0.0, 0.0);
+                let mut en = Complex64::new(1.0, 0.0);
                 for n in 0..=h {
-                    let e = self.last[j * (h + 1) + n] * Complex64::from_polar(1.0, n as f64 * psi);
+                    let e = self.last[j * (h + 1) + n] * en;
                     q += e.re;
                     qd += -(n as f64) * self.omega * e.im;
+                    en *= e1;
                 }
                 out.position[j] = q;
                 out.velocity[j] = qd;

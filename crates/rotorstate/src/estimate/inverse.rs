@@ -404,12 +404,11 @@ pub struct InverseFilter {
     // Runner: per-sensor blocks of n = 2K states.
     k: usize,
     n: usize,
-    phi: Vec<f64>,
-    g: Vec<f64>,
-    cp: Vec<f64>,
-    dp: Vec<f64>,
+    /// Per sensor block `i`, row-major `(2n) × (n + 1)`: rows `[C'_i | D'_i]` (outputs) then
+    /// `[Φ | g]` (next state), acting on `[x_i, u_i]`.
+    w: Vec<f64>,
     x: Vec<f64>,
-    xn: Vec<f64>,
+    z: Vec<f64>,
     y: Vec<f64>,
     guard: SampleGuard,
 }
@@ -534,13 +533,18 @@ impl InverseFilter {
                 .map(|(i, j)| m[(i, j)])
                 .collect()
         };
-        let phi = flat(&dblk.a);
-        let g: Vec<f64> = dblk.b.iter().copied().collect();
-        let mut cp = Vec::with_capacity(k * n * n);
-        let mut dp = Vec::with_capacity(k * n);
+        let mut w = Vec::with_capacity(k * 2 * n * (n + 1));
         for i in 0..k {
-            cp.extend(flat(&discrete.c.view((0, i * n), (n, n)).into_owned()));
-            dp.extend(discrete.d.column(i).iter().copied());
+            let ci = flat(&discrete.c.view((0, i * n), (n, n)).into_owned());
+            for r in 0..n {
+                w.extend_from_slice(&ci[r * n..(r + 1) * n]);
+                w.push(discrete.d[(r, i)]);
+            }
+            let phi = flat(&dblk.a);
+            for r in 0..n {
+                w.extend_from_slice(&phi[r * n..(r + 1) * n]);
+                w.push(dblk.b[(r, 0)]);
+            }
         }
         // Poles and sections.
         let poles: Vec<PoleReport> = factors
@@ -636,12 +640,9 @@ impl InverseFilter {
             discrete,
             k,
             n,
-            phi,
-            g,
-            cp,
-            dp,
+            w,
             x: vec![0.0; k * n],
-            xn: vec![0.0; n],
+            z: vec![0.0; n + 1],
             y: vec![0.0; n],
             guard: SampleGuard::new(spec.policy, k, default_settle),
         };
@@ -732,19 +733,20 @@ impl InverseFilter {
     #[inline]
     fn run(&mut self, out: &mut ModalEstimate) {
         let (k, n) = (self.k, self.n);
+        let cols = n + 1;
         self.y.fill(0.0);
         for i in 0..k {
-            let u = self.guard.clean[i];
             let x = &mut self.x[i * n..(i + 1) * n];
-            let cp = &self.cp[i * n * n..(i + 1) * n * n];
-            let dp = &self.dp[i * n..(i + 1) * n];
-            for (r, y) in self.y.iter_mut().enumerate() {
-                *y += crate::lti::dot(&cp[r * n..(r + 1) * n], x) + dp[r] * u;
+            self.z[..n].copy_from_slice(x);
+            self.z[n] = self.guard.clean[i];
+            let wb = &self.w[i * 2 * n * cols..(i + 1) * 2 * n * cols];
+            let (wy, wx) = wb.split_at(n * cols);
+            for (y, row) in self.y.iter_mut().zip(wy.chunks_exact(cols)) {
+                *y += crate::lti::dot(row, &self.z);
             }
-            for (r, xn) in self.xn.iter_mut().enumerate() {
-                *xn = crate::lti::dot(&self.phi[r * n..(r + 1) * n], x) + self.g[r] * u;
+            for (xr, row) in x.iter_mut().zip(wx.chunks_exact(cols)) {
+                *xr = crate::lti::dot(row, &self.z);
             }
-            x.copy_from_slice(&self.xn);
         }
         out.position.copy_from_slice(&self.y[..k]);
         out.velocity.copy_from_slice(&self.y[k..]);

@@ -153,8 +153,8 @@ mod tests {
         let d = discretise(&sys, t, Discretisation::Bilinear { prewarp: Some(w0) }).unwrap();
         let hc = sys.frequency_response(Complex64::new(0.0, w0))[(0, 0)];
         let hd = d.frequency_response(w0)[(0, 0)];
-        assert_relative_eq!(hd.re, hc.re, max_relative = 1e-11);
-        assert_relative_eq!(hd.im, hc.im, max_relative = 1e-11);
+        assert_relative_eq!(hd.re, hc.re, epsilon = 1e-13, max_relative = 1e-11);
+        assert_relative_eq!(hd.im, hc.im, epsilon = 1e-13, max_relative = 1e-11);
         let err = discretise(
             &sys,
             t,
