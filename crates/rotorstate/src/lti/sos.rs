@@ -189,8 +189,12 @@ impl Sos {
     }
 
     /// Filter several channels at once (each from zero state): `outputs[c] = H * inputs[c]`.
-    /// Channels are processed four at a time, interleaved, so that the independent recursions
-    /// overlap in the processor (one channel alone is bound by the latency of the recursion).
+    ///
+    /// Channels are processed eight at a time as SIMD-friendly lanes (a group with fewer
+    /// channels is padded with silent lanes), in blocks of samples, one section at a time per
+    /// block so that its state stays in registers: a single channel's recursion is bound by its
+    /// latency, eight independent ones overlap. Same arithmetic, in the same order per channel,
+    /// as [`SectionRunner`], so the results are identical.
     ///
     /// # Panics
     /// If the channel counts differ or a channel's output is not as long as its input.
@@ -200,64 +204,86 @@ impl Sos {
         for (i, o) in inputs.iter().zip(outputs.iter()) {
             assert_eq!(i.len(), o.len(), "output length must equal input length");
         }
-        let mut c = 0;
-        while c + 4 <= inputs.len() {
-            let (i4, o4) = (&inputs[c..c + 4], &mut outputs[c..c + 4]);
-            let len = i4.iter().map(|x| x.len()).min().unwrap_or(0);
-            if i4.iter().all(|x| x.len() == len) {
-                let [o0, o1, o2, o3] = o4 else { unreachable!() };
-                filter4(
+        let mut start = 0;
+        while start < inputs.len() {
+            let end = (start + LANES).min(inputs.len());
+            let len = inputs[start..end]
+                .iter()
+                .map(|x| x.len())
+                .min()
+                .unwrap_or(0);
+            if inputs[start..end].iter().all(|x| x.len() == len) {
+                filter_lanes(
                     &self.sections,
-                    [&i4[0][..len], &i4[1][..len], &i4[2][..len], &i4[3][..len]],
-                    [
-                        &mut o0[..len],
-                        &mut o1[..len],
-                        &mut o2[..len],
-                        &mut o3[..len],
-                    ],
+                    &inputs[start..end],
+                    &mut outputs[start..end],
+                    len,
                 );
             } else {
-                for k in 0..4 {
-                    self.runner().run(i4[k], o4[k]);
+                for c in start..end {
+                    self.runner().run(inputs[c], outputs[c]);
                 }
             }
-            c += 4;
-        }
-        for k in c..inputs.len() {
-            self.runner().run(inputs[k], outputs[k]);
+            start = end;
         }
     }
 }
 
-fn filter4(sections: &[Section], x: [&[f64]; 4], y: [&mut [f64]; 4]) {
-    let len = x[0].len();
-    let [y0, y1, y2, y3] = y;
-    let (y0, y1, y2, y3) = (
-        &mut y0[..len],
-        &mut y1[..len],
-        &mut y2[..len],
-        &mut y3[..len],
-    );
-    let (x0, x1, x2, x3) = (&x[0][..len], &x[1][..len], &x[2][..len], &x[3][..len]);
-    let mut z1 = vec![[0.0f64; 4]; sections.len()];
-    let mut z2 = vec![[0.0f64; 4]; sections.len()];
-    for k in 0..len {
-        let mut v = [x0[k], x1[k], x2[k], x3[k]];
-        for (s, sec) in sections.iter().enumerate() {
-            let (b0, b1, b2, a1, a2) = (sec.b[0], sec.b[1], sec.b[2], sec.a[1], sec.a[2]);
-            let (s1, s2) = (&mut z1[s], &mut z2[s]);
-            for l in 0..4 {
-                let xin = v[l];
-                let out = b0 * xin + s1[l];
-                s1[l] = b1 * xin - a1 * out + s2[l];
-                s2[l] = b2 * xin - a2 * out;
-                v[l] = out;
+const LANES: usize = 8;
+const BLOCK: usize = 128;
+
+fn filter_lanes(sections: &[Section], x: &[&[f64]], y: &mut [&mut [f64]], len: usize) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx") {
+            // SAFETY: the CPU supports AVX (checked just above); the function has no other
+            // requirement. Only wider vectors are used — no FMA — so the results are the same.
+            unsafe { filter_lanes_avx(sections, x, y, len) };
+            return;
+        }
+    }
+    filter_lanes_body(sections, x, y, len);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+unsafe fn filter_lanes_avx(sections: &[Section], x: &[&[f64]], y: &mut [&mut [f64]], len: usize) {
+    filter_lanes_body(sections, x, y, len);
+}
+
+#[inline(always)]
+fn filter_lanes_body(sections: &[Section], x: &[&[f64]], y: &mut [&mut [f64]], len: usize) {
+    let used = x.len();
+    let mut z = vec![[[0.0f64; LANES]; 2]; sections.len()];
+    let mut buf = [[0.0f64; LANES]; BLOCK];
+    let mut k0 = 0;
+    while k0 < len {
+        let nb = BLOCK.min(len - k0);
+        for (k, row) in buf[..nb].iter_mut().enumerate() {
+            for l in 0..used {
+                row[l] = x[l][k0 + k];
             }
         }
-        y0[k] = v[0];
-        y1[k] = v[1];
-        y2[k] = v[2];
-        y3[k] = v[3];
+        for (sec, zs) in sections.iter().zip(z.iter_mut()) {
+            let (b0, b1, b2, a1, a2) = (sec.b[0], sec.b[1], sec.b[2], sec.a[1], sec.a[2]);
+            let [mut z1, mut z2] = *zs;
+            for row in buf[..nb].iter_mut() {
+                for l in 0..LANES {
+                    let xin = row[l];
+                    let out = b0 * xin + z1[l];
+                    z1[l] = b1 * xin - a1 * out + z2[l];
+                    z2[l] = b2 * xin - a2 * out;
+                    row[l] = out;
+                }
+            }
+            *zs = [z1, z2];
+        }
+        for (k, row) in buf[..nb].iter().enumerate() {
+            for l in 0..used {
+                y[l][k0 + k] = row[l];
+            }
+        }
+        k0 += nb;
     }
 }
 
@@ -354,14 +380,20 @@ mod tests {
             assert_relative_eq!(*u, *v, epsilon = 1e-15);
         }
         // Batch across channels equals the streaming runner.
-        let chans: Vec<Vec<f64>> = (0..6)
+        let chans: Vec<Vec<f64>> = (0..11)
             .map(|c| x.iter().map(|v| v * (c as f64 + 1.0)).collect())
             .collect();
         let ins: Vec<&[f64]> = chans.iter().map(|c| c.as_slice()).collect();
-        let mut outs_v = vec![vec![0.0; 30]; 6];
+        let mut outs_v = vec![vec![0.0; 30]; 11];
         let mut outs: Vec<&mut [f64]> = outs_v.iter_mut().map(|c| c.as_mut_slice()).collect();
         sos.filter_channels(&ins, &mut outs);
         for (c, o) in outs_v.iter().enumerate() {
+            let mut single = vec![0.0; 30];
+            sos.runner().run(&chans[c], &mut single);
+            assert_eq!(
+                o, &single,
+                "channel {c}: lanes and the runner do the same arithmetic"
+            );
             for (u, v) in o.iter().zip(&y) {
                 assert_relative_eq!(*u, v * (c as f64 + 1.0), epsilon = 1e-14);
             }
