@@ -506,8 +506,8 @@ fn kinematic_observer_bad_sensor_sets() {
         err.to_string(),
         "the kinematic observer needs at least 4 sensors for 2 modes, but 3 were given"
     );
-    // Mode 2 gains (30, 10) per rev: poles at s̄ = −15 ± 14.66: |p| = 29.65/rev (the fast pole
-    // of s̄² + 30 s̄ + 10 is 29.66): 8 × 29.66 × 27/2π = 1019.6 Hz needed.
+    // Mode 2 gains (30, 10) per rev: s̄² + 30 s̄ + 10 has real poles s̄ = −15 ± √215 =
+    // −0.34, −29.66 /rev; the fast one sets the rate: 8 × 29.66 × 27/2π = 1019.6 Hz needed.
     let err = KinematicObserverSpec::new(
         2,
         vec![0.2 * r, 0.5 * r, 0.7 * r, 0.9 * r],

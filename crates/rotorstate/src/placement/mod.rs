@@ -227,10 +227,17 @@ impl Evaluator<'_> {
 
     /// Objective at stations `xs` (radius fractions).
     fn eval(&self, xs: &[f64]) -> f64 {
-        self.evaluations.fetch_add(1, Ordering::Relaxed);
         let rows: Vec<(Vec<f64>, Vec<f64>)> = xs.iter().map(|&x| self.rows(x)).collect();
+        let refs: Vec<&(Vec<f64>, Vec<f64>)> = rows.iter().collect();
+        self.eval_rows(&refs)
+    }
+
+    /// Objective from precomputed rows `(η_j(x_i), x_i η_j'(x_i))` (row order is immaterial:
+    /// every objective is invariant to permuting the sensors).
+    fn eval_rows(&self, rows: &[&(Vec<f64>, Vec<f64>)]) -> f64 {
+        self.evaluations.fetch_add(1, Ordering::Relaxed);
         let k = self.spec.modes;
-        let m = xs.len();
+        let m = rows.len();
         let n_modes = self.blade.count();
         // Non-dimensional: D(jn)/ (R Ω²) = r̄η'·… = [x η'](i,j) − n² η(i,j).
         let d = |n: f64, cols: std::ops::Range<usize>| {
@@ -460,6 +467,8 @@ pub fn place(blade: &BladeModes, spec: &PlacementSpec) -> Result<PlacementReport
                 .iter()
                 .all(|&j| (x - candidates[j]).abs() >= spec.min_spacing - 1e-12)
     };
+    let cand_rows: Vec<(Vec<f64>, Vec<f64>)> = candidates.iter().map(|&x| ev.rows(x)).collect();
+    let fixed_rows: Vec<(Vec<f64>, Vec<f64>)> = spec.fixed.iter().map(|&x| ev.rows(x)).collect();
     let tops: Vec<TopK> = if free == 0 {
         let mut t = TopK {
             k: keep,
@@ -477,8 +486,12 @@ pub fn place(blade: &BladeModes, spec: &PlacementSpec) -> Result<PlacementReport
                     items: Vec::new(),
                 };
                 let mut idx = vec![i0];
+                let mut rows: Vec<&(Vec<f64>, Vec<f64>)> = Vec::with_capacity(spec.sensors);
                 recurse(i0 + 1, free - 1, &mut idx, &candidates, &ok, &mut |c| {
-                    let v = ev.eval(&assemble(c));
+                    rows.clear();
+                    rows.extend(fixed_rows.iter());
+                    rows.extend(c.iter().map(|&i| &cand_rows[i]));
+                    let v = ev.eval_rows(&rows);
                     t.push(v, c);
                 });
                 t
