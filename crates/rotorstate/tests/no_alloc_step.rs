@@ -29,9 +29,28 @@ static GLOBAL: Counting = Counting;
 
 fn blade() -> BladeModes {
     let (r, e) = (8.0, 0.3);
-    let bending = ModeShape::new(ShapeCurve::Polynomial { powers: vec![1, 3], coefficients: vec![-1.5, 2.5] }, e, r);
-    let mode = |shape: ModeShape, f: f64| Mode { shape, frequency: f, nonrotating_frequency: 0.0, southwell: 1.0, generalised_mass: 1.0, damping_ratio: 0.0 };
-    BladeModes { rotor_speed: 27.0, radius: r, root: e, modes: vec![mode(ModeShape::rigid_flap(e, r), 27.8), mode(bending, 73.0)] }
+    let bending = ModeShape::new(
+        ShapeCurve::Polynomial {
+            powers: vec![1, 3],
+            coefficients: vec![-1.5, 2.5],
+        },
+        e,
+        r,
+    );
+    let mode = |shape: ModeShape, f: f64| Mode {
+        shape,
+        frequency: f,
+        nonrotating_frequency: 0.0,
+        southwell: 1.0,
+        generalised_mass: 1.0,
+        damping_ratio: 0.0,
+    };
+    BladeModes {
+        rotor_speed: 27.0,
+        radius: r,
+        root: e,
+        modes: vec![mode(ModeShape::rigid_flap(e, r), 27.8), mode(bending, 73.0)],
+    }
 }
 
 fn run(est: &mut dyn Estimator) -> usize {
@@ -40,7 +59,11 @@ fn run(est: &mut dyn Estimator) -> usize {
     let before = ALLOCATIONS.load(Ordering::SeqCst);
     for t in 0..4900 {
         for (i, v) in a.iter_mut().enumerate() {
-            *v = if t % 997 < 12 { f64::NAN } else { (0.013 * t as f64 + i as f64).sin() };
+            *v = if t % 997 < 12 {
+                f64::NAN
+            } else {
+                (0.013 * t as f64 + i as f64).sin()
+            };
         }
         est.step(&a, 0.02 * t as f64, &mut out);
     }
@@ -50,11 +73,20 @@ fn run(est: &mut dyn Estimator) -> usize {
 #[test]
 fn no_estimator_allocates_in_step() {
     let b = blade();
-    let policy = BadSamplePolicy { max_consecutive_bad: 4, ..BadSamplePolicy::default() };
+    let policy = BadSamplePolicy {
+        max_consecutive_bad: 4,
+        ..BadSamplePolicy::default()
+    };
     let mut inv = InverseFilterSpec::new(2, vec![2.4, 7.2], AlphaSpec::Given(5.0), 4, 2000.0);
     inv.policy = policy;
     let mut inv = inv.design(&b).unwrap();
-    let mut kin = KinematicObserverSpec::new(2, vec![1.6, 3.2, 5.6, 7.6], ObserverGains::thesis(), 4, 2000.0);
+    let mut kin = KinematicObserverSpec::new(
+        2,
+        vec![1.6, 3.2, 5.6, 7.6],
+        ObserverGains::thesis(),
+        4,
+        2000.0,
+    );
     kin.policy = policy;
     let mut kin = kin.design(&b).unwrap();
     let mut har = HarmonicEstimatorSpec::new(2, vec![2.4, 7.2], Arrangement::Inverse, 4, 2000.0);
