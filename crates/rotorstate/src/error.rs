@@ -31,4 +31,13 @@ pub enum Error {
     /// The simulation cannot be built or run.
     #[error(transparent)]
     Sim(#[from] crate::sim::SimError),
+    /// An estimator cannot be designed.
+    #[error(transparent)]
+    Estimate(#[from] crate::estimate::EstimateError),
+    /// A spillover analysis cannot be done.
+    #[error(transparent)]
+    Spillover(#[from] crate::spillover::SpilloverError),
+    /// A placement search cannot be done.
+    #[error(transparent)]
+    Placement(#[from] crate::placement::PlacementError),
 }

@@ -39,18 +39,25 @@
 //! ```
 #![warn(missing_docs)]
 #![deny(clippy::float_cmp)]
-// Checks are written `!(x > 0.0)` on purpose: the negated form also rejects NaN.
+// `!(x > 0.0)` is the idiom that also rejects NaN, used on purpose in every check.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
+// Index loops mirror the matrix formulas they implement.
+#![allow(clippy::needless_range_loop)]
 
 pub mod blade;
 pub mod config;
 pub mod error;
+pub mod estimate;
 pub mod ident;
 pub mod lti;
 pub mod numerics;
+pub mod placement;
 pub mod rotor;
 pub mod sensor;
 pub mod sim;
 pub mod spectral;
+pub mod spillover;
+#[cfg(test)]
+pub(crate) mod testing;
 
 pub use error::Error;
