@@ -16,4 +16,7 @@ pub enum Error {
     /// The sensor set is unusable.
     #[error(transparent)]
     Sensor(#[from] crate::sensor::SensorError),
+    /// Telemetry, tagged words, a channel map or calibration data are unusable.
+    #[error(transparent)]
+    Daq(#[from] crate::daq::DaqError),
 }

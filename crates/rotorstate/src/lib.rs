@@ -37,6 +37,7 @@
 
 pub mod blade;
 pub mod config;
+pub mod daq;
 pub mod error;
 pub mod numerics;
 pub mod rotor;

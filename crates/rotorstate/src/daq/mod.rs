@@ -1,0 +1,36 @@
+//! The lab data path (MODEL.md §8, thesis ch. 2 and §4.1): PCM frame synchronisation,
+//! the buffer card's tagged words and channel extraction, the channel map, and the sting-balance
+//! calibration. No file I/O: everything works on byte slices, word slices and iterators;
+//! `rotorstate-io` reads the files.
+//!
+//! ```
+//! use rotorstate::daq::{decode_all, BitWriter, FrameFormat, SyncSettings};
+//!
+//! let format = FrameFormat::prdl();
+//! let mut w = BitWriter::new();
+//! for k in 0..10u32 {
+//!     let data: Vec<u32> = (0..44).map(|i| (k * 44 + i) % 1024).collect();
+//!     format.encode_frame(&format.frame_with_data(&data), &mut w);
+//! }
+//! let (frames, summary) = decode_all(&format, SyncSettings::default(), &w.into_bytes()).unwrap();
+//! assert_eq!(summary.frames, 10);
+//! assert_eq!(summary.lost_frames, 0);
+//! assert_eq!(frames.frame(3)[2], 3 * 44);
+//! ```
+
+mod error;
+mod format;
+mod sync;
+
+pub use error::DaqError;
+pub use format::{
+    BitOrder, BitWriter, FrameFormat, FrameFormatConfig, MAX_SYNC_BITS, MAX_WORDS_PER_FRAME,
+    MAX_WORD_BITS, PRDL_SYNC,
+};
+pub use sync::{
+    decode_all, Frame, FrameCollector, FrameSink, FrameSynchronizer, LockEvent, LostSpan,
+    SyncSettings, SyncState, SyncSummary, MAX_CHECK_OR_FLYWHEEL,
+};
+
+#[cfg(test)]
+mod tests;
