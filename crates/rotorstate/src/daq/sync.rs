@@ -277,6 +277,110 @@ fn read_bits(buf: &[u8], pos: u64, n: u32) -> u64 {
     }
 }
 
+/// Search `buf` for the sync pattern (`l` bits, at most `tol` differing) at every bit position
+/// from `from`. Returns the first match, or `None` and the first position not yet tried.
+fn search(buf: &[u8], from: u64, pattern: u64, l: u32, tol: u32) -> (Option<u64>, u64) {
+    let end = buf.len() as u64 * 8;
+    let mut pos = from;
+    if l <= 57 {
+        // Byte-wise: one 64-bit load tries the 8 bit offsets of a byte.
+        while pos & 7 != 0 && pos + u64::from(l) <= end {
+            if (read_bits(buf, pos, l) ^ pattern).count_ones() <= tol {
+                return (Some(pos), pos);
+            }
+            pos += 1;
+        }
+        while ((pos >> 3) as usize) + 8 <= buf.len() {
+            let v = load_at(buf, pos);
+            for j in 0..8u32 {
+                let w = (v << j) >> (64 - l);
+                if (w ^ pattern).count_ones() <= tol {
+                    return (Some(pos + u64::from(j)), pos + u64::from(j));
+                }
+            }
+            pos += 8;
+        }
+    }
+    while pos + u64::from(l) <= end {
+        if (read_bits(buf, pos, l) ^ pattern).count_ones() <= tol {
+            return (Some(pos), pos);
+        }
+        pos += 1;
+    }
+    (None, pos)
+}
+
+/// Read `out.len()` consecutive `wb`-bit words from bit `pos` of `buf` (the caller guarantees
+/// they lie inside it). One unaligned 64-bit load serves `k = ⌊57/wb⌋` words (57 = 64 − the
+/// largest bit offset within a byte). Common word lengths get a copy with `wb` a constant, so
+/// that the inner loop unrolls.
+#[inline(always)]
+fn extract_words(buf: &[u8], pos: u64, wb: u32, out: &mut [u32]) {
+    let last_byte = ((pos + out.len() as u64 * u64::from(wb)) >> 3) as usize;
+    if last_byte + 8 > buf.len() {
+        let mut pos = pos;
+        for w in out.iter_mut() {
+            *w = read_bits(buf, pos, wb) as u32;
+            pos += u64::from(wb);
+        }
+        return;
+    }
+    match wb {
+        8 => extract_fixed::<8>(buf, pos, out),
+        10 => extract_fixed::<10>(buf, pos, out),
+        12 => extract_fixed::<12>(buf, pos, out),
+        14 => extract_fixed::<14>(buf, pos, out),
+        16 => extract_fixed::<16>(buf, pos, out),
+        _ => extract_any(buf, pos, wb, out),
+    }
+}
+
+#[inline(always)]
+fn load_at(buf: &[u8], pos: u64) -> u64 {
+    let byte = (pos >> 3) as usize;
+    let b: [u8; 8] = buf[byte..byte + 8].try_into().expect("8 bytes");
+    u64::from_be_bytes(b) << (pos & 7)
+}
+
+#[inline(always)]
+fn extract_fixed<const WB: u32>(buf: &[u8], mut pos: u64, out: &mut [u32]) {
+    let mask = (1u64 << WB) - 1;
+    let k = (57 / WB) as usize;
+    let mut chunks = out.chunks_exact_mut(k);
+    for chunk in &mut chunks {
+        let v = load_at(buf, pos);
+        for (j, w) in chunk.iter_mut().enumerate() {
+            *w = ((v >> (64 - WB * (j as u32 + 1))) & mask) as u32;
+        }
+        pos += k as u64 * u64::from(WB);
+    }
+    let rest = chunks.into_remainder();
+    if !rest.is_empty() {
+        let v = load_at(buf, pos);
+        for (j, w) in rest.iter_mut().enumerate() {
+            *w = ((v >> (64 - WB * (j as u32 + 1))) & mask) as u32;
+        }
+    }
+}
+
+fn extract_any(buf: &[u8], mut pos: u64, wb: u32, out: &mut [u32]) {
+    let mask = if wb == 32 {
+        u64::from(u32::MAX)
+    } else {
+        (1u64 << wb) - 1
+    };
+    let k = (57 / wb).max(1) as usize;
+    for chunk in out.chunks_mut(k) {
+        let v = load_at(buf, pos);
+        let mut shift = 64;
+        for w in chunk.iter_mut() {
+            shift -= wb;
+            *w = ((v >> shift) & mask) as u32;
+        }
+        pos += chunk.len() as u64 * u64::from(wb);
+    }
+}
+
 impl FrameSynchronizer {
     /// A synchroniser for `format`, in SEARCH.
     pub fn new(format: FrameFormat, settings: SyncSettings) -> Result<Self, ConfigError> {
@@ -385,15 +489,16 @@ impl FrameSynchronizer {
         loop {
             let end = self.end_bit();
             match self.state {
-                State::Search { mut pos } => {
-                    let mut found = None;
-                    while pos + l <= end {
-                        if self.sync_errors_at(pos) <= tol {
-                            found = Some(pos);
-                            break;
-                        }
-                        pos += 1;
-                    }
+                State::Search { pos } => {
+                    let (found, pos) = search(
+                        &self.buf,
+                        pos - self.base_bit,
+                        self.format.pattern(),
+                        self.format.pattern_bits(),
+                        tol,
+                    );
+                    let found = found.map(|p| p + self.base_bit);
+                    let pos = pos + self.base_bit;
                     match found {
                         Some(candidate) => {
                             self.state = State::Check {
@@ -503,15 +608,11 @@ impl FrameSynchronizer {
                     });
                     misses = 0;
                 }
-                let mut p = rel;
-                for w in self.scratch.iter_mut() {
-                    let v = read_bits(buf, p, wb) as u32;
-                    *w = if lsb {
-                        wire_word(v, wb, BitOrder::LsbFirst)
-                    } else {
-                        v
-                    };
-                    p += u64::from(wb);
+                extract_words(buf, rel, wb, &mut self.scratch);
+                if lsb {
+                    for w in self.scratch.iter_mut() {
+                        *w = wire_word(*w, wb, BitOrder::LsbFirst);
+                    }
                 }
                 debug_assert_eq!(self.scratch.len(), nw);
                 sink.frame(&Frame {
