@@ -18,18 +18,33 @@
 //! assert_eq!(frames.frame(3)[2], 3 * 44);
 //! ```
 
+mod channel_map;
 mod error;
 mod format;
+mod signals;
 mod sync;
+mod tagged;
 
+pub use channel_map::{
+    Channel, ChannelConfig, ChannelMap, ChannelMapConfig, ChannelRole, PRDL_CHANNEL_MAP,
+};
 pub use error::DaqError;
 pub use format::{
     BitOrder, BitWriter, FrameFormat, FrameFormatConfig, MAX_SYNC_BITS, MAX_WORDS_PER_FRAME,
     MAX_WORD_BITS, PRDL_SYNC,
 };
+pub use signals::{
+    carriage_speed, ramp_jumps, CarriageSpeed, RampCheck, RampJump, RampReport,
+    POSITION_PULSE_SPACING,
+};
 pub use sync::{
     decode_all, Frame, FrameCollector, FrameSink, FrameSynchronizer, LockEvent, LostSpan,
     SyncSettings, SyncState, SyncSummary, MAX_CHECK_OR_FLYWHEEL,
+};
+pub use tagged::{
+    census, channel_of, code_of, code_to_volts, demultiplex, getchn, tag, words_from_le_bytes,
+    words_to_le_bytes, BufferCard, ChannelCensus, ChannelMask, ChannelRecord, Demux, RecordStatus,
+    UnexpectedWord, CHANNEL_BITS, MAX_CHANNEL, VALUE_BITS, VOLTS_PER_CODE,
 };
 
 #[cfg(test)]

@@ -1,0 +1,286 @@
+//! Channel maps (MODEL.md §8): what each tagged channel is, and how its volts become
+//! engineering units. TOML, one `[[channel]]` table per channel, unknown keys refused:
+//!
+//! ```toml
+//! [[channel]]
+//! id = 10                    # 6-bit buffer-card identifier, 0..=63
+//! name = "accel_1"           # unique
+//! role = "blade-acceleration" # optional, see ChannelRole
+//! unit = "m/s^2"             # the unit of the engineering value
+//! gain = 98.1                # engineering units per volt …
+//! offset = 0.0               # … value = gain·V + offset
+//! # or: polynomial = [c0, c1, c2]  # value = c0 + c1·V + c2·V²
+//! ```
+//!
+//! The PRDL map of the thesis is embedded ([`ChannelMap::prdl`]).
+
+use serde::Deserialize;
+
+use super::error::DaqError;
+use super::tagged::{code_to_volts, ChannelMask, Demux, MAX_CHANNEL};
+use crate::config::ConfigError;
+
+/// What a channel carries, for the code that needs a particular signal.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ChannelRole {
+    /// The 1/rev pulse (PRDL channel 2).
+    OnePerRev,
+    /// The ramp synchronised to 1/rev that reveals lost telemetry (channel 3).
+    Ramp,
+    /// A blade pitch potentiometer (channels 7–9).
+    BladePitch,
+    /// A blade accelerometer (channels 10–15).
+    BladeAcceleration,
+    /// The carriage tachometer (channel 16).
+    CarriageTachometer,
+    /// The carriage position pulses every 10 ft (channel 17).
+    CarriagePosition,
+    /// A sting-balance bridge.
+    Balance,
+    /// Anything else.
+    Other,
+}
+
+/// One channel as written.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ChannelConfig {
+    /// Buffer-card identifier, 0..=63.
+    pub id: i64,
+    /// Name, unique in the map (used for column names).
+    pub name: String,
+    /// Role, if the channel is one the data path uses.
+    #[serde(default)]
+    pub role: Option<ChannelRole>,
+    /// Unit of the engineering value (default `V`).
+    #[serde(default)]
+    pub unit: Option<String>,
+    /// Engineering units per volt (default 1).
+    #[serde(default)]
+    pub gain: Option<f64>,
+    /// Engineering value at 0 V (default 0).
+    #[serde(default)]
+    pub offset: Option<f64>,
+    /// Calibration polynomial in volts, constant first (instead of gain and offset).
+    #[serde(default)]
+    pub polynomial: Option<Vec<f64>>,
+}
+
+/// A channel map as written.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ChannelMapConfig {
+    /// The channels.
+    #[serde(default)]
+    pub channel: Vec<ChannelConfig>,
+}
+
+/// A checked channel.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Channel {
+    /// Identifier.
+    pub id: u8,
+    /// Name.
+    pub name: String,
+    /// Role.
+    pub role: Option<ChannelRole>,
+    /// Unit of the engineering value.
+    pub unit: String,
+    /// Calibration polynomial in volts, constant first: `value = Σ c_k V^k`.
+    pub polynomial: Vec<f64>,
+}
+
+impl Channel {
+    /// Engineering value of a voltage.
+    pub fn from_volts(&self, volts: f64) -> f64 {
+        self.polynomial
+            .iter()
+            .rev()
+            .fold(0.0, |acc, &c| acc * volts + c)
+    }
+    /// Engineering value of a 10-bit code.
+    pub fn from_code(&self, code: u16) -> f64 {
+        self.from_volts(code_to_volts(code))
+    }
+}
+
+/// A checked channel map.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ChannelMap {
+    channels: Vec<Channel>,
+}
+
+/// The PRDL channel map's TOML text.
+pub const PRDL_CHANNEL_MAP: &str = include_str!("../../presets/daq/prdl-channels.toml");
+
+fn field(field: String, value: impl std::fmt::Display, expected: impl Into<String>) -> ConfigError {
+    ConfigError::Field {
+        field,
+        value: value.to_string(),
+        expected: expected.into(),
+    }
+}
+
+impl ChannelMapConfig {
+    /// Parse TOML.
+    pub fn from_toml(text: &str) -> Result<Self, ConfigError> {
+        toml::from_str(text).map_err(|e| {
+            let text = e.to_string();
+            ConfigError::Parse(text.trim_end().to_string())
+        })
+    }
+
+    /// Check every channel: identifiers 0..=63 and unique, names non-empty and unique, gain
+    /// finite and non-zero, offset finite, polynomial non-empty and finite and not given
+    /// together with gain or offset.
+    pub fn check(&self) -> Result<ChannelMap, ConfigError> {
+        if self.channel.is_empty() {
+            return Err(ConfigError::Parse(
+                "the channel map has no [[channel]] table".into(),
+            ));
+        }
+        let mut channels: Vec<Channel> = Vec::with_capacity(self.channel.len());
+        for (i, c) in self.channel.iter().enumerate() {
+            let f = |k: &str| format!("channel[{}].{k}", i + 1);
+            if !(0..=i64::from(MAX_CHANNEL)).contains(&c.id) {
+                return Err(field(
+                    f("id"),
+                    c.id,
+                    "is not a channel: identifiers are 6 bits, 0 to 63",
+                ));
+            }
+            let id = c.id as u8;
+            if let Some(j) = channels.iter().position(|o| o.id == id) {
+                return Err(field(
+                    f("id"),
+                    c.id,
+                    format!(
+                        "is already used by channel[{}] (\"{}\")",
+                        j + 1,
+                        channels[j].name
+                    ),
+                ));
+            }
+            let name = c.name.trim();
+            if name.is_empty() {
+                return Err(field(f("name"), "\"\"", "must not be empty"));
+            }
+            if let Some(j) = channels.iter().position(|o| o.name == name) {
+                return Err(field(
+                    f("name"),
+                    format!("\"{name}\""),
+                    format!(
+                        "is already the name of channel[{}] (id {})",
+                        j + 1,
+                        channels[j].id
+                    ),
+                ));
+            }
+            let polynomial = match (&c.polynomial, c.gain, c.offset) {
+                (Some(_), Some(_), _) | (Some(_), _, Some(_)) => {
+                    return Err(field(
+                        f("polynomial"),
+                        format!("{:?}", c.polynomial.as_ref().expect("some")),
+                        "cannot be given with gain or offset: give one or the other",
+                    ))
+                }
+                (Some(p), None, None) => {
+                    if p.is_empty() || p.iter().any(|v| !v.is_finite()) {
+                        return Err(field(
+                            f("polynomial"),
+                            format!("{p:?}"),
+                            "must hold one or more finite coefficients, constant first",
+                        ));
+                    }
+                    p.clone()
+                }
+                (None, gain, offset) => {
+                    let g = gain.unwrap_or(1.0);
+                    let o = offset.unwrap_or(0.0);
+                    if !(g.is_finite() && g != 0.0) {
+                        return Err(field(f("gain"), g, "must be finite and non-zero"));
+                    }
+                    if !o.is_finite() {
+                        return Err(field(f("offset"), o, "must be finite"));
+                    }
+                    vec![o, g]
+                }
+            };
+            channels.push(Channel {
+                id,
+                name: name.to_string(),
+                role: c.role,
+                unit: c.unit.clone().unwrap_or_else(|| "V".into()),
+                polynomial,
+            });
+        }
+        Ok(ChannelMap { channels })
+    }
+}
+
+impl ChannelMap {
+    /// Parse and check TOML.
+    pub fn from_toml(text: &str) -> Result<Self, ConfigError> {
+        ChannelMapConfig::from_toml(text)?.check()
+    }
+
+    /// The PRDL map of the thesis (MODEL.md §8): 2 = 1/rev, 3 = ramp, 7–9 = blade pitch,
+    /// 10–15 = blade accelerometers (1 at the root … 6 at the tip; 2 and 5 lead-lag),
+    /// 16 = carriage tachometer, 17 = carriage position pulses. All in volts.
+    pub fn prdl() -> Self {
+        Self::from_toml(PRDL_CHANNEL_MAP).expect("the PRDL channel map is valid")
+    }
+
+    /// The channels, in the order written.
+    pub fn channels(&self) -> &[Channel] {
+        &self.channels
+    }
+
+    /// The channel of identifier `id`.
+    pub fn get(&self, id: u8) -> Option<&Channel> {
+        self.channels.iter().find(|c| c.id == id)
+    }
+
+    /// The first channel with this role.
+    pub fn with_role(&self, role: ChannelRole) -> Option<&Channel> {
+        self.channels.iter().find(|c| c.role == Some(role))
+    }
+
+    /// The mask of the channels in the map.
+    pub fn mask(&self) -> ChannelMask {
+        ChannelMask::from_channels(self.channels.iter().map(|c| u32::from(c.id)))
+            .expect("checked identifiers")
+    }
+
+    /// Refuse a map that names a channel the record does not have enabled.
+    pub fn check_enabled(&self, enabled: &ChannelMask) -> Result<(), DaqError> {
+        for (i, c) in self.channels.iter().enumerate() {
+            if !enabled.contains(c.id) {
+                return Err(DaqError::Config(field(
+                    format!("channel[{}].id", i + 1),
+                    c.id,
+                    format!(
+                        "(\"{}\") is not enabled in the record: the enabled channels are {enabled}",
+                        c.name
+                    ),
+                )));
+            }
+        }
+        Ok(())
+    }
+
+    /// Engineering values of every mapped channel of a demultiplexed record: `(channel, values)`
+    /// in map order. Refuses a map naming a channel that is not enabled in the record.
+    pub fn convert<'a>(&'a self, record: &Demux) -> Result<Vec<(&'a Channel, Vec<f64>)>, DaqError> {
+        let enabled = ChannelMask::from_channels(record.channels.iter().map(|&c| u32::from(c)))?;
+        self.check_enabled(&enabled)?;
+        self.channels
+            .iter()
+            .map(|c| {
+                let codes = record.channel(c.id)?;
+                Ok((c, codes.iter().map(|&k| c.from_code(k)).collect()))
+            })
+            .collect()
+    }
+}

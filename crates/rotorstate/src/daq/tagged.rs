@@ -1,0 +1,400 @@
+//! The PRDL buffer card's tagged words (thesis §2.2–2.3, MODEL.md §8).
+//!
+//! The buffer card behind the PAD-400 decommutator prefixes a 6-bit channel identifier to every
+//! 10-bit PCM word: a 16-bit word `id << 10 | code`. It can skip frames (frame-clock divide: only
+//! every `divide`-th frame is passed on) and drop channels whose DIP switch is off; the words of
+//! one frame follow in ascending channel order. The PC/AT stored them little-endian.
+//!
+//! **Channel numbering** (our choice; the thesis does not say): data word `i` of a frame (from
+//! 0, after the two sync words) is PCM channel `i + 1`, so channels 1..=44 of the PDS-700.
+//!
+//! **Codes to volts**: 10-bit offset binary over −5..+5 V: code 0 is −5 V, one LSB is
+//! 10 V / 1024 = 9.765625 mV, code 512 is 0 V and the largest code 1023 is +4.990234375 V
+//! ([`code_to_volts`]).
+
+use std::fmt;
+
+use super::error::DaqError;
+
+/// Bits of the channel identifier (the top bits of a tagged word).
+pub const CHANNEL_BITS: u32 = 6;
+/// Bits of the value (the bottom bits of a tagged word).
+pub const VALUE_BITS: u32 = 10;
+/// The largest channel identifier.
+pub const MAX_CHANNEL: u8 = 63;
+/// Volts per code: 10 V over 1024 codes.
+pub const VOLTS_PER_CODE: f64 = 10.0 / 1024.0;
+
+/// A tagged word from a channel identifier and a 10-bit code.
+///
+/// # Panics
+/// If `channel > 63` or `code > 1023`.
+#[track_caller]
+pub fn tag(channel: u8, code: u16) -> u16 {
+    assert!(channel <= MAX_CHANNEL, "channel identifiers are 6 bits");
+    assert!(code < 1 << VALUE_BITS, "codes are 10 bits");
+    (u16::from(channel) << VALUE_BITS) | code
+}
+
+/// The channel identifier of a tagged word (its top 6 bits).
+pub fn channel_of(word: u16) -> u8 {
+    (word >> VALUE_BITS) as u8
+}
+
+/// The 10-bit code of a tagged word.
+pub fn code_of(word: u16) -> u16 {
+    word & ((1 << VALUE_BITS) - 1)
+}
+
+/// Volts of a 10-bit code: `V = −5 + code · 10/1024` (code 0 = −5 V, LSB 9.765625 mV).
+pub fn code_to_volts(code: u16) -> f64 {
+    -5.0 + f64::from(code) * VOLTS_PER_CODE
+}
+
+/// 16-bit words from the bytes of a tagged-word file, little-endian (IBM PC/AT).
+/// An odd number of bytes is refused: the last word would be cut.
+pub fn words_from_le_bytes(bytes: &[u8]) -> Result<Vec<u16>, DaqError> {
+    if bytes.len() % 2 != 0 {
+        return Err(DaqError::OddLength { bytes: bytes.len() });
+    }
+    Ok(bytes
+        .chunks_exact(2)
+        .map(|c| u16::from_le_bytes([c[0], c[1]]))
+        .collect())
+}
+
+/// Bytes of a tagged-word file from words, little-endian.
+pub fn words_to_le_bytes(words: &[u16]) -> Vec<u8> {
+    words.iter().flat_map(|w| w.to_le_bytes()).collect()
+}
+
+/// A set of channel identifiers 0..=63: the buffer card's DIP switches.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Hash)]
+pub struct ChannelMask(u64);
+
+impl ChannelMask {
+    /// No channel.
+    pub fn none() -> Self {
+        ChannelMask(0)
+    }
+    /// The mask of these channels; identifiers above 63 are refused.
+    pub fn from_channels<I: IntoIterator<Item = u32>>(channels: I) -> Result<Self, DaqError> {
+        let mut m = 0u64;
+        for c in channels {
+            if c > u32::from(MAX_CHANNEL) {
+                return Err(DaqError::NoSuchChannel { channel: c });
+            }
+            m |= 1 << c;
+        }
+        Ok(ChannelMask(m))
+    }
+    /// The mask from its 64 bits (bit `c` set: channel `c` enabled).
+    pub fn from_bits(bits: u64) -> Self {
+        ChannelMask(bits)
+    }
+    /// The 64 bits.
+    pub fn bits(&self) -> u64 {
+        self.0
+    }
+    /// Whether channel `c` is enabled.
+    pub fn contains(&self, c: u8) -> bool {
+        c <= MAX_CHANNEL && self.0 >> c & 1 == 1
+    }
+    /// Enable channel `c`.
+    ///
+    /// # Panics
+    /// If `c > 63`.
+    #[track_caller]
+    pub fn insert(&mut self, c: u8) {
+        assert!(c <= MAX_CHANNEL, "channel identifiers are 6 bits");
+        self.0 |= 1 << c;
+    }
+    /// Number of enabled channels.
+    pub fn len(&self) -> usize {
+        self.0.count_ones() as usize
+    }
+    /// Whether no channel is enabled.
+    pub fn is_empty(&self) -> bool {
+        self.0 == 0
+    }
+    /// The enabled channels, ascending.
+    pub fn channels(&self) -> impl Iterator<Item = u8> + '_ {
+        (0..=MAX_CHANNEL).filter(move |&c| self.contains(c))
+    }
+}
+
+impl fmt::Display for ChannelMask {
+    /// Ranges: `2, 3, 7-17`; `none` when empty.
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if self.is_empty() {
+            return write!(f, "none");
+        }
+        let v: Vec<u8> = self.channels().collect();
+        let mut parts = Vec::new();
+        let mut i = 0;
+        while i < v.len() {
+            let mut j = i;
+            while j + 1 < v.len() && v[j + 1] == v[j] + 1 {
+                j += 1;
+            }
+            parts.push(if j >= i + 2 {
+                format!("{}-{}", v[i], v[j])
+            } else if j == i + 1 {
+                format!("{}, {}", v[i], v[j])
+            } else {
+                format!("{}", v[i])
+            });
+            i = j + 1;
+        }
+        write!(f, "{}", parts.join(", "))
+    }
+}
+
+/// The buffer card's settings: which channels pass (DIP switches), which frames (frame-clock
+/// divide), and the channel number of the first data word.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct BufferCard {
+    /// Enabled channels.
+    pub mask: ChannelMask,
+    /// Frame-clock divide `d ≥ 1`: frames `0, d, 2d, …` pass, the others are skipped; the sample
+    /// rate of every channel is the frame rate over `d`.
+    pub divide: u32,
+    /// Channel identifier of data word 0 (1 for the PRDL, see the module docs).
+    pub first_channel: u8,
+}
+
+impl BufferCard {
+    /// Tag the data words of frame number `frame` (counting every frame, skipped or not),
+    /// appending to `out`. Data word `i` carries channel `first_channel + i`; words of channels
+    /// above 63 or not enabled are dropped. Codes are the 10 low bits of the data words.
+    pub fn tag_frame(&self, frame: u64, data: &[u32], out: &mut Vec<u16>) {
+        if self.divide == 0 || frame % u64::from(self.divide) != 0 {
+            return;
+        }
+        for (i, &w) in data.iter().enumerate() {
+            let c = usize::from(self.first_channel) + i;
+            if c <= usize::from(MAX_CHANNEL) && self.mask.contains(c as u8) {
+                out.push(tag(c as u8, (w & 0x3FF) as u16));
+            }
+        }
+    }
+
+    /// Sample rate of each channel, Hz, for a PCM frame rate in Hz: `frame_rate / divide`.
+    pub fn sample_rate(&self, frame_rate: f64) -> f64 {
+        frame_rate / f64::from(self.divide.max(1))
+    }
+}
+
+/// Whether a GETCHN request was met in full.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RecordStatus {
+    /// As many samples as requested were found.
+    Complete,
+    /// Fewer samples than requested: the record ended early.
+    Short {
+        /// Samples found.
+        available: usize,
+    },
+}
+
+/// One channel pulled out of a tagged-word record by [`getchn`].
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ChannelRecord {
+    /// The channel identifier.
+    pub channel: u8,
+    /// The codes found, in order (never padded).
+    pub codes: Vec<u16>,
+    /// Samples requested.
+    pub requested: usize,
+    /// Samples requested but not in the record (`requested − codes.len()`, or 0).
+    pub missing: usize,
+    /// [`RecordStatus::Short`] when `missing > 0`.
+    pub status: RecordStatus,
+}
+
+impl ChannelRecord {
+    /// The samples in volts ([`code_to_volts`]).
+    pub fn volts(&self) -> Vec<f64> {
+        self.codes.iter().map(|&c| code_to_volts(c)).collect()
+    }
+}
+
+/// The thesis's GETCHN (§2.3): the first `requested` samples of `channel`, found by checking the
+/// top six bits of every word. Where GETCHN returned −1 for samples requested beyond the end
+/// of the record, this returns only the samples that exist and says how many are missing
+/// (status [`RecordStatus::Short`]).
+pub fn getchn(words: &[u16], channel: u8, requested: usize) -> ChannelRecord {
+    let codes: Vec<u16> = words
+        .iter()
+        .filter(|&&w| channel_of(w) == channel)
+        .take(requested)
+        .map(|&w| code_of(w))
+        .collect();
+    let missing = requested - codes.len();
+    ChannelRecord {
+        channel,
+        status: if missing == 0 {
+            RecordStatus::Complete
+        } else {
+            RecordStatus::Short {
+                available: codes.len(),
+            }
+        },
+        codes,
+        requested,
+        missing,
+    }
+}
+
+/// How many words of each channel a record holds: the `daq channels` summary.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ChannelCensus {
+    /// Words per channel identifier.
+    pub counts: [u64; 64],
+    /// Channels with at least one word.
+    pub found: ChannelMask,
+    /// Words in the record.
+    pub words: u64,
+}
+
+/// Count the words of each channel.
+pub fn census(words: &[u16]) -> ChannelCensus {
+    let mut counts = [0u64; 64];
+    for &w in words {
+        counts[usize::from(channel_of(w))] += 1;
+    }
+    let mut found = ChannelMask::none();
+    for (c, &n) in counts.iter().enumerate() {
+        if n > 0 {
+            found.insert(c as u8);
+        }
+    }
+    ChannelCensus {
+        counts,
+        found,
+        words: words.len() as u64,
+    }
+}
+
+/// A word that broke the expected channel sequence.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct UnexpectedWord {
+    /// Position of the word in the record.
+    pub position: usize,
+    /// Its channel identifier.
+    pub channel: u8,
+}
+
+/// A record split into scans (one word per enabled channel, ascending) by [`demultiplex`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Demux {
+    /// The enabled channels, ascending.
+    pub channels: Vec<u8>,
+    /// Codes of each channel (same order as `channels`); a scan missing a channel's word gets
+    /// no sample there, so the channels can differ in length by the missing samples.
+    pub codes: Vec<Vec<u16>>,
+    /// Scans begun.
+    pub scans: usize,
+    /// Scans missing one or more words (a word lost, or the record ending inside a scan).
+    pub incomplete_scans: usize,
+    /// Words missing from incomplete scans, per channel (same order as `channels`).
+    pub missing: Vec<usize>,
+    /// Words of channels not enabled (refused, not used).
+    pub unexpected: Vec<UnexpectedWord>,
+}
+
+/// Split a record into channels, following the buffer card's order: each scan has one word per
+/// enabled channel, ascending. A word of a channel earlier than expected starts a new scan (the
+/// rest of the current one is missing); a later one means the words in between are missing;
+/// a word of a channel not enabled is set aside as unexpected.
+///
+/// An empty `mask` is refused.
+pub fn demultiplex(words: &[u16], mask: &ChannelMask) -> Result<Demux, DaqError> {
+    if mask.is_empty() {
+        return Err(DaqError::Signal {
+            signal: "tagged-word record".into(),
+            reason: "no channel is enabled: give the channels the buffer card passed".into(),
+        });
+    }
+    let channels: Vec<u8> = mask.channels().collect();
+    let mut slot = [usize::MAX; 64];
+    for (i, &c) in channels.iter().enumerate() {
+        slot[usize::from(c)] = i;
+    }
+    let n = channels.len();
+    let per = words.len() / n + 1;
+    let mut codes: Vec<Vec<u16>> = (0..n).map(|_| Vec::with_capacity(per)).collect();
+    let mut missing = vec![0usize; n];
+    let mut unexpected = Vec::new();
+    let (mut scans, mut incomplete) = (0usize, 0usize);
+    let mut next = 0usize; // slot expected next within the current scan
+    let mut in_scan = false;
+    let mut broken = false; // the current scan lacks a word
+    for (position, &w) in words.iter().enumerate() {
+        let c = channel_of(w);
+        let s = slot[usize::from(c)];
+        if s == usize::MAX {
+            unexpected.push(UnexpectedWord {
+                position,
+                channel: c,
+            });
+            continue;
+        }
+        if !in_scan || s < next {
+            if in_scan {
+                // The current scan ended early.
+                for m in &mut missing[next..] {
+                    *m += 1;
+                }
+                incomplete += 1;
+            }
+            scans += 1;
+            in_scan = true;
+            next = 0;
+            broken = false;
+        }
+        if s > next {
+            for m in &mut missing[next..s] {
+                *m += 1;
+            }
+            broken = true;
+        }
+        codes[s].push(code_of(w));
+        next = s + 1;
+        if next == n {
+            incomplete += usize::from(broken);
+            in_scan = false;
+            next = 0;
+        }
+    }
+    if in_scan {
+        for m in &mut missing[next..] {
+            *m += 1;
+        }
+        incomplete += 1;
+    }
+    Ok(Demux {
+        channels,
+        codes,
+        scans,
+        incomplete_scans: incomplete,
+        missing,
+        unexpected,
+    })
+}
+
+impl Demux {
+    /// The codes of channel `c`, or an error naming the enabled channels.
+    pub fn channel(&self, c: u8) -> Result<&[u16], DaqError> {
+        self.channels
+            .iter()
+            .position(|&x| x == c)
+            .map(|i| &self.codes[i][..])
+            .ok_or_else(|| DaqError::ChannelNotEnabled {
+                channel: c,
+                enabled: ChannelMask::from_channels(self.channels.iter().map(|&c| u32::from(c)))
+                    .map(|m| m.to_string())
+                    .unwrap_or_default(),
+            })
+    }
+}
