@@ -18,6 +18,7 @@
 //! assert_eq!(frames.frame(3)[2], 3 * 44);
 //! ```
 
+mod balance;
 mod channel_map;
 mod error;
 mod format;
@@ -25,6 +26,10 @@ mod signals;
 mod sync;
 mod tagged;
 
+pub use balance::{
+    calibrate, calibrate_with_missing_channel, residuals, BalanceCalibration, LoadCase,
+    PartialCalibration, BALANCE_COMPONENTS,
+};
 pub use channel_map::{
     Channel, ChannelConfig, ChannelMap, ChannelMapConfig, ChannelRole, PRDL_CHANNEL_MAP,
 };

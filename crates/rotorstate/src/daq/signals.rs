@@ -8,8 +8,8 @@ use super::error::DaqError;
 /// apart (thesis §4.1), in m.
 pub const POSITION_PULSE_SPACING: f64 = 10.0 * 0.3048;
 
-/// Settings of the ramp check.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// Settings of the ramp check (default: both estimated from the record).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct RampCheck {
     /// Rise per sample, codes; `None`: the mean of the differences within
     /// `max(2, median/2)` codes of their median.
@@ -19,14 +19,6 @@ pub struct RampCheck {
     pub tolerance: Option<f64>,
 }
 
-impl Default for RampCheck {
-    fn default() -> Self {
-        RampCheck {
-            step: None,
-            tolerance: None,
-        }
-    }
-}
 
 /// A discontinuity of the ramp.
 #[derive(Debug, Clone, Copy, PartialEq)]
