@@ -4,5 +4,6 @@
 
 pub mod atomic;
 pub mod config;
+pub mod uff;
 
 pub use atomic::write_atomically;

@@ -19,7 +19,6 @@ pub struct RampCheck {
     pub tolerance: Option<f64>,
 }
 
-
 /// A discontinuity of the ramp.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RampJump {
