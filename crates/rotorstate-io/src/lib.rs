@@ -4,6 +4,7 @@
 
 pub mod atomic;
 pub mod config;
+pub mod elastodyn;
 pub mod uff;
 
 pub use atomic::write_atomically;
