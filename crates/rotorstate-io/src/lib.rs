@@ -1,10 +1,12 @@
-//! File formats for rotorstate: configuration loading, atomic output files, and (with the
-//! simulator) time-series tables in CSV and Parquet.
+//! File formats for rotorstate: configuration loading, atomic output files, raw telemetry and
+//! tagged-word files, UFF 58, OpenFAST ElastoDyn blade files, and (with the simulator)
+//! time-series tables in CSV and Parquet.
 #![warn(missing_docs)]
 
 pub mod atomic;
 pub mod config;
 pub mod elastodyn;
+pub mod telemetry;
 pub mod uff;
 
 pub use atomic::write_atomically;
