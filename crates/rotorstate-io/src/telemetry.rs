@@ -52,7 +52,8 @@ pub fn decode_pcm_file<S: FrameSink + ?Sized>(
             error: e.into(),
         }
     })?;
-    let mut file = std::fs::File::open(path).map_err(|error| TelemetryError::Read { path: p(), error })?;
+    let mut file =
+        std::fs::File::open(path).map_err(|error| TelemetryError::Read { path: p(), error })?;
     let mut buf = vec![0u8; CHUNK_BYTES];
     loop {
         let n = file

@@ -1,5 +1,7 @@
 //! ElastoDyn blade files: a hand-written file in the NREL 5-MW layout (tests/data), round trip,
 //! and the sum-to-1 rescaling OpenFAST requires.
+// A decimal read from a file is the same double as the same literal here: exact on purpose.
+#![allow(clippy::float_cmp)]
 
 use rotorstate_io::elastodyn::*;
 

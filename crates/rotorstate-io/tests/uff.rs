@@ -1,5 +1,7 @@
 //! UFF 58 against files written by pyuff 2.5.8 (peers/make_uff_refs.py; the values are dyadic
 //! rationals built by the same formulas here, so they compare exactly).
+// A decimal read from a file is the same double as the same literal here: exact on purpose.
+#![allow(clippy::float_cmp)]
 
 use num_complex::Complex64;
 use rotorstate_io::uff::*;
