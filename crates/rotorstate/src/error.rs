@@ -40,4 +40,7 @@ pub enum Error {
     /// A placement search cannot be done.
     #[error(transparent)]
     Placement(#[from] crate::placement::PlacementError),
+    /// Telemetry, tagged words, a channel map or calibration data are unusable.
+    #[error(transparent)]
+    Daq(#[from] crate::daq::DaqError),
 }

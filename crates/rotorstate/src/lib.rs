@@ -46,6 +46,7 @@
 
 pub mod blade;
 pub mod config;
+pub mod daq;
 pub mod error;
 pub mod estimate;
 pub mod ident;
