@@ -62,6 +62,9 @@ pub enum TimeSeriesError {
         /// The file.
         path: String,
     },
+    /// A CSV table that is not a table of numbers.
+    #[error(transparent)]
+    Table(#[from] crate::table::TableError),
     /// The content is not what was expected.
     #[error("{path}: {reason}")]
     Content {
@@ -387,37 +390,9 @@ pub fn read_time_series(path: &Path) -> Result<TimeSeries, TimeSeriesError> {
     let p = path.display().to_string();
     match Format::of(path)? {
         Format::Csv => {
-            let mut r = csv::Reader::from_path(path).map_err(|source| TimeSeriesError::Csv {
-                path: p.clone(),
-                source,
-            })?;
-            let columns: Vec<String> = r
-                .headers()
-                .map_err(|source| TimeSeriesError::Csv {
-                    path: p.clone(),
-                    source,
-                })?
-                .iter()
-                .map(|s| s.trim().to_string())
-                .collect();
-            let mut data = vec![Vec::new(); columns.len()];
-            for (line, rec) in r.records().enumerate() {
-                let rec = rec.map_err(|source| TimeSeriesError::Csv {
-                    path: p.clone(),
-                    source,
-                })?;
-                for (i, (field, col)) in rec.iter().zip(&mut data).enumerate() {
-                    let v: f64 = field.trim().parse().map_err(|_| TimeSeriesError::Content {
-                        path: p.clone(),
-                        reason: format!(
-                            "row {} column {}: \"{field}\" is not a number",
-                            line + 1,
-                            columns[i]
-                        ),
-                    })?;
-                    col.push(v);
-                }
-            }
+            // One CSV reader for the whole crate: numbers checked, lines named in errors.
+            let table = crate::table::read_table(path)?;
+            let (columns, data) = (table.names, table.columns);
             let metadata = match std::fs::read_to_string(sidecar_path(path)) {
                 Ok(text) => serde_json::from_str::<BTreeMap<String, serde_json::Value>>(&text)
                     .map(|m| {

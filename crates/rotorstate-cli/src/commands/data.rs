@@ -38,12 +38,14 @@ impl InputArgs {
     }
 }
 
-/// Read the channels of a file by its extension.
+/// Read the channels of a CSV or Parquet file (by its extension).
 pub fn read_columns(path: &Path) -> Result<Table> {
-    match path.extension().and_then(|e| e.to_str()) {
-        Some("csv") | Some("txt") => Ok(rotorstate_io::table::read_table(path)?),
-        _ => bail!("{}: unknown file type; expected .csv", path.display()),
-    }
+    let ts = rotorstate_io::timeseries::read_time_series(path)?;
+    Ok(Table {
+        source: path.display().to_string(),
+        names: ts.columns,
+        columns: ts.data,
+    })
 }
 
 /// The sample time from a uniformly spaced `time_s` column.
