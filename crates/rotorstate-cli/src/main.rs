@@ -23,6 +23,14 @@ enum Command {
     FitShape(commands::fit_shape::Args),
     /// What accelerometers at given stations see: sensitivity matrix, condition number.
     Sensors(commands::sensors::Args),
+    /// Design the inverse-model filter: α by the design rule, poles, errors at harmonics, sections.
+    DesignFilter(commands::estimators::DesignArgs),
+    /// Estimate modal positions and velocities from blade accelerations in a file.
+    Estimate(commands::estimate::Args),
+    /// Spillover bias gains at the harmonics for given sensors; SVG of the gain along the span.
+    Spillover(commands::estimators::SpilloverArgs),
+    /// Choose sensor stations: spillover, condition number or effective independence.
+    Place(commands::estimators::PlaceArgs),
     /// Identify ARX, Box–Jenkins, OE, ARMAX, PARX models or the periodic flap/bending coefficients.
     Identify(commands::identify::Args),
     /// Spectra: PSD, CSD, FRF (H1, H2) and coherence by Welch averaging.
@@ -40,6 +48,10 @@ fn main() {
         Command::Campbell(a) => commands::campbell::run(a),
         Command::FitShape(a) => commands::fit_shape::run(a),
         Command::Sensors(a) => commands::sensors::run(a),
+        Command::DesignFilter(a) => commands::estimators::design_filter(a),
+        Command::Estimate(a) => commands::estimate::run(a),
+        Command::Spillover(a) => commands::estimators::spillover(a),
+        Command::Place(a) => commands::estimators::place_sensors(a),
         Command::Identify(a) => commands::identify::run(a),
         Command::Spectrum(a) => commands::spectrum::run(a),
         Command::Preset(a) => commands::preset::run(a),

@@ -3,6 +3,8 @@
 pub mod blade;
 pub mod campbell;
 pub mod data;
+pub mod estimate;
+pub mod estimators;
 pub mod fit_shape;
 pub mod identify;
 pub mod preset;

@@ -1,0 +1,397 @@
+//! `rotorstate design-filter`, `spillover` and `place`: designing estimators and choosing sensor
+//! stations (MODEL.md §3.2, §4).
+
+use std::path::PathBuf;
+
+use anyhow::{bail, Context, Result};
+use rotorstate::estimate::{AlphaSpec, ErrorMetric, InverseFilterSpec};
+use rotorstate::placement::{place, Objective, PlacementSpec};
+use rotorstate::sensor::{check_stations, SensorArray, StationConfig};
+use rotorstate::spillover::{spillover_report, SpilloverArrangement};
+use rotorstate_report::{LineChart, Series};
+use serde_json::json;
+
+use crate::common::{finite, print_json, write_text, ConfigArgs, SpeedArg};
+
+/// Stations from `--sensors` (radius fractions or radii with a unit), or the configuration's.
+fn stations(arg: &[String], name: &str, setup: &rotorstate::config::Setup) -> Result<Vec<f64>> {
+    if arg.is_empty() {
+        if setup.sensors.is_empty() {
+            bail!("no sensor stations: give {name} or [sensors] stations in the configuration");
+        }
+        return Ok(setup.sensors.clone());
+    }
+    let parsed: Vec<StationConfig> = arg.iter().map(|s| StationConfig::parse(s)).collect();
+    Ok(check_stations(
+        &parsed,
+        name,
+        setup.rotor.radius(),
+        setup.rotor.hinge_offset(),
+    )?)
+}
+
+/// Arguments of `rotorstate design-filter`.
+#[derive(clap::Args, Debug)]
+pub struct DesignArgs {
+    #[command(flatten)]
+    config: ConfigArgs,
+    #[command(flatten)]
+    speed: SpeedArg,
+    /// Modes K to estimate (one sensor per mode).
+    #[arg(long, default_value_t = 1)]
+    modes: usize,
+    /// K sensor stations: radius fractions x/R or radii with a unit, comma-separated.
+    #[arg(long, value_delimiter = ',', required = true)]
+    sensors: Vec<String>,
+    /// Approximation-error bound E: the design rule picks the largest α with error ≤ E at every harmonic.
+    #[arg(long, default_value_t = 0.05, conflicts_with = "alpha")]
+    error_bound: f64,
+    /// The error the bound applies to: magnitude (the paper's ε) or complex (|F D_K − I|).
+    #[arg(long, default_value = "magnitude")]
+    metric: String,
+    /// A given degree of stability α instead, in per rev (α/Ω).
+    #[arg(long)]
+    alpha: Option<f64>,
+    /// Harmonics 1..H at which the error is bounded and reported.
+    #[arg(long, default_value_t = 8)]
+    harmonics: usize,
+    /// Sample rate of the digital filter, Hz.
+    #[arg(long, default_value_t = 1000.0)]
+    rate: f64,
+    /// Print JSON instead of tables.
+    #[arg(long)]
+    json: bool,
+}
+
+/// Run `rotorstate design-filter`.
+pub fn design_filter(a: DesignArgs) -> Result<()> {
+    let setup = a.config.setup("bittanti-lovera")?;
+    let omega = a.speed.or(setup.rotor.speed())?;
+    let modes = setup
+        .blade
+        .modes_at(omega)
+        .context("computing blade modes")?;
+    let x = stations(&a.sensors, "--sensors", &setup)?;
+    let metric = match a.metric.as_str() {
+        "magnitude" => ErrorMetric::Magnitude,
+        "complex" => ErrorMetric::Complex,
+        m => bail!("--metric = {m}: expected magnitude or complex"),
+    };
+    let alpha = match a.alpha {
+        Some(per_rev) => AlphaSpec::Given(per_rev * omega),
+        None => AlphaSpec::ErrorBound {
+            bound: a.error_bound,
+            metric,
+        },
+    };
+    let filter = InverseFilterSpec::new(a.modes, x, alpha, a.harmonics, a.rate)
+        .design(&modes)
+        .context("designing the inverse-model filter")?;
+    let r = filter.report();
+    if a.json {
+        return print_json(r);
+    }
+    let stations: Vec<String> = r.stations.iter().map(|s| format!("{s:.3}")).collect();
+    println!(
+        "Inverse-model filter, K = {} mode(s) from sensor(s) at [{}] R, Ω = {:.3} rad/s, fs = {} Hz",
+        r.modes,
+        stations.join(", "),
+        r.rotor_speed,
+        r.sample_rate
+    );
+    println!(
+        "α = {:.4} rad/s = {:.4}/rev{}",
+        r.alpha,
+        r.alpha_per_rev,
+        r.error_bound
+            .map(|e| format!(
+                "  (largest α with error ≤ {e} at harmonics 1..{})",
+                a.harmonics
+            ))
+            .unwrap_or_default()
+    );
+    println!();
+    println!(
+        "{:>26} {:>26}",
+        "roots of det D_K(s) (rad/s)", "filter poles (rad/s)"
+    );
+    for (d, p) in r.det_roots.iter().zip(&r.poles) {
+        println!(
+            "{:>12.4} {:>+12.4}j {:>12.4} {:>+12.4}j",
+            d.re, d.im, p.re, p.im
+        );
+    }
+    println!();
+    println!(
+        "{:>8} {:>16} {:>16} {:>20}",
+        "harmonic", "magnitude ε", "|F D_K − I|", "digital |F D_K − I|"
+    );
+    for e in &r.errors {
+        println!(
+            "{:>8} {:>16.5} {:>16.5} {:>20.5}",
+            e.harmonic, e.magnitude_error, e.complex_error, e.discrete_complex_error
+        );
+    }
+    println!();
+    println!(
+        "Digital realisation: {:?}, {} cascades of second-order sections (see --json for the coefficients).",
+        r.discretisation,
+        r.sections.len()
+    );
+    Ok(())
+}
+
+/// Arguments of `rotorstate spillover`.
+#[derive(clap::Args, Debug)]
+pub struct SpilloverArgs {
+    #[command(flatten)]
+    config: ConfigArgs,
+    #[command(flatten)]
+    speed: SpeedArg,
+    /// Modes K estimated; the blade's other modes spill over.
+    #[arg(long, default_value_t = 1)]
+    modes: usize,
+    /// Sensor stations (radius fractions or radii with a unit); default: the configuration's.
+    #[arg(long, value_delimiter = ',')]
+    sensors: Vec<String>,
+    /// inverse (T = D_K⁻¹ D_S, K sensors) or kinematic (T = [M⁺ D_S], 2K sensors).
+    #[arg(long, default_value = "inverse")]
+    method: String,
+    /// Harmonics 1..H.
+    #[arg(long, default_value_t = 8)]
+    harmonics: usize,
+    /// Write an SVG of the worst-case bias gain along the span (one sensor, K = 1).
+    #[arg(long)]
+    svg: Option<PathBuf>,
+    /// Print JSON instead of tables.
+    #[arg(long)]
+    json: bool,
+}
+
+fn arrangement(method: &str) -> Result<SpilloverArrangement> {
+    match method {
+        "inverse" => Ok(SpilloverArrangement::Inverse),
+        "kinematic" => Ok(SpilloverArrangement::Kinematic),
+        m => bail!("--method = {m}: expected inverse or kinematic"),
+    }
+}
+
+/// Run `rotorstate spillover`.
+pub fn spillover(a: SpilloverArgs) -> Result<()> {
+    let setup = a.config.setup("bittanti-lovera")?;
+    let omega = a.speed.or(setup.rotor.speed())?;
+    let modes = setup
+        .blade
+        .modes_at(omega)
+        .context("computing blade modes")?;
+    let x = stations(&a.sensors, "--sensors", &setup)?;
+    let arr = arrangement(&a.method)?;
+    let array = SensorArray::new(&modes, &x)?;
+    let report =
+        spillover_report(&array, a.modes, arr, a.harmonics, None).context("spillover analysis")?;
+    if let Some(path) = &a.svg {
+        // The bias gain of one sensor estimating the flap mode, swept along the span.
+        let (r, e) = (setup.rotor.radius(), setup.rotor.hinge_offset());
+        let n = 120;
+        let mut per_harmonic: Vec<Vec<(f64, f64)>> = vec![Vec::new(); a.harmonics.min(4)];
+        for i in 0..n {
+            let frac = (e / r) + (1.0 - e / r) * (i as f64 + 0.5) / n as f64;
+            let one = SensorArray::new(&modes, &[frac * r])?;
+            if let Ok(rep) = spillover_report(
+                &one,
+                1,
+                SpilloverArrangement::Inverse,
+                a.harmonics.min(4),
+                None,
+            ) {
+                for (h, hs) in rep.harmonics.iter().enumerate() {
+                    let g = hs.gain.first().copied().unwrap_or(f64::NAN);
+                    if g.is_finite() && g > 0.0 {
+                        per_harmonic[h].push((frac, g.log10()));
+                    }
+                }
+            }
+        }
+        let mut chart = LineChart::new(
+            "Spillover bias gain of a single accelerometer estimating flapping",
+            "sensor station x/R",
+            "log10 worst-case bias gain (rad per unit spillover coordinate)",
+        );
+        for (h, pts) in per_harmonic.into_iter().enumerate() {
+            chart = chart.with(Series::line(format!("{}/rev", h + 1), pts));
+        }
+        write_text(path, &chart.to_svg()?)?;
+    }
+    if a.json {
+        return print_json(&json!({
+            "arrangement": a.method,
+            "stations": report.stations,
+            "modes": report.modes,
+            "spillover_modes": report.spillover_modes,
+            "objective": finite(report.objective),
+            "gain": report.harmonics.iter().map(|h| json!({
+                "harmonic": h.harmonic,
+                "gain": h.gain.iter().map(|&g| finite(g)).collect::<Vec<_>>(),
+            })).collect::<Vec<_>>(),
+        }));
+    }
+    let st: Vec<String> = report.stations.iter().map(|s| format!("{s:.3}")).collect();
+    println!(
+        "Spillover into {} estimated mode(s) from {} spillover mode(s), {} arrangement, sensors at [{}] R",
+        report.modes,
+        report.spillover_modes,
+        a.method,
+        st.join(", ")
+    );
+    println!("Worst-case bias gain per harmonic: the largest |T(jnΩ) q_S| for unit spillover amplitudes, per estimated mode.");
+    print!("{:>8}", "harmonic");
+    for j in 1..=report.modes {
+        print!(" {:>14}", format!("mode {j}"));
+    }
+    println!();
+    for h in &report.harmonics {
+        print!("{:>8}", h.harmonic);
+        for g in &h.gain {
+            print!(" {g:>14.5}");
+        }
+        println!();
+    }
+    println!("objective Σ_n ‖T(jnΩ)‖² = {:.5}", report.objective);
+    if let Some(path) = &a.svg {
+        println!("Wrote {}", path.display());
+    }
+    Ok(())
+}
+
+/// Arguments of `rotorstate place`.
+#[derive(clap::Args, Debug)]
+pub struct PlaceArgs {
+    #[command(flatten)]
+    config: ConfigArgs,
+    #[command(flatten)]
+    speed: SpeedArg,
+    /// Sensors to place (fixed ones included).
+    #[arg(long)]
+    count: usize,
+    /// Modes K to estimate (default: the sensors for the inverse filter, half for the kinematic observer).
+    #[arg(long)]
+    modes: Option<usize>,
+    /// spillover, condition or efi (effective independence).
+    #[arg(long, default_value = "spillover")]
+    objective: String,
+    /// inverse or kinematic sensor model.
+    #[arg(long, default_value = "inverse")]
+    method: String,
+    /// Span bounds as radius fractions low,high.
+    #[arg(long, value_delimiter = ',', default_value = "0.1,0.95")]
+    bounds: Vec<f64>,
+    /// Minimum spacing between sensors, radius fraction.
+    #[arg(long, default_value_t = 0.05)]
+    min_spacing: f64,
+    /// Sensors fixed by the user, radius fractions.
+    #[arg(long, value_delimiter = ',')]
+    fixed: Vec<f64>,
+    /// Candidate stations (radius fractions); default: a grid of --grid points in the bounds.
+    #[arg(long, value_delimiter = ',')]
+    candidates: Vec<f64>,
+    /// Grid size when no candidates are given.
+    #[arg(long, default_value_t = 50)]
+    grid: usize,
+    /// Harmonics 1..H of the spillover objective.
+    #[arg(long, default_value_t = 8)]
+    harmonics: usize,
+    /// Print JSON instead of tables.
+    #[arg(long)]
+    json: bool,
+}
+
+/// Run `rotorstate place`.
+pub fn place_sensors(a: PlaceArgs) -> Result<()> {
+    let setup = a.config.setup("bittanti-lovera")?;
+    let omega = a.speed.or(setup.rotor.speed())?;
+    let modes = setup
+        .blade
+        .modes_at(omega)
+        .context("computing blade modes")?;
+    let arr = arrangement(&a.method)?;
+    let k = a.modes.unwrap_or(match arr {
+        SpilloverArrangement::Inverse => a.count,
+        SpilloverArrangement::Kinematic => a.count / 2,
+    });
+    let objective = match a.objective.as_str() {
+        "spillover" => Objective::Spillover {
+            harmonics: a.harmonics,
+            weights: Vec::new(),
+            amplitudes: None,
+        },
+        "condition" => Objective::Condition,
+        "efi" => Objective::EffectiveIndependence,
+        o => bail!("--objective = {o}: expected spillover, condition or efi"),
+    };
+    if a.bounds.len() != 2 {
+        bail!(
+            "--bounds needs two radius fractions low,high; got {:?}",
+            a.bounds
+        );
+    }
+    let mut spec = PlacementSpec::new(a.count, k, arr, objective);
+    spec.bounds = (a.bounds[0], a.bounds[1]);
+    spec.min_spacing = a.min_spacing;
+    spec.fixed = a.fixed.clone();
+    spec.candidates = if a.candidates.is_empty() {
+        None
+    } else {
+        Some(a.candidates.clone())
+    };
+    spec.grid = a.grid;
+    let report = place(&modes, &spec).context("placing sensors")?;
+    if a.json {
+        return print_json(&json!({
+            "objective": a.objective,
+            "modes": k,
+            "best": { "stations": report.best.stations, "objective": finite(report.best.objective) },
+            "best_candidate": { "stations": report.best_candidate.stations, "objective": finite(report.best_candidate.objective) },
+            "runners_up": report.runners_up.iter().map(|p| json!({"stations": p.stations, "objective": finite(p.objective)})).collect::<Vec<_>>(),
+            "profile": report.profile.as_ref().map(|p| p.iter().map(|&(x, v)| json!({"station": x, "objective": finite(v)})).collect::<Vec<_>>()),
+            "evaluations": report.evaluations,
+            "candidates": report.candidates,
+        }));
+    }
+    let fmt = |s: &[f64]| {
+        s.iter()
+            .map(|x| format!("{x:.4}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    println!(
+        "{} sensors for {k} mode(s), {} arrangement, objective {} ({} candidates, {} evaluations)",
+        a.count, a.method, a.objective, report.candidates, report.evaluations
+    );
+    println!(
+        "best (refined):     [{}] R   objective {:.6}",
+        fmt(&report.best.stations),
+        report.best.objective
+    );
+    println!(
+        "best candidate:     [{}] R   objective {:.6}",
+        fmt(&report.best_candidate.stations),
+        report.best_candidate.objective
+    );
+    for (i, p) in report.runners_up.iter().enumerate() {
+        println!(
+            "runner-up {:>2}:       [{}] R   objective {:.6}",
+            i + 1,
+            fmt(&p.stations),
+            p.objective
+        );
+    }
+    if let Some(profile) = &report.profile {
+        println!();
+        println!("objective along the span (one sensor):");
+        let step = (profile.len() / 10).max(1);
+        for (x, v) in profile.iter().step_by(step) {
+            println!("  x/R = {x:.3}   {v:.6}");
+        }
+    }
+    Ok(())
+}
