@@ -1,0 +1,182 @@
+//! The estimator subcommands: design-filter, estimate, spillover, place.
+
+use std::process::Command;
+
+fn rotorstate(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_rotorstate"))
+        .args(args)
+        .output()
+        .expect("run rotorstate");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn json(args: &[&str]) -> serde_json::Value {
+    let (code, out, err) = rotorstate(args);
+    assert_eq!(code, 0, "{args:?} failed: {err}");
+    serde_json::from_str(&out).unwrap_or_else(|e| panic!("{args:?}: not JSON ({e}): {out}"))
+}
+
+#[test]
+fn design_filter_json_meets_its_bound_and_places_poles_at_the_characteristic_frequency() {
+    let v = json(&[
+        "design-filter",
+        "--modes",
+        "1",
+        "--sensors",
+        "0.1",
+        "--error-bound",
+        "0.05",
+        "--harmonics",
+        "8",
+        "--json",
+    ]);
+    let alpha = v["alpha"].as_f64().unwrap();
+    assert!(alpha > 0.0);
+    let errors = v["errors"].as_array().unwrap();
+    assert_eq!(errors.len(), 8);
+    let worst = errors
+        .iter()
+        .map(|e| e["magnitude_error"].as_f64().unwrap().abs())
+        .fold(0.0, f64::max);
+    assert!(
+        (worst - 0.05).abs() < 1e-6,
+        "the design rule makes the worst error equal the bound: {worst}"
+    );
+    for e in errors {
+        assert!(e.get("harmonic").is_some() && e.get("complex_error").is_some());
+    }
+    // K = 1: poles −α ± jΩ₁(x); for a nearly rigid flap Ω₁(x)² ≈ Ω² x/(x − e) (MODEL.md §2) with
+    // Ω = 27 rad/s, x = 0.8 m, e = 0.3 m.
+    let poles = v["poles"].as_array().unwrap();
+    assert_eq!(poles.len(), 2);
+    let rigid = 27.0 * (0.8f64 / 0.5).sqrt();
+    for p in poles {
+        assert!((p["re"].as_f64().unwrap() + alpha).abs() < 1e-9 * alpha);
+        assert!(
+            (p["im"].as_f64().unwrap().abs() - rigid).abs() < 0.005 * rigid,
+            "{p}"
+        );
+    }
+    assert!(!v["sections"].as_array().unwrap().is_empty());
+}
+
+#[test]
+fn estimate_spillover_and_place_on_the_bittanti_lovera_rotor() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = dir.path().join("run.parquet");
+    let (code, _, err) = rotorstate(&[
+        "simulate",
+        "--preset",
+        "bittanti-lovera",
+        "--set",
+        "flight.advance_ratio=0.2",
+        "--duration",
+        "6s",
+        "--rate",
+        "500",
+        "--out",
+        run.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let est = dir.path().join("est.csv");
+    let v = json(&[
+        "estimate",
+        "--method",
+        "inverse",
+        "--input",
+        run.to_str().unwrap(),
+        "--out",
+        est.to_str().unwrap(),
+        "--modes",
+        "1",
+        "--json",
+    ]);
+    let errors = v["errors"].as_array().unwrap();
+    assert_eq!(errors.len(), 5, "one row per blade");
+    for e in errors {
+        assert!(
+            e["rms_error"].as_f64().unwrap() < 0.5 * e["rms_truth"].as_f64().unwrap(),
+            "{e}"
+        );
+    }
+    let text = std::fs::read_to_string(&est).unwrap();
+    assert!(
+        text.starts_with("time_s,azimuth_rad,b1_q1_est,b1_qd1_est"),
+        "{}",
+        &text[..80]
+    );
+
+    let v = json(&[
+        "spillover",
+        "--modes",
+        "1",
+        "--sensors",
+        "0.1",
+        "--harmonics",
+        "4",
+        "--json",
+    ]);
+    let gain = v["gain"].as_array().unwrap();
+    assert_eq!(gain.len(), 4);
+    assert_eq!(gain[0]["gain"].as_array().unwrap().len(), 1);
+    // A tip sensor suffers far more spillover at 1/rev than a root sensor (paper Table 1).
+    let tip = json(&[
+        "spillover",
+        "--modes",
+        "1",
+        "--sensors",
+        "0.9",
+        "--harmonics",
+        "4",
+        "--json",
+    ]);
+    assert!(
+        tip["gain"][0]["gain"][0].as_f64().unwrap() > 5.0 * gain[0]["gain"][0].as_f64().unwrap()
+    );
+
+    let v = json(&[
+        "place",
+        "--count",
+        "2",
+        "--objective",
+        "condition",
+        "--method",
+        "kinematic",
+        "--bounds",
+        "0.1,0.95",
+        "--json",
+    ]);
+    let best: Vec<f64> = v["best"]["stations"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    assert_eq!(best.len(), 2);
+    assert!(
+        best.iter()
+            .all(|&x| (0.1 - 1e-9..=0.95 + 1e-9).contains(&x)),
+        "{best:?}"
+    );
+    assert!(!v["runners_up"].as_array().unwrap().is_empty());
+}
+
+#[test]
+fn bad_sensor_sets_are_refused_with_the_reason() {
+    let (code, _, err) = rotorstate(&["design-filter", "--modes", "2", "--sensors", "0.5,0.5"]);
+    assert_eq!(code, 1);
+    assert!(err.contains("condition number"), "{err}");
+    let (code, _, err) = rotorstate(&["design-filter", "--modes", "2", "--sensors", "0.5"]);
+    assert_eq!(code, 1);
+    assert!(
+        err.starts_with("error: designing the inverse-model filter"),
+        "{err}"
+    );
+    let (code, _, err) = rotorstate(&["design-filter", "--modes", "1", "--sensors", "1.3"]);
+    assert_eq!(code, 1);
+    assert!(err.contains("--sensors[1] = 1.3 is off the blade"), "{err}");
+}
