@@ -20,6 +20,10 @@ use super::error::DaqError;
 use super::tagged::{code_to_volts, ChannelMask, Demux, MAX_CHANNEL};
 use crate::config::ConfigError;
 
+fn field(name: String, value: impl std::fmt::Display, expected: impl Into<String>) -> ConfigError {
+    crate::config::field(&name, value, expected)
+}
+
 /// What a channel carries, for the code that needs a particular signal.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]
 #[serde(rename_all = "kebab-case")]
@@ -113,14 +117,6 @@ pub struct ChannelMap {
 
 /// The PRDL channel map's TOML text.
 pub const PRDL_CHANNEL_MAP: &str = include_str!("../../presets/daq/prdl-channels.toml");
-
-fn field(field: String, value: impl std::fmt::Display, expected: impl Into<String>) -> ConfigError {
-    ConfigError::Field {
-        field,
-        value: value.to_string(),
-        expected: expected.into(),
-    }
-}
 
 impl ChannelMapConfig {
     /// Parse TOML.

@@ -9,7 +9,7 @@
 
 use serde::Deserialize;
 
-use crate::config::ConfigError;
+use crate::config::{field, ConfigError};
 
 /// Order in which the bits of one PCM word are transmitted.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize, Default)]
@@ -71,14 +71,6 @@ pub struct FrameFormat {
     bit_order: BitOrder,
     pattern: u64,
     pattern_bits: u32,
-}
-
-fn field(field: &str, value: impl std::fmt::Display, expected: impl Into<String>) -> ConfigError {
-    ConfigError::Field {
-        field: field.to_string(),
-        value: value.to_string(),
-        expected: expected.into(),
-    }
 }
 
 impl FrameFormatConfig {

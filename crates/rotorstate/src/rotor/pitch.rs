@@ -27,15 +27,7 @@ use serde::Deserialize;
 
 use super::RotorError;
 use crate::config::units::{Angle, Rate, Time};
-use crate::config::ConfigError;
-
-fn field(field: &str, value: impl std::fmt::Display, expected: impl Into<String>) -> ConfigError {
-    ConfigError::Field {
-        field: field.to_string(),
-        value: value.to_string(),
-        expected: expected.into(),
-    }
-}
+use crate::config::{field, ConfigError};
 
 /// One `[[pitch]]` entry as written.
 #[derive(Debug, Clone, PartialEq, Deserialize, Default)]

@@ -31,16 +31,8 @@ use serde::Deserialize;
 
 use super::integrator::Integrator;
 use crate::config::units::{Angle, Length, Rate, Time};
-use crate::config::ConfigError;
+use crate::config::{field, ConfigError};
 use crate::rotor::{PitchConfig, PitchInput};
-
-fn field(field: &str, value: impl std::fmt::Display, expected: impl Into<String>) -> ConfigError {
-    ConfigError::Field {
-        field: field.to_string(),
-        value: value.to_string(),
-        expected: expected.into(),
-    }
-}
 
 /// Default run length, s.
 pub const DEFAULT_DURATION: f64 = 10.0;
