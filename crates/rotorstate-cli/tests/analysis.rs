@@ -197,3 +197,51 @@ fn psd_peaks_at_the_sine_and_bad_columns_are_named() {
     assert_eq!(code, 1);
     assert!(err.contains("expected 3: na,nb,nk"), "{err}");
 }
+
+#[test]
+fn validation_numbers_and_plots() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("io.csv");
+    write_data(&csv);
+    let plots = dir.path().join("plots");
+    let v = json(&[
+        "identify",
+        "arx",
+        "--input",
+        csv.to_str().unwrap(),
+        "--y",
+        "y",
+        "--u",
+        "u",
+        "--orders",
+        "2,2,1",
+        "--plots",
+        plots.to_str().unwrap(),
+        "--json",
+    ]);
+    // Noise-free data of the true structure: poles of z² − 1.5z + 0.7, zero of z + 0.5.
+    let poles = v["validation"]["poles"][0].as_array().unwrap();
+    for p in poles {
+        let (re, im) = (p["re"].as_f64().unwrap(), p["im"].as_f64().unwrap());
+        assert!(
+            (re - 0.75).abs() < 1e-8 && (im.abs() - (0.7f64 - 0.5625).sqrt()).abs() < 1e-8,
+            "{p}"
+        );
+    }
+    let zeros = v["validation"]["zeros"][0].as_array().unwrap();
+    assert!((zeros[0]["re"].as_f64().unwrap() + 0.5).abs() < 1e-8);
+    for (name, title) in [
+        ("residual_autocorrelation.svg", "Residual autocorrelation"),
+        (
+            "residual_input_correlation_1.svg",
+            "Residual–input cross-correlation, u",
+        ),
+        ("simulation.svg", "Simulation against data"),
+        ("poles_zeros.svg", "Poles and zeros"),
+        ("frequency_response.svg", "Frequency response"),
+    ] {
+        let text =
+            std::fs::read_to_string(plots.join(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert!(text.starts_with("<svg") && text.contains(title), "{name}");
+    }
+}

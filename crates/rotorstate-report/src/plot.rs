@@ -34,6 +34,8 @@ pub struct Series {
     pub points: Vec<(f64, f64)>,
     /// Draw dashed and grey (reference lines such as n/rev).
     pub reference: bool,
+    /// Draw the points as circles, not joined (scatter: pole-zero maps, measured points).
+    pub markers: bool,
 }
 
 impl Series {
@@ -43,6 +45,16 @@ impl Series {
             label: label.into(),
             points,
             reference: false,
+            markers: false,
+        }
+    }
+    /// Points drawn as circles, not joined.
+    pub fn points(label: impl Into<String>, points: Vec<(f64, f64)>) -> Self {
+        Series {
+            label: label.into(),
+            points,
+            reference: false,
+            markers: true,
         }
     }
     /// A dashed grey reference line.
@@ -51,6 +63,7 @@ impl Series {
             label: label.into(),
             points,
             reference: true,
+            markers: false,
         }
     }
 }
@@ -193,6 +206,30 @@ impl LineChart {
             let mut colour = 0;
             let legend_len = 20 * k as i32;
             for s in &self.series {
+                if s.markers {
+                    let c = PALETTE[colour % PALETTE.len()];
+                    colour += 1;
+                    let inside: Vec<(f64, f64)> = s
+                        .points
+                        .iter()
+                        .copied()
+                        .filter(|&(x, y)| x >= x0 && x <= x1 && y >= y0 && y <= y1)
+                        .collect();
+                    let radius = 4 * k as i32;
+                    let anno = chart
+                        .draw_series(
+                            inside
+                                .into_iter()
+                                .map(|p| Circle::new(p, radius, c.stroke_width(2 * k))),
+                        )
+                        .map_err(|e| draw_err(&e))?;
+                    if !s.label.is_empty() {
+                        anno.label(&s.label).legend(move |(x, y)| {
+                            Circle::new((x + legend_len / 2, y), radius, c.stroke_width(2 * k))
+                        });
+                    }
+                    continue;
+                }
                 let pieces = clip_polyline(&s.points, (x0, x1), (y0, y1));
                 let (style, dashed) = if s.reference {
                     (RGBColor(140, 140, 140).stroke_width(k), true)

@@ -3,10 +3,12 @@
 
 use anyhow::{bail, Context, Result};
 use clap::Subcommand;
+use num_complex::Complex64;
 use rotorstate::ident::{
-    armax, arx, bj, fit_percent, fit_periodic, oe, parx, ArxOrders, FitReport, IoData, ParxForm,
-    PeriodicSamples, PeriodicSpec, PolyModel,
+    armax, arx, bj, fit_percent, fit_periodic, oe, parx, validate, ArxOrders, FitReport, IoData,
+    ParxForm, PeriodicSamples, PeriodicSpec, PolyModel,
 };
+use rotorstate::spectral::WelchSpec;
 use serde_json::json;
 
 use super::data::{Input, InputArgs};
@@ -53,6 +55,11 @@ struct PolyArgs {
         allow_negative_numbers = true
     )]
     orders: Vec<i64>,
+    /// Write validation plots (SVG) into this folder: residual autocorrelation and residual–input
+    /// cross-correlation with 99% bands, simulation against data, poles and zeros, frequency
+    /// response against the Welch H1 estimate.
+    #[arg(long)]
+    plots: Option<std::path::PathBuf>,
     /// Print JSON instead of tables.
     #[arg(long)]
     json: bool,
@@ -216,7 +223,88 @@ fn poly(kind: &str, a: PolyArgs) -> Result<()> {
         }
         _ => unreachable!("model kinds are fixed by the subcommands"),
     };
+    let validation = validate(&model, &data, 25).context("validating the model")?;
+    if let Some(dir) = &a.plots {
+        write_validation_plots(dir, &model, &data, &validation, &a.y)?;
+    }
+    let mut extra = extra;
+    if let Some(o) = extra.as_object_mut() {
+        let c = |v: &[Complex64]| {
+            v.iter()
+                .map(|z| json!({"re": z.re, "im": z.im}))
+                .collect::<Vec<_>>()
+        };
+        o.insert(
+            "validation".into(),
+            json!({
+                "autocorrelation_band": validation.autocorrelation.band,
+                "autocorrelation_outside": validation.autocorrelation.outside,
+                "lags": validation.autocorrelation.lags.len(),
+                "cross_correlation_outside": validation.cross_correlation.iter().map(|t| t.outside).collect::<Vec<_>>(),
+                "poles": validation.poles.iter().map(|p| c(p)).collect::<Vec<_>>(),
+                "zeros": validation.zeros.iter().map(|z| c(z)).collect::<Vec<_>>(),
+                "noise_poles": c(&validation.noise_poles),
+                "noise_zeros": c(&validation.noise_zeros),
+            }),
+        );
+    }
     report_model(kind, &model, &report, extra, &a)
+}
+
+/// The validation plots of MODEL.md §6.5, one SVG each.
+fn write_validation_plots(
+    dir: &std::path::Path,
+    model: &PolyModel,
+    data: &IoData,
+    v: &rotorstate::ident::Validation,
+    y_name: &str,
+) -> Result<()> {
+    use rotorstate_report::validation::{
+        correlation_chart, frequency_response_chart, pole_zero_chart, simulation_chart,
+    };
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    let svg = |name: &str, chart: rotorstate_report::LineChart| -> Result<()> {
+        crate::common::write_text(&dir.join(name), &chart.to_svg()?)
+    };
+    svg(
+        "residual_autocorrelation.svg",
+        correlation_chart(&v.autocorrelation, "Residual autocorrelation", "r_εε(k)"),
+    )?;
+    for (i, t) in v.cross_correlation.iter().enumerate() {
+        svg(
+            &format!("residual_input_correlation_{}.svg", i + 1),
+            correlation_chart(
+                t,
+                &format!("Residual–input cross-correlation, {}", data.u_names()[i]),
+                "r_εu(k)",
+            ),
+        )?;
+    }
+    let y = data.y(0);
+    let u = data.inputs();
+    let ys = model.simulate(&u)?;
+    let time: Vec<f64> = (0..y.len()).map(|k| k as f64 * data.ts()).collect();
+    svg(
+        "simulation.svg",
+        simulation_chart(&time, y, &ys, v.fit_simulation_percent, y_name),
+    )?;
+    svg(
+        "poles_zeros.svg",
+        pole_zero_chart(
+            &v.poles[0],
+            &v.zeros[0],
+            "Poles and zeros of B/(A F), z-plane",
+        ),
+    )?;
+    let nperseg = (y.len() / 8).clamp(16, 1024);
+    let mut plan = WelchSpec::new(1.0 / data.ts(), nperseg).plan()?;
+    let s = plan.cross_spectra(u[0], y)?;
+    let model_response = model.frequency_response(0, &s.frequencies);
+    svg(
+        "frequency_response.svg",
+        frequency_response_chart(&s.frequencies, &model_response, &s.h1()),
+    )?;
+    Ok(())
 }
 
 fn report_model(
@@ -289,6 +377,15 @@ fn report_model(
         if let (Some(it), Some(c)) = (o.get("iterations"), o.get("convergence")) {
             println!("iterations = {it}, stopped on {}", c.as_str().unwrap_or(""));
         }
+        if let Some(v) = o.get("validation") {
+            println!(
+                "residual whiteness: {} of {} lags outside the 99% band ±{:.4}; residual–input: {} outside",
+                v["autocorrelation_outside"], v["lags"], v["autocorrelation_band"].as_f64().unwrap_or(f64::NAN), v["cross_correlation_outside"]
+            );
+        }
+    }
+    if let Some(dir) = &a.plots {
+        println!("validation plots written to {}", dir.display());
     }
     Ok(())
 }
