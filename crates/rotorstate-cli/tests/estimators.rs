@@ -180,3 +180,77 @@ fn bad_sensor_sets_are_refused_with_the_reason() {
     assert_eq!(code, 1);
     assert!(err.contains("--sensors[1] = 1.3 is off the blade"), "{err}");
 }
+
+/// MODEL.md §4: with spillover (N > K) the bias of the harmonic estimator on simulated data is
+/// T(jnΩ) q_S,n computed from the simulated spillover harmonics — through two commands that share
+/// no code path beyond the sensor model (estimate runs the streaming estimator on accelerations;
+/// spillover evaluates D_K⁻¹ D_S on the true modal harmonics).
+#[test]
+fn harmonic_estimator_bias_equals_the_predicted_spillover_in_forward_flight() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = dir.path().join("ff.parquet");
+    let (code, _, err) = rotorstate(&[
+        "simulate",
+        "--preset",
+        "bittanti-lovera",
+        "--set",
+        "flight.advance_ratio=0.3",
+        "--duration",
+        "6s",
+        "--rate",
+        "1000",
+        "--out",
+        run.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let mut gaps = Vec::new();
+    for (sensor, station) in [("1", "0.1"), ("4", "0.9")] {
+        let est = json(&[
+            "estimate",
+            "--method",
+            "harmonic",
+            "--input",
+            run.to_str().unwrap(),
+            "--out",
+            dir.path().join("e.csv").to_str().unwrap(),
+            "--use-sensors",
+            sensor,
+            "--json",
+        ]);
+        let sp = json(&[
+            "spillover",
+            "--modes",
+            "1",
+            "--sensors",
+            station,
+            "--harmonics",
+            "4",
+            "--amplitudes-from",
+            run.to_str().unwrap(),
+            "--json",
+        ]);
+        for h in 0..2 {
+            let e = &est["errors"][0]["harmonic_errors"][h];
+            let b = &sp["bias"][h]["bias"][0];
+            let (er, ei) = (e["re"].as_f64().unwrap(), e["im"].as_f64().unwrap());
+            let (br, bi) = (b["re"].as_f64().unwrap(), b["im"].as_f64().unwrap());
+            let rel = ((er - br).powi(2) + (ei - bi).powi(2)).sqrt() / (br * br + bi * bi).sqrt();
+            // The library test checks 1e-6 on exact periodic motion; on simulated data the RK4
+            // trajectory's q and its model q̈ differ by O(h⁴) (ωh = 0.23 for the 8.5/rev mode),
+            // which leaves about 1.4e-6 here.
+            assert!(rel < 5e-6, "sensor {station} R, harmonic {}: estimated error {er}{ei:+}j, predicted bias {br}{bi:+}j", h + 1);
+        }
+        gaps.push(
+            est["errors"][0]["harmonic_errors"][0]["abs"]
+                .as_f64()
+                .unwrap(),
+        );
+    }
+    // Table 1's shape: the tip sensor's first-harmonic flapping is far worse than the root's.
+    assert!(
+        gaps[1] > 10.0 * gaps[0],
+        "root {} vs tip {}",
+        gaps[0],
+        gaps[1]
+    );
+}

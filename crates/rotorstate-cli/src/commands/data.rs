@@ -76,3 +76,26 @@ pub fn sample_time(table: &Table) -> Result<f64> {
     }
     Ok(ts)
 }
+
+/// The samples of the whole revolutions in the second half of a record, from its unwrapped
+/// azimuth `psi` (rad): harmonics fitted over them are free of leakage from the other harmonics.
+/// Falls back to the whole second half when it holds less than one revolution.
+pub fn second_half_revolutions(psi: &[f64]) -> std::ops::Range<usize> {
+    let n = psi.len();
+    let half = n / 2;
+    let two_pi = 2.0 * std::f64::consts::PI;
+    if n < 4 {
+        return half..n;
+    }
+    let first_rev = (psi[half] / two_pi).ceil();
+    let start = (half..n)
+        .find(|&i| psi[i] >= first_rev * two_pi)
+        .unwrap_or(half);
+    let revs = ((psi[n - 1] - psi[start]) / two_pi).floor();
+    if revs < 1.0 {
+        return half..n;
+    }
+    let end_psi = psi[start] + revs * two_pi;
+    let end = (start..n).find(|&i| psi[i] >= end_psi - 1e-12).unwrap_or(n);
+    start..end
+}

@@ -53,6 +53,14 @@ pub struct Args {
     /// Harmonics 1..H (filter design, harmonic estimator, error report).
     #[arg(long, default_value_t = 8)]
     harmonics: usize,
+    /// Take the azimuth from this 1/rev pulse channel (rising edges at ψ = 0 of the reference
+    /// blade, interpolated between pulses, extrapolated at the first and last revolution's speed)
+    /// instead of the `azimuth_rad` column.
+    #[arg(long)]
+    pulses: Option<String>,
+    /// Threshold of the pulse channel (default: halfway between its minimum and maximum).
+    #[arg(long)]
+    pulse_threshold: Option<f64>,
     /// Print the error report as JSON.
     #[arg(long)]
     json: bool,
@@ -136,16 +144,21 @@ pub fn run(a: Args) -> Result<()> {
         m => bail!("--method = {m}: expected inverse, kinematic or harmonic"),
     };
     let col = |name: &str| table.column(name);
-    let azimuth = col("azimuth_rad")?;
+    let azimuth_owned: Vec<f64> = match &a.pulses {
+        Some(c) => azimuth_from_pulses(col(c)?, fs, a.pulse_threshold)?,
+        None => col("azimuth_rad")?.to_vec(),
+    };
+    let azimuth = azimuth_owned.as_slice();
     let time = col("time_s")?;
     let blades = setup.rotor.blades();
     let mut out_columns = vec!["time_s".to_string(), "azimuth_rad".to_string()];
     let mut out_data: Vec<Vec<f64>> = vec![time.to_vec(), azimuth.to_vec()];
     let mut report = Vec::new();
-    // Errors are evaluated after the first 30% of the record (the estimator's transient), over
-    // the whole revolutions that remain.
+    // Errors are evaluated over the whole revolutions of the second half of the record (after the
+    // estimator's transient), the window `spillover --amplitudes-from` reads its harmonics from.
     let n = time.len();
-    let start = (0.3 * n as f64) as usize;
+    let window = super::data::second_half_revolutions(azimuth);
+    let start = window.start;
     for b in 1..=blades {
         let channels: Vec<&[f64]> = sensors
             .iter()
@@ -241,7 +254,7 @@ pub fn run(a: Args) -> Result<()> {
     if report.is_empty() {
         println!("(the input holds no true states, so no errors are reported)");
     } else {
-        println!("Errors against the true states after the first 30% of the record:");
+        println!("Errors against the true states over the second half of the record:");
         println!(
             "{:>5} {:>5} {:>13} {:>13} {:>11} {:>11} {:>11} {:>11}",
             "blade",
@@ -277,4 +290,33 @@ pub fn run(a: Args) -> Result<()> {
     }
     println!("wrote {}", a.out.display());
     Ok(())
+}
+
+/// Azimuth (rad) at every sample from a 1/rev pulse channel (MODEL.md §7): rising crossings of
+/// `threshold` are ψ = 0 (mod 2π); between pulses the azimuth is linear in time, before the first
+/// and after the last it continues at the speed of the nearest revolution.
+fn azimuth_from_pulses(signal: &[f64], fs: f64, threshold: Option<f64>) -> Result<Vec<f64>> {
+    use rotorstate::spectral::{pulse_times, AzimuthTrack};
+    let (lo, hi) = signal
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| {
+            (l.min(v), h.max(v))
+        });
+    let threshold = threshold.unwrap_or(0.5 * (lo + hi));
+    let times = pulse_times(signal, fs, threshold).context("finding the 1/rev pulses")?;
+    let track = AzimuthTrack::from_pulses(times, 0.0).context("azimuth from the 1/rev pulses")?;
+    let t = track.pulse_times();
+    let speed = track.rotor_speed();
+    let (t0, t1) = (t[0], t[t.len() - 1]);
+    let psi1 = track.azimuth(t1).unwrap_or(0.0);
+    Ok((0..signal.len())
+        .map(|k| {
+            let time = k as f64 / fs;
+            match track.azimuth(time) {
+                Some(p) => p,
+                None if time < t0 => (time - t0) * speed[0],
+                None => psi1 + (time - t1) * speed[speed.len() - 1],
+            }
+        })
+        .collect())
 }

@@ -160,6 +160,13 @@ pub struct SpilloverArgs {
     /// Harmonics 1..H.
     #[arg(long, default_value_t = 8)]
     harmonics: usize,
+    /// Spillover amplitudes from a simulated file: the harmonics of the true spillover modes
+    /// `b{k}_q{j}` (j > K) over the second half of the record, giving the bias at each harmonic.
+    #[arg(long)]
+    amplitudes_from: Option<PathBuf>,
+    /// Blade whose spillover amplitudes are read with --amplitudes-from.
+    #[arg(long, default_value_t = 1)]
+    blade: usize,
     /// Write an SVG of the worst-case bias gain along the span (one sensor, K = 1).
     #[arg(long)]
     svg: Option<PathBuf>,
@@ -187,8 +194,19 @@ pub fn spillover(a: SpilloverArgs) -> Result<()> {
     let x = stations(&a.sensors, "--sensors", &setup)?;
     let arr = arrangement(&a.method)?;
     let array = SensorArray::new(&modes, &x)?;
-    let report =
-        spillover_report(&array, a.modes, arr, a.harmonics, None).context("spillover analysis")?;
+    let amplitudes = match &a.amplitudes_from {
+        Some(path) => Some(spillover_amplitudes(
+            path,
+            a.blade,
+            a.modes,
+            modes.count(),
+            a.harmonics,
+            setup.rotor.blades(),
+        )?),
+        None => None,
+    };
+    let report = spillover_report(&array, a.modes, arr, a.harmonics, amplitudes.as_deref())
+        .context("spillover analysis")?;
     if let Some(path) = &a.svg {
         // The bias gain of one sensor estimating the flap mode, swept along the span.
         let (r, e) = (setup.rotor.radius(), setup.rotor.hinge_offset());
@@ -233,6 +251,10 @@ pub fn spillover(a: SpilloverArgs) -> Result<()> {
                 "harmonic": h.harmonic,
                 "gain": h.gain.iter().map(|&g| finite(g)).collect::<Vec<_>>(),
             })).collect::<Vec<_>>(),
+            "bias": report.harmonics.iter().filter_map(|h| h.bias.as_ref().map(|b| json!({
+                "harmonic": h.harmonic,
+                "bias": b.iter().map(|c| json!({"re": c.re, "im": c.im})).collect::<Vec<_>>(),
+            }))).collect::<Vec<_>>(),
         }));
     }
     let st: Vec<String> = report.stations.iter().map(|s| format!("{s:.3}")).collect();
@@ -257,6 +279,19 @@ pub fn spillover(a: SpilloverArgs) -> Result<()> {
         println!();
     }
     println!("objective Σ_n ‖T(jnΩ)‖² = {:.5}", report.objective);
+    if let Some(path) = &a.amplitudes_from {
+        println!();
+        println!("Bias T(jnΩ) q_S,n of the estimated modes for the spillover harmonics of blade {} in {}:", a.blade, path.display());
+        for h in &report.harmonics {
+            if let Some(b) = &h.bias {
+                let v: Vec<String> = b
+                    .iter()
+                    .map(|c| format!("{:+.4e}{:+.4e}j", c.re, c.im))
+                    .collect();
+                println!("  {}/rev: {}", h.harmonic, v.join(", "));
+            }
+        }
+    }
     if let Some(path) = &a.svg {
         println!("Wrote {}", path.display());
     }
@@ -394,4 +429,37 @@ pub fn place_sensors(a: PlaceArgs) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// Harmonics `q̄_{S,n}` (n = 1..h) of the spillover modes `K+1..N` of blade `blade` in a
+/// simulated file, fitted over the whole revolutions of the second half of the record
+/// (`x(ψ) = Re Σ x_n e^{jnψ}`).
+fn spillover_amplitudes(
+    path: &std::path::Path,
+    blade: usize,
+    k: usize,
+    n_modes: usize,
+    h: usize,
+    blades: usize,
+) -> Result<Vec<Vec<num_complex::Complex64>>> {
+    let data = rotorstate_io::timeseries::read_time_series(path)?;
+    if blade == 0 || blade > blades {
+        bail!("--blade = {blade} must be between 1 and {blades}");
+    }
+    let azimuth = data
+        .column("azimuth_rad")
+        .with_context(|| format!("{}: no azimuth_rad column", path.display()))?;
+    let window = super::data::second_half_revolutions(azimuth);
+    let offset = 2.0 * std::f64::consts::PI * (blade - 1) as f64 / blades as f64;
+    let psi: Vec<f64> = azimuth[window.clone()].iter().map(|p| p + offset).collect();
+    (k + 1..=n_modes)
+        .map(|j| {
+            let name = format!("b{blade}_q{j}");
+            let q = data.column(&name).with_context(|| {
+                format!("{}: no column {name}; the nominal blade has {n_modes} modes, the file must hold them all", path.display())
+            })?;
+            let harmonics = rotorstate::estimate::fit_harmonics(&q[window.clone()], &psi, h);
+            Ok(harmonics[1..=h].to_vec())
+        })
+        .collect()
 }
