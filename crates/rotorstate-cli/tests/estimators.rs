@@ -235,10 +235,10 @@ fn harmonic_estimator_bias_equals_the_predicted_spillover_in_forward_flight() {
             let (er, ei) = (e["re"].as_f64().unwrap(), e["im"].as_f64().unwrap());
             let (br, bi) = (b["re"].as_f64().unwrap(), b["im"].as_f64().unwrap());
             let rel = ((er - br).powi(2) + (ei - bi).powi(2)).sqrt() / (br * br + bi * bi).sqrt();
-            // The library test checks 1e-6 on exact periodic motion; on simulated data the RK4
-            // trajectory's q and its model q̈ differ by O(h⁴) (ωh = 0.23 for the 8.5/rev mode),
-            // which leaves about 1.4e-6 here.
-            assert!(rel < 5e-6, "sensor {station} R, harmonic {}: estimated error {er}{ei:+}j, predicted bias {br}{bi:+}j", h + 1);
+            // The library test checks 1e-6 on exact periodic motion. Here 232.7 samples per
+            // revolution make no window exactly whole revolutions, and the two commands fit their
+            // harmonics on different windows, which leaves 1.4e-6 (root) to 5.7e-6 (tip).
+            assert!(rel < 1e-5, "sensor {station} R, harmonic {}: estimated error {er}{ei:+}j, predicted bias {br}{bi:+}j", h + 1);
         }
         gaps.push(
             est["errors"][0]["harmonic_errors"][0]["abs"]
