@@ -237,8 +237,10 @@ fn harmonic_estimator_bias_equals_the_predicted_spillover_in_forward_flight() {
             let rel = ((er - br).powi(2) + (ei - bi).powi(2)).sqrt() / (br * br + bi * bi).sqrt();
             // The library test checks 1e-6 on exact periodic motion. Here 232.7 samples per
             // revolution make no window exactly whole revolutions, and the two commands fit their
-            // harmonics on different windows, which leaves 1.4e-6 (root) to 5.7e-6 (tip).
-            assert!(rel < 1e-5, "sensor {station} R, harmonic {}: estimated error {er}{ei:+}j, predicted bias {br}{bi:+}j", h + 1);
+            // harmonics on different windows, which leaves 1.4e-6 (root) to 5.7e-6 (tip) at 1/rev and up to 6e-5 on the
+            // thousand times smaller 2/rev bias.
+            let tolerance = if h == 0 { 1e-5 } else { 1e-4 };
+            assert!(rel < tolerance, "sensor {station} R, harmonic {}: estimated error {er}{ei:+}j, predicted bias {br}{bi:+}j", h + 1);
         }
         gaps.push(
             est["errors"][0]["harmonic_errors"][0]["abs"]
