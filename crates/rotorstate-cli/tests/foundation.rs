@@ -178,3 +178,30 @@ fn fit_shape_selects_the_order_of_the_data_and_campbell_writes_svg() {
         "{err}"
     );
 }
+
+#[test]
+fn blade_design_numbers_follow_momentum_theory_in_hover() {
+    let v = json(&["blade", "--preset", "bittanti-lovera", "--json"]);
+    let ct = v["thrust_coefficient"].as_f64().unwrap();
+    let lambda = v["inflow_ratio"].as_f64().unwrap();
+    // Hover momentum theory: λ = sqrt(C_T/2); ideal power C_P = C_T^{3/2}/√2 (MODEL.md §1.5).
+    assert!(
+        (lambda - (ct / 2.0).sqrt()).abs() < 1e-6 * lambda,
+        "λ = {lambda}, C_T = {ct}"
+    );
+    let cp = v["hover_power_coefficient"].as_f64().unwrap();
+    assert!((cp - ct.powf(1.5) / 2f64.sqrt()).abs() < 1e-12);
+    // Blade-element estimate with uniform inflow, no root cut-out: C_T = (σa/2)(θ0/3 + θtw/4 − λ/2)
+    // = 0.000684 for θ0 = 8°, θtw = −8°, σ = 0.1035; the 1.2 m cut-out takes a little off.
+    let sigma = v["solidity"].as_f64().unwrap();
+    let bemt =
+        sigma * 5.73 / 2.0 * (8f64.to_radians() / 3.0 - 8f64.to_radians() / 4.0 - lambda / 2.0);
+    assert!(
+        (ct - bemt).abs() < 0.05 * bemt,
+        "C_T = {ct}, blade-element estimate {bemt}"
+    );
+    assert!(
+        (v["lock_number"].as_f64().unwrap() - 8.2).abs() < 0.05,
+        "MODEL.md §9: γ ≈ 8.2"
+    );
+}

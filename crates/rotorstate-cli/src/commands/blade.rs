@@ -30,10 +30,22 @@ pub fn run(args: Args) -> Result<()> {
     let blade = &setup.blade;
     let modes = blade.modes_at(omega).context("computing blade modes")?;
     let rotor = setup.rotor.with_speed(omega);
-    let design = DesignNumbers::from_setup(&Setup {
+    let at_speed = Setup {
         rotor: rotor.clone(),
         ..setup.clone()
-    })?;
+    };
+    let design = DesignNumbers::from_setup(&at_speed)?;
+    // Thrust from the steady periodic response of the configured flight condition (MODEL.md §5).
+    let steady = rotorstate::sim::Simulation::new(&at_speed)
+        .context("the steady flight condition")?
+        .steady()
+        .clone();
+    let thrust = steady.thrust_coefficient
+        * setup.air_density
+        * std::f64::consts::PI
+        * rotor.radius().powi(2)
+        * design.tip_speed.powi(2);
+    let thrust_numbers = design.with_thrust(thrust);
     let lock = design.lock_number;
     let elastodyn: Vec<Option<[f64; 5]>> = modes
         .modes
@@ -73,6 +85,12 @@ pub fn run(args: Args) -> Result<()> {
                 "elastodyn_coefficients": elastodyn[j],
             })).collect::<Vec<_>>(),
             "tip_speed_m_s": design.tip_speed,
+            "inflow_ratio": steady.inflow,
+            "thrust_n": thrust,
+            "thrust_coefficient": thrust_numbers.thrust_coefficient,
+            "blade_loading": thrust_numbers.blade_loading,
+            "hover_power_coefficient": thrust_numbers.hover_power_coefficient,
+            "hover_power_w": thrust_numbers.hover_power,
         }));
     }
     println!(
@@ -122,6 +140,20 @@ pub fn run(args: Args) -> Result<()> {
         design.solidity,
         design.tip_speed,
         blade.mass()
+    );
+    println!(
+        "Flight condition (steady periodic response, μ = {}, θ0 = {:.2}°): inflow λ = {:.5}, thrust T = {:.1} N, C_T = {:.6}, C_T/σ = {:.4}",
+        setup.flight.advance_ratio,
+        steady.controls[0].to_degrees(),
+        steady.inflow,
+        thrust,
+        thrust_numbers.thrust_coefficient,
+        thrust_numbers.blade_loading
+    );
+    println!(
+        "Ideal hover power estimate C_P = C_T^(3/2)/√2 = {:.3e}, P = {:.4e} W (momentum theory, no profile power)",
+        thrust_numbers.hover_power_coefficient,
+        thrust_numbers.hover_power
     );
     if args.elastodyn {
         println!();
