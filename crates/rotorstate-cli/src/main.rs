@@ -35,6 +35,10 @@ enum Command {
     Identify(commands::identify::Args),
     /// Spectra: PSD, CSD, FRF (H1, H2) and coherence by Welch averaging.
     Spectrum(commands::spectrum::Args),
+    /// The lab data path: decode PCM telemetry, extract tagged-word channels.
+    Daq(commands::daq::Args),
+    /// Calibrations: the sting balance.
+    Calibrate(commands::daq::CalibrateArgs),
     /// List or print the embedded configurations.
     Preset(commands::preset::Args),
     /// Simulate the rotor and write its time series (CSV or Parquet).
@@ -54,6 +58,8 @@ fn main() {
         Command::Place(a) => commands::estimators::place_sensors(a),
         Command::Identify(a) => commands::identify::run(a),
         Command::Spectrum(a) => commands::spectrum::run(a),
+        Command::Daq(a) => commands::daq::run(a),
+        Command::Calibrate(a) => commands::daq::calibrate_command(a),
         Command::Preset(a) => commands::preset::run(a),
         Command::Simulate(a) => commands::simulate::run(a),
     };

@@ -2,6 +2,7 @@
 
 pub mod blade;
 pub mod campbell;
+pub mod daq;
 pub mod data;
 pub mod estimate;
 pub mod estimators;

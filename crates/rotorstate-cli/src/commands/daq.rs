@@ -1,0 +1,546 @@
+//! `rotorstate daq decode | channels` and `rotorstate calibrate balance`: the lab data path
+//! (MODEL.md §8).
+
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+
+use anyhow::{bail, Context, Result};
+use clap::Subcommand;
+use rotorstate::daq::{
+    calibrate, carriage_speed, census, code_to_volts, demultiplex, ramp_jumps, ChannelMap,
+    ChannelMask, ChannelRole, FrameCollector, FrameFormat, FrameFormatConfig, LoadCase, RampCheck,
+    SyncSettings, BALANCE_COMPONENTS, POSITION_PULSE_SPACING,
+};
+use rotorstate::spectral::{pulse_times, AzimuthTrack};
+use rotorstate_io::telemetry::{decode_pcm_file, read_tagged_file};
+use rotorstate_io::timeseries::TimeSeriesWriter;
+use serde_json::json;
+
+use crate::common::{print_json, write_text};
+
+/// Arguments of `rotorstate daq`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    #[command(subcommand)]
+    action: Action,
+}
+
+#[derive(Subcommand, Debug)]
+enum Action {
+    /// Decode a raw PCM bit stream into frames: lost frames counted and located, words in volts.
+    Decode(DecodeArgs),
+    /// Extract the channels of a buffer-card tagged-word file, with engineering units from a
+    /// channel map, lost-data check from the ramp, rotor speed from the 1/rev pulse.
+    Channels(ChannelsArgs),
+}
+
+#[derive(clap::Args, Debug)]
+struct DecodeArgs {
+    /// The raw PCM file (a bit stream, most significant bit of each byte first).
+    raw: PathBuf,
+    /// Frame format: `prdl` (46 words of 10 bits: 2 sync + 44 data) or a TOML file with
+    /// `word_bits`, `words_per_frame`, `sync = [...]`, `bit_order`.
+    #[arg(long, default_value = "prdl")]
+    format: String,
+    /// Sync words allowed to differ from the pattern by this many bits.
+    #[arg(long, default_value_t = 1)]
+    max_sync_errors: u32,
+    /// Consecutive good syncs needed to lock.
+    #[arg(long, default_value_t = 2)]
+    check: u32,
+    /// Missed syncs tolerated in lock before searching again.
+    #[arg(long, default_value_t = 2)]
+    flywheel: u32,
+    /// Frame rate, frames/s (the PRDL commutator runs up to 1000).
+    #[arg(long, default_value_t = 1000.0)]
+    frame_rate: f64,
+    /// Output (.parquet or .csv): `time_s`, `frame`, and `ch{i}_v` per data word i (from 1), in V
+    /// (10-bit codes over −5..+5 V).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Print the summary as JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(clap::Args, Debug)]
+struct ChannelsArgs {
+    /// The tagged-word file (16-bit little-endian words, channel id in the top 6 bits).
+    file: PathBuf,
+    /// Channels the buffer card passed, e.g. 2,3,7-17 (default: every channel found).
+    #[arg(long)]
+    mask: Option<String>,
+    /// Channel map: `prdl` or a TOML file (`[[channel]] id, name, unit, gain/offset or polynomial, role`).
+    #[arg(long, default_value = "prdl")]
+    map: String,
+    /// Sample rate of each channel, Hz (the frame rate over the frame-clock divide).
+    #[arg(long, default_value_t = 1000.0)]
+    rate: f64,
+    /// Output (.parquet or .csv): `time_s`, `azimuth_rad` (from the 1/rev channel), and one
+    /// column per mapped channel `{name}_{unit}`.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Print the summary as JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+/// Run `rotorstate daq`.
+pub fn run(args: Args) -> Result<()> {
+    match args.action {
+        Action::Decode(a) => decode(a),
+        Action::Channels(a) => channels(a),
+    }
+}
+
+fn frame_format(spec: &str) -> Result<FrameFormat> {
+    if spec == "prdl" {
+        return Ok(FrameFormat::prdl());
+    }
+    let text = std::fs::read_to_string(spec)
+        .with_context(|| format!("--format {spec}: not `prdl` and not a readable file"))?;
+    let config: FrameFormatConfig = toml::from_str(&text)
+        .map_err(|e| anyhow::anyhow!("{spec}: {}", e.to_string().trim_end()))?;
+    Ok(config.check().with_context(|| spec.to_string())?)
+}
+
+fn decode(a: DecodeArgs) -> Result<()> {
+    let format = frame_format(&a.format)?;
+    if !(a.frame_rate > 0.0 && a.frame_rate.is_finite()) {
+        bail!("--frame-rate = {} must be > 0 frames/s", a.frame_rate);
+    }
+    let settings = SyncSettings {
+        max_sync_errors: a.max_sync_errors,
+        check: a.check,
+        flywheel: a.flywheel,
+    };
+    let mut frames = FrameCollector::new();
+    let summary = decode_pcm_file(&a.raw, &format, settings, &mut frames)?;
+    let data_words = format.words_per_frame() - format.sync_words();
+    if let Some(out) = &a.out {
+        let mut columns = vec!["time_s".to_string(), "frame".to_string()];
+        columns.extend((1..=data_words).map(|i| format!("ch{i}_v")));
+        let mut meta = BTreeMap::new();
+        meta.insert("rotorstate.source".into(), a.raw.display().to_string());
+        meta.insert(
+            "rotorstate.daq.lost_frames".into(),
+            summary.lost_frames.to_string(),
+        );
+        let mut w = TimeSeriesWriter::create(out, &columns, meta)?;
+        let mut row = vec![0.0; columns.len()];
+        for f in 0..frames.len() {
+            let words = frames.frame(f);
+            let index = frames.index[f];
+            row[0] = index as f64 / a.frame_rate;
+            row[1] = index as f64;
+            for (i, &code) in words[format.sync_words()..].iter().enumerate() {
+                row[2 + i] = code_to_volts(code as u16);
+            }
+            w.write(&row)?;
+        }
+        w.finish()?;
+    }
+    if a.json {
+        return print_json(&json!({
+            "bits": summary.bits,
+            "frames": summary.frames,
+            "lost_frames": summary.lost_frames,
+            "lost": summary.lost.iter().map(|l| json!({"first_frame": l.first_index, "count": l.count, "bit_position": l.bit_position, "time_s": l.first_index as f64 / a.frame_rate})).collect::<Vec<_>>(),
+            "lock_losses": summary.lock_losses,
+            "sync_bit_errors": summary.sync_bit_errors,
+            "rejected_candidates": summary.rejected_candidates,
+            "data_words_per_frame": data_words,
+        }));
+    }
+    println!(
+        "{}: {} bits, {} frames decoded, {} frames lost in {} gap(s), {} loss(es) of lock, {} sync bit errors",
+        a.raw.display(),
+        summary.bits,
+        summary.frames,
+        summary.lost_frames,
+        summary.lost.len(),
+        summary.lock_losses,
+        summary.sync_bit_errors
+    );
+    for l in summary.lost.iter().take(20) {
+        println!(
+            "  lost frames {}..{} (t = {:.4} s, from bit {})",
+            l.first_index,
+            l.first_index + l.count - 1,
+            l.first_index as f64 / a.frame_rate,
+            l.bit_position
+        );
+    }
+    if summary.lost.len() > 20 {
+        println!("  … and {} more gaps", summary.lost.len() - 20);
+    }
+    println!(
+        "{} data channels per frame at {} frames/s",
+        data_words, a.frame_rate
+    );
+    if let Some(out) = &a.out {
+        println!("wrote {}", out.display());
+    }
+    Ok(())
+}
+
+/// Parse `2,3,7-17` into a channel mask.
+fn parse_mask(text: &str) -> Result<ChannelMask> {
+    let mut ids = Vec::new();
+    for part in text.split(',').map(str::trim).filter(|p| !p.is_empty()) {
+        match part.split_once('-') {
+            Some((a, b)) => {
+                let (a, b): (u32, u32) = (a.trim().parse()?, b.trim().parse()?);
+                if a > b {
+                    bail!("--mask {part}: the range must increase");
+                }
+                ids.extend(a..=b);
+            }
+            None => ids.push(
+                part.parse()
+                    .with_context(|| format!("--mask: \"{part}\" is not a channel number"))?,
+            ),
+        }
+    }
+    Ok(ChannelMask::from_channels(ids)?)
+}
+
+fn channels(a: ChannelsArgs) -> Result<()> {
+    let words = read_tagged_file(&a.file)?;
+    let counts = census(&words);
+    let mask = match &a.mask {
+        Some(m) => parse_mask(m)?,
+        None => ChannelMask::from_channels((0..64u32).filter(|&c| counts.counts[c as usize] > 0))?,
+    };
+    let demux = demultiplex(&words, &mask)?;
+    let map = if a.map == "prdl" {
+        ChannelMap::prdl()
+    } else {
+        let text = std::fs::read_to_string(&a.map)
+            .with_context(|| format!("--map {}: not `prdl` and not a readable file", a.map))?;
+        ChannelMap::from_toml(&text).with_context(|| a.map.clone())?
+    };
+    let converted = map
+        .convert(&demux)
+        .with_context(|| format!("applying the channel map to the channels {mask}"))?;
+    let fs = a.rate;
+    let n = demux.scans;
+    // Lost telemetry from the ramp, rotor speed from the 1/rev pulse, carriage speed.
+    let role_codes = |role: ChannelRole| -> Option<&[u16]> {
+        map.channels()
+            .iter()
+            .find(|c| c.role == Some(role))
+            .and_then(|c| demux.channel(c.id).ok())
+    };
+    let ramp = role_codes(ChannelRole::Ramp)
+        .map(|c| ramp_jumps(c, RampCheck::default()))
+        .transpose()?;
+    let mut azimuth: Option<Vec<f64>> = None;
+    let mut speed_hz: Option<f64> = None;
+    if let Some(c) = role_codes(ChannelRole::OnePerRev) {
+        let volts: Vec<f64> = c.iter().map(|&v| code_to_volts(v)).collect();
+        let (lo, hi) = volts
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| {
+                (l.min(v), h.max(v))
+            });
+        if hi > lo {
+            if let Ok(track) = pulse_times(&volts, fs, 0.5 * (lo + hi))
+                .map_err(anyhow::Error::from)
+                .and_then(|t| Ok(AzimuthTrack::from_pulses(t, 0.0)?))
+            {
+                let s = track.rotor_speed();
+                speed_hz =
+                    Some(s.iter().sum::<f64>() / s.len() as f64 / (2.0 * std::f64::consts::PI));
+                azimuth = Some(
+                    (0..n)
+                        .map(|k| track.azimuth(k as f64 / fs).unwrap_or(f64::NAN))
+                        .collect(),
+                );
+            }
+        }
+    }
+    let carriage = role_codes(ChannelRole::CarriagePosition)
+        .and_then(|c| carriage_speed(c, fs, POSITION_PULSE_SPACING).ok());
+    if let Some(out) = &a.out {
+        let mut columns = vec!["time_s".to_string()];
+        if azimuth.is_some() {
+            columns.push("azimuth_rad".into());
+        }
+        columns.extend(
+            converted
+                .iter()
+                .map(|(c, _)| format!("{}_{}", c.name, c.unit.replace('/', "p"))),
+        );
+        let mut meta = BTreeMap::new();
+        meta.insert("rotorstate.source".into(), a.file.display().to_string());
+        let mut w = TimeSeriesWriter::create(out, &columns, meta)?;
+        let mut row = vec![0.0; columns.len()];
+        for k in 0..n {
+            let mut i = 0;
+            row[i] = k as f64 / fs;
+            i += 1;
+            if let Some(az) = &azimuth {
+                row[i] = az[k];
+                i += 1;
+            }
+            for (_, v) in &converted {
+                row[i] = v.get(k).copied().unwrap_or(f64::NAN);
+                i += 1;
+            }
+            w.write(&row)?;
+        }
+        w.finish()?;
+    }
+    let channels_found: Vec<serde_json::Value> = (0..64usize)
+        .filter(|&c| counts.counts[c] > 0)
+        .map(|c| json!({"id": c, "words": counts.counts[c], "enabled": mask.contains(c as u8)}))
+        .collect();
+    if a.json {
+        return print_json(&json!({
+            "words": words.len(),
+            "channels": channels_found,
+            "scans": demux.scans,
+            "incomplete_scans": demux.incomplete_scans,
+            "unexpected_words": demux.unexpected.len(),
+            "ramp_jumps": ramp.as_ref().map(|r| r.jumps.len()),
+            "rotor_speed_hz": speed_hz,
+            "carriage_speed_m_s": carriage.as_ref().map(|c| c.iter().map(|s| s.speed).sum::<f64>() / c.len().max(1) as f64),
+            "mapped": converted.iter().map(|(c, _)| json!({"id": c.id, "name": c.name, "unit": c.unit})).collect::<Vec<_>>(),
+        }));
+    }
+    println!(
+        "{}: {} words, channels enabled {mask}",
+        a.file.display(),
+        words.len()
+    );
+    println!("{:>8} {:>10} {:>9}", "channel", "words", "enabled");
+    for c in &channels_found {
+        println!(
+            "{:>8} {:>10} {:>9}",
+            c["id"],
+            c["words"],
+            if c["enabled"].as_bool() == Some(true) {
+                "yes"
+            } else {
+                "no"
+            }
+        );
+    }
+    println!(
+        "{} scans ({} incomplete), {} unexpected words",
+        demux.scans,
+        demux.incomplete_scans,
+        demux.unexpected.len()
+    );
+    match &ramp {
+        Some(r) if r.jumps.is_empty() => println!("ramp channel: no jumps — no telemetry lost"),
+        Some(r) => println!(
+            "ramp channel: {} jump(s) — telemetry lost there",
+            r.jumps.len()
+        ),
+        None => println!("no ramp channel in the map: lost data cannot be checked"),
+    }
+    if let Some(s) = speed_hz {
+        println!(
+            "rotor speed from the 1/rev pulse: {s:.4} Hz ({:.1} rpm)",
+            s * 60.0
+        );
+    }
+    if let Some(c) = &carriage {
+        if !c.is_empty() {
+            println!(
+                "carriage speed from the 10 ft pulses: {:.3} m/s (mean of {} intervals)",
+                c.iter().map(|s| s.speed).sum::<f64>() / c.len() as f64,
+                c.len()
+            );
+        }
+    }
+    println!(
+        "mapped channels: {}",
+        converted
+            .iter()
+            .map(|(c, _)| format!("{} ({}, {})", c.id, c.name, c.unit))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    if let Some(out) = &a.out {
+        println!("wrote {}", out.display());
+    }
+    Ok(())
+}
+
+/// Arguments of `rotorstate calibrate`.
+#[derive(clap::Args, Debug)]
+pub struct CalibrateArgs {
+    #[command(subcommand)]
+    action: CalibrateAction,
+}
+
+#[derive(Subcommand, Debug)]
+enum CalibrateAction {
+    /// Sting-balance calibration `y = H x` by least squares from load cases.
+    Balance(BalanceArgs),
+}
+
+#[derive(clap::Args, Debug)]
+struct BalanceArgs {
+    /// CSV of the calibration: columns `case`, `zero` (1 for the zero reading of the case, 0 for
+    /// loaded samples), loads `X`, `L`, `M`, `Z`, `Y`, `N` and bridge voltages `v1` … `v6` (V).
+    cases: PathBuf,
+    /// Apply H to a run: CSV with `v1` … `v6` (and optionally `time_s`); zero voltages are the
+    /// first row unless `--zero-row` says otherwise.
+    #[arg(long)]
+    apply: Option<PathBuf>,
+    /// Row (from 1) of the run holding the zero reading.
+    #[arg(long, default_value_t = 1)]
+    zero_row: usize,
+    /// Write the run's loads (CSV) here.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Print JSON instead of tables.
+    #[arg(long)]
+    json: bool,
+}
+
+/// Run `rotorstate calibrate`.
+pub fn calibrate_command(args: CalibrateArgs) -> Result<()> {
+    let CalibrateAction::Balance(a) = args.action;
+    let t = rotorstate_io::table::read_table(&a.cases)?;
+    let case = t.column("case")?;
+    let zero = t.column("zero")?;
+    let loads: Vec<&[f64]> = BALANCE_COMPONENTS
+        .iter()
+        .map(|c| t.column(c))
+        .collect::<Result<_, _>>()?;
+    let volts: Vec<&[f64]> = (1..=6)
+        .map(|i| t.column(&format!("v{i}")))
+        .collect::<Result<_, _>>()?;
+    let mut ids: Vec<i64> = case.iter().map(|&c| c as i64).collect();
+    ids.dedup();
+    let mut cases = Vec::new();
+    let mut seen = std::collections::BTreeSet::new();
+    for &id in &ids {
+        if !seen.insert(id) {
+            continue;
+        }
+        let rows: Vec<usize> = (0..t.rows()).filter(|&r| case[r] as i64 == id).collect();
+        let zero_rows: Vec<usize> = rows.iter().copied().filter(|&r| zero[r] > 0.5).collect();
+        let load_rows: Vec<usize> = rows.iter().copied().filter(|&r| zero[r] <= 0.5).collect();
+        if zero_rows.is_empty() {
+            bail!(
+                "{}: case {id} has no zero reading (a row with zero = 1)",
+                a.cases.display()
+            );
+        }
+        let mean = |cols: &[&[f64]], rs: &[usize]| -> [f64; 6] {
+            std::array::from_fn(|c| rs.iter().map(|&r| cols[c][r]).sum::<f64>() / rs.len() as f64)
+        };
+        cases.push(LoadCase {
+            zero_loads: mean(&loads, &zero_rows),
+            zero_voltages: mean(&volts, &zero_rows),
+            loads: load_rows
+                .iter()
+                .map(|&r| std::array::from_fn(|c| loads[c][r]))
+                .collect(),
+            voltages: load_rows
+                .iter()
+                .map(|&r| std::array::from_fn(|c| volts[c][r]))
+                .collect(),
+        });
+    }
+    let cal = calibrate(&cases).context("balance calibration")?;
+    let mut run_loads = None;
+    if let Some(run) = &a.apply {
+        let r = rotorstate_io::table::read_table(run)?;
+        let v: Vec<&[f64]> = (1..=6)
+            .map(|i| r.column(&format!("v{i}")))
+            .collect::<Result<_, _>>()?;
+        if a.zero_row == 0 || a.zero_row > r.rows() {
+            bail!(
+                "--zero-row = {} must be between 1 and the run's {} rows",
+                a.zero_row,
+                r.rows()
+            );
+        }
+        let z: [f64; 6] = std::array::from_fn(|c| v[c][a.zero_row - 1]);
+        let samples: Vec<[f64; 6]> = (0..r.rows())
+            .map(|k| std::array::from_fn(|c| v[c][k]))
+            .collect();
+        let y = cal.apply_run(&samples, &z);
+        if let Some(out) = &a.out {
+            let mut text = String::from("X,L,M,Z,Y,N\n");
+            for row in &y {
+                text.push_str(
+                    &row.iter()
+                        .map(|v| v.to_string())
+                        .collect::<Vec<_>>()
+                        .join(","),
+                );
+                text.push('\n');
+            }
+            write_text(out, &text)?;
+        }
+        run_loads = Some(y);
+    }
+    let residuals = cal.residuals(&cases);
+    let rms: Vec<f64> = (0..6)
+        .map(|c| {
+            (residuals.iter().map(|r| r[c] * r[c]).sum::<f64>() / residuals.len().max(1) as f64)
+                .sqrt()
+        })
+        .collect();
+    if a.json {
+        return print_json(&json!({
+            "components": BALANCE_COMPONENTS,
+            "h": (0..6).map(|i| (0..6).map(|j| cal.h[(i, j)]).collect::<Vec<_>>()).collect::<Vec<_>>(),
+            "standard_errors": (0..6).map(|i| (0..6).map(|j| cal.standard_errors[(i, j)]).collect::<Vec<_>>()).collect::<Vec<_>>(),
+            "residual_std": cal.residual_std,
+            "residual_rms": rms,
+            "samples": cal.samples,
+            "condition_number": cal.condition_number,
+            "cases": cases.len(),
+            "run_samples": run_loads.as_ref().map(|y| y.len()),
+        }));
+    }
+    println!(
+        "Sting-balance calibration y = H x from {} load cases, {} samples (zero-differenced):",
+        cases.len(),
+        cal.samples
+    );
+    println!(
+        "{:>4} {}",
+        "",
+        (1..=6)
+            .map(|j| format!("{:>14}", format!("v{j}")))
+            .collect::<String>()
+    );
+    for (i, name) in BALANCE_COMPONENTS.iter().enumerate() {
+        println!(
+            "{name:>4} {}",
+            (0..6)
+                .map(|j| format!("{:>14.6e}", cal.h[(i, j)]))
+                .collect::<String>()
+        );
+    }
+    println!();
+    println!("{:>4} {:>16} {:>16}", "", "residual σ", "residual RMS");
+    for (i, name) in BALANCE_COMPONENTS.iter().enumerate() {
+        println!("{name:>4} {:>16.6e} {:>16.6e}", cal.residual_std[i], rms[i]);
+    }
+    println!(
+        "condition number of the voltages: {:.3e}",
+        cal.condition_number
+    );
+    if let Some(y) = &run_loads {
+        println!(
+            "applied to {} run samples{}",
+            y.len(),
+            a.out
+                .as_ref()
+                .map(|o| format!(", wrote {}", o.display()))
+                .unwrap_or_default()
+        );
+    }
+    Ok(())
+}

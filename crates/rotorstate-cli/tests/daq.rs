@@ -1,0 +1,158 @@
+//! The lab data path on synthetic telemetry with known content.
+
+use std::process::Command;
+
+use rotorstate::daq::{words_to_le_bytes, BitWriter, BufferCard, ChannelMask, FrameFormat};
+
+fn rotorstate(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_rotorstate"))
+        .args(args)
+        .output()
+        .expect("run rotorstate");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn json(args: &[&str]) -> serde_json::Value {
+    let (code, out, err) = rotorstate(args);
+    assert_eq!(code, 0, "{args:?} failed: {err}");
+    serde_json::from_str(&out).unwrap_or_else(|e| panic!("{args:?}: not JSON ({e}): {out}"))
+}
+
+/// 44 data words per frame: word i of frame k carries (k·44 + i) mod 1024.
+fn data_of(k: u32) -> Vec<u32> {
+    (0..44).map(|i| (k * 44 + i) % 1024).collect()
+}
+
+#[test]
+fn decode_counts_a_dropout_exactly_and_recovers_the_rest() {
+    let format = FrameFormat::prdl();
+    let mut w = BitWriter::new();
+    for k in 0..200u32 {
+        // Frames 100..=104 are lost in a dropout (all-zero bits instead of the frames).
+        if (100..105).contains(&k) {
+            format.encode_frame(&vec![0; 46], &mut w);
+        } else {
+            format.encode_frame(&format.frame_with_data(&data_of(k)), &mut w);
+        }
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let raw = dir.path().join("run.pcm");
+    std::fs::write(&raw, w.into_bytes()).unwrap();
+    let out = dir.path().join("frames.csv");
+    let v = json(&[
+        "daq",
+        "decode",
+        raw.to_str().unwrap(),
+        "--format",
+        "prdl",
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(v["lost_frames"], 5, "{v}");
+    assert_eq!(v["frames"], 195);
+    assert_eq!(v["lost"][0]["first_frame"], 100);
+    let t = rotorstate_io::table::read_table(&out).unwrap();
+    let frame = t.column("frame").unwrap();
+    let ch3 = t.column("ch3_v").unwrap();
+    for (row, &f) in frame.iter().enumerate() {
+        let code = (f as u32 * 44 + 2) % 1024;
+        // 10-bit codes over −5..+5 V: code 0 is −5 V, one code is 10/1024 V.
+        assert!((ch3[row] - (-5.0 + code as f64 * 10.0 / 1024.0)).abs() < 1e-12);
+    }
+}
+
+#[test]
+fn channels_of_a_tagged_word_file_with_the_prdl_map() {
+    // The PRDL map needs channels 2, 3, 7-17; channel 2 carries a 1/rev pulse at 4 Hz sampled at
+    // 1000 Hz, channel 3 a ramp that restarts at every pulse, the others a constant code.
+    let card = BufferCard {
+        mask: ChannelMask::from_channels((2..=3).chain(7..=17)).unwrap(),
+        divide: 1,
+        first_channel: 1,
+    };
+    let mut words = Vec::new();
+    for k in 0..3000u64 {
+        let phase = (k % 250) as u32;
+        let mut data = vec![512u32; 44];
+        data[1] = if phase < 10 { 1000 } else { 0 }; // channel 2
+        data[2] = phase * 4; // channel 3: ramp synchronised to 1/rev
+        card.tag_frame(k, &data, &mut words);
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("run.tag");
+    std::fs::write(&file, words_to_le_bytes(&words)).unwrap();
+    let v = json(&[
+        "daq",
+        "channels",
+        file.to_str().unwrap(),
+        "--rate",
+        "1000",
+        "--json",
+    ]);
+    assert_eq!(v["scans"], 3000);
+    assert_eq!(v["incomplete_scans"], 0);
+    assert_eq!(v["ramp_jumps"], 0);
+    assert!(
+        (v["rotor_speed_hz"].as_f64().unwrap() - 4.0).abs() < 1e-9,
+        "{v}"
+    );
+    // A map naming a channel the card did not pass is refused.
+    let (code, _, err) = rotorstate(&["daq", "channels", file.to_str().unwrap(), "--mask", "2,3"]);
+    assert_eq!(code, 1);
+    assert!(
+        err.contains("not enabled") || err.contains("enabled"),
+        "{err}"
+    );
+    // A truncated file (odd byte count) is refused.
+    let odd = dir.path().join("odd.tag");
+    std::fs::write(&odd, [1u8, 2, 3]).unwrap();
+    let (code, _, err) = rotorstate(&["daq", "channels", odd.to_str().unwrap()]);
+    assert_eq!(code, 1);
+    assert!(err.contains("odd"), "{err}");
+}
+
+#[test]
+fn balance_calibration_recovers_a_known_matrix() {
+    // y = H x with a known H; six load cases, each a zero reading and 10 loaded samples.
+    let h = [
+        [100.0, 2.0, 0.0, 0.0, 1.0, 0.0],
+        [0.0, 50.0, 1.0, 0.0, 0.0, 0.0],
+        [0.0, 0.0, 80.0, 3.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0, 120.0, 0.0, 0.0],
+        [0.0, 0.0, 2.0, 0.0, 90.0, 1.0],
+        [0.0, 1.0, 0.0, 0.0, 0.0, 60.0],
+    ];
+    let mut text = String::from("case,zero,X,L,M,Z,Y,N,v1,v2,v3,v4,v5,v6\n");
+    let zero_v = [0.01, -0.02, 0.03, 0.0, 0.015, -0.01];
+    for case in 0..6 {
+        let row = |zero: u8, x: [f64; 6]| {
+            let y: Vec<f64> = (0..6)
+                .map(|i| (0..6).map(|j| h[i][j] * (x[j] - zero_v[j])).sum())
+                .collect();
+            let cells: Vec<String> = y.iter().chain(x.iter()).map(|v| v.to_string()).collect();
+            format!("{case},{zero},{}\n", cells.join(","))
+        };
+        text.push_str(&row(1, zero_v));
+        for s in 1..=10 {
+            let mut x = zero_v;
+            x[case] += 0.01 * s as f64;
+            x[(case + 1) % 6] += 0.002 * (s % 3) as f64;
+            text.push_str(&row(0, x));
+        }
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let cases = dir.path().join("cal.csv");
+    std::fs::write(&cases, text).unwrap();
+    let v = json(&["calibrate", "balance", cases.to_str().unwrap(), "--json"]);
+    for i in 0..6 {
+        for j in 0..6 {
+            let got = v["h"][i][j].as_f64().unwrap();
+            assert!((got - h[i][j]).abs() < 1e-8, "H[{i}][{j}] = {got}");
+        }
+    }
+}
