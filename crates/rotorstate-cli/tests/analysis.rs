@@ -1,24 +1,8 @@
 //! The identification and spectrum subcommands on data with known answers.
 
-use std::process::Command;
+mod common;
 
-fn rotorstate(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_rotorstate"))
-        .args(args)
-        .output()
-        .expect("run rotorstate");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
-
-fn json(args: &[&str]) -> serde_json::Value {
-    let (code, out, err) = rotorstate(args);
-    assert_eq!(code, 0, "{args:?} failed: {err}");
-    serde_json::from_str(&out).unwrap_or_else(|e| panic!("{args:?}: not JSON ({e}): {out}"))
-}
+use common::{json, rotorstate};
 
 /// y(t) = 1.5 y(t−1) − 0.7 y(t−2) + 1.0 u(t−1) + 0.5 u(t−2), noise-free, with a deterministic
 /// pseudo-random input; also a 12 Hz sine for the spectrum.

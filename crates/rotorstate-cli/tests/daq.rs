@@ -1,26 +1,10 @@
 //! The lab data path on synthetic telemetry with known content.
 
-use std::process::Command;
+mod common;
+
+use common::{json, rotorstate};
 
 use rotorstate::daq::{words_to_le_bytes, BitWriter, BufferCard, ChannelMask, FrameFormat};
-
-fn rotorstate(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_rotorstate"))
-        .args(args)
-        .output()
-        .expect("run rotorstate");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
-
-fn json(args: &[&str]) -> serde_json::Value {
-    let (code, out, err) = rotorstate(args);
-    assert_eq!(code, 0, "{args:?} failed: {err}");
-    serde_json::from_str(&out).unwrap_or_else(|e| panic!("{args:?}: not JSON ({e}): {out}"))
-}
 
 /// 44 data words per frame: word i of frame k carries (k·44 + i) mod 1024.
 fn data_of(k: u32) -> Vec<u32> {

@@ -1,24 +1,8 @@
 //! The estimator subcommands: design-filter, estimate, spillover, place.
 
-use std::process::Command;
+mod common;
 
-fn rotorstate(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_rotorstate"))
-        .args(args)
-        .output()
-        .expect("run rotorstate");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
-
-fn json(args: &[&str]) -> serde_json::Value {
-    let (code, out, err) = rotorstate(args);
-    assert_eq!(code, 0, "{args:?} failed: {err}");
-    serde_json::from_str(&out).unwrap_or_else(|e| panic!("{args:?}: not JSON ({e}): {out}"))
-}
+use common::{json, rotorstate};
 
 #[test]
 fn design_filter_json_meets_its_bound_and_places_poles_at_the_characteristic_frequency() {

@@ -23,7 +23,8 @@ use num_complex::Complex64;
 use serde::Serialize;
 
 use super::stream::{
-    Action, BadSamplePolicy, Estimator, ModalEstimate, SampleGuard, StreamDiagnostics,
+    assert_step_shapes, Action, BadSamplePolicy, Estimator, ModalEstimate, SampleGuard,
+    StreamDiagnostics,
 };
 use super::EstimateError;
 use crate::blade::BladeModes;
@@ -367,16 +368,7 @@ impl Estimator for KinematicObserver {
     }
     #[track_caller]
     fn step(&mut self, accelerations: &[f64], azimuth: f64, out: &mut ModalEstimate) {
-        assert_eq!(
-            accelerations.len(),
-            self.n,
-            "need one acceleration per sensor"
-        );
-        assert!(
-            out.position.len() == self.k && out.velocity.len() == self.k,
-            "estimate sized for {} modes",
-            self.k
-        );
+        assert_step_shapes(accelerations, self.n, out, self.k);
         let (action, flagged) = self.guard.check(accelerations, azimuth);
         out.flagged = flagged;
         match action {

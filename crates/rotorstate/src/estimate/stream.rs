@@ -303,3 +303,26 @@ impl SampleGuard {
         (Action::Run { valid }, true)
     }
 }
+
+/// The caller contract of [`Estimator::step`]: one acceleration per sensor and an estimate sized
+/// for the modes.
+///
+/// # Panics
+/// If either does not hold.
+#[track_caller]
+pub(crate) fn assert_step_shapes(
+    accelerations: &[f64],
+    sensors: usize,
+    out: &ModalEstimate,
+    modes: usize,
+) {
+    assert_eq!(
+        accelerations.len(),
+        sensors,
+        "need one acceleration per sensor"
+    );
+    assert!(
+        out.position.len() == modes && out.velocity.len() == modes,
+        "estimate sized for {modes} modes"
+    );
+}
