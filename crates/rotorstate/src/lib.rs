@@ -58,6 +58,7 @@ pub mod sensor;
 pub mod sim;
 pub mod spectral;
 pub mod spillover;
+pub mod study;
 #[cfg(test)]
 pub(crate) mod testing;
 

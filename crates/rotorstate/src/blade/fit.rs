@@ -285,6 +285,44 @@ pub fn elastodyn_lines(name: &str, title: &str, coefficients: &[f64; 5]) -> Stri
     out
 }
 
+/// The blade `modes` with every elastic shape replaced by its least-squares polynomial fit with
+/// `powers` of `ξ` on `points` uniform stations from root to tip, rescaled to the original tip
+/// value (so the modal coordinate keeps its meaning: `η(R) = 1` for elastic modes,
+/// `(R − e)/R` for a flap mode). This is the paper's
+/// robustness case (§VIII, MODEL.md §1.4): a filter designed with approximate low-order shapes.
+/// Frequencies, masses and damping are kept (only the shapes the estimator inverts change).
+///
+/// # Errors
+/// [`BladeError::Fit`] as [`least_squares_polynomial`], or when a fitted tip value vanishes.
+pub fn approximate_modes(
+    modes: &super::BladeModes,
+    powers: &[i32],
+    points: usize,
+) -> Result<super::BladeModes, BladeError> {
+    let n = points.max(powers.len() + 1);
+    let xi: Vec<f64> = (0..n).map(|i| i as f64 / (n - 1) as f64).collect();
+    let mut out = modes.clone();
+    for m in out.modes.iter_mut() {
+        let eta: Vec<f64> = xi.iter().map(|&x| m.shape.eval_span(x)[0]).collect();
+        let (c, _) = least_squares_polynomial(&xi, &eta, powers)?;
+        let tip: f64 = c.iter().sum();
+        if !(tip.abs() > 1e-12) {
+            return Err(fit_error(format!(
+                "the fitted tip value Σc = {tip:e} is zero: the shape cannot be scaled"
+            )));
+        }
+        m.shape = ModeShape::new(
+            ShapeCurve::Polynomial {
+                powers: powers.to_vec(),
+                coefficients: c.iter().map(|v| v * eta[n - 1] / tip).collect(),
+            },
+            modes.root,
+            modes.radius,
+        );
+    }
+    Ok(out)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -454,5 +492,29 @@ mod tests {
             elastodyn_coefficients(&xi[..4], &eta[..4]),
             Err(BladeError::Fit { .. })
         ));
+    }
+
+    #[test]
+    fn approximate_modes_keep_the_tip_value_and_are_exact_for_shapes_in_the_basis() {
+        let blade = crate::testing::bl_blade(3);
+        // bl_blade's shapes are odd polynomials up to ξ^5: powers 1..5 reproduce them exactly,
+        // powers 1, 2 do not.
+        let exact = approximate_modes(&blade, &[1, 2, 3, 4, 5], 41).unwrap();
+        let rough = approximate_modes(&blade, &[1, 2], 41).unwrap();
+        for j in 0..3 {
+            let tip = blade.modes[j].shape.eval_span(1.0)[0];
+            assert_relative_eq!(rough.modes[j].shape.eval_span(1.0)[0], tip, max_relative = 1e-12);
+            for xi in [0.1, 0.37, 0.8] {
+                let t = blade.modes[j].shape.eval_span(xi)[0];
+                assert_relative_eq!(exact.modes[j].shape.eval_span(xi)[0], t, epsilon = 1e-10);
+            }
+        }
+        let worst = (0..=20)
+            .map(|i| {
+                let xi = i as f64 / 20.0;
+                (rough.modes[2].shape.eval_span(xi)[0] - blade.modes[2].shape.eval_span(xi)[0]).abs()
+            })
+            .fold(0.0, f64::max);
+        assert!(worst > 0.05, "a two-term fit of the second bending mode is not exact: {worst}");
     }
 }

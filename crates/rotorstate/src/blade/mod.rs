@@ -15,7 +15,7 @@ pub use campbell::{campbell, CampbellData};
 pub use design::{DesignNumbers, ThrustNumbers};
 pub use error::BladeError;
 pub use fem::FemModel;
-pub use fit::{fit_shape, FitOptions, FitStep, ShapeFit};
+pub use fit::{approximate_modes, fit_shape, FitOptions, FitStep, ShapeFit};
 pub use modes::{BladeModes, Mode};
 pub use params::{
     Blade, BladeConfig, Description, Distribution, FrequencySpec, ModalSpec, OneOrMany,
