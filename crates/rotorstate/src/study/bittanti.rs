@@ -36,7 +36,7 @@ pub const FAST_RATE: f64 = 1000.0;
 /// The paper's identification sample rate, Hz (§VII).
 pub const IDENT_RATE: f64 = 175.0;
 /// Anti-alias cut-off before resampling to [`IDENT_RATE`], Hz (4th-order Butterworth).
-pub const ANTI_ALIAS_HZ: f64 = 60.0;
+pub const ANTI_ALIAS_HZ: f64 = 80.0;
 
 /// A harmonic of one mode, true against estimated (rad for the flap, `x(ψ) = Re Σ x_n e^{jnψ}`).
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -633,8 +633,12 @@ pub fn bittanti_lovera(
     // ---- §VII identification ----
     progress(Stage::Identification, 0.0);
     let ident_stations = stations.to_vec();
-    let freqs_hz: Vec<f64> = (0..12).map(|k| 0.5 + 0.8 * k as f64).collect();
-    let amp = 0.5f64.to_radians();
+    // The paper's multiharmonic perturbation: harmonics 1..H of the rotor speed, where the
+    // filter's design rule bounds its error.
+    let freqs_hz: Vec<f64> = (1..=HARMONICS)
+        .map(|n| n as f64 * omega / std::f64::consts::TAU)
+        .collect();
+    let amp = 1.0f64.to_radians();
     let ident = IdentCase {
         setup,
         modes: &modes,
