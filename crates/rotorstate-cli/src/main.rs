@@ -31,6 +31,8 @@ enum Command {
     Preset(commands::preset::Args),
     /// Simulate the rotor and write its time series (CSV or Parquet).
     Simulate(commands::simulate::Args),
+    /// Reproduce the papers end to end: estimators, spillover, placement, identification, report.
+    Study(commands::study::Args),
 }
 
 fn main() {
@@ -44,6 +46,7 @@ fn main() {
         Command::Spectrum(a) => commands::spectrum::run(a),
         Command::Preset(a) => commands::preset::run(a),
         Command::Simulate(a) => commands::simulate::run(a),
+        Command::Study(a) => commands::study::run(a),
     };
     if let Err(e) = result {
         common::report_error(&e);

@@ -8,3 +8,4 @@ pub mod plot;
 
 pub use plot::{LineChart, PlotError, Series};
 pub mod campbell;
+pub mod study;

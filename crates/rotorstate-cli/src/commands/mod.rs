@@ -9,3 +9,4 @@ pub mod preset;
 pub mod sensors;
 pub mod simulate;
 pub mod spectrum;
+pub mod study;
