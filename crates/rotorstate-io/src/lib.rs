@@ -5,10 +5,10 @@
 
 pub mod atomic;
 pub mod config;
-pub mod table;
-pub mod timeseries;
 pub mod elastodyn;
+pub mod table;
 pub mod telemetry;
+pub mod timeseries;
 pub mod uff;
 
 pub use atomic::write_atomically;

@@ -59,7 +59,12 @@ fn pairs(x: &[f64], y: &[f64], step: usize) -> Vec<(f64, f64)> {
         .collect()
 }
 
-fn series_chart(ts: &TimeSeries, title: &str, y_label: &str, cols: &[(&str, &str)]) -> Result<String, PlotError> {
+fn series_chart(
+    ts: &TimeSeries,
+    title: &str,
+    y_label: &str,
+    cols: &[(&str, &str)],
+) -> Result<String, PlotError> {
     let t = ts.column("time_s").unwrap_or(&[]);
     let step = (t.len() / 1500).max(1);
     let mut c = LineChart::new(title, "time (s)", y_label);
@@ -83,12 +88,16 @@ fn ident_rows(rows: &[&IdentRow]) -> Vec<Vec<String>> {
     rows.iter()
         .map(|r| {
             let coef = |v: &[f64], n: usize| -> Vec<String> {
-                (0..n).map(|i| v.get(i).map(|x| f4(*x)).unwrap_or_default()).collect()
+                (0..n)
+                    .map(|i| v.get(i).map(|x| f4(*x)).unwrap_or_default())
+                    .collect()
             };
             let mut row = vec![
                 r.case.clone(),
                 r.model.clone(),
-                r.snr_db.map(|s| format!("{s} dB")).unwrap_or("noise-free".into()),
+                r.snr_db
+                    .map(|s| format!("{s} dB"))
+                    .unwrap_or("noise-free".into()),
             ];
             if r.a.is_empty() {
                 row.extend(coef(&r.f, 4));
@@ -98,15 +107,29 @@ fn ident_rows(rows: &[&IdentRow]) -> Vec<Vec<String>> {
             row.extend(coef(&r.b, 2));
             row.push(e(r.fpe));
             row.push(e(r.error_covariance));
-            row.push(r.fit_simulation_percent.map(|f| format!("{f:.1}")).unwrap_or_default());
+            row.push(
+                r.fit_simulation_percent
+                    .map(|f| format!("{f:.1}"))
+                    .unwrap_or_default(),
+            );
             row
         })
         .collect()
 }
 
 const IDENT_HEAD: [&str; 12] = [
-    "case", "model", "SNR", "a1 / f1", "a2 / f2", "a3 / f3", "a4 / f4", "b1", "b2", "FPE (rad²)",
-    "Cov[ŷ−y] (rad²)", "sim. fit (%)",
+    "case",
+    "model",
+    "SNR",
+    "a1 / f1",
+    "a2 / f2",
+    "a3 / f3",
+    "a4 / f4",
+    "b1",
+    "b2",
+    "FPE (rad²)",
+    "Cov[ŷ−y] (rad²)",
+    "sim. fit (%)",
 ];
 
 /// The bittanti-lovera report; `config_toml` is the merged configuration, `files` the data files
@@ -133,11 +156,23 @@ pub fn bittanti_lovera_html(
     );
     // §VI
     let t = &s.transients;
-    b += &format!("<h2>§VI Estimators from non-zero initial conditions (forward flight, μ = {})</h2>", t.advance_ratio);
+    b += &format!(
+        "<h2>§VI Estimators from non-zero initial conditions (forward flight, μ = {})</h2>",
+        t.advance_ratio
+    );
     b += "<div class=\"figs\">";
     for r in &t.runs {
-        if let Some(ts) = s.series.iter().find(|x| x.name == format!("transient_{}", r.key)) {
-            b += &series_chart(ts, &r.label, "flapping q1 (rad)", &[("q1_true", "true"), ("q1_estimated", "estimated")])?;
+        if let Some(ts) = s
+            .series
+            .iter()
+            .find(|x| x.name == format!("transient_{}", r.key))
+        {
+            b += &series_chart(
+                ts,
+                &r.label,
+                "flapping q1 (rad)",
+                &[("q1_true", "true"), ("q1_estimated", "estimated")],
+            )?;
         }
     }
     b += "</div>";
@@ -147,24 +182,50 @@ pub fn bittanti_lovera_html(
         .map(|r| {
             vec![
                 r.label.clone(),
-                r.stations.iter().map(|x| format!("{x:.2}")).collect::<Vec<_>>().join(", "),
+                r.stations
+                    .iter()
+                    .map(|x| format!("{x:.2}"))
+                    .collect::<Vec<_>>()
+                    .join(", "),
                 r.alpha_per_rev.map(f4).unwrap_or("—".into()),
-                r.rms_error.iter().map(|v| e(*v)).collect::<Vec<_>>().join(" / "),
-                r.rms_error_steady.iter().map(|v| e(*v)).collect::<Vec<_>>().join(" / "),
+                r.rms_error
+                    .iter()
+                    .map(|v| e(*v))
+                    .collect::<Vec<_>>()
+                    .join(" / "),
+                r.rms_error_steady
+                    .iter()
+                    .map(|v| e(*v))
+                    .collect::<Vec<_>>()
+                    .join(" / "),
                 e(r.harmonics.get(1).map(|h| h.error).unwrap_or(f64::NAN)),
             ]
         })
         .collect();
     b += &table(
-        &["estimator", "stations (x/R)", "α (/rev)", "RMS error, whole record (q1 / q2)", "RMS error, steady (q1 / q2)", "|β̂1 − β1| 1/rev (rad)"],
+        &[
+            "estimator",
+            "stations (x/R)",
+            "α (/rev)",
+            "RMS error, whole record (q1 / q2)",
+            "RMS error, steady (q1 / q2)",
+            "|β̂1 − β1| 1/rev (rad)",
+        ],
         &rows,
     );
-    let mut hc = LineChart::new("Steady-state flapping harmonics, |estimate − truth|", "harmonic n (/rev)", "log10 |error| (rad)");
+    let mut hc = LineChart::new(
+        "Steady-state flapping harmonics, |estimate − truth|",
+        "harmonic n (/rev)",
+        "log10 |error| (rad)",
+    );
     hc.size = (540, 320);
     for r in &t.runs {
         hc = hc.with(Series::line(
             r.label.clone(),
-            r.harmonics.iter().map(|h| (h.harmonic as f64, h.error.max(1e-16).log10())).collect(),
+            r.harmonics
+                .iter()
+                .map(|h| (h.harmonic as f64, h.error.max(1e-16).log10()))
+                .collect(),
         ));
     }
     b += &hc.to_svg()?;
@@ -177,8 +238,18 @@ pub fn bittanti_lovera_html(
         &["", "β1 (rad)", "|error| (rad)", "paper"],
         &[
             vec!["true".into(), c(&t1.truth), "".into(), c(&t1.paper[0])],
-            vec!["sensor at 10% R".into(), c(&t1.root), e(t1.root_error), c(&t1.paper[1])],
-            vec!["sensor at 90% R".into(), c(&t1.tip), e(t1.tip_error), c(&t1.paper[2])],
+            vec![
+                "sensor at 10% R".into(),
+                c(&t1.root),
+                e(t1.root_error),
+                c(&t1.paper[1]),
+            ],
+            vec![
+                "sensor at 90% R".into(),
+                c(&t1.tip),
+                e(t1.tip_error),
+                c(&t1.paper[2]),
+            ],
         ],
     );
     b += &verdict(&t1.verdict);
@@ -186,18 +257,54 @@ pub fn bittanti_lovera_html(
     let p = &s.placement;
     b += "<h2>Sensor-location rationale</h2>";
     b += &format!("<p>Objective: {}.</p>", esc(&p.objective));
-    let mut pc = LineChart::new("Spillover objective of one sensor along the span (K = 1)", "sensor station x/R", "log10 J");
+    let mut pc = LineChart::new(
+        "Spillover objective of one sensor along the span (K = 1)",
+        "sensor station x/R",
+        "log10 J",
+    );
     pc.size = (720, 340);
-    pc = pc.with(Series::line("J(x)", p.profile_k1.iter().map(|(x, j)| (*x, j.max(1e-300).log10())).collect()));
+    pc = pc.with(Series::line(
+        "J(x)",
+        p.profile_k1
+            .iter()
+            .map(|(x, j)| (*x, j.max(1e-300).log10()))
+            .collect(),
+    ));
     b += &pc.to_svg()?;
     let mut prow = vec![
-        vec!["K = 1 best".into(), p.best_k1.stations.iter().map(|x| f4(*x)).collect::<Vec<_>>().join(", "), e(p.best_k1.objective)],
+        vec![
+            "K = 1 best".into(),
+            p.best_k1
+                .stations
+                .iter()
+                .map(|x| f4(*x))
+                .collect::<Vec<_>>()
+                .join(", "),
+            e(p.best_k1.objective),
+        ],
         vec!["K = 1 at 10% R".into(), "0.1".into(), e(p.objective_root)],
         vec!["K = 1 at 90% R".into(), "0.9".into(), e(p.objective_tip)],
-        vec!["K = 2 best".into(), p.best_k2.stations.iter().map(|x| f4(*x)).collect::<Vec<_>>().join(", "), e(p.best_k2.objective)],
+        vec![
+            "K = 2 best".into(),
+            p.best_k2
+                .stations
+                .iter()
+                .map(|x| f4(*x))
+                .collect::<Vec<_>>()
+                .join(", "),
+            e(p.best_k2.objective),
+        ],
     ];
     for (i, r) in p.runners_up_k2.iter().take(3).enumerate() {
-        prow.push(vec![format!("K = 2 runner-up {}", i + 1), r.stations.iter().map(|x| f4(*x)).collect::<Vec<_>>().join(", "), e(r.objective)]);
+        prow.push(vec![
+            format!("K = 2 runner-up {}", i + 1),
+            r.stations
+                .iter()
+                .map(|x| f4(*x))
+                .collect::<Vec<_>>()
+                .join(", "),
+            e(r.objective),
+        ]);
     }
     b += &table(&["placement", "stations (x/R)", "J"], &prow);
     b += &verdict(&p.verdict);
@@ -213,9 +320,15 @@ pub fn bittanti_lovera_html(
         id.stations.iter().map(|x| format!("{x:.2}")).collect::<Vec<_>>().join(", "),
         id.alpha_per_rev
     );
-    b += &table(&IDENT_HEAD, &ident_rows(&id.rows.iter().collect::<Vec<_>>()));
+    b += &table(
+        &IDENT_HEAD,
+        &ident_rows(&id.rows.iter().collect::<Vec<_>>()),
+    );
     b += "<div class=\"figs\">";
-    for (name, title) in [("identification_A", "Case A (noise-free): flapping"), ("identification_C", "Case C (10 dB): flapping")] {
+    for (name, title) in [
+        ("identification_A", "Case A (noise-free): flapping"),
+        ("identification_C", "Case C (10 dB): flapping"),
+    ] {
         if let Some(ts) = s.series.iter().find(|x| x.name == name) {
             let t = ts.column("time_s").unwrap_or(&[]);
             let n = t.len().min(350);
@@ -224,7 +337,15 @@ pub fn bittanti_lovera_html(
                 columns: ts.columns.clone(),
                 values: ts.values.iter().map(|v| v[..n].to_vec()).collect(),
             };
-            b += &series_chart(&short, title, "flapping, mean removed (rad)", &[("q1_true_rad", "true"), ("q1_estimated_rad", "estimated (K = 2)")])?;
+            b += &series_chart(
+                &short,
+                title,
+                "flapping, mean removed (rad)",
+                &[
+                    ("q1_true_rad", "true"),
+                    ("q1_estimated_rad", "estimated (K = 2)"),
+                ],
+            )?;
         }
     }
     b += "</div>";
@@ -245,9 +366,19 @@ pub fn bittanti_lovera_html(
         b += &table(
             &["quantity", "5%", "50%", "95%"],
             &[
-                vec!["Cov[ŷ−y] (rad²)".into(), e(m.error_covariance.p5), e(m.error_covariance.p50), e(m.error_covariance.p95)],
+                vec![
+                    "Cov[ŷ−y] (rad²)".into(),
+                    e(m.error_covariance.p5),
+                    e(m.error_covariance.p50),
+                    e(m.error_covariance.p95),
+                ],
                 vec!["FPE (rad²)".into(), e(m.fpe.p5), e(m.fpe.p50), e(m.fpe.p95)],
-                vec!["flap RMS error (rad)".into(), e(m.flap_rms_error.p5), e(m.flap_rms_error.p50), e(m.flap_rms_error.p95)],
+                vec![
+                    "flap RMS error (rad)".into(),
+                    e(m.flap_rms_error.p5),
+                    e(m.flap_rms_error.p50),
+                    e(m.flap_rms_error.p95),
+                ],
             ],
         );
     }
@@ -281,29 +412,80 @@ pub fn prdl_html(s: &PrdlStudy, config_toml: &str, files: &[String]) -> Result<S
     );
     b += "<h2>Four accelerometers</h2>";
     b += &table(
-        &["set", "stations (x/R)", "cond (non-dimensional)", "cond (SI)"],
+        &[
+            "set",
+            "stations (x/R)",
+            "cond (non-dimensional)",
+            "cond (SI)",
+        ],
         &s.sensor_sets
             .iter()
-            .map(|x| vec![x.name.clone(), x.stations.iter().map(|v| format!("{v:.3}")).collect::<Vec<_>>().join(", "), format!("{:.2}", x.condition_number), e(x.condition_number_dimensional)])
+            .map(|x| {
+                vec![
+                    x.name.clone(),
+                    x.stations
+                        .iter()
+                        .map(|v| format!("{v:.3}"))
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                    format!("{:.2}", x.condition_number),
+                    e(x.condition_number_dimensional),
+                ]
+            })
             .collect::<Vec<_>>(),
     );
-    b += &format!("<p>{}</p><p>Placement objective: {}.</p>", esc(&s.printed_matrix_note), esc(&s.placement_objective));
+    b += &format!(
+        "<p>{}</p><p>Placement objective: {}.</p>",
+        esc(&s.printed_matrix_note),
+        esc(&s.placement_objective)
+    );
     b += &verdict(&s.verdicts[0]);
     b += "<h2>Kinematic observer, thesis gains</h2>";
-    b += &format!("<p>Gains per rev: {}.</p>", s.gains_per_rev.iter().map(|(a, c)| format!("({a}, {c})")).collect::<Vec<_>>().join(", "));
+    b += &format!(
+        "<p>Gains per rev: {}.</p>",
+        s.gains_per_rev
+            .iter()
+            .map(|(a, c)| format!("({a}, {c})"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
     if let Some(ts) = s.series.first() {
         b += "<div class=\"figs\">";
-        b += &series_chart(ts, "Flap mode q1", "q1 (modal coordinate)", &[("q1_true", "true"), ("q1_estimated", "observer")])?;
-        b += &series_chart(ts, "First bending q2", "q2 (tip deflection / R)", &[("q2_true", "true"), ("q2_estimated", "observer")])?;
+        b += &series_chart(
+            ts,
+            "Flap mode q1",
+            "q1 (modal coordinate)",
+            &[("q1_true", "true"), ("q1_estimated", "observer")],
+        )?;
+        b += &series_chart(
+            ts,
+            "First bending q2",
+            "q2 (tip deflection / R)",
+            &[("q2_true", "true"), ("q2_estimated", "observer")],
+        )?;
         b += "</div>";
     }
     b += &verdict(&s.verdicts[1]);
     b += "<h2>UDU' periodic coefficients (constant terms, hover)</h2>";
     b += &table(
-        &["mode", "coefficient", "expected", "from true states", "from observer"],
+        &[
+            "mode",
+            "coefficient",
+            "expected",
+            "from true states",
+            "from observer",
+        ],
         &s.coefficients
             .iter()
-            .map(|c| vec![c.mode.to_string(), c.coefficient.clone(), f4(c.expected), f4(c.from_true_states), f4(c.from_observer)])
+            .map(|c| {
+                vec![
+                    c.mode.to_string(),
+                    c.coefficient.clone(),
+                    f4(c.expected),
+                    f4(c.from_true_states),
+                    f4(c.from_observer),
+                ]
+            })
             .collect::<Vec<_>>(),
     );
     b += &format!("<p>{}</p>", esc(&s.expectation_note));

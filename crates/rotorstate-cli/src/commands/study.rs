@@ -152,14 +152,16 @@ pub fn run(args: Args) -> Result<()> {
     bars.finish();
     let wall = started.elapsed().as_secs_f64();
 
-    std::fs::create_dir_all(&parent)
-        .with_context(|| format!("creating {}", parent.display()))?;
+    std::fs::create_dir_all(&parent).with_context(|| format!("creating {}", parent.display()))?;
     let tmp = tempfile::Builder::new()
         .prefix(".rotorstate-study-")
         .tempdir_in(&parent)
         .with_context(|| format!("creating a temporary directory in {}", parent.display()))?;
     let mut meta = BTreeMap::new();
-    meta.insert("rotorstate.version".to_string(), env!("CARGO_PKG_VERSION").to_string());
+    meta.insert(
+        "rotorstate.version".to_string(),
+        env!("CARGO_PKG_VERSION").to_string(),
+    );
     meta.insert("rotorstate.source".to_string(), source.clone());
     meta.insert("rotorstate.config".to_string(), merged.clone());
     meta.insert("rotorstate.seed".to_string(), args.seed.to_string());
@@ -174,10 +176,17 @@ pub fn run(args: Args) -> Result<()> {
     files.push("metrics.json".into());
     files.push("config.toml".into());
     let metrics = match &done {
-        Done::Bl(s) => serde_json::json!({"study": "bittanti-lovera", "source": source, "wall_s": wall, "results": s}),
-        Done::Prdl(s) => serde_json::json!({"study": "prdl", "source": source, "wall_s": wall, "results": s}),
+        Done::Bl(s) => {
+            serde_json::json!({"study": "bittanti-lovera", "source": source, "wall_s": wall, "results": s})
+        }
+        Done::Prdl(s) => {
+            serde_json::json!({"study": "prdl", "source": source, "wall_s": wall, "results": s})
+        }
     };
-    write_text(&tmp.path().join("metrics.json"), &serde_json::to_string_pretty(&metrics)?)?;
+    write_text(
+        &tmp.path().join("metrics.json"),
+        &serde_json::to_string_pretty(&metrics)?,
+    )?;
     write_text(&tmp.path().join("config.toml"), &merged)?;
     let html = match &done {
         Done::Bl(s) => rotorstate_report::study::bittanti_lovera_html(s, &merged, &files)?,
@@ -185,13 +194,11 @@ pub fn run(args: Args) -> Result<()> {
     };
     write_text(&tmp.path().join("report.html"), &html)?;
     // Move into place: an existing DIR is set aside and removed only once the new one is in.
-    let old = parent.join(format!(
-        ".rotorstate-study-old-{}",
-        std::process::id()
-    ));
+    let old = parent.join(format!(".rotorstate-study-old-{}", std::process::id()));
     let had_old = out.exists();
     if had_old {
-        std::fs::rename(out, &old).with_context(|| format!("moving the old {} aside", out.display()))?;
+        std::fs::rename(out, &old)
+            .with_context(|| format!("moving the old {} aside", out.display()))?;
     }
     let tmp_path = tmp.keep();
     if let Err(e) = std::fs::rename(&tmp_path, out) {
@@ -205,19 +212,45 @@ pub fn run(args: Args) -> Result<()> {
         let _ = std::fs::remove_dir_all(&old);
     }
 
-    println!("study {kind} of {source} in {wall:.1} s{}", if args.quick { " (quick)" } else { "" });
+    println!(
+        "study {kind} of {source} in {wall:.1} s{}",
+        if args.quick { " (quick)" } else { "" }
+    );
     match &done {
         Done::Bl(s) => {
-            println!("  Table 1: |β1 error| 10% R {:.3e} rad, 90% R {:.3e} rad ({:.0}x)", s.table1.root_error, s.table1.tip_error, s.table1.tip_error / s.table1.root_error);
+            println!(
+                "  Table 1: |β1 error| 10% R {:.3e} rad, 90% R {:.3e} rad ({:.0}x)",
+                s.table1.root_error,
+                s.table1.tip_error,
+                s.table1.tip_error / s.table1.root_error
+            );
             for r in &s.transients.runs {
-                println!("  §VI {:<58} steady RMS q1 {:.3e}", r.label, r.rms_error_steady[0]);
+                println!(
+                    "  §VI {:<58} steady RMS q1 {:.3e}",
+                    r.label, r.rms_error_steady[0]
+                );
             }
-            println!("  placement: K = 1 best {:.3} R, K = 2 best {:?} R", s.placement.best_k1.stations[0], s.placement.best_k2.stations.iter().map(|x| (x * 1000.0).round() / 1000.0).collect::<Vec<_>>());
+            println!(
+                "  placement: K = 1 best {:.3} R, K = 2 best {:?} R",
+                s.placement.best_k1.stations[0],
+                s.placement
+                    .best_k2
+                    .stations
+                    .iter()
+                    .map(|x| (x * 1000.0).round() / 1000.0)
+                    .collect::<Vec<_>>()
+            );
             for r in &s.identification.rows {
-                println!("  §VII {:<5} {:<12} FPE {:.3e}  Cov[ŷ−y] {:.3e}", r.case, r.model, r.fpe, r.error_covariance);
+                println!(
+                    "  §VII {:<5} {:<12} FPE {:.3e}  Cov[ŷ−y] {:.3e}",
+                    r.case, r.model, r.fpe, r.error_covariance
+                );
             }
             for r in &s.robustness.rows {
-                println!("  §VIII {:<44} Cov[ŷ−y] {:.3e}", r.condition, r.arx.error_covariance);
+                println!(
+                    "  §VIII {:<44} Cov[ŷ−y] {:.3e}",
+                    r.condition, r.arx.error_covariance
+                );
             }
         }
         Done::Prdl(s) => {

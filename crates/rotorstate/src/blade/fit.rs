@@ -503,7 +503,11 @@ mod tests {
         let rough = approximate_modes(&blade, &[1, 2], 41).unwrap();
         for j in 0..3 {
             let tip = blade.modes[j].shape.eval_span(1.0)[0];
-            assert_relative_eq!(rough.modes[j].shape.eval_span(1.0)[0], tip, max_relative = 1e-12);
+            assert_relative_eq!(
+                rough.modes[j].shape.eval_span(1.0)[0],
+                tip,
+                max_relative = 1e-12
+            );
             for xi in [0.1, 0.37, 0.8] {
                 let t = blade.modes[j].shape.eval_span(xi)[0];
                 assert_relative_eq!(exact.modes[j].shape.eval_span(xi)[0], t, epsilon = 1e-10);
@@ -512,9 +516,13 @@ mod tests {
         let worst = (0..=20)
             .map(|i| {
                 let xi = i as f64 / 20.0;
-                (rough.modes[2].shape.eval_span(xi)[0] - blade.modes[2].shape.eval_span(xi)[0]).abs()
+                (rough.modes[2].shape.eval_span(xi)[0] - blade.modes[2].shape.eval_span(xi)[0])
+                    .abs()
             })
             .fold(0.0, f64::max);
-        assert!(worst > 0.05, "a two-term fit of the second bending mode is not exact: {worst}");
+        assert!(
+            worst > 0.05,
+            "a two-term fit of the second bending mode is not exact: {worst}"
+        );
     }
 }

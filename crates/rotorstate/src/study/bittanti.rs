@@ -13,8 +13,7 @@ use crate::blade::{approximate_modes, BladeModes};
 use crate::config::Setup;
 use crate::estimate::{
     estimate_batch, fit_harmonics, AlphaSpec, Arrangement, ComplexValue, ErrorMetric, Estimator,
-    HarmonicEstimatorSpec, InverseFilter, InverseFilterSpec, KinematicObserverSpec,
-    ObserverGains,
+    HarmonicEstimatorSpec, InverseFilter, InverseFilterSpec, KinematicObserverSpec, ObserverGains,
 };
 use crate::ident::{arx, bj, ArxOrders, IoData};
 use crate::placement::{place, Objective, Placement, PlacementSpec};
@@ -320,10 +319,7 @@ fn design_inverse(
 }
 
 fn radii(setup: &Setup, fractions: &[f64]) -> Vec<f64> {
-    fractions
-        .iter()
-        .map(|x| x * setup.rotor.radius())
-        .collect()
+    fractions.iter().map(|x| x * setup.rotor.radius()).collect()
 }
 
 /// A copy of `setup` ready for one run: sensors, duration, rate, no measurement chain, no pitch
@@ -494,7 +490,13 @@ pub fn bittanti_lovera(
         s.simulation.initial.q = (0..b).flat_map(|_| offsets[..nm].to_vec()).collect();
     };
     let stations = [ROOT_STATION, TIP_STATION];
-    let mut flex_setup = run_setup(&forward, &stations, options.transient_s, FAST_RATE, options.seed);
+    let mut flex_setup = run_setup(
+        &forward,
+        &stations,
+        options.transient_s,
+        FAST_RATE,
+        options.seed,
+    );
     with_offsets(&mut flex_setup, modes.count());
     let mut rigid_setup = flex_setup.clone();
     rigid_setup.blade = setup.blade.with_mode_count(1);
@@ -502,18 +504,14 @@ pub fn bittanti_lovera(
     with_offsets(&mut rigid_setup, 1);
     let rigid_modes = rigid_setup.blade.modes_at(omega)?;
     let flex = simulate(&flex_setup, &mut |f| progress(Stage::Transients, 0.3 * f))?;
-    let rigid = simulate(&rigid_setup, &mut |f| progress(Stage::Transients, 0.3 + 0.3 * f))?;
+    let rigid = simulate(&rigid_setup, &mut |f| {
+        progress(Stage::Transients, 0.3 + 0.3 * f)
+    })?;
     let xs = radii(setup, &stations);
     let kin = |m: &BladeModes| {
-        KinematicObserverSpec::new(
-            1,
-            xs.clone(),
-            ObserverGains::thesis(),
-            HARMONICS,
-            FAST_RATE,
-        )
-        .design(&m.truncated(1)?)
-        .map_err(StudyError::from)
+        KinematicObserverSpec::new(1, xs.clone(), ObserverGains::thesis(), HARMONICS, FAST_RATE)
+            .design(&m.truncated(1)?)
+            .map_err(StudyError::from)
     };
     let mut kin_rigid = kin(&rigid_modes)?;
     let mut kin_flex = kin(&modes)?;
@@ -521,7 +519,14 @@ pub fn bittanti_lovera(
     let mut inv2 = design_inverse(2, xs.clone(), FAST_RATE, &modes)?;
     let a1 = inv1.alpha() / omega;
     let a2 = inv2.alpha() / omega;
-    let cases: Vec<(&str, String, &Run, &mut dyn Estimator, Vec<usize>, Option<f64>)> = vec![
+    let cases: Vec<(
+        &str,
+        String,
+        &Run,
+        &mut dyn Estimator,
+        Vec<usize>,
+        Option<f64>,
+    )> = vec![
         (
             "kinematic_rigid",
             "Kinematic observer, rigid blade, two sensors".into(),
@@ -580,7 +585,11 @@ pub fn bittanti_lovera(
             vals.push(out.position[j].clone());
         }
         let th = fit_harmonics(&vals[1][half.clone()], &psi[half.clone()], HARMONICS);
-        let eh = fit_harmonics(&out.position[0][half.clone()], &psi[half.clone()], HARMONICS);
+        let eh = fit_harmonics(
+            &out.position[0][half.clone()],
+            &psi[half.clone()],
+            HARMONICS,
+        );
         let harmonics = (0..=HARMONICS)
             .map(|h| HarmonicComparison {
                 mode: 1,
@@ -652,13 +661,9 @@ pub fn bittanti_lovera(
     let mut alpha_ident = f64::NAN;
     for (i, (case, snr)) in levels.iter().enumerate() {
         let base = i as f64 / 4.0;
-        let data = ident.run(
-            *snr,
-            0.0,
-            false,
-            options.seed + i as u64,
-            &mut |f| progress(Stage::Identification, base + 0.2 * f),
-        )?;
+        let data = ident.run(*snr, 0.0, false, options.seed + i as u64, &mut |f| {
+            progress(Stage::Identification, base + 0.2 * f)
+        })?;
         alpha_ident = data.alpha_per_rev;
         rows.push(data.arx(case)?);
         if *case == "A" {
@@ -708,9 +713,24 @@ pub fn bittanti_lovera(
         arx: ra.clone(),
     }];
     let conditions = [
-        ("approximate shapes (polynomial ξ, ξ² fits)", 0.0, true, "A_shapes"),
-        ("sensor location error 0.01 R (A.1)", 0.01, false, "A1_station_0.01R"),
-        ("sensor location error 0.02 R (A.2)", 0.02, false, "A2_station_0.02R"),
+        (
+            "approximate shapes (polynomial ξ, ξ² fits)",
+            0.0,
+            true,
+            "A_shapes",
+        ),
+        (
+            "sensor location error 0.01 R (A.1)",
+            0.01,
+            false,
+            "A1_station_0.01R",
+        ),
+        (
+            "sensor location error 0.02 R (A.2)",
+            0.02,
+            false,
+            "A2_station_0.02R",
+        ),
     ];
     for (i, (name, err, approx, key)) in conditions.iter().enumerate() {
         let base = i as f64 / 3.0;
@@ -730,16 +750,17 @@ pub fn bittanti_lovera(
     } else {
         None
     };
-    let worst = rob_rows
+    let (worst, worst_name) = rob_rows
         .iter()
         .skip(1)
-        .map(|r| r.arx.error_covariance)
-        .fold(0.0, f64::max);
+        .map(|r| (r.arx.error_covariance, r.condition.clone()))
+        .fold((0.0, String::new()), |a, b| if b.0 > a.0 { b } else { a });
     let robustness = Robustness {
         verdict: format!(
-            "Mis-designed filters degrade the identified model (error covariance up to {:.2e} rad² against {:.2e} for the exact design), the 0.02 R station error most{}.",
+            "Mis-designed filters degrade the identified model (error covariance up to {:.2e} rad² against {:.2e} for the exact design), worst with {}{}.",
             worst,
             ra.error_covariance,
+            worst_name,
             monte_carlo
                 .as_ref()
                 .map(|m| format!(
@@ -754,7 +775,9 @@ pub fn bittanti_lovera(
 
     Ok(BittantiLoveraStudy {
         options: options.clone(),
-        frequencies_per_rev: (0..modes.count()).map(|j| modes.frequency_ratio(j)).collect(),
+        frequencies_per_rev: (0..modes.count())
+            .map(|j| modes.frequency_ratio(j))
+            .collect(),
         rotor_speed: omega,
         transients,
         table1,
@@ -831,7 +854,8 @@ impl IdentCase<'_> {
         } else {
             self.modes.clone()
         };
-        let mut filter = design_inverse(2, radii(self.setup, &self.stations), IDENT_RATE, &nominal)?;
+        let mut filter =
+            design_inverse(2, radii(self.setup, &self.stations), IDENT_RATE, &nominal)?;
         let acc = run.accelerations(self.stations.len());
         let ch: Vec<&[f64]> = acc.iter().map(|a| a.as_slice()).collect();
         let out = estimate_batch(&mut filter, &ch, &run.col("azimuth_rad"));

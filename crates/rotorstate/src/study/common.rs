@@ -49,10 +49,7 @@ impl Run {
 }
 
 /// Simulate `setup` into memory; `progress` gets the fraction done.
-pub(crate) fn simulate(
-    setup: &Setup,
-    progress: &mut dyn FnMut(f64),
-) -> Result<Run, StudyError> {
+pub(crate) fn simulate(setup: &Setup, progress: &mut dyn FnMut(f64)) -> Result<Run, StudyError> {
     let mut sim = Simulation::new(setup)?;
     if !sim.pitch_files().is_empty() {
         return Err(StudyError::Setup(

@@ -26,8 +26,8 @@ use thiserror::Error;
 
 pub use bittanti::{
     bittanti_lovera, BittantiLoveraStudy, EstimatorRun, HarmonicComparison, IdentRow,
-    Identification, MonteCarlo, Percentiles, PlacementSection, Robustness, RobustnessRow,
-    Table1, Transients,
+    Identification, MonteCarlo, Percentiles, PlacementSection, Robustness, RobustnessRow, Table1,
+    Transients,
 };
 pub use common::TimeSeries;
 pub use prdl::{prdl, CoefficientRow, PrdlStudy, SensorSet};

@@ -47,7 +47,10 @@ fn quick_prdl_study_runs_and_recovers_the_flap_stiffness_from_true_states() {
     assert_eq!(s.sensor_sets.len(), 2);
     assert!(s.sensor_sets[1].condition_number <= s.sensor_sets[0].condition_number * 1.0001);
     let mk = &s.coefficients[0];
-    assert!((mk.from_true_states - mk.expected).abs() < 0.05 * mk.expected, "{mk:?}");
+    assert!(
+        (mk.from_true_states - mk.expected).abs() < 0.05 * mk.expected,
+        "{mk:?}"
+    );
 }
 
 #[test]

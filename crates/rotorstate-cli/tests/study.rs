@@ -1,0 +1,137 @@
+//! `rotorstate study`: files written, bad configuration refused before any work, and the report
+//! rendered by headless Chromium without console errors and not blank.
+
+use std::path::Path;
+use std::process::Command;
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_rotorstate"))
+}
+
+fn quick_study(dir: &Path) {
+    let out = bin()
+        .args(["study", "--preset", "bittanti-lovera", "--quick", "--out"])
+        .arg(dir)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+#[test]
+fn quick_study_writes_report_metrics_and_parquet() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("report");
+    quick_study(&dir);
+    let html = std::fs::read_to_string(dir.join("report.html")).unwrap();
+    assert!(html.contains("<svg") && html.contains("Table 1") && !html.contains("<script"));
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("metrics.json")).unwrap()).unwrap();
+    let r = &m["results"];
+    assert!(
+        r["table1"]["tip_error"].as_f64().unwrap() > r["table1"]["root_error"].as_f64().unwrap()
+    );
+    assert_eq!(r["transients"]["runs"].as_array().unwrap().len(), 4);
+    assert!(r["identification"]["rows"].as_array().unwrap().len() >= 4);
+    assert!(dir.join("transient_inverse_k2.parquet").exists());
+    assert!(dir.join("identification_A.parquet").exists());
+}
+
+#[test]
+fn bad_configuration_fails_before_any_work_and_creates_nothing() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("report");
+    let out = bin()
+        .args([
+            "study",
+            "--preset",
+            "bittanti-lovera",
+            "--set",
+            "sensors.stations=[0.5,1.2]",
+            "--out",
+        ])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(err.lines().count(), 1, "one line: {err}");
+    assert!(
+        err.starts_with("error: preset bittanti-lovera: sensors"),
+        "{err}"
+    );
+    // The same message as another subcommand.
+    let other = bin()
+        .args([
+            "sensors",
+            "--preset",
+            "bittanti-lovera",
+            "--set",
+            "sensors.stations=[0.5,1.2]",
+        ])
+        .output()
+        .unwrap();
+    let other_err = String::from_utf8_lossy(&other.stderr);
+    assert_eq!(err, other_err);
+    assert!(!dir.exists());
+    assert_eq!(std::fs::read_dir(tmp.path()).unwrap().count(), 0);
+}
+
+#[test]
+fn report_renders_in_headless_chromium_without_console_errors() {
+    let chromium = Path::new("/usr/bin/chromium");
+    if !chromium.exists() {
+        if std::env::var("ROTORSTATE_SKIP_BROWSER").as_deref() == Ok("1") {
+            eprintln!("skipping: chromium not installed and ROTORSTATE_SKIP_BROWSER=1");
+            return;
+        }
+        panic!("/usr/bin/chromium is missing: install it (apt-get install -y chromium) or set ROTORSTATE_SKIP_BROWSER=1");
+    }
+    let tmp = tempfile::Builder::new()
+        .prefix("rotorstate-browser-")
+        .tempdir()
+        .unwrap();
+    let dir = tmp.path().join("report");
+    quick_study(&dir);
+    let png = tmp.path().join("report.png");
+    let out = Command::new(chromium)
+        .args([
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--disable-background-networking",
+            "--disable-component-update",
+            "--disable-sync",
+            "--no-first-run",
+            "--enable-logging=stderr",
+            "--v=0",
+            "--window-size=1280,4000",
+        ])
+        .arg(format!(
+            "--user-data-dir={}",
+            tmp.path().join("profile").display()
+        ))
+        .arg(format!("--screenshot={}", png.display()))
+        .arg(format!("file://{}", dir.join("report.html").display()))
+        .output()
+        .unwrap();
+    let log = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !log.contains("Uncaught") && !log.contains("ERROR:CONSOLE"),
+        "console errors:\n{log}"
+    );
+    let bytes = std::fs::read(&png).expect("screenshot written");
+    assert_eq!(&bytes[1..4], b"PNG");
+    // A blank white 1280x4000 page compresses to a few kB; the report is hundreds of kB.
+    assert!(
+        bytes.len() > 100_000,
+        "screenshot looks blank: {} bytes",
+        bytes.len()
+    );
+    let keep = std::env::temp_dir().join("rotorstate-report-screenshot.png");
+    std::fs::copy(&png, &keep).unwrap();
+    println!("screenshot: {}", keep.display());
+}
