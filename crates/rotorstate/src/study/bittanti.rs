@@ -519,6 +519,7 @@ pub fn bittanti_lovera(
     let mut inv2 = design_inverse(2, xs.clone(), FAST_RATE, &modes)?;
     let a1 = inv1.alpha() / omega;
     let a2 = inv2.alpha() / omega;
+    #[allow(clippy::type_complexity)]
     let cases: Vec<(
         &str,
         String,

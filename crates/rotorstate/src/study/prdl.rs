@@ -156,9 +156,15 @@ pub fn prdl(
     let az = run.col("azimuth_rad");
     let n = az.len();
     let mut out = ModalEstimate::new(k);
-    let mut q = vec![Vec::with_capacity(n); k];
-    let mut qd = vec![Vec::with_capacity(n); k];
-    let mut qdd = vec![Vec::with_capacity(n); k];
+    let mut q = (0..k)
+        .map(|_| Vec::with_capacity(n))
+        .collect::<Vec<Vec<f64>>>();
+    let mut qd = (0..k)
+        .map(|_| Vec::with_capacity(n))
+        .collect::<Vec<Vec<f64>>>();
+    let mut qdd = (0..k)
+        .map(|_| Vec::with_capacity(n))
+        .collect::<Vec<Vec<f64>>>();
     let mut sample = [0.0; 4];
     for t in 0..n {
         for (i, s) in sample.iter_mut().enumerate() {
