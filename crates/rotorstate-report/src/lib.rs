@@ -4,8 +4,9 @@
 //! be written to a file or inlined in an HTML page that needs no network.
 #![warn(missing_docs)]
 
+pub mod campbell;
 pub mod plot;
+pub mod study;
+pub mod validation;
 
 pub use plot::{LineChart, PlotError, Series};
-pub mod campbell;
-pub mod validation;
