@@ -39,6 +39,8 @@ enum Command {
     Daq(commands::daq::Args),
     /// Calibrations: the sting balance.
     Calibrate(commands::daq::CalibrateArgs),
+    /// Import a blade from another tool's file (OpenFAST ElastoDyn) as configuration text.
+    Import(commands::import::Args),
     /// List or print the embedded configurations.
     Preset(commands::preset::Args),
     /// Simulate the rotor and write its time series (CSV or Parquet).
@@ -62,6 +64,7 @@ fn main() {
         Command::Spectrum(a) => commands::spectrum::run(a),
         Command::Daq(a) => commands::daq::run(a),
         Command::Calibrate(a) => commands::daq::calibrate_command(a),
+        Command::Import(a) => commands::import::run(a),
         Command::Preset(a) => commands::preset::run(a),
         Command::Simulate(a) => commands::simulate::run(a),
         Command::Study(a) => commands::study::run(a),

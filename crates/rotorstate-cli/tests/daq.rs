@@ -140,3 +140,41 @@ fn balance_calibration_recovers_a_known_matrix() {
         }
     }
 }
+
+#[test]
+fn an_elastodyn_blade_file_becomes_a_blade_the_toolkit_uses() {
+    let file = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../rotorstate-io/tests/data/elastodyn_blade.dat"
+    );
+    let (code, toml, err) = rotorstate(&["import", "elastodyn", file]);
+    assert_eq!(code, 0, "{err}");
+    let dir = tempfile::tempdir().unwrap();
+    let config = dir.path().join("turbine.toml");
+    let rotor = "[rotor]\nblades = 3\nradius = 63.0\nhinge_offset = 1.5\nchord = 3.5\nspeed = \"12.1 rpm\"\n\n";
+    std::fs::write(&config, format!("{rotor}{toml}")).unwrap();
+    let v = json(&["blade", "--config", config.to_str().unwrap(), "--json"]);
+    let f1 = v["modes"][0]["frequency_hz"].as_f64().unwrap();
+    let f2 = v["modes"][1]["frequency_hz"].as_f64().unwrap();
+    assert!(f1 > 0.0 && f2 > f1, "{f1} {f2}");
+    // The imported mass table integrates to the blade mass the file implies (trapezoid rule on
+    // the same stations: ∫ m dξ (R − e)), within the FEM's quadrature of the linear table.
+    let xi = [0.0, 0.00325, 0.01951, 0.25, 0.75, 1.0];
+    let m = [
+        709.7314916,
+        709.7314916,
+        808.44274568,
+        445.8878544,
+        229.770128,
+        10.78706984,
+    ];
+    let trapezoid: f64 = (1..6)
+        .map(|i| 0.5 * (m[i] + m[i - 1]) * (xi[i] - xi[i - 1]))
+        .sum::<f64>()
+        * 61.5;
+    let mass = v["blade_mass_kg"].as_f64().unwrap();
+    assert!(
+        (mass - trapezoid).abs() < 1e-3 * trapezoid,
+        "{mass} vs {trapezoid}"
+    );
+}

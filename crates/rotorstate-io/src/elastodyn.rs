@@ -405,3 +405,58 @@ pub fn write_elastodyn_blade(
     )?;
     Ok(rescaled)
 }
+
+/// The `[blade]` section of a rotorstate configuration for an ElastoDyn blade: a structural
+/// (cantilevered) blade with the distributed mass (`BMassDen × AdjBlMs`, kg/m) and flap stiffness
+/// (`FlpStff × AdjFlSt`, N·m²) over `BlFract`, two flap modes with the file's damping, and the
+/// file's flap mode-shape coefficients as commented `[[blade.shape]]` entries (ElastoDyn gives no
+/// frequencies; fill them in to use the modal description instead).
+pub fn blade_section_toml(blade: &ElastoDynBlade) -> String {
+    let list = |v: Vec<f64>| {
+        v.iter()
+            .map(|x| format!("{x}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let xi: Vec<f64> = blade.stations.iter().map(|s| s.bl_fract).collect();
+    let m: Vec<f64> = blade
+        .stations
+        .iter()
+        .map(|s| s.mass_density * blade.adjust_mass)
+        .collect();
+    let ei: Vec<f64> = blade
+        .stations
+        .iter()
+        .map(|s| s.flap_stiffness * blade.adjust_flap_stiffness)
+        .collect();
+    let mut out = String::new();
+    out.push_str(&format!(
+        "# From the ElastoDyn blade file \"{}\".\n",
+        blade.title.trim()
+    ));
+    out.push_str("[blade]\nroot = \"cantilever\"\nmodes = 2\n");
+    out.push_str(&format!(
+        "mass_per_length = {{ span_fraction = [{}], values = [{}] }}  # kg/m\n",
+        list(xi.clone()),
+        list(m)
+    ));
+    out.push_str(&format!(
+        "flap_stiffness = {{ span_fraction = [{}], values = [{}] }}  # N m^2\n",
+        list(xi),
+        list(ei)
+    ));
+    out.push_str(&format!(
+        "damping_ratio = [{}, {}]  # BldFlDmp / 100\n",
+        blade.flap_damping[0] / 100.0,
+        blade.flap_damping[1] / 100.0
+    ));
+    for (j, c) in [blade.flap1, blade.flap2].iter().enumerate() {
+        out.push_str(&format!(
+            "# [[blade.shape]]  # flap mode {}, BldFl{}Sh(2..6); add nonrotating_frequency to use it\n# first_power = 2\n# coefficients = [{}]\n",
+            j + 1,
+            j + 1,
+            list(c.to_vec())
+        ));
+    }
+    out
+}

@@ -35,17 +35,17 @@ pub fn run(args: Args) -> Result<()> {
         ..setup.clone()
     };
     let design = DesignNumbers::from_setup(&at_speed)?;
-    // Thrust from the steady periodic response of the configured flight condition (MODEL.md §5).
-    let steady = rotorstate::sim::Simulation::new(&at_speed)
-        .context("the steady flight condition")?
-        .steady()
-        .clone();
-    let thrust = steady.thrust_coefficient
-        * setup.air_density
-        * std::f64::consts::PI
-        * rotor.radius().powi(2)
-        * design.tip_speed.powi(2);
-    let thrust_numbers = design.with_thrust(thrust);
+    // Thrust from the steady periodic response of the configured flight condition (MODEL.md §5);
+    // a condition without a solution (no collective, say) leaves the thrust numbers out.
+    let flight = rotorstate::sim::Simulation::new(&at_speed).map(|sim| {
+        let steady = sim.steady().clone();
+        let thrust = steady.thrust_coefficient
+            * setup.air_density
+            * std::f64::consts::PI
+            * rotor.radius().powi(2)
+            * design.tip_speed.powi(2);
+        (steady, thrust, design.with_thrust(thrust))
+    });
     let lock = design.lock_number;
     let elastodyn: Vec<Option<[f64; 5]>> = modes
         .modes
@@ -85,12 +85,13 @@ pub fn run(args: Args) -> Result<()> {
                 "elastodyn_coefficients": elastodyn[j],
             })).collect::<Vec<_>>(),
             "tip_speed_m_s": design.tip_speed,
-            "inflow_ratio": steady.inflow,
-            "thrust_n": thrust,
-            "thrust_coefficient": thrust_numbers.thrust_coefficient,
-            "blade_loading": thrust_numbers.blade_loading,
-            "hover_power_coefficient": thrust_numbers.hover_power_coefficient,
-            "hover_power_w": thrust_numbers.hover_power,
+            "inflow_ratio": flight.as_ref().ok().map(|f| f.0.inflow),
+            "thrust_n": flight.as_ref().ok().map(|f| f.1),
+            "thrust_coefficient": flight.as_ref().ok().map(|f| f.2.thrust_coefficient),
+            "blade_loading": flight.as_ref().ok().map(|f| f.2.blade_loading),
+            "hover_power_coefficient": flight.as_ref().ok().map(|f| f.2.hover_power_coefficient),
+            "hover_power_w": flight.as_ref().ok().map(|f| f.2.hover_power),
+            "flight_condition_error": flight.as_ref().err().map(|e| e.to_string()),
         }));
     }
     println!(
@@ -141,20 +142,24 @@ pub fn run(args: Args) -> Result<()> {
         design.tip_speed,
         blade.mass()
     );
-    println!(
-        "Flight condition (steady periodic response, μ = {}, θ0 = {:.2}°): inflow λ = {:.5}, thrust T = {:.1} N, C_T = {:.6}, C_T/σ = {:.4}",
-        setup.flight.advance_ratio,
-        steady.controls[0].to_degrees(),
-        steady.inflow,
-        thrust,
-        thrust_numbers.thrust_coefficient,
-        thrust_numbers.blade_loading
-    );
-    println!(
-        "Ideal hover power estimate C_P = C_T^(3/2)/√2 = {:.3e}, P = {:.4e} W (momentum theory, no profile power)",
-        thrust_numbers.hover_power_coefficient,
-        thrust_numbers.hover_power
-    );
+    match &flight {
+        Ok((steady, thrust, numbers)) => {
+            println!(
+                "Flight condition (steady periodic response, μ = {}, θ0 = {:.2}°): inflow λ = {:.5}, thrust T = {:.1} N, C_T = {:.6}, C_T/σ = {:.4}",
+                setup.flight.advance_ratio,
+                steady.controls[0].to_degrees(),
+                steady.inflow,
+                thrust,
+                numbers.thrust_coefficient,
+                numbers.blade_loading
+            );
+            println!(
+                "Ideal hover power estimate C_P = C_T^(3/2)/√2 = {:.3e}, P = {:.4e} W (momentum theory, no profile power)",
+                numbers.hover_power_coefficient, numbers.hover_power
+            );
+        }
+        Err(e) => println!("Flight condition: no thrust numbers ({e})"),
+    }
     if args.elastodyn {
         println!();
         println!("OpenFAST ElastoDyn mode-shape coefficients (least squares over x² … x⁶, x = ξ, rescaled to sum to 1):");

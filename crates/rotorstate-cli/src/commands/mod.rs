@@ -8,6 +8,7 @@ pub mod estimate;
 pub mod estimators;
 pub mod fit_shape;
 pub mod identify;
+pub mod import;
 pub mod preset;
 pub mod sensors;
 pub mod simulate;
