@@ -43,4 +43,7 @@ pub enum Error {
     /// Telemetry, tagged words, a channel map or calibration data are unusable.
     #[error(transparent)]
     Daq(#[from] crate::daq::DaqError),
+    /// An impact test's records or options are unusable.
+    #[error(transparent)]
+    ModalTest(#[from] crate::modal_test::ModalTestError),
 }

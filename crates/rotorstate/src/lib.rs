@@ -51,6 +51,7 @@ pub mod error;
 pub mod estimate;
 pub mod ident;
 pub mod lti;
+pub mod modal_test;
 pub mod numerics;
 pub mod placement;
 pub mod rotor;

@@ -1,0 +1,336 @@
+//! Impact tests on synthetic hits of a known 2-mode cantilever beam (MODEL.md §7).
+
+use super::*;
+use crate::spectral::SpectralError;
+use rand::SeedableRng;
+use rand_distr::{Distribution, Normal};
+use std::f64::consts::PI;
+
+const FS: f64 = 512.0;
+const N: usize = 8192; // 16 s
+const PULSE: f64 = 0.01; // half-sine duration, s
+const ZETA: f64 = 0.02;
+const FREQ: [f64; 2] = [2.34, 15.62];
+const STATIONS: [f64; 8] = [0.125, 0.25, 0.375, 0.5, 0.625, 0.75, 0.875, 1.0];
+
+/// Thesis (prdl preset) polynomials, powers 2..5, scaled to η(1) = 1.
+fn thesis_shape(mode: usize, xi: f64) -> f64 {
+    let c: [[f64; 4]; 2] = [
+        [0.0335, 3.925, -4.914, 1.903],
+        [-11.878, 16.261, 2.934, -6.360],
+    ];
+    let eval = |x: f64| -> f64 {
+        c[mode]
+            .iter()
+            .enumerate()
+            .map(|(k, ck)| ck * x.powi(k as i32 + 2))
+            .sum()
+    };
+    eval(xi) / eval(1.0)
+}
+
+/// Analytic uniform-cantilever shapes, scaled to η(1) = 1.
+fn cantilever_shape(mode: usize, xi: f64) -> f64 {
+    let bl: f64 = [1.875_104_068_711_961, 4.694_091_132_974_175][mode];
+    let sigma = (bl.cosh() + f64::cos(bl)) / (bl.sinh() + f64::sin(bl));
+    let phi = |x: f64| {
+        let b = bl * x;
+        b.cosh() - b.cos() - sigma * (b.sinh() - b.sin())
+    };
+    phi(xi) / phi(1.0)
+}
+
+/// Modal displacement and velocity of `q̈ + 2ζω q̇ + ω² q = F(t)` for a half-sine pulse
+/// `a sin(π (t − t0)/PULSE)` on `[t0, t0 + PULSE]`: Duhamel's integral by Simpson's rule while
+/// the pulse lasts, the exact free response after it.
+fn modal_state(omega: f64, t0: f64, amp: f64, t: f64) -> (f64, f64) {
+    let sig = ZETA * omega;
+    let wd = omega * (1.0 - ZETA * ZETA).sqrt();
+    let force = |s: f64| amp * (PI * s / PULSE).sin();
+    let duhamel = |tau_end: f64| -> (f64, f64) {
+        let m = 200;
+        let h = tau_end / m as f64;
+        let (mut q, mut v) = (0.0, 0.0);
+        for i in 0..=m {
+            let s = i as f64 * h;
+            let w = if i == 0 || i == m {
+                1.0
+            } else if i % 2 == 1 {
+                4.0
+            } else {
+                2.0
+            };
+            let tau = tau_end - s;
+            let e = (-sig * tau).exp();
+            q += w * force(s) * e * (wd * tau).sin() / wd;
+            v += w * force(s) * e * ((wd * tau).cos() - sig / wd * (wd * tau).sin());
+        }
+        (q * h / 3.0, v * h / 3.0)
+    };
+    let tau = t - t0;
+    if tau <= 0.0 {
+        (0.0, 0.0)
+    } else if tau <= PULSE {
+        duhamel(tau)
+    } else {
+        let (q0, v0) = duhamel(PULSE);
+        let d = tau - PULSE;
+        let e = (-sig * d).exp();
+        let b = (v0 + sig * q0) / wd;
+        let q = e * (q0 * (wd * d).cos() + b * (wd * d).sin());
+        let v = e
+            * ((-sig) * (q0 * (wd * d).cos() + b * (wd * d).sin())
+                + (-q0 * wd * (wd * d).sin() + b * wd * (wd * d).cos()));
+        (q, v)
+    }
+}
+
+/// One hit at `xi` with pulses `(t0, amplitude)`, accelerometer at the tip (η_ref = 1), unit
+/// modal masses; seeded Gaussian noise of `noise` times each channel's peak.
+fn hit(
+    xi: f64,
+    shape: fn(usize, f64) -> f64,
+    pulses: &[(f64, f64)],
+    noise: f64,
+    seed: u64,
+) -> HitRecord {
+    let mut force = vec![0.0; N];
+    let mut response = vec![0.0; N];
+    for i in 0..N {
+        let t = i as f64 / FS;
+        for &(t0, amp) in pulses {
+            let tau = t - t0;
+            let f = if (0.0..=PULSE).contains(&tau) {
+                amp * (PI * tau / PULSE).sin()
+            } else {
+                0.0
+            };
+            force[i] += f;
+            for r in 0..2 {
+                let omega = 2.0 * PI * FREQ[r];
+                let (q, v) = modal_state(omega, t0, amp, t);
+                let qdd = f - 2.0 * ZETA * omega * v - omega * omega * q;
+                response[i] += shape(r, 1.0) * shape(r, xi) * qdd;
+            }
+        }
+    }
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let unit = Normal::new(0.0, 1.0).unwrap();
+    let (pf, pr) = (peak(&force), peak(&response));
+    for i in 0..N {
+        force[i] += noise * pf * unit.sample(&mut rng);
+        response[i] += noise * pr * unit.sample(&mut rng);
+    }
+    HitRecord {
+        station: xi,
+        label: 0,
+        force,
+        response,
+    }
+}
+
+fn peak(x: &[f64]) -> f64 {
+    x.iter().fold(0.0, |m, v| m.max(v.abs()))
+}
+
+fn mac(a: &[f64], b: &[f64]) -> f64 {
+    let ab: f64 = a.iter().zip(b).map(|(x, y)| x * y).sum();
+    let aa: f64 = a.iter().map(|x| x * x).sum();
+    let bb: f64 = b.iter().map(|x| x * x).sum();
+    ab * ab / (aa * bb)
+}
+
+fn options() -> ImpactOptions {
+    ImpactOptions {
+        exp_window: 4.0,
+        ..ImpactOptions::new(FS)
+    }
+}
+
+/// Three hits per station, the second hit at station 4 a double hit and the third at station 6
+/// clipped at 60% of its peak response.
+fn beam_test(shape: fn(usize, f64) -> f64) -> Vec<HitRecord> {
+    let mut hits = Vec::new();
+    for (s, &xi) in STATIONS.iter().enumerate() {
+        for k in 0..3 {
+            let amp = [80.0, 100.0, 120.0][k];
+            let seed = 100 * s as u64 + k as u64;
+            let mut h = if s == 3 && k == 1 {
+                hit(xi, shape, &[(0.05, amp), (0.16, 0.5 * amp)], 0.003, seed)
+            } else {
+                hit(xi, shape, &[(0.05, amp)], 0.003, seed)
+            };
+            if s == 5 && k == 2 {
+                let clip = 0.6 * peak(&h.response);
+                for v in &mut h.response {
+                    *v = v.clamp(-clip, clip);
+                }
+            }
+            h.label = k + 1;
+            hits.push(h);
+        }
+    }
+    hits
+}
+
+#[test]
+fn thesis_polynomial_beam_frequencies_shapes_checks_and_f_test() {
+    let hits = beam_test(thesis_shape);
+    let result = process_impact_test(&hits, &options()).unwrap();
+    // Checks: exactly the double hit and the clipped hit are flagged and left out.
+    let flagged: Vec<(usize, String)> = result
+        .hits
+        .iter()
+        .filter_map(|c| c.reason().map(|r| (c.hit, r)))
+        .collect();
+    assert_eq!(flagged.len(), 2, "{flagged:?}");
+    assert_eq!(flagged[0].0, 11);
+    assert!(
+        flagged[0].1.starts_with("double hit (second pulse at 0.16"),
+        "{flagged:?}"
+    );
+    assert_eq!(flagged[1].0, 18);
+    assert!(
+        flagged[1].1.starts_with("overload on response"),
+        "{flagged:?}"
+    );
+    let used: Vec<usize> = result.stations.iter().map(|s| s.hits_used).collect();
+    assert_eq!(used, [3, 3, 3, 2, 3, 2, 3, 3]);
+    assert_eq!(result.modes.len(), 2);
+    for (r, m) in result.modes.iter().enumerate() {
+        let err = (m.frequency - FREQ[r]).abs() / FREQ[r];
+        assert!(
+            err < 0.005,
+            "mode {}: {} Hz, error {err}",
+            r + 1,
+            m.frequency
+        );
+        let truth: Vec<f64> = STATIONS.iter().map(|&x| thesis_shape(r, x)).collect();
+        let mac_value = mac(&m.shape, &truth);
+        assert!(mac_value > 0.99, "mode {}: MAC {mac_value}", r + 1);
+        assert!((m.shape[7] - 1.0).abs() < 1e-12);
+        // The true shapes are 5th-order polynomials and the F-test picks 5 on both exact
+        // shapes. Mode 2's measured shape gives 5 too. Mode 1 is a knife edge at these 8
+        // stations: on the exact shape the ξ³ step has F = 4.713 against 4.7, so a shape error
+        // of 0.3% (the residual of mode 2 and the noise) stops the test at order 2 (F ≈ 4.67);
+        // that outcome is pinned here, and the order-2 fit must still match the true shape.
+        let exact = crate::blade::fit_shape(&STATIONS, &truth, &Default::default()).unwrap();
+        assert_eq!(exact.order, 5, "{:?}", exact.table);
+        assert_eq!(m.fit.order, [2, 5][r], "mode {}: {:?}", r + 1, m.fit.table);
+        let fitted: Vec<f64> = STATIONS.iter().map(|&x| m.fit.eval(x)).collect();
+        assert!(mac(&fitted, &truth) > 0.99);
+        let z = m.damping_ratio.unwrap();
+        assert!((z - ZETA).abs() < 0.005, "mode {}: damping {z}", r + 1);
+    }
+}
+
+#[test]
+fn analytic_cantilever_shapes_mac() {
+    let hits: Vec<HitRecord> = STATIONS
+        .iter()
+        .enumerate()
+        .map(|(s, &xi)| hit(xi, cantilever_shape, &[(0.05, 100.0)], 0.003, 7 + s as u64))
+        .collect();
+    let result = process_impact_test(&hits, &options()).unwrap();
+    for (r, m) in result.modes.iter().enumerate() {
+        assert!(
+            (m.frequency - FREQ[r]).abs() / FREQ[r] < 0.005,
+            "{}",
+            m.frequency
+        );
+        let truth: Vec<f64> = STATIONS.iter().map(|&x| cantilever_shape(r, x)).collect();
+        assert!(mac(&m.shape, &truth) > 0.99);
+        let fitted: Vec<f64> = STATIONS.iter().map(|&x| m.fit.eval(x)).collect();
+        assert!(mac(&fitted, &truth) > 0.99);
+        // Mode 2 of a cantilever changes sign along the span (node near ξ = 0.78).
+        if r == 1 {
+            assert!(m.shape[4] < 0.0 && m.shape[7] > 0.0);
+        }
+    }
+}
+
+#[test]
+fn blade_shape_toml_is_a_modal_blade_configuration() {
+    let hits: Vec<HitRecord> = STATIONS
+        .iter()
+        .enumerate()
+        .map(|(s, &xi)| hit(xi, thesis_shape, &[(0.05, 100.0)], 0.003, 40 + s as u64))
+        .collect();
+    let result = process_impact_test(&hits, &options()).unwrap();
+    let shapes = blade_shape_toml(&result);
+    // Replace the prdl preset's shapes by ours.
+    let preset = crate::config::preset_text("prdl").unwrap();
+    let start = preset.find("[[blade.shape]]").unwrap();
+    let end = preset.find("[sensors]").unwrap();
+    let text = format!("{}{}\n{}", &preset[..start], shapes, &preset[end..]);
+    let setup = crate::config::Config::from_toml(&text)
+        .unwrap()
+        .check()
+        .unwrap();
+    let modes = setup.blade.modes_at(0.0).unwrap();
+    for r in 0..2 {
+        let f = modes.modes[r].nonrotating_frequency / (2.0 * PI);
+        assert!((f - result.modes[r].frequency).abs() < 1e-3, "{f}");
+        let tip = modes.modes[r].shape.eval_span(1.0)[0];
+        let fitted_tip = result.modes[r].fit.eval(1.0);
+        assert!((tip - fitted_tip).abs() < 1e-5, "{tip} vs {fitted_tip}");
+    }
+}
+
+#[test]
+fn bad_input_has_exact_messages() {
+    let o = options();
+    let good = |xi: f64| HitRecord {
+        station: xi,
+        label: 1,
+        force: vec![0.0, 1.0, 0.0, 0.0, 0.0],
+        response: vec![0.0; 5],
+    };
+    let msg = |hits: &[HitRecord]| process_impact_test(hits, &o).unwrap_err().to_string();
+    assert_eq!(
+        msg(&[]),
+        "no hits: an impact test needs at least one force and response record"
+    );
+    let mut short = good(0.5);
+    short.response.pop();
+    assert_eq!(
+        msg(&[short]),
+        "hit 1 at ξ = 0.5: force has 5 samples but response has 4: they must be sampled together"
+    );
+    let mut other = good(0.75);
+    other.force.push(0.0);
+    other.response.push(0.0);
+    assert_eq!(
+        msg(&[good(0.5), other]),
+        "hit 2 at ξ = 0.75: 6 samples but hit 1 has 5: every record must have the same length"
+    );
+    let mut nan = good(0.5);
+    nan.response[2] = f64::NAN;
+    assert_eq!(
+        msg(&[nan]),
+        "hit 1 at ξ = 0.5: response sample 3 is NaN: records must be finite"
+    );
+    assert_eq!(
+        msg(&[good(0.5), good(1.2)]),
+        "hit 2: station ξ = 1.2 is outside [0, 1]"
+    );
+    assert_eq!(
+        msg(&[good(0.5), good(0.75)]),
+        "2 impact station(s): at least 3 are needed to fit mode shapes"
+    );
+    let bad = ImpactOptions {
+        exp_window: 0.0,
+        ..o
+    };
+    assert_eq!(
+        process_impact_test(&[good(0.5)], &bad)
+            .unwrap_err()
+            .to_string(),
+        "exp_window = 0 s must be finite and positive"
+    );
+    let _ = SpectralError::Field {
+        field: "x",
+        value: String::new(),
+        expected: String::new(),
+    };
+}
