@@ -37,6 +37,8 @@ enum Command {
     Spectrum(commands::spectrum::Args),
     /// List or print the embedded configurations.
     Preset(commands::preset::Args),
+    /// Impact test: hammer hits to natural frequencies, mode shapes and `[[blade.shape]]` fits.
+    ModalTest(commands::modal_test::Args),
     /// Simulate the rotor and write its time series (CSV or Parquet).
     Simulate(commands::simulate::Args),
 }
@@ -55,6 +57,7 @@ fn main() {
         Command::Identify(a) => commands::identify::run(a),
         Command::Spectrum(a) => commands::spectrum::run(a),
         Command::Preset(a) => commands::preset::run(a),
+        Command::ModalTest(a) => commands::modal_test::run(a),
         Command::Simulate(a) => commands::simulate::run(a),
     };
     if let Err(e) = result {

@@ -7,6 +7,7 @@ pub mod estimate;
 pub mod estimators;
 pub mod fit_shape;
 pub mod identify;
+pub mod modal_test;
 pub mod preset;
 pub mod sensors;
 pub mod simulate;
