@@ -18,6 +18,9 @@ fn rotorstate(args: &[&str]) -> (i32, String, String) {
 
 const FREQ: [f64; 2] = [2.34, 15.62];
 
+/// A record: station ξ, hit number, pulses (start sample, amplitude N).
+type Record = (f64, usize, Vec<(usize, f64)>);
+
 /// Thesis polynomials (powers 2..5), scaled to η(1) = 1.
 fn shape(mode: usize, xi: f64) -> f64 {
     let c = [
@@ -36,7 +39,7 @@ fn write_csv(path: &std::path::Path) {
     let dt = 1.0 / fs;
     let mut text = String::from("time_s,force_n,response_mps2,station_xi,hit\n");
     let stations = [0.25, 0.4, 0.5, 0.65, 0.8, 1.0];
-    let mut records: Vec<(f64, usize, Vec<(usize, f64)>)> = stations
+    let mut records: Vec<Record> = stations
         .iter()
         .map(|&x| (x, 1, vec![(10, 100.0)]))
         .collect();
@@ -53,8 +56,8 @@ fn write_csv(path: &std::path::Path) {
             .iter()
             .map(|f| f * (shape(0, xi) + shape(1, xi)))
             .collect::<Vec<_>>();
-        for r in 0..2 {
-            let w = 2.0 * PI * FREQ[r];
+        for (r, freq) in FREQ.iter().enumerate() {
+            let w = 2.0 * PI * freq;
             let (s, wd) = (zeta * w, w * (1.0 - zeta * zeta).sqrt());
             let ha = |t: f64| {
                 (-s * t).exp() * (-2.0 * s * (wd * t).cos() + (s * s / wd - wd) * (wd * t).sin())

@@ -372,7 +372,10 @@ pub fn process_impact_test(
             double_hit: double_hit(&h.force, options.double_hit_fraction).map(|i| i as f64 / fs),
             overload: overloads,
         };
-        let slot = match sums.iter().position(|s| s.0 == h.station) {
+        let slot = match sums
+            .iter()
+            .position(|s| s.0.to_bits() == h.station.to_bits())
+        {
             Some(i) => i,
             None => {
                 sums.push((h.station, None, 0));
