@@ -1,7 +1,6 @@
 //! Impact tests on synthetic hits of a known 2-mode cantilever beam (MODEL.md §7).
 
 use super::*;
-use crate::spectral::SpectralError;
 use rand::SeedableRng;
 use rand_distr::{Distribution, Normal};
 use std::f64::consts::PI;
@@ -328,9 +327,4 @@ fn bad_input_has_exact_messages() {
             .to_string(),
         "exp_window = 0 s must be finite and positive"
     );
-    let _ = SpectralError::Field {
-        field: "x",
-        value: String::new(),
-        expected: String::new(),
-    };
 }
