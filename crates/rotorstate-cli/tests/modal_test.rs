@@ -168,3 +168,71 @@ fn modal_test_bad_input() {
         "{err}"
     );
 }
+
+/// The same hits as UFF 58 time records (force: ordinate type 13; node = 1000 ξ; load case =
+/// hit) give the same result as the CSV.
+#[test]
+fn modal_test_uff_input_matches_csv() {
+    use rotorstate_io::uff::{Abscissa, AxisSpec, Ordinate, Uff58};
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("hits.csv");
+    write_csv(&csv);
+    let table = rotorstate_io::table::read_table(&csv).unwrap();
+    let records = rotorstate_io::impact::impact_from_table(&table).unwrap();
+    let mut sets = Vec::new();
+    for (k, h) in records.hits.iter().enumerate() {
+        for (data, kind) in [(&h.force, 13), (&h.response, 12)] {
+            let mut axes: [AxisSpec; 4] = Default::default();
+            axes[1].spec_data_type = kind;
+            sets.push(Uff58 {
+                id: Default::default(),
+                func_type: 1,
+                func_id: 0,
+                version: 0,
+                load_case: k as i32 + 1,
+                response_entity: "blade".into(),
+                response_node: 1000,
+                response_dir: 3,
+                reference_entity: "blade".into(),
+                reference_node: (h.station * 1000.0).round() as i32,
+                reference_dir: 3,
+                ordinate_type: 4,
+                abscissa: Abscissa::Even {
+                    min: 0.0,
+                    increment: 1.0 / records.sample_rate,
+                },
+                z_axis_value: 0.0,
+                axes,
+                data: Ordinate::Real(data.clone()),
+            });
+        }
+    }
+    let uff = dir.path().join("hits.uff");
+    let mut bytes = Vec::new();
+    rotorstate_io::uff::write_uff58(&mut bytes, &sets, true).unwrap();
+    std::fs::write(&uff, bytes).unwrap();
+    let run = |path: &std::path::Path| -> serde_json::Value {
+        let (code, out, err) = rotorstate(&[
+            "modal-test",
+            "--input",
+            path.to_str().unwrap(),
+            "--exp-window",
+            "4000ms",
+            "--json",
+        ]);
+        assert_eq!(code, 0, "{err}");
+        serde_json::from_str(&out).unwrap()
+    };
+    let (a, b) = (run(&csv), run(&uff));
+    assert_eq!(b["hits_used"], 6);
+    for r in 0..2 {
+        let (fa, fb) = (
+            a["modes"][r]["frequency_hz"].as_f64().unwrap(),
+            b["modes"][r]["frequency_hz"].as_f64().unwrap(),
+        );
+        assert!(
+            (fa - fb).abs() < 1e-9 && (fb - FREQ[r]).abs() / FREQ[r] < 0.005,
+            "{fa} {fb}"
+        );
+    }
+}

@@ -328,3 +328,31 @@ fn bad_input_has_exact_messages() {
         "exp_window = 0 s must be finite and positive"
     );
 }
+
+#[test]
+fn full_scale_overload_and_single_pulse_checks() {
+    let mut h = hit(0.5, thesis_shape, &[(0.05, 100.0)], 0.003, 3);
+    let peak_response = peak(&h.response);
+    let mut hits = vec![h.clone()];
+    h.station = 0.75;
+    hits.push(h.clone());
+    h.station = 1.0;
+    hits.push(h);
+    let o = ImpactOptions {
+        response_full_scale: Some(0.9 * peak_response),
+        ..options()
+    };
+    let err = process_impact_test(&hits, &o).unwrap_err().to_string();
+    assert_eq!(
+        err,
+        "station ξ = 0.5 has no usable hit (every hit there was flagged)"
+    );
+    // Above the peak nothing is flagged; a single pulse is never a double hit.
+    let o = ImpactOptions {
+        response_full_scale: Some(1.01 * peak_response),
+        force_full_scale: Some(1000.0),
+        ..options()
+    };
+    let result = process_impact_test(&hits, &o).unwrap();
+    assert!(result.hits.iter().all(|c| c.used()), "{:?}", result.hits);
+}
