@@ -129,19 +129,15 @@ fn modal_test_on_synthetic_csv() {
     assert_eq!((sets[0].func_type, sets[0].reference_node), (4, 250));
 
     // The text summary names the flagged hit.
-    let (code, out, err) = rotorstate(&[
-        "modal-test",
-        "--input",
-        csv.to_str().unwrap(),
-        "--exp-window",
-        "4s",
-    ]);
+    let (code, out, err) = rotorstate(&["modal-test", "--input", csv.to_str().unwrap()]);
     assert_eq!(code, 0, "{err}");
     assert!(
         out.contains("hit 7 (ξ = 0.5, label 2): double hit"),
         "{out}"
     );
     assert!(out.contains("[[blade.shape]]"), "{out}");
+    // Default exponential window: a quarter of the 16 s record.
+    assert!(out.contains("Exponential window τ = 4 s"), "{out}");
 }
 
 #[test]

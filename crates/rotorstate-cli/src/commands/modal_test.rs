@@ -35,8 +35,10 @@ pub struct Args {
     #[arg(long, default_value = "0.05s")]
     force_window: String,
     /// Exponential window time constant on the response (`0.5s`, `500ms`, or seconds).
-    #[arg(long, default_value = "0.5s")]
-    exp_window: String,
+    /// Default: a quarter of the record length (the window ends at e⁻⁴); a short τ adds much
+    /// damping and shifts the peaks of low modes (2.34 Hz: +3.6% at τ = 0.5 s).
+    #[arg(long)]
+    exp_window: Option<String>,
     /// Number of modes.
     #[arg(long, default_value_t = 2)]
     modes: usize,
@@ -109,7 +111,13 @@ pub fn run(args: Args) -> Result<()> {
     };
     let options = ImpactOptions {
         force_window: seconds(&args.force_window, "--force-window")?,
-        exp_window: seconds(&args.exp_window, "--exp-window")?,
+        exp_window: match &args.exp_window {
+            Some(t) => seconds(t, "--exp-window")?,
+            None => {
+                let n = records.hits.first().map_or(0, |h| h.force.len());
+                (n as f64 / records.sample_rate / 4.0).max(f64::MIN_POSITIVE)
+            }
+        },
         modes: args.modes,
         double_hit_fraction: args.double_hit_fraction,
         force_full_scale: args.force_full_scale,
@@ -154,6 +162,7 @@ pub fn run(args: Args) -> Result<()> {
             "stations_xi": xi,
             "hits_per_station": result.stations.iter().map(|s| s.hits_used).collect::<Vec<_>>(),
             "force_band_hz": result.force_band,
+            "exp_window_s": options.exp_window,
             "modes": result.modes.iter().map(|m| json!({
                 "frequency_hz": m.frequency,
                 "damping_ratio": m.damping_ratio.map(finite),
@@ -187,8 +196,8 @@ pub fn run(args: Args) -> Result<()> {
         );
     }
     println!(
-        "Peaks searched up to {:.2} Hz (force spectrum −20 dB).",
-        result.force_band
+        "Exponential window τ = {} s; peaks searched up to {:.2} Hz (force spectrum −20 dB).",
+        options.exp_window, result.force_band
     );
     println!();
     println!(
