@@ -389,7 +389,7 @@ pub fn process_impact_test(
                 .position(|v| v.abs() >= 0.05 * peak)
                 .unwrap_or(0);
             let force_window = Window::Force {
-                width: onset + force_width,
+                width: onset.saturating_add(force_width),
             }
             .coefficients(n);
             for i in 0..n {
