@@ -43,6 +43,8 @@ enum Command {
     Import(commands::import::Args),
     /// List or print the embedded configurations.
     Preset(commands::preset::Args),
+    /// Impact test: hammer hits to natural frequencies, mode shapes and `[[blade.shape]]` fits.
+    ModalTest(commands::modal_test::Args),
     /// Simulate the rotor and write its time series (CSV or Parquet).
     Simulate(commands::simulate::Args),
     /// Reproduce the papers end to end: estimators, spillover, placement, identification, report.
@@ -66,6 +68,7 @@ fn main() {
         Command::Calibrate(a) => commands::daq::calibrate_command(a),
         Command::Import(a) => commands::import::run(a),
         Command::Preset(a) => commands::preset::run(a),
+        Command::ModalTest(a) => commands::modal_test::run(a),
         Command::Simulate(a) => commands::simulate::run(a),
         Command::Study(a) => commands::study::run(a),
     };

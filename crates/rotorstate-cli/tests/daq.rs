@@ -18,7 +18,7 @@ fn decode_counts_a_dropout_exactly_and_recovers_the_rest() {
     for k in 0..200u32 {
         // Frames 100..=104 are lost in a dropout (all-zero bits instead of the frames).
         if (100..105).contains(&k) {
-            format.encode_frame(&vec![0; 46], &mut w);
+            format.encode_frame(&[0; 46], &mut w);
         } else {
             format.encode_frame(&format.frame_with_data(&data_of(k)), &mut w);
         }

@@ -101,7 +101,7 @@ fn frame_format(spec: &str) -> Result<FrameFormat> {
         .with_context(|| format!("--format {spec}: not `prdl` and not a readable file"))?;
     let config: FrameFormatConfig = toml::from_str(&text)
         .map_err(|e| anyhow::anyhow!("{spec}: {}", e.to_string().trim_end()))?;
-    Ok(config.check().with_context(|| spec.to_string())?)
+    config.check().with_context(|| spec.to_string())
 }
 
 fn decode(a: DecodeArgs) -> Result<()> {

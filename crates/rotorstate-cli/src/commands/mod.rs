@@ -9,6 +9,7 @@ pub mod estimators;
 pub mod fit_shape;
 pub mod identify;
 pub mod import;
+pub mod modal_test;
 pub mod preset;
 pub mod sensors;
 pub mod simulate;
