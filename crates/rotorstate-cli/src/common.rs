@@ -32,6 +32,28 @@ impl ConfigArgs {
         Ok(load(source, &self.overrides)?)
     }
 
+    /// Where the configuration comes from (`preset NAME` or the file) and its TOML text after the
+    /// overrides — what travels with simulated data and reports.
+    pub fn merged_text(&self, default_preset: &str) -> Result<(String, String)> {
+        let (source, text) = match (&self.config, &self.preset) {
+            (Some(path), _) => (
+                path.display().to_string(),
+                std::fs::read_to_string(path)
+                    .with_context(|| format!("cannot read {}", path.display()))?,
+            ),
+            (None, name) => {
+                let name = name.as_deref().unwrap_or(default_preset);
+                (
+                    format!("preset {name}"),
+                    rotorstate::config::preset_text(name)?.to_string(),
+                )
+            }
+        };
+        let merged = rotorstate::config::merged_toml(&text, &self.overrides)
+            .with_context(|| source.clone())?;
+        Ok((source, merged))
+    }
+
     /// The checked configuration.
     pub fn setup(&self, default_preset: &str) -> Result<Setup> {
         let config = self.load(default_preset)?;

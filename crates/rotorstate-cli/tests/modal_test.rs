@@ -2,19 +2,10 @@
 
 use std::f64::consts::PI;
 use std::fmt::Write as _;
-use std::process::Command;
 
-fn rotorstate(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_rotorstate"))
-        .args(args)
-        .output()
-        .expect("run rotorstate");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+mod common;
+
+use common::rotorstate;
 
 const FREQ: [f64; 2] = [2.34, 15.62];
 

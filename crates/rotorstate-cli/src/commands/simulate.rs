@@ -7,7 +7,6 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
-use rotorstate::config::{merged_toml, preset_text};
 use rotorstate::sim::Simulation;
 use rotorstate_io::timeseries::{read_pitch_csv, sidecar_path, TimeSeriesWriter};
 
@@ -71,18 +70,7 @@ pub fn run(args: Args) -> Result<()> {
         cfg.overrides.push(format!("simulation.seed={s}"));
     }
     let default = "bittanti-lovera";
-    let (source, text) = match (&cfg.config, &cfg.preset) {
-        (Some(path), _) => (
-            path.display().to_string(),
-            std::fs::read_to_string(path)
-                .with_context(|| format!("cannot read {}", path.display()))?,
-        ),
-        (None, name) => {
-            let name = name.as_deref().unwrap_or(default);
-            (format!("preset {name}"), preset_text(name)?.to_string())
-        }
-    };
-    let merged = merged_toml(&text, &cfg.overrides).with_context(|| source.clone())?;
+    let (source, merged) = cfg.merged_text(default)?;
     let setup = cfg.setup(default)?;
     let mut sim = Simulation::new(&setup).with_context(|| source.clone())?;
     let base = cfg

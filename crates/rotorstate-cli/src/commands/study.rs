@@ -9,7 +9,6 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
-use rotorstate::config::{merged_toml, preset_text};
 use rotorstate::study::{bittanti_lovera, prdl, Stage, StudyOptions, TimeSeries};
 use rotorstate_io::timeseries::TimeSeriesWriter;
 
@@ -90,18 +89,7 @@ fn write_parquet(dir: &Path, ts: &TimeSeries, meta: &BTreeMap<String, String>) -
 pub fn run(args: Args) -> Result<()> {
     let default = "bittanti-lovera";
     let cfg = &args.config;
-    let (source, text) = match (&cfg.config, &cfg.preset) {
-        (Some(path), _) => (
-            path.display().to_string(),
-            std::fs::read_to_string(path)
-                .with_context(|| format!("cannot read {}", path.display()))?,
-        ),
-        (None, name) => {
-            let name = name.as_deref().unwrap_or(default);
-            (format!("preset {name}"), preset_text(name)?.to_string())
-        }
-    };
-    let merged = merged_toml(&text, &cfg.overrides).with_context(|| source.clone())?;
+    let (source, merged) = cfg.merged_text(default)?;
     // Check everything before any work or any directory is created.
     let setup = cfg.setup(default)?;
     let kind = if setup.blade.root() == rotorstate::blade::RootCondition::Cantilever

@@ -1,5 +1,5 @@
 //! The blade modal model (MODEL.md §1): structural tables or user mode shapes, rotating modes by
-//! the FEM ([`fem`]), Southwell coefficients, Campbell data ([`campbell`]), shape fitting and
+//! the FEM ([`fem`]), Southwell coefficients, Campbell data ([`campbell()`], [`CampbellData`]), shape fitting and
 //! ElastoDyn export ([`fit`]), design numbers ([`design`]).
 
 pub mod campbell;
