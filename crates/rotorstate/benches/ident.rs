@@ -3,34 +3,11 @@
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use rotorstate::ident::*;
-use rotorstate::lti::{filter, poly_mul};
 use std::hint::black_box;
 
-fn lcg(n: usize, seed: u64) -> Vec<f64> {
-    let mut s = seed;
-    (0..n)
-        .map(|_| {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((s >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 12f64.sqrt()
-        })
-        .collect()
-}
-
-fn bj_data(n: usize) -> (Vec<f64>, Vec<f64>) {
-    let u = lcg(n, 1);
-    let e: Vec<f64> = lcg(n, 2).iter().map(|v| 0.5 * v).collect();
-    let f = poly_mul(&[1.0, -1.5, 0.7], &[1.0, -0.4, 0.3]);
-    let d = poly_mul(&[1.0, -1.2, 0.6], &[1.0, 0.3, 0.4]);
-    let y = filter(&[0.0, 1.0, 0.5], &f, &u)
-        .unwrap()
-        .iter()
-        .zip(filter(&[1.0, 0.5, 0.2], &d, &e).unwrap())
-        .map(|(a, b)| a + b)
-        .collect();
-    (y, u)
-}
+#[path = "shared/data.rs"]
+mod data;
+use data::*;
 
 fn arx_bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("arx_4_2");

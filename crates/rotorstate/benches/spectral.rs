@@ -5,17 +5,9 @@ use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use rotorstate::spectral::WelchSpec;
 use std::hint::black_box;
 
-fn lcg(n: usize, seed: u64) -> Vec<f64> {
-    let mut s = seed;
-    (0..n)
-        .map(|_| {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((s >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 12f64.sqrt()
-        })
-        .collect()
-}
+#[path = "shared/data.rs"]
+mod data;
+use data::*;
 
 fn welch_bench(c: &mut Criterion) {
     let n = 1_000_000;
