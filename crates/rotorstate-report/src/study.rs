@@ -107,6 +107,7 @@ fn ident_rows(rows: &[&IdentRow]) -> Vec<Vec<String>> {
             row.extend(coef(&r.b, 2));
             row.push(e(r.fpe));
             row.push(e(r.error_covariance));
+            row.push(e(r.error_covariance_noise_free_estimate));
             row.push(
                 r.fit_simulation_percent
                     .map(|f| format!("{f:.1}"))
@@ -117,7 +118,7 @@ fn ident_rows(rows: &[&IdentRow]) -> Vec<Vec<String>> {
         .collect()
 }
 
-const IDENT_HEAD: [&str; 12] = [
+const IDENT_HEAD: [&str; 13] = [
     "case",
     "model",
     "SNR",
@@ -129,6 +130,7 @@ const IDENT_HEAD: [&str; 12] = [
     "b2",
     "FPE (rad²)",
     "Cov[ŷ−y] (rad²)",
+    "Cov[ŷ−y₀] (rad²)",
     "sim. fit (%)",
 ];
 
@@ -312,13 +314,15 @@ pub fn bittanti_lovera_html(
     let id = &s.identification;
     b += "<h2>§VII Identification of flapping dynamics from estimated flapping (Tables 2–3)</h2>";
     b += &format!(
-        "<p>Hover; multiharmonic collective perturbation (components at {} Hz, {:.2}° each, Schroeder phases); accelerations recorded at 1000 Hz, {}-Hz anti-alias filter, resampled to {} Hz; flapping estimated by the K = 2 inverse filter at {} R (α = {:.4}/rev); ARX(4,2) by least squares, Box–Jenkins(2,2,4,4) by prediction error. Cov[ŷ−y]: covariance of the model's simulated output minus the true flapping.</p>",
+        "<p>Hover; multiharmonic collective perturbation (components at {} Hz, {:.2}° each, Schroeder phases); accelerations recorded at 1000 Hz, {}-Hz anti-alias filter, resampled to {} Hz; flapping estimated by the K = 2 inverse filter at {} R (α = {:.4}/rev); ARX(4,2) by least squares, Box–Jenkins(2,2,4,4) by prediction error. ŷ: the model's output simulated from the pitch. Cov[ŷ−y]: against the true flapping y recorded through the same anti-alias filter and resampler (the paper's column). Cov[ŷ−y₀]: against y₀, the flapping the same filter estimates from the same run's noise-free accelerations — the error the noise makes the identification commit. The filter's own error on noise-free data, Cov[y₀−y] = {}, is under every row of the first column: its complex error at 1/rev is {:.0}% under the paper's magnitude-only design rule.</p>",
         id.input_frequencies_hz.iter().map(|f| format!("{f:.2}")).collect::<Vec<_>>().join(", "),
         id.input_amplitude_rad.to_degrees(),
         id.anti_alias_hz,
         id.sample_rate_hz,
         id.stations.iter().map(|x| format!("{x:.2}")).collect::<Vec<_>>().join(", "),
-        id.alpha_per_rev
+        id.alpha_per_rev,
+        e(id.estimator_error_covariance),
+        100.0 * id.first_harmonic_filter_error
     );
     b += &table(
         &IDENT_HEAD,

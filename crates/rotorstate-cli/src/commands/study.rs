@@ -230,10 +230,18 @@ pub fn run(args: Args) -> Result<()> {
             );
             for r in &s.identification.rows {
                 println!(
-                    "  §VII {:<5} {:<12} FPE {:.3e}  Cov[ŷ−y] {:.3e}",
-                    r.case, r.model, r.fpe, r.error_covariance
+                    "  §VII {:<5} {:<12} FPE {:.3e}  Cov[ŷ−y] {:.3e}  Cov[ŷ−y₀] {:.3e}",
+                    r.case,
+                    r.model,
+                    r.fpe,
+                    r.error_covariance,
+                    r.error_covariance_noise_free_estimate
                 );
             }
+            println!(
+                "  §VII estimator floor Cov[y₀−y] {:.3e}",
+                s.identification.estimator_error_covariance
+            );
             for r in &s.robustness.rows {
                 println!(
                     "  §VIII {:<44} Cov[ŷ−y] {:.3e}",

@@ -202,6 +202,67 @@ impl MeasurementChain {
     }
 }
 
+/// Steps 2–3 of the chain (anti-alias filter at `record_rate` Hz, then resampling onto the
+/// output grid `t_m = m / rate`, `m = 0..samples`) applied to whole signals sampled on the record
+/// grid `t_n = n / record_rate` — what a data system that filters every channel alike records
+/// for a non-accelerometer channel (the blade pitch, or a reference such as the true modal
+/// coordinate). No noise, no ADC. The output instants are handled exactly as in
+/// [`crate::sim::Simulation::run`], so a signal passed through here lines up sample for sample
+/// with the simulator's measured accelerations. Units are those of the input.
+///
+/// # Panics
+/// If the signals differ in length, or are too short for `samples` output instants.
+#[track_caller]
+pub fn record_through_chain(
+    spec: &MeasurementSpec,
+    record_rate: f64,
+    rate: f64,
+    samples: usize,
+    signals: &[&[f64]],
+) -> Vec<Vec<f64>> {
+    let c = signals.len();
+    let n_rec = signals.first().map(|s| s.len()).unwrap_or(0);
+    assert!(
+        signals.iter().all(|s| s.len() == n_rec),
+        "signals of one length"
+    );
+    let spec = MeasurementSpec {
+        snr_db: None,
+        adc: None,
+        ..spec.clone()
+    };
+    let mut chain = MeasurementChain::new(c, &spec, record_rate, 0);
+    let dt = 1.0 / record_rate;
+    let mut out = vec![Vec::with_capacity(samples); c];
+    let (mut raw, mut clean) = (vec![0.0; c], vec![0.0; c]);
+    let mut m = 0;
+    for n in 0..n_rec {
+        for (r, s) in raw.iter_mut().zip(signals) {
+            *r = s[n];
+        }
+        chain.record(&raw);
+        let tn = n as f64 * dt;
+        while m < samples {
+            let tm = m as f64 / rate;
+            if tm > tn + 1e-9 * dt {
+                break;
+            }
+            let u = if (tm - tn).abs() <= 1e-9 * dt {
+                0.0
+            } else {
+                (tm - tn) / dt
+            };
+            chain.resample(u, &mut clean);
+            for (o, v) in out.iter_mut().zip(&clean) {
+                o.push(*v);
+            }
+            m += 1;
+        }
+    }
+    assert_eq!(m, samples, "record long enough for the output grid");
+    out
+}
+
 #[cfg(test)]
 #[allow(clippy::needless_range_loop)]
 mod tests {
@@ -250,5 +311,48 @@ mod tests {
         assert_relative_eq!(out[0], f(4.0));
         ch.resample(-0.37, &mut out);
         assert_relative_eq!(out[0], f(3.63), epsilon = 1e-13);
+    }
+
+    #[test]
+    fn a_channel_recorded_through_the_chain_lines_up_with_the_simulated_accelerations() {
+        use crate::config::Config;
+        use crate::sim::{MemorySink, Simulation};
+        // The same run twice: once measured at 175 Hz from a 1 kHz record through the 80 Hz
+        // anti-alias filter, once raw at 1 kHz. The raw accelerations passed through
+        // `record_through_chain` must equal the simulator's measured ones.
+        let base = [
+            "simulation.duration=0.5".to_string(),
+            "flight.advance_ratio=0.2".to_string(),
+        ];
+        let run = |extra: &[&str]| {
+            let mut o = base.to_vec();
+            o.extend(extra.iter().map(|s| s.to_string()));
+            let setup = Config::preset_with_overrides("bittanti-lovera", &o)
+                .unwrap()
+                .check()
+                .unwrap();
+            let mut sim = Simulation::new(&setup).unwrap();
+            let mut sink = MemorySink::new(sim.columns());
+            sim.run(&mut sink, &mut |_| {}).unwrap();
+            (sink, setup.simulation.measurement.clone())
+        };
+        let (measured, spec) = run(&[
+            "simulation.rate=175",
+            "measurement.record_rate=1000",
+            "measurement.anti_alias=80",
+        ]);
+        let (raw, _) = run(&["simulation.rate=1000"]);
+        let channels = ["b1_acc1_mps2", "b2_acc2_mps2"];
+        let signals: Vec<Vec<f64>> = channels.iter().map(|c| raw.column(c).unwrap()).collect();
+        let refs: Vec<&[f64]> = signals.iter().map(|s| s.as_slice()).collect();
+        let n = measured.rows();
+        let out = record_through_chain(&spec, 1000.0, 175.0, n, &refs);
+        for (c, o) in channels.iter().zip(&out) {
+            let m = measured.column(c).unwrap();
+            let scale = m.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            for (a, b) in o.iter().zip(&m) {
+                assert!((a - b).abs() <= 1e-12 * scale, "{c}: {a} vs {b}");
+            }
+        }
     }
 }

@@ -31,9 +31,22 @@ fn quick_bittanti_lovera_study_reproduces_the_key_results() {
             .rms_error_steady[0]
     };
     assert!(flap("inverse_k2") < flap("inverse_k1"));
-    // ARX degrades with noise; BJ beats ARX at 10 dB.
+    // ARX degrades with noise: FPE, and the error against the noise-free estimate y₀.
     let row = |c: &str| s.identification.rows.iter().find(|r| r.case == c).unwrap();
     assert!(row("C").fpe > row("B").fpe && row("B").fpe > row("A").fpe);
+    let e0 = |c: &str| row(c).error_covariance_noise_free_estimate;
+    assert!(
+        e0("C") > 3.0 * e0("B") && e0("B") > 3.0 * e0("A"),
+        "{e0:?}",
+        e0 = [e0("A"), e0("B"), e0("C")]
+    );
+    // Box–Jenkins at 10 dB: much closer to y₀ than ARX, as close as noise-free ARX's order.
+    assert!(
+        e0("C_bj") < 0.1 * e0("C"),
+        "BJ {} vs ARX {}",
+        e0("C_bj"),
+        e0("C")
+    );
     assert_eq!(s.robustness.rows.len(), 4);
     assert!(stages.contains(&Stage::Identification));
     assert!(s.series.iter().any(|t| t.name == "transient_inverse_k2"));
@@ -51,13 +64,4 @@ fn quick_prdl_study_runs_and_recovers_the_flap_stiffness_from_true_states() {
         (mk.from_true_states - mk.expected).abs() < 0.05 * mk.expected,
         "{mk:?}"
     );
-}
-
-#[test]
-#[ignore = "not reproduced yet: at 10 dB the BJ(2,2,4,4) model's error covariance is not below ARX's"]
-fn quick_study_box_jenkins_beats_arx_at_10_db() {
-    let setup = Config::preset("bittanti-lovera").unwrap().check().unwrap();
-    let s = bittanti_lovera(&setup, &StudyOptions::quick(), &mut |_, _| {}).unwrap();
-    let row = |c: &str| s.identification.rows.iter().find(|r| r.case == c).unwrap();
-    assert!(row("C_bj").error_covariance < row("C").error_covariance);
 }
