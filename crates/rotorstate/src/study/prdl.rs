@@ -13,6 +13,7 @@ use crate::placement::{place, Objective, PlacementSpec};
 use crate::rotor::pitch::schroeder_phases;
 use crate::rotor::{PitchInput, PitchSignal, PitchTarget, SpanIntegrals};
 use crate::sensor::SensorArray;
+use crate::sim::measurement::record_through_chain;
 use crate::sim::MeasurementSpec;
 use crate::spillover::SpilloverArrangement;
 
@@ -187,7 +188,20 @@ pub fn prdl(
         .collect();
     let psi = unwrap(&az)[skip..].to_vec();
     let om = vec![omega; n - skip];
-    let theta = run.col("b1_pitch_rad")[skip..].to_vec();
+    let pitch = run.col("b1_pitch_rad");
+    let theta = pitch[skip..].to_vec();
+    // The observer's states come from accelerations behind the 25 Hz pre-filter, so the pitch
+    // they are regressed on goes through the same filter (as the data system records it): the
+    // filter's lag is then common to both sides of the flap equation and cancels.
+    let theta_recorded = record_through_chain(
+        &s.simulation.measurement,
+        PRDL_RATE,
+        PRDL_RATE,
+        n,
+        &[&pitch],
+    )
+    .swap_remove(0)[skip..]
+        .to_vec();
     let pspec = PeriodicSpec {
         n_modes: k,
         harmonics: 1,
@@ -197,7 +211,7 @@ pub fn prdl(
         p0: 1e6,
     };
     let refs = |v: &[Vec<f64>]| -> Vec<Vec<f64>> { v.to_vec() };
-    let fit = |qv: Vec<Vec<f64>>, qdv: Vec<Vec<f64>>, qddv: Vec<Vec<f64>>| {
+    let fit = |qv: Vec<Vec<f64>>, qdv: Vec<Vec<f64>>, qddv: Vec<Vec<f64>>, theta: &[f64]| {
         let a: Vec<&[f64]> = qv.iter().map(|v| v.as_slice()).collect();
         let b: Vec<&[f64]> = qdv.iter().map(|v| v.as_slice()).collect();
         let c: Vec<&[f64]> = qddv.iter().map(|v| v.as_slice()).collect();
@@ -209,13 +223,13 @@ pub fn prdl(
                 q: &a,
                 qdot: &b,
                 qddot: &c,
-                theta: &theta,
+                theta,
             },
         )
     };
-    let from_truth = fit(refs(&tq), refs(&tqd), refs(&tqdd))?;
+    let from_truth = fit(refs(&tq), refs(&tqd), refs(&tqdd), &theta)?;
     let cut = |v: &[Vec<f64>]| -> Vec<Vec<f64>> { v.iter().map(|x| x[skip..].to_vec()).collect() };
-    let from_obs = fit(cut(&q), cut(&qd), cut(&qdd))?;
+    let from_obs = fit(cut(&q), cut(&qd), cut(&qdd), &theta_recorded)?;
     progress(Stage::Periodic, 0.9);
 
     // Expected hover values from the simulator's strip theory (MODEL.md §5), per mode j:
@@ -294,7 +308,7 @@ pub fn prdl(
                 observer_rms_error_of(&q, &tq, skip, 1)
             ),
             format!(
-                "UDU' periodic regression: within {:.0}% of the strip-theory expectations from the true states, within {:.0}% from the observer's (pre-filter lag and spillover bias the latter).",
+                "UDU' periodic regression: within {:.0}% of the strip-theory expectations from the true states, within {:.0}% from the observer's (the pitch regressed on goes through the same 25 Hz pre-filter as the accelerations; what remains is spillover from the unmodelled modes).",
                 100.0 * worst_truth,
                 100.0 * worst_obs
             ),

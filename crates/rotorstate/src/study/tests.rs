@@ -53,15 +53,17 @@ fn quick_bittanti_lovera_study_reproduces_the_key_results() {
 }
 
 #[test]
-fn quick_prdl_study_runs_and_recovers_the_flap_stiffness_from_true_states() {
+fn quick_prdl_study_recovers_the_flap_and_bending_coefficients_from_true_and_observed_states() {
     let setup = Config::preset("prdl").unwrap().check().unwrap();
     let s = prdl(&setup, &StudyOptions::quick(), &mut |_, _| {}).unwrap();
     eprintln!("{}", serde_json::to_string_pretty(&s).unwrap());
     assert_eq!(s.sensor_sets.len(), 2);
     assert!(s.sensor_sets[1].condition_number <= s.sensor_sets[0].condition_number * 1.0001);
-    let mk = &s.coefficients[0];
-    assert!(
-        (mk.from_true_states - mk.expected).abs() < 0.05 * mk.expected,
-        "{mk:?}"
-    );
+    // Every coefficient, from the true states and from the kinematic observer's states, within
+    // 5% of the strip-theory values (ν², and the damping and pitch terms; γ/8 for a rigid flap).
+    for c in &s.coefficients {
+        for got in [c.from_true_states, c.from_observer] {
+            assert!((got - c.expected).abs() < 0.05 * c.expected.abs(), "{c:?}");
+        }
+    }
 }
