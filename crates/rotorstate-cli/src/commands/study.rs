@@ -248,6 +248,16 @@ pub fn run(args: Args) -> Result<()> {
                     r.condition, r.arx.error_covariance
                 );
             }
+            if let Some(m) = &s.robustness.monte_carlo {
+                println!(
+                    "  §VIII Monte Carlo, {} runs (seed {}): Cov[ŷ−y] {:.3e} / {:.3e} / {:.3e} (5 / 50 / 95 %)",
+                    m.runs,
+                    m.seed,
+                    m.error_covariance.p5,
+                    m.error_covariance.p50,
+                    m.error_covariance.p95
+                );
+            }
         }
         Done::Prdl(s) => {
             for v in &s.verdicts {

@@ -1032,23 +1032,41 @@ fn monte_carlo(
     progress(Stage::MonteCarlo, 0.0);
     let r = ident.setup.rotor.radius();
     let (snr, sigma) = (20.0, 0.01);
-    let done = std::sync::atomic::AtomicUsize::new(0);
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    let done = AtomicUsize::new(0);
     let n = options.monte_carlo;
-    let results: Vec<Result<(f64, f64, f64), StudyError>> = (0..n)
-        .into_par_iter()
-        .map(|i| {
-            let seed = options.seed.wrapping_mul(1_000_003).wrapping_add(i as u64);
-            let mut rng = ChaCha8Rng::seed_from_u64(seed);
-            let z: f64 = StandardNormal.sample(&mut rng);
-            let approx: f64 = StandardNormal.sample(&mut rng);
-            let row = ident
-                .run(Some(snr), sigma * r * z, approx > 0.0, seed, &mut |_| {})?
-                .arx(&format!("mc{i}"))?;
-            done.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-            Ok((row.error_covariance, row.fpe, row.flap_rms_error))
-        })
-        .collect();
-    let _ = done;
+    // The runs go to rayon's pool from a scoped thread; this thread reports progress per
+    // finished run (the callback need not be thread-safe).
+    let results: Vec<Result<(f64, f64, f64), StudyError>> = std::thread::scope(|scope| {
+        let worker = scope.spawn(|| {
+            (0..n)
+                .into_par_iter()
+                .map(|i| {
+                    let seed = options.seed.wrapping_mul(1_000_003).wrapping_add(i as u64);
+                    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+                    let z: f64 = StandardNormal.sample(&mut rng);
+                    let approx: f64 = StandardNormal.sample(&mut rng);
+                    let row = ident
+                        .run(Some(snr), sigma * r * z, approx > 0.0, seed, &mut |_| {})
+                        .and_then(|d| d.arx(&format!("mc{i}")));
+                    done.fetch_add(1, Ordering::Relaxed);
+                    row.map(|row| (row.error_covariance, row.fpe, row.flap_rms_error))
+                })
+                .collect()
+        });
+        let mut reported = 0;
+        while !worker.is_finished() {
+            let d = done.load(Ordering::Relaxed);
+            if d != reported {
+                reported = d;
+                progress(Stage::MonteCarlo, d as f64 / n.max(1) as f64);
+            }
+            std::thread::sleep(std::time::Duration::from_millis(50));
+        }
+        worker
+            .join()
+            .unwrap_or_else(|e| std::panic::resume_unwind(e))
+    });
     let mut rows = Vec::with_capacity(n);
     for r in results {
         rows.push(r?);

@@ -67,3 +67,32 @@ fn quick_prdl_study_recovers_the_flap_and_bending_coefficients_from_true_and_obs
         }
     }
 }
+
+#[test]
+fn monte_carlo_reports_progress_and_is_reproducible_from_its_seed() {
+    let setup = Config::preset("bittanti-lovera").unwrap().check().unwrap();
+    let options = StudyOptions {
+        monte_carlo: 3,
+        ident_s: 4.0,
+        ..StudyOptions::quick()
+    };
+    let run = || {
+        let mut fractions = Vec::new();
+        let s = bittanti_lovera(&setup, &options, &mut |st, f| {
+            if st == Stage::MonteCarlo {
+                fractions.push(f)
+            }
+        })
+        .unwrap();
+        (s.robustness.monte_carlo.unwrap(), fractions)
+    };
+    let (a, fa) = run();
+    let (b, _) = run();
+    assert_eq!(a, b);
+    assert_eq!(a.runs, 3);
+    assert!(a.error_covariance.p5 <= a.error_covariance.p50);
+    assert!(a.error_covariance.p50 <= a.error_covariance.p95);
+    assert!(fa.windows(2).all(|w| w[0] <= w[1]), "{fa:?}");
+    assert_eq!(fa.first(), Some(&0.0));
+    assert_eq!(fa.last(), Some(&1.0));
+}
