@@ -118,6 +118,49 @@ fn output_error_model_of_the_same_system() {
 }
 
 #[test]
+fn transient_samples_shorten_the_criterion_and_a_bad_count_is_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("io.csv");
+    write_data(&csv);
+    let c = csv.to_str().unwrap();
+    let args = |skip: &str| {
+        [
+            "identify",
+            "oe",
+            "--input",
+            c,
+            "--y",
+            "y",
+            "--u",
+            "u",
+            "--orders",
+            "2,2,1",
+            "--transient-samples",
+            skip,
+            "--json",
+        ]
+        .map(String::from)
+    };
+    let all = json(&args("0").iter().map(|s| s.as_str()).collect::<Vec<_>>());
+    let cut = json(&args("50").iter().map(|s| s.as_str()).collect::<Vec<_>>());
+    assert_eq!(
+        all["samples"].as_u64().unwrap() - cut["samples"].as_u64().unwrap(),
+        50
+    );
+    let (code, _, err) = rotorstate(
+        &args("1000000")
+            .iter()
+            .map(|s| s.as_str())
+            .collect::<Vec<_>>(),
+    );
+    assert_eq!(code, 1);
+    assert!(
+        err.contains("transient_samples") && err.contains("1000000"),
+        "{err}"
+    );
+}
+
+#[test]
 fn psd_peaks_at_the_sine_and_bad_columns_are_named() {
     let dir = tempfile::tempdir().unwrap();
     let csv = dir.path().join("io.csv");

@@ -352,17 +352,43 @@ pub fn bittanti_lovera_html(
             )?;
         }
     }
+    if let Some(ts) = s.series.iter().find(|x| x.name == "identification_C") {
+        let t = ts.column("time_s").unwrap_or(&[]);
+        let n = t.len().min(350);
+        let short = TimeSeries {
+            name: ts.name.clone(),
+            columns: ts.columns.clone(),
+            values: ts.values.iter().map(|v| v[..n].to_vec()).collect(),
+        };
+        b += &series_chart(
+            &short,
+            "Case C (10 dB): the models' simulated flapping",
+            "flapping, mean removed (rad)",
+            &[
+                ("q1_noise_free_estimate_rad", "noise-free estimate y₀"),
+                ("arx_simulated_rad", "ARX(4,2)"),
+                ("bj_simulated_rad", "BJ(2,2,4,4)"),
+            ],
+        )?;
+    }
     b += "</div>";
     b += &verdict(&id.verdict);
     // §VIII
     let rb = &s.robustness;
     b += "<h2>§VIII Robustness: filter designed with approximate shapes or wrong stations (Table 4)</h2>";
     let rows: Vec<&IdentRow> = rb.rows.iter().map(|r| &r.arx).collect();
+    // Noise-free cases: the column against the noise-free estimate is the model's own misfit.
+    let noise_col = IDENT_HEAD
+        .iter()
+        .position(|h| h.starts_with("Cov[ŷ−y₀]"))
+        .expect("column");
     let mut head = IDENT_HEAD.to_vec();
     head[0] = "condition";
+    head.remove(noise_col);
     let mut tr = ident_rows(&rows);
     for (row, r) in tr.iter_mut().zip(&rb.rows) {
         row[0] = r.condition.clone();
+        row.remove(noise_col);
     }
     b += &table(&head, &tr);
     if let Some(m) = &rb.monte_carlo {

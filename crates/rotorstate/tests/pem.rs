@@ -234,3 +234,45 @@ fn k_step_prediction_spans_one_step_to_simulation() {
         "horizon = 0 must be at least 1 sample"
     );
 }
+
+#[test]
+fn transient_samples_keep_a_record_cut_from_mid_response_from_biasing_the_fit() {
+    // Noise-free output error data cut from the middle of the response: the true model's
+    // prediction errors from zero initial conditions are the free response of F, which has
+    // decayed below 1e-14 after 250 samples (poles |z| ≤ 0.84). Leaving those samples out of
+    // the criterion makes the truth the exact optimum; fitting them biases the estimate.
+    let s = bj_system();
+    let u = gauss(4000, 11);
+    let y = filter(&s.b, &s.f, &u).unwrap();
+    let data = IoData::siso(y[1000..].to_vec(), u[1000..].to_vec(), 1.0 / 175.0).unwrap();
+    let mut truth = s.b[1..].to_vec();
+    truth.extend_from_slice(&s.f[1..]);
+    let est = |skip: usize| {
+        let options = PemOptions {
+            transient_samples: skip,
+            ..PemOptions::default()
+        };
+        let fit = pem(&data, PemOrders::oe(2, 4, 1), options).unwrap();
+        let mut v = fit.model.b[0].clone();
+        v.extend_from_slice(&fit.model.f[0][1..]);
+        let err = v
+            .iter()
+            .zip(&truth)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        (err, fit.report)
+    };
+    let (err_skip, report) = est(250);
+    let (err_all, _) = est(0);
+    assert!(err_skip < 1e-7, "with the transient left out: {err_skip:e}");
+    assert!(err_all > 100.0 * err_skip, "{err_all:e} vs {err_skip:e}");
+    assert_eq!(report.n_samples, 3000 - 250);
+    assert!(report.loss < 1e-20, "{}", report.loss);
+    // More than the record can spare is a clear error naming the field.
+    let bad = PemOptions {
+        transient_samples: 2990,
+        ..PemOptions::default()
+    };
+    let e = pem(&data, PemOrders::oe(2, 4, 1), bad).unwrap_err();
+    assert!(e.to_string().contains("transient_samples"), "{e}");
+}

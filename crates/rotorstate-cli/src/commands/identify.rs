@@ -5,8 +5,8 @@ use anyhow::{bail, Context, Result};
 use clap::Subcommand;
 use num_complex::Complex64;
 use rotorstate::ident::{
-    armax, arx, bj, fit_percent, fit_periodic, oe, parx, validate, ArxOrders, FitReport, IoData,
-    ParxForm, PeriodicSamples, PeriodicSpec, PolyModel,
+    arx, fit_percent, fit_periodic, parx, pem, validate, ArxOrders, FitReport, IoData, ParxForm,
+    PemOptions, PemOrders, PeriodicSamples, PeriodicSpec, PolyModel,
 };
 use rotorstate::spectral::WelchSpec;
 use serde_json::json;
@@ -60,6 +60,11 @@ struct PolyArgs {
     /// response against the Welch H1 estimate.
     #[arg(long)]
     plots: Option<std::path::PathBuf>,
+    /// bj, oe, armax: prediction errors left out of the criterion at the start of the record
+    /// (the predictor starts from zero initial conditions; use this on a record cut from the
+    /// middle of a response).
+    #[arg(long, default_value_t = 0)]
+    transient_samples: usize,
     /// Print JSON instead of tables.
     #[arg(long)]
     json: bool,
@@ -198,21 +203,25 @@ fn poly(kind: &str, a: PolyArgs) -> Result<()> {
                     data.n_inputs()
                 );
             }
-            let fit = match kind {
+            let orders = match kind {
                 "bj" => {
                     let o = orders_usize(&a.orders, "nb,nc,nd,nf,nk")?;
-                    bj(&data, o[0], o[1], o[2], o[3], o[4])
+                    PemOrders::bj(o[0], o[1], o[2], o[3], o[4])
                 }
                 "oe" => {
                     let o = orders_usize(&a.orders, "nb,nf,nk")?;
-                    oe(&data, o[0], o[1], o[2])
+                    PemOrders::oe(o[0], o[1], o[2])
                 }
                 _ => {
                     let o = orders_usize(&a.orders, "na,nb,nc,nk")?;
-                    armax(&data, o[0], o[1], o[2], o[3])
+                    PemOrders::armax(o[0], o[1], o[2], o[3])
                 }
-            }
-            .with_context(context)?;
+            };
+            let options = PemOptions {
+                transient_samples: a.transient_samples,
+                ..PemOptions::default()
+            };
+            let fit = pem(&data, orders, options).with_context(context)?;
             let extra = json!({
                 "iterations": fit.iterations,
                 "convergence": format!("{:?}", fit.convergence),

@@ -79,6 +79,12 @@ pub struct PemOptions {
     pub tolerance: f64,
     /// Initial damping `μ` (relative to the column-norm scaling).
     pub initial_damping: f64,
+    /// Prediction errors left out of the criterion at the start of the record, samples. The
+    /// predictor starts from zero initial conditions; on a record cut from the middle of a
+    /// response its first errors are start-up transients, not prediction errors, and a search
+    /// that must fit them lands away from the optimum. `V`, FPE and AIC then use
+    /// `N − transient_samples` samples. Default 0 (every sample, as in the module docs).
+    pub transient_samples: usize,
 }
 
 impl Default for PemOptions {
@@ -87,6 +93,7 @@ impl Default for PemOptions {
             max_iterations: 100,
             tolerance: 1e-10,
             initial_damping: 1e-3,
+            transient_samples: 0,
         }
     }
 }
@@ -125,6 +132,8 @@ struct Problem<'a> {
     o: PemOrders,
     y: &'a [f64],
     u: &'a [f64],
+    /// First sample in the criterion.
+    skip: usize,
 }
 
 /// `(w, v, ε)`: `w = (B/F)u`, `v = Ay − w`, `ε = (D/C)v`.
@@ -196,6 +205,7 @@ impl Problem<'_> {
 
     fn loss(&self, th: &[f64]) -> Result<f64, IdentError> {
         let (_, _, e) = self.errors(&self.unpack(th))?;
+        let e = &e[self.skip..];
         Ok(e.iter().map(|x| x * x).sum::<f64>() / e.len() as f64)
     }
 
@@ -232,7 +242,7 @@ impl Problem<'_> {
         let mut blk = vec![0.0; M * (d + 1)];
         let lag = |x: &[f64], t: usize, k: usize| if t >= k { x[t - k] } else { 0.0 };
         let n = self.y.len();
-        let mut t0 = 0;
+        let mut t0 = self.skip;
         while t0 < n {
             let m = M.min(n - t0);
             let mut put = |j: usize, r: usize, v: f64| blk[j * m + r] = v;
@@ -500,10 +510,22 @@ pub fn pem(data: &IoData, orders: PemOrders, options: PemOptions) -> Result<PemF
         });
     }
     data.require_nonconstant_inputs()?;
+    let skip = options.transient_samples;
+    if skip > 0 && n.saturating_sub(skip) <= dpar + lag + 10 {
+        return Err(IdentError::Field {
+            field: "transient_samples".into(),
+            value: skip.to_string(),
+            expected: format!(
+                "must leave more than {} of the {n} samples in the criterion",
+                dpar + lag + 10
+            ),
+        });
+    }
     let pr = Problem {
         o,
         y: data.y(0),
         u: data.u(0),
+        skip,
     };
     let mut theta = initial_estimate(&pr, data.ts())?;
     let mut reflected = pr.stabilise(&mut theta)?;
@@ -579,9 +601,9 @@ pub fn pem(data: &IoData, orders: PemOrders, options: PemOptions) -> Result<PemF
     let ys = model.simulate(&[data.u(0)])?;
     let report = FitReport {
         loss: v,
-        fpe: fpe(v, dpar, n),
-        aic: aic(v, dpar, n),
-        n_samples: n,
+        fpe: fpe(v, dpar, n - skip),
+        aic: aic(v, dpar, n - skip),
+        n_samples: n - skip,
         n_params: dpar,
         covariance: sol.inv_gram * v,
         parameter_names: parameter_names(o.na, &[o.nb], o.nc, o.nd, &[o.nf]),

@@ -7,7 +7,7 @@ use rand_distr::{Distribution, StandardNormal};
 use rayon::prelude::*;
 use serde::Serialize;
 
-use super::common::{detrend, rms_diff, simulate, thin, unwrap, variance, Run, TimeSeries};
+use super::common::{detrend, rms_diff, simulate, unwrap, variance, Run, TimeSeries};
 use super::{Stage, StudyError, StudyOptions};
 use crate::blade::{approximate_modes, BladeModes};
 use crate::config::Setup;
@@ -15,7 +15,7 @@ use crate::estimate::{
     estimate_batch, fit_harmonics, AlphaSpec, Arrangement, ComplexValue, ErrorMetric, Estimator,
     HarmonicEstimatorSpec, InverseFilter, InverseFilterSpec, KinematicObserverSpec, ObserverGains,
 };
-use crate::ident::{arx, bj, ArxOrders, IoData};
+use crate::ident::{arx, pem, ArxOrders, FitReport, IoData, PemOptions, PemOrders, PolyModel};
 use crate::placement::{place, Objective, Placement, PlacementSpec};
 use crate::rotor::pitch::schroeder_phases;
 use crate::rotor::{PitchInput, PitchSignal, PitchTarget};
@@ -39,6 +39,9 @@ pub const IDENT_RATE: f64 = 175.0;
 /// fits of the exact shapes, 41 stations; a ξ, ξ² fit of a hinged blade's first bending mode is
 /// too crude for the K = 2 filter to stay useful).
 pub const APPROXIMATE_SHAPE_POWERS: [i32; 3] = [1, 2, 3];
+/// Prediction errors left out of the Box–Jenkins criterion at the start of the record (the
+/// predictor starts from zero initial conditions in the middle of a periodic response), samples.
+pub const BJ_TRANSIENT_SAMPLES: usize = 100;
 /// Anti-alias cut-off before resampling to [`IDENT_RATE`], Hz (4th-order Butterworth).
 pub const ANTI_ALIAS_HZ: f64 = 80.0;
 
@@ -684,16 +687,24 @@ pub fn bittanti_lovera(
             progress(Stage::Identification, base + 0.2 * f)
         })?;
         alpha_ident = data.alpha_per_rev;
-        rows.push(data.arx(case)?);
+        let (row, arx_sim) = data.arx(case)?;
+        rows.push(row);
         if *case == "A" {
             estimator_error = data.estimator_error_covariance();
             ident_first_harmonic_error = data.first_harmonic_error;
-            series.push(data.series("identification_A"));
+            series.push(data.series("identification_A", &[("arx_simulated_rad", &arx_sim)]));
         }
         if *case == "C" {
             progress(Stage::Identification, 0.8);
-            rows.push(data.bj("C_bj")?);
-            series.push(data.series("identification_C"));
+            let (row, bj_sim) = data.bj("C_bj")?;
+            rows.push(row);
+            series.push(data.series(
+                "identification_C",
+                &[
+                    ("arx_simulated_rad", &arx_sim),
+                    ("bj_simulated_rad", &bj_sim),
+                ],
+            ));
         }
     }
     let find = |case: &str| rows.iter().find(|r| r.case == case).cloned();
@@ -720,7 +731,7 @@ pub fn bittanti_lovera(
                 "ARX(4,2) {} with noise: against the noise-free estimate y₀ its error covariance goes {:.2e} → {:.2e} → {:.2e} rad² (A → B → C), FPE {:.2e} → {:.2e} → {:.2e}. At 10 dB Box–Jenkins {} ({:.2e} rad² against y₀, FPE {:.2e}). Against the true flapping every row sits near the K = 2 filter's own error on noise-free data, Cov[y₀ − y] = {:.2e} rad² (the paper's magnitude-only design rule leaves a {:.0}% complex error at 1/rev), so that column does not rank the models: ARX at 10 dB is {:.2e} there because the noise biases its poles in the direction that happens to cancel part of the filter's phase error.",
                 if e0(&ra) < e0(&rb_) && e0(&rb_) < e0(&rc) && ra.fpe < rb_.fpe && rb_.fpe < rc.fpe { "degrades" } else { "does NOT degrade monotonically" },
                 e0(&ra), e0(&rb_), e0(&rc), ra.fpe, rb_.fpe, rc.fpe,
-                if e0(&rbj) < e0(&rc) { "does better" } else { "does NOT do better" },
+                if e0(&rbj) < e0(&rc) && rbj.fpe < rc.fpe { "does better" } else { "does NOT do better" },
                 e0(&rbj), rbj.fpe,
                 estimator_error,
                 100.0 * ident_first_harmonic_error,
@@ -769,7 +780,7 @@ pub fn bittanti_lovera(
             condition: name.to_string(),
             station_error: *err,
             approximate_shapes: *approx,
-            arx: data.arx(key)?,
+            arx: data.arx(key)?.0,
         });
     }
     progress(Stage::Robustness, 1.0);
@@ -960,64 +971,76 @@ impl IdentData {
         self.covariance(&self.noise_free_estimate, &self.truth)
     }
 
-    fn arx(&self, case: &str) -> Result<IdentRow, StudyError> {
+    /// ARX(4,2) by least squares: the row, and the model's output simulated from the pitch.
+    fn arx(&self, case: &str) -> Result<(IdentRow, Vec<f64>), StudyError> {
         let data = IoData::siso(self.y.clone(), self.u.clone(), self.ts)?;
         let fit = arx(&data, &ArxOrders::siso(4, 2, 1))?;
-        let sim = fit.model.simulate(&[&self.u])?;
-        Ok(IdentRow {
-            case: case.into(),
-            model: "ARX(4,2)".into(),
-            snr_db: self.snr_db,
-            a: fit.model.a[1..].to_vec(),
-            b: fit.model.b[0].clone(),
-            c: Vec::new(),
-            d: Vec::new(),
-            f: Vec::new(),
-            fpe: fit.report.fpe,
-            error_covariance: self.errors(&sim).0,
-            error_covariance_noise_free_estimate: self.errors(&sim).1,
-            fit_simulation_percent: fit.report.fit_simulation_percent,
-            flap_rms_error: self.flap_rms_error,
-        })
+        self.row(case, "ARX(4,2)", &fit.model, &fit.report)
     }
 
-    fn bj(&self, case: &str) -> Result<IdentRow, StudyError> {
+    /// Box–Jenkins (2,2,4,4) by prediction error, as [`IdentData::arx`].
+    fn bj(&self, case: &str) -> Result<(IdentRow, Vec<f64>), StudyError> {
         let data = IoData::siso(self.y.clone(), self.u.clone(), self.ts)?;
-        let fit = bj(&data, 2, 2, 4, 4, 1)?;
-        let sim = fit.model.simulate(&[&self.u])?;
-        Ok(IdentRow {
-            case: case.into(),
-            model: "BJ(2,2,4,4)".into(),
-            snr_db: self.snr_db,
-            a: Vec::new(),
-            b: fit.model.b[0].clone(),
-            c: fit.model.c[1..].to_vec(),
-            d: fit.model.d[1..].to_vec(),
-            f: fit.model.f[0][1..].to_vec(),
-            fpe: fit.report.fpe,
-            error_covariance: self.errors(&sim).0,
-            error_covariance_noise_free_estimate: self.errors(&sim).1,
-            fit_simulation_percent: fit.report.fit_simulation_percent,
-            flap_rms_error: self.flap_rms_error,
-        })
+        let mut options = PemOptions::default();
+        options.transient_samples = BJ_TRANSIENT_SAMPLES;
+        let fit = pem(&data, PemOrders::bj(2, 2, 4, 4, 1), options)?;
+        self.row(case, "BJ(2,2,4,4)", &fit.model, &fit.report)
     }
 
-    fn series(&self, name: &str) -> TimeSeries {
-        let step = 1;
+    fn row(
+        &self,
+        case: &str,
+        name: &str,
+        model: &PolyModel,
+        report: &FitReport,
+    ) -> Result<(IdentRow, Vec<f64>), StudyError> {
+        let sim = model.simulate(&[&self.u])?;
+        let (to_truth, to_noise_free) = self.errors(&sim);
+        let row = IdentRow {
+            case: case.into(),
+            model: name.into(),
+            snr_db: self.snr_db,
+            a: model.a[1..].to_vec(),
+            b: model.b[0].clone(),
+            c: model.c[1..].to_vec(),
+            d: model.d[1..].to_vec(),
+            f: model.f[0][1..].to_vec(),
+            fpe: report.fpe,
+            error_covariance: to_truth,
+            error_covariance_noise_free_estimate: to_noise_free,
+            fit_simulation_percent: report.fit_simulation_percent,
+            flap_rms_error: self.flap_rms_error,
+        };
+        Ok((row, sim))
+    }
+
+    /// The record for the Parquet file and the figures: pitch, true, estimated and noise-free
+    /// estimated flapping, and the simulated output of each model in `models` (`(column, ŷ)`).
+    fn series(&self, name: &str, models: &[(&str, &[f64])]) -> TimeSeries {
+        let mut columns: Vec<String> = [
+            "time_s",
+            "pitch_rad",
+            "q1_true_rad",
+            "q1_estimated_rad",
+            "q1_noise_free_estimate_rad",
+        ]
+        .map(String::from)
+        .to_vec();
+        let mut values = vec![
+            self.time.clone(),
+            self.u.clone(),
+            self.truth.clone(),
+            self.y.clone(),
+            self.noise_free_estimate.clone(),
+        ];
+        for (c, v) in models {
+            columns.push(c.to_string());
+            values.push(v.to_vec());
+        }
         TimeSeries {
             name: name.into(),
-            columns: vec![
-                "time_s".into(),
-                "pitch_rad".into(),
-                "q1_true_rad".into(),
-                "q1_estimated_rad".into(),
-            ],
-            values: vec![
-                thin(&self.time, step),
-                thin(&self.u, step),
-                thin(&self.truth, step),
-                thin(&self.y, step),
-            ],
+            columns,
+            values,
         }
     }
 }
@@ -1048,7 +1071,7 @@ fn monte_carlo(
                     let approx: f64 = StandardNormal.sample(&mut rng);
                     let row = ident
                         .run(Some(snr), sigma * r * z, approx > 0.0, seed, &mut |_| {})
-                        .and_then(|d| d.arx(&format!("mc{i}")));
+                        .and_then(|d| d.arx(&format!("mc{i}")).map(|r| r.0));
                     done.fetch_add(1, Ordering::Relaxed);
                     row.map(|row| (row.error_covariance, row.fpe, row.flap_rms_error))
                 })

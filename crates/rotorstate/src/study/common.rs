@@ -73,11 +73,6 @@ pub(crate) fn rms_diff(a: &[f64], b: &[f64], range: std::ops::Range<usize>) -> f
         .sqrt()
 }
 
-/// Every `step`-th sample, for plots.
-pub(crate) fn thin(v: &[f64], step: usize) -> Vec<f64> {
-    v.iter().step_by(step.max(1)).copied().collect()
-}
-
 /// Unwrap an azimuth record (rad) by adding 2π at every backward jump.
 pub(crate) fn unwrap(psi: &[f64]) -> Vec<f64> {
     let mut out = Vec::with_capacity(psi.len());
