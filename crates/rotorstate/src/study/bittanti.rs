@@ -981,8 +981,10 @@ impl IdentData {
     /// Box–Jenkins (2,2,4,4) by prediction error, as [`IdentData::arx`].
     fn bj(&self, case: &str) -> Result<(IdentRow, Vec<f64>), StudyError> {
         let data = IoData::siso(self.y.clone(), self.u.clone(), self.ts)?;
-        let mut options = PemOptions::default();
-        options.transient_samples = BJ_TRANSIENT_SAMPLES;
+        let options = PemOptions {
+            transient_samples: BJ_TRANSIENT_SAMPLES,
+            ..PemOptions::default()
+        };
         let fit = pem(&data, PemOrders::bj(2, 2, 4, 4, 1), options)?;
         self.row(case, "BJ(2,2,4,4)", &fit.model, &fit.report)
     }
