@@ -447,6 +447,8 @@ pub fn prdl_html(s: &PrdlStudy, config_toml: &str, files: &[String]) -> Result<S
             "stations (x/R)",
             "cond (non-dimensional)",
             "cond (SI)",
+            "observer RMS error q1 (noisy)",
+            "observer RMS error q2 (noisy)",
         ],
         &s.sensor_sets
             .iter()
@@ -460,12 +462,21 @@ pub fn prdl_html(s: &PrdlStudy, config_toml: &str, files: &[String]) -> Result<S
                         .join(", "),
                     format!("{:.2}", x.condition_number),
                     e(x.condition_number_dimensional),
+                    x.observer_rms_error
+                        .first()
+                        .map(|v| e(*v))
+                        .unwrap_or_default(),
+                    x.observer_rms_error
+                        .get(1)
+                        .map(|v| e(*v))
+                        .unwrap_or_default(),
                 ]
             })
             .collect::<Vec<_>>(),
     );
     b += &format!(
-        "<p>{}</p><p>Placement objective: {}.</p>",
+        "<p>Observer errors: the kinematic observer designed for each set, on the same run with accelerometer noise at {} dB, against the true modal coordinates seen through the same pre-filter (modal units).</p><p>{}</p><p>Placement objective: {}.</p>",
+        rotorstate::study::SENSOR_COMPARISON_SNR_DB,
         esc(&s.printed_matrix_note),
         esc(&s.placement_objective)
     );

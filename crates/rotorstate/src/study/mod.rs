@@ -30,7 +30,7 @@ pub use bittanti::{
     Transients,
 };
 pub use common::TimeSeries;
-pub use prdl::{prdl, CoefficientRow, PrdlStudy, SensorSet};
+pub use prdl::{prdl, CoefficientRow, PrdlStudy, SensorSet, SENSOR_COMPARISON_SNR_DB};
 
 /// Why a study could not run.
 #[derive(Debug, Error)]

@@ -4,10 +4,13 @@
 
 use serde::Serialize;
 
-use super::common::{simulate, unwrap};
+use super::common::{simulate, unwrap, Run};
 use super::{Stage, StudyError, StudyOptions};
+use crate::blade::BladeModes;
 use crate::config::Setup;
-use crate::estimate::{Estimator, KinematicObserverSpec, ModalEstimate, ObserverGains};
+use crate::estimate::{
+    Estimator, KinematicObserver, KinematicObserverSpec, ModalEstimate, ObserverGains,
+};
 use crate::ident::{fit_periodic, PeriodicSamples, PeriodicSpec};
 use crate::placement::{place, Objective, PlacementSpec};
 use crate::rotor::pitch::schroeder_phases;
@@ -23,6 +26,8 @@ use super::common::TimeSeries;
 pub const PREFILTER_HZ: f64 = 25.0;
 /// Sample rate of the prdl runs, Hz (the PCM system samples up to 1000 frames/s).
 pub const PRDL_RATE: f64 = 1000.0;
+/// Accelerometer SNR of the runs that compare the thesis's and the recommended stations, dB.
+pub const SENSOR_COMPARISON_SNR_DB: f64 = 20.0;
 
 /// Four accelerometers and what their sensitivity matrix says.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -35,6 +40,10 @@ pub struct SensorSet {
     pub condition_number: f64,
     /// Condition number of the SI `M` (depends on the unit of time).
     pub condition_number_dimensional: f64,
+    /// RMS error of the kinematic observer's `q_j` with these stations against the true `q_j`
+    /// recorded through the same pre-filter (after 1 s), per mode (modal units), on the study's
+    /// hover multisine run with accelerometer noise at [`SENSOR_COMPARISON_SNR_DB`].
+    pub observer_rms_error: Vec<f64>,
 }
 
 /// One estimated periodic coefficient against its expected hover value.
@@ -69,7 +78,8 @@ pub struct PrdlStudy {
     pub printed_matrix_note: String,
     /// Observer gains per mode, per rev.
     pub gains_per_rev: Vec<(f64, f64)>,
-    /// RMS error of the observer's `q_j` against the truth (after 1 s), per mode.
+    /// RMS error of the observer's `q_j` at the thesis stations against the true `q_j` recorded
+    /// through the same pre-filter (after 1 s), per mode (modal units).
     pub observer_rms_error: Vec<f64>,
     /// Coefficients against expectations.
     pub coefficients: Vec<CoefficientRow>,
@@ -112,6 +122,7 @@ pub fn prdl(
             stations: stations_m.iter().map(|x| x / r).collect(),
             condition_number: a.condition_number(k),
             condition_number_dimensional: a.condition_number_dimensional(k),
+            observer_rms_error: Vec::new(),
         })
     };
     let thesis = set("thesis", &setup.sensors)?;
@@ -144,49 +155,46 @@ pub fn prdl(
         target: PitchTarget::Collective,
         start: 0.0,
     }];
-    let run = simulate(&s, &mut |f| progress(Stage::Periodic, 0.5 * f))?;
-    let mut obs = KinematicObserverSpec::new(
-        k,
-        setup.sensors.clone(),
-        ObserverGains::thesis(),
-        4,
-        PRDL_RATE,
-    )
-    .design(&modes)?;
-    let acc = run.accelerations(4);
-    let az = run.col("azimuth_rad");
-    let n = az.len();
-    let mut out = ModalEstimate::new(k);
-    let mut q = (0..k)
-        .map(|_| Vec::with_capacity(n))
-        .collect::<Vec<Vec<f64>>>();
-    let mut qd = (0..k)
-        .map(|_| Vec::with_capacity(n))
-        .collect::<Vec<Vec<f64>>>();
-    let mut qdd = (0..k)
-        .map(|_| Vec::with_capacity(n))
-        .collect::<Vec<Vec<f64>>>();
-    let mut sample = [0.0; 4];
-    for t in 0..n {
-        for (i, s) in sample.iter_mut().enumerate() {
-            *s = acc[i][t];
-        }
-        obs.step(&sample, az[t], &mut out);
-        for j in 0..k {
-            q[j].push(out.position[j]);
-            qd[j].push(out.velocity[j]);
-            qdd[j].push(obs.measured()[2 * j + 1]);
-        }
-    }
+    let (run, q, qd, qdd, obs) = observe(&s, &modes, &setup.sensors, &mut |f| {
+        progress(Stage::Periodic, 0.4 * f)
+    })?;
+    let n = run.sink.rows();
     let skip = PRDL_RATE as usize;
     let truth = |name: &str, j: usize| run.col(&format!("b1_{name}{}", j + 1))[skip..].to_vec();
     let tq: Vec<Vec<f64>> = (0..k).map(|j| truth("q", j)).collect();
     let tqd: Vec<Vec<f64>> = (0..k).map(|j| truth("qd", j)).collect();
     let tqdd: Vec<Vec<f64>> = (0..k).map(|j| truth("qdd", j)).collect();
-    let observer_rms_error = (0..k)
-        .map(|j| super::common::rms_diff(&q[j][skip..], &tq[j], 0..n - skip))
+    // The observer sees the modes through the pre-filter: judge it against the true modal
+    // coordinates recorded through the same filter, so its error is spillover and the
+    // observer's own dynamics, not the filter's lag.
+    let tq_recorded: Vec<Vec<f64>> = {
+        let raw: Vec<Vec<f64>> = (0..k).map(|j| run.col(&format!("b1_q{}", j + 1))).collect();
+        let refs: Vec<&[f64]> = raw.iter().map(|v| v.as_slice()).collect();
+        record_through_chain(&s.simulation.measurement, PRDL_RATE, PRDL_RATE, n, &refs)
+            .into_iter()
+            .map(|v| v[skip..].to_vec())
+            .collect()
+    };
+    let observer_rms_error: Vec<f64> = (0..k)
+        .map(|j| observer_rms_error_of(&q, &tq_recorded, skip, j))
         .collect();
-    let psi = unwrap(&az)[skip..].to_vec();
+    // The two sensor sets compared where the condition number matters: with accelerometer noise
+    // at SENSOR_COMPARISON_SNR_DB (same seed), observer designed for each set.
+    let mut noisy = s.clone();
+    noisy.simulation.measurement.snr_db = Some(SENSOR_COMPARISON_SNR_DB);
+    let mut noisy_error = |stations: &[f64], at: f64| -> Result<Vec<f64>, StudyError> {
+        let (_, qn, ..) = observe(&noisy, &modes, stations, &mut |f| {
+            progress(Stage::Periodic, at + 0.2 * f)
+        })?;
+        Ok((0..k)
+            .map(|j| observer_rms_error_of(&qn, &tq_recorded, skip, j))
+            .collect())
+    };
+    let mut thesis = thesis;
+    thesis.observer_rms_error = noisy_error(&setup.sensors, 0.4)?;
+    let mut recommended = recommended;
+    recommended.observer_rms_error = noisy_error(&rec_m, 0.6)?;
+    let psi = unwrap(&run.col("azimuth_rad"))[skip..].to_vec();
     let om = vec![omega; n - skip];
     let pitch = run.col("b1_pitch_rad");
     let theta = pitch[skip..].to_vec();
@@ -205,7 +213,7 @@ pub fn prdl(
     let pspec = PeriodicSpec {
         n_modes: k,
         harmonics: 1,
-        coupled: false,
+        coupled: true,
         with_constant: true,
         lambda: 1.0,
         p0: 1e6,
@@ -247,9 +255,10 @@ pub fn prdl(
         ];
         let ct = &from_truth.coefficients[j];
         let co = &from_obs.coefficients[j];
+        // Coupled regression: mode j's own terms are entry j (the others are the couplings).
         let got = |c: &crate::ident::ModeCoefficients, i: usize| match i {
-            0 => c.stiffness[0].constant,
-            1 => c.damping[0].constant,
+            0 => c.stiffness[j].constant,
+            1 => c.damping[j].constant,
             _ => c.pitch.constant,
         };
         for (i, name) in ["M_k", "M_c", "M_θ"].iter().enumerate() {
@@ -303,12 +312,17 @@ pub fn prdl(
                 recommended.condition_number
             ),
             format!(
-                "Kinematic observer with the thesis gains behind the 25 Hz pre-filter: flap RMS error {:.2e}, bending {:.2e} (modal units).",
-                observer_rms_error_of(&q, &tq, skip, 0),
-                observer_rms_error_of(&q, &tq, skip, 1)
+                "Kinematic observer with the thesis gains behind the 25 Hz pre-filter, against the true modes seen through the same filter: noise-free, flap {:.2e} and bending {:.2e} (modal units); with {} dB accelerometer noise, flap {:.2e} and bending {:.2e} at the thesis stations, {:.2e} and {:.2e} at the recommended ones.",
+                observer_rms_error[0],
+                observer_rms_error[1],
+                SENSOR_COMPARISON_SNR_DB,
+                thesis.observer_rms_error[0],
+                thesis.observer_rms_error[1],
+                recommended.observer_rms_error[0],
+                recommended.observer_rms_error[1],
             ),
             format!(
-                "UDU' periodic regression: within {:.0}% of the strip-theory expectations from the true states, within {:.0}% from the observer's (the pitch regressed on goes through the same 25 Hz pre-filter as the accelerations; what remains is spillover from the unmodelled modes).",
+                "UDU' periodic regression: within {:.2}% of the strip-theory expectations from the true states, within {:.2}% from the observer's (coupled regression: each mode's equation has both modes' q and q̇, as the strip theory couples them; the pitch regressed on goes through the same 25 Hz pre-filter as the accelerations).",
                 100.0 * worst_truth,
                 100.0 * worst_obs
             ),
@@ -326,6 +340,60 @@ pub fn prdl(
         duration_s: duration,
         series,
     })
+}
+
+/// Observer output `(run, q, q̇, q̈_m)` per mode, and the observer.
+type Observed = (
+    Run,
+    Vec<Vec<f64>>,
+    Vec<Vec<f64>>,
+    Vec<Vec<f64>>,
+    KinematicObserver,
+);
+
+/// Simulate `s` with sensors at `stations_m` (m) and run the two-mode kinematic observer with the
+/// thesis gains on blade 1's accelerations.
+fn observe(
+    s: &Setup,
+    modes: &BladeModes,
+    stations_m: &[f64],
+    progress: &mut dyn FnMut(f64),
+) -> Result<Observed, StudyError> {
+    let k = 2;
+    let mut s = s.clone();
+    s.sensors = stations_m.to_vec();
+    let run = simulate(&s, progress)?;
+    let mut obs = KinematicObserverSpec::new(
+        k,
+        stations_m.to_vec(),
+        ObserverGains::thesis(),
+        4,
+        PRDL_RATE,
+    )
+    .design(modes)?;
+    let acc = run.accelerations(stations_m.len());
+    let az = run.col("azimuth_rad");
+    let n = az.len();
+    let mut out = ModalEstimate::new(k);
+    let empty = || {
+        (0..k)
+            .map(|_| Vec::with_capacity(n))
+            .collect::<Vec<Vec<f64>>>()
+    };
+    let (mut q, mut qd, mut qdd) = (empty(), empty(), empty());
+    let mut sample = vec![0.0; acc.len()];
+    for t in 0..n {
+        for (i, s) in sample.iter_mut().enumerate() {
+            *s = acc[i][t];
+        }
+        obs.step(&sample, az[t], &mut out);
+        for j in 0..k {
+            q[j].push(out.position[j]);
+            qd[j].push(out.velocity[j]);
+            qdd[j].push(obs.measured()[2 * j + 1]);
+        }
+    }
+    Ok((run, q, qd, qdd, obs))
 }
 
 fn observer_rms_error_of(q: &[Vec<f64>], tq: &[Vec<f64>], skip: usize, j: usize) -> f64 {

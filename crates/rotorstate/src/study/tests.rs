@@ -60,12 +60,19 @@ fn quick_prdl_study_recovers_the_flap_and_bending_coefficients_from_true_and_obs
     assert_eq!(s.sensor_sets.len(), 2);
     assert!(s.sensor_sets[1].condition_number <= s.sensor_sets[0].condition_number * 1.0001);
     // Every coefficient, from the true states and from the kinematic observer's states, within
-    // 5% of the strip-theory values (ν², and the damping and pitch terms; γ/8 for a rigid flap).
+    // 1% of the strip-theory values (ν², and the damping and pitch terms; γ/8 for a rigid flap).
     for c in &s.coefficients {
         for got in [c.from_true_states, c.from_observer] {
-            assert!((got - c.expected).abs() < 0.05 * c.expected.abs(), "{c:?}");
+            assert!((got - c.expected).abs() < 0.01 * c.expected.abs(), "{c:?}");
         }
     }
+    // With noise, the better-conditioned recommended stations estimate the flap better.
+    let (thesis, rec) = (&s.sensor_sets[0], &s.sensor_sets[1]);
+    assert!(
+        rec.observer_rms_error[0] < thesis.observer_rms_error[0],
+        "{s:?}",
+        s = s.sensor_sets
+    );
 }
 
 #[test]
