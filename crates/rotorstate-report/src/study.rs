@@ -329,47 +329,42 @@ pub fn bittanti_lovera_html(
         &ident_rows(&id.rows.iter().collect::<Vec<_>>()),
     );
     b += "<div class=\"figs\">";
-    for (name, title) in [
-        ("identification_A", "Case A (noise-free): flapping"),
-        ("identification_C", "Case C (10 dB): flapping"),
+    const TRUE_VS_ESTIMATED: [(&str, &str); 2] = [
+        ("q1_true_rad", "true"),
+        ("q1_estimated_rad", "estimated (K = 2)"),
+    ];
+    const MODELS: [(&str, &str); 3] = [
+        ("q1_noise_free_estimate_rad", "noise-free estimate y₀"),
+        ("arx_simulated_rad", "ARX(4,2)"),
+        ("bj_simulated_rad", "BJ(2,2,4,4)"),
+    ];
+    for (name, title, cols) in [
+        (
+            "identification_A",
+            "Case A (noise-free): flapping",
+            &TRUE_VS_ESTIMATED[..],
+        ),
+        (
+            "identification_C",
+            "Case C (10 dB): flapping",
+            &TRUE_VS_ESTIMATED[..],
+        ),
+        (
+            "identification_C",
+            "Case C (10 dB): the models' simulated flapping",
+            &MODELS[..],
+        ),
     ] {
         if let Some(ts) = s.series.iter().find(|x| x.name == name) {
-            let t = ts.column("time_s").unwrap_or(&[]);
-            let n = t.len().min(350);
+            // The first two seconds (350 samples at 175 Hz).
+            let n = ts.column("time_s").map_or(0, |t| t.len().min(350));
             let short = TimeSeries {
                 name: ts.name.clone(),
                 columns: ts.columns.clone(),
                 values: ts.values.iter().map(|v| v[..n].to_vec()).collect(),
             };
-            b += &series_chart(
-                &short,
-                title,
-                "flapping, mean removed (rad)",
-                &[
-                    ("q1_true_rad", "true"),
-                    ("q1_estimated_rad", "estimated (K = 2)"),
-                ],
-            )?;
+            b += &series_chart(&short, title, "flapping, mean removed (rad)", cols)?;
         }
-    }
-    if let Some(ts) = s.series.iter().find(|x| x.name == "identification_C") {
-        let t = ts.column("time_s").unwrap_or(&[]);
-        let n = t.len().min(350);
-        let short = TimeSeries {
-            name: ts.name.clone(),
-            columns: ts.columns.clone(),
-            values: ts.values.iter().map(|v| v[..n].to_vec()).collect(),
-        };
-        b += &series_chart(
-            &short,
-            "Case C (10 dB): the models' simulated flapping",
-            "flapping, mean removed (rad)",
-            &[
-                ("q1_noise_free_estimate_rad", "noise-free estimate y₀"),
-                ("arx_simulated_rad", "ARX(4,2)"),
-                ("bj_simulated_rad", "BJ(2,2,4,4)"),
-            ],
-        )?;
     }
     b += "</div>";
     b += &verdict(&id.verdict);
