@@ -1,9 +1,12 @@
 //! Simulator throughput: the bittanti-lovera geometry with modal blades (5 blades × 4 modes,
-//! 4 sensors per blade, 1 kHz output) to a sink that discards rows, and one model derivative.
+//! 4 sensors per blade, 1 kHz output) to a sink that discards rows (wall time), and to a sink
+//! that takes the assembled rows (CPU time of the thread); and one reference model derivative.
 
-use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
+use std::time::{Duration, Instant};
+
+use criterion::{criterion_group, BenchmarkId, Criterion};
 use rotorstate::config::Config;
-use rotorstate::sim::{Input, NullSink, Simulation};
+use rotorstate::sim::{Input, NullSink, SampleSink, Simulation};
 
 const CONFIG: &str = include_str!("bittanti-modal.toml");
 
@@ -14,21 +17,67 @@ fn setup(overrides: &[String]) -> rotorstate::config::Setup {
         .expect("bench configuration checks")
 }
 
+/// CPU time of the calling thread (`/proc/thread-self/schedstat`, ns on the CPU), so that a
+/// figure on the shared machine does not count the time other processes held the core; wall
+/// time where that file is missing.
+fn thread_cpu_time() -> Duration {
+    static START: std::sync::OnceLock<Instant> = std::sync::OnceLock::new();
+    std::fs::read_to_string("/proc/thread-self/schedstat")
+        .ok()
+        .and_then(|s| s.split_whitespace().next()?.parse::<u64>().ok())
+        .map(Duration::from_nanos)
+        .unwrap_or_else(|| START.get_or_init(Instant::now).elapsed())
+}
+
+/// A sink that keeps only a checksum: rows are assembled as for a file (a [`NullSink`] tells
+/// the simulator it may skip that).
+struct ChecksumSink(f64);
+
+impl SampleSink for ChecksumSink {
+    fn write_row(&mut self, row: &[f64]) -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
+        self.0 += row[row.len() - 3];
+        Ok(())
+    }
+}
+
 fn simulate(c: &mut Criterion) {
+    let cases = [(1, 0.0), (4, 0.0), (4, 0.3)];
+    let sims = || {
+        cases.map(|(modes, mu)| {
+            let s = setup(&[
+                format!("blade.modes={modes}"),
+                format!("flight.advance_ratio={mu}"),
+                "simulation.duration=1.0".into(),
+            ]);
+            let id = BenchmarkId::new(format!("5 blades, mu={mu}"), format!("{modes} modes"));
+            (id, Simulation::new(&s).expect("simulation"))
+        })
+    };
+    // Wall time, rows discarded (the simulator skips assembling them).
     let mut group = c.benchmark_group("simulate_1s_at_1kHz");
     group.sample_size(20);
-    for (modes, mu) in [(1, 0.0), (4, 0.0), (4, 0.3)] {
-        let s = setup(&[
-            format!("blade.modes={modes}"),
-            format!("flight.advance_ratio={mu}"),
-            "simulation.duration=1.0".into(),
-        ]);
-        let mut sim = Simulation::new(&s).expect("simulation");
-        group.bench_with_input(
-            BenchmarkId::new(format!("5 blades, mu={mu}"), format!("{modes} modes")),
-            &modes,
-            |b, _| b.iter(|| sim.run(&mut NullSink, &mut |_| {}).expect("run")),
-        );
+    for (id, mut sim) in sims() {
+        group.bench_function(id, |b| {
+            b.iter(|| sim.run(&mut NullSink, &mut |_| {}).expect("run"))
+        });
+    }
+    group.finish();
+    // Thread CPU time, rows assembled and handed to a sink in blocks.
+    let mut group = c.benchmark_group("simulate_1s_at_1kHz_cpu_rows");
+    group.sample_size(20);
+    for (id, mut sim) in sims() {
+        group.bench_function(id, |b| {
+            b.iter_custom(|iters| {
+                let mut sink = ChecksumSink(0.0);
+                let start = thread_cpu_time();
+                for _ in 0..iters {
+                    sim.run(&mut sink, &mut |_| {}).expect("run");
+                }
+                let spent = thread_cpu_time() - start;
+                std::hint::black_box(sink.0);
+                spent
+            })
+        });
     }
     group.finish();
 }
@@ -53,4 +102,38 @@ fn derivative(c: &mut Criterion) {
 }
 
 criterion_group!(benches, simulate, derivative);
-criterion_main!(benches);
+
+/// With `ROTORSTATE_SIM_SECONDS=T` set, no criterion run: simulate `T` s of the 5 × 4 hover
+/// case once to a [`NullSink`] and print the rate — a fixed amount of work for `perf stat`
+/// (instruction and cycle counts do not depend on the load of the shared machine as wall
+/// time does). `ROTORSTATE_SIM_MU` sets the advance ratio (default 0).
+fn fixed_work(seconds: f64) {
+    let mu = std::env::var("ROTORSTATE_SIM_MU").unwrap_or_else(|_| "0".into());
+    let s = setup(&[
+        format!("flight.advance_ratio={mu}"),
+        format!("simulation.duration={seconds}"),
+    ]);
+    let mut sim = Simulation::new(&s).expect("simulation");
+    let (wall, cpu) = (Instant::now(), thread_cpu_time());
+    sim.run(&mut NullSink, &mut |_| {}).expect("run");
+    let (wall, cpu) = (wall.elapsed(), thread_cpu_time() - cpu);
+    println!(
+        "{seconds} s simulated (mu = {mu}): {:.3} s wall, {:.3} s CPU = {:.0}x real time per CPU second, {:.0} ns per sample",
+        wall.as_secs_f64(),
+        cpu.as_secs_f64(),
+        seconds / cpu.as_secs_f64(),
+        1e9 * cpu.as_secs_f64() / (seconds * 1000.0)
+    );
+}
+
+fn main() {
+    if let Some(t) = std::env::var("ROTORSTATE_SIM_SECONDS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+    {
+        fixed_work(t);
+        return;
+    }
+    benches();
+    Criterion::default().configure_from_args().final_summary();
+}

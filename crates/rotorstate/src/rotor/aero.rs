@@ -169,6 +169,26 @@ impl StripAerodynamics {
         self.mu
     }
 
+    /// `½ρca`, kg/m²/rad: lift per unit span is `½ρca (U_T² θ − U_P U_T)`.
+    pub fn half_rho_c_a(&self) -> f64 {
+        self.half_rho_c_a
+    }
+
+    /// Rotor speed `Ω`, rad/s.
+    pub fn rotor_speed(&self) -> f64 {
+        self.omega
+    }
+
+    /// Rotor radius `R`, m.
+    pub fn radius(&self) -> f64 {
+        self.radius
+    }
+
+    /// Twist rate `τ = θ_tw/R`, rad/m.
+    pub fn twist_rate(&self) -> f64 {
+        self.twist_rate
+    }
+
     /// Weighted lift integrals `F_w = ∫_{r0}^R w L dr` for the first `out.len()` weights
     /// (`η_1..η_N` give the generalised forces `Q_i` in N; weight `N` gives the lift `∫ L dr` in
     /// N; weight `N+1` the moment `∫ r L dr` about the rotation axis in N·m) on a blade at

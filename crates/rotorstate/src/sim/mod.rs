@@ -26,6 +26,7 @@
 mod error;
 pub mod filter;
 pub mod integrator;
+mod kernel;
 pub mod measurement;
 pub mod model;
 pub mod params;
@@ -40,7 +41,7 @@ pub use params::{
     SimulationSpec,
 };
 pub use periodic::SteadyState;
-pub use run::{MemorySink, NullSink, RunSummary, SampleSink, Simulation, MAX_OMEGA_H};
+pub use run::{MemorySink, NullSink, RunSummary, SampleSink, Simulation, BLOCK_ROWS, MAX_OMEGA_H};
 
 #[cfg(test)]
 mod tests;

@@ -70,18 +70,24 @@ pub struct Model {
     modes: usize,
     radius: f64,
     omega: f64,
-    azimuth0: f64,
+    /// Reference azimuth at `t = 0`, rad.
+    pub(super) azimuth0: f64,
     aero: StripAerodynamics,
-    omega2: Vec<f64>,
-    two_zeta_omega: Vec<f64>,
-    inv_r_mass: Vec<f64>,
-    shear_mass: Vec<f64>,
-    moment_mass: Vec<f64>,
+    /// `ω_j²`, rad²/s², per mode.
+    pub(super) omega2: Vec<f64>,
+    /// `2ζ_j ω_j`, 1/s, per mode.
+    pub(super) two_zeta_omega: Vec<f64>,
+    /// `1/(R M_j)`, 1/(kg·m), per mode.
+    pub(super) inv_r_mass: Vec<f64>,
+    /// `∫ m η_j dr + m_tip η_j(R)`, kg, per mode.
+    pub(super) shear_mass: Vec<f64>,
+    /// `∫ r m η_j dr + m_tip R η_j(R)`, kg·m, per mode.
+    pub(super) moment_mass: Vec<f64>,
     mass_coupling: f64,
     fastest_rate: f64,
     blade_modes: BladeModes,
     /// `(sin, cos)` of each blade's offset `2πk/b`, to rotate `ψ` into `ψ_k` without trigonometry.
-    offsets: Vec<(f64, f64)>,
+    pub(super) offsets: Vec<(f64, f64)>,
 }
 
 /// `(sin, cos)` of `a + b` from those of `a` and `b`.

@@ -12,9 +12,9 @@
 
 use serde::Serialize;
 
-use super::integrator::Stepper;
+use super::kernel::{Kernel, Lane};
 use super::measurement::MeasurementChain;
-use super::model::{Input, MassData, Misc, Model, Output};
+use super::model::{MassData, Model, Output};
 use super::params::SimulationSpec;
 use super::periodic::{steady_state, SteadyState};
 use super::SimError;
@@ -27,11 +27,35 @@ use crate::sensor::SensorArray;
 pub const MAX_OMEGA_H: f64 = 0.3;
 /// Output rows between two calls of the progress callback.
 pub const PROGRESS_EVERY: usize = 4096;
+/// Rows the simulator gathers before handing them to the sink in one
+/// [`SampleSink::write_rows`] call (128 rows of the 108-column bench layout are 110 kB, which
+/// stays in the L2 cache while a column-wise sink takes them apart).
+pub const BLOCK_ROWS: usize = 128;
 
 /// Where rows go.
 pub trait SampleSink {
     /// Take one row of values, in the order of [`Simulation::columns`].
     fn write_row(&mut self, row: &[f64]) -> Result<(), Box<dyn std::error::Error + Send + Sync>>;
+
+    /// Take several rows of `width` values at once, flattened row-major (`rows.len()` is a
+    /// multiple of `width`). By default one [`Self::write_row`] per row; a column-oriented sink
+    /// overrides it to copy whole columns.
+    fn write_rows(
+        &mut self,
+        rows: &[f64],
+        width: usize,
+    ) -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
+        for row in rows.chunks_exact(width) {
+            self.write_row(row)?;
+        }
+        Ok(())
+    }
+
+    /// Whether the sink keeps nothing, so that the simulator need not assemble rows for it
+    /// (default `false`).
+    fn discards(&self) -> bool {
+        false
+    }
 }
 
 /// A sink that discards rows (benchmarks, the first pass of a noisy run).
@@ -41,6 +65,16 @@ pub struct NullSink;
 impl SampleSink for NullSink {
     fn write_row(&mut self, _row: &[f64]) -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
         Ok(())
+    }
+    fn write_rows(
+        &mut self,
+        _rows: &[f64],
+        _width: usize,
+    ) -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
+        Ok(())
+    }
+    fn discards(&self) -> bool {
+        true
     }
 }
 
@@ -76,6 +110,14 @@ impl MemorySink {
 impl SampleSink for MemorySink {
     fn write_row(&mut self, row: &[f64]) -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
         self.data.extend_from_slice(row);
+        Ok(())
+    }
+    fn write_rows(
+        &mut self,
+        rows: &[f64],
+        _width: usize,
+    ) -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
+        self.data.extend_from_slice(rows);
         Ok(())
     }
 }
@@ -135,23 +177,23 @@ pub struct Simulation {
     schedule: PitchSchedule,
     steady: SteadyState,
     sensors: Option<SensorArray>,
-    stepper: Stepper,
+    kernel: Kernel,
     substeps: usize,
     record_rate: f64,
     start: Vec<f64>,
     chain: MeasurementChain,
     // Scratch, allocated once.
-    x: Vec<f64>,
-    x_prev: Vec<f64>,
-    x_part: Vec<f64>,
-    input: Input,
-    misc: Misc,
+    x: Vec<Lane>,
+    x_prev: Vec<Lane>,
+    x_part: Vec<Lane>,
     out: Output,
     out_part: Output,
     raw: Vec<f64>,
     clean: Vec<f64>,
     measured: Vec<f64>,
-    row: Vec<f64>,
+    /// Rows waiting for the sink, row-major, at most [`BLOCK_ROWS`].
+    block: Vec<f64>,
+    width: usize,
     peak: Vec<f64>,
 }
 
@@ -242,25 +284,22 @@ impl Simulation {
         let schedule = PitchSchedule::new(model.blades(), steady.controls, spec.pitch.clone());
         let chain = MeasurementChain::new(channels, &spec.measurement, record_rate, spec.seed);
         let width = 2 + model.blades() * (1 + 3 * nm + s) + 3;
+        let kernel = Kernel::new(&model, sensors.as_ref(), spec.integrator);
         Ok(Simulation {
-            stepper: Stepper::new(spec.integrator, n),
+            x: kernel.state(),
+            x_prev: kernel.state(),
+            x_part: kernel.state(),
+            kernel,
             substeps,
             record_rate,
             chain,
-            x: vec![0.0; n],
-            x_prev: vec![0.0; n],
-            x_part: vec![0.0; n],
-            input: Input {
-                pitch: vec![0.0; model.blades()],
-                inflow: steady.inflow,
-            },
-            misc: model.misc(),
             out: model.output(),
             out_part: model.output(),
             raw: vec![0.0; channels],
             clean: vec![0.0; channels],
             measured: vec![0.0; channels],
-            row: vec![0.0; width],
+            block: Vec::with_capacity(BLOCK_ROWS * width),
+            width,
             peak: vec![0.0; nm],
             start,
             sensors,
@@ -415,8 +454,8 @@ impl Simulation {
             model,
             spec,
             schedule,
-            sensors,
-            stepper,
+            steady,
+            kernel,
             substeps,
             record_rate,
             start,
@@ -424,80 +463,77 @@ impl Simulation {
             x,
             x_prev,
             x_part,
-            input,
-            misc,
             out,
             out_part,
             raw,
             clean,
             measured,
-            row,
+            block,
+            width,
             peak,
             ..
         } = self;
         chain.reset(noise);
         peak.iter_mut().for_each(|p| *p = 0.0);
-        x.copy_from_slice(start);
+        block.clear();
+        kernel.load(start, x);
+        let lambda = steady.inflow;
         let dt = 1.0 / *record_rate;
         let h = dt / *substeps as f64;
         let n_rec = (spec.duration * *record_rate - 1e-9).ceil().max(1.0) as usize;
         let n_out = spec.samples();
         let f_out = spec.rate;
         let nm = model.modes();
-        let s = sensors.as_ref().map(|a| a.sensor_count()).unwrap_or(0);
+        let s = raw.len() / model.blades();
+        let keep = !sink.discards();
+        let w = *width;
 
-        // Outputs at time t for state xs into o, and the raw accelerations into raw.
-        let outputs = |t: f64,
-                       xs: &[f64],
-                       o: &mut Output,
-                       input: &mut Input,
-                       misc: &mut Misc,
-                       raw: &mut [f64]| {
-            schedule.pitch(t, model.azimuth(t), &mut input.pitch);
-            model.calc_output(t, xs, input, misc, o);
-            if let Some(a) = sensors.as_ref() {
-                for k in 0..model.blades() {
-                    a.accelerations(
-                        &o.q[nm * k..nm * (k + 1)],
-                        &o.qdd[nm * k..nm * (k + 1)],
-                        &mut raw[s * k..s * (k + 1)],
-                    );
-                }
-            }
-        };
+        // One output sample: resampled and measured accelerations, the peaks, and the row.
         let mut emit = |o: &Output,
                         u: f64,
                         chain: &mut MeasurementChain,
-                        row: &mut Vec<f64>,
+                        block: &mut Vec<f64>,
                         sink: &mut dyn SampleSink|
          -> Result<(), SimError> {
             chain.resample(u, clean);
             chain.measure(clean, measured);
-            row[0] = o.time;
-            row[1] = o.azimuth.rem_euclid(std::f64::consts::TAU);
-            let mut c = 2;
-            for k in 0..model.blades() {
-                row[c] = o.pitch[k];
-                c += 1;
-                for v in [&o.q, &o.qd, &o.qdd] {
-                    row[c..c + nm].copy_from_slice(&v[nm * k..nm * (k + 1)]);
-                    c += nm;
-                }
-                row[c..c + s].copy_from_slice(&measured[s * k..s * (k + 1)]);
-                c += s;
-                for (p, q) in peak.iter_mut().zip(&o.q[nm * k..nm * (k + 1)]) {
+            for (k, q) in o.q.chunks_exact(nm).enumerate() {
+                for (p, q) in peak.iter_mut().zip(q) {
                     *p = p.max(q.abs());
                 }
+                if !keep {
+                    continue;
+                }
+                if k == 0 {
+                    block.push(o.time);
+                    block.push(o.azimuth.rem_euclid(std::f64::consts::TAU));
+                }
+                block.push(o.pitch[k]);
+                block.extend_from_slice(q);
+                block.extend_from_slice(&o.qd[nm * k..nm * (k + 1)]);
+                block.extend_from_slice(&o.qdd[nm * k..nm * (k + 1)]);
+                block.extend_from_slice(&measured[s * k..s * (k + 1)]);
             }
-            row[c] = o.hub.fz;
-            row[c + 1] = o.hub.mx;
-            row[c + 2] = o.hub.my;
-            sink.write_row(row).map_err(SimError::Sink)
+            if keep {
+                block.extend_from_slice(&[o.hub.fz, o.hub.mx, o.hub.my]);
+                if block.len() >= BLOCK_ROWS * w {
+                    sink.write_rows(block, w).map_err(SimError::Sink)?;
+                    block.clear();
+                }
+            }
+            Ok(())
+        };
+        let flush = |block: &mut Vec<f64>, sink: &mut dyn SampleSink| -> Result<(), SimError> {
+            if !block.is_empty() {
+                sink.write_rows(block, w).map_err(SimError::Sink)?;
+                block.clear();
+            }
+            Ok(())
         };
 
-        outputs(0.0, x, out, input, misc, raw);
+        kernel.outputs(0.0, x, schedule, lambda, out, raw);
         chain.record(raw);
-        emit(out, 0.0, chain, row, sink)?;
+        emit(out, 0.0, chain, block, sink)?;
         let mut m = 1;
         for n in 1..=n_rec {
             if m >= n_out {
@@ -505,20 +541,15 @@ impl Simulation {
             }
             x_prev.copy_from_slice(x);
             let t0 = (n - 1) as f64 * dt;
-            {
-                let mut f = |t: f64, xs: &[f64], dx: &mut [f64]| {
-                    schedule.pitch(t, model.azimuth(t), &mut input.pitch);
-                    model.derivative(t, xs, input, misc, dx);
-                };
-                for i in 0..*substeps {
-                    stepper.step(t0 + i as f64 * h, h, x, &mut f);
-                }
+            for i in 0..*substeps {
+                kernel.step(t0 + i as f64 * h, h, x, schedule, lambda);
             }
             let tn = n as f64 * dt;
-            if !x.iter().sum::<f64>().is_finite() {
+            if !kernel.finite(x) {
+                flush(block, sink)?;
                 return Err(SimError::NonFinite { time: tn });
             }
-            outputs(tn, x, out, input, misc, raw);
+            kernel.outputs(tn, x, schedule, lambda, out, raw);
             chain.record(raw);
             while m < n_out {
                 let tm = m as f64 / f_out;
@@ -526,22 +557,18 @@ impl Simulation {
                     break;
                 }
                 if (tm - tn).abs() <= 1e-9 * dt {
-                    emit(out, 0.0, chain, row, sink)?;
+                    emit(out, 0.0, chain, block, sink)?;
                 } else {
                     // A partial step from the previous record instant to the output instant.
                     x_part.copy_from_slice(x_prev);
                     let span = tm - t0;
                     let k = ((span / h).ceil() as usize).max(1);
                     let hp = span / k as f64;
-                    let mut f = |t: f64, xs: &[f64], dx: &mut [f64]| {
-                        schedule.pitch(t, model.azimuth(t), &mut input.pitch);
-                        model.derivative(t, xs, input, misc, dx);
-                    };
                     for i in 0..k {
-                        stepper.step(t0 + i as f64 * hp, hp, x_part, &mut f);
+                        kernel.step(t0 + i as f64 * hp, hp, x_part, schedule, lambda);
                     }
-                    outputs(tm, x_part, out_part, input, misc, raw);
-                    emit(out_part, (tm - tn) / dt, chain, row, sink)?;
+                    kernel.outputs(tm, x_part, schedule, lambda, out_part, raw);
+                    emit(out_part, (tm - tn) / dt, chain, block, sink)?;
                 }
                 m += 1;
                 if m % PROGRESS_EVERY == 0 {
@@ -549,6 +576,6 @@ impl Simulation {
                 }
             }
         }
-        Ok(())
+        flush(block, sink)
     }
 }
