@@ -279,6 +279,49 @@ impl TimeSeriesWriter {
         Ok(())
     }
 
+    /// Write `rows.len() / width` rows given row-major (`width` values each, the table's
+    /// columns). Parquet copies them column by column into its row-group buffers, which is what
+    /// a block of rows from [`rotorstate::sim::Simulation::run`] is for; CSV writes them one by
+    /// one.
+    pub fn write_rows(&mut self, rows: &[f64], width: usize) -> Result<(), TimeSeriesError> {
+        if width != self.columns || rows.len() % width.max(1) != 0 {
+            return Err(TimeSeriesError::Content {
+                path: self.path.display().to_string(),
+                reason: format!(
+                    "{} values in rows of {width} for {} columns",
+                    rows.len(),
+                    self.columns
+                ),
+            });
+        }
+        if !matches!(self.inner, Some(Inner::Parquet { .. })) {
+            for row in rows.chunks_exact(width) {
+                self.write(row)?;
+            }
+            return Ok(());
+        }
+        let mut rest = rows;
+        while !rest.is_empty() {
+            let full = match self.inner.as_mut() {
+                Some(Inner::Parquet { buffers, .. }) => {
+                    let take = (ROW_GROUP_ROWS - buffers[0].len()).min(rest.len() / width);
+                    let (now, later) = rest.split_at(take * width);
+                    for (c, b) in buffers.iter_mut().enumerate() {
+                        b.extend(now.chunks_exact(width).map(|row| row[c]));
+                    }
+                    self.rows += take;
+                    rest = later;
+                    buffers[0].len() >= ROW_GROUP_ROWS
+                }
+                _ => unreachable!("checked above"),
+            };
+            if full {
+                self.flush_row_group()?;
+            }
+        }
+        Ok(())
+    }
+
     /// Finish: flush, close, move the file into place, write the sidecar `<file>.json` (the
     /// metadata plus `rows` and `data_file`, atomically too).
     pub fn finish(self) -> Result<(), TimeSeriesError> {
@@ -357,6 +400,13 @@ fn ryu_free_record(row: &[f64]) -> Vec<String> {
 impl SampleSink for TimeSeriesWriter {
     fn write_row(&mut self, row: &[f64]) -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
         self.write(row).map_err(|e| Box::new(e) as _)
+    }
+    fn write_rows(
+        &mut self,
+        rows: &[f64],
+        width: usize,
+    ) -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
+        TimeSeriesWriter::write_rows(self, rows, width).map_err(|e| Box::new(e) as _)
     }
 }
 
@@ -594,6 +644,40 @@ mod tests {
         }
         // Nothing but the two tables and their sidecars is left in the directory.
         assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 4);
+    }
+
+    #[test]
+    fn rows_in_blocks_write_the_same_file_as_rows_one_by_one() {
+        let dir = tempfile::tempdir().unwrap();
+        let cols: Vec<String> = ["time_s", "a", "b"].iter().map(|s| s.to_string()).collect();
+        let rows = 2 * ROW_GROUP_ROWS + 1234;
+        let data: Vec<f64> = (0..rows)
+            .flat_map(|i| {
+                let t = i as f64 * 0.001;
+                [t, (t * 3.0).sin(), -1.0 / (1.0 + i as f64)]
+            })
+            .collect();
+        for ext in ["csv", "parquet"] {
+            let one = dir.path().join(format!("one.{ext}"));
+            let mut w = TimeSeriesWriter::create(&one, &cols, BTreeMap::new()).unwrap();
+            for row in data.chunks_exact(3) {
+                w.write(row).unwrap();
+            }
+            w.finish().unwrap();
+            let blocks = dir.path().join(format!("blocks.{ext}"));
+            let mut w = TimeSeriesWriter::create(&blocks, &cols, BTreeMap::new()).unwrap();
+            // Blocks of 1000 rows straddle the row-group boundaries; then the rest.
+            let (head, tail) = data.split_at(3 * 1000 * (rows / 1000));
+            for block in head.chunks(3 * 1000) {
+                w.write_rows(block, 3).unwrap();
+            }
+            w.write_rows(tail, 3).unwrap();
+            assert_eq!(w.rows(), rows);
+            assert!(w.write_rows(&[1.0, 2.0], 3).is_err());
+            assert!(w.write_rows(&[1.0, 2.0], 2).is_err());
+            w.finish().unwrap();
+            assert!(std::fs::read(&one).unwrap() == std::fs::read(&blocks).unwrap());
+        }
     }
 
     #[test]

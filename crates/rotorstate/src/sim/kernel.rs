@@ -25,7 +25,7 @@
 //!
 //! No allocation after [`Kernel::new`].
 
-use std::ops::{Add, Mul, Sub};
+use std::ops::{Add, Index, IndexMut, Mul, Sub};
 
 use super::integrator::Integrator;
 use super::model::{Model, Output};
@@ -157,23 +157,37 @@ mod avx {
 }
 
 /// A mode count, known at compile time ([`Fixed`]) or not ([`Dynamic`]).
+/// `Arr<T>` holds one `T` per mode: exactly `N` for [`Fixed`], so that the per-mode scratch
+/// of the right-hand side lives in registers; [`MAX_MODES`] for [`Dynamic`].
 trait Dim: Copy {
+    type Arr<T: Copy>: Copy + Index<usize, Output = T> + IndexMut<usize>;
     fn n(self) -> usize;
+    fn filled<T: Copy>(v: T) -> Self::Arr<T>;
 }
 #[derive(Clone, Copy)]
 struct Fixed<const N: usize>;
 impl<const N: usize> Dim for Fixed<N> {
+    type Arr<T: Copy> = [T; N];
     #[inline(always)]
     fn n(self) -> usize {
         N
+    }
+    #[inline(always)]
+    fn filled<T: Copy>(v: T) -> [T; N] {
+        [v; N]
     }
 }
 #[derive(Clone, Copy)]
 struct Dynamic(usize);
 impl Dim for Dynamic {
+    type Arr<T: Copy> = [T; MAX_MODES];
     #[inline(always)]
     fn n(self) -> usize {
         self.0
+    }
+    #[inline(always)]
+    fn filled<T: Copy>(v: T) -> [T; MAX_MODES] {
+        [v; MAX_MODES]
     }
 }
 
@@ -267,6 +281,10 @@ pub struct Kernel {
     /// Sensor matrices `R η_j(x_i)` (m) and `R x_i Ω² η_j'(x_i)` (m/s²), index `i·N + j`.
     inertial: Vec<f64>,
     centrifugal: Vec<f64>,
+    /// The state derivative at the last [`Kernel::outputs`] asked to keep it, and that time's
+    /// bits: the first stage of the step that starts there.
+    first: Vec<Lane>,
+    first_at: Option<u64>,
     // Scratch.
     k: [Vec<Lane>; 4],
     tmp: Vec<Lane>,
@@ -378,6 +396,8 @@ impl Kernel {
             offset_cos,
             inertial,
             centrifugal,
+            first: vec![Lane::ZERO; len],
+            first_at: None,
             k: std::array::from_fn(|_| vec![Lane::ZERO; len]),
             tmp: vec![Lane::ZERO; len],
             theta: vec![Lane::ZERO; groups],
@@ -440,16 +460,39 @@ impl Kernel {
     }
 
     /// Advance the lane state `x` from `t` by `h` (s), pitch from `schedule`, inflow ratio
-    /// `lambda`: exactly [`super::Stepper::step`] on [`Model::derivative`].
-    pub fn step(&mut self, t: f64, h: f64, x: &mut [Lane], schedule: &PitchSchedule, lambda: f64) {
+    /// `lambda`: exactly [`super::Stepper::step`] on [`Model::derivative`]. With `reuse_first`,
+    /// the first stage is the derivative the last [`Self::outputs`] call kept, which the caller
+    /// guarantees was made at this `t` on this very state (it is the same computation).
+    ///
+    /// # Panics
+    /// If `reuse_first` is set but no derivative was kept at `t`.
+    #[track_caller]
+    pub fn step(
+        &mut self,
+        t: f64,
+        h: f64,
+        x: &mut [Lane],
+        schedule: &PitchSchedule,
+        lambda: f64,
+        reuse_first: bool,
+    ) {
+        if reuse_first {
+            assert_eq!(
+                self.first_at,
+                Some(t.to_bits()),
+                "no derivative kept at t = {t}"
+            );
+            std::mem::swap(&mut self.k[0], &mut self.first);
+            self.first_at = None;
+        }
         #[cfg(target_arch = "x86_64")]
         if self.avx {
             // SAFETY: `avx` is set only when the CPU supports AVX (`avx_available`); the function
             // has no other requirement.
-            unsafe { self.step_avx(t, h, x, schedule, lambda) };
+            unsafe { self.step_avx(t, h, x, schedule, lambda, reuse_first) };
             return;
         }
-        with_dim!(self.modes, d => self.step_body::<Lane, _>(d, t, h, x, schedule, lambda));
+        with_dim!(self.modes, d => self.step_body::<Lane, _>(d, t, h, x, schedule, lambda, reuse_first));
     }
 
     #[cfg(target_arch = "x86_64")]
@@ -461,8 +504,9 @@ impl Kernel {
         x: &mut [Lane],
         schedule: &PitchSchedule,
         lambda: f64,
+        have_first: bool,
     ) {
-        with_dim!(self.modes, d => self.step_body::<avx::Avx, _>(d, t, h, x, schedule, lambda));
+        with_dim!(self.modes, d => self.step_body::<avx::Avx, _>(d, t, h, x, schedule, lambda, have_first));
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -475,12 +519,15 @@ impl Kernel {
         x: &mut [Lane],
         schedule: &PitchSchedule,
         lambda: f64,
+        have_first: bool,
     ) {
         let mut k = std::mem::take(&mut self.k);
         let mut tmp = std::mem::take(&mut self.tmp);
         match self.method {
             Integrator::Rk4 => {
-                self.rhs::<S, D>(dim, t, x, schedule, lambda, &mut k[0]);
+                if !have_first {
+                    self.rhs::<S, D>(dim, t, x, schedule, lambda, &mut k[0]);
+                }
                 axpy::<S>(&mut tmp, x, 0.5 * h, &k[0]);
                 self.rhs::<S, D>(dim, t + 0.5 * h, &tmp, schedule, lambda, &mut k[1]);
                 axpy::<S>(&mut tmp, x, 0.5 * h, &k[1]);
@@ -495,7 +542,9 @@ impl Kernel {
                 }
             }
             Integrator::Heun => {
-                self.rhs::<S, D>(dim, t, x, schedule, lambda, &mut k[0]);
+                if !have_first {
+                    self.rhs::<S, D>(dim, t, x, schedule, lambda, &mut k[0]);
+                }
                 axpy::<S>(&mut tmp, x, h, &k[0]);
                 self.rhs::<S, D>(dim, t + h, &tmp, schedule, lambda, &mut k[1]);
                 let [k1, k2, ..] = &k;
@@ -529,14 +578,9 @@ impl Kernel {
             .enumerate()
         {
             let blade = self.blade_setup::<S>(g, sc, pitch, lambda);
-            let mut q = [S::splat(0.0); MAX_MODES];
-            let mut qd = [S::splat(0.0); MAX_MODES];
-            for j in 0..n {
-                q[j] = S::load(&xg[j]);
-                qd[j] = S::load(&xg[n + j]);
-            }
-            let mut forces = [S::splat(0.0); MAX_MODES + 2];
-            self.forces_into(dim, n, &blade, &q, &qd, &mut forces);
+            let (q, qd) = load::<S, D>(dim, xg);
+            let mut forces = D::filled(S::splat(0.0));
+            self.forces_into::<S, D, false>(dim, &blade, &q, &qd, &mut forces);
             let (dq, dqd) = dxg.split_at_mut(n);
             dq[..n].copy_from_slice(&xg[n..2 * n]);
             for i in 0..n {
@@ -592,62 +636,82 @@ impl Kernel {
         }
     }
 
-    /// The weighted lift integrals `F_w` for the first `weights` weights of a group:
-    /// [`crate::rotor::StripAerodynamics::weighted_lift`] in lanes.
+    /// The weighted lift integrals `F_w` of a group:
+    /// [`crate::rotor::StripAerodynamics::weighted_lift`] in lanes. The generalised forces
+    /// (weights `η_1..η_N`) go into `forces`; with `LOADS`, the lift and its moment about the
+    /// axis (weights `1`, `r`) are returned (zero otherwise).
     #[inline(always)]
-    fn forces_into<S: Simd, D: Dim>(
+    fn forces_into<S: Simd, D: Dim, const LOADS: bool>(
         &self,
         dim: D,
-        weights: usize,
         blade: &BladeLanes<S>,
-        q: &[S; MAX_MODES],
-        qd: &[S; MAX_MODES],
-        forces: &mut [S; MAX_MODES + 2],
-    ) {
+        q: &D::Arr<S>,
+        qd: &D::Arr<S>,
+        forces: &mut D::Arr<S>,
+    ) -> [S; 2] {
         let n = dim.n();
-        let (a, tau_a3) = (&self.a[..weights], &self.tau_a3[..weights]);
-        let b1 = &self.b1[..weights * n];
-        let c = &blade.c;
-        let mut d = [S::splat(0.0); MAX_MODES];
+        let mut d = D::filled(S::splat(0.0));
         for j in 0..n {
             d[j] = qd[j] * self.d_scale;
         }
+        let mut f = D::filled(S::splat(0.0));
         if self.forward {
-            let (b0, c0, c1) = (
-                &self.b0[..weights * n],
-                &self.c0[..weights * n],
-                &self.c1[..weights * n],
-            );
-            let mut f = [S::splat(0.0); MAX_MODES];
             for j in 0..n {
                 f[j] = q[j] * blade.f_scale;
             }
-            for w in 0..weights {
-                let (mut s1, mut s0) = (S::splat(0.0), S::splat(0.0));
-                for j in 0..n {
-                    s1 = s1 + (d[j] * b1[w * n + j] + f[j] * c1[w * n + j]);
-                    s0 = s0 + (d[j] * b0[w * n + j] + f[j] * c0[w * n + j]);
-                }
-                let aw = a[w];
-                let sum = c[0] * aw[0] + c[1] * aw[1] + c[2] * aw[2] + tau_a3[w];
-                forces[w] = (sum - s1 - blade.mrs * s0) * self.scale;
-            }
+        }
+        for w in 0..n {
+            forces[w] = self.weight(dim, w, blade, &d, &f);
+        }
+        if LOADS {
+            [
+                self.weight(dim, n, blade, &d, &f),
+                self.weight(dim, n + 1, blade, &d, &f),
+            ]
         } else {
-            for w in 0..weights {
-                let mut s1 = S::splat(0.0);
-                for j in 0..n {
-                    s1 = s1 + d[j] * b1[w * n + j];
-                }
-                let aw = a[w];
-                let sum = c[1] * aw[1] + c[2] * aw[2] + tau_a3[w];
-                forces[w] = (sum - s1) * self.scale;
+            [S::splat(0.0); 2]
+        }
+    }
+
+    /// `F_w` of a group for weight `w`, from `d_j = (R/Ω) q̇_j` and `f_j = μR² cos ψ_k q_j`
+    /// (unused in hover).
+    #[inline(always)]
+    fn weight<S: Simd, D: Dim>(
+        &self,
+        dim: D,
+        w: usize,
+        blade: &BladeLanes<S>,
+        d: &D::Arr<S>,
+        f: &D::Arr<S>,
+    ) -> S {
+        let n = dim.n();
+        let (a, c) = (self.a[w], &blade.c);
+        let b1 = &self.b1[w * n..(w + 1) * n];
+        if self.forward {
+            let b0 = &self.b0[w * n..(w + 1) * n];
+            let (c0, c1) = (&self.c0[w * n..(w + 1) * n], &self.c1[w * n..(w + 1) * n]);
+            let (mut s1, mut s0) = (S::splat(0.0), S::splat(0.0));
+            for j in 0..n {
+                s1 = s1 + (d[j] * b1[j] + f[j] * c1[j]);
+                s0 = s0 + (d[j] * b0[j] + f[j] * c0[j]);
             }
+            let sum = c[0] * a[0] + c[1] * a[1] + c[2] * a[2] + self.tau_a3[w];
+            (sum - s1 - blade.mrs * s0) * self.scale
+        } else {
+            let mut s1 = S::splat(0.0);
+            for j in 0..n {
+                s1 = s1 + d[j] * b1[j];
+            }
+            let sum = c[1] * a[1] + c[2] * a[2] + self.tau_a3[w];
+            (sum - s1) * self.scale
         }
     }
 
     /// All outputs at time `t` for the lane state `x`: [`Model::calc_output`] into `out` (with
     /// the pitch of `schedule`), and the true sensor accelerations (m/s², blade-major) into
-    /// `raw`.
+    /// `raw`. With `keep`, the state derivative `[q̇, q̈]` at `(t, x)` is kept for the next
+    /// [`Self::step`] from there.
+    #[allow(clippy::too_many_arguments)]
     pub fn outputs(
         &mut self,
         t: f64,
@@ -656,18 +720,25 @@ impl Kernel {
         lambda: f64,
         out: &mut Output,
         raw: &mut [f64],
+        keep: bool,
     ) {
         #[cfg(target_arch = "x86_64")]
         if self.avx {
             // SAFETY: as in `step`.
-            unsafe { self.outputs_avx(t, x, schedule, lambda, out, raw) };
-            return;
+            unsafe { self.outputs_avx(t, x, schedule, lambda, out, raw, keep) };
+        } else {
+            with_dim!(self.modes, d => self.outputs_body::<Lane, _>(d, t, x, schedule, lambda, out, raw, keep));
         }
-        with_dim!(self.modes, d => self.outputs_body::<Lane, _>(d, t, x, schedule, lambda, out, raw));
+        #[cfg(not(target_arch = "x86_64"))]
+        with_dim!(self.modes, d => self.outputs_body::<Lane, _>(d, t, x, schedule, lambda, out, raw, keep));
+        if keep {
+            self.first_at = Some(t.to_bits());
+        }
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx")]
+    #[allow(clippy::too_many_arguments)]
     unsafe fn outputs_avx(
         &mut self,
         t: f64,
@@ -676,8 +747,9 @@ impl Kernel {
         lambda: f64,
         out: &mut Output,
         raw: &mut [f64],
+        keep: bool,
     ) {
-        with_dim!(self.modes, d => self.outputs_body::<avx::Avx, _>(d, t, x, schedule, lambda, out, raw));
+        with_dim!(self.modes, d => self.outputs_body::<avx::Avx, _>(d, t, x, schedule, lambda, out, raw, keep));
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -691,8 +763,10 @@ impl Kernel {
         lambda: f64,
         out: &mut Output,
         raw: &mut [f64],
+        keep: bool,
     ) {
         let (n, s, nb) = (dim.n(), self.sensors, self.blades);
+        let mut first = std::mem::take(&mut self.first);
         let sc = self.sin_cos(t);
         let pitch = self.pitch_at(t, schedule);
         out.time = t;
@@ -702,23 +776,25 @@ impl Kernel {
         let mut hub = HubLoads::default();
         for (g, xg) in x.chunks_exact(2 * n).enumerate() {
             let blade = self.blade_setup::<S>(g, sc, pitch, lambda);
-            let mut q = [S::splat(0.0); MAX_MODES];
-            let mut qd = [S::splat(0.0); MAX_MODES];
-            for j in 0..n {
-                q[j] = S::load(&xg[j]);
-                qd[j] = S::load(&xg[n + j]);
-            }
-            let mut forces = [S::splat(0.0); MAX_MODES + 2];
-            self.forces_into(dim, n + 2, &blade, &q, &qd, &mut forces);
+            let (q, qd) = load::<S, D>(dim, xg);
+            let mut forces = D::filled(S::splat(0.0));
+            let [mut shear, mut moment] =
+                self.forces_into::<S, D, true>(dim, &blade, &q, &qd, &mut forces);
             // Modal accelerations, root shear and moment.
-            let mut qdd = [S::splat(0.0); MAX_MODES];
-            let (mut shear, mut moment) = (forces[n], forces[n + 1]);
+            let mut qdd = D::filled(S::splat(0.0));
             for i in 0..n {
                 let c = mode[i];
                 let a = forces[i] * c.inv_r_mass - qd[i] * c.two_zeta_omega - q[i] * c.omega2;
                 qdd[i] = a;
                 shear = shear - a * c.r_shear_mass;
                 moment = moment - a * c.r_moment_mass;
+            }
+            if keep {
+                let fg = &mut first[g * 2 * n..(g + 1) * 2 * n];
+                fg[..n].copy_from_slice(&xg[n..2 * n]);
+                for i in 0..n {
+                    fg[n + i] = qdd[i].lane();
+                }
             }
             let real = (nb - g * LANES).min(LANES);
             // Sensor accelerations.
@@ -753,7 +829,21 @@ impl Kernel {
             }
         }
         out.hub = hub;
+        self.first = first;
     }
+}
+
+/// The modal coordinates and rates of a group (`2N` lanes).
+#[inline(always)]
+fn load<S: Simd, D: Dim>(dim: D, xg: &[Lane]) -> (D::Arr<S>, D::Arr<S>) {
+    let n = dim.n();
+    let xg = &xg[..2 * n];
+    let (mut q, mut qd) = (D::filled(S::splat(0.0)), D::filled(S::splat(0.0)));
+    for j in 0..n {
+        q[j] = S::load(&xg[j]);
+        qd[j] = S::load(&xg[n + j]);
+    }
+    (q, qd)
 }
 
 /// `y = x + a k`, lane by lane.
@@ -845,14 +935,18 @@ mod tests {
         let (mut out_r, mut out_l) = (model.output(), model.output());
         let (mut raw_r, mut raw_l) = (vec![0.0; b * s], vec![0.0; b * s]);
         let h = 1.0 / 1370.0;
+        let mut kept = false;
         for step in 0..60 {
             let t = 0.013 + step as f64 * h;
+            // The first stage comes from the outputs when they were made at this very time.
+            let next = 0.013 + (step + 1) as f64 * h;
+            let keep = next.to_bits() == (t + h).to_bits();
             let mut f = |t: f64, x: &[f64], dx: &mut [f64]| {
                 schedule.pitch(t, model.azimuth(t), &mut input.pitch);
                 model.derivative(t, x, &input, &mut misc, dx);
             };
             stepper.step(t, h, &mut xr, &mut f);
-            kernel.step(t, h, &mut xl, schedule, lambda);
+            kernel.step(t, h, &mut xl, schedule, lambda, kept);
             assert_same("state", &unload(&kernel, &xl), &xr);
             let tn = t + h;
             schedule.pitch(tn, model.azimuth(tn), &mut input.pitch);
@@ -866,7 +960,8 @@ mod tests {
                     );
                 }
             }
-            kernel.outputs(tn, &xl, schedule, lambda, &mut out_l, &mut raw_l);
+            kernel.outputs(tn, &xl, schedule, lambda, &mut out_l, &mut raw_l, keep);
+            kept = keep;
             assert_same(
                 "time",
                 &[out_l.time, out_l.azimuth],

@@ -159,8 +159,24 @@ impl MeasurementChain {
     }
 
     /// Measure one output sample: accumulate the clean signal power, add noise, quantise.
+    ///
+    /// # Panics
+    /// If `clean` or `out` does not have one value per channel.
+    #[track_caller]
     pub fn measure(&mut self, clean: &[f64], out: &mut [f64]) {
-        for i in 0..self.channels {
+        let c = self.channels;
+        assert!(clean.len() == c && out.len() == c, "one value per channel");
+        if self.adc.is_none() && self.sigma.iter().all(|s| !(*s > 0.0)) {
+            // No noise and no ADC: the general loop below with `n = 0` (whose `n²` leaves the
+            // noise power at +0), without its branches.
+            for ((p, &s), o) in self.clean_power.iter_mut().zip(clean).zip(out) {
+                *p += s * s;
+                *o = s + 0.0;
+            }
+            self.measured += 1;
+            return;
+        }
+        for i in 0..c {
             let s = clean[i];
             self.clean_power[i] += s * s;
             let n = if self.sigma[i] > 0.0 {

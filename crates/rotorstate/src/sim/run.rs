@@ -497,29 +497,27 @@ impl Simulation {
          -> Result<(), SimError> {
             chain.resample(u, clean);
             chain.measure(clean, measured);
-            for (k, q) in o.q.chunks_exact(nm).enumerate() {
+            for q in o.q.chunks_exact(nm) {
                 for (p, q) in peak.iter_mut().zip(q) {
                     *p = p.max(q.abs());
                 }
-                if !keep {
-                    continue;
-                }
-                if k == 0 {
-                    block.push(o.time);
-                    block.push(o.azimuth.rem_euclid(std::f64::consts::TAU));
-                }
+            }
+            if !keep {
+                return Ok(());
+            }
+            block.push(o.time);
+            block.push(o.azimuth.rem_euclid(std::f64::consts::TAU));
+            for (k, q) in o.q.chunks_exact(nm).enumerate() {
                 block.push(o.pitch[k]);
                 block.extend_from_slice(q);
                 block.extend_from_slice(&o.qd[nm * k..nm * (k + 1)]);
                 block.extend_from_slice(&o.qdd[nm * k..nm * (k + 1)]);
                 block.extend_from_slice(&measured[s * k..s * (k + 1)]);
             }
-            if keep {
-                block.extend_from_slice(&[o.hub.fz, o.hub.mx, o.hub.my]);
-                if block.len() >= BLOCK_ROWS * w {
-                    sink.write_rows(block, w).map_err(SimError::Sink)?;
-                    block.clear();
-                }
+            block.extend_from_slice(&[o.hub.fz, o.hub.mx, o.hub.my]);
+            if block.len() >= BLOCK_ROWS * w {
+                sink.write_rows(block, w).map_err(SimError::Sink)?;
+                block.clear();
             }
             Ok(())
         };
@@ -531,7 +529,7 @@ impl Simulation {
             Ok(())
         };
 
-        kernel.outputs(0.0, x, schedule, lambda, out, raw);
+        kernel.outputs(0.0, x, schedule, lambda, out, raw, true);
         chain.record(raw);
         emit(out, 0.0, chain, block, sink)?;
         let mut m = 1;
@@ -542,14 +540,15 @@ impl Simulation {
             x_prev.copy_from_slice(x);
             let t0 = (n - 1) as f64 * dt;
             for i in 0..*substeps {
-                kernel.step(t0 + i as f64 * h, h, x, schedule, lambda);
+                // The first stage of the first substep is the derivative the outputs at t0 kept.
+                kernel.step(t0 + i as f64 * h, h, x, schedule, lambda, i == 0);
             }
             let tn = n as f64 * dt;
             if !kernel.finite(x) {
                 flush(block, sink)?;
                 return Err(SimError::NonFinite { time: tn });
             }
-            kernel.outputs(tn, x, schedule, lambda, out, raw);
+            kernel.outputs(tn, x, schedule, lambda, out, raw, true);
             chain.record(raw);
             while m < n_out {
                 let tm = m as f64 / f_out;
@@ -565,9 +564,9 @@ impl Simulation {
                     let k = ((span / h).ceil() as usize).max(1);
                     let hp = span / k as f64;
                     for i in 0..k {
-                        kernel.step(t0 + i as f64 * hp, hp, x_part, schedule, lambda);
+                        kernel.step(t0 + i as f64 * hp, hp, x_part, schedule, lambda, false);
                     }
-                    kernel.outputs(tm, x_part, schedule, lambda, out_part, raw);
+                    kernel.outputs(tm, x_part, schedule, lambda, out_part, raw, false);
                     emit(out_part, (tm - tn) / dt, chain, block, sink)?;
                 }
                 m += 1;
