@@ -4,7 +4,10 @@
 //! `<file>.json` for both formats); and the readers the estimators use.
 //!
 //! Parquet files have one `REQUIRED DOUBLE` column per series, uncompressed (the crate is built
-//! without codecs to keep compile times low), in row groups of [`ROW_GROUP_ROWS`] rows.
+//! without codecs to keep compile times low), in row groups of [`ROW_GROUP_ROWS`] rows. While a
+//! Parquet file grows, a helper thread asks the disk to take each finished row group
+//! (`fdatasync` on a second handle, waiting on the disk rather than computing), so that the final
+//! `fsync` before the rename does not wait for the whole file.
 
 use std::collections::BTreeMap;
 use std::fs::File;
@@ -27,6 +30,9 @@ use thiserror::Error;
 
 /// Rows per Parquet row group (memory held while writing: this times the columns times 8 bytes).
 pub const ROW_GROUP_ROWS: usize = 16_384;
+/// Distance between two columns of the row group being gathered, in values: one cache line
+/// more than the rows (a power-of-two distance would put every column in the same cache sets).
+const STRIDE: usize = ROW_GROUP_ROWS + 8;
 
 /// A time-series file that cannot be written or read.
 #[derive(Debug, Error)]
@@ -113,8 +119,67 @@ enum Inner {
     Csv(csv::Writer<BufWriter<File>>),
     Parquet {
         writer: SerializedFileWriter<BufWriter<File>>,
-        buffers: Vec<Vec<f64>>,
+        /// The row group being gathered, column-major: column `c` at `[c·STRIDE, c·STRIDE + rows)`.
+        group: Vec<f64>,
+        /// Rows in `group`.
+        group_rows: usize,
+        sync: Option<BackgroundSync>,
     },
+}
+
+/// `fdatasync` of a file on a helper thread, asked for with [`BackgroundSync::kick`]: the file's
+/// dirty pages go to the disk while the writer produces more. Requests made while one is
+/// pending are merged.
+struct BackgroundSync {
+    request: Option<std::sync::mpsc::SyncSender<()>>,
+    thread: Option<std::thread::JoinHandle<std::io::Result<()>>>,
+}
+
+impl BackgroundSync {
+    /// A helper syncing `file` (a second handle on the file being written); `None` if no thread
+    /// can be started (the final `fsync` then does all the work, as it would anyway).
+    fn start(file: File) -> Option<BackgroundSync> {
+        let (request, requests) = std::sync::mpsc::sync_channel::<()>(1);
+        let thread = std::thread::Builder::new()
+            .name("rotorstate-fdatasync".into())
+            .spawn(move || {
+                while requests.recv().is_ok() {
+                    file.sync_data()?;
+                }
+                Ok(())
+            })
+            .ok()?;
+        Some(BackgroundSync {
+            request: Some(request),
+            thread: Some(thread),
+        })
+    }
+
+    /// Ask for a sync of everything written so far (merged with a pending request).
+    fn kick(&self) {
+        if let Some(r) = &self.request {
+            let _ = r.try_send(());
+        }
+    }
+
+    /// Stop the helper and report the first error its syncs met.
+    fn stop(mut self) -> std::io::Result<()> {
+        self.request = None;
+        match self.thread.take().map(|t| t.join()) {
+            Some(Ok(result)) => result,
+            Some(Err(_)) => Err(std::io::Error::other(
+                "the fdatasync helper thread panicked",
+            )),
+            None => Ok(()),
+        }
+    }
+}
+
+impl Drop for BackgroundSync {
+    fn drop(&mut self) {
+        // Unfinished writer: let the helper end after its current sync.
+        self.request = None;
+    }
 }
 
 /// A streaming table writer: rows go to a temporary file that replaces `path` on
@@ -204,7 +269,9 @@ impl TimeSeriesWriter {
                     .map_err(pq)?;
                 Inner::Parquet {
                     writer,
-                    buffers: vec![Vec::with_capacity(ROW_GROUP_ROWS); columns.len()],
+                    group: vec![0.0; STRIDE * columns.len()],
+                    group_rows: 0,
+                    sync: tmp.reopen().ok().and_then(BackgroundSync::start),
                 }
             }
         };
@@ -225,8 +292,15 @@ impl TimeSeriesWriter {
 
     fn flush_row_group(&mut self) -> Result<(), TimeSeriesError> {
         let p = self.path.display().to_string();
-        if let Some(Inner::Parquet { writer, buffers }) = &mut self.inner {
-            if buffers[0].is_empty() {
+        if let Some(Inner::Parquet {
+            writer,
+            group,
+            group_rows,
+            sync,
+        }) = &mut self.inner
+        {
+            let rows = *group_rows;
+            if rows == 0 {
                 return Ok(());
             }
             let pq = |source| TimeSeriesError::Parquet {
@@ -237,13 +311,16 @@ impl TimeSeriesWriter {
             let mut i = 0;
             while let Some(mut col) = rg.next_column().map_err(pq)? {
                 col.typed::<DoubleType>()
-                    .write_batch(&buffers[i], None, None)
+                    .write_batch(&group[i * STRIDE..i * STRIDE + rows], None, None)
                     .map_err(pq)?;
                 col.close().map_err(pq)?;
-                buffers[i].clear();
                 i += 1;
             }
             rg.close().map_err(pq)?;
+            *group_rows = 0;
+            if let Some(s) = sync {
+                s.kick();
+            }
         }
         Ok(())
     }
@@ -264,11 +341,14 @@ impl TimeSeriesWriter {
                     .map_err(|source| TimeSeriesError::Csv { path: p, source })?;
                 false
             }
-            Some(Inner::Parquet { buffers, .. }) => {
-                for (b, v) in buffers.iter_mut().zip(row) {
-                    b.push(*v);
+            Some(Inner::Parquet {
+                group, group_rows, ..
+            }) => {
+                for (c, v) in row.iter().enumerate() {
+                    group[c * STRIDE + *group_rows] = *v;
                 }
-                buffers[0].len() >= ROW_GROUP_ROWS
+                *group_rows += 1;
+                *group_rows >= ROW_GROUP_ROWS
             }
             None => false,
         };
@@ -280,9 +360,8 @@ impl TimeSeriesWriter {
     }
 
     /// Write `rows.len() / width` rows given row-major (`width` values each, the table's
-    /// columns). Parquet copies them column by column into its row-group buffers, which is what
-    /// a block of rows from [`rotorstate::sim::Simulation::run`] is for; CSV writes them one by
-    /// one.
+    /// columns): Parquet copies such a block (those of [`rotorstate::sim::Simulation::run`])
+    /// column by column into the row group being gathered; CSV writes the rows one by one.
     pub fn write_rows(&mut self, rows: &[f64], width: usize) -> Result<(), TimeSeriesError> {
         if width != self.columns || rows.len() % width.max(1) != 0 {
             return Err(TimeSeriesError::Content {
@@ -303,15 +382,23 @@ impl TimeSeriesWriter {
         let mut rest = rows;
         while !rest.is_empty() {
             let full = match self.inner.as_mut() {
-                Some(Inner::Parquet { buffers, .. }) => {
-                    let take = (ROW_GROUP_ROWS - buffers[0].len()).min(rest.len() / width);
+                Some(Inner::Parquet {
+                    group, group_rows, ..
+                }) => {
+                    let take = (ROW_GROUP_ROWS - *group_rows).min(rest.len() / width);
                     let (now, later) = rest.split_at(take * width);
-                    for (c, b) in buffers.iter_mut().enumerate() {
-                        b.extend(now.chunks_exact(width).map(|row| row[c]));
+                    // Column by column: the block is in cache, each column is written in
+                    // sequence.
+                    let r0 = *group_rows;
+                    for (c, col) in group.chunks_exact_mut(STRIDE).enumerate() {
+                        for (g, row) in col[r0..r0 + take].iter_mut().zip(now.chunks_exact(width)) {
+                            *g = row[c];
+                        }
                     }
+                    *group_rows += take;
                     self.rows += take;
                     rest = later;
-                    buffers[0].len() >= ROW_GROUP_ROWS
+                    *group_rows >= ROW_GROUP_ROWS
                 }
                 _ => unreachable!("checked above"),
             };
@@ -352,7 +439,10 @@ impl TimeSeriesWriter {
                     .sync_all()
                     .map_err(io)?;
             }
-            Some(Inner::Parquet { writer, .. }) => {
+            Some(Inner::Parquet { writer, sync, .. }) => {
+                if let Some(s) = sync {
+                    s.stop().map_err(io)?;
+                }
                 let out = writer
                     .into_inner()
                     .map_err(|source| TimeSeriesError::Parquet {
