@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """The rotorstate simulator's equations integrated by scipy.integrate.solve_ivp, side by side with
-`rotorstate simulate`, on the same configuration (crates/rotorstate/benches/bittanti-modal.toml:
-5 blades x 4 modes, hover, 1 kHz output).
+rotorstate on the same configuration (crates/rotorstate/benches/bittanti-modal.toml: 5 blades x 4
+modes, hover, 1 kHz output).
 
 Same model (MODEL.md §5, crates/rotorstate/src/sim/model.rs): per blade and mode
 R M_j (q''_j + 2 zeta_j w_j q'_j + w_j^2 q_j) = Q_j, Q_j = int_{r0}^R eta_j L dr,
@@ -10,18 +10,31 @@ U_P = lambda Omega R + R sum eta_i q'_i + mu Omega R^2 cos psi_k sum eta_i' q_i,
 with the spanwise integrals precomputed by Gauss-Legendre quadrature as in the Rust code. The
 inflow ratio is taken from the Rust run (its summary) so both integrate the same equations.
 
+Three timings, each repeated (--repeat) and reported as median [min, max]:
+- rotorstate's core loop: the criterion bench binary of crates/rotorstate/benches/sim.rs in its
+  fixed-work mode (ROTORSTATE_SIM_SECONDS), rows assembled, in wall and in thread CPU time;
+- `rotorstate simulate --config ... --out run.parquet` end to end (process start, steady state,
+  Parquet writing and its fsync), wall time seen from here;
+- scipy solve_ivp RK45 (rtol 1e-8, atol 1e-10) with t_eval at 1 kHz, wall and process CPU time,
+  numpy's BLAS held to one thread (one core, as the Rust runs).
+and the ratios of the simulated seconds per second.
+
 Usage: .venv-peers/bin/python peers/simulate_scipy.py [--rust-seconds 60] [--scipy-seconds 2]
-Prints both wall times, simulated seconds per wall second, and the ratio.
+       [--repeat 5]
 """
 import argparse
 import json
 import math
 import os
+import statistics
 import subprocess
 import sys
 import tempfile
 import time
 import tomllib
+
+for _v in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_v, "1")
 
 import numpy as np
 from scipy.integrate import solve_ivp
@@ -109,42 +122,85 @@ def model(cfg, inflow):
     return rhs, b, n
 
 
+def spread(values):
+    """median [min, max] of simulated seconds per second."""
+    return f"{statistics.median(values):.0f}x [{min(values):.0f}x, {max(values):.0f}x]"
+
+
+def bench_binary():
+    """The criterion bench binary of crates/rotorstate/benches/sim.rs (built if needed)."""
+    out = subprocess.run(
+        ["cargo", "bench", "-p", "rotorstate", "--bench", "sim", "--no-run", "--message-format=json"],
+        cwd=ROOT, check=True, capture_output=True, text=True,
+    ).stdout
+    for line in out.splitlines():
+        msg = json.loads(line)
+        if msg.get("reason") == "compiler-artifact" and msg.get("executable") and msg["target"]["name"] == "sim":
+            return msg["executable"]
+    raise RuntimeError("no sim bench executable in cargo's output")
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--rust-seconds", type=float, default=60.0)
     ap.add_argument("--scipy-seconds", type=float, default=2.0)
+    ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--binary", default=os.path.join(ROOT, "target", "release", "rotorstate"))
+    ap.add_argument("--bench-binary", default=None)
     args = ap.parse_args()
     with open(CONFIG, "rb") as fh:
         cfg = tomllib.load(fh)
     if not os.path.exists(args.binary):
         subprocess.run(["cargo", "build", "--release", "-p", "rotorstate-cli"], cwd=ROOT, check=True)
+    bench = args.bench_binary or bench_binary()
+
+    # rotorstate, core loop (rows assembled, not written).
+    core_wall, core_cpu = [], []
+    env = dict(os.environ, ROTORSTATE_SIM_SECONDS=str(args.rust_seconds), ROTORSTATE_SIM_ROWS="1")
+    for _ in range(args.repeat):
+        line = subprocess.run([bench], env=env, check=True, capture_output=True, text=True).stdout
+        wall = float(line.split(" s wall")[0].split()[-1])
+        cpu = float(line.split(" s CPU")[0].split()[-1])
+        core_wall.append(args.rust_seconds / wall)
+        core_cpu.append(args.rust_seconds / cpu)
+
+    # rotorstate simulate, end to end with Parquet.
+    e2e = []
     with tempfile.TemporaryDirectory() as d:
         out = os.path.join(d, "run.parquet")
-        t0 = time.perf_counter()
-        res = subprocess.run(
-            [args.binary, "simulate", "--config", CONFIG, "--duration", f"{args.rust_seconds}s", "--rate", "1000", "--out", out],
-            check=True, capture_output=True, text=True,
-        )
-        rust_wall = time.perf_counter() - t0
+        for _ in range(args.repeat):
+            t0 = time.perf_counter()
+            subprocess.run(
+                [args.binary, "simulate", "--config", CONFIG, "--duration", f"{args.rust_seconds}s", "--rate", "1000", "--out", out],
+                check=True, capture_output=True, text=True,
+            )
+            e2e.append(args.rust_seconds / (time.perf_counter() - t0))
         with open(out + ".json") as fh:
             summary = json.load(fh)["rotorstate.summary"]
         if isinstance(summary, str):
             summary = json.loads(summary)
+        mbytes = os.path.getsize(out) / 1e6
+
+    # scipy.
     inflow = summary["inflow_ratio"]
     rhs, b, n = model(cfg, inflow)
     y0 = np.zeros(2 * b * n)
     t_eval = np.arange(0.0, args.scipy_seconds + 1e-12, 1e-3)
-    t0 = time.perf_counter()
-    sol = solve_ivp(rhs, (0.0, args.scipy_seconds), y0, method="RK45", t_eval=t_eval, rtol=1e-8, atol=1e-10)
-    scipy_wall = time.perf_counter() - t0
-    assert sol.success, sol.message
-    rust_rate = args.rust_seconds / rust_wall
-    scipy_rate = args.scipy_seconds / scipy_wall
-    print(f"numpy {np.__version__}, python {sys.version.split()[0]}")
-    print(f"rotorstate simulate (incl. process start, Parquet writing): {args.rust_seconds:.0f} s simulated in {rust_wall:.3f} s wall = {rust_rate:.0f}x real time")
-    print(f"scipy solve_ivp RK45 rtol 1e-8: {args.scipy_seconds:.1f} s simulated in {scipy_wall:.3f} s wall = {scipy_rate:.2f}x real time ({sol.nfev} RHS evaluations)")
-    print(f"ratio: rotorstate is {rust_rate / scipy_rate:.0f}x faster")
+    sp_wall, sp_cpu = [], []
+    for _ in range(args.repeat):
+        t0, c0 = time.perf_counter(), time.process_time()
+        sol = solve_ivp(rhs, (0.0, args.scipy_seconds), y0, method="RK45", t_eval=t_eval, rtol=1e-8, atol=1e-10)
+        sp_wall.append(args.scipy_seconds / (time.perf_counter() - t0))
+        sp_cpu.append(args.scipy_seconds / (time.process_time() - c0))
+        assert sol.success, sol.message
+
+    med = statistics.median
+    print(f"numpy {np.__version__}, python {sys.version.split()[0]}; {args.repeat} runs each, median [min, max]")
+    print(f"rotorstate core loop, {args.rust_seconds:.0f} s simulated, rows assembled: {spread(core_wall)} real time (wall), {spread(core_cpu)} (thread CPU)")
+    print(f"rotorstate simulate end to end, {args.rust_seconds:.0f} s to Parquet ({mbytes:.0f} MB, fsync'd): {spread(e2e)} real time (wall)")
+    print(f"scipy solve_ivp RK45 rtol 1e-8, {args.scipy_seconds:.1f} s simulated ({sol.nfev} RHS evaluations): {med(sp_wall):.2f}x [{min(sp_wall):.2f}x, {max(sp_wall):.2f}x] real time (wall), {med(sp_cpu):.2f}x (process CPU)")
+    print(f"ratio, core loop: rotorstate is {med(core_wall) / med(sp_wall):.0f}x faster (wall), {med(core_cpu) / med(sp_cpu):.0f}x (CPU)")
+    print(f"ratio, end to end with the Parquet file (scipy writes none): {med(e2e) / med(sp_wall):.0f}x")
     print(f"final coning from rest (scipy): {sol.y[0, -1]:.6f} rad; Rust steady coning: see summary peak_q[0] = {summary['peak_q'][0]:.6f}")
 
 

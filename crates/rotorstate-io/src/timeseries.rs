@@ -4,10 +4,7 @@
 //! `<file>.json` for both formats); and the readers the estimators use.
 //!
 //! Parquet files have one `REQUIRED DOUBLE` column per series, uncompressed (the crate is built
-//! without codecs to keep compile times low), in row groups of [`ROW_GROUP_ROWS`] rows. While a
-//! Parquet file grows, a helper thread asks the disk to take each finished row group
-//! (`fdatasync` on a second handle, waiting on the disk rather than computing), so that the final
-//! `fsync` before the rename does not wait for the whole file.
+//! without codecs to keep compile times low), in row groups of [`ROW_GROUP_ROWS`] rows.
 
 use std::collections::BTreeMap;
 use std::fs::File;
@@ -123,63 +120,7 @@ enum Inner {
         group: Vec<f64>,
         /// Rows in `group`.
         group_rows: usize,
-        sync: Option<BackgroundSync>,
     },
-}
-
-/// `fdatasync` of a file on a helper thread, asked for with [`BackgroundSync::kick`]: the file's
-/// dirty pages go to the disk while the writer produces more. Requests made while one is
-/// pending are merged.
-struct BackgroundSync {
-    request: Option<std::sync::mpsc::SyncSender<()>>,
-    thread: Option<std::thread::JoinHandle<std::io::Result<()>>>,
-}
-
-impl BackgroundSync {
-    /// A helper syncing `file` (a second handle on the file being written); `None` if no thread
-    /// can be started (the final `fsync` then does all the work, as it would anyway).
-    fn start(file: File) -> Option<BackgroundSync> {
-        let (request, requests) = std::sync::mpsc::sync_channel::<()>(1);
-        let thread = std::thread::Builder::new()
-            .name("rotorstate-fdatasync".into())
-            .spawn(move || {
-                while requests.recv().is_ok() {
-                    file.sync_data()?;
-                }
-                Ok(())
-            })
-            .ok()?;
-        Some(BackgroundSync {
-            request: Some(request),
-            thread: Some(thread),
-        })
-    }
-
-    /// Ask for a sync of everything written so far (merged with a pending request).
-    fn kick(&self) {
-        if let Some(r) = &self.request {
-            let _ = r.try_send(());
-        }
-    }
-
-    /// Stop the helper and report the first error its syncs met.
-    fn stop(mut self) -> std::io::Result<()> {
-        self.request = None;
-        match self.thread.take().map(|t| t.join()) {
-            Some(Ok(result)) => result,
-            Some(Err(_)) => Err(std::io::Error::other(
-                "the fdatasync helper thread panicked",
-            )),
-            None => Ok(()),
-        }
-    }
-}
-
-impl Drop for BackgroundSync {
-    fn drop(&mut self) {
-        // Unfinished writer: let the helper end after its current sync.
-        self.request = None;
-    }
 }
 
 /// A streaming table writer: rows go to a temporary file that replaces `path` on
@@ -271,7 +212,6 @@ impl TimeSeriesWriter {
                     writer,
                     group: vec![0.0; STRIDE * columns.len()],
                     group_rows: 0,
-                    sync: tmp.reopen().ok().and_then(BackgroundSync::start),
                 }
             }
         };
@@ -296,7 +236,6 @@ impl TimeSeriesWriter {
             writer,
             group,
             group_rows,
-            sync,
         }) = &mut self.inner
         {
             let rows = *group_rows;
@@ -318,9 +257,6 @@ impl TimeSeriesWriter {
             }
             rg.close().map_err(pq)?;
             *group_rows = 0;
-            if let Some(s) = sync {
-                s.kick();
-            }
         }
         Ok(())
     }
@@ -439,10 +375,7 @@ impl TimeSeriesWriter {
                     .sync_all()
                     .map_err(io)?;
             }
-            Some(Inner::Parquet { writer, sync, .. }) => {
-                if let Some(s) = sync {
-                    s.stop().map_err(io)?;
-                }
+            Some(Inner::Parquet { writer, .. }) => {
                 let out = writer
                     .into_inner()
                     .map_err(|source| TimeSeriesError::Parquet {

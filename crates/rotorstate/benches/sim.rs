@@ -104,9 +104,10 @@ fn derivative(c: &mut Criterion) {
 criterion_group!(benches, simulate, derivative);
 
 /// With `ROTORSTATE_SIM_SECONDS=T` set, no criterion run: simulate `T` s of the 5 × 4 hover
-/// case once to a [`NullSink`] and print the rate — a fixed amount of work for `perf stat`
-/// (instruction and cycle counts do not depend on the load of the shared machine as wall
-/// time does). `ROTORSTATE_SIM_MU` sets the advance ratio (default 0).
+/// case once to a [`NullSink`] and print the rate, in wall and in thread CPU time — a fixed
+/// amount of work to repeat and compare (`peers/simulate_scipy.py` runs it). `ROTORSTATE_SIM_MU`
+/// sets the advance ratio (default 0); `ROTORSTATE_SIM_ROWS=1` has the rows assembled (a
+/// checksum sink) instead of discarded.
 fn fixed_work(seconds: f64) {
     let mu = std::env::var("ROTORSTATE_SIM_MU").unwrap_or_else(|_| "0".into());
     let s = setup(&[
@@ -114,11 +115,16 @@ fn fixed_work(seconds: f64) {
         format!("simulation.duration={seconds}"),
     ]);
     let mut sim = Simulation::new(&s).expect("simulation");
+    let rows = std::env::var("ROTORSTATE_SIM_ROWS").is_ok_and(|v| v == "1");
+    let mut checksum = ChecksumSink(0.0);
+    let sink: &mut dyn SampleSink = if rows { &mut checksum } else { &mut NullSink };
     let (wall, cpu) = (Instant::now(), thread_cpu_time());
-    sim.run(&mut NullSink, &mut |_| {}).expect("run");
+    sim.run(sink, &mut |_| {}).expect("run");
     let (wall, cpu) = (wall.elapsed(), thread_cpu_time() - cpu);
+    std::hint::black_box(checksum.0);
     println!(
-        "{seconds} s simulated (mu = {mu}): {:.3} s wall, {:.3} s CPU = {:.0}x real time per CPU second, {:.0} ns per sample",
+        "{seconds} s simulated (mu = {mu}, rows {}): {:.3} s wall, {:.3} s CPU = {:.0}x real time per CPU second, {:.0} ns per sample",
+        if rows { "assembled" } else { "discarded" },
         wall.as_secs_f64(),
         cpu.as_secs_f64(),
         seconds / cpu.as_secs_f64(),
