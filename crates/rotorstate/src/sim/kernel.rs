@@ -1017,18 +1017,25 @@ mod tests {
 
     #[test]
     fn a_run_is_the_reference_loop_row_for_row() {
-        // The run's rows against a loop written here from the reference pieces (output rate =
-        // record rate, no noise, no filter: the row is the states, accelerations and loads).
-        let setup = Config::from_toml_with_overrides(
-            CONFIG,
-            &[
-                "flight.advance_ratio=0.25".into(),
-                "simulation.duration=0.3".into(),
-            ],
-        )
-        .unwrap()
-        .check()
-        .unwrap();
+        let ibc = "[[pitch]]\nkind = \"harmonic\"\ntarget = \"blades\"\namplitude = 0.01\n\
+                   per_rev = 2.0\n";
+        run_is_the_reference("", &["flight.advance_ratio=0.25"]);
+        run_is_the_reference(
+            ibc,
+            &["simulation.integrator=\"heun\"", "simulation.substeps=3"],
+        );
+        run_is_the_reference(ibc, &["rotor.blades=7", "simulation.substeps=2"]);
+    }
+
+    /// The run's rows against a loop written here from the reference pieces (output rate =
+    /// record rate, no noise, no filter: the row is the states, accelerations and loads).
+    fn run_is_the_reference(extra: &str, overrides: &[&str]) {
+        let mut overrides: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+        overrides.push("simulation.duration=0.3".into());
+        let setup = Config::from_toml_with_overrides(&format!("{CONFIG}\n{extra}"), &overrides)
+            .unwrap()
+            .check()
+            .unwrap();
         let mut sim = Simulation::new(&setup).unwrap();
         let mut sink = MemorySink::new(sim.columns());
         sim.run(&mut sink, &mut |_| {}).unwrap();
