@@ -123,7 +123,7 @@ fn fixed_work(seconds: f64) {
     let (wall, cpu) = (wall.elapsed(), thread_cpu_time() - cpu);
     std::hint::black_box(checksum.0);
     println!(
-        "{seconds} s simulated (mu = {mu}, rows {}): {:.3} s wall, {:.3} s CPU = {:.0}x real time per CPU second, {:.0} ns per sample",
+        "{seconds} s simulated (mu = {mu}, rows {}): {:.6} s wall, {:.6} s CPU = {:.0}x real time per CPU second, {:.0} ns per sample",
         if rows { "assembled" } else { "discarded" },
         wall.as_secs_f64(),
         cpu.as_secs_f64(),

@@ -8,6 +8,11 @@
 //! method chosen by [`Integrator`], and streams rows (states, accelerations after the
 //! [`measurement`] chain, hub loads) to a [`SampleSink`].
 //!
+//! The run's inner loop holds the blades as SIMD lanes (AVX when the CPU has it) and does the
+//! floating-point operations of [`Model::derivative`], [`Model::calc_output`] and [`Stepper`] in
+//! their order, so a run gives those functions' results bit for bit (tested); they stay the
+//! readable reference, and the steady-state search uses them.
+//!
 //! ```
 //! use rotorstate::config::Config;
 //! use rotorstate::sim::{MemorySink, Simulation};
