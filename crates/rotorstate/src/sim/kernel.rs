@@ -14,7 +14,8 @@
 //! - is compiled for each mode count from 1 to 6 (loops unrolled, no bounds checks, everything
 //!   in registers), and once for any count up to [`MAX_MODES`];
 //! - drops the forward-flight terms in hover (`μ = 0`), where they are exact zeros
-//!   (`μR sin ψ_k = 0` and `μR² cos ψ_k q_j = 0`), which changes no result;
+//!   (`μR sin ψ_k = 0` and `μR² cos ψ_k q_j = 0`), which changes no value (at most the sign of
+//!   an exact zero);
 //! - computes `(sin ψ, cos ψ)` once per distinct stage time (RK4 evaluates `t + h/2` twice, and an
 //!   output instant is the next step's first stage), and with the pilot controls alone (no
 //!   `[[pitch]]` input) the blade pitch `θ_k = θ_0 + θ_1c cos ψ_k + θ_1s sin ψ_k` in the lanes
