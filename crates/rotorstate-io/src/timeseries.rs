@@ -27,6 +27,9 @@ use thiserror::Error;
 
 /// Rows per Parquet row group (memory held while writing: this times the columns times 8 bytes).
 pub const ROW_GROUP_ROWS: usize = 16_384;
+/// Distance between two columns of the row group being gathered, in values: one cache line
+/// more than the rows (a power-of-two distance would put every column in the same cache sets).
+const STRIDE: usize = ROW_GROUP_ROWS + 8;
 
 /// A time-series file that cannot be written or read.
 #[derive(Debug, Error)]
@@ -113,7 +116,10 @@ enum Inner {
     Csv(csv::Writer<BufWriter<File>>),
     Parquet {
         writer: SerializedFileWriter<BufWriter<File>>,
-        buffers: Vec<Vec<f64>>,
+        /// The row group being gathered, column-major: column `c` at `[c·STRIDE, c·STRIDE + rows)`.
+        group: Vec<f64>,
+        /// Rows in `group`.
+        group_rows: usize,
     },
 }
 
@@ -204,7 +210,8 @@ impl TimeSeriesWriter {
                     .map_err(pq)?;
                 Inner::Parquet {
                     writer,
-                    buffers: vec![Vec::with_capacity(ROW_GROUP_ROWS); columns.len()],
+                    group: vec![0.0; STRIDE * columns.len()],
+                    group_rows: 0,
                 }
             }
         };
@@ -225,8 +232,14 @@ impl TimeSeriesWriter {
 
     fn flush_row_group(&mut self) -> Result<(), TimeSeriesError> {
         let p = self.path.display().to_string();
-        if let Some(Inner::Parquet { writer, buffers }) = &mut self.inner {
-            if buffers[0].is_empty() {
+        if let Some(Inner::Parquet {
+            writer,
+            group,
+            group_rows,
+        }) = &mut self.inner
+        {
+            let rows = *group_rows;
+            if rows == 0 {
                 return Ok(());
             }
             let pq = |source| TimeSeriesError::Parquet {
@@ -237,13 +250,13 @@ impl TimeSeriesWriter {
             let mut i = 0;
             while let Some(mut col) = rg.next_column().map_err(pq)? {
                 col.typed::<DoubleType>()
-                    .write_batch(&buffers[i], None, None)
+                    .write_batch(&group[i * STRIDE..i * STRIDE + rows], None, None)
                     .map_err(pq)?;
                 col.close().map_err(pq)?;
-                buffers[i].clear();
                 i += 1;
             }
             rg.close().map_err(pq)?;
+            *group_rows = 0;
         }
         Ok(())
     }
@@ -264,17 +277,70 @@ impl TimeSeriesWriter {
                     .map_err(|source| TimeSeriesError::Csv { path: p, source })?;
                 false
             }
-            Some(Inner::Parquet { buffers, .. }) => {
-                for (b, v) in buffers.iter_mut().zip(row) {
-                    b.push(*v);
+            Some(Inner::Parquet {
+                group, group_rows, ..
+            }) => {
+                for (c, v) in row.iter().enumerate() {
+                    group[c * STRIDE + *group_rows] = *v;
                 }
-                buffers[0].len() >= ROW_GROUP_ROWS
+                *group_rows += 1;
+                *group_rows >= ROW_GROUP_ROWS
             }
             None => false,
         };
         self.rows += 1;
         if full {
             self.flush_row_group()?;
+        }
+        Ok(())
+    }
+
+    /// Write `rows.len() / width` rows given row-major (`width` values each, the table's
+    /// columns): Parquet copies such a block (those of [`rotorstate::sim::Simulation::run`])
+    /// column by column into the row group being gathered; CSV writes the rows one by one.
+    pub fn write_rows(&mut self, rows: &[f64], width: usize) -> Result<(), TimeSeriesError> {
+        if width != self.columns || rows.len() % width.max(1) != 0 {
+            return Err(TimeSeriesError::Content {
+                path: self.path.display().to_string(),
+                reason: format!(
+                    "{} values in rows of {width} for {} columns",
+                    rows.len(),
+                    self.columns
+                ),
+            });
+        }
+        if !matches!(self.inner, Some(Inner::Parquet { .. })) {
+            for row in rows.chunks_exact(width) {
+                self.write(row)?;
+            }
+            return Ok(());
+        }
+        let mut rest = rows;
+        while !rest.is_empty() {
+            let full = match self.inner.as_mut() {
+                Some(Inner::Parquet {
+                    group, group_rows, ..
+                }) => {
+                    let take = (ROW_GROUP_ROWS - *group_rows).min(rest.len() / width);
+                    let (now, later) = rest.split_at(take * width);
+                    // Column by column: the block is in cache, each column is written in
+                    // sequence.
+                    let r0 = *group_rows;
+                    for (c, col) in group.chunks_exact_mut(STRIDE).enumerate() {
+                        for (g, row) in col[r0..r0 + take].iter_mut().zip(now.chunks_exact(width)) {
+                            *g = row[c];
+                        }
+                    }
+                    *group_rows += take;
+                    self.rows += take;
+                    rest = later;
+                    *group_rows >= ROW_GROUP_ROWS
+                }
+                _ => unreachable!("checked above"),
+            };
+            if full {
+                self.flush_row_group()?;
+            }
         }
         Ok(())
     }
@@ -357,6 +423,13 @@ fn ryu_free_record(row: &[f64]) -> Vec<String> {
 impl SampleSink for TimeSeriesWriter {
     fn write_row(&mut self, row: &[f64]) -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
         self.write(row).map_err(|e| Box::new(e) as _)
+    }
+    fn write_rows(
+        &mut self,
+        rows: &[f64],
+        width: usize,
+    ) -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
+        TimeSeriesWriter::write_rows(self, rows, width).map_err(|e| Box::new(e) as _)
     }
 }
 
@@ -594,6 +667,40 @@ mod tests {
         }
         // Nothing but the two tables and their sidecars is left in the directory.
         assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 4);
+    }
+
+    #[test]
+    fn rows_in_blocks_write_the_same_file_as_rows_one_by_one() {
+        let dir = tempfile::tempdir().unwrap();
+        let cols: Vec<String> = ["time_s", "a", "b"].iter().map(|s| s.to_string()).collect();
+        let rows = 2 * ROW_GROUP_ROWS + 1234;
+        let data: Vec<f64> = (0..rows)
+            .flat_map(|i| {
+                let t = i as f64 * 0.001;
+                [t, (t * 3.0).sin(), -1.0 / (1.0 + i as f64)]
+            })
+            .collect();
+        for ext in ["csv", "parquet"] {
+            let one = dir.path().join(format!("one.{ext}"));
+            let mut w = TimeSeriesWriter::create(&one, &cols, BTreeMap::new()).unwrap();
+            for row in data.chunks_exact(3) {
+                w.write(row).unwrap();
+            }
+            w.finish().unwrap();
+            let blocks = dir.path().join(format!("blocks.{ext}"));
+            let mut w = TimeSeriesWriter::create(&blocks, &cols, BTreeMap::new()).unwrap();
+            // Blocks of 1000 rows straddle the row-group boundaries; then the rest.
+            let (head, tail) = data.split_at(3 * 1000 * (rows / 1000));
+            for block in head.chunks(3 * 1000) {
+                w.write_rows(block, 3).unwrap();
+            }
+            w.write_rows(tail, 3).unwrap();
+            assert_eq!(w.rows(), rows);
+            assert!(w.write_rows(&[1.0, 2.0], 3).is_err());
+            assert!(w.write_rows(&[1.0, 2.0], 2).is_err());
+            w.finish().unwrap();
+            assert!(std::fs::read(&one).unwrap() == std::fs::read(&blocks).unwrap());
+        }
     }
 
     #[test]

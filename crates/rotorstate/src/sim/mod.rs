@@ -8,6 +8,11 @@
 //! method chosen by [`Integrator`], and streams rows (states, accelerations after the
 //! [`measurement`] chain, hub loads) to a [`SampleSink`].
 //!
+//! The run's inner loop holds the blades as SIMD lanes (AVX when the CPU has it) and does the
+//! floating-point operations of [`Model::derivative`], [`Model::calc_output`] and [`Stepper`] in
+//! their order, so a run gives those functions' results bit for bit (tested); they stay the
+//! readable reference, and the steady-state search uses them.
+//!
 //! ```
 //! use rotorstate::config::Config;
 //! use rotorstate::sim::{MemorySink, Simulation};
@@ -26,6 +31,7 @@
 mod error;
 pub mod filter;
 pub mod integrator;
+mod kernel;
 pub mod measurement;
 pub mod model;
 pub mod params;
@@ -40,7 +46,7 @@ pub use params::{
     SimulationSpec,
 };
 pub use periodic::SteadyState;
-pub use run::{MemorySink, NullSink, RunSummary, SampleSink, Simulation, MAX_OMEGA_H};
+pub use run::{MemorySink, NullSink, RunSummary, SampleSink, Simulation, BLOCK_ROWS, MAX_OMEGA_H};
 
 #[cfg(test)]
 mod tests;
