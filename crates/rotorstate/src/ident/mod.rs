@@ -10,6 +10,7 @@
 mod arx;
 mod data;
 mod error;
+mod lagged;
 mod model;
 mod parx;
 mod pem;

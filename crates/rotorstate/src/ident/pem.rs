@@ -13,8 +13,9 @@
 //! so the predictor and the noise model are always stable.
 
 use super::arx::{arx, ArxOrders};
+use super::lagged::{Lag, Signals};
 use super::model::{aic, fit_percent, fpe, parameter_names, FitReport, PolyModel};
-use super::qr::{QrAccumulator, RowBlock, CONDITION_LIMIT};
+use super::qr::{QrAccumulator, CONDITION_LIMIT};
 use super::{IdentError, IoData};
 use crate::lti::{filter, poly_mul, reflect_unstable_roots};
 use nalgebra::{DMatrix, DVector};
@@ -127,9 +128,6 @@ struct Problem<'a> {
     u: &'a [f64],
 }
 
-/// `(w, v, ε)`: `w = (B/F)u`, `v = Ay − w`, `ε = (D/C)v`.
-type Signals = (Vec<f64>, Vec<f64>, Vec<f64>);
-
 struct Polys {
     a: Vec<f64>,
     b: Vec<f64>,
@@ -168,12 +166,13 @@ impl Problem<'_> {
         v
     }
 
-    /// Reflect unstable roots of C, D, F; returns how many.
+    /// Reflect unstable roots of C, D, F; returns how many. The roots are only computed for a
+    /// polynomial that the Schur–Cohn test does not clear as comfortably stable.
     fn stabilise(&self, th: &mut Vec<f64>) -> Result<usize, IdentError> {
         let mut p = self.unpack(th);
         let mut count = 0;
         for poly in [&mut p.c, &mut p.d, &mut p.f] {
-            if poly.len() > 1 {
+            if poly.len() > 1 && !clearly_stable(poly) {
                 let (q, n) = reflect_unstable_roots(poly)?;
                 *poly = q;
                 count += n;
@@ -184,125 +183,217 @@ impl Problem<'_> {
         }
         Ok(count)
     }
+}
 
-    /// (w, v, ε).
-    fn errors(&self, p: &Polys) -> Result<Signals, IdentError> {
-        let w = filter(&p.b, &p.f, self.u)?;
-        let mut v = filter(&p.a, &[1.0], self.y)?;
-        v.iter_mut().zip(&w).for_each(|(a, b)| *a -= b);
-        let e = filter(&p.d, &p.c, &v)?;
-        Ok((w, v, e))
+/// True when every root of the monic `p` (in `q⁻¹`) is inside the unit circle with margin, by
+/// the Schur–Cohn (step-down) recursion: all reflection coefficients `|k_m| < 1 − 1e-6`.
+/// False means "find the roots" (unstable, marginal, high degree, or not finite).
+fn clearly_stable(p: &[f64]) -> bool {
+    const MARGIN: f64 = 1e-6;
+    let deg = p.len() - 1;
+    if deg > 16 {
+        return false;
+    }
+    let mut a = [0.0f64; 17];
+    for (x, &v) in a.iter_mut().zip(p) {
+        *x = v / p[0];
+    }
+    for m in (1..=deg).rev() {
+        let k = a[m];
+        if !(k.abs() < 1.0 - MARGIN) {
+            return false;
+        }
+        let s = 1.0 - k * k;
+        let prev = a;
+        for i in 1..m {
+            a[i] = (prev[i] - k * prev[m - i]) / s;
+        }
+    }
+    true
+}
+
+/// Indices of the signals of [`Work`] in its signal table.
+const S_YF: usize = 0;
+const S_UF: usize = 1;
+const S_EC: usize = 2;
+const S_VC: usize = 3;
+const S_WF: usize = 4;
+const S_E: usize = 5;
+
+/// `Σ_{k=1}^{len c} c_k h(τ−k)` with `c = [c_1, …]`; the `c_1` term is added last, so the
+/// recursion's dependence on the newest output is one multiply-add deep.
+#[inline(always)]
+fn past(h: &[f64], tau: usize, c: &[f64]) -> f64 {
+    let w = &h[tau - c.len()..tau];
+    w.iter()
+        .zip(c.iter().rev())
+        .fold(0.0, |s, (x, a)| s + x * a)
+}
+
+/// `Σ_{k=0}^{len c − 1} c_k h(τ−k)`.
+#[inline(always)]
+fn current(h: &[f64], tau: usize, c: &[f64]) -> f64 {
+    let w = &h[tau + 1 - c.len()..=tau];
+    w.iter()
+        .zip(c.iter().rev())
+        .fold(0.0, |s, (x, a)| s + x * a)
+}
+
+/// The signals of one parameter vector, in buffers reused over the search. Every buffer holds
+/// `pad` zeros (the record starts from rest) and then the `N` samples.
+struct Work {
+    pad: usize,
+    n: usize,
+    yp: Vec<f64>,
+    up: Vec<f64>,
+    /// `w = (B/F) u`.
+    w: Vec<f64>,
+    /// `v/C` with `v = A y − w`.
+    vc: Vec<f64>,
+    /// `ε = D · (v/C)`.
+    e: Vec<f64>,
+    /// `ε/C`.
+    ec: Vec<f64>,
+    /// `u/(CF)`, `w/(CF)`, `y/C` and after `D`: `uf`, `wf`, `yf`.
+    ucf: Vec<f64>,
+    wcf: Vec<f64>,
+    ycf: Vec<f64>,
+    uf: Vec<f64>,
+    wf: Vec<f64>,
+    yf: Vec<f64>,
+}
+
+impl Work {
+    fn new(o: PemOrders, y: &[f64], u: &[f64]) -> Self {
+        let pad = [o.na, o.nc + o.nf, o.nd, o.nk + o.nb]
+            .into_iter()
+            .max()
+            .unwrap_or(0)
+            + 1;
+        let n = y.len();
+        let padded = |x: &[f64]| {
+            let mut v = vec![0.0; pad + n];
+            v[pad..].copy_from_slice(x);
+            v
+        };
+        let zeros = |on: bool| vec![0.0; if on { pad + n } else { 0 }];
+        Work {
+            pad,
+            n,
+            yp: padded(y),
+            up: padded(u),
+            w: zeros(true),
+            vc: zeros(true),
+            e: zeros(true),
+            ec: zeros(o.nc > 0),
+            ucf: zeros(true),
+            wcf: zeros(o.nf > 0),
+            ycf: zeros(o.na > 0),
+            uf: zeros(true),
+            wf: zeros(o.nf > 0),
+            yf: zeros(o.na > 0),
+        }
     }
 
-    fn loss(&self, th: &[f64]) -> Result<f64, IdentError> {
-        let (_, _, e) = self.errors(&self.unpack(th))?;
-        Ok(e.iter().map(|x| x * x).sum::<f64>() / e.len() as f64)
-    }
-
-    /// Triangular factor of `[J, −ε]`.
-    fn jacobian_r(&self, th: &[f64]) -> Result<QrAccumulator, IdentError> {
-        let o = self.o;
-        let p = self.unpack(th);
-        let (w, v, e) = self.errors(&p)?;
+    /// `ε` for the polynomials `p` into `self.e` (and, with `grad`, the filtered signals of the
+    /// gradient); returns the loss `(1/N) Σ ε²`. One pass over the record runs all the
+    /// recursions side by side.
+    fn run(&mut self, p: &Polys, grad: bool) -> f64 {
+        let (pad, n) = (self.pad, self.n);
+        let (a1, c1, f1) = (&p.a[1..], &p.c[1..], &p.f[1..]);
         let cf = poly_mul(&p.c, &p.f);
-        let yf = if o.na > 0 {
-            filter(&p.d, &p.c, self.y)?
-        } else {
-            Vec::new()
-        };
-        let uf = filter(&p.d, &cf, self.u)?;
-        let ec = if o.nc > 0 {
-            filter(&[1.0], &p.c, &e)?
-        } else {
-            Vec::new()
-        };
-        let vc = if o.nd > 0 {
-            filter(&[1.0], &p.c, &v)?
-        } else {
-            Vec::new()
-        };
-        let wf = if o.nf > 0 {
-            filter(&p.d, &cf, &w)?
-        } else {
-            Vec::new()
-        };
-        let d = o.n_params();
-        let mut acc = QrAccumulator::new(d);
-        const M: usize = 128;
-        let mut blk = vec![0.0; M * (d + 1)];
-        let lag = |x: &[f64], t: usize, k: usize| if t >= k { x[t - k] } else { 0.0 };
-        let n = self.y.len();
-        let mut t0 = 0;
-        while t0 < n {
-            let m = M.min(n - t0);
-            let mut put = |j: usize, r: usize, v: f64| blk[j * m + r] = v;
-            for r in 0..m {
-                let t = t0 + r;
-                let mut j = 0;
-                for k in 1..=o.na {
-                    put(j, r, lag(&yf, t, k));
-                    j += 1;
-                }
-                for k in 0..o.nb {
-                    put(j, r, -lag(&uf, t, o.nk + k));
-                    j += 1;
-                }
-                for k in 1..=o.nc {
-                    put(j, r, -lag(&ec, t, k));
-                    j += 1;
-                }
-                for k in 1..=o.nd {
-                    put(j, r, lag(&vc, t, k));
-                    j += 1;
-                }
-                for k in 1..=o.nf {
-                    put(j, r, lag(&wf, t, k));
-                    j += 1;
-                }
-                put(d, r, -e[t]);
+        let cf1 = &cf[1..];
+        let (b, d) = (&p.b[..], &p.d[..]);
+        let (yp, up) = (&self.yp[..], &self.up[..]);
+        let (w, vc, e) = (&mut self.w, &mut self.vc, &mut self.e);
+        let mut sum = 0.0;
+        if !grad {
+            for tau in pad..pad + n {
+                let wt = current(up, tau, b) - past(w, tau, f1);
+                w[tau] = wt;
+                let vt = yp[tau] + past(yp, tau, a1) - wt;
+                let vct = vt - past(vc, tau, c1);
+                vc[tau] = vct;
+                let et = current(vc, tau, d);
+                e[tau] = et;
+                sum += et * et;
             }
-            acc.add_block(&mut blk, m);
-            t0 += m;
+            return sum / n as f64;
         }
-        Ok(acc)
-    }
-}
-
-/// Accumulates and solves the square instrumental-variable equations `(Σ ζ φᵀ) θ = Σ ζ y`.
-struct IvSystem {
-    m: DMatrix<f64>,
-    r: DVector<f64>,
-}
-
-impl IvSystem {
-    fn new(d: usize) -> Self {
-        IvSystem {
-            m: DMatrix::zeros(d, d),
-            r: DVector::zeros(d),
-        }
-    }
-    fn add(&mut self, z: &[f64], p: &[f64], y: f64) {
-        for (i, &zi) in z.iter().enumerate() {
-            self.r[i] += zi * y;
-            for (j, &pj) in p.iter().enumerate() {
-                self.m[(i, j)] += zi * pj;
+        let (ec, ucf, wcf, ycf) = (&mut self.ec, &mut self.ucf, &mut self.wcf, &mut self.ycf);
+        let (has_c, has_f, has_a) = (!c1.is_empty(), !f1.is_empty(), !a1.is_empty());
+        for tau in pad..pad + n {
+            let wt = current(up, tau, b) - past(w, tau, f1);
+            w[tau] = wt;
+            let vt = yp[tau] + past(yp, tau, a1) - wt;
+            let vct = vt - past(vc, tau, c1);
+            vc[tau] = vct;
+            let et = current(vc, tau, d);
+            e[tau] = et;
+            sum += et * et;
+            ucf[tau] = up[tau] - past(ucf, tau, cf1);
+            if has_c {
+                ec[tau] = et - past(ec, tau, c1);
+            }
+            if has_f {
+                wcf[tau] = wt - past(wcf, tau, cf1);
+            }
+            if has_a {
+                ycf[tau] = yp[tau] - past(ycf, tau, c1);
             }
         }
+        // the FIR D, vectorised over the record
+        let fir = |out: &mut [f64], x: &[f64]| {
+            out[pad..].copy_from_slice(&x[pad..]);
+            for (k, &dk) in d.iter().enumerate().skip(1) {
+                for (o, xi) in out[pad..].iter_mut().zip(&x[pad - k..pad + n - k]) {
+                    *o += dk * xi;
+                }
+            }
+        };
+        fir(&mut self.uf, &self.ucf);
+        if has_f {
+            fir(&mut self.wf, &self.wcf);
+        }
+        if has_a {
+            fir(&mut self.yf, &self.ycf);
+        }
+        sum / n as f64
     }
-    fn solve(self) -> Option<Vec<f64>> {
-        self.m
-            .lu()
-            .solve(&self.r)
-            .map(|v| v.iter().copied().collect())
+
+    /// Triangular factor of `[J, −ε]` (rows `t = 0 … N−1`) from the signals of the last
+    /// [`Work::run`] with `grad`:
+    /// `∂ε/∂a_k = yf(t−k)`, `∂ε/∂b_k = −uf(t−nk−k)`, `∂ε/∂c_k = −ec(t−k)`,
+    /// `∂ε/∂d_k = vc(t−k)`, `∂ε/∂f_k = wf(t−k)`.
+    fn factor(&self, o: PemOrders) -> QrAccumulator {
+        let mut cols = Vec::with_capacity(o.n_params() + 1);
+        cols.extend((1..=o.na).map(|k| Lag::pos(S_YF, k)));
+        cols.extend((0..o.nb).map(|k| Lag::neg(S_UF, o.nk + k)));
+        cols.extend((1..=o.nc).map(|k| Lag::neg(S_EC, k)));
+        cols.extend((1..=o.nd).map(|k| Lag::pos(S_VC, k)));
+        cols.extend((1..=o.nf).map(|k| Lag::pos(S_WF, k)));
+        cols.push(Lag::neg(S_E, 0));
+        let sig: [&[f64]; 6] = [&self.yf, &self.uf, &self.ec, &self.vc, &self.wf, &self.e];
+        Signals {
+            x: &sig,
+            pad: self.pad,
+            t0: 0,
+            n: self.n,
+        }
+        .factor(&cols)
+    }
+
+    /// `ε` of the last [`Work::run`].
+    fn errors(&self) -> &[f64] {
+        &self.e[self.pad..]
     }
 }
 
-fn lagged(x: &[f64], t: usize, k: usize) -> f64 {
-    if t >= k {
-        x[t - k]
-    } else {
-        0.0
-    }
+/// `M θ = r` from `[M r] = Σ ζ [φᵀ y]` (instrumental variables), solved by LU.
+fn iv_solve(mr: &[f64], d: usize) -> Option<Vec<f64>> {
+    let m = DMatrix::from_fn(d, d, |i, j| mr[i * (d + 1) + j]);
+    let r = DVector::from_fn(d, |i, _| mr[i * (d + 1) + d]);
+    m.lu().solve(&r).map(|v| v.iter().copied().collect())
 }
 
 /// Hannan–Rissanen: regress `v` on `[−v(t−1..nd), ê(t−1..nc)]` with `ê` the residuals of a
@@ -313,37 +404,32 @@ fn arma_init(v: &[f64], nc: usize, nd: usize) -> Result<(Vec<f64>, Vec<f64>), Id
     }
     let n = v.len();
     let long = (nc + nd + 10).min(n / 10).max(1);
-    let mut acc = QrAccumulator::new(long);
-    let mut blk = RowBlock::new(long, 128);
-    let mut row = vec![0.0; long + 1];
-    for t in long..n {
-        for k in 1..=long {
-            row[k - 1] = -v[t - k];
-        }
-        row[long] = v[t];
-        blk.push(&mut acc, &row);
+    const V: usize = 0;
+    const E: usize = 1;
+    let mut cols: Vec<Lag> = (1..=long).map(|k| Lag::neg(V, k)).collect();
+    cols.push(Lag::pos(V, 0));
+    let ar = Signals {
+        x: &[v],
+        pad: 0,
+        t0: long,
+        n,
     }
-    blk.flush(&mut acc);
-    let ar = acc.solve(1e14)?;
+    .factor(&cols)
+    .solve(1e14)?;
     let mut ar_poly = vec![1.0];
     ar_poly.extend_from_slice(&ar.theta);
     let e = filter(&ar_poly, &[1.0], v)?;
-    let d = nc + nd;
-    let mut acc = QrAccumulator::new(d);
-    let mut blk = RowBlock::new(d, 128);
-    let mut row = vec![0.0; d + 1];
-    for t in long.max(nc).max(nd)..n {
-        for k in 1..=nd {
-            row[k - 1] = -v[t - k];
-        }
-        for k in 1..=nc {
-            row[nd + k - 1] = e[t - k];
-        }
-        row[d] = v[t];
-        blk.push(&mut acc, &row);
+    let mut cols: Vec<Lag> = (1..=nd).map(|k| Lag::neg(V, k)).collect();
+    cols.extend((1..=nc).map(|k| Lag::pos(E, k)));
+    cols.push(Lag::pos(V, 0));
+    let s = Signals {
+        x: &[v, &e],
+        pad: 0,
+        t0: long.max(nc).max(nd),
+        n,
     }
-    blk.flush(&mut acc);
-    let s = acc.solve(1e14)?;
+    .factor(&cols)
+    .solve(1e14)?;
     let mut dp = vec![1.0];
     dp.extend_from_slice(&s.theta[..nd]);
     let mut cp = vec![1.0];
@@ -351,68 +437,74 @@ fn arma_init(v: &[f64], nc: usize, nd: usize) -> Result<(Vec<f64>, Vec<f64>), Id
     Ok((cp, dp))
 }
 
-fn initial_estimate(pr: &Problem<'_>, ts: f64) -> Result<Vec<f64>, IdentError> {
+fn initial_estimate(pr: &Problem<'_>, data: &IoData) -> Result<Vec<f64>, IdentError> {
     let o = pr.o;
-    let data = IoData::siso(pr.y.to_vec(), pr.u.to_vec(), ts)?;
+    let (y, u, n) = (pr.y, pr.u, pr.y.len());
+    const Y: usize = 0;
+    const U: usize = 1;
+    const X: usize = 2;
     if o.na > 0 {
         // ARMAX: Hannan–Rissanen with a long ARX for the innovations
+        const E: usize = 2;
         let long = ArxOrders::siso(o.na + o.nc + 8, o.nb + o.nc + 8, o.nk);
-        let hi = arx(&data, &long)?;
-        let e = hi.model.residuals(pr.y, &[pr.u])?;
-        let d = o.na + o.nb + o.nc;
-        let mut acc = QrAccumulator::new(d);
-        let mut blk = RowBlock::new(d, 128);
-        let mut row = vec![0.0; d + 1];
+        let hi = arx(data, &long)?;
+        let e = hi.model.residuals(y, &[u])?;
+        let mut cols: Vec<Lag> = (1..=o.na).map(|k| Lag::neg(Y, k)).collect();
+        cols.extend((0..o.nb).map(|k| Lag::pos(U, o.nk + k)));
+        cols.extend((1..=o.nc).map(|k| Lag::pos(E, k)));
+        cols.push(Lag::pos(Y, 0));
         let start = long.max_lag().max(o.nc);
-        for t in start..pr.y.len() {
-            let mut j = 0;
-            for k in 1..=o.na {
-                row[j] = -pr.y[t - k];
-                j += 1;
-            }
-            for k in 0..o.nb {
-                row[j] = lagged(pr.u, t, o.nk + k);
-                j += 1;
-            }
-            for k in 1..=o.nc {
-                row[j] = e[t - k];
-                j += 1;
-            }
-            row[d] = pr.y[t];
-            blk.push(&mut acc, &row);
+        return Ok(Signals {
+            x: &[y, u, &e],
+            pad: 0,
+            t0: start,
+            n,
         }
-        blk.flush(&mut acc);
-        return Ok(acc.solve(CONDITION_LIMIT)?.theta);
+        .factor(&cols)
+        .solve(CONDITION_LIMIT)?
+        .theta);
     }
-    // B/F by ARX(nf, nb, nk), then one pass of instrumental variables with instruments from
-    // the noise-free simulation of that ARX model (consistent under coloured noise).
+    // B/F by ARX(nf, nb, nk) — the least squares of `arx`, rows t = max_lag … N−1 — then two
+    // passes of instrumental variables with instruments from the noise-free simulation of the
+    // current model (consistent under coloured noise).
     let ao = ArxOrders::siso(o.nf, o.nb, o.nk);
-    let a0 = arx(&data, &ao)?;
-    let (mut f, mut b) = (a0.model.a.clone(), a0.model.b[0].clone());
+    ao.check(1, Some(n))?;
+    let start = ao.max_lag();
+    let b_cols = (0..o.nb).map(|k| Lag::pos(U, o.nk + k));
+    let mut phi: Vec<Lag> = (1..=o.nf).map(|k| Lag::neg(Y, k)).collect();
+    phi.extend(b_cols.clone());
+    phi.push(Lag::pos(Y, 0));
+    let a0 = Signals {
+        x: &[y, u],
+        pad: 0,
+        t0: start,
+        n,
+    }
+    .factor(&phi)
+    .solve(CONDITION_LIMIT)?
+    .theta;
+    let mut f: Vec<f64> = std::iter::once(1.0)
+        .chain(a0[..o.nf].iter().copied())
+        .collect();
+    let mut b = a0[o.nf..].to_vec();
     if o.nf > 0 {
+        let dd = o.nf + o.nb;
+        let mut zeta: Vec<Lag> = (1..=o.nf).map(|k| Lag::neg(X, k)).collect();
+        zeta.extend(b_cols);
+        let mut mr = vec![0.0; dd * (dd + 1)];
         for _ in 0..2 {
-            let mut fs = f.clone();
-            fs = reflect_unstable_roots(&fs)?.0;
+            let fs = reflect_unstable_roots(&f)?.0;
             let mut bfull = vec![0.0; o.nk];
             bfull.extend_from_slice(&b);
-            let x = filter(&bfull, &fs, pr.u)?;
-            let start = ao.max_lag();
-            let dd = o.nf + o.nb;
-            let mut iv = IvSystem::new(dd);
-            let mut z = vec![0.0; dd];
-            let mut p = vec![0.0; dd];
-            for t in start..pr.y.len() {
-                for k in 1..=o.nf {
-                    z[k - 1] = -x[t - k];
-                    p[k - 1] = -pr.y[t - k];
-                }
-                for k in 0..o.nb {
-                    z[o.nf + k] = lagged(pr.u, t, o.nk + k);
-                    p[o.nf + k] = z[o.nf + k];
-                }
-                iv.add(&z, &p, pr.y[t]);
+            let x = filter(&bfull, &fs, u)?;
+            Signals {
+                x: &[y, u, &x],
+                pad: 0,
+                t0: start,
+                n,
             }
-            match iv.solve() {
+            .products(&zeta, &phi, false, &mut mr);
+            match iv_solve(&mr, dd) {
                 Some(th) => {
                     f = std::iter::once(1.0)
                         .chain(th[..o.nf].iter().copied())
@@ -426,8 +518,8 @@ fn initial_estimate(pr: &Problem<'_>, ts: f64) -> Result<Vec<f64>, IdentError> {
     }
     let mut bfull = vec![0.0; o.nk];
     bfull.extend_from_slice(&b);
-    let w = filter(&bfull, &f, pr.u)?;
-    let v: Vec<f64> = pr.y.iter().zip(&w).map(|(a, b)| a - b).collect();
+    let w = filter(&bfull, &f, u)?;
+    let v: Vec<f64> = y.iter().zip(&w).map(|(a, b)| a - b).collect();
     let (c, d) = arma_init(&v, o.nc, o.nd)?;
     let p = Polys {
         a: vec![1.0],
@@ -505,16 +597,25 @@ pub fn pem(data: &IoData, orders: PemOrders, options: PemOptions) -> Result<PemF
         y: data.y(0),
         u: data.u(0),
     };
-    let mut theta = initial_estimate(&pr, data.ts())?;
+    let mut theta = initial_estimate(&pr, data)?;
     let mut reflected = pr.stabilise(&mut theta)?;
-    let mut v = pr.loss(&theta)?;
+    // `work` holds the signals at θ; trial steps run in `spare`, swapped in when accepted.
+    // The first trial of an iteration computes the gradient signals too (usually accepted,
+    // so the next iteration needs no extra pass); later, more damped trials only the loss.
+    let mut work = Work::new(o, pr.y, pr.u);
+    let mut spare = Work::new(o, pr.y, pr.u);
+    let mut v = work.run(&pr.unpack(&theta), true);
+    let mut fresh = true;
     let initial_loss = v;
     let mut mu = options.initial_damping;
     let mut convergence = Convergence::MaxIterations;
     let mut iterations = 0;
     while iterations < options.max_iterations {
         iterations += 1;
-        let acc = pr.jacobian_r(&theta)?;
+        if !fresh {
+            work.run(&pr.unpack(&theta), true);
+        }
+        let acc = work.factor(o);
         let scale: Vec<f64> = (0..dpar)
             .map(|j| {
                 let s: f64 = (0..=j).map(|i| acc.r(i, j).powi(2)).sum::<f64>().sqrt();
@@ -526,6 +627,7 @@ pub fn pem(data: &IoData, orders: PemOrders, options: PemOptions) -> Result<PemF
             })
             .collect();
         let mut accepted = false;
+        let mut first = true;
         while mu <= 1e12 {
             let Some(delta) = acc.solve_damped(mu, &scale) else {
                 mu *= 10.0;
@@ -533,8 +635,10 @@ pub fn pem(data: &IoData, orders: PemOrders, options: PemOptions) -> Result<PemF
             };
             let mut trial: Vec<f64> = theta.iter().zip(&delta).map(|(a, b)| a + b).collect();
             let nref = pr.stabilise(&mut trial)?;
-            let vt = pr.loss(&trial)?;
+            let vt = spare.run(&pr.unpack(&trial), first);
             if vt.is_finite() && vt < v {
+                std::mem::swap(&mut work, &mut spare);
+                fresh = first;
                 let step = delta.iter().map(|x| x * x).sum::<f64>().sqrt();
                 let size = theta.iter().map(|x| x * x).sum::<f64>().sqrt();
                 let rel = (v - vt) / v;
@@ -551,6 +655,7 @@ pub fn pem(data: &IoData, orders: PemOrders, options: PemOptions) -> Result<PemF
                 }
                 break;
             }
+            first = false;
             mu *= 10.0;
         }
         if !accepted {
@@ -561,8 +666,10 @@ pub fn pem(data: &IoData, orders: PemOrders, options: PemOptions) -> Result<PemF
             break;
         }
     }
-    let acc = pr.jacobian_r(&theta)?;
-    let sol = acc.solve(CONDITION_LIMIT)?;
+    if !fresh {
+        work.run(&pr.unpack(&theta), true);
+    }
+    let sol = work.factor(o).solve(CONDITION_LIMIT)?;
     let p = pr.unpack(&theta);
     let model = PolyModel {
         a: p.a,
@@ -574,8 +681,7 @@ pub fn pem(data: &IoData, orders: PemOrders, options: PemOptions) -> Result<PemF
         ts: data.ts(),
     };
     let y = data.y(0);
-    let e = model.residuals(y, &[data.u(0)])?;
-    let yhat: Vec<f64> = y.iter().zip(&e).map(|(a, b)| a - b).collect();
+    let yhat: Vec<f64> = y.iter().zip(work.errors()).map(|(a, b)| a - b).collect();
     let ys = model.simulate(&[data.u(0)])?;
     let report = FitReport {
         loss: v,

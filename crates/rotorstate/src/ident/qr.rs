@@ -109,10 +109,11 @@ impl QrAccumulator {
         if m == 0 {
             return;
         }
+        let block = &mut block[..m * n];
         for j in 0..n {
             let (head, tail) = block.split_at_mut((j + 1) * m);
             let col = &head[j * m..];
-            let sigma: f64 = col.iter().map(|v| v * v).sum();
+            let sigma = dot(col, col);
             if sigma == 0.0 {
                 continue;
             }
@@ -122,17 +123,81 @@ impl QrAccumulator {
             let v0 = x0 - alpha;
             let tau = 2.0 / (v0 * v0 + sigma);
             self.r[j * n + j] = alpha;
-            for k in j + 1..n {
-                let other = &mut tail[(k - j - 1) * m..(k - j) * m];
-                let dot: f64 = col.iter().zip(other.iter()).map(|(a, b)| a * b).sum();
-                let s = tau * (v0 * self.r[j * n + k] + dot);
-                self.r[j * n + k] -= s * v0;
+            let rj = &mut self.r[j * n + j + 1..(j + 1) * n];
+            for (other, rjk) in tail.chunks_exact_mut(m).zip(rj.iter_mut()) {
+                let s = tau * (v0 * *rjk + dot(col, other));
+                *rjk -= s * v0;
                 for (b, a) in other.iter_mut().zip(col) {
                     *b -= s * a;
                 }
             }
         }
         self.rows += m;
+    }
+
+    /// The factor of rows whose Gram matrix `[Φ y]ᵀ[Φ y]` is `gram` (row-major
+    /// `(d+1) × (d+1)`, only the upper triangle is read), by Cholesky — the same `R` as
+    /// rotating the `rows` rows in, up to the signs of its rows, for a fraction of the work.
+    ///
+    /// Returns `None` when that would lose accuracy: when `R₁₁` is not numerically positive
+    /// definite, or when with unit-norm columns `‖R₁₁‖_F ‖R₁₁⁻¹‖_F` (an upper bound on its
+    /// 2-norm condition number) exceeds `limit`. Normal equations square the condition number,
+    /// so callers keep `limit` small (say `1e5`, about 6 significant digits left in a solve)
+    /// and rotate the rows in with [`QrAccumulator::add_block`] otherwise.
+    pub(crate) fn from_gram(gram: &[f64], d: usize, rows: usize, limit: f64) -> Option<Self> {
+        let n = d + 1;
+        assert!(
+            gram.len() >= n * n,
+            "QrAccumulator::from_gram: gram too short"
+        );
+        let mut r = vec![0.0; n * n];
+        for j in 0..n {
+            let mut piv = gram[j * n + j];
+            for k in 0..j {
+                piv -= r[k * n + j] * r[k * n + j];
+            }
+            let rjj = if j < d {
+                // a pivot lost to rounding against the column's own size: not positive definite
+                if !(piv > 1e-14 * gram[j * n + j]) || !piv.is_finite() {
+                    return None;
+                }
+                piv.sqrt()
+            } else {
+                // residual norm: may round to slightly negative for an exact fit
+                piv.max(0.0).sqrt()
+            };
+            r[j * n + j] = rjj;
+            if rjj == 0.0 {
+                continue;
+            }
+            for i in j + 1..n {
+                let mut v = gram[j * n + i];
+                for k in 0..j {
+                    v -= r[k * n + j] * r[k * n + i];
+                }
+                r[j * n + i] = v / rjj;
+            }
+        }
+        // condition bound of the column-scaled R₁₁: ‖R_s‖_F = √d; ‖R_s⁻¹‖_F by back substitution
+        let scale: Vec<f64> = (0..d).map(|j| gram[j * n + j].sqrt()).collect();
+        let mut inv = vec![0.0; d * d]; // row-major upper triangle of R_s⁻¹
+        let mut fro = 0.0;
+        for c in 0..d {
+            for i in (0..=c).rev() {
+                let mut v = if i == c { 1.0 } else { 0.0 };
+                for k in i + 1..=c {
+                    v -= r[i * n + k] / scale[k] * inv[k * d + c];
+                }
+                let x = v / (r[i * n + i] / scale[i]);
+                inv[i * d + c] = x;
+                fro += x * x;
+            }
+        }
+        let bound = (d as f64).sqrt() * fro.sqrt();
+        if !(bound <= limit) {
+            return None;
+        }
+        Some(QrAccumulator { n, r, rows })
     }
 
     /// Solve the least-squares problem from `R`.
@@ -212,6 +277,61 @@ impl QrAccumulator {
         r11.solve_upper_triangular(&rhs)
             .map(|v| v.iter().copied().collect())
     }
+}
+
+/// Partial sums of [`dot`]: enough independent accumulators (four AVX registers) that the
+/// additions are not one serial chain.
+pub(crate) const LANES: usize = 16;
+
+/// Pairwise sum of the [`LANES`] partial sums (a fixed order, so results are reproducible).
+#[inline(always)]
+pub(crate) fn reduce(s: &[f64; LANES]) -> f64 {
+    let mut h = [0.0; 8];
+    for i in 0..8 {
+        h[i] = s[i] + s[i + 8];
+    }
+    ((h[0] + h[4]) + (h[1] + h[5])) + ((h[2] + h[6]) + (h[3] + h[7]))
+}
+
+/// `Σ aᵢbᵢ` over the common length with [`LANES`] independent partial sums, so the compiler can
+/// keep several SIMD accumulators in flight instead of one serial chain of additions. Uses
+/// AVX when the CPU has it: the same operations in the same order (no FMA), so the result is
+/// the same bit for bit either way.
+#[inline]
+pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx") {
+            // SAFETY: the CPU supports AVX (checked just above); nothing else is required.
+            return unsafe { dot_avx(a, b) };
+        }
+    }
+    dot_body(a, b)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+unsafe fn dot_avx(a: &[f64], b: &[f64]) -> f64 {
+    dot_body(a, b)
+}
+
+#[inline(always)]
+fn dot_body(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let mut s = [0.0f64; LANES];
+    let (ac, bc) = (a.chunks_exact(LANES), b.chunks_exact(LANES));
+    let (ar, br) = (ac.remainder(), bc.remainder());
+    for (x, y) in ac.zip(bc) {
+        for i in 0..LANES {
+            s[i] += x[i] * y[i];
+        }
+    }
+    let mut tail = 0.0;
+    for (x, y) in ar.iter().zip(br) {
+        tail += x * y;
+    }
+    reduce(&s) + tail
 }
 
 /// A buffer of rows that are rotated into a [`QrAccumulator`] in blocks of `m` with
