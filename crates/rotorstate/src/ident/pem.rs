@@ -7,15 +7,23 @@
 //! signals: with `w = (B/F)u` and `v = Ay − w`,
 //! `∂ε/∂a_k = (D/C) y(t−k)`, `∂ε/∂b_k = −(D/(CF)) u(t−nk−k+1)`, `∂ε/∂c_k = −(1/C) ε(t−k)`,
 //! `∂ε/∂d_k = (1/C) v(t−k)`, `∂ε/∂f_k = (D/(CF)) w(t−k)`.
-//! Each iteration rotates the rows `[∂ε/∂θ, −ε]` into a triangular factor (no normal
-//! equations) and solves the damped step `min ‖ε + Jδ‖² + μ Σ (s_i δ_i)²`, `s_i = ‖J_i‖`;
-//! after every step the roots of `C`, `D` and `F` outside the unit circle are reflected inside,
-//! so the predictor and the noise model are always stable.
+//! Each iteration forms the triangular factor `R` of the rows `[∂ε/∂θ, −ε]` and solves the
+//! damped step `min ‖ε + Jδ‖² + μ Σ (s_i δ_i)²`, `s_i = ‖J_i‖`, from it; after every step the
+//! roots of `C`, `D` and `F` outside the unit circle are reflected inside, so the predictor and
+//! the noise model are always stable.
+//!
+//! How it is computed: one pass over the record per parameter vector runs all the filters side
+//! by side on a short window and accumulates the products of the gradient columns while the
+//! window is in cache (the columns are lagged copies of five signals, so each product of two
+//! signals at one lag difference serves every pair of columns with that difference). `R` is
+//! the Cholesky factor of that Gram matrix when the column-scaled Jacobian is well conditioned
+//! (bound `1e5`, so a solve keeps about six digits); otherwise the pass is repeated rotating the
+//! rows in by Householder reflections, as the streaming least squares do.
 
 use super::arx::{arx, ArxOrders};
-use super::lagged::{Lag, Signals};
+use super::lagged::{Lag, Signals, GRAM_CONDITION_GUARD};
 use super::model::{aic, fit_percent, fpe, parameter_names, FitReport, PolyModel};
-use super::qr::{QrAccumulator, CONDITION_LIMIT};
+use super::qr::{reduce, QrAccumulator, CONDITION_LIMIT, LANES};
 use super::{IdentError, IoData};
 use crate::lti::{filter, poly_mul, reflect_unstable_roots};
 use nalgebra::{DMatrix, DVector};
@@ -212,181 +220,411 @@ fn clearly_stable(p: &[f64]) -> bool {
     true
 }
 
-/// Indices of the signals of [`Work`] in its signal table.
-const S_YF: usize = 0;
-const S_UF: usize = 1;
-const S_EC: usize = 2;
-const S_VC: usize = 3;
-const S_WF: usize = 4;
-const S_E: usize = 5;
+// Window buffers of [`Stream`], in this order: the data `y`, `u`; `w = (B/F) u`;
+// `vc = v/C` with `v = A y − w`; `ε = D · vc`; `ec = ε/C`; `u/(CF)`, `w/(CF)`, `y/C`; and the
+// last three after the FIR `D`: `uf`, `wf`, `yf`. The Jacobian columns read these:
+const B_VC: usize = 3;
+const B_E: usize = 4;
+const B_EC: usize = 5;
+const B_UF: usize = 9;
+const B_WF: usize = 10;
+const B_YF: usize = 11;
+const N_BUF: usize = 12;
+
+/// Samples per chunk of a [`Stream`] pass: a multiple of [`LANES`], small enough that the
+/// windows of every signal stay in L1.
+const CHUNK: usize = 256;
 
 /// `Σ_{k=1}^{len c} c_k h(τ−k)` with `c = [c_1, …]`; the `c_1` term is added last, so the
 /// recursion's dependence on the newest output is one multiply-add deep.
 #[inline(always)]
 fn past(h: &[f64], tau: usize, c: &[f64]) -> f64 {
-    let w = &h[tau - c.len()..tau];
-    w.iter()
-        .zip(c.iter().rev())
-        .fold(0.0, |s, (x, a)| s + x * a)
+    window_dot(&h[..tau], c)
 }
 
 /// `Σ_{k=0}^{len c − 1} c_k h(τ−k)`.
 #[inline(always)]
 fn current(h: &[f64], tau: usize, c: &[f64]) -> f64 {
-    let w = &h[tau + 1 - c.len()..=tau];
-    w.iter()
-        .zip(c.iter().rev())
-        .fold(0.0, |s, (x, a)| s + x * a)
+    window_dot(&h[..=tau], c)
 }
 
-/// The signals of one parameter vector, in buffers reused over the search. Every buffer holds
-/// `pad` zeros (the record starts from rest) and then the `N` samples.
-struct Work {
+/// `Σ_k c_k h(end−1−k)` over the last `len c` entries of `h`, oldest first. The short orders
+/// are unrolled (the length is the same on every sample, so the branch is free).
+#[inline(always)]
+fn window_dot(h: &[f64], c: &[f64]) -> f64 {
+    #[inline(always)]
+    fn fixed<const K: usize>(h: &[f64], c: &[f64]) -> f64 {
+        let w: &[f64; K] = h[h.len() - K..].try_into().expect("window");
+        let c: &[f64; K] = c[..K].try_into().expect("coefficients");
+        let mut s = 0.0;
+        for i in 0..K {
+            s += w[i] * c[K - 1 - i];
+        }
+        s
+    }
+    match c.len() {
+        0 => 0.0,
+        1 => fixed::<1>(h, c),
+        2 => fixed::<2>(h, c),
+        3 => fixed::<3>(h, c),
+        4 => fixed::<4>(h, c),
+        5 => fixed::<5>(h, c),
+        6 => fixed::<6>(h, c),
+        7 => fixed::<7>(h, c),
+        8 => fixed::<8>(h, c),
+        n => h[h.len() - n..]
+            .iter()
+            .zip(c.iter().rev())
+            .fold(0.0, |s, (x, a)| s + x * a),
+    }
+}
+
+/// What a [`Stream::pass`] produces besides the loss.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Output {
+    /// The loss only.
+    Loss,
+    /// The Gram matrix of `[J, −ε]`.
+    Gram,
+    /// The rows `[J, −ε]` rotated into a triangular factor (Householder).
+    Rows,
+}
+
+/// One long product `F = Σ_{s=0}^{N−1} a(s) b(s−δ)` of two filtered signals (`δ ≥ 0`, zero
+/// before `s = 0`), shared by every pair of Jacobian columns on those signals whose lags
+/// differ by `δ`.
+struct GramKey {
+    a: usize,
+    b: usize,
+    delta: usize,
+}
+
+/// Entry `(i, j)` of the Gram matrix: `± (F_key − Σ_{s=N−lag}^{N−1} a(s) b(s−δ))`, where `lag`
+/// is the smaller of the two columns' lags (the rows end at `t = N−1`).
+struct GramPair {
+    i: usize,
+    j: usize,
+    key: usize,
+    lag: usize,
+    neg: bool,
+}
+
+/// The prediction errors and their analytic gradient, computed in one pass over the record per
+/// parameter vector: all the recursions run side by side on a window of [`CHUNK`] samples (plus
+/// the `pad` samples of history the lags reach), and the products of the gradient columns are
+/// accumulated while the window is in cache. Nothing of length `N` is stored.
+///
+/// The Jacobian columns (rows `t = 0 … N−1`, all filters from rest):
+/// `∂ε/∂a_k = yf(t−k)`, `∂ε/∂b_k = −uf(t−nk−k)`, `∂ε/∂c_k = −ec(t−k)`,
+/// `∂ε/∂d_k = vc(t−k)`, `∂ε/∂f_k = wf(t−k)`, and the right-hand side `−ε(t)`.
+struct Stream<'a> {
+    y: &'a [f64],
+    u: &'a [f64],
     pad: usize,
-    n: usize,
-    yp: Vec<f64>,
-    up: Vec<f64>,
-    /// `w = (B/F) u`.
-    w: Vec<f64>,
-    /// `v/C` with `v = A y − w`.
-    vc: Vec<f64>,
-    /// `ε = D · (v/C)`.
-    e: Vec<f64>,
-    /// `ε/C`.
-    ec: Vec<f64>,
-    /// `u/(CF)`, `w/(CF)`, `y/C` and after `D`: `uf`, `wf`, `yf`.
-    ucf: Vec<f64>,
-    wcf: Vec<f64>,
-    ycf: Vec<f64>,
-    uf: Vec<f64>,
-    wf: Vec<f64>,
-    yf: Vec<f64>,
+    buf: Vec<f64>,
+    cols: Vec<Lag>,
+    keys: Vec<GramKey>,
+    pairs: Vec<GramPair>,
+    acc: Vec<[f64; LANES]>,
+    rem: Vec<f64>,
 }
 
-impl Work {
-    fn new(o: PemOrders, y: &[f64], u: &[f64]) -> Self {
+impl<'a> Stream<'a> {
+    fn new(o: PemOrders, y: &'a [f64], u: &'a [f64]) -> Self {
         let pad = [o.na, o.nc + o.nf, o.nd, o.nk + o.nb]
             .into_iter()
             .max()
             .unwrap_or(0)
             + 1;
-        let n = y.len();
-        let padded = |x: &[f64]| {
-            let mut v = vec![0.0; pad + n];
-            v[pad..].copy_from_slice(x);
-            v
-        };
-        let zeros = |on: bool| vec![0.0; if on { pad + n } else { 0 }];
-        Work {
+        let mut cols = Vec::with_capacity(o.n_params() + 1);
+        cols.extend((1..=o.na).map(|k| Lag::pos(B_YF, k)));
+        cols.extend((0..o.nb).map(|k| Lag::neg(B_UF, o.nk + k)));
+        cols.extend((1..=o.nc).map(|k| Lag::neg(B_EC, k)));
+        cols.extend((1..=o.nd).map(|k| Lag::pos(B_VC, k)));
+        cols.extend((1..=o.nf).map(|k| Lag::pos(B_WF, k)));
+        cols.push(Lag::neg(B_E, 0));
+        let mut keys: Vec<GramKey> = Vec::new();
+        let mut pairs = Vec::new();
+        for (i, &ci) in cols.iter().enumerate() {
+            for (j, &cj) in cols.iter().enumerate().skip(i) {
+                // the column with the smaller lag leads
+                let (p, q) = if ci.lag <= cj.lag { (ci, cj) } else { (cj, ci) };
+                let delta = q.lag - p.lag;
+                let (a, b) = if delta == 0 && q.sig < p.sig {
+                    (q.sig, p.sig)
+                } else {
+                    (p.sig, q.sig)
+                };
+                let key = match keys
+                    .iter()
+                    .position(|k| k.a == a && k.b == b && k.delta == delta)
+                {
+                    Some(k) => k,
+                    None => {
+                        keys.push(GramKey { a, b, delta });
+                        keys.len() - 1
+                    }
+                };
+                pairs.push(GramPair {
+                    i,
+                    j,
+                    key,
+                    lag: p.lag,
+                    neg: ci.neg != cj.neg,
+                });
+            }
+        }
+        let nk = keys.len();
+        Stream {
+            y,
+            u,
             pad,
-            n,
-            yp: padded(y),
-            up: padded(u),
-            w: zeros(true),
-            vc: zeros(true),
-            e: zeros(true),
-            ec: zeros(o.nc > 0),
-            ucf: zeros(true),
-            wcf: zeros(o.nf > 0),
-            ycf: zeros(o.na > 0),
-            uf: zeros(true),
-            wf: zeros(o.nf > 0),
-            yf: zeros(o.na > 0),
+            buf: vec![0.0; N_BUF * (pad + CHUNK)],
+            cols,
+            keys,
+            pairs,
+            acc: vec![[0.0; LANES]; nk],
+            rem: vec![0.0; nk],
         }
     }
 
-    /// `ε` for the polynomials `p` into `self.e` (and, with `grad`, the filtered signals of the
-    /// gradient); returns the loss `(1/N) Σ ε²`. One pass over the record runs all the
-    /// recursions side by side.
-    fn run(&mut self, p: &Polys, grad: bool) -> f64 {
-        let (pad, n) = (self.pad, self.n);
+    /// Number of columns of `[J, −ε]`.
+    fn width(&self) -> usize {
+        self.cols.len()
+    }
+
+    /// One pass at the polynomials `p`: returns the loss `(1/N) Σ ε²`, and with
+    /// [`Output::Gram`] fills `gram` (row-major `width²`), with [`Output::Rows`] returns the
+    /// Householder factor. A non-empty `errors` (length `N`) receives `ε`.
+    fn pass(
+        &mut self,
+        p: &Polys,
+        out: Output,
+        gram: &mut [f64],
+        errors: &mut [f64],
+    ) -> (f64, Option<QrAccumulator>) {
+        let (pad, n) = (self.pad, self.y.len());
         let (a1, c1, f1) = (&p.a[1..], &p.c[1..], &p.f[1..]);
         let cf = poly_mul(&p.c, &p.f);
         let cf1 = &cf[1..];
         let (b, d) = (&p.b[..], &p.d[..]);
-        let (yp, up) = (&self.yp[..], &self.up[..]);
-        let (w, vc, e) = (&mut self.w, &mut self.vc, &mut self.e);
+        let grad = out != Output::Loss;
+        let (has_c, has_f, has_a) = (!c1.is_empty(), !f1.is_empty(), !a1.is_empty());
+        let len = pad + CHUNK;
+        self.buf.iter_mut().for_each(|v| *v = 0.0);
+        let mut rest: &mut [f64] = &mut self.buf;
+        let mut win: [&mut [f64]; N_BUF] = std::array::from_fn(|_| {
+            let (head, tail) = std::mem::take(&mut rest).split_at_mut(len);
+            rest = tail;
+            head
+        });
+        if grad {
+            self.acc.iter_mut().for_each(|a| *a = [0.0; LANES]);
+            self.rem.iter_mut().for_each(|a| *a = 0.0);
+        }
+        let mut qr = (out == Output::Rows).then(|| QrAccumulator::new(self.cols.len() - 1));
+        let mut blk = if out == Output::Rows {
+            vec![0.0; CHUNK * self.cols.len()]
+        } else {
+            Vec::new()
+        };
         let mut sum = 0.0;
-        if !grad {
-            for tau in pad..pad + n {
-                let wt = current(up, tau, b) - past(w, tau, f1);
+        let mut c0 = 0;
+        while c0 < n {
+            let m = CHUNK.min(n - c0);
+            let [yw, uw, w, vc, e, ec, ucf, wcf, ycf, uf, wf, yf] = &mut win;
+            yw[pad..pad + m].copy_from_slice(&self.y[c0..c0 + m]);
+            uw[pad..pad + m].copy_from_slice(&self.u[c0..c0 + m]);
+            let (yw, uw) = (&**yw, &**uw);
+            for tau in pad..pad + m {
+                let wt = current(uw, tau, b) - past(w, tau, f1);
                 w[tau] = wt;
-                let vt = yp[tau] + past(yp, tau, a1) - wt;
+                let vt = yw[tau] + past(yw, tau, a1) - wt;
                 let vct = vt - past(vc, tau, c1);
                 vc[tau] = vct;
                 let et = current(vc, tau, d);
                 e[tau] = et;
                 sum += et * et;
-            }
-            return sum / n as f64;
-        }
-        let (ec, ucf, wcf, ycf) = (&mut self.ec, &mut self.ucf, &mut self.wcf, &mut self.ycf);
-        let (has_c, has_f, has_a) = (!c1.is_empty(), !f1.is_empty(), !a1.is_empty());
-        for tau in pad..pad + n {
-            let wt = current(up, tau, b) - past(w, tau, f1);
-            w[tau] = wt;
-            let vt = yp[tau] + past(yp, tau, a1) - wt;
-            let vct = vt - past(vc, tau, c1);
-            vc[tau] = vct;
-            let et = current(vc, tau, d);
-            e[tau] = et;
-            sum += et * et;
-            ucf[tau] = up[tau] - past(ucf, tau, cf1);
-            if has_c {
-                ec[tau] = et - past(ec, tau, c1);
-            }
-            if has_f {
-                wcf[tau] = wt - past(wcf, tau, cf1);
-            }
-            if has_a {
-                ycf[tau] = yp[tau] - past(ycf, tau, c1);
-            }
-        }
-        // the FIR D, vectorised over the record
-        let fir = |out: &mut [f64], x: &[f64]| {
-            out[pad..].copy_from_slice(&x[pad..]);
-            for (k, &dk) in d.iter().enumerate().skip(1) {
-                for (o, xi) in out[pad..].iter_mut().zip(&x[pad - k..pad + n - k]) {
-                    *o += dk * xi;
+                if grad {
+                    ucf[tau] = uw[tau] - past(ucf, tau, cf1);
+                    if has_c {
+                        ec[tau] = et - past(ec, tau, c1);
+                    }
+                    if has_f {
+                        wcf[tau] = wt - past(wcf, tau, cf1);
+                    }
+                    if has_a {
+                        ycf[tau] = yw[tau] - past(ycf, tau, c1);
+                    }
                 }
             }
-        };
-        fir(&mut self.uf, &self.ucf);
-        if has_f {
-            fir(&mut self.wf, &self.wcf);
+            if grad {
+                // the FIR D, vectorised over the window
+                let fir = |o: &mut [f64], x: &[f64]| {
+                    o[pad..pad + m].copy_from_slice(&x[pad..pad + m]);
+                    for (k, &dk) in d.iter().enumerate().skip(1) {
+                        for (oi, xi) in o[pad..pad + m].iter_mut().zip(&x[pad - k..pad + m - k]) {
+                            *oi += dk * xi;
+                        }
+                    }
+                };
+                fir(uf, ucf);
+                if has_f {
+                    fir(wf, wcf);
+                }
+                if has_a {
+                    fir(yf, ycf);
+                }
+            }
+            let sig: [&[f64]; N_BUF] = std::array::from_fn(|i| &*win[i]);
+            if !errors.is_empty() {
+                errors[c0..c0 + m].copy_from_slice(&sig[B_E][pad..pad + m]);
+            }
+            match out {
+                Output::Loss => {}
+                Output::Gram => accumulate(&sig, &self.keys, pad, m, &mut self.acc, &mut self.rem),
+                Output::Rows => {
+                    for (j, c) in self.cols.iter().enumerate() {
+                        let x = &sig[c.sig][pad - c.lag..pad - c.lag + m];
+                        for (o, &v) in blk[j * m..(j + 1) * m].iter_mut().zip(x) {
+                            *o = if c.neg { -v } else { v };
+                        }
+                    }
+                    if let Some(q) = qr.as_mut() {
+                        q.add_block(&mut blk, m);
+                    }
+                }
+            }
+            if c0 + m < n {
+                for wb in win.iter_mut() {
+                    wb.copy_within(m..m + pad, 0);
+                }
+            }
+            c0 += m;
         }
-        if has_a {
-            fir(&mut self.yf, &self.ycf);
+        if out == Output::Gram {
+            // the window now ends at time N−1: time T is at index pad + m_last − (N − T)
+            let m_last = n - (n - 1) / CHUNK * CHUNK;
+            let end = pad + m_last;
+            let k = self.cols.len();
+            for pr in &self.pairs {
+                let key = &self.keys[pr.key];
+                let s = &self.acc[pr.key];
+                let mut v = reduce(s) + self.rem[pr.key];
+                let (xa, xb) = (&win[key.a], &win[key.b]);
+                for back in 1..=pr.lag {
+                    v -= xa[end - back] * xb[end - back - key.delta];
+                }
+                let v = if pr.neg { -v } else { v };
+                gram[pr.i * k + pr.j] = v;
+                gram[pr.j * k + pr.i] = v;
+            }
         }
-        sum / n as f64
+        (sum / n as f64, qr)
     }
 
-    /// Triangular factor of `[J, −ε]` (rows `t = 0 … N−1`) from the signals of the last
-    /// [`Work::run`] with `grad`:
-    /// `∂ε/∂a_k = yf(t−k)`, `∂ε/∂b_k = −uf(t−nk−k)`, `∂ε/∂c_k = −ec(t−k)`,
-    /// `∂ε/∂d_k = vc(t−k)`, `∂ε/∂f_k = wf(t−k)`.
-    fn factor(&self, o: PemOrders) -> QrAccumulator {
-        let mut cols = Vec::with_capacity(o.n_params() + 1);
-        cols.extend((1..=o.na).map(|k| Lag::pos(S_YF, k)));
-        cols.extend((0..o.nb).map(|k| Lag::neg(S_UF, o.nk + k)));
-        cols.extend((1..=o.nc).map(|k| Lag::neg(S_EC, k)));
-        cols.extend((1..=o.nd).map(|k| Lag::pos(S_VC, k)));
-        cols.extend((1..=o.nf).map(|k| Lag::pos(S_WF, k)));
-        cols.push(Lag::neg(S_E, 0));
-        let sig: [&[f64]; 6] = [&self.yf, &self.uf, &self.ec, &self.vc, &self.wf, &self.e];
-        Signals {
-            x: &sig,
-            pad: self.pad,
-            t0: 0,
-            n: self.n,
+    /// Triangular factor of `[J, −ε]` at `p`: Cholesky of the Gram matrix `gram` when that is
+    /// accurate (see [`QrAccumulator::from_gram`]), else a pass rotating the rows in.
+    fn factor(&mut self, p: &Polys, gram: &[f64]) -> QrAccumulator {
+        let d = self.width() - 1;
+        match QrAccumulator::from_gram(gram, d, self.y.len(), GRAM_CONDITION_GUARD) {
+            Some(acc) => acc,
+            None => self
+                .pass(p, Output::Rows, &mut [], &mut [])
+                .1
+                .expect("rows requested"),
         }
-        .factor(&cols)
     }
+}
 
-    /// `ε` of the last [`Work::run`].
-    fn errors(&self) -> &[f64] {
-        &self.e[self.pad..]
+/// Add the products of the window rows `pad … pad+m−1` to the Gram accumulators: for each key,
+/// `Σ a(τ) b(τ−δ)` in [`LANES`] partial sums (the remainder of a short last chunk apart).
+fn accumulate(
+    sig: &[&[f64]; N_BUF],
+    keys: &[GramKey],
+    pad: usize,
+    m: usize,
+    acc: &mut [[f64; LANES]],
+    rem: &mut [f64],
+) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx") {
+            // SAFETY: the CPU supports AVX (checked just above); nothing else is required.
+            unsafe { accumulate_avx(sig, keys, pad, m, acc, rem) };
+            return;
+        }
     }
+    accumulate_body(sig, keys, pad, m, acc, rem);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+unsafe fn accumulate_avx(
+    sig: &[&[f64]; N_BUF],
+    keys: &[GramKey],
+    pad: usize,
+    m: usize,
+    acc: &mut [[f64; LANES]],
+    rem: &mut [f64],
+) {
+    accumulate_body(sig, keys, pad, m, acc, rem);
+}
+
+#[inline(always)]
+fn accumulate_body(
+    sig: &[&[f64]; N_BUF],
+    keys: &[GramKey],
+    pad: usize,
+    m: usize,
+    acc: &mut [[f64; LANES]],
+    rem: &mut [f64],
+) {
+    for ((key, sa), r) in keys.iter().zip(acc.iter_mut()).zip(rem.iter_mut()) {
+        let a = &sig[key.a][pad..pad + m];
+        let b = &sig[key.b][pad - key.delta..pad - key.delta + m];
+        let (ac, bc) = (a.chunks_exact(LANES), b.chunks_exact(LANES));
+        let (ar, br) = (ac.remainder(), bc.remainder());
+        // a local copy keeps the partial sums in registers
+        let mut s = *sa;
+        for (p, q) in ac.zip(bc) {
+            for i in 0..LANES {
+                s[i] += p[i] * q[i];
+            }
+        }
+        *sa = s;
+        for (p, q) in ar.iter().zip(br) {
+            *r += p * q;
+        }
+    }
+}
+
+/// `lti::filter(b, a, x)` (from rest) for a monic `a`, by the direct form with unrolled short
+/// sums — the initialisation's filters. Delegates to [`filter`] for anything unusual (a
+/// non-monic or non-finite polynomial), so the errors are the same.
+fn lfilter(b: &[f64], a: &[f64], x: &[f64]) -> Result<Vec<f64>, IdentError> {
+    let monic = a.first().map(|v| v.to_bits()) == Some(1f64.to_bits());
+    if !monic || b.is_empty() || !b.iter().chain(a).all(|v| v.is_finite()) {
+        return Ok(filter(b, a, x)?);
+    }
+    let a1 = &a[1..];
+    let n = x.len();
+    let head = (b.len() - 1).max(a1.len()).min(n);
+    let mut y = vec![0.0; n];
+    for t in 0..head {
+        let mut s = 0.0;
+        for (k, bk) in b.iter().enumerate().take(t + 1) {
+            s += bk * x[t - k];
+        }
+        for (k, ak) in a1.iter().enumerate().take(t) {
+            s -= ak * y[t - 1 - k];
+        }
+        y[t] = s;
+    }
+    for t in head..n {
+        y[t] = current(x, t, b) - past(&y, t, a1);
+    }
+    Ok(y)
 }
 
 /// `M θ = r` from `[M r] = Σ ζ [φᵀ y]` (instrumental variables), solved by LU.
@@ -418,7 +656,7 @@ fn arma_init(v: &[f64], nc: usize, nd: usize) -> Result<(Vec<f64>, Vec<f64>), Id
     .solve(1e14)?;
     let mut ar_poly = vec![1.0];
     ar_poly.extend_from_slice(&ar.theta);
-    let e = filter(&ar_poly, &[1.0], v)?;
+    let e = lfilter(&ar_poly, &[1.0], v)?;
     let mut cols: Vec<Lag> = (1..=nd).map(|k| Lag::neg(V, k)).collect();
     cols.extend((1..=nc).map(|k| Lag::pos(E, k)));
     cols.push(Lag::pos(V, 0));
@@ -496,7 +734,7 @@ fn initial_estimate(pr: &Problem<'_>, data: &IoData) -> Result<Vec<f64>, IdentEr
             let fs = reflect_unstable_roots(&f)?.0;
             let mut bfull = vec![0.0; o.nk];
             bfull.extend_from_slice(&b);
-            let x = filter(&bfull, &fs, u)?;
+            let x = lfilter(&bfull, &fs, u)?;
             Signals {
                 x: &[y, u, &x],
                 pad: 0,
@@ -518,7 +756,7 @@ fn initial_estimate(pr: &Problem<'_>, data: &IoData) -> Result<Vec<f64>, IdentEr
     }
     let mut bfull = vec![0.0; o.nk];
     bfull.extend_from_slice(&b);
-    let w = filter(&bfull, &f, u)?;
+    let w = lfilter(&bfull, &f, u)?;
     let v: Vec<f64> = y.iter().zip(&w).map(|(a, b)| a - b).collect();
     let (c, d) = arma_init(&v, o.nc, o.nd)?;
     let p = Polys {
@@ -599,12 +837,18 @@ pub fn pem(data: &IoData, orders: PemOrders, options: PemOptions) -> Result<PemF
     };
     let mut theta = initial_estimate(&pr, data)?;
     let mut reflected = pr.stabilise(&mut theta)?;
-    // `work` holds the signals at θ; trial steps run in `spare`, swapped in when accepted.
-    // The first trial of an iteration computes the gradient signals too (usually accepted,
-    // so the next iteration needs no extra pass); later, more damped trials only the loss.
-    let mut work = Work::new(o, pr.y, pr.u);
-    let mut spare = Work::new(o, pr.y, pr.u);
-    let mut v = work.run(&pr.unpack(&theta), true);
+    // `gram` is the Gram matrix of `[J, −ε]` at θ when `fresh`, `e` the errors at θ. The first
+    // trial of an iteration accumulates its own Gram matrix (it is usually accepted, so the
+    // next iteration needs no extra pass); later, more damped trials compute only the loss.
+    let mut stream = Stream::new(o, pr.y, pr.u);
+    let width = stream.width();
+    let mut gram = vec![0.0; width * width];
+    let mut trial_gram = vec![0.0; width * width];
+    let mut e = vec![0.0; n];
+    let mut trial_e = vec![0.0; n];
+    let mut v = stream
+        .pass(&pr.unpack(&theta), Output::Gram, &mut gram, &mut e)
+        .0;
     let mut fresh = true;
     let initial_loss = v;
     let mut mu = options.initial_damping;
@@ -612,10 +856,11 @@ pub fn pem(data: &IoData, orders: PemOrders, options: PemOptions) -> Result<PemF
     let mut iterations = 0;
     while iterations < options.max_iterations {
         iterations += 1;
+        let pt = pr.unpack(&theta);
         if !fresh {
-            work.run(&pr.unpack(&theta), true);
+            stream.pass(&pt, Output::Gram, &mut gram, &mut e);
         }
-        let acc = work.factor(o);
+        let acc = stream.factor(&pt, &gram);
         let scale: Vec<f64> = (0..dpar)
             .map(|j| {
                 let s: f64 = (0..=j).map(|i| acc.r(i, j).powi(2)).sum::<f64>().sqrt();
@@ -635,9 +880,15 @@ pub fn pem(data: &IoData, orders: PemOrders, options: PemOptions) -> Result<PemF
             };
             let mut trial: Vec<f64> = theta.iter().zip(&delta).map(|(a, b)| a + b).collect();
             let nref = pr.stabilise(&mut trial)?;
-            let vt = spare.run(&pr.unpack(&trial), first);
+            let want = if first { Output::Gram } else { Output::Loss };
+            let vt = stream
+                .pass(&pr.unpack(&trial), want, &mut trial_gram, &mut trial_e)
+                .0;
             if vt.is_finite() && vt < v {
-                std::mem::swap(&mut work, &mut spare);
+                if first {
+                    std::mem::swap(&mut gram, &mut trial_gram);
+                }
+                std::mem::swap(&mut e, &mut trial_e);
                 fresh = first;
                 let step = delta.iter().map(|x| x * x).sum::<f64>().sqrt();
                 let size = theta.iter().map(|x| x * x).sum::<f64>().sqrt();
@@ -666,10 +917,11 @@ pub fn pem(data: &IoData, orders: PemOrders, options: PemOptions) -> Result<PemF
             break;
         }
     }
+    let pt = pr.unpack(&theta);
     if !fresh {
-        work.run(&pr.unpack(&theta), true);
+        stream.pass(&pt, Output::Gram, &mut gram, &mut e);
     }
-    let sol = work.factor(o).solve(CONDITION_LIMIT)?;
+    let sol = stream.factor(&pt, &gram).solve(CONDITION_LIMIT)?;
     let p = pr.unpack(&theta);
     let model = PolyModel {
         a: p.a,
@@ -681,7 +933,7 @@ pub fn pem(data: &IoData, orders: PemOrders, options: PemOptions) -> Result<PemF
         ts: data.ts(),
     };
     let y = data.y(0);
-    let yhat: Vec<f64> = y.iter().zip(work.errors()).map(|(a, b)| a - b).collect();
+    let yhat: Vec<f64> = y.iter().zip(&e).map(|(a, b)| a - b).collect();
     let ys = model.simulate(&[data.u(0)])?;
     let report = FitReport {
         loss: v,
