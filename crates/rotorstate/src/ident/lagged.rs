@@ -10,6 +10,7 @@
 //! estimators do, so ill-conditioned problems lose nothing.
 
 use super::qr::{dot, reduce, QrAccumulator, LANES};
+use super::IdentError;
 
 /// A regressor column: `±signal(t − lag)`.
 #[derive(Debug, Clone, Copy)]
@@ -241,22 +242,29 @@ impl Signals<'_> {
         }
     }
 
-    /// Triangular factor of the rows `[φ(t)ᵀ, y(t)]`, `t = t0 … n−1`, where `cols` lists the
-    /// regressors and then the right-hand side: from the Gram matrix when it is well
-    /// conditioned, else by Householder reflections of the rows.
-    pub(crate) fn factor(&self, cols: &[Lag]) -> QrAccumulator {
+    /// The least-squares coefficients of the last column of `cols` on the others, with the
+    /// errors of [`QrAccumulator::solve`]`(limit)`. When the Gram fast path applies (its
+    /// condition bound is below `limit`), the coefficients come straight from the Cholesky
+    /// factor by back substitution, without the singular values `solve` computes for its
+    /// report.
+    pub(crate) fn solve(&self, cols: &[Lag], limit: f64) -> Result<Vec<f64>, IdentError> {
         let n1 = cols.len();
         let d = n1 - 1;
         let rows = self.n - self.t0;
-        let mut g = vec![0.0; n1 * n1];
-        self.products(cols, cols, true, &mut g);
-        if let Some(acc) = QrAccumulator::from_gram(&g, d, rows, GRAM_CONDITION_GUARD) {
-            return acc;
+        if rows > d && limit >= GRAM_CONDITION_GUARD {
+            let mut g = vec![0.0; n1 * n1];
+            self.products(cols, cols, true, &mut g);
+            if let Some(theta) = QrAccumulator::from_gram(&g, d, rows, GRAM_CONDITION_GUARD)
+                .and_then(|acc| acc.back_substitute())
+            {
+                return Ok(theta);
+            }
         }
-        self.factor_rows(cols)
+        Ok(self.factor_rows(cols).solve(limit)?.theta)
     }
 
-    /// [`Signals::factor`] always by Householder reflections of the rows.
+    /// Triangular factor of the rows `[φ(t)ᵀ, y(t)]`, `t = t0 … n−1`, where `cols` lists the
+    /// regressors and then the right-hand side, by Householder reflections of the rows.
     pub(crate) fn factor_rows(&self, cols: &[Lag]) -> QrAccumulator {
         let n1 = cols.len();
         const M: usize = 128;
@@ -329,12 +337,14 @@ mod tests {
                 }
             }
             // Cholesky factor and Householder factor solve alike
-            let (f1, f2) = (s.factor(&cols), s.factor_rows(&cols));
-            let (a1, a2) = (f1.solve(1e10).unwrap(), f2.solve(1e10).unwrap());
-            for (p, q) in a1.theta.iter().zip(&a2.theta) {
+            let a1 = s.solve(&cols, 1e10).unwrap();
+            let a2 = s.factor_rows(&cols).solve(1e10).unwrap();
+            for (p, q) in a1.iter().zip(&a2.theta) {
                 assert!((p - q).abs() < 1e-12);
             }
-            assert!((a1.rss - a2.rss).abs() < 1e-10 * a2.rss);
+            let g = QrAccumulator::from_gram(&g, 5, 300 - t0, GRAM_CONDITION_GUARD).unwrap();
+            let rss = g.r(5, 5).powi(2);
+            assert!((rss - a2.rss).abs() < 1e-10 * a2.rss);
         }
     }
 
@@ -358,7 +368,12 @@ mod tests {
         let mut g = vec![0.0; 9];
         s.products(&cols, &cols, true, &mut g);
         assert!(QrAccumulator::from_gram(&g, 2, 500, GRAM_CONDITION_GUARD).is_none());
-        let (f1, f2) = (s.factor(&cols), s.factor_rows(&cols));
-        assert_eq!(f1, f2);
+        let theta = s.factor_rows(&cols).solve(1e10).unwrap().theta;
+        assert_eq!(s.solve(&cols, 1e10).unwrap(), theta);
+        // beyond the caller's own limit: the same error as the rotations give
+        assert_eq!(
+            s.solve(&cols, 1e3).unwrap_err().to_string(),
+            s.factor_rows(&cols).solve(1e3).unwrap_err().to_string()
+        );
     }
 }

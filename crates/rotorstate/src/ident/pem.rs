@@ -272,10 +272,14 @@ fn window_dot(h: &[f64], c: &[f64]) -> f64 {
         6 => fixed::<6>(h, c),
         7 => fixed::<7>(h, c),
         8 => fixed::<8>(h, c),
-        n => h[h.len() - n..]
-            .iter()
-            .zip(c.iter().rev())
-            .fold(0.0, |s, (x, a)| s + x * a),
+        n => {
+            // four partial sums: no single serial chain of additions
+            let mut s = [0.0; 4];
+            for (i, (x, a)) in h[h.len() - n..].iter().zip(c.iter().rev()).enumerate() {
+                s[i % 4] += x * a;
+            }
+            (s[0] + s[1]) + (s[2] + s[3])
+        }
     }
 }
 
@@ -609,22 +613,72 @@ fn lfilter(b: &[f64], a: &[f64], x: &[f64]) -> Result<Vec<f64>, IdentError> {
     }
     let a1 = &a[1..];
     let n = x.len();
-    let head = (b.len() - 1).max(a1.len()).min(n);
     let mut y = vec![0.0; n];
-    for t in 0..head {
-        let mut s = 0.0;
-        for (k, bk) in b.iter().enumerate().take(t + 1) {
-            s += bk * x[t - k];
+    if a1.is_empty() {
+        // FIR: one vectorised pass per coefficient
+        for (k, &bk) in b.iter().enumerate().take(n) {
+            for (yi, xi) in y[k..].iter_mut().zip(x) {
+                *yi += bk * xi;
+            }
         }
-        for (k, ak) in a1.iter().enumerate().take(t) {
-            s -= ak * y[t - 1 - k];
-        }
-        y[t] = s;
+        return Ok(y);
     }
-    for t in head..n {
-        y[t] = current(x, t, b) - past(&y, t, a1);
+    // the recursion, with the last outputs held in registers for the short orders (the
+    // dependence of each output on the previous one is then one multiply-add, not a round trip
+    // through memory)
+    match a1.len() {
+        1 => recursive::<1>(b, a1, x, &mut y),
+        2 => recursive::<2>(b, a1, x, &mut y),
+        3 => recursive::<3>(b, a1, x, &mut y),
+        4 => recursive::<4>(b, a1, x, &mut y),
+        5 => recursive::<5>(b, a1, x, &mut y),
+        6 => recursive::<6>(b, a1, x, &mut y),
+        7 => recursive::<7>(b, a1, x, &mut y),
+        8 => recursive::<8>(b, a1, x, &mut y),
+        _ => {
+            let head = (b.len() - 1).max(a1.len()).min(n);
+            for t in 0..head {
+                let mut s = 0.0;
+                for (k, bk) in b.iter().enumerate().take(t + 1) {
+                    s += bk * x[t - k];
+                }
+                for (k, ak) in a1.iter().enumerate().take(t) {
+                    s -= ak * y[t - 1 - k];
+                }
+                y[t] = s;
+            }
+            for t in head..n {
+                y[t] = current(x, t, b) - past(&y, t, a1);
+            }
+        }
     }
     Ok(y)
+}
+
+/// `y(t) = Σ b_k x(t−k) − Σ_{k=1}^{K} a_k y(t−k)` from rest, `a1 = [a_1 … a_K]`.
+fn recursive<const K: usize>(b: &[f64], a1: &[f64], x: &[f64], y: &mut [f64]) {
+    let a: &[f64; K] = a1.try_into().expect("order");
+    let mut h = [0.0f64; K]; // h[k] = y(t−1−k)
+    let head = (b.len() - 1).min(x.len());
+    for (t, yt) in y.iter_mut().enumerate() {
+        let mut s = if t < head {
+            b.iter()
+                .enumerate()
+                .take(t + 1)
+                .fold(0.0, |s, (k, bk)| s + bk * x[t - k])
+        } else {
+            current(x, t, b)
+        };
+        for k in (1..K).rev() {
+            s -= a[k] * h[k];
+        }
+        let v = s - a[0] * h[0];
+        for k in (1..K).rev() {
+            h[k] = h[k - 1];
+        }
+        h[0] = v;
+        *yt = v;
+    }
 }
 
 /// `M θ = r` from `[M r] = Σ ζ [φᵀ y]` (instrumental variables), solved by LU.
@@ -652,10 +706,9 @@ fn arma_init(v: &[f64], nc: usize, nd: usize) -> Result<(Vec<f64>, Vec<f64>), Id
         t0: long,
         n,
     }
-    .factor(&cols)
-    .solve(1e14)?;
+    .solve(&cols, 1e14)?;
     let mut ar_poly = vec![1.0];
-    ar_poly.extend_from_slice(&ar.theta);
+    ar_poly.extend_from_slice(&ar);
     let e = lfilter(&ar_poly, &[1.0], v)?;
     let mut cols: Vec<Lag> = (1..=nd).map(|k| Lag::neg(V, k)).collect();
     cols.extend((1..=nc).map(|k| Lag::pos(E, k)));
@@ -666,12 +719,11 @@ fn arma_init(v: &[f64], nc: usize, nd: usize) -> Result<(Vec<f64>, Vec<f64>), Id
         t0: long.max(nc).max(nd),
         n,
     }
-    .factor(&cols)
-    .solve(1e14)?;
+    .solve(&cols, 1e14)?;
     let mut dp = vec![1.0];
-    dp.extend_from_slice(&s.theta[..nd]);
+    dp.extend_from_slice(&s[..nd]);
     let mut cp = vec![1.0];
-    cp.extend_from_slice(&s.theta[nd..]);
+    cp.extend_from_slice(&s[nd..]);
     Ok((cp, dp))
 }
 
@@ -692,15 +744,13 @@ fn initial_estimate(pr: &Problem<'_>, data: &IoData) -> Result<Vec<f64>, IdentEr
         cols.extend((1..=o.nc).map(|k| Lag::pos(E, k)));
         cols.push(Lag::pos(Y, 0));
         let start = long.max_lag().max(o.nc);
-        return Ok(Signals {
+        return Signals {
             x: &[y, u, &e],
             pad: 0,
             t0: start,
             n,
         }
-        .factor(&cols)
-        .solve(CONDITION_LIMIT)?
-        .theta);
+        .solve(&cols, CONDITION_LIMIT);
     }
     // B/F by ARX(nf, nb, nk) — the least squares of `arx`, rows t = max_lag … N−1 — then two
     // passes of instrumental variables with instruments from the noise-free simulation of the
@@ -718,9 +768,7 @@ fn initial_estimate(pr: &Problem<'_>, data: &IoData) -> Result<Vec<f64>, IdentEr
         t0: start,
         n,
     }
-    .factor(&phi)
-    .solve(CONDITION_LIMIT)?
-    .theta;
+    .solve(&phi, CONDITION_LIMIT)?;
     let mut f: Vec<f64> = std::iter::once(1.0)
         .chain(a0[..o.nf].iter().copied())
         .collect();
@@ -934,7 +982,12 @@ pub fn pem(data: &IoData, orders: PemOrders, options: PemOptions) -> Result<PemF
     };
     let y = data.y(0);
     let yhat: Vec<f64> = y.iter().zip(&e).map(|(a, b)| a - b).collect();
-    let ys = model.simulate(&[data.u(0)])?;
+    // `model.simulate`, `(B / (A F)) u`, with the faster direct form
+    let ys = lfilter(
+        &model.b_full(0),
+        &poly_mul(&model.a, &model.f[0]),
+        data.u(0),
+    )?;
     let report = FitReport {
         loss: v,
         fpe: fpe(v, dpar, n),
@@ -1000,4 +1053,121 @@ pub fn armax(
         PemOrders::armax(na, nb, nc, nk),
         PemOptions::default(),
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::lti::poly_roots;
+
+    fn lcg(n: usize, mut s: u64) -> Vec<f64> {
+        (0..n)
+            .map(|_| {
+                s = s
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+            })
+            .collect()
+    }
+
+    #[test]
+    fn schur_cohn_never_clears_an_unstable_polynomial() {
+        let r = lcg(4000, 3);
+        let mut cleared = 0;
+        for (i, c) in r.chunks_exact(5).enumerate() {
+            let deg = 1 + i % 5;
+            let mut p = vec![1.0];
+            p.extend(c[..deg].iter().map(|v| 3.0 * v));
+            let stable = poly_roots(&p).unwrap().iter().all(|z| z.norm() < 1.0);
+            if clearly_stable(&p) {
+                assert!(stable, "{p:?}");
+                cleared += 1;
+            }
+        }
+        assert!(cleared > 100, "the test should clear many: {cleared}");
+        assert!(!clearly_stable(&[1.0, -2.0]));
+        assert!(!clearly_stable(&[1.0, f64::NAN]));
+        assert!(clearly_stable(&[1.0, -1.5, 0.7]));
+    }
+
+    /// The streamed errors and Jacobian products against the signals filtered one by one
+    /// (`lti::filter`, the formulas of the module documentation), rows built explicitly.
+    #[test]
+    fn streamed_gram_equals_explicit_jacobian() {
+        let n = 1500; // several windows and a short last one
+        let u = lcg(n, 1);
+        let y: Vec<f64> = lcg(n, 2)
+            .iter()
+            .zip(filter(&[0.0, 1.0, 0.5], &[1.0, -1.5, 0.7], &u).unwrap())
+            .map(|(e, w)| w + 0.3 * e)
+            .collect();
+        for o in [
+            PemOrders::bj(2, 2, 3, 2, 1),
+            PemOrders::bj(1, 0, 0, 3, 0),
+            PemOrders::armax(2, 2, 1, 2),
+        ] {
+            let pr = Problem { o, y: &y, u: &u };
+            let d = o.n_params();
+            let th: Vec<f64> = lcg(d, 7 + d as u64).iter().map(|v| 0.3 * v).collect();
+            let p = pr.unpack(&th);
+            let mut s = Stream::new(o, &y, &u);
+            let k = s.width();
+            let mut g = vec![0.0; k * k];
+            let mut e = vec![0.0; n];
+            let loss = s.pass(&p, Output::Gram, &mut g, &mut e).0;
+            // reference signals
+            let cf = poly_mul(&p.c, &p.f);
+            let w = filter(&p.b, &p.f, &u).unwrap();
+            let mut v = filter(&p.a, &[1.0], &y).unwrap();
+            v.iter_mut().zip(&w).for_each(|(a, b)| *a -= b);
+            let er = filter(&p.d, &p.c, &v).unwrap();
+            let yf = filter(&p.d, &p.c, &y).unwrap();
+            let uf = filter(&p.d, &cf, &u).unwrap();
+            let ec = filter(&[1.0], &p.c, &er).unwrap();
+            let vc = filter(&[1.0], &p.c, &v).unwrap();
+            let wf = filter(&p.d, &cf, &w).unwrap();
+            let lag = |x: &[f64], t: usize, k: usize| if t >= k { x[t - k] } else { 0.0 };
+            let row = |t: usize| {
+                let mut r = Vec::new();
+                r.extend((1..=o.na).map(|k| lag(&yf, t, k)));
+                r.extend((0..o.nb).map(|k| -lag(&uf, t, o.nk + k)));
+                r.extend((1..=o.nc).map(|k| -lag(&ec, t, k)));
+                r.extend((1..=o.nd).map(|k| lag(&vc, t, k)));
+                r.extend((1..=o.nf).map(|k| lag(&wf, t, k)));
+                r.push(-er[t]);
+                r
+            };
+            let scale = er.iter().map(|x| x * x).sum::<f64>();
+            assert!((loss * n as f64 - scale).abs() < 1e-12 * scale);
+            for (a, b) in e.iter().zip(&er) {
+                assert!((a - b).abs() < 1e-12 * (1.0 + b.abs()));
+            }
+            let mut want = vec![0.0; k * k];
+            for t in 0..n {
+                let r = row(t);
+                for i in 0..k {
+                    for j in 0..k {
+                        want[i * k + j] += r[i] * r[j];
+                    }
+                }
+            }
+            for i in 0..k {
+                for j in 0..k {
+                    let tol = 1e-11 * (want[i * k + i] * want[j * k + j]).sqrt();
+                    assert!(
+                        (g[i * k + j] - want[i * k + j]).abs() < tol,
+                        "{o:?} ({i},{j})"
+                    );
+                }
+            }
+            // the Householder pass factors the same rows
+            let rows = s.pass(&p, Output::Rows, &mut [], &mut []).1.unwrap();
+            let chol = QrAccumulator::from_gram(&g, d, n, GRAM_CONDITION_GUARD).unwrap();
+            let (a, b) = (rows.solve(1e10).unwrap(), chol.solve(1e10).unwrap());
+            for (x, z) in a.theta.iter().zip(&b.theta) {
+                assert!((x - z).abs() < 1e-9 * (1.0 + x.abs()), "{o:?}");
+            }
+        }
+    }
 }

@@ -200,6 +200,25 @@ impl QrAccumulator {
         Some(QrAccumulator { n, r, rows })
     }
 
+    /// `θ̂ = R₁₁⁻¹ r₁₂` by back substitution alone (no condition number, no covariance);
+    /// `None` if a diagonal entry of `R₁₁` is zero or the result is not finite.
+    pub(crate) fn back_substitute(&self) -> Option<Vec<f64>> {
+        let (n, d) = (self.n, self.n - 1);
+        let mut theta = vec![0.0; d];
+        for i in (0..d).rev() {
+            let mut v = self.r[i * n + d];
+            for k in i + 1..d {
+                v -= self.r[i * n + k] * theta[k];
+            }
+            let rii = self.r[i * n + i];
+            if rii == 0.0 {
+                return None;
+            }
+            theta[i] = v / rii;
+        }
+        theta.iter().all(|v| v.is_finite()).then_some(theta)
+    }
+
     /// Solve the least-squares problem from `R`.
     ///
     /// # Errors
