@@ -47,7 +47,8 @@ fn main() {
     });
     let (yb, ub) = bj_data(10_000);
     let data = IoData::siso(yb, ub, 1.0 / 175.0).unwrap();
-    let mut bjfit = None;
+    // one warm-up fit, then the median of 7 — as the Python side times scipy
+    let mut bjfit = Some(bj(&data, 2, 2, 4, 4, 1).unwrap());
     let t_bj = median(7, || {
         bjfit = Some(bj(&data, 2, 2, 4, 4, 1).unwrap());
     });
@@ -85,7 +86,7 @@ fn main() {
         rates.push((n, 1000.0 * reps as f64 / t));
     }
     println!(
-        "{{\"arx_4_2_1e6_s\": {t_arx:.6e}, \"arx_theta\": {theta:?}, \"welch_1e6_s\": {t_welch:.6e}, \"csd_1e6_s\": {t_csd:.6e}, \"coherence_1e6_s\": {t_coh:.6e}, \"bj_1e4_s\": {t_bj:.6e}, \"bj_loss\": {:.8}, \"bj_param_error\": {err:.6e}, \"bj_iterations\": {}, \"udu_rls_updates_per_s\": {{\"6\": {:.4e}, \"20\": {:.4e}}}}}",
+        "{{\"arx_4_2_1e6_s\": {t_arx:.6e}, \"arx_theta\": {theta:?}, \"welch_1e6_s\": {t_welch:.6e}, \"csd_1e6_s\": {t_csd:.6e}, \"coherence_1e6_s\": {t_coh:.6e}, \"bj_1e4_s\": {t_bj:.6e}, \"bj_loss\": {:e}, \"bj_param_error\": {err:e}, \"bj_theta\": {est:?}, \"bj_iterations\": {}, \"udu_rls_updates_per_s\": {{\"6\": {:.4e}, \"20\": {:.4e}}}}}",
         bjfit.report.loss, bjfit.iterations, rates[0].1, rates[1].1
     );
 }
