@@ -11,6 +11,7 @@
 
 use super::qr::{dot, reduce, QrAccumulator, LANES};
 use super::IdentError;
+use std::collections::HashMap;
 
 /// A regressor column: `±signal(t − lag)`.
 #[derive(Debug, Clone, Copy)]
@@ -52,8 +53,8 @@ pub(crate) struct Signals<'a> {
 }
 
 /// Leave the Gram fast path when the column-scaled condition bound exceeds this (normal
-/// equations then still keep about six significant digits of a solve).
-pub(crate) const GRAM_CONDITION_GUARD: f64 = 1e5;
+/// equations then still keep about eight significant digits of a solve).
+pub(crate) const GRAM_CONDITION_GUARD: f64 = 1e4;
 
 /// `Σ_{s<len} x_a[lo + s] · x_b[lb + s]`, one long dot product of two signals.
 struct Span {
@@ -148,6 +149,7 @@ impl Signals<'_> {
         }
         let mut keys: Vec<Key> = Vec::with_capacity(p.len() * nq);
         let mut pair_key = vec![usize::MAX; p.len() * nq];
+        let mut index: HashMap<(usize, usize, isize), usize> = HashMap::new();
         let orient = |ci: Lag, cj: Lag| {
             // (a, sa, b, sb): Σ_s x_a[sa + s] x_b[sb + s] over s = 0 … rows−1
             let ((a, sa), (b, sb)) = ((ci.sig, self.range(ci).0), (cj.sig, self.range(cj).0));
@@ -165,8 +167,8 @@ impl Signals<'_> {
                 }
                 let (a, sa, b, sb) = orient(ci, cj);
                 let k = sb as isize - sa as isize;
-                let idx = match keys.iter().position(|q| q.a == a && q.b == b && q.k == k) {
-                    Some(idx) => {
+                let idx = match index.get(&(a, b, k)) {
+                    Some(&idx) => {
                         let key = &mut keys[idx];
                         key.lo = key.lo.max(sa);
                         key.hi = key.hi.min(sa + rows);
@@ -181,6 +183,7 @@ impl Signals<'_> {
                             hi: sa + rows,
                             core: 0.0,
                         });
+                        index.insert((a, b, k), keys.len() - 1);
                         keys.len() - 1
                     }
                 };

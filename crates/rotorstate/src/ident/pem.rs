@@ -17,8 +17,10 @@
 //! window is in cache (the columns are lagged copies of five signals, so each product of two
 //! signals at one lag difference serves every pair of columns with that difference). `R` is
 //! the Cholesky factor of that Gram matrix when the column-scaled Jacobian is well conditioned
-//! (bound `1e5`, so a solve keeps about six digits); otherwise the pass is repeated rotating the
-//! rows in by Householder reflections, as the streaming least squares do.
+//! (bound `1e4`, so a solve keeps about eight digits); otherwise the pass is repeated rotating the
+//! rows in by Householder reflections, as the streaming least squares do, and the rest of the
+//! search asks its passes for rotated rows directly. The initial least squares (ARX,
+//! instrumental variables, Hannan–Rissanen) use the same products of lagged signals.
 
 use super::arx::{arx, ArxOrders};
 use super::lagged::{Lag, Signals, GRAM_CONDITION_GUARD};
@@ -27,6 +29,7 @@ use super::qr::{reduce, QrAccumulator, CONDITION_LIMIT, LANES};
 use super::{IdentError, IoData};
 use crate::lti::{filter, poly_mul, reflect_unstable_roots};
 use nalgebra::{DMatrix, DVector};
+use std::collections::HashMap;
 
 /// Orders of `A y = q^{−nk}(B/F) u + (C/D) e`; `na = 0` gives Box–Jenkins (and output error with
 /// `nc = nd = 0`), `nd = nf = 0` gives ARMAX.
@@ -235,6 +238,9 @@ const N_BUF: usize = 12;
 /// windows of every signal stay in L1.
 const CHUNK: usize = 256;
 
+/// Rows per Householder block in an [`Output::Rows`] pass.
+const ROWS_BLOCK: usize = 128;
+
 /// `Σ_{k=1}^{len c} c_k h(τ−k)` with `c = [c_1, …]`; the `c_1` term is added last, so the
 /// recursion's dependence on the newest output is one multiply-add deep.
 #[inline(always)]
@@ -348,6 +354,7 @@ impl<'a> Stream<'a> {
         cols.extend((1..=o.nf).map(|k| Lag::pos(B_WF, k)));
         cols.push(Lag::neg(B_E, 0));
         let mut keys: Vec<GramKey> = Vec::new();
+        let mut index: HashMap<(usize, usize, usize), usize> = HashMap::new();
         let mut pairs = Vec::new();
         for (i, &ci) in cols.iter().enumerate() {
             for (j, &cj) in cols.iter().enumerate().skip(i) {
@@ -359,16 +366,10 @@ impl<'a> Stream<'a> {
                 } else {
                     (p.sig, q.sig)
                 };
-                let key = match keys
-                    .iter()
-                    .position(|k| k.a == a && k.b == b && k.delta == delta)
-                {
-                    Some(k) => k,
-                    None => {
-                        keys.push(GramKey { a, b, delta });
-                        keys.len() - 1
-                    }
-                };
+                let key = *index.entry((a, b, delta)).or_insert_with(|| {
+                    keys.push(GramKey { a, b, delta });
+                    keys.len() - 1
+                });
                 pairs.push(GramPair {
                     i,
                     j,
@@ -428,7 +429,7 @@ impl<'a> Stream<'a> {
         }
         let mut qr = (out == Output::Rows).then(|| QrAccumulator::new(self.cols.len() - 1));
         let mut blk = if out == Output::Rows {
-            vec![0.0; CHUNK * self.cols.len()]
+            vec![0.0; ROWS_BLOCK * self.cols.len()]
         } else {
             Vec::new()
         };
@@ -488,14 +489,21 @@ impl<'a> Stream<'a> {
                 Output::Loss => {}
                 Output::Gram => accumulate(&sig, &self.keys, pad, m, &mut self.acc, &mut self.rem),
                 Output::Rows => {
-                    for (j, c) in self.cols.iter().enumerate() {
-                        let x = &sig[c.sig][pad - c.lag..pad - c.lag + m];
-                        for (o, &v) in blk[j * m..(j + 1) * m].iter_mut().zip(x) {
-                            *o = if c.neg { -v } else { v };
+                    // blocks of at most ROWS_BLOCK rows, as the streaming least squares use
+                    let mut r0 = 0;
+                    while r0 < m {
+                        let mb = ROWS_BLOCK.min(m - r0);
+                        for (j, c) in self.cols.iter().enumerate() {
+                            let at = pad + r0 - c.lag;
+                            let x = &sig[c.sig][at..at + mb];
+                            for (o, &v) in blk[j * mb..(j + 1) * mb].iter_mut().zip(x) {
+                                *o = if c.neg { -v } else { v };
+                            }
                         }
-                    }
-                    if let Some(q) = qr.as_mut() {
-                        q.add_block(&mut blk, m);
+                        if let Some(q) = qr.as_mut() {
+                            q.add_block(&mut blk, mb);
+                        }
+                        r0 += mb;
                     }
                 }
             }
@@ -527,18 +535,54 @@ impl<'a> Stream<'a> {
         (sum / n as f64, qr)
     }
 
-    /// Triangular factor of `[J, −ε]` at `p`: Cholesky of the Gram matrix `gram` when that is
-    /// accurate (see [`QrAccumulator::from_gram`]), else a pass rotating the rows in.
-    fn factor(&mut self, p: &Polys, gram: &[f64]) -> QrAccumulator {
+    /// Triangular factor of `[J, −ε]` at `p`, from what is already `known` there: Cholesky of
+    /// the Gram matrix `gram` when that is accurate (see [`QrAccumulator::from_gram`]), else a
+    /// pass rotating the rows in — and from then on (`use_gram` cleared) the search asks its
+    /// passes for rotated rows directly, since the problem is ill-conditioned.
+    fn factor(
+        &mut self,
+        p: &Polys,
+        known: Known,
+        gram: &mut [f64],
+        use_gram: &mut bool,
+    ) -> QrAccumulator {
         let d = self.width() - 1;
-        match QrAccumulator::from_gram(gram, d, self.y.len(), GRAM_CONDITION_GUARD) {
-            Some(acc) => acc,
-            None => self
-                .pass(p, Output::Rows, &mut [], &mut [])
+        let rows = |s: &mut Self| {
+            s.pass(p, Output::Rows, &mut [], &mut [])
                 .1
-                .expect("rows requested"),
+                .expect("rows requested")
+        };
+        let known = match known {
+            Known::Nothing if *use_gram => {
+                self.pass(p, Output::Gram, gram, &mut []);
+                Known::Gram
+            }
+            k => k,
+        };
+        match known {
+            Known::Rows(acc) => acc,
+            Known::Gram => {
+                match QrAccumulator::from_gram(gram, d, self.y.len(), GRAM_CONDITION_GUARD) {
+                    Some(acc) => acc,
+                    None => {
+                        *use_gram = false;
+                        rows(self)
+                    }
+                }
+            }
+            Known::Nothing => rows(self),
         }
     }
+}
+
+/// What a [`Stream`] search already has of `[J, −ε]` at the current parameters.
+enum Known {
+    /// Only the loss and the errors.
+    Nothing,
+    /// Its Gram matrix.
+    Gram,
+    /// Its triangular factor.
+    Rows(QrAccumulator),
 }
 
 /// Add the products of the window rows `pad … pad+m−1` to the Gram accumulators: for each key,
@@ -885,19 +929,21 @@ pub fn pem(data: &IoData, orders: PemOrders, options: PemOptions) -> Result<PemF
     };
     let mut theta = initial_estimate(&pr, data)?;
     let mut reflected = pr.stabilise(&mut theta)?;
-    // `gram` is the Gram matrix of `[J, −ε]` at θ when `fresh`, `e` the errors at θ. The first
-    // trial of an iteration accumulates its own Gram matrix (it is usually accepted, so the
-    // next iteration needs no extra pass); later, more damped trials compute only the loss.
+    // `known` says what is known of `[J, −ε]` at θ (its Gram matrix is in `gram`); `e` holds
+    // the errors at θ. The first trial of an iteration computes its own Jacobian products (it
+    // is usually accepted, so the next iteration needs no extra pass); later, more damped
+    // trials compute only the loss.
     let mut stream = Stream::new(o, pr.y, pr.u);
     let width = stream.width();
     let mut gram = vec![0.0; width * width];
     let mut trial_gram = vec![0.0; width * width];
     let mut e = vec![0.0; n];
     let mut trial_e = vec![0.0; n];
+    let mut use_gram = true;
     let mut v = stream
         .pass(&pr.unpack(&theta), Output::Gram, &mut gram, &mut e)
         .0;
-    let mut fresh = true;
+    let mut known = Known::Gram;
     let initial_loss = v;
     let mut mu = options.initial_damping;
     let mut convergence = Convergence::MaxIterations;
@@ -905,10 +951,8 @@ pub fn pem(data: &IoData, orders: PemOrders, options: PemOptions) -> Result<PemF
     while iterations < options.max_iterations {
         iterations += 1;
         let pt = pr.unpack(&theta);
-        if !fresh {
-            stream.pass(&pt, Output::Gram, &mut gram, &mut e);
-        }
-        let acc = stream.factor(&pt, &gram);
+        let acc = stream.factor(&pt, known, &mut gram, &mut use_gram);
+        known = Known::Nothing;
         let scale: Vec<f64> = (0..dpar)
             .map(|j| {
                 let s: f64 = (0..=j).map(|i| acc.r(i, j).powi(2)).sum::<f64>().sqrt();
@@ -928,16 +972,22 @@ pub fn pem(data: &IoData, orders: PemOrders, options: PemOptions) -> Result<PemF
             };
             let mut trial: Vec<f64> = theta.iter().zip(&delta).map(|(a, b)| a + b).collect();
             let nref = pr.stabilise(&mut trial)?;
-            let want = if first { Output::Gram } else { Output::Loss };
-            let vt = stream
-                .pass(&pr.unpack(&trial), want, &mut trial_gram, &mut trial_e)
-                .0;
+            let want = match (first, use_gram) {
+                (false, _) => Output::Loss,
+                (true, true) => Output::Gram,
+                (true, false) => Output::Rows,
+            };
+            let (vt, rows) = stream.pass(&pr.unpack(&trial), want, &mut trial_gram, &mut trial_e);
             if vt.is_finite() && vt < v {
-                if first {
-                    std::mem::swap(&mut gram, &mut trial_gram);
-                }
                 std::mem::swap(&mut e, &mut trial_e);
-                fresh = first;
+                known = match (want, rows) {
+                    (Output::Gram, _) => {
+                        std::mem::swap(&mut gram, &mut trial_gram);
+                        Known::Gram
+                    }
+                    (Output::Rows, Some(acc)) => Known::Rows(acc),
+                    _ => Known::Nothing,
+                };
                 let step = delta.iter().map(|x| x * x).sum::<f64>().sqrt();
                 let size = theta.iter().map(|x| x * x).sum::<f64>().sqrt();
                 let rel = (v - vt) / v;
@@ -966,10 +1016,9 @@ pub fn pem(data: &IoData, orders: PemOrders, options: PemOptions) -> Result<PemF
         }
     }
     let pt = pr.unpack(&theta);
-    if !fresh {
-        stream.pass(&pt, Output::Gram, &mut gram, &mut e);
-    }
-    let sol = stream.factor(&pt, &gram).solve(CONDITION_LIMIT)?;
+    let sol = stream
+        .factor(&pt, known, &mut gram, &mut use_gram)
+        .solve(CONDITION_LIMIT)?;
     let p = pr.unpack(&theta);
     let model = PolyModel {
         a: p.a,

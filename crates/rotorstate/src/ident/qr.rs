@@ -110,28 +110,16 @@ impl QrAccumulator {
             return;
         }
         let block = &mut block[..m * n];
-        for j in 0..n {
-            let (head, tail) = block.split_at_mut((j + 1) * m);
-            let col = &head[j * m..];
-            let sigma = dot(col, col);
-            if sigma == 0.0 {
-                continue;
-            }
-            let x0 = self.r[j * n + j];
-            let norm = (x0 * x0 + sigma).sqrt();
-            let alpha = if x0 > 0.0 { -norm } else { norm };
-            let v0 = x0 - alpha;
-            let tau = 2.0 / (v0 * v0 + sigma);
-            self.r[j * n + j] = alpha;
-            let rj = &mut self.r[j * n + j + 1..(j + 1) * n];
-            for (other, rjk) in tail.chunks_exact_mut(m).zip(rj.iter_mut()) {
-                let s = tau * (v0 * *rjk + dot(col, other));
-                *rjk -= s * v0;
-                for (b, a) in other.iter_mut().zip(col) {
-                    *b -= s * a;
-                }
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx") {
+                // SAFETY: the CPU supports AVX (checked just above); nothing else is required.
+                unsafe { householder_block_avx(&mut self.r, n, block, m) };
+                self.rows += m;
+                return;
             }
         }
+        householder_block(&mut self.r, n, block, m);
         self.rows += m;
     }
 
@@ -142,7 +130,7 @@ impl QrAccumulator {
     /// Returns `None` when that would lose accuracy: when `R₁₁` is not numerically positive
     /// definite, or when with unit-norm columns `‖R₁₁‖_F ‖R₁₁⁻¹‖_F` (an upper bound on its
     /// 2-norm condition number) exceeds `limit`. Normal equations square the condition number,
-    /// so callers keep `limit` small (say `1e5`, about 6 significant digits left in a solve)
+    /// so callers keep `limit` small (say `1e4`, about 8 significant digits left in a solve)
     /// and rotate the rows in with [`QrAccumulator::add_block`] otherwise.
     pub(crate) fn from_gram(gram: &[f64], d: usize, rows: usize, limit: f64) -> Option<Self> {
         let n = d + 1;
@@ -298,18 +286,55 @@ impl QrAccumulator {
     }
 }
 
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+unsafe fn householder_block_avx(r: &mut [f64], n: usize, block: &mut [f64], m: usize) {
+    householder_block(r, n, block, m);
+}
+
+/// The body of [`QrAccumulator::add_block`] on the row-major `n × n` factor `r` (the same
+/// operations with or without AVX, so the same results).
+#[inline(always)]
+fn householder_block(r: &mut [f64], n: usize, block: &mut [f64], m: usize) {
+    for j in 0..n {
+        let (head, tail) = block.split_at_mut((j + 1) * m);
+        let col = &head[j * m..];
+        let sigma = dot_body(col, col);
+        if sigma == 0.0 {
+            continue;
+        }
+        let x0 = r[j * n + j];
+        let norm = (x0 * x0 + sigma).sqrt();
+        let alpha = if x0 > 0.0 { -norm } else { norm };
+        let v0 = x0 - alpha;
+        let tau = 2.0 / (v0 * v0 + sigma);
+        r[j * n + j] = alpha;
+        let rj = &mut r[j * n + j + 1..(j + 1) * n];
+        for (other, rjk) in tail.chunks_exact_mut(m).zip(rj.iter_mut()) {
+            let s = tau * (v0 * *rjk + dot_body(col, other));
+            *rjk -= s * v0;
+            for (b, a) in other.iter_mut().zip(col) {
+                *b -= s * a;
+            }
+        }
+    }
+}
+
 /// Partial sums of [`dot`]: enough independent accumulators (four AVX registers) that the
 /// additions are not one serial chain.
 pub(crate) const LANES: usize = 16;
 
-/// Pairwise sum of the [`LANES`] partial sums (a fixed order, so results are reproducible).
+/// Sum of the [`LANES`] partial sums by halving (`s[i] + s[i + 8]`, then `+ [i + 4]`, …): a
+/// fixed order, so results are reproducible, and the order vector registers reduce in, so the
+/// partial sums stay in plain vector lanes inside the loops.
 #[inline(always)]
 pub(crate) fn reduce(s: &[f64; LANES]) -> f64 {
     let mut h = [0.0; 8];
     for i in 0..8 {
         h[i] = s[i] + s[i + 8];
     }
-    ((h[0] + h[4]) + (h[1] + h[5])) + ((h[2] + h[6]) + (h[3] + h[7]))
+    let q = [h[0] + h[4], h[1] + h[5], h[2] + h[6], h[3] + h[7]];
+    (q[0] + q[2]) + (q[1] + q[3])
 }
 
 /// `Σ aᵢbᵢ` over the common length with [`LANES`] independent partial sums, so the compiler can
@@ -342,6 +367,8 @@ fn dot_body(a: &[f64], b: &[f64]) -> f64 {
     let (ac, bc) = (a.chunks_exact(LANES), b.chunks_exact(LANES));
     let (ar, br) = (ac.remainder(), bc.remainder());
     for (x, y) in ac.zip(bc) {
+        let x: &[f64; LANES] = x.try_into().expect("chunk");
+        let y: &[f64; LANES] = y.try_into().expect("chunk");
         for i in 0..LANES {
             s[i] += x[i] * y[i];
         }
