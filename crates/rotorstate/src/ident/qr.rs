@@ -324,9 +324,10 @@ fn householder_block(r: &mut [f64], n: usize, block: &mut [f64], m: usize) {
 /// additions are not one serial chain.
 pub(crate) const LANES: usize = 16;
 
-/// Sum of the [`LANES`] partial sums by halving (`s[i] + s[i + 8]`, then `+ [i + 4]`, …): a
-/// fixed order, so results are reproducible, and the order vector registers reduce in, so the
-/// partial sums stay in plain vector lanes inside the loops.
+/// Sum of the [`LANES`] partial sums by halving (`h_i = s_i + s_{i+8}`, then `h_i + h_{i+4}`,
+/// then the same on four and on two): a fixed order, so results are reproducible, and the order
+/// in which vector registers reduce, so the partial sums stay in plain vector lanes inside the
+/// loops.
 #[inline(always)]
 pub(crate) fn reduce(s: &[f64; LANES]) -> f64 {
     let mut h = [0.0; 8];
