@@ -289,10 +289,11 @@ impl Signals<'_> {
 }
 
 #[cfg(test)]
-mod tests {
+pub(super) mod tests {
     use super::*;
 
-    fn lcg(n: usize, mut s: u64) -> Vec<f64> {
+    /// Uniform values in [−0.5, 0.5) from a 64-bit LCG (the benches' generator), for tests.
+    pub(crate) fn lcg(n: usize, mut s: u64) -> Vec<f64> {
         (0..n)
             .map(|_| {
                 s = s

@@ -1137,16 +1137,7 @@ mod tests {
     use super::*;
     use crate::lti::poly_roots;
 
-    fn lcg(n: usize, mut s: u64) -> Vec<f64> {
-        (0..n)
-            .map(|_| {
-                s = s
-                    .wrapping_mul(6364136223846793005)
-                    .wrapping_add(1442695040888963407);
-                (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-            })
-            .collect()
-    }
+    use crate::ident::lagged::tests::lcg;
 
     #[test]
     fn schur_cohn_never_clears_an_unstable_polynomial() {

@@ -332,7 +332,6 @@ mod tests {
     #[test]
     fn a_channel_recorded_through_the_chain_lines_up_with_the_simulated_accelerations() {
         use crate::config::Config;
-        use crate::sim::{MemorySink, Simulation};
         // The same run twice: once measured at 175 Hz from a 1 kHz record through the 80 Hz
         // anti-alias filter, once raw at 1 kHz. The raw accelerations passed through
         // `record_through_chain` must equal the simulator's measured ones.
@@ -347,10 +346,10 @@ mod tests {
                 .unwrap()
                 .check()
                 .unwrap();
-            let mut sim = Simulation::new(&setup).unwrap();
-            let mut sink = MemorySink::new(sim.columns());
-            sim.run(&mut sink, &mut |_| {}).unwrap();
-            (sink, setup.simulation.measurement.clone())
+            (
+                super::super::tests::run(&setup),
+                setup.simulation.measurement.clone(),
+            )
         };
         let (measured, spec) = run(&[
             "simulation.rate=175",

@@ -47,7 +47,7 @@ fn lock_number(setup: &Setup) -> f64 {
         / setup.blade.flap_inertia()
 }
 
-fn run(setup: &Setup) -> MemorySink {
+pub(super) fn run(setup: &Setup) -> MemorySink {
     let mut sim = Simulation::new(setup).unwrap();
     let mut sink = MemorySink::new(sim.columns());
     sim.run(&mut sink, &mut |_| {}).unwrap();
