@@ -9,7 +9,7 @@
 //! otherwise the rows are rotated in by Householder reflections exactly as the streaming
 //! estimators do, so ill-conditioned problems lose nothing.
 
-use super::qr::{dot, reduce, QrAccumulator, LANES};
+use super::qr::{add_products, dot, reduce, QrAccumulator, LANES};
 use super::IdentError;
 use std::collections::HashMap;
 
@@ -104,20 +104,8 @@ fn core_sums_body(x: &[&[f64]], spans: &mut [Span], sums: &mut [f64]) {
             let m = CHUNK.min(sp.len - off);
             let a = &x[sp.a][sp.lo + off..sp.lo + off + m];
             let b = &x[sp.b][sp.lb + off..sp.lb + off + m];
-            let (ac, bc) = (a.chunks_exact(LANES), b.chunks_exact(LANES));
-            let (ar, br) = (ac.remainder(), bc.remainder());
-            // a local copy keeps the partial sums in registers
-            let mut s = *sa;
-            for (p, q) in ac.zip(bc) {
-                for i in 0..LANES {
-                    s[i] += p[i] * q[i];
-                }
-            }
-            *sa = s;
             // only the last chunk of a span can leave a remainder
-            for (p, q) in ar.iter().zip(br) {
-                *t += p * q;
-            }
+            add_products(a, b, sa, t);
         }
         off += CHUNK;
     }

@@ -25,7 +25,7 @@
 use super::arx::{arx, ArxOrders};
 use super::lagged::{Lag, Signals, GRAM_CONDITION_GUARD};
 use super::model::{aic, fit_percent, fpe, parameter_names, FitReport, PolyModel};
-use super::qr::{reduce, QrAccumulator, CONDITION_LIMIT, LANES};
+use super::qr::{add_products, reduce, QrAccumulator, CONDITION_LIMIT, LANES};
 use super::{IdentError, IoData};
 use crate::lti::{filter, poly_mul, reflect_unstable_roots};
 use nalgebra::{DMatrix, DVector};
@@ -645,19 +645,7 @@ fn accumulate_body(
     for ((key, sa), r) in keys.iter().zip(acc.iter_mut()).zip(rem.iter_mut()) {
         let a = &sig[key.a][pad..pad + m];
         let b = &sig[key.b][pad - key.delta..pad - key.delta + m];
-        let (ac, bc) = (a.chunks_exact(LANES), b.chunks_exact(LANES));
-        let (ar, br) = (ac.remainder(), bc.remainder());
-        // a local copy keeps the partial sums in registers
-        let mut s = *sa;
-        for (p, q) in ac.zip(bc) {
-            for i in 0..LANES {
-                s[i] += p[i] * q[i];
-            }
-        }
-        *sa = s;
-        for (p, q) in ar.iter().zip(br) {
-            *r += p * q;
-        }
+        add_products(a, b, sa, r);
     }
 }
 

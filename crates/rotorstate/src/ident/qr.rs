@@ -363,22 +363,30 @@ unsafe fn dot_avx(a: &[f64], b: &[f64]) -> f64 {
 #[inline(always)]
 fn dot_body(a: &[f64], b: &[f64]) -> f64 {
     let n = a.len().min(b.len());
-    let (a, b) = (&a[..n], &b[..n]);
     let mut s = [0.0f64; LANES];
+    let mut tail = 0.0;
+    add_products(&a[..n], &b[..n], &mut s, &mut tail);
+    reduce(&s) + tail
+}
+
+/// Add `Σ aᵢbᵢ` (over the common length) to the [`LANES`] partial sums `s`, the remainder that
+/// does not fill a lane group to `tail` — the one inner loop of [`dot`] and of the streamed
+/// Gram products.
+#[inline(always)]
+pub(crate) fn add_products(a: &[f64], b: &[f64], s: &mut [f64; LANES], tail: &mut f64) {
     let (ac, bc) = (a.chunks_exact(LANES), b.chunks_exact(LANES));
     let (ar, br) = (ac.remainder(), bc.remainder());
+    // a local copy keeps the partial sums in registers
+    let mut acc = *s;
     for (x, y) in ac.zip(bc) {
-        let x: &[f64; LANES] = x.try_into().expect("chunk");
-        let y: &[f64; LANES] = y.try_into().expect("chunk");
         for i in 0..LANES {
-            s[i] += x[i] * y[i];
+            acc[i] += x[i] * y[i];
         }
     }
-    let mut tail = 0.0;
+    *s = acc;
     for (x, y) in ar.iter().zip(br) {
-        tail += x * y;
+        *tail += x * y;
     }
-    reduce(&s) + tail
 }
 
 /// A buffer of rows that are rotated into a [`QrAccumulator`] in blocks of `m` with
