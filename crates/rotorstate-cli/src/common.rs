@@ -1,6 +1,6 @@
 //! What every subcommand shares: configuration arguments, JSON output, error printing.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 use clap::Args;
@@ -22,6 +22,11 @@ pub struct ConfigArgs {
 }
 
 impl ConfigArgs {
+    /// The configuration file, if one was given (an input of the run).
+    pub fn file(&self) -> Option<&Path> {
+        self.config.as_deref()
+    }
+
     /// The configuration as written (with overrides), defaulting to `default_preset`.
     pub fn load(&self, default_preset: &str) -> Result<Config> {
         let source = match (&self.preset, &self.config) {
@@ -96,13 +101,32 @@ pub fn print_json<T: serde::Serialize>(value: &T) -> Result<()> {
     Ok(())
 }
 
-/// Print an error and its causes on one line to stderr.
+/// Print an error and its causes on one line to stderr. A cause whose text the line already
+/// holds (an I/O error quoted by the message that wraps it) is not repeated.
 pub fn report_error(e: &anyhow::Error) {
-    let mut line = format!("error: {e}");
+    eprintln!("error: {}", one_line(e));
+}
+
+/// The message and its causes, joined by `: `, without repeats, on one line.
+pub fn one_line(e: &anyhow::Error) -> String {
+    let mut line = e.to_string();
     for cause in e.chain().skip(1) {
-        line.push_str(&format!(": {cause}"));
+        let text = cause.to_string();
+        if !line.contains(&text) {
+            line.push_str(": ");
+            line.push_str(&text);
+        }
     }
-    eprintln!("{line}");
+    line.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
+/// Refuse, before any work, a run whose output files would overwrite one of its input files or
+/// each other (by file identity; a table's sidecar `<file>.json` counts with it).
+pub fn guard_outputs(inputs: &[Option<&Path>], outputs: &[Option<&Path>]) -> Result<()> {
+    let inputs: Vec<&Path> = inputs.iter().flatten().copied().collect();
+    let outputs: Vec<&Path> = outputs.iter().flatten().copied().collect();
+    rotorstate_io::atomic::check_outputs(&inputs, &outputs)?;
+    Ok(())
 }
 
 /// Parse a rotor speed given on the command line (`"8 Hz"`, `"480 rpm"`, `27` rad/s).

@@ -51,7 +51,48 @@ enum Command {
     Study(commands::study::Args),
 }
 
+/// On SIGINT, SIGTERM or SIGHUP: delete this run's temporary files, then die by the signal (so
+/// the shell sees the usual status), leaving no `.rotorstate-*` file behind.
+fn clean_up_on_signals() {
+    use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
+    let Ok(mut signals) = signal_hook::iterator::Signals::new([SIGINT, SIGTERM, SIGHUP]) else {
+        return;
+    };
+    std::thread::spawn(move || {
+        if let Some(signal) = signals.forever().next() {
+            rotorstate_io::atomic::remove_pending_for_exit();
+            let _ = signal_hook::low_level::emulate_default_handler(signal);
+            std::process::exit(128 + signal);
+        }
+    });
+}
+
+/// A closed pipe on stdout or stderr (`rotorstate … --json | head`) ends the run quietly, as it
+/// does for grep: temporaries deleted, death by SIGPIPE. Any other panic is a bug: one line.
+fn quiet_on_broken_pipe() {
+    std::panic::set_hook(Box::new(|info| {
+        let payload = info.payload();
+        let text = payload
+            .downcast_ref::<String>()
+            .map(String::as_str)
+            .or_else(|| payload.downcast_ref::<&str>().copied())
+            .unwrap_or("panic");
+        if text.contains("Broken pipe") {
+            rotorstate_io::atomic::remove_pending_for_exit();
+            let _ = signal_hook::low_level::emulate_default_handler(signal_hook::consts::SIGPIPE);
+            std::process::exit(141);
+        }
+        let at = info
+            .location()
+            .map(|l| format!(" at {}:{}", l.file(), l.line()))
+            .unwrap_or_default();
+        eprintln!("error: internal error (a bug; please report it): {text}{at}");
+    }));
+}
+
 fn main() {
+    clean_up_on_signals();
+    quiet_on_broken_pipe();
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Blade(a) => commands::blade::run(a),

@@ -22,7 +22,6 @@ use parquet::file::writer::SerializedFileWriter;
 use parquet::schema::types::Type;
 use rotorstate::rotor::PitchSeries;
 use rotorstate::sim::SampleSink;
-use tempfile::NamedTempFile;
 use thiserror::Error;
 
 /// Rows per Parquet row group (memory held while writing: this times the columns times 8 bytes).
@@ -127,7 +126,7 @@ enum Inner {
 /// [`TimeSeriesWriter::finish`]; dropped unfinished, it leaves nothing behind.
 pub struct TimeSeriesWriter {
     path: PathBuf,
-    tmp: NamedTempFile,
+    tmp: crate::atomic::PendingFile,
     inner: Option<Inner>,
     columns: usize,
     rows: usize,
@@ -157,15 +156,7 @@ impl TimeSeriesWriter {
             path: p.clone(),
             source,
         };
-        let dir = match path.parent() {
-            Some(d) if !d.as_os_str().is_empty() => d,
-            _ => Path::new("."),
-        };
-        let tmp = tempfile::Builder::new()
-            .prefix(".rotorstate-")
-            .suffix(".part")
-            .tempfile_in(dir)
-            .map_err(io)?;
+        let tmp = crate::atomic::PendingFile::beside(path).map_err(io)?;
         let file = tmp.reopen().map_err(io)?;
         let out = BufWriter::new(file);
         let inner = match format {
@@ -389,7 +380,7 @@ impl TimeSeriesWriter {
             }
             None => {}
         }
-        self.tmp.persist(&self.path).map_err(|e| io(e.error))?;
+        self.tmp.commit().map_err(io)?;
         let mut side: BTreeMap<String, serde_json::Value> = self
             .metadata
             .iter()

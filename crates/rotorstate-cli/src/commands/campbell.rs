@@ -33,6 +33,7 @@ pub struct Args {
 
 /// Run the subcommand.
 pub fn run(args: Args) -> Result<()> {
+    crate::common::guard_outputs(&[args.config.file()], &[args.svg.as_deref()])?;
     let setup = args.config.setup("prdl")?;
     let top = match &args.omega_max {
         Some(t) => parse_speed(t, "--omega-max")?,

@@ -105,6 +105,7 @@ fn frame_format(spec: &str) -> Result<FrameFormat> {
 }
 
 fn decode(a: DecodeArgs) -> Result<()> {
+    crate::common::guard_outputs(&[Some(&a.raw)], &[a.out.as_deref()])?;
     let format = frame_format(&a.format)?;
     if !(a.frame_rate > 0.0 && a.frame_rate.is_finite()) {
         bail!("--frame-rate = {} must be > 0 frames/s", a.frame_rate);
@@ -206,6 +207,7 @@ fn parse_mask(text: &str) -> Result<ChannelMask> {
 }
 
 fn channels(a: ChannelsArgs) -> Result<()> {
+    crate::common::guard_outputs(&[Some(&a.file)], &[a.out.as_deref()])?;
     let words = read_tagged_file(&a.file)?;
     let counts = census(&words);
     let mask = match &a.mask {
@@ -406,6 +408,7 @@ struct BalanceArgs {
 /// Run `rotorstate calibrate`.
 pub fn calibrate_command(args: CalibrateArgs) -> Result<()> {
     let CalibrateAction::Balance(a) = args.action;
+    crate::common::guard_outputs(&[Some(&a.cases), a.apply.as_deref()], &[a.out.as_deref()])?;
     let t = rotorstate_io::table::read_table(&a.cases)?;
     let case = t.column("case")?;
     let zero = t.column("zero")?;

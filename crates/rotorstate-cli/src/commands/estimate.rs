@@ -68,6 +68,7 @@ pub struct Args {
 
 /// Run the subcommand.
 pub fn run(a: Args) -> Result<()> {
+    crate::common::guard_outputs(&[Some(&a.input), a.config.as_deref()], &[Some(&a.out)])?;
     let data = read_time_series(&a.input)?;
     let config: Config = match (&a.preset, &a.config) {
         (Some(p), _) => load(Source::Preset(p), &a.overrides)?,

@@ -185,6 +185,10 @@ fn arrangement(method: &str) -> Result<SpilloverArrangement> {
 
 /// Run `rotorstate spillover`.
 pub fn spillover(a: SpilloverArgs) -> Result<()> {
+    crate::common::guard_outputs(
+        &[a.config.file(), a.amplitudes_from.as_deref()],
+        &[a.svg.as_deref()],
+    )?;
     let setup = a.config.setup("bittanti-lovera")?;
     let omega = a.speed.or(setup.rotor.speed())?;
     let modes = setup

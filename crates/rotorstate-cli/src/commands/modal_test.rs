@@ -93,6 +93,10 @@ fn seconds(text: &str, option: &str) -> Result<f64> {
 
 /// Run the subcommand.
 pub fn run(args: Args) -> Result<()> {
+    crate::common::guard_outputs(
+        &[Some(&args.input)],
+        &[args.out.as_deref(), args.frf_out.as_deref()],
+    )?;
     let format =
         args.format
             .unwrap_or_else(|| match args.input.extension().and_then(|e| e.to_str()) {

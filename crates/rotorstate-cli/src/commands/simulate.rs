@@ -53,6 +53,7 @@ fn toml_number(v: f64) -> String {
 
 /// Run the subcommand.
 pub fn run(args: Args) -> Result<()> {
+    crate::common::guard_outputs(&[args.config.file()], &[Some(&args.out)])?;
     let mut cfg = args.config.clone();
     if let Some(d) = &args.duration {
         cfg.overrides

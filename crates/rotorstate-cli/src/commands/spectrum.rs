@@ -62,6 +62,7 @@ pub struct Args {
 
 /// Run the subcommand.
 pub fn run(args: Args) -> Result<()> {
+    crate::common::guard_outputs(&[Some(&args.input.input)], &[args.out.as_deref()])?;
     let input = args.input.load()?;
     let x = input.table.column(&args.x)?;
     let y = match (&args.y, args.what) {

@@ -19,7 +19,8 @@ use crate::common::{write_text, ConfigArgs};
 pub struct Args {
     #[command(flatten)]
     config: ConfigArgs,
-    /// Output directory (created; replaced if it exists).
+    /// Output directory: created, or replaced if it is empty or holds an earlier report (a
+    /// directory with other files, or a file, is refused).
     #[arg(long)]
     out: PathBuf,
     /// Repeat the robustness study N times over random noise, station and shape errors.
@@ -113,10 +114,11 @@ pub fn run(args: Args) -> Result<()> {
     options.monte_carlo = args.monte_carlo;
 
     let out = &args.out;
-    let parent = match out.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
+    // Before any work: the directory must be replaceable and must not hold the configuration.
+    if let Some(file) = cfg.file() {
+        rotorstate_io::atomic::check_output_dir(&[file], out)?;
+    }
+    let pending = rotorstate_io::atomic::PendingDir::beside(out)?;
     let started = Instant::now();
     let mut bars = Bars {
         current: None,
@@ -140,11 +142,6 @@ pub fn run(args: Args) -> Result<()> {
     bars.finish();
     let wall = started.elapsed().as_secs_f64();
 
-    std::fs::create_dir_all(&parent).with_context(|| format!("creating {}", parent.display()))?;
-    let tmp = tempfile::Builder::new()
-        .prefix(".rotorstate-study-")
-        .tempdir_in(&parent)
-        .with_context(|| format!("creating a temporary directory in {}", parent.display()))?;
     let mut meta = BTreeMap::new();
     meta.insert(
         "rotorstate.version".to_string(),
@@ -159,7 +156,7 @@ pub fn run(args: Args) -> Result<()> {
     };
     let mut files = Vec::new();
     for ts in series {
-        files.push(write_parquet(tmp.path(), ts, &meta)?);
+        files.push(write_parquet(pending.path(), ts, &meta)?);
     }
     files.push("metrics.json".into());
     files.push("config.toml".into());
@@ -172,33 +169,16 @@ pub fn run(args: Args) -> Result<()> {
         }
     };
     write_text(
-        &tmp.path().join("metrics.json"),
+        &pending.path().join("metrics.json"),
         &serde_json::to_string_pretty(&metrics)?,
     )?;
-    write_text(&tmp.path().join("config.toml"), &merged)?;
+    write_text(&pending.path().join("config.toml"), &merged)?;
     let html = match &done {
         Done::Bl(s) => rotorstate_report::study::bittanti_lovera_html(s, &merged, &files)?,
         Done::Prdl(s) => rotorstate_report::study::prdl_html(s, &merged, &files)?,
     };
-    write_text(&tmp.path().join("report.html"), &html)?;
-    // Move into place: an existing DIR is set aside and removed only once the new one is in.
-    let old = parent.join(format!(".rotorstate-study-old-{}", std::process::id()));
-    let had_old = out.exists();
-    if had_old {
-        std::fs::rename(out, &old)
-            .with_context(|| format!("moving the old {} aside", out.display()))?;
-    }
-    let tmp_path = tmp.keep();
-    if let Err(e) = std::fs::rename(&tmp_path, out) {
-        if had_old {
-            let _ = std::fs::rename(&old, out);
-        }
-        let _ = std::fs::remove_dir_all(&tmp_path);
-        return Err(e).with_context(|| format!("moving the report into {}", out.display()));
-    }
-    if had_old {
-        let _ = std::fs::remove_dir_all(&old);
-    }
+    write_text(&pending.path().join("report.html"), &html)?;
+    pending.commit()?;
 
     println!(
         "study {kind} of {source} in {wall:.1} s{}",
