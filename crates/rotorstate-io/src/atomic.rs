@@ -395,7 +395,7 @@ pub fn check_outputs(inputs: &[&Path], outputs: &[&Path]) -> Result<(), OutputCl
                     input: input.display().to_string(),
                 });
             }
-            if let Some((other, _)) = seen.iter().find(|(o, i)| *i == id && o != out) {
+            if let Some((other, _)) = seen.iter().find(|(_, i)| *i == id) {
                 return Err(OutputClash::SameOutput(
                     other.display().to_string(),
                     out.display().to_string(),
