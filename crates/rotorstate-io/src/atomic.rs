@@ -125,7 +125,10 @@ impl PendingFile {
 
     /// The open temporary file.
     pub fn file(&self) -> &File {
-        self.tmp.as_ref().expect("pending until committed").as_file()
+        self.tmp
+            .as_ref()
+            .expect("pending until committed")
+            .as_file()
     }
 
     /// The open temporary file, mutably.
@@ -449,7 +452,11 @@ mod tests {
         });
         assert!(r.is_err());
         assert_eq!(std::fs::read_to_string(&path).unwrap(), "first");
-        assert_eq!(names(dir.path()), vec!["out.txt"], "temporary file left behind");
+        assert_eq!(
+            names(dir.path()),
+            vec!["out.txt"],
+            "temporary file left behind"
+        );
     }
 
     #[cfg(unix)]

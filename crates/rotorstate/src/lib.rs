@@ -54,6 +54,7 @@ pub mod lti;
 pub mod modal_test;
 pub mod numerics;
 pub mod placement;
+pub mod record;
 pub mod rotor;
 pub mod sensor;
 pub mod sim;

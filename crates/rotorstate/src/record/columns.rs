@@ -1,0 +1,325 @@
+//! Column names of the project's files, generated and parsed in one place (docs/model.md §11).
+//!
+//! Blades, modes and sensors are numbered from 1; the unit is part of the name where the
+//! quantity has one: `time_s`, `azimuth_rad`, `b{k}_pitch_rad`, `b{k}_q{j}` (modal coordinate,
+//! dimensionless: `z = R Σ η_j q_j`), `b{k}_qd{j}` (1/s), `b{k}_qdd{j}` (1/s²),
+//! `b{k}_acc{i}_mps2`, estimates `b{k}_q{j}_est` / `b{k}_qd{j}_est`, the estimator's validity
+//! flag `b{k}_valid`, hub loads `hub_fz_n`, `hub_mx_nm`, `hub_my_nm`, raw telemetry words
+//! `ch{i}_v`.
+
+/// How far a modal column is differentiated in time.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Derivative {
+    /// `q`, dimensionless.
+    Position,
+    /// `q̇`, 1/s.
+    Velocity,
+    /// `q̈`, 1/s².
+    Acceleration,
+}
+
+impl Derivative {
+    fn tag(self) -> &'static str {
+        match self {
+            Derivative::Position => "q",
+            Derivative::Velocity => "qd",
+            Derivative::Acceleration => "qdd",
+        }
+    }
+}
+
+/// What a column holds, with its blade, mode or sensor numbers (from 1).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Column {
+    /// `time_s`: time, s.
+    Time,
+    /// `azimuth_rad`: azimuth of the reference blade ψ, rad, in [0, 2π).
+    Azimuth,
+    /// `b{k}_pitch_rad`: blade pitch at the rotation axis, rad.
+    Pitch {
+        /// Blade k.
+        blade: usize,
+    },
+    /// `b{k}_q{j}`, `b{k}_qd{j}`, `b{k}_qdd{j}`: the true (simulated) modal coordinate.
+    Modal {
+        /// Blade k.
+        blade: usize,
+        /// Mode j.
+        mode: usize,
+        /// q, q̇ or q̈.
+        derivative: Derivative,
+    },
+    /// `b{k}_q{j}_est`, `b{k}_qd{j}_est`: an estimator's modal position or velocity.
+    Estimate {
+        /// Blade k.
+        blade: usize,
+        /// Mode j.
+        mode: usize,
+        /// q or q̇.
+        derivative: Derivative,
+    },
+    /// `b{k}_valid`: 1 where the blade's estimate is valid, 0 where the estimator was
+    /// settling or reset by a bad sample.
+    Valid {
+        /// Blade k.
+        blade: usize,
+    },
+    /// `b{k}_acc{i}_mps2`: flapwise acceleration at sensor station i, m/s².
+    Acceleration {
+        /// Blade k.
+        blade: usize,
+        /// Sensor i.
+        sensor: usize,
+    },
+    /// `hub_fz_n`: rotor thrust on the hub, N.
+    HubThrust,
+    /// `hub_mx_nm`: hub rolling moment, N·m.
+    HubRoll,
+    /// `hub_my_nm`: hub pitching moment, N·m.
+    HubPitch,
+    /// `ch{i}_v`: data word i of a telemetry frame, V.
+    Word {
+        /// Word i.
+        index: usize,
+    },
+}
+
+impl Column {
+    /// The unit of the column's values (SI; `1` for dimensionless).
+    pub fn unit(&self) -> &'static str {
+        match self {
+            Column::Time => "s",
+            Column::Azimuth | Column::Pitch { .. } => "rad",
+            Column::Modal { derivative, .. } | Column::Estimate { derivative, .. } => {
+                match derivative {
+                    Derivative::Position => "1",
+                    Derivative::Velocity => "1/s",
+                    Derivative::Acceleration => "1/s^2",
+                }
+            }
+            Column::Valid { .. } => "1",
+            Column::Acceleration { .. } => "m/s^2",
+            Column::HubThrust => "N",
+            Column::HubRoll | Column::HubPitch => "N*m",
+            Column::Word { .. } => "V",
+        }
+    }
+
+    /// The column's name in files.
+    pub fn name(&self) -> String {
+        match *self {
+            Column::Time => "time_s".into(),
+            Column::Azimuth => "azimuth_rad".into(),
+            Column::Pitch { blade } => format!("b{blade}_pitch_rad"),
+            Column::Modal {
+                blade,
+                mode,
+                derivative,
+            } => format!("b{blade}_{}{mode}", derivative.tag()),
+            Column::Estimate {
+                blade,
+                mode,
+                derivative,
+            } => format!("b{blade}_{}{mode}_est", derivative.tag()),
+            Column::Valid { blade } => format!("b{blade}_valid"),
+            Column::Acceleration { blade, sensor } => format!("b{blade}_acc{sensor}_mps2"),
+            Column::HubThrust => "hub_fz_n".into(),
+            Column::HubRoll => "hub_mx_nm".into(),
+            Column::HubPitch => "hub_my_nm".into(),
+            Column::Word { index } => format!("ch{index}_v"),
+        }
+    }
+
+    /// Read a name back; `None` for a name that is not one of the project's.
+    pub fn parse(name: &str) -> Option<Column> {
+        match name {
+            "time_s" => return Some(Column::Time),
+            "azimuth_rad" => return Some(Column::Azimuth),
+            "hub_fz_n" => return Some(Column::HubThrust),
+            "hub_mx_nm" => return Some(Column::HubRoll),
+            "hub_my_nm" => return Some(Column::HubPitch),
+            _ => {}
+        }
+        if let Some(rest) = name.strip_prefix("ch") {
+            let index = number(rest.strip_suffix("_v")?)?;
+            return Some(Column::Word { index });
+        }
+        let rest = name.strip_prefix('b')?;
+        let (blade, rest) = rest.split_once('_')?;
+        let blade = number(blade)?;
+        match rest {
+            "pitch_rad" => return Some(Column::Pitch { blade }),
+            "valid" => return Some(Column::Valid { blade }),
+            _ => {}
+        }
+        if let Some(sensor) = rest
+            .strip_prefix("acc")
+            .and_then(|r| r.strip_suffix("_mps2"))
+        {
+            let sensor = number(sensor)?;
+            return Some(Column::Acceleration { blade, sensor });
+        }
+        let (modal, estimate) = match rest.strip_suffix("_est") {
+            Some(m) => (m, true),
+            None => (rest, false),
+        };
+        // Longest tag first: `qdd1` is not `qd` of mode `d1`.
+        for derivative in [
+            Derivative::Acceleration,
+            Derivative::Velocity,
+            Derivative::Position,
+        ] {
+            if let Some(mode) = modal.strip_prefix(derivative.tag()).and_then(number) {
+                if estimate && derivative == Derivative::Acceleration {
+                    return None;
+                }
+                return Some(if estimate {
+                    Column::Estimate {
+                        blade,
+                        mode,
+                        derivative,
+                    }
+                } else {
+                    Column::Modal {
+                        blade,
+                        mode,
+                        derivative,
+                    }
+                });
+            }
+        }
+        None
+    }
+}
+
+impl std::fmt::Display for Column {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.name())
+    }
+}
+
+/// A count from 1 written in plain decimal digits (no sign, no leading zero).
+fn number(text: &str) -> Option<usize> {
+    if text.is_empty() || text.starts_with('0') || !text.bytes().all(|b| b.is_ascii_digit()) {
+        return None;
+    }
+    text.parse().ok().filter(|&n| n >= 1)
+}
+
+/// The azimuth of blade `blade` (from 1) of `blades` when the reference blade is at `psi`:
+/// `ψ_k = ψ + 2π(k − 1)/b`, rad, not wrapped (docs/model.md §0).
+pub fn blade_azimuth(psi: f64, blade: usize, blades: usize) -> f64 {
+    psi + std::f64::consts::TAU * (blade as f64 - 1.0) / blades as f64
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The spellings documented in docs/model.md §11, typed out by hand.
+    const DOCUMENTED: &[(&str, Column, &str)] = &[
+        ("time_s", Column::Time, "s"),
+        ("azimuth_rad", Column::Azimuth, "rad"),
+        ("b3_pitch_rad", Column::Pitch { blade: 3 }, "rad"),
+        (
+            "b1_q2",
+            Column::Modal {
+                blade: 1,
+                mode: 2,
+                derivative: Derivative::Position,
+            },
+            "1",
+        ),
+        (
+            "b12_qd10",
+            Column::Modal {
+                blade: 12,
+                mode: 10,
+                derivative: Derivative::Velocity,
+            },
+            "1/s",
+        ),
+        (
+            "b2_qdd1",
+            Column::Modal {
+                blade: 2,
+                mode: 1,
+                derivative: Derivative::Acceleration,
+            },
+            "1/s^2",
+        ),
+        (
+            "b5_q1_est",
+            Column::Estimate {
+                blade: 5,
+                mode: 1,
+                derivative: Derivative::Position,
+            },
+            "1",
+        ),
+        (
+            "b5_qd4_est",
+            Column::Estimate {
+                blade: 5,
+                mode: 4,
+                derivative: Derivative::Velocity,
+            },
+            "1/s",
+        ),
+        ("b4_valid", Column::Valid { blade: 4 }, "1"),
+        (
+            "b1_acc3_mps2",
+            Column::Acceleration {
+                blade: 1,
+                sensor: 3,
+            },
+            "m/s^2",
+        ),
+        ("hub_fz_n", Column::HubThrust, "N"),
+        ("hub_mx_nm", Column::HubRoll, "N*m"),
+        ("hub_my_nm", Column::HubPitch, "N*m"),
+        ("ch44_v", Column::Word { index: 44 }, "V"),
+    ];
+
+    #[test]
+    fn documented_names_are_generated_and_parsed_back() {
+        for (text, column, unit) in DOCUMENTED {
+            assert_eq!(column.name(), *text);
+            assert_eq!(Column::parse(text), Some(*column), "{text}");
+            assert_eq!(column.unit(), *unit, "{text}");
+        }
+    }
+
+    #[test]
+    fn names_that_are_not_ours_are_refused() {
+        for text in [
+            "",
+            "time",
+            "b0_q1",
+            "b01_q1",
+            "b1_q0",
+            "b1_q",
+            "b1_qdd1_est",
+            "b1_acc1",
+            "b1_acc_mps2",
+            "bx_q1",
+            "b1_q1_true",
+            "accel_1_out_of_plane_V",
+            "ch1_V",
+            "b-1_q1",
+            "b1_q+1",
+        ] {
+            assert_eq!(Column::parse(text), None, "{text}");
+        }
+    }
+
+    #[test]
+    fn blade_azimuths_are_evenly_spaced() {
+        // Five blades: 72° apart, the reference blade at ψ.
+        let psi = 0.3;
+        for k in 1..=5 {
+            let expected = psi + (k as f64 - 1.0) * 72f64.to_radians();
+            assert!((blade_azimuth(psi, k, 5) - expected).abs() < 1e-15);
+        }
+    }
+}
