@@ -7,6 +7,7 @@ mod harmonic;
 mod inverse;
 mod kinematic;
 mod motion;
+mod pipeline;
 mod robustness;
 mod stream;
 
@@ -21,6 +22,9 @@ pub use inverse::{
 };
 pub use kinematic::{KinematicObserver, KinematicObserverSpec, KinematicReport, ObserverGains};
 pub use motion::{PeriodicMotion, SampledMotion};
+pub use pipeline::{
+    EstimateRun, EstimatorSpec, HarmonicErrorRow, Method, ModeError, PipelineError, Rotor,
+};
 pub use robustness::{evaluate, fit_harmonics, ErrorStats, RobustnessReport};
 pub use stream::{
     estimate_batch, BadSamplePolicy, BatchEstimate, Estimator, ModalEstimate, StreamDiagnostics,

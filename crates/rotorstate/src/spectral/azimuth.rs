@@ -281,3 +281,112 @@ pub fn harmonics_per_revolution(
         })
         .collect())
 }
+
+/// Azimuth ψ (rad) at every sample of a 1/rev pulse channel sampled at `fs` Hz — the one azimuth
+/// of the project's pipelines (docs/model.md §7.2). Rising crossings of `threshold` (default:
+/// halfway between the channel's minimum and maximum) are ψ = 0 (mod 2π); between pulses ψ is
+/// linear in time; **before the first pulse and after the last it continues at the speed of the
+/// nearest revolution** (so an estimator sees no gap at either end of the record). Not wrapped.
+///
+/// # Errors
+/// Those of [`pulse_times`] and [`AzimuthTrack::from_pulses`] (non-finite samples, fewer than
+/// two pulses).
+pub fn azimuth_from_pulses(
+    signal: &[f64],
+    fs: f64,
+    threshold: Option<f64>,
+) -> Result<Vec<f64>, SpectralError> {
+    let (lo, hi) = signal
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| {
+            (l.min(v), h.max(v))
+        });
+    let threshold = threshold.unwrap_or(0.5 * (lo + hi));
+    let times = pulse_times(signal, fs, threshold)?;
+    let track = AzimuthTrack::from_pulses(times, 0.0)?;
+    let t = track.pulse_times();
+    let speed = track.rotor_speed();
+    let (t0, t1) = (t[0], t[t.len() - 1]);
+    let psi1 = track.azimuth(t1).unwrap_or(0.0);
+    Ok((0..signal.len())
+        .map(|k| {
+            let time = k as f64 / fs;
+            match track.azimuth(time) {
+                Some(p) => p,
+                None if time < t0 => (time - t0) * speed[0],
+                None => psi1 + (time - t1) * speed[speed.len() - 1],
+            }
+        })
+        .collect())
+}
+
+/// The samples of the whole revolutions in the second half of a record with unwrapped azimuth
+/// `psi` (rad): from the first sample at a multiple of 2π after the middle, over as many whole
+/// revolutions as follow. The window over which estimator errors and steady-state harmonics are
+/// read (after the estimator's transient). Falls back to the plain second half when it holds
+/// less than one revolution.
+pub fn steady_revolutions(psi: &[f64]) -> std::ops::Range<usize> {
+    let n = psi.len();
+    let half = n / 2;
+    if n < 4 {
+        return half..n;
+    }
+    let first_rev = (psi[half] / TAU).ceil();
+    let start = (half..n)
+        .find(|&i| psi[i] >= first_rev * TAU)
+        .unwrap_or(half);
+    let revs = ((psi[n - 1] - psi[start]) / TAU).floor();
+    if !(revs >= 1.0) {
+        return half..n;
+    }
+    let end_psi = psi[start] + revs * TAU;
+    let end = (start..n).find(|&i| psi[i] >= end_psi - 1e-12).unwrap_or(n);
+    start..end
+}
+
+#[cfg(test)]
+mod pipeline_azimuth_tests {
+    use super::*;
+
+    #[test]
+    fn the_azimuth_from_pulses_is_linear_and_extrapolated_at_both_ends() {
+        // 10 Hz rotor, 1 kHz sampling, a pulse of 3 samples at every revolution starting at
+        // t = 0.0505 s: ψ(t) = 2π·10·(t − 0.0505) exactly, also before the first pulse and after
+        // the last.
+        let fs = 1000.0;
+        let n = 1000;
+        let signal: Vec<f64> = (0..n)
+            .map(|k| {
+                let phase = (k as f64 / fs - 0.0505) * 10.0;
+                let frac = phase - phase.floor();
+                if frac < 0.03 && phase >= 0.0 {
+                    1.0
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        let psi = azimuth_from_pulses(&signal, fs, Some(0.5)).unwrap();
+        assert_eq!(psi.len(), n);
+        for (k, p) in psi.iter().enumerate() {
+            let expected = TAU * 10.0 * (k as f64 / fs - 0.0505);
+            // Pulses are located to within the linear interpolation of a step: ±half a sample.
+            assert!(
+                (p - expected).abs() < TAU * 10.0 * 0.5 / fs + 1e-9,
+                "k = {k}"
+            );
+        }
+    }
+
+    #[test]
+    fn the_steady_window_is_whole_revolutions_of_the_second_half() {
+        // ψ = 2π(k + ½)/100: 100 samples a revolution, 10 revolutions. The middle (k = 500) is
+        // at 5.005 rev, so the window starts at the next whole revolution, k = 600 (6.005 rev),
+        // and holds the 3 whole revolutions that follow before the record ends at 9.995 rev.
+        let psi: Vec<f64> = (0..1000).map(|k| TAU * (k as f64 + 0.5) / 100.0).collect();
+        assert_eq!(steady_revolutions(&psi), 600..900);
+        // Less than a revolution after the middle: the plain second half.
+        let short: Vec<f64> = (0..100).map(|k| TAU * k as f64 / 150.0).collect();
+        assert_eq!(steady_revolutions(&short), 50..100);
+    }
+}

@@ -12,8 +12,8 @@ mod welch;
 mod window;
 
 pub use azimuth::{
-    harmonics_per_revolution, pulse_times, resample_uniform_azimuth, AzimuthResampled,
-    AzimuthTrack, SampledAzimuth,
+    azimuth_from_pulses, harmonics_per_revolution, pulse_times, resample_uniform_azimuth,
+    steady_revolutions, AzimuthResampled, AzimuthTrack, SampledAzimuth,
 };
 pub use error::SpectralError;
 pub use welch::{CrossSpectra, Detrend, Scaling, WelchPlan, WelchSpec};
