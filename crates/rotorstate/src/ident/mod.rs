@@ -10,6 +10,7 @@
 mod arx;
 mod data;
 mod error;
+mod fit;
 mod lagged;
 mod model;
 mod parx;
@@ -25,6 +26,7 @@ pub use arx::{
 };
 pub use data::IoData;
 pub use error::IdentError;
+pub use fit::{Family, Fit, Identified, ModelSpec, SearchReport, MAX_USER_ORDER};
 pub use model::{fit_percent, FitReport, PolyModel};
 pub use parx::{parx, parx_order_search, resample_to_azimuth, ParxFit, ParxForm, ParxOrderRow};
 pub use pem::{armax, bj, oe, pem, Convergence, PemFit, PemOptions, PemOrders};
