@@ -90,10 +90,48 @@ fn quiet_on_broken_pipe() {
     }));
 }
 
+/// `--help` and `--version` print as usual; a command line that cannot be parsed gets one line
+/// naming the option and the value (clap's first line, without the usage block), exit status 1.
+fn usage_error(e: clap::Error) -> ! {
+    use clap::error::ErrorKind;
+    if matches!(
+        e.kind(),
+        ErrorKind::DisplayHelp
+            | ErrorKind::DisplayVersion
+            | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand
+    ) {
+        e.exit();
+    }
+    let text = e.render().to_string();
+    // The message runs until the usage block; its continuation lines (the missing arguments)
+    // join the first.
+    let message: Vec<&str> = text
+        .lines()
+        .take_while(|l| !l.starts_with("Usage:"))
+        .map(str::trim)
+        .filter(|l| {
+            !l.is_empty() && !l.starts_with("tip:") && !l.starts_with("For more information")
+        })
+        .collect();
+    let joined = message.join(" ");
+    let line = joined.trim_start_matches("error: ");
+    let hint = match e.kind() {
+        ErrorKind::InvalidSubcommand
+        | ErrorKind::UnknownArgument
+        | ErrorKind::MissingRequiredArgument => " (see --help)",
+        _ => "",
+    };
+    eprintln!("error: {line}{hint}");
+    std::process::exit(1);
+}
+
 fn main() {
     clean_up_on_signals();
     quiet_on_broken_pipe();
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => usage_error(e),
+    };
     let result = match cli.command {
         Command::Blade(a) => commands::blade::run(a),
         Command::Campbell(a) => commands::campbell::run(a),
