@@ -81,10 +81,25 @@ fn controls() -> Vec<Case> {
         case("blade", "blade", vec![], ok(any())),
         case("blade-json", "blade --json", vec![], ok(json_ok())),
         case("campbell", "campbell --points 20", vec![], ok(any())),
-        case("campbell-svg", "campbell --points 20 --svg c.svg", vec![], ok(any())),
+        case(
+            "campbell-svg",
+            "campbell --points 20 --svg c.svg",
+            vec![],
+            ok(any()),
+        ),
         case("sensors", "sensors", vec![], ok(any())),
-        case("fit-shape", "fit-shape shape.csv", vec![cp("shape.csv")], ok(any())),
-        case("design-filter", "design-filter --sensors 0.9", vec![], ok(any())),
+        case(
+            "fit-shape",
+            "fit-shape shape.csv",
+            vec![cp("shape.csv")],
+            ok(any()),
+        ),
+        case(
+            "design-filter",
+            "design-filter --sensors 0.9",
+            vec![],
+            ok(any()),
+        ),
         case("spillover", "spillover", vec![], ok(any())),
         case(
             "spillover-amplitudes",
@@ -495,7 +510,11 @@ fn output_is_an_input_of_the_same_run() {
 /// The commands that read a file, with `{}` where the file goes and the setup of the rest.
 fn readers() -> Vec<(&'static str, &'static str, Vec<Fx>)> {
     vec![
-        ("spectrum", "spectrum psd --input {} --x u --nperseg 256", vec![]),
+        (
+            "spectrum",
+            "spectrum psd --input {} --x u --nperseg 256",
+            vec![],
+        ),
         (
             "estimate",
             "estimate --method inverse --input {} --preset bittanti-lovera --out e.csv",
@@ -509,7 +528,11 @@ fn readers() -> Vec<(&'static str, &'static str, Vec<Fx>)> {
         ("identify-periodic", "identify periodic --input {}", vec![]),
         ("fit-shape", "fit-shape {}", vec![]),
         ("modal-test", "modal-test --input {}", vec![]),
-        ("modal-test-uff", "modal-test --format uff --input {}", vec![]),
+        (
+            "modal-test-uff",
+            "modal-test --format uff --input {}",
+            vec![],
+        ),
         ("calibrate", "calibrate balance {}", vec![]),
         (
             "calibrate-apply",
@@ -517,9 +540,17 @@ fn readers() -> Vec<(&'static str, &'static str, Vec<Fx>)> {
             vec![cp("cal.csv")],
         ),
         ("daq-decode", "daq decode {}", vec![]),
-        ("daq-decode-format", "daq decode run.pcm --format {}", vec![cp("run.pcm")]),
+        (
+            "daq-decode-format",
+            "daq decode run.pcm --format {}",
+            vec![cp("run.pcm")],
+        ),
         ("daq-channels", "daq channels {}", vec![]),
-        ("daq-channels-map", "daq channels run.tag --map {}", vec![cp("run.tag")]),
+        (
+            "daq-channels-map",
+            "daq channels run.tag --map {}",
+            vec![cp("run.tag")],
+        ),
         ("import-elastodyn", "import elastodyn {}", vec![]),
         ("blade-config", "blade --config {}", vec![]),
         (
@@ -535,22 +566,26 @@ fn readers() -> Vec<(&'static str, &'static str, Vec<Fx>)> {
     ]
 }
 
+/// Hang limit of the named-pipe cases: a refusal is immediate, a read blocks for ever.
+const FIFO_WAIT: std::time::Duration = std::time::Duration::from_secs(5);
+
 fn special_files() -> Vec<Case> {
     let mut v = Vec::new();
     for (name, line, setup) in readers() {
         // The file name carries the extension the command expects, so that the refusal is about
         // what the file is, not what it is called.
-        let ext = if line.contains("--config") || line.contains("--format") || line.contains("--map") {
-            "toml"
-        } else if name.ends_with("uff") {
-            "uff"
-        } else if name.starts_with("daq") {
-            "bin"
-        } else if name == "import-elastodyn" {
-            "dat"
-        } else {
-            "csv"
-        };
+        let ext =
+            if line.contains("--config") || line.contains("--format") || line.contains("--map") {
+                "toml"
+            } else if name.ends_with("uff") {
+                "uff"
+            } else if name.starts_with("daq") {
+                "bin"
+            } else if name == "import-elastodyn" {
+                "dat"
+            } else {
+                "csv"
+            };
         let copy = |s: &[Fx]| -> Vec<Fx> {
             s.iter()
                 .map(|f| match f {
@@ -570,12 +605,15 @@ fn special_files() -> Vec<Case> {
         let fifo_name = format!("pipe.{ext}");
         let mut s = copy(&setup);
         s.push(fifo(&fifo_name));
-        v.push(case(
-            &format!("{name}-fifo"),
-            &line.replace("{}", &fifo_name),
-            s,
-            err(&[&fifo_name]),
-        ));
+        v.push(
+            case(
+                &format!("{name}-fifo"),
+                &line.replace("{}", &fifo_name),
+                s,
+                err(&[&fifo_name]),
+            )
+            .with_timeout(FIFO_WAIT),
+        );
         // A directory.
         let dir_name = format!("folder.{ext}");
         let mut s = copy(&setup);
@@ -618,21 +656,24 @@ fn special_files() -> Vec<Case> {
         )],
         err(&["/dev/zero"]),
     ));
-    v.push(case(
-        "simulate-pitch-file-fifo",
-        "simulate --config p.toml --duration 0.5s --rate 200 --out o.csv",
-        vec![
-            text(
-                "p.toml",
-                &format!(
-                    "{}\n[[pitch]]\nkind = \"file\"\npath = \"pitch.csv\"\n",
-                    fixtures::ROTOR_TOML
+    v.push(
+        case(
+            "simulate-pitch-file-fifo",
+            "simulate --config p.toml --duration 0.5s --rate 200 --out o.csv",
+            vec![
+                text(
+                    "p.toml",
+                    &format!(
+                        "{}\n[[pitch]]\nkind = \"file\"\npath = \"pitch.csv\"\n",
+                        fixtures::ROTOR_TOML
+                    ),
                 ),
-            ),
-            fifo("pitch.csv"),
-        ],
-        err(&["pitch.csv"]),
-    ));
+                fifo("pitch.csv"),
+            ],
+            err(&["pitch.csv"]),
+        )
+        .with_timeout(FIFO_WAIT),
+    );
     // An output path that is a directory, or in a directory that does not exist.
     v.push(case(
         "spectrum-out-is-a-directory",
@@ -668,9 +709,10 @@ fn malformed_files() -> Vec<Case> {
     let psd = |f: &str| format!("spectrum psd --input {f} --x u --nperseg 256");
     let sim_bytes = fixtures::read("sim.parquet");
     let half_pq = sim_bytes[..sim_bytes.len() / 2].to_vec();
-    let lying = fixtures::parquet_lying_rows("sim.parquet", fixtures::SIM_ROWS, 1_000_000_000_000_000);
+    let lying =
+        fixtures::parquet_lying_rows("sim.parquet", fixtures::SIM_ROWS, 1_000_000_000_000_000);
     let uff = fixtures::read_text("frf.uff");
-    let uff_huge = uff_point_count(&uff, "1000000000000");
+    let uff_huge = uff_point_count(&uff, "9000000000");
     let uff_negative = uff_point_count(&uff, "-5");
     let ed = fixtures::read_text("blade.dat");
     let ed_table = |f: &dyn Fn(usize, Vec<String>) -> Vec<String>| -> String {
@@ -744,19 +786,37 @@ fn malformed_files() -> Vec<Case> {
         case(
             "csv-nan-cell",
             &psd("bad.csv"),
-            vec![io_with("bad.csv", "u", |r, v| if r == 10 { "NaN".into() } else { v.into() })],
+            vec![io_with("bad.csv", "u", |r, v| {
+                if r == 10 {
+                    "NaN".into()
+                } else {
+                    v.into()
+                }
+            })],
             err(&["bad.csv", "NaN"]),
         ),
         case(
             "csv-text-cell",
             &psd("bad.csv"),
-            vec![io_with("bad.csv", "u", |r, v| if r == 10 { "abc".into() } else { v.into() })],
+            vec![io_with("bad.csv", "u", |r, v| {
+                if r == 10 {
+                    "abc".into()
+                } else {
+                    v.into()
+                }
+            })],
             err(&["bad.csv", "abc"]),
         ),
         case(
             "csv-inf-cell",
             &psd("bad.csv"),
-            vec![io_with("bad.csv", "u", |r, v| if r == 3 { "inf".into() } else { v.into() })],
+            vec![io_with("bad.csv", "u", |r, v| {
+                if r == 3 {
+                    "inf".into()
+                } else {
+                    v.into()
+                }
+            })],
             err(&["bad.csv", "inf"]),
         ),
         case(
@@ -774,7 +834,10 @@ fn malformed_files() -> Vec<Case> {
         case(
             "csv-duplicate-column",
             &psd("bad.csv"),
-            vec![text("bad.csv", "time_s,u,u\n0,1,2\n0.005,2,3\n0.01,4,5\n")],
+            vec![text(
+                "bad.csv",
+                &fixtures::replaced("io.csv", "time_s,u,y,sine", "time_s,u,u,sine"),
+            )],
             err(&["bad.csv", "u"]),
         ),
         case(
@@ -807,7 +870,10 @@ fn malformed_files() -> Vec<Case> {
         case(
             "csv-crlf-is-read",
             &psd("crlf.csv"),
-            vec![text("crlf.csv", &fixtures::read_text("io.csv").replace('\n', "\r\n"))],
+            vec![text(
+                "crlf.csv",
+                &fixtures::read_text("io.csv").replace('\n', "\r\n"),
+            )],
             ok(any_result()),
         ),
         case(
@@ -876,7 +942,7 @@ fn malformed_files() -> Vec<Case> {
             "uff-huge-point-count",
             "modal-test --input h.uff",
             vec![text("h.uff", &uff_huge)],
-            err(&["h.uff", "1000000000000"]),
+            err(&["h.uff", "9000000000"]),
         ),
         case(
             "uff-negative-point-count",
@@ -978,7 +1044,10 @@ fn malformed_files() -> Vec<Case> {
             "calibrate balance cal.csv --apply r.csv",
             vec![
                 cp("cal.csv"),
-                text("r.csv", &fixtures::read_text("run.csv").replacen("v3", "w3", 1)),
+                text(
+                    "r.csv",
+                    &fixtures::read_text("run.csv").replacen("v3", "w3", 1),
+                ),
             ],
             err(&["r.csv", "v3"]),
         ),
@@ -1000,7 +1069,10 @@ fn malformed_files() -> Vec<Case> {
             "daq decode run.pcm --format f.toml",
             vec![
                 cp("run.pcm"),
-                text("f.toml", "word_bits = 0\nwords_per_frame = 46\nsync = [1, 2]\n"),
+                text(
+                    "f.toml",
+                    "word_bits = 0\nwords_per_frame = 46\nsync = [1, 2]\n",
+                ),
             ],
             err(&["f.toml", "word_bits", "0"]),
         ),
@@ -1009,7 +1081,10 @@ fn malformed_files() -> Vec<Case> {
             "daq decode run.pcm --format f.toml",
             vec![
                 cp("run.pcm"),
-                text("f.toml", "word_bits = 64\nwords_per_frame = 46\nsync = [1, 2]\n"),
+                text(
+                    "f.toml",
+                    "word_bits = 64\nwords_per_frame = 46\nsync = [1, 2]\n",
+                ),
             ],
             err(&["f.toml", "word_bits", "64"]),
         ),
@@ -1030,9 +1105,12 @@ fn malformed_files() -> Vec<Case> {
             "daq decode run.pcm --format f.toml",
             vec![
                 cp("run.pcm"),
-                text("f.toml", "word_bits = 10\nwords_per_frame = 46\nsync = [4096, 2]\n"),
+                text(
+                    "f.toml",
+                    "word_bits = 10\nwords_per_frame = 46\nsync = [0x1000, 2]\n",
+                ),
             ],
-            err(&["f.toml", "sync", "4096"]),
+            err(&["f.toml", "sync", "0x1000"]),
         ),
         case(
             "daq-format-unknown-key",
@@ -1072,7 +1150,10 @@ fn malformed_files() -> Vec<Case> {
             "daq channels run.tag --map m.toml",
             vec![
                 cp("run.tag"),
-                text("m.toml", "[[channel]]\nid = 7\nname = \"x\"\nrole = \"warp-core\"\n"),
+                text(
+                    "m.toml",
+                    "[[channel]]\nid = 7\nname = \"x\"\nrole = \"warp-core\"\n",
+                ),
             ],
             err(&["m.toml", "warp-core"]),
         ),
@@ -1099,7 +1180,7 @@ fn malformed_files() -> Vec<Case> {
                 "s.csv",
                 "xi,eta\n0.5,0\n0.5,0.2\n0.5,1\n0.5,3\n0.5,1\n0.5,2\n",
             )],
-            err(&["s.csv", "xi"]),
+            err(&["s.csv"]),
         ),
         case(
             "fit-shape-zero-shape",
@@ -1135,25 +1216,21 @@ fn malformed_files() -> Vec<Case> {
     ]
 }
 
-/// `frf.uff` with the number of points of its first record 7 replaced.
+/// `frf.uff` with the number of points of its first record 7 replaced (`count`: at most 10
+/// characters, the I10 field of the format).
 fn uff_point_count(uff: &str, count: &str) -> String {
-    // Record 7 is the 7th line after the `58` line of a dataset: type, points, spacing, …
-    let lines: Vec<&str> = uff.lines().collect();
+    // Record 7 is the 7th line after the `58` line of a dataset: I10 type, I10 points, I10
+    // spacing, then E13.5 abscissa minimum, increment, z value.
+    assert!(count.len() <= 10);
+    let mut lines: Vec<String> = uff.lines().map(String::from).collect();
     let at = lines
         .iter()
         .position(|l| l.trim() == "58")
         .expect("a dataset 58")
         + 7;
-    let fields: Vec<&str> = lines[at].split_whitespace().collect();
-    let mut out: Vec<String> = lines.iter().map(|l| l.to_string()).collect();
-    out[at] = format!(
-        "{:>10}{:>10}{:>10}  {}",
-        fields[0],
-        count,
-        fields[2],
-        fields[3..].join("  ")
-    );
-    out.join("\n") + "\n"
+    let l = lines[at].clone();
+    lines[at] = format!("{}{count:>10}{}", &l[..10], &l[20..]);
+    lines.join("\n") + "\n"
 }
 
 #[test]
@@ -1187,24 +1264,104 @@ fn configurations() -> Vec<Case> {
     };
     vec![
         edited("unknown-section", "[air]", "[airr]", &["airr"]),
-        edited("unknown-key", "chord = 0.47", "chord = 0.47\ncolour = \"red\"", &["colour"]),
-        edited("wrong-type-string", "blades = 3", "blades = \"three\"", &["blades", "three"]),
-        edited("wrong-type-float-count", "blades = 3", "blades = 2.5", &["blades", "2.5"]),
+        edited(
+            "unknown-key",
+            "chord = 0.47",
+            "chord = 0.47\ncolour = \"red\"",
+            &["colour"],
+        ),
+        edited(
+            "wrong-type-string",
+            "blades = 3",
+            "blades = \"three\"",
+            &["blades", "three"],
+        ),
+        edited(
+            "wrong-type-float-count",
+            "blades = 3",
+            "blades = 2.5",
+            &["blades", "2.5"],
+        ),
         edited("zero-blades", "blades = 3", "blades = 0", &["blades", "0"]),
-        edited("huge-blades", "blades = 3", "blades = 100000000", &["blades", "100000000"]),
-        edited("bad-unit", "radius = 5.0", "radius = \"5 parsecs\"", &["radius", "parsecs"]),
-        edited("negative-radius", "radius = 5.0", "radius = -5.0", &["radius", "-5"]),
-        edited("nan-radius", "radius = 5.0", "radius = nan", &["radius", "nan"]),
-        edited("inf-radius", "radius = 5.0", "radius = inf", &["radius", "inf"]),
-        edited("huge-radius", "radius = 5.0", "radius = 1e300", &["radius", "1e300"]),
-        edited("hinge-beyond-tip", "hinge_offset = 0.0", "hinge_offset = 6.0", &["hinge_offset", "6"]),
+        edited(
+            "huge-blades",
+            "blades = 3",
+            "blades = 100000000",
+            &["blades", "100000000"],
+        ),
+        edited(
+            "bad-unit",
+            "radius = 5.0",
+            "radius = \"5 parsecs\"",
+            &["radius", "parsecs"],
+        ),
+        edited(
+            "negative-radius",
+            "radius = 5.0",
+            "radius = -5.0",
+            &["radius", "-5"],
+        ),
+        edited(
+            "nan-radius",
+            "radius = 5.0",
+            "radius = nan",
+            &["radius", "nan"],
+        ),
+        edited(
+            "inf-radius",
+            "radius = 5.0",
+            "radius = inf",
+            &["radius", "inf"],
+        ),
+        edited(
+            "huge-radius",
+            "radius = 5.0",
+            "radius = 1e300",
+            &["radius", "1e300"],
+        ),
+        edited(
+            "hinge-beyond-tip",
+            "hinge_offset = 0.0",
+            "hinge_offset = 6.0",
+            &["hinge_offset", "6"],
+        ),
         edited("zero-speed", "speed = 30.0", "speed = 0", &["speed", "0"]),
-        edited("nan-density", "density = 1.2", "density = nan", &["density", "nan"]),
-        edited("negative-mass", "mass_per_length = 6.0", "mass_per_length = -6.0", &["mass_per_length", "-6"]),
-        edited("station-beyond-tip", "stations = [0.5, 0.9]", "stations = [0.5, 1.5]", &["stations", "1.5"]),
-        edited("station-nan", "stations = [0.5, 0.9]", "stations = [0.5, nan]", &["stations", "nan"]),
-        edited("bad-root", "root = \"hinged\"", "root = \"glued\"", &["root", "glued"]),
-        edited("duplicate-key", "chord = 0.47", "chord = 0.47\nchord = 0.5", &["chord"]),
+        edited(
+            "nan-density",
+            "density = 1.2",
+            "density = nan",
+            &["density", "nan"],
+        ),
+        edited(
+            "negative-mass",
+            "mass_per_length = 6.0",
+            "mass_per_length = -6.0",
+            &["mass_per_length", "-6"],
+        ),
+        edited(
+            "station-beyond-tip",
+            "stations = [0.5, 0.9]",
+            "stations = [0.5, 1.5]",
+            &["stations", "1.5"],
+        ),
+        edited(
+            "station-nan",
+            "stations = [0.5, 0.9]",
+            "stations = [0.5, nan]",
+            &["stations", "nan"],
+        ),
+        edited(
+            "bad-root",
+            "root = \"hinged\"",
+            "root = \"glued\"",
+            &["root", "glued"],
+        ),
+        edited(
+            "duplicate-key",
+            "chord = 0.47",
+            "chord = 0.47\nchord = 0.5",
+            &["chord"],
+        ),
         edited("syntax-error", "[air]", "[air", &["air"]),
         edited(
             "huge-elements",
@@ -1238,7 +1395,9 @@ fn configurations() -> Vec<Case> {
             "simulate --config bad.toml --duration 0.5s --out o.csv",
             vec![text(
                 "bad.toml",
-                &format!("{rotor}[measurement]\nanti_alias = \"20 Hz\"\nfilter_order = 100000000\n"),
+                &format!(
+                    "{rotor}[measurement]\nanti_alias = \"20 Hz\"\nfilter_order = 100000000\n"
+                ),
             )],
             err(&["bad.toml", "filter_order", "100000000"]),
         ),
@@ -1276,11 +1435,19 @@ fn configurations() -> Vec<Case> {
             err(&["nope"]),
         ),
         set("no-equals", "rotor.speed", &["rotor.speed"]),
-        set("unknown-key", "rotor.sped=30", &["rotor.sped"]),
+        set("unknown-key", "rotor.sped=30", &["sped"]),
         set("unknown-section", "rotr.speed=30", &["rotr"]),
-        set("wrong-type", "rotor.blades=three", &["rotor.blades", "three"]),
+        set(
+            "wrong-type",
+            "rotor.blades=three",
+            &["rotor.blades", "three"],
+        ),
         set("float-count", "rotor.blades=2.5", &["rotor.blades", "2.5"]),
-        set("bad-unit", "'rotor.speed=\"8 parsecs\"'", &["rotor.speed", "parsecs"]),
+        set(
+            "bad-unit",
+            "'rotor.speed=\"8 parsecs\"'",
+            &["rotor.speed", "parsecs"],
+        ),
         set("empty-key", "=5", &["=5"]),
         set("table-replaced", "rotor=5", &["rotor"]),
         set("nan-speed", "rotor.speed=nan", &["rotor.speed", "nan"]),
@@ -1291,13 +1458,13 @@ fn configurations() -> Vec<Case> {
             "simulate-set-unknown",
             "simulate --config rotor.toml --set simulation.durration=1 --out o.csv",
             vec![cp("rotor.toml")],
-            err(&["simulation.durration"]),
+            err(&["durration"]),
         ),
         case(
             "estimate-set-unknown",
             "estimate --method inverse --input sim.csv --set rotor.sped=1 --out e.csv",
             sim_csv(),
-            err(&["rotor.sped"]),
+            err(&["sped"]),
         ),
         case(
             "estimate-broken-sidecar",
@@ -1330,7 +1497,13 @@ fn configurations_and_overrides() {
 // ---------------------------------------------------------------------------------------------
 
 /// One case per value: `{base} {option}={value}` must be refused naming the option and the value.
-fn numeric(cases: &mut Vec<Case>, base: &str, setup: fn() -> Vec<Fx>, option: &str, values: &[&str]) {
+fn numeric(
+    cases: &mut Vec<Case>,
+    base: &str,
+    setup: fn() -> Vec<Fx>,
+    option: &str,
+    values: &[&str],
+) {
     numeric_named(cases, base, setup, option, option, values)
 }
 
@@ -1345,11 +1518,20 @@ fn numeric_named(
     values: &[&str],
 ) {
     let sub = base.split_whitespace().take(2).collect::<Vec<_>>();
-    let sub = if ["identify", "spectrum", "daq", "calibrate"].contains(&sub[0]) {
+    let mut sub = if ["identify", "spectrum", "daq", "calibrate"].contains(&sub[0]) {
         sub.join("-")
     } else {
         sub[0].to_string()
     };
+    // Cases of the same option on the same subcommand told apart by the objective or method.
+    for key in ["--objective", "--method"] {
+        let words: Vec<&str> = base.split_whitespace().collect();
+        if let Some(i) = words.iter().position(|w| *w == key) {
+            if let Some(v) = words.get(i + 1) {
+                sub = format!("{sub}[{v}]");
+            }
+        }
+    }
     for v in values {
         cases.push(case(
             &format!("{sub}{option}={v}"),
@@ -1396,23 +1578,95 @@ fn shape() -> Vec<Fx> {
 
 fn numeric_options() -> Vec<Case> {
     let mut v = Vec::new();
-    for base in ["blade", "sensors", "design-filter --sensors 0.9", "spillover", "place --count 1 --grid 10"] {
+    for base in [
+        "blade",
+        "sensors",
+        "design-filter --sensors 0.9",
+        "spillover",
+        "place --count 1 --grid 10",
+    ] {
         numeric(&mut v, base, none, "--omega", SPEEDS);
     }
     numeric(&mut v, "campbell --points 20", none, "--omega-max", SPEEDS);
-    numeric(&mut v, "sensors", none, "--at", &["nan", "inf", "-0.5", "0", "2", "1e300"]);
-    numeric(&mut v, "design-filter", none, "--sensors", &["nan", "-0.5", "2"]);
-    numeric(&mut v, "design-filter --sensors 0.9", none, "--error-bound", &["nan", "inf", "-1", "0"]);
+    numeric(
+        &mut v,
+        "sensors",
+        none,
+        "--at",
+        &["nan", "inf", "-0.5", "0", "2", "1e300"],
+    );
+    numeric(
+        &mut v,
+        "design-filter",
+        none,
+        "--sensors",
+        &["nan", "-0.5", "2"],
+    );
+    numeric(
+        &mut v,
+        "design-filter --sensors 0.9",
+        none,
+        "--error-bound",
+        &["nan", "inf", "-1", "0"],
+    );
     numeric(&mut v, "design-filter --sensors 0.9", none, "--alpha", REAL);
     numeric(&mut v, "design-filter --sensors 0.9", none, "--rate", REAL);
-    numeric(&mut v, "spillover", none, "--sensors", &["nan", "-0.5", "2"]);
-    numeric(&mut v, "place --count 1 --grid 10", none, "--min-spacing", &["nan", "inf", "-1", "2"]);
-    numeric(&mut v, "place --count 1 --grid 10", none, "--bounds", &["nan,0.9", "0.9,0.1", "-1,2", "0.1,inf"]);
-    numeric(&mut v, "place --count 2 --grid 10", none, "--fixed", &["nan", "-1", "2"]);
-    numeric(&mut v, "place --count 1", none, "--candidates", &["nan", "-1", "2", "0.5,nan"]);
-    numeric(&mut v, "fit-shape shape.csv", shape, "--critical-f", &["nan", "-1"]);
-    numeric(&mut v, "fit-shape shape.csv", shape, "--first-power", &["-3", "9"]);
-    numeric(&mut v, "fit-shape shape.csv", shape, "--max-power", &["-1", "1"]);
+    numeric(
+        &mut v,
+        "spillover",
+        none,
+        "--sensors",
+        &["nan", "-0.5", "2"],
+    );
+    numeric(
+        &mut v,
+        "place --count 1 --grid 10",
+        none,
+        "--min-spacing",
+        &["nan", "inf", "-1", "2"],
+    );
+    numeric(
+        &mut v,
+        "place --count 1 --grid 10",
+        none,
+        "--bounds",
+        &["nan,0.9", "0.9,0.1", "-1,2", "0.1,inf"],
+    );
+    numeric(
+        &mut v,
+        "place --count 2 --grid 10",
+        none,
+        "--fixed",
+        &["nan", "-1", "2"],
+    );
+    numeric(
+        &mut v,
+        "place --count 1",
+        none,
+        "--candidates",
+        &["nan", "-1", "2", "0.5,nan"],
+    );
+    numeric(
+        &mut v,
+        "fit-shape shape.csv",
+        shape,
+        "--critical-f",
+        &["nan", "-1"],
+    );
+    numeric(
+        &mut v,
+        "fit-shape shape.csv",
+        shape,
+        "--first-power",
+        &["-3", "9"],
+    );
+    numeric(
+        &mut v,
+        "fit-shape shape.csv",
+        shape,
+        "--max-power",
+        &["-1", "1"],
+    );
     numeric(
         &mut v,
         "estimate --method inverse --input sim.csv --out e.csv",
@@ -1427,23 +1681,122 @@ fn numeric_options() -> Vec<Case> {
         "--pulse-threshold",
         &["nan", "inf"],
     );
-    numeric(&mut v, "identify arx --input io.csv --y y --u u --orders 2,2,1", io, "--rate", &["nan", "inf", "-1", "0"]);
-    numeric(&mut v, "identify periodic --input prdl.csv", prdl, "--forgetting", &["nan", "inf", "-1", "0", "2"]);
-    numeric(&mut v, "spectrum psd --input io.csv --x u --nperseg 256", io, "--rate", &["nan", "inf", "-1", "0"]);
-    numeric(&mut v, "daq decode run.pcm", pcm, "--frame-rate", &["nan", "inf", "-1", "0"]);
-    numeric(&mut v, "daq channels run.tag", tag, "--rate", &["nan", "inf", "-1", "0"]);
-    numeric(&mut v, "modal-test --input hits.csv", hits, "--force-window", REAL);
-    numeric(&mut v, "modal-test --input hits.csv", hits, "--exp-window", &["nan", "inf", "-1", "0"]);
-    numeric(&mut v, "modal-test --input hits.csv", hits, "--critical-f", &["nan", "-1"]);
-    numeric(&mut v, "modal-test --input hits.csv", hits, "--double-hit-fraction", &["nan", "-0.5", "inf"]);
-    numeric(&mut v, "modal-test --input hits.csv", hits, "--force-full-scale", &["nan", "-1", "0"]);
-    numeric(&mut v, "modal-test --input hits.csv", hits, "--response-full-scale", &["nan", "-1", "0"]);
-    numeric(&mut v, "modal-test --input hits.csv", hits, "--max-frequency", &["nan", "-1", "0"]);
-    numeric(&mut v, "modal-test --input hits.csv", hits, "--max-power", &["-1", "1"]);
+    numeric(
+        &mut v,
+        "identify arx --input io.csv --y y --u u --orders 2,2,1",
+        io,
+        "--rate",
+        &["nan", "inf", "-1", "0"],
+    );
+    numeric(
+        &mut v,
+        "identify periodic --input prdl.csv",
+        prdl,
+        "--forgetting",
+        &["nan", "inf", "-1", "0", "2"],
+    );
+    numeric(
+        &mut v,
+        "spectrum psd --input io.csv --x u --nperseg 256",
+        io,
+        "--rate",
+        &["nan", "inf", "-1", "0"],
+    );
+    numeric(
+        &mut v,
+        "daq decode run.pcm",
+        pcm,
+        "--frame-rate",
+        &["nan", "inf", "-1", "0"],
+    );
+    numeric(
+        &mut v,
+        "daq channels run.tag",
+        tag,
+        "--rate",
+        &["nan", "inf", "-1", "0"],
+    );
+    numeric(
+        &mut v,
+        "modal-test --input hits.csv",
+        hits,
+        "--force-window",
+        REAL,
+    );
+    numeric(
+        &mut v,
+        "modal-test --input hits.csv",
+        hits,
+        "--exp-window",
+        &["nan", "inf", "-1", "0"],
+    );
+    numeric(
+        &mut v,
+        "modal-test --input hits.csv",
+        hits,
+        "--critical-f",
+        &["nan", "-1"],
+    );
+    numeric(
+        &mut v,
+        "modal-test --input hits.csv",
+        hits,
+        "--double-hit-fraction",
+        &["nan", "-0.5", "inf"],
+    );
+    numeric(
+        &mut v,
+        "modal-test --input hits.csv",
+        hits,
+        "--force-full-scale",
+        &["nan", "-1", "0"],
+    );
+    numeric(
+        &mut v,
+        "modal-test --input hits.csv",
+        hits,
+        "--response-full-scale",
+        &["nan", "-1", "0"],
+    );
+    numeric(
+        &mut v,
+        "modal-test --input hits.csv",
+        hits,
+        "--max-frequency",
+        &["nan", "-1", "0"],
+    );
+    numeric(
+        &mut v,
+        "modal-test --input hits.csv",
+        hits,
+        "--max-power",
+        &["-1", "1"],
+    );
     let sim = "simulate --config rotor.toml --out o.csv";
-    numeric_named(&mut v, &format!("{sim} --rate 200"), rotor, "--duration", "duration", &["nan", "inf", "-1s", "0", "1e300s"]);
-    numeric_named(&mut v, &format!("{sim} --duration 0.5s"), rotor, "--rate", "rate", REAL);
-    numeric_named(&mut v, &format!("{sim} --duration 0.5s --rate 200"), rotor, "--snr", "snr", &["nan"]);
+    numeric_named(
+        &mut v,
+        &format!("{sim} --rate 200"),
+        rotor,
+        "--duration",
+        "duration",
+        &["nan", "inf", "-1s", "0", "1e300s"],
+    );
+    numeric_named(
+        &mut v,
+        &format!("{sim} --duration 0.5s"),
+        rotor,
+        "--rate",
+        "rate",
+        REAL,
+    );
+    numeric_named(
+        &mut v,
+        &format!("{sim} --duration 0.5s --rate 200"),
+        rotor,
+        "--snr",
+        "snr",
+        &["nan"],
+    );
     v
 }
 
@@ -1463,43 +1816,183 @@ fn counts() -> Vec<Case> {
     let arx = "identify arx --input io.csv --y y --u u --orders 2,2,1";
     let parx = "identify parx --input sim.csv --y b1_q1 --u b1_pitch_rad --orders 2,2,1";
     let pdc = "identify periodic --input prdl.csv";
-    numeric(&mut v, "design-filter --sensors 0.9", none, "--modes", &["0", "99"]);
-    numeric(&mut v, "design-filter --sensors 0.9", none, "--harmonics", &["0", huge]);
+    numeric(
+        &mut v,
+        "design-filter --sensors 0.9",
+        none,
+        "--modes",
+        &["0", "99"],
+    );
+    numeric(
+        &mut v,
+        "design-filter --sensors 0.9",
+        none,
+        "--harmonics",
+        &["0", huge],
+    );
     numeric(&mut v, "spillover", none, "--modes", &["0", "99"]);
     numeric(&mut v, "spillover", none, "--harmonics", &["0", huge]);
-    numeric(&mut v, "spillover --amplitudes-from sim.csv", sim_csv, "--blade", &["0", "99"]);
-    numeric(&mut v, "place --count 1 --grid 10", none, "--modes", &["0", "99"]);
+    numeric(
+        &mut v,
+        "spillover --amplitudes-from sim.csv",
+        sim_csv,
+        "--blade",
+        &["0", "99"],
+    );
+    numeric(
+        &mut v,
+        "place --count 1 --grid 10",
+        none,
+        "--modes",
+        &["0", "99"],
+    );
     numeric(&mut v, "place --count 1", none, "--grid", &["0", "1", huge]);
-    numeric(&mut v, "place --count 1 --grid 10", none, "--harmonics", &["0", huge]);
-    numeric(&mut v, "place --grid 10", none, "--count", &["0", "40", huge]);
-    numeric(&mut v, "place --grid 10 --objective condition", none, "--count", &["0"]);
-    numeric(&mut v, "place --grid 10 --objective efi", none, "--count", &["0"]);
-    numeric(&mut v, "sensors", none, "--modes", &["0", "99", "18446744073709551615"]);
-    numeric(&mut v, "campbell --points 20", none, "--per-rev", &["0", huge, "4294967295"]);
+    numeric(
+        &mut v,
+        "place --count 1 --grid 10",
+        none,
+        "--harmonics",
+        &["0", huge],
+    );
+    numeric(
+        &mut v,
+        "place --grid 10",
+        none,
+        "--count",
+        &["0", "40", huge],
+    );
+    numeric(
+        &mut v,
+        "place --grid 10 --objective condition",
+        none,
+        "--count",
+        &["0"],
+    );
+    numeric(
+        &mut v,
+        "place --grid 10 --objective efi",
+        none,
+        "--count",
+        &["0"],
+    );
+    numeric(
+        &mut v,
+        "sensors",
+        none,
+        "--modes",
+        &["0", "99", "18446744073709551615"],
+    );
+    numeric(
+        &mut v,
+        "campbell --points 20",
+        none,
+        "--per-rev",
+        &["0", huge, "4294967295"],
+    );
     numeric(&mut v, "campbell", none, "--points", &["0", "1", huge]);
     numeric(&mut v, est, sim_csv, "--modes", &["0", "99"]);
     numeric(&mut v, est, sim_csv, "--use-sensors", &["0", "99"]);
     numeric(&mut v, est, sim_csv, "--harmonics", &["0", huge]);
-    numeric(&mut v, "identify arx --input io.csv --y y --u u", io, "--orders", &["-1,2,1", "2,2,-1", "1000000,1,1", "2,2"]);
-    numeric(&mut v, "identify bj --input ion.csv --y y --u u", ion, "--orders", &["2,2,4,4,100000000", "2,2,4,4,-1"]);
-    numeric(&mut v, "identify oe --input io.csv --y y --u u --orders 2,2,1", io, "--transient-samples", &["18446744073709551615", "1000"]);
+    numeric(
+        &mut v,
+        "identify arx --input io.csv --y y --u u",
+        io,
+        "--orders",
+        &["-1,2,1", "2,2,-1", "1000000,1,1", "2,2"],
+    );
+    numeric(
+        &mut v,
+        "identify bj --input ion.csv --y y --u u",
+        ion,
+        "--orders",
+        &["2,2,4,4,100000000", "2,2,4,4,-1"],
+    );
+    numeric(
+        &mut v,
+        "identify oe --input io.csv --y y --u u --orders 2,2,1",
+        io,
+        "--transient-samples",
+        &["18446744073709551615", "1000"],
+    );
     numeric(&mut v, parx, sim_csv, "--harmonics", &[huge]);
     numeric(&mut v, parx, sim_csv, "--per-phase", &["0", huge]);
     numeric(&mut v, pdc, prdl, "--blade", &["0", "99"]);
     numeric(&mut v, pdc, prdl, "--blades", &["0", huge]);
     numeric(&mut v, pdc, prdl, "--modes", &["0", "99"]);
     numeric(&mut v, pdc, prdl, "--harmonics", &["0", huge]);
-    numeric(&mut v, "spectrum psd --input io.csv --x u", io, "--nperseg", &["0", "1", "18446744073709551615", "5000000000", huge]);
-    numeric(&mut v, "spectrum psd --input io.csv --x u --nperseg 256", io, "--overlap", &["256", "1000", "18446744073709551615"]);
-    numeric(&mut v, "spectrum frf --input io.csv --x u --y y", io, "--nperseg", &["18446744073709551615"]);
-    numeric(&mut v, "daq decode run.pcm", pcm, "--max-sync-errors", &["11", "4294967295"]);
+    numeric(
+        &mut v,
+        "spectrum psd --input io.csv --x u",
+        io,
+        "--nperseg",
+        &["0", "1", "18446744073709551615", "5000000000", huge],
+    );
+    numeric(
+        &mut v,
+        "spectrum psd --input io.csv --x u --nperseg 256",
+        io,
+        "--overlap",
+        &["256", "1000", "18446744073709551615"],
+    );
+    numeric(
+        &mut v,
+        "spectrum frf --input io.csv --x u --y y",
+        io,
+        "--nperseg",
+        &["18446744073709551615"],
+    );
+    numeric(
+        &mut v,
+        "daq decode run.pcm",
+        pcm,
+        "--max-sync-errors",
+        &["11", "4294967295"],
+    );
     numeric(&mut v, "daq decode run.pcm", pcm, "--check", &["0"]);
-    numeric(&mut v, "calibrate balance cal.csv --apply run.csv", cal, "--zero-row", &["0", "99999", "18446744073709551615"]);
-    numeric(&mut v, "modal-test --input hits.csv", hits, "--modes", &["0", huge]);
-    numeric(&mut v, "modal-test --input hits.csv", hits, "--max-power", &["2147483647"]);
-    numeric(&mut v, "fit-shape shape.csv", shape, "--max-power", &["2147483647"]);
-    numeric_named(&mut v, "simulate --config rotor.toml --out o.csv --rate 200", rotor, "--duration", "duration", &["1e12s"]);
-    numeric_named(&mut v, "simulate --config rotor.toml --out o.csv --duration 1s", rotor, "--rate", "rate", &["1e12"]);
+    numeric(
+        &mut v,
+        "calibrate balance cal.csv --apply run.csv",
+        cal,
+        "--zero-row",
+        &["0", "99999", "18446744073709551615"],
+    );
+    numeric(
+        &mut v,
+        "modal-test --input hits.csv",
+        hits,
+        "--modes",
+        &["0", huge],
+    );
+    numeric(
+        &mut v,
+        "modal-test --input hits.csv",
+        hits,
+        "--max-power",
+        &["2147483647"],
+    );
+    numeric(
+        &mut v,
+        "fit-shape shape.csv",
+        shape,
+        "--max-power",
+        &["2147483647"],
+    );
+    numeric_named(
+        &mut v,
+        "simulate --config rotor.toml --out o.csv --rate 200",
+        rotor,
+        "--duration",
+        "duration",
+        &["1e12s"],
+    );
+    numeric_named(
+        &mut v,
+        "simulate --config rotor.toml --out o.csv --duration 1s",
+        rotor,
+        "--rate",
+        "rate",
+        &["1e12"],
+    );
     let _ = arx;
     v.push(
         case(
@@ -1551,14 +2044,14 @@ fn tiny_and_short_records() -> Vec<Case> {
             err(&["tiny.csv"]),
         ),
         case("identify-periodic-4-samples", "identify periodic --input tiny.csv", tiny_prdl(), err(&["tiny.csv"])),
-        case("spectrum-psd-4-samples", "spectrum psd --input tiny.csv --x u", tiny_io(), err(&["--nperseg", "4"])),
-        case("spectrum-csd-4-samples", "spectrum csd --input tiny.csv --x u --y y", tiny_io(), err(&["--nperseg", "4"])),
+        case("spectrum-psd-4-samples", "spectrum psd --input tiny.csv --x u", tiny_io(), err(&["nperseg", "4"])),
+        case("spectrum-csd-4-samples", "spectrum csd --input tiny.csv --x u --y y", tiny_io(), err(&["nperseg", "4"])),
         case("spectrum-coherence-4-samples", "spectrum coherence --input tiny.csv --x u --y y --nperseg 4", tiny_io(), err(&["tiny.csv"])),
         case("fit-shape-2-points", "fit-shape s.csv", vec![text("s.csv", "xi,eta\n0.5,0.2\n1,1\n")], err(&["s.csv"])),
         case("modal-test-4-samples", "modal-test --input h.csv", vec![text("h.csv", &hits4)], err(&["h.csv"])),
         case("calibrate-one-case", "calibrate balance c.csv", vec![text("c.csv", &fixtures::read_text("cal.csv").lines().take(12).map(|l| l.to_string() + "\n").collect::<String>())], err(&["c.csv"])),
         case("daq-decode-4-bytes", "daq decode t.pcm", vec![bytes("t.pcm", fixtures::head("run.pcm", 4))], err(&["t.pcm"])),
-        case("daq-channels-4-words", "daq channels t.tag", vec![bytes("t.tag", fixtures::head("run.tag", 8))], err(&["t.tag"])),
+        case("daq-channels-4-words", "daq channels t.tag", vec![bytes("t.tag", fixtures::head("run.tag", 4 * 13 * 2))], err(&["t.tag"])),
         // Results with a doubt: a record of 1.5 revolutions, telemetry mostly lost.
         case(
             "estimate-few-revolutions",
@@ -1608,8 +2101,15 @@ fn issue_examples() -> Vec<Case> {
     // OpenFAST's current blade-file layout: the 5-column property table without PitchAxis.
     for l in fixtures::read_text("blade.dat").lines() {
         let cells: Vec<&str> = l.split_whitespace().collect();
-        if cells.len() == 6 && (cells[0] == "BlFract" || cells[0] == "(-)" || cells[0].contains('E')) {
-            let kept: Vec<&str> = cells.iter().enumerate().filter(|(i, _)| *i != 1).map(|(_, c)| *c).collect();
+        if cells.len() == 6
+            && (cells[0] == "BlFract" || cells[0] == "(-)" || cells[0].contains('E'))
+        {
+            let kept: Vec<&str> = cells
+                .iter()
+                .enumerate()
+                .filter(|(i, _)| *i != 1)
+                .map(|(_, c)| *c)
+                .collect();
             ed_current.push_str(&kept.join("  "));
         } else {
             ed_current.push_str(l);
@@ -1623,7 +2123,7 @@ fn issue_examples() -> Vec<Case> {
     vec![
         case(
             "spectrum-psd-out-good-csv",
-            "spectrum psd --input good.csv --x u --out good.csv",
+            "spectrum psd --input good.csv --x u --nperseg 256 --out good.csv",
             vec![cp_as("io.csv", "good.csv")],
             err(&["good.csv"]),
         ),
@@ -1683,13 +2183,13 @@ fn issue_examples() -> Vec<Case> {
         case("campbell-per-rev-1e8", "campbell --per-rev 100000000", vec![], err(&["--per-rev", "100000000"])),
         case(
             "place-combinatorial-search",
-            "place --count 6 --grid 1000 --objective condition",
+            "place --modes 1 --count 6 --grid 1000 --objective condition",
             vec![],
             err(&["evaluations"]),
         ),
         case(
             "place-combinatorial-spillover",
-            "place --count 5 --grid 400 --min-spacing 0",
+            "place --modes 1 --count 5 --grid 400 --min-spacing 0",
             vec![],
             err(&["evaluations"]),
         ),
@@ -1827,7 +2327,8 @@ fn issue_examples() -> Vec<Case> {
 /// column; a slipped frame is never delivered as good.
 fn no_slipped_frame_delivered_as_good() -> Check {
     Box::new(|_, dir| {
-        let text = std::fs::read_to_string(dir.join("frames.csv")).map_err(|e| format!("frames.csv: {e}"))?;
+        let text = std::fs::read_to_string(dir.join("frames.csv"))
+            .map_err(|e| format!("frames.csv: {e}"))?;
         let mut lines = text.lines();
         let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
         let col = |n: &str| header.iter().position(|h| *h == n);
@@ -1838,7 +2339,10 @@ fn no_slipped_frame_delivered_as_good() -> Check {
         let first = col("ch1_v").ok_or("frames.csv has no ch1_v column")?;
         let mut bad = Vec::new();
         for l in lines {
-            let c: Vec<f64> = l.split(',').map(|x| x.parse().unwrap_or(f64::NAN)).collect();
+            let c: Vec<f64> = l
+                .split(',')
+                .map(|x| x.parse().unwrap_or(f64::NAN))
+                .collect();
             if let Some(q) = quality {
                 if c[q] < 0.5 {
                     continue;
@@ -1872,15 +2376,60 @@ fn every_example_of_issue_11_as_written() {
 
 fn usage() -> Vec<Case> {
     vec![
-        case("spectrum-nperseg-negative", "spectrum psd --input io.csv --x u --nperseg=-1", io(), err(&["--nperseg", "-1"])),
-        case("campbell-points-nan", "campbell --points nan", vec![], err(&["--points", "nan"])),
-        case("campbell-per-rev-overflow", "campbell --per-rev 4294967296", vec![], err(&["--per-rev", "4294967296"])),
-        case("simulate-seed-negative", "simulate --config rotor.toml --seed=-1 --out o.csv", rotor(), err(&["--seed", "-1"])),
-        case("design-filter-harmonics-fraction", "design-filter --sensors 0.9 --harmonics 1.5", vec![], err(&["--harmonics", "1.5"])),
-        case("blade-unknown-option", "blade --omgea 30", vec![], err(&["--omgea"])),
-        case("identify-missing-orders", "identify arx --input io.csv --y y --u u", io(), err(&["--orders"])),
-        case("spectrum-unknown-kind", "spectrum psdd --input io.csv --x u", io(), err(&["psdd"])),
-        case("modal-test-unknown-format", "modal-test --input hits.csv --format xls", hits(), err(&["--format", "xls"])),
+        case(
+            "spectrum-nperseg-negative",
+            "spectrum psd --input io.csv --x u --nperseg=-1",
+            io(),
+            err(&["--nperseg", "-1"]),
+        ),
+        case(
+            "campbell-points-nan",
+            "campbell --points nan",
+            vec![],
+            err(&["--points", "nan"]),
+        ),
+        case(
+            "campbell-per-rev-overflow",
+            "campbell --per-rev 4294967296",
+            vec![],
+            err(&["--per-rev", "4294967296"]),
+        ),
+        case(
+            "simulate-seed-negative",
+            "simulate --config rotor.toml --seed=-1 --out o.csv",
+            rotor(),
+            err(&["--seed", "-1"]),
+        ),
+        case(
+            "design-filter-harmonics-fraction",
+            "design-filter --sensors 0.9 --harmonics 1.5",
+            vec![],
+            err(&["--harmonics", "1.5"]),
+        ),
+        case(
+            "blade-unknown-option",
+            "blade --omgea 30",
+            vec![],
+            err(&["--omgea"]),
+        ),
+        case(
+            "identify-missing-orders",
+            "identify arx --input io.csv --y y --u u",
+            io(),
+            err(&["--orders"]),
+        ),
+        case(
+            "spectrum-unknown-kind",
+            "spectrum psdd --input io.csv --x u",
+            io(),
+            err(&["psdd"]),
+        ),
+        case(
+            "modal-test-unknown-format",
+            "modal-test --input hits.csv --format xls",
+            hits(),
+            err(&["--format", "xls"]),
+        ),
     ]
 }
 

@@ -122,8 +122,17 @@ fn build(d: &Path) {
     run(
         d,
         &[
-            "simulate", "--preset", "prdl", "--duration", "3s", "--rate", "400", "--seed", "2",
-            "--out", "prdl.csv",
+            "simulate",
+            "--preset",
+            "prdl",
+            "--duration",
+            "3s",
+            "--rate",
+            "400",
+            "--seed",
+            "2",
+            "--out",
+            "prdl.csv",
         ],
     );
     // Record cuts of sim.csv, each with the sidecar that carries the configuration.

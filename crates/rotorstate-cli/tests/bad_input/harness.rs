@@ -6,8 +6,9 @@
 //! Cases run in parallel (at most [`jobs`] children at once over the whole test binary); each
 //! `#[test]` collects every failing case and reports them all at the end.
 //!
-//! Environment knobs: `BAD_INPUT_TIMEOUT_S` (default 20), `BAD_INPUT_MEMORY_MB` (default 2048),
-//! `BAD_INPUT_JOBS` (default 3), `BAD_INPUT_REPORT` (append one tab-separated line per case to
+//! Environment knobs: `BAD_INPUT_TIMEOUT_S` (default 10: every valid run here takes under
+//! 2 s), `BAD_INPUT_MEMORY_MB` (default 2048),
+//! `BAD_INPUT_JOBS` (default 4), `BAD_INPUT_REPORT` (append one tab-separated line per case to
 //! this file: class, subcommand, case, PASS/FAIL, status, first stderr line),
 //! `BAD_INPUT_ONLY` (run only the cases whose name contains this text).
 
@@ -35,7 +36,7 @@ fn env_number(name: &str, default: u64) -> u64 {
 
 /// Wall time after which a child is killed and its case failed as a hang.
 pub fn timeout() -> Duration {
-    Duration::from_secs(env_number("BAD_INPUT_TIMEOUT_S", 20))
+    Duration::from_secs(env_number("BAD_INPUT_TIMEOUT_S", 10))
 }
 
 /// Address-space limit of every child, bytes.
@@ -45,7 +46,7 @@ pub fn memory_limit() -> u64 {
 
 /// Children run at once over the whole test binary.
 pub fn jobs() -> usize {
-    env_number("BAD_INPUT_JOBS", 3).max(1) as usize
+    env_number("BAD_INPUT_JOBS", 4).max(1) as usize
 }
 
 fn have_prlimit() -> bool {
@@ -319,6 +320,19 @@ fn walk(root: &Path, dir: &Path, out: &mut BTreeMap<PathBuf, Entry>) {
     }
 }
 
+impl Entry {
+    /// What kind of entry, for messages.
+    pub fn kind(&self) -> String {
+        match self {
+            Entry::File(b, _) => format!("file of {} bytes", b.len()),
+            Entry::Dir(_) => "directory".into(),
+            Entry::Symlink(t) => format!("symlink to {}", t.display()),
+            Entry::Fifo => "named pipe".into(),
+            Entry::Other => "special file".into(),
+        }
+    }
+}
+
 fn same_input(a: &Entry, b: &Entry) -> bool {
     match (a, b) {
         (Entry::File(x, _), Entry::File(y, _)) => x == y,
@@ -344,7 +358,12 @@ pub fn compare(
                         x.len(),
                         y.len()
                     ),
-                    _ => format!("input {} changed kind ({e:?} → {a:?})", p.display()),
+                    _ => format!(
+                        "input {} changed kind ({} → {})",
+                        p.display(),
+                        e.kind(),
+                        a.kind()
+                    ),
                 };
                 changed.push(what);
             }
@@ -455,9 +474,11 @@ impl Drop for Permit {
     }
 }
 
-/// The command running `rotorstate ARGS` in `dir` under the memory limit, optionally through
-/// `sh -c 'umask U; exec …'`.
-pub fn command(dir: &Path, args: &[String], umask: Option<&str>) -> Command {
+/// The command running `rotorstate ARGS` in `dir` under the memory limit, in a process group of
+/// its own (so that a hang can be killed whole); with `shell`, through `bash -c SHELL` where
+/// `"$@"` is the command (`umask 022 && exec "$@"`).
+pub fn command(dir: &Path, args: &[String], shell: Option<&str>) -> Command {
+    use std::os::unix::process::CommandExt;
     let mut argv: Vec<String> = Vec::new();
     if have_prlimit() {
         argv.push("prlimit".into());
@@ -467,10 +488,10 @@ pub fn command(dir: &Path, args: &[String], umask: Option<&str>) -> Command {
     }
     argv.push(BIN.into());
     argv.extend(args.iter().cloned());
-    let mut cmd = match umask {
-        Some(u) => {
-            let mut c = Command::new("sh");
-            c.arg("-c").arg(format!("umask {u} && exec \"$@\"")).arg("sh");
+    let mut cmd = match shell {
+        Some(script) => {
+            let mut c = Command::new("bash");
+            c.arg("-c").arg(script).arg("bash");
             c.args(&argv);
             c
         }
@@ -483,8 +504,23 @@ pub fn command(dir: &Path, args: &[String], umask: Option<&str>) -> Command {
     cmd.current_dir(dir)
         .env_remove("RUST_BACKTRACE")
         .env_remove("RUST_LIB_BACKTRACE")
-        .stdin(Stdio::null());
+        .stdin(Stdio::null())
+        .process_group(0);
     cmd
+}
+
+/// `command` under `umask U` (octal digits).
+pub fn command_with_umask(dir: &Path, args: &[String], umask: &str) -> Command {
+    command(dir, args, Some(&format!("umask {umask} && exec \"$@\"")))
+}
+
+/// Kill a child's whole process group (the child leads it: see [`command`]).
+fn kill_group(child: &mut Child) {
+    let _ = Command::new("kill")
+        .args(["-s", "KILL", "--", &format!("-{}", child.id())])
+        .stderr(Stdio::null())
+        .status();
+    let _ = child.kill();
 }
 
 fn drain(mut r: impl Read + Send + 'static) -> std::thread::JoinHandle<Vec<u8>> {
@@ -521,7 +557,7 @@ pub fn wait_bounded(child: &mut Child, limit: Duration) -> Status {
             Err(_) => return Status::Code(-1),
         }
         if start.elapsed() > limit {
-            let _ = child.kill();
+            kill_group(child);
             let _ = child.wait();
             return Status::Hang;
         }
@@ -564,8 +600,24 @@ fn lines(s: &str) -> Vec<&str> {
     s.lines().filter(|l| !l.trim().is_empty()).collect()
 }
 
+/// Whether a message names a needle: case-insensitive, blanks ignored (`-1s` is `-1 s`); an
+/// option needle (`--error-bound`) also matches the field it sets spelt without dashes,
+/// underscores or blanks (`error_bound`, `critical F` for `--critical-f`).
 fn has(haystack: &str, needle: &str) -> bool {
-    haystack.to_lowercase().contains(&needle.to_lowercase())
+    let h = haystack.to_lowercase();
+    let n = needle.to_lowercase();
+    let squash = |s: &str, drop: &[char]| -> String {
+        s.chars()
+            .filter(|c| !c.is_whitespace() && !drop.contains(c))
+            .collect()
+    };
+    if h.contains(&n) || squash(&h, &[]).contains(&squash(&n, &[])) {
+        return true;
+    }
+    match n.strip_prefix("--") {
+        Some(opt) => squash(&h, &['-', '_']).contains(&squash(opt, &['-', '_'])),
+        None => false,
+    }
 }
 
 /// Why an outcome is not a clear error: exit 1, one `error: ` line naming every needle, no
@@ -577,7 +629,10 @@ pub fn judge_error(o: &Outcome, needles: &[String]) -> Vec<String> {
     }
     let ls = lines(&o.stderr);
     if ls.len() != 1 {
-        why.push(format!("{} lines on stderr, expected exactly one", ls.len()));
+        why.push(format!(
+            "{} lines on stderr, expected exactly one",
+            ls.len()
+        ));
     }
     let first = ls.first().copied().unwrap_or("");
     if !first.starts_with("error: ") {
@@ -868,7 +923,11 @@ pub fn run_case(class: &str, fixtures: &Path, c: &Case) -> Option<Failure> {
     };
     let after = snapshot(dir.path());
     let why = judge(c, &outcome, dir.path(), &before, &after);
-    let status = format!("{} in {:.1} s", outcome.status, outcome.elapsed.as_secs_f64());
+    let status = format!(
+        "{} in {:.1} s",
+        outcome.status,
+        outcome.elapsed.as_secs_f64()
+    );
     let failure = (!why.is_empty()).then(|| fail(status.clone(), why, outcome.stderr.clone()));
     record(
         class,

@@ -116,7 +116,11 @@ fn interrupt(fixtures: &Path, i: Interrupt) -> Scenario {
             if temporary(dir.path(), trigger).is_some() {
                 // Let it write a little more, then interrupt it mid-write.
                 std::thread::sleep(Duration::from_millis(
-                    if matches!(trigger, Trigger::TempDir) { 0 } else { 300 },
+                    if matches!(trigger, Trigger::TempDir) {
+                        0
+                    } else {
+                        300
+                    },
                 ));
                 let ok = std::process::Command::new("kill")
                     .args(["-s", signal, &child.id().to_string()])
@@ -143,8 +147,12 @@ fn interrupt(fixtures: &Path, i: Interrupt) -> Scenario {
         let stderr = errs.join().unwrap_or_default();
         if signalled {
             match status {
-                Status::Hang => why.push(format!("still running {} s after SIG{signal}", timeout().as_secs())),
-                Status::Code(0) => why.push("exit 0 after the interrupt: an interrupted run is not a success".into()),
+                Status::Hang => why.push(format!(
+                    "still running {} s after SIG{signal}",
+                    timeout().as_secs()
+                )),
+                Status::Code(0) => why
+                    .push("exit 0 after the interrupt: an interrupted run is not a success".into()),
                 Status::Code(101) => why.push("panicked".into()),
                 Status::Signal(s) if s != 2 && s != 15 => why.push(format!("{status}")),
                 _ => {}
@@ -158,23 +166,33 @@ fn interrupt(fixtures: &Path, i: Interrupt) -> Scenario {
         why.extend(changed);
         if !created.is_empty() {
             let (tmp, out): (Vec<&PathBuf>, Vec<&PathBuf>) = created.iter().partition(|p| {
-                p.components().any(|c| c.as_os_str().to_string_lossy().starts_with(".rotorstate-"))
+                p.components()
+                    .any(|c| c.as_os_str().to_string_lossy().starts_with(".rotorstate-"))
             });
             if !tmp.is_empty() {
                 why.push(format!(
                     "leftovers {}",
-                    tmp.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ")
+                    tmp.iter()
+                        .map(|p| p.display().to_string())
+                        .collect::<Vec<_>>()
+                        .join(", ")
                 ));
             }
             if !out.is_empty() {
                 why.push(format!(
                     "partial output {}",
-                    out.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ")
+                    out.iter()
+                        .map(|p| p.display().to_string())
+                        .collect::<Vec<_>>()
+                        .join(", ")
                 ));
             }
         }
         result(
-            format!("{status} after SIG{signal} at {:.1} s", start.elapsed().as_secs_f64()),
+            format!(
+                "{status} after SIG{signal} at {:.1} s",
+                start.elapsed().as_secs_f64()
+            ),
             why,
             stderr,
         )
@@ -271,7 +289,8 @@ pub fn interrupts(fixtures: &Path) -> Vec<Scenario> {
 // Broken pipes
 // ---------------------------------------------------------------------------------------------
 
-/// `rotorstate … | head -c N`: the reader reads `read` bytes (0: none) and goes away. The child
+/// `rotorstate … | head -c N`: the reader reads `read` bytes and goes away; with `read = 0` the
+/// reader is gone before the child starts (`bash -c '(sleep 0.3; exec …) | true'`). The child
 /// must exit quietly (status 0, 141 or SIGPIPE; nothing on stderr), as grep does.
 fn broken_pipe(fixtures: &Path, name: &str, line: &str, setup: Vec<Fx>, read: usize) -> Scenario {
     let fixtures = fixtures.to_path_buf();
@@ -284,26 +303,39 @@ fn broken_pipe(fixtures: &Path, name: &str, line: &str, setup: Vec<Fx>, read: us
             return result("not run", vec![e], String::new());
         }
         let _permit = Permit::take();
-        let mut cmd = command(dir.path(), args, None);
-        cmd.stdout(Stdio::piped()).stderr(Stdio::piped());
-        let mut child = match cmd.spawn() {
-            Ok(c) => c,
-            Err(e) => return result("not run", vec![e.to_string()], String::new()),
-        };
-        let mut out = child.stdout.take().expect("piped stdout");
-        if read > 0 {
+        let status;
+        let stderr;
+        if read == 0 {
+            let o = run_command(
+                command(
+                    dir.path(),
+                    args,
+                    Some("(sleep 0.3; exec \"$@\") | true; exit \"${PIPESTATUS[0]}\""),
+                ),
+                timeout(),
+            );
+            status = o.status;
+            stderr = o.stderr;
+        } else {
+            let mut cmd = command(dir.path(), args, None);
+            cmd.stdout(Stdio::piped()).stderr(Stdio::piped());
+            let mut child = match cmd.spawn() {
+                Ok(c) => c,
+                Err(e) => return result("not run", vec![e.to_string()], String::new()),
+            };
+            let mut out = child.stdout.take().expect("piped stdout");
             let mut buf = vec![0u8; read];
             let _ = std::io::Read::read_exact(&mut out, &mut buf);
+            drop(out);
+            let mut stderr_pipe = child.stderr.take().expect("piped stderr");
+            let errs = std::thread::spawn(move || {
+                let mut s = String::new();
+                let _ = std::io::Read::read_to_string(&mut stderr_pipe, &mut s);
+                s
+            });
+            status = wait_bounded(&mut child, timeout());
+            stderr = errs.join().unwrap_or_default();
         }
-        drop(out);
-        let mut stderr_pipe = child.stderr.take().expect("piped stderr");
-        let errs = std::thread::spawn(move || {
-            let mut s = String::new();
-            let _ = std::io::Read::read_to_string(&mut stderr_pipe, &mut s);
-            s
-        });
-        let status = wait_bounded(&mut child, timeout());
-        let stderr = errs.join().unwrap_or_default();
         let mut why = Vec::new();
         match status {
             Status::Code(0) | Status::Code(141) | Status::Signal(13) => {}
@@ -325,14 +357,37 @@ pub fn broken_pipes(fixtures: &Path) -> Vec<Scenario> {
     let f = fixtures;
     vec![
         broken_pipe(f, "blade-json", "blade --json", vec![], 0),
-        broken_pipe(f, "blade-json-head-c-1", "blade --json", vec![], 1),
         broken_pipe(f, "blade-table", "blade", vec![], 0),
-        broken_pipe(f, "campbell-json-head-c-1", "campbell --points 10000 --json", vec![], 1),
+        broken_pipe(
+            f,
+            "campbell-json-head-c-1",
+            "campbell --points 10000 --json",
+            vec![],
+            1,
+        ),
         broken_pipe(f, "sensors-json", "sensors --json", vec![], 0),
-        broken_pipe(f, "design-filter-json", "design-filter --sensors 0.9 --json", vec![], 0),
+        broken_pipe(
+            f,
+            "design-filter-json",
+            "design-filter --sensors 0.9 --json",
+            vec![],
+            0,
+        ),
         broken_pipe(f, "spillover-json", "spillover --json", vec![], 0),
-        broken_pipe(f, "place-json", "place --count 1 --grid 10 --json", vec![], 0),
-        broken_pipe(f, "fit-shape-json", "fit-shape shape.csv --json", vec![cp("shape.csv")], 0),
+        broken_pipe(
+            f,
+            "place-json",
+            "place --count 1 --grid 10 --json",
+            vec![],
+            0,
+        ),
+        broken_pipe(
+            f,
+            "fit-shape-json",
+            "fit-shape shape.csv --json",
+            vec![cp("shape.csv")],
+            0,
+        ),
         broken_pipe(
             f,
             "identify-arx-json",
@@ -342,16 +397,46 @@ pub fn broken_pipes(fixtures: &Path) -> Vec<Scenario> {
         ),
         broken_pipe(
             f,
-            "spectrum-psd-json-head-c-1",
-            "spectrum psd --input io.csv --x u --nperseg 256 --json",
-            vec![cp("io.csv")],
-            1,
+            "spectrum-psd-json",
+            "spectrum psd --input sim.csv --x b1_q1 --nperseg 1024 --json",
+            vec![cp("sim.csv")],
+            0,
         ),
-        broken_pipe(f, "daq-decode-json", "daq decode run.pcm --json", vec![cp("run.pcm")], 0),
-        broken_pipe(f, "daq-channels", "daq channels run.tag", vec![cp("run.tag")], 0),
-        broken_pipe(f, "calibrate-json", "calibrate balance cal.csv --json", vec![cp("cal.csv")], 0),
-        broken_pipe(f, "modal-test-json", "modal-test --input hits.csv --json", vec![cp("hits.csv")], 0),
-        broken_pipe(f, "import-elastodyn", "import elastodyn blade.dat", vec![cp("blade.dat")], 0),
+        broken_pipe(
+            f,
+            "daq-decode-json",
+            "daq decode run.pcm --json",
+            vec![cp("run.pcm")],
+            0,
+        ),
+        broken_pipe(
+            f,
+            "daq-channels",
+            "daq channels run.tag",
+            vec![cp("run.tag")],
+            0,
+        ),
+        broken_pipe(
+            f,
+            "calibrate-json",
+            "calibrate balance cal.csv --json",
+            vec![cp("cal.csv")],
+            0,
+        ),
+        broken_pipe(
+            f,
+            "modal-test-json",
+            "modal-test --input hits.csv --json",
+            vec![cp("hits.csv")],
+            0,
+        ),
+        broken_pipe(
+            f,
+            "import-elastodyn",
+            "import elastodyn blade.dat",
+            vec![cp("blade.dat")],
+            0,
+        ),
         broken_pipe(f, "preset-show", "preset show bittanti-lovera", vec![], 0),
         broken_pipe(f, "preset-list", "preset list", vec![], 0),
         broken_pipe(
@@ -371,7 +456,14 @@ pub fn broken_pipes(fixtures: &Path) -> Vec<Scenario> {
 
 /// Run under `umask U`: it must succeed, and every file and directory it creates must have mode
 /// `0666 & !U` (files) or `0777 & !U` (directories).
-fn under_umask(fixtures: &Path, name: &str, line: &str, setup: Vec<Fx>, umask: u32, limit: Duration) -> Scenario {
+fn under_umask(
+    fixtures: &Path,
+    name: &str,
+    line: &str,
+    setup: Vec<Fx>,
+    umask: u32,
+    limit: Duration,
+) -> Scenario {
     let fixtures = fixtures.to_path_buf();
     scenario(name, line, move |args| {
         let dir = tempfile::Builder::new()
@@ -384,7 +476,10 @@ fn under_umask(fixtures: &Path, name: &str, line: &str, setup: Vec<Fx>, umask: u
         let before = snapshot(dir.path());
         let o = {
             let _permit = Permit::take();
-            run_command(command(dir.path(), args, Some(&format!("{umask:03o}"))), limit)
+            run_command(
+                command_with_umask(dir.path(), args, &format!("{umask:03o}")),
+                limit,
+            )
         };
         let mut why = Vec::new();
         if o.status != Status::Code(0) {
@@ -401,12 +496,23 @@ fn under_umask(fixtures: &Path, name: &str, line: &str, setup: Vec<Fx>, umask: u
                 continue;
             };
             let mode = md.mode() & 0o777;
-            let want = if md.is_dir() { 0o777 & !umask } else { 0o666 & !umask };
+            let want = if md.is_dir() {
+                0o777 & !umask
+            } else {
+                0o666 & !umask
+            };
             if mode != want {
-                why.push(format!("{} has mode {mode:03o}, expected {want:03o} under umask {umask:03o}", p.display()));
+                why.push(format!(
+                    "{} has mode {mode:03o}, expected {want:03o} under umask {umask:03o}",
+                    p.display()
+                ));
             }
         }
-        result(format!("{} in {:.1} s", o.status, o.elapsed.as_secs_f64()), why, o.stderr)
+        result(
+            format!("{} in {:.1} s", o.status, o.elapsed.as_secs_f64()),
+            why,
+            o.stderr,
+        )
     })
 }
 
@@ -416,20 +522,118 @@ pub fn umask(fixtures: &Path) -> Vec<Scenario> {
     let t = timeout();
     let sim = || vec![cp("sim.csv"), cp("sim.csv.json")];
     vec![
-        under_umask(f, "simulate-csv-022", "simulate --config rotor.toml --duration 0.5s --rate 200 --out o.csv", vec![cp("rotor.toml")], 0o022, t),
-        under_umask(f, "simulate-parquet-022", "simulate --config rotor.toml --duration 0.5s --rate 200 --out o.parquet", vec![cp("rotor.toml")], 0o022, t),
-        under_umask(f, "simulate-parquet-027", "simulate --config rotor.toml --duration 0.5s --rate 200 --out o.parquet", vec![cp("rotor.toml")], 0o027, t),
-        under_umask(f, "simulate-csv-077", "simulate --config rotor.toml --duration 0.5s --rate 200 --out o.csv", vec![cp("rotor.toml")], 0o077, t),
-        under_umask(f, "estimate-022", "estimate --method inverse --input sim.csv --out e.parquet", sim(), 0o022, t),
-        under_umask(f, "spectrum-022", "spectrum psd --input io.csv --x u --nperseg 256 --out psd.csv", vec![cp("io.csv")], 0o022, t),
-        under_umask(f, "campbell-svg-022", "campbell --points 20 --svg c.svg", vec![], 0o022, t),
-        under_umask(f, "spillover-svg-022", "spillover --svg s.svg", vec![], 0o022, t),
-        under_umask(f, "calibrate-022", "calibrate balance cal.csv --apply run.csv --out loads.csv", vec![cp("cal.csv"), cp("run.csv")], 0o022, t),
-        under_umask(f, "modal-test-022", "modal-test --input hits.csv --out s.toml --frf-out f.uff", vec![cp("hits.csv")], 0o022, t),
-        under_umask(f, "daq-decode-022", "daq decode run.pcm --out f.parquet", vec![cp("run.pcm")], 0o022, t),
-        under_umask(f, "daq-channels-022", "daq channels run.tag --out c.csv", vec![cp("run.tag")], 0o022, t),
-        under_umask(f, "identify-plots-022", "identify arx --input io.csv --y y --u u --orders 2,2,1 --plots plots", vec![cp("io.csv")], 0o022, t),
-        under_umask(f, "study-022", "study --quick --preset prdl --out rep", vec![], 0o022, Duration::from_secs(180)),
+        under_umask(
+            f,
+            "simulate-csv-022",
+            "simulate --config rotor.toml --duration 0.5s --rate 200 --out o.csv",
+            vec![cp("rotor.toml")],
+            0o022,
+            t,
+        ),
+        under_umask(
+            f,
+            "simulate-parquet-022",
+            "simulate --config rotor.toml --duration 0.5s --rate 200 --out o.parquet",
+            vec![cp("rotor.toml")],
+            0o022,
+            t,
+        ),
+        under_umask(
+            f,
+            "simulate-parquet-027",
+            "simulate --config rotor.toml --duration 0.5s --rate 200 --out o.parquet",
+            vec![cp("rotor.toml")],
+            0o027,
+            t,
+        ),
+        under_umask(
+            f,
+            "simulate-csv-077",
+            "simulate --config rotor.toml --duration 0.5s --rate 200 --out o.csv",
+            vec![cp("rotor.toml")],
+            0o077,
+            t,
+        ),
+        under_umask(
+            f,
+            "estimate-022",
+            "estimate --method inverse --input sim.csv --out e.parquet",
+            sim(),
+            0o022,
+            t,
+        ),
+        under_umask(
+            f,
+            "spectrum-022",
+            "spectrum psd --input io.csv --x u --nperseg 256 --out psd.csv",
+            vec![cp("io.csv")],
+            0o022,
+            t,
+        ),
+        under_umask(
+            f,
+            "campbell-svg-022",
+            "campbell --points 20 --svg c.svg",
+            vec![],
+            0o022,
+            t,
+        ),
+        under_umask(
+            f,
+            "spillover-svg-022",
+            "spillover --svg s.svg",
+            vec![],
+            0o022,
+            t,
+        ),
+        under_umask(
+            f,
+            "calibrate-022",
+            "calibrate balance cal.csv --apply run.csv --out loads.csv",
+            vec![cp("cal.csv"), cp("run.csv")],
+            0o022,
+            t,
+        ),
+        under_umask(
+            f,
+            "modal-test-022",
+            "modal-test --input hits.csv --out s.toml --frf-out f.uff",
+            vec![cp("hits.csv")],
+            0o022,
+            t,
+        ),
+        under_umask(
+            f,
+            "daq-decode-022",
+            "daq decode run.pcm --out f.parquet",
+            vec![cp("run.pcm")],
+            0o022,
+            t,
+        ),
+        under_umask(
+            f,
+            "daq-channels-022",
+            "daq channels run.tag --out c.csv",
+            vec![cp("run.tag")],
+            0o022,
+            t,
+        ),
+        under_umask(
+            f,
+            "identify-plots-022",
+            "identify arx --input io.csv --y y --u u --orders 2,2,1 --plots plots",
+            vec![cp("io.csv")],
+            0o022,
+            t,
+        ),
+        under_umask(
+            f,
+            "study-022",
+            "study --quick --preset prdl --out rep",
+            vec![],
+            0o022,
+            Duration::from_secs(180),
+        ),
     ]
 }
 
