@@ -60,10 +60,6 @@ fn io_with(dest: &str, col: &str, f: impl Fn(usize, &str) -> String) -> Fx {
     text(dest, &out)
 }
 
-fn s(v: &[&str]) -> Vec<String> {
-    v.iter().map(|x| x.to_string()).collect()
-}
-
 // ---------------------------------------------------------------------------------------------
 // Controls: the valid commands the cases below damage.
 // ---------------------------------------------------------------------------------------------
@@ -1813,7 +1809,6 @@ fn counts() -> Vec<Case> {
     let mut v = Vec::new();
     let huge = "100000000";
     let est = "estimate --method inverse --input sim.csv --out e.csv";
-    let arx = "identify arx --input io.csv --y y --u u --orders 2,2,1";
     let parx = "identify parx --input sim.csv --y b1_q1 --u b1_pitch_rad --orders 2,2,1";
     let pdc = "identify periodic --input prdl.csv";
     numeric(
@@ -1993,7 +1988,6 @@ fn counts() -> Vec<Case> {
         "rate",
         &["1e12"],
     );
-    let _ = arx;
     v.push(
         case(
             "study--monte-carlo=100000000",
@@ -2455,9 +2449,4 @@ fn broken_pipe_exits_quietly() {
 #[test]
 fn output_files_follow_the_umask() {
     run_scenarios("umask", scenarios::umask(fixtures::dir()));
-}
-
-#[allow(dead_code)]
-fn unused() -> Vec<String> {
-    s(&[])
 }

@@ -614,10 +614,23 @@ fn has(haystack: &str, needle: &str) -> bool {
     if h.contains(&n) || squash(&h, &[]).contains(&squash(&n, &[])) {
         return true;
     }
+    // A number named in another notation (`1e12` written 1000000000000; the 300-digit form of
+    // 1e300 fails the digit-run rule of `judge_error` instead).
+    if let Ok(want) = n.parse::<f64>() {
+        if want.is_finite() && numbers(&h).any(|x| (x - want).abs() <= 1e-12 * want.abs()) {
+            return true;
+        }
+    }
     match n.strip_prefix("--") {
         Some(opt) => squash(&h, &['-', '_']).contains(&squash(opt, &['-', '_'])),
         None => false,
     }
+}
+
+/// The numbers written in a text.
+fn numbers(text: &str) -> impl Iterator<Item = f64> + '_ {
+    text.split(|c: char| !(c.is_ascii_digit() || matches!(c, '.' | 'e' | 'E' | '+' | '-')))
+        .filter_map(|t| t.trim_end_matches('.').parse::<f64>().ok())
 }
 
 /// Why an outcome is not a clear error: exit 1, one `error: ` line naming every needle, no

@@ -7,7 +7,6 @@ use std::path::{Path, PathBuf};
 use std::process::Stdio;
 use std::time::{Duration, Instant};
 
-use super::fixtures;
 use super::harness::*;
 
 fn scenario(
@@ -635,9 +634,4 @@ pub fn umask(fixtures: &Path) -> Vec<Scenario> {
             Duration::from_secs(180),
         ),
     ]
-}
-
-#[allow(dead_code)]
-fn unused() {
-    let _ = fixtures::dir;
 }
