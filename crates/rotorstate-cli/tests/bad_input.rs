@@ -1238,6 +1238,15 @@ fn malformed_files_are_refused() {
 // Configurations and --set
 // ---------------------------------------------------------------------------------------------
 
+/// A word option given a word it does not take: (subcommand, command line, setup, option, word).
+type Choice = (
+    &'static str,
+    &'static str,
+    fn() -> Vec<Fx>,
+    &'static str,
+    &'static str,
+);
+
 fn configurations() -> Vec<Case> {
     let rotor = fixtures::ROTOR_TOML;
     // `blade --config bad.toml` with one line of rotor.toml replaced (or text appended).
@@ -1258,7 +1267,7 @@ fn configurations() -> Vec<Case> {
             err(needles),
         )
     };
-    vec![
+    let mut v = vec![
         edited("unknown-section", "[air]", "[airr]", &["airr"]),
         edited(
             "unknown-key",
@@ -1480,7 +1489,94 @@ fn configurations() -> Vec<Case> {
             sim_csv(),
             err(&["--method", "magic"]),
         ),
-    ]
+    ];
+    // Options that take one of a few words.
+    let choices: &[Choice] = &[
+        (
+            "design-filter",
+            "design-filter --sensors 0.9",
+            none,
+            "--metric",
+            "fuzzy",
+        ),
+        ("spillover", "spillover", none, "--method", "telepathic"),
+        (
+            "place",
+            "place --count 1 --grid 10",
+            none,
+            "--objective",
+            "beauty",
+        ),
+        (
+            "place",
+            "place --count 1 --grid 10",
+            none,
+            "--method",
+            "telepathic",
+        ),
+        (
+            "spectrum",
+            "spectrum psd --input io.csv --x u --nperseg 256",
+            io,
+            "--window",
+            "hamming",
+        ),
+        (
+            "spectrum",
+            "spectrum psd --input io.csv --x u --nperseg 256",
+            io,
+            "--scaling",
+            "loud",
+        ),
+        (
+            "spectrum",
+            "spectrum psd --input io.csv --x u --nperseg 256",
+            io,
+            "--detrend",
+            "linear",
+        ),
+        ("daq-channels", "daq channels run.tag", tag, "--mask", "64"),
+        (
+            "daq-channels",
+            "daq channels run.tag",
+            tag,
+            "--mask",
+            "17-2",
+        ),
+        ("daq-channels", "daq channels run.tag", tag, "--mask", "two"),
+        ("daq-channels", "daq channels run.tag", tag, "--mask", "2-x"),
+        ("daq-decode", "daq decode run.pcm", pcm, "--format", "prdll"),
+        (
+            "daq-channels",
+            "daq channels run.tag",
+            tag,
+            "--map",
+            "prdll",
+        ),
+        (
+            "modal-test",
+            "modal-test --input hits.csv",
+            hits,
+            "--force-window",
+            "50 fortnights",
+        ),
+        (
+            "simulate",
+            "simulate --config rotor.toml --out o.csv",
+            crate::rotor,
+            "--duration",
+            "ten",
+        ),
+    ];
+    for (sub, base, setup, option, value) in choices {
+        v.push(case(
+            &format!("{sub}{option}={value}"),
+            &format!("{base} {option}={value}"),
+            setup(),
+            err(&[option, value]),
+        ));
+    }
+    v
 }
 
 #[test]
@@ -1942,6 +2038,13 @@ fn counts() -> Vec<Case> {
         pcm,
         "--max-sync-errors",
         &["11", "4294967295"],
+    );
+    numeric(
+        &mut v,
+        "daq decode run.pcm",
+        pcm,
+        "--flywheel",
+        &["4294967295"],
     );
     numeric(&mut v, "daq decode run.pcm", pcm, "--check", &["0"]);
     numeric(

@@ -634,7 +634,7 @@ fn numbers(text: &str) -> impl Iterator<Item = f64> + '_ {
 }
 
 /// Why an outcome is not a clear error: exit 1, one `error: ` line naming every needle, no
-/// repeated phrase, no 300-digit numbers.
+/// repeated phrase, no 300-digit numbers, not a refusal by running out of memory.
 pub fn judge_error(o: &Outcome, needles: &[String]) -> Vec<String> {
     let mut why = Vec::new();
     if o.status != Status::Code(1) {
@@ -662,6 +662,11 @@ pub fn judge_error(o: &Outcome, needles: &[String]) -> Vec<String> {
         } else if !has(first, n) {
             why.push(format!("message does not name {n:?}"));
         }
+    }
+    // A refusal by exhaustion is no refusal: without the suite's memory limit the run would
+    // have eaten the machine.
+    if has(first, "out of memory") || has(first, "memory allocation") {
+        why.push("refused only when it ran out of memory (under the suite's limit)".into());
     }
     // Messages: a phrase said twice ("No such file…: No such file…"), or a huge number written
     // out as hundreds of digits.
