@@ -1571,7 +1571,7 @@ fn configurations() -> Vec<Case> {
     for (sub, base, setup, option, value) in choices {
         v.push(case(
             &format!("{sub}{option}={value}"),
-            &format!("{base} {option}={value}"),
+            &format!("{base} {option}='{value}'"),
             setup(),
             err(&[option, value]),
         ));
