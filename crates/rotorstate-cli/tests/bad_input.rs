@@ -2046,6 +2046,34 @@ fn counts() -> Vec<Case> {
         "--flywheel",
         &["4294967295"],
     );
+    numeric(
+        &mut v,
+        "identify armax --input ion.csv --y y --u u",
+        ion,
+        "--orders",
+        &["2,2,1,-1", "2,2,1000000,1"],
+    );
+    numeric(
+        &mut v,
+        "identify oe --input io.csv --y y --u u",
+        io,
+        "--orders",
+        &["2,-2,1", "2,2000,1"],
+    );
+    numeric(
+        &mut v,
+        "spectrum csd --input io.csv --x u --y y",
+        io,
+        "--nperseg",
+        &["0", "5000000000"],
+    );
+    numeric(
+        &mut v,
+        "spectrum coherence --input io.csv --x u --y y",
+        io,
+        "--nperseg",
+        &["18446744073709551615"],
+    );
     numeric(&mut v, "daq decode run.pcm", pcm, "--check", &["0"]);
     numeric(
         &mut v,
