@@ -1625,11 +1625,20 @@ fn numeric_named(
         }
     }
     for v in values {
+        // A list of model orders is at fault by its element out of 0..=1000 (named as `nk = -1`);
+        // a list of the wrong length by the whole list.
+        let value = if option == "--orders" {
+            v.split(',')
+                .find(|e| e.parse::<i64>().map_or(true, |x| !(0..=1000).contains(&x)))
+                .unwrap_or(v)
+        } else {
+            v
+        };
         cases.push(case(
             &format!("{sub}{option}={v}"),
             &format!("{base} {option}={v}"),
             setup(),
-            err(&[named, v]),
+            err(&[named, value]),
         ));
     }
 }
