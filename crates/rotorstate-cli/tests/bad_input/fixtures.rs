@@ -12,13 +12,32 @@ use std::sync::OnceLock;
 
 use super::harness::BIN;
 
-/// The fixture directory (built on first use).
+/// The fixture directory (built on first use, under Cargo's temporary directory for tests; the
+/// fixture directories of runs more than an hour old are removed).
 pub fn dir() -> &'static Path {
     static DIR: OnceLock<PathBuf> = OnceLock::new();
     DIR.get_or_init(|| {
+        let root = Path::new(env!("CARGO_TARGET_TMPDIR"));
+        if let Ok(rd) = std::fs::read_dir(root) {
+            for e in rd.flatten() {
+                let old = e
+                    .metadata()
+                    .and_then(|m| m.modified())
+                    .ok()
+                    .and_then(|t| t.elapsed().ok())
+                    .is_some_and(|age| age.as_secs() > 3600);
+                if old
+                    && e.file_name()
+                        .to_string_lossy()
+                        .starts_with("bad-input-fixtures-")
+                {
+                    let _ = std::fs::remove_dir_all(e.path());
+                }
+            }
+        }
         let d = tempfile::Builder::new()
             .prefix("bad-input-fixtures-")
-            .tempdir()
+            .tempdir_in(root)
             .expect("fixture directory")
             .keep();
         build(&d);
