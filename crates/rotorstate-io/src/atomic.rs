@@ -384,17 +384,22 @@ fn identity(p: &Path) -> Identity {
 /// Refuse a run whose `outputs` (files) overwrite one of its `inputs` or each other; each path's
 /// sidecar `<path>.json` counts with it. Call before any work.
 pub fn check_outputs(inputs: &[&Path], outputs: &[&Path]) -> Result<(), OutputClash> {
-    let ins: Vec<(&Path, Identity)> = inputs
+    let ins: Vec<(PathBuf, Identity)> = inputs
         .iter()
-        .flat_map(|p| with_sidecar(p).map(|q| (*p, identity(&q))))
+        .flat_map(|p| with_sidecar(p).map(|q| (q.clone(), identity(&q))))
         .collect();
     let mut seen: Vec<(&Path, Identity)> = Vec::new();
     for out in outputs {
         for q in with_sidecar(out) {
             let id = identity(&q);
             if let Some((input, _)) = ins.iter().find(|(_, i)| *i == id) {
+                let output = if q == *out {
+                    out.display().to_string()
+                } else {
+                    format!("{} (with its sidecar {})", out.display(), q.display())
+                };
                 return Err(OutputClash::IsInput {
-                    output: out.display().to_string(),
+                    output,
                     input: input.display().to_string(),
                 });
             }

@@ -2,7 +2,7 @@
 //! (MODEL.md §8).
 
 use std::collections::BTreeMap;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
 use clap::Subcommand;
@@ -105,7 +105,8 @@ fn frame_format(spec: &str) -> Result<FrameFormat> {
 }
 
 fn decode(a: DecodeArgs) -> Result<()> {
-    crate::common::guard_outputs(&[Some(&a.raw)], &[a.out.as_deref()])?;
+    let format_file = (a.format != "prdl").then(|| Path::new(&a.format));
+    crate::common::guard_outputs(&[Some(&a.raw), format_file], &[a.out.as_deref()])?;
     let format = frame_format(&a.format)?;
     if !(a.frame_rate > 0.0 && a.frame_rate.is_finite()) {
         bail!("--frame-rate = {} must be > 0 frames/s", a.frame_rate);
@@ -207,7 +208,8 @@ fn parse_mask(text: &str) -> Result<ChannelMask> {
 }
 
 fn channels(a: ChannelsArgs) -> Result<()> {
-    crate::common::guard_outputs(&[Some(&a.file)], &[a.out.as_deref()])?;
+    let map_file = (a.map != "prdl").then(|| Path::new(&a.map));
+    crate::common::guard_outputs(&[Some(&a.file), map_file], &[a.out.as_deref()])?;
     let words = read_tagged_file(&a.file)?;
     let counts = census(&words);
     let mask = match &a.mask {
