@@ -7,6 +7,7 @@ pub mod atomic;
 pub mod config;
 pub mod elastodyn;
 pub mod impact;
+pub mod record;
 pub mod table;
 pub mod telemetry;
 pub mod timeseries;

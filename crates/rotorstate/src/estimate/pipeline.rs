@@ -98,6 +98,14 @@ pub enum PipelineError {
         /// Sensors configured.
         available: usize,
     },
+    /// More modes than the nominal blade has (or none).
+    #[error("{modes} mode(s) asked; the nominal blade has {available} (give 1..{available})")]
+    Modes {
+        /// Modes asked.
+        modes: usize,
+        /// Modes of the nominal blade.
+        available: usize,
+    },
     /// Too few sensors for the modes asked.
     #[error(
         "the {method} estimator of {modes} mode(s) needs {needed} sensors; {given} are used \
@@ -179,6 +187,26 @@ pub struct EstimateRun {
     pub diagnostics: Vec<StreamDiagnostics>,
     /// The samples over which the errors are evaluated: whole revolutions of the second half.
     pub error_window: std::ops::Range<usize>,
+    /// The inverse filter's degree of stability α, rad/s (`None` for the other methods).
+    pub alpha: Option<f64>,
+}
+
+/// A designed estimator, ready to step.
+pub struct Designed {
+    /// The estimator.
+    pub estimator: Box<dyn Estimator + Send>,
+    /// The inverse filter's α, rad/s.
+    pub alpha: Option<f64>,
+}
+
+impl std::fmt::Debug for Designed {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Designed")
+            .field("modes", &self.estimator.modes())
+            .field("sensors", &self.estimator.sensors())
+            .field("alpha", &self.alpha)
+            .finish()
+    }
 }
 
 impl EstimatorSpec {
@@ -214,18 +242,34 @@ impl EstimatorSpec {
         modes: &BladeModes,
         stations: Vec<f64>,
         fs: f64,
-    ) -> Result<Box<dyn Estimator + Send>, EstimateError> {
+    ) -> Result<Designed, PipelineError> {
         let (k, h) = (self.modes, self.harmonics);
+        if k == 0 || k > modes.count() {
+            return Err(PipelineError::Modes {
+                modes: k,
+                available: modes.count(),
+            });
+        }
         Ok(match &self.method {
             Method::Inverse { alpha } => {
-                Box::new(InverseFilterSpec::new(k, stations, *alpha, h, fs).design(modes)?)
+                let filter = InverseFilterSpec::new(k, stations, *alpha, h, fs).design(modes)?;
+                Designed {
+                    alpha: Some(filter.alpha()),
+                    estimator: Box::new(filter),
+                }
             }
-            Method::Kinematic { gains } => Box::new(
-                KinematicObserverSpec::new(k, stations, gains.clone(), h, fs).design(modes)?,
-            ),
-            Method::Harmonic { arrangement } => Box::new(
-                HarmonicEstimatorSpec::new(k, stations, *arrangement, h, fs).design(modes)?,
-            ),
+            Method::Kinematic { gains } => Designed {
+                estimator: Box::new(
+                    KinematicObserverSpec::new(k, stations, gains.clone(), h, fs).design(modes)?,
+                ),
+                alpha: None,
+            },
+            Method::Harmonic { arrangement } => Designed {
+                estimator: Box::new(
+                    HarmonicEstimatorSpec::new(k, stations, *arrangement, h, fs).design(modes)?,
+                ),
+                alpha: None,
+            },
         })
     }
 
@@ -248,7 +292,10 @@ impl EstimatorSpec {
         }
         let sensors = self.sensors_used(rotor.stations.len())?;
         let stations: Vec<f64> = sensors.iter().map(|&i| rotor.stations[i - 1]).collect();
-        let mut estimator = self.design(rotor.modes, stations.clone(), fs)?;
+        let Designed {
+            mut estimator,
+            alpha,
+        } = self.design(rotor.modes, stations.clone(), fs)?;
         let mut out = Vec::new();
         if let Some(t) = record.get(&Column::Time.name()) {
             out.push(Series::new(Column::Time.name(), t.to_vec()));
@@ -295,6 +342,7 @@ impl EstimatorSpec {
             errors,
             diagnostics,
             error_window: window,
+            alpha,
         })
     }
 
