@@ -9,22 +9,29 @@ use thiserror::Error;
 #[derive(Debug, Error)]
 #[non_exhaustive]
 pub enum LoadError {
-    /// The file could not be read.
-    #[error("cannot read configuration {path}: {error}")]
-    Read {
-        /// The file.
-        path: String,
-        /// Why.
-        error: std::io::Error,
-    },
-    /// The configuration is wrong.
-    #[error("{path}: {error}")]
+    /// The file could not be read, or is not a regular file, or is too large.
+    #[error(transparent)]
+    Read(#[from] crate::input::InputError),
+    /// The configuration is wrong: `file:line:column: message` when the place is known,
+    /// `file: message` otherwise.
+    #[error("{}", located(path, error))]
     Config {
         /// The file or `preset NAME`.
         path: String,
         /// What is wrong.
         error: ConfigError,
     },
+}
+
+fn located(path: &str, error: &ConfigError) -> String {
+    match error {
+        ConfigError::Toml {
+            line,
+            column,
+            message,
+        } => format!("{path}:{line}:{column}: {message}"),
+        other => format!("{path}: {other}"),
+    }
 }
 
 /// Where a configuration comes from.
@@ -46,10 +53,7 @@ pub fn load(source: Source<'_>, overrides: &[String]) -> Result<Config, LoadErro
             })
         }
         Source::File(path) => {
-            let text = std::fs::read_to_string(path).map_err(|error| LoadError::Read {
-                path: path.display().to_string(),
-                error,
-            })?;
+            let text = crate::input::read_input_text(path, crate::input::TEXT_LIMIT, "a configuration")?;
             Config::from_toml_with_overrides(&text, overrides).map_err(|error| LoadError::Config {
                 path: path.display().to_string(),
                 error,

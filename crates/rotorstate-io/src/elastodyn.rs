@@ -1,13 +1,26 @@
 //! OpenFAST ElastoDyn blade files: distributed properties and mode-shape coefficients read into
-//! plain structs, and written back with each coefficient set rescaled to sum to 1.
+//! plain structs, checked as ElastoDyn checks them, and written back with each coefficient set
+//! rescaled to sum to 1.
 //!
-//! The layout is that of OpenFAST's `NRELOffshrBsline5MW_Blade.dat`: a title block, `value
-//! Name - description` lines (`NBlInpSt`, `BldFlDmp(1)`, `BldFlDmp(2)`, `BldEdDmp(1)`, the tuners
-//! and adjustment factors), the `DISTRIBUTED BLADE PROPERTIES` table (a header of column names,
-//! a line of units, then `NBlInpSt` rows of `BlFract PitchAxis StrcTwst BMassDen FlpStff
-//! EdgStff`), and the `BLADE MODE SHAPES` lines `BldFl1Sh(2..6)`, `BldFl2Sh(2..6)`,
-//! `BldEdgSh(2..6)`: the coefficients of `ξ², …, ξ⁶` of the mode shapes over the span fraction
-//! `ξ` (BlFract, MODEL.md §0). OpenFAST requires each set to sum to 1 (unit tip deflection);
+//! Every layout OpenFAST has shipped is read (FAST 8 and OpenFAST 1 to 5):
+//!
+//! - a title block (the title is line 2), `value Label - description` lines (`NBlInpSt`,
+//!   flap and edge damping, the two flap stiffness tuners, `AdjBlMs`, `AdjFlSt`, `AdjEdSt`),
+//!   the `DISTRIBUTED BLADE PROPERTIES` table (a header of column names, a line of units, then
+//!   `NBlInpSt` rows), and the `BLADE MODE SHAPES` lines: 5 coefficients each of `BldFl1Sh`,
+//!   `BldFl2Sh` and `BldEdgSh`, of `ξ², …, ξ⁶` over the span fraction `ξ` (BlFract, MODEL.md §0);
+//! - labels with or without parentheses (`BldFlDmp(1)` in NREL's files, `BldFlDmp1` in the
+//!   IEA-15-240-RWT's): ElastoDyn reads these lines by position and ignores their labels, so a
+//!   label is matched here with case, parentheses and underscores ignored;
+//! - the property table with `PitchAxis` (`BlFract PitchAxis StrcTwst BMassDen FlpStff
+//!   EdgStff`, up to OpenFAST 4) or without it (the five columns of OpenFAST 5, where PitchAxis
+//!   was removed), in any column order, found by name as OpenFAST 5 finds them; further
+//!   columns (FAST 7's `GJStff`, `EAStff`, …) are ignored.
+//!
+//! The checks are ElastoDyn's `ValidateBladeData`: BlFract from 0 to 1, increasing; StrcTwst in
+//! (-180°, 180°]; BMassDen, FlpStff, EdgStff > 0; damping ≥ 0; tuners and adjustment factors > 0;
+//! every number finite. An error names the line (and the table row), the column and the value.
+//! OpenFAST requires each mode-shape set to sum to 1 (unit tip deflection);
 //! [`write_elastodyn_blade`] rescales a set that does not, and reports the factor.
 
 use std::io::Write;
@@ -24,15 +37,17 @@ pub enum ElastoDynError {
         /// The input's name.
         name: String,
     },
-    /// A value that is not a number.
-    #[error("line {line}: {name} = \"{text}\" is not a number")]
-    BadNumber {
-        /// Line.
-        line: usize,
-        /// The input or column.
+    /// A value that is not a number, or not one ElastoDyn accepts.
+    #[error("{place}: {name} = {value} {expected}")]
+    Value {
+        /// `line 5`, or `line 20, blade property row 4`.
+        place: String,
+        /// The input's label as written, or the column's name.
         name: String,
-        /// The text found.
-        text: String,
+        /// The value as written.
+        value: String,
+        /// What was expected (`must be greater than 0`).
+        expected: String,
     },
     /// The property table ends early or is malformed.
     #[error("line {line}: {reason}")]
@@ -57,8 +72,9 @@ pub enum ElastoDynError {
 pub struct BladeStation {
     /// `BlFract`: span fraction ξ from the blade root (-).
     pub bl_fract: f64,
-    /// `PitchAxis`: pitch axis position as a fraction of the chord from the leading edge (-).
-    pub pitch_axis: f64,
+    /// `PitchAxis`: pitch axis position as a fraction of the chord from the leading edge (-);
+    /// `None` in the OpenFAST 5 layout, which has no such column.
+    pub pitch_axis: Option<f64>,
     /// `StrcTwst`: structural twist, deg (as in the file).
     pub structural_twist_deg: f64,
     /// `BMassDen`: mass per unit length, kg/m.
@@ -99,46 +115,140 @@ pub struct ElastoDynBlade {
     pub edge1: ShapeCoefficients,
 }
 
-fn number(text: &str, line: usize, name: &str) -> Result<f64, ElastoDynError> {
+/// A number as Fortran writes it (`1.5D+03` too); `None` unless finite.
+fn parse_number(text: &str) -> Option<f64> {
     text.trim()
         .replace(['D', 'd'], "E")
         .parse::<f64>()
         .ok()
         .filter(|v| v.is_finite())
-        .ok_or_else(|| ElastoDynError::BadNumber {
-            line,
-            name: name.into(),
-            text: text.trim().into(),
-        })
 }
 
-/// Read an ElastoDyn blade file.
-pub fn read_elastodyn_blade(text: &str) -> Result<ElastoDynBlade, ElastoDynError> {
-    let lines: Vec<&str> = text.lines().collect();
-    // `value Name ...` lines: map name -> (value text, line number).
-    let scalar = |name: &str| -> Result<f64, ElastoDynError> {
-        for (i, l) in lines.iter().enumerate() {
+/// A label compared as ElastoDyn users write it: case, parentheses and underscores ignored
+/// (`BldFlDmp(1)` = `BldFlDmp1` = `bldfldmp_1`).
+fn label_key(label: &str) -> String {
+    label
+        .chars()
+        .filter(|c| !matches!(c, '(' | ')' | '_'))
+        .flat_map(char::to_lowercase)
+        .collect()
+}
+
+/// The `value Label - description` lines of a file.
+struct Scalars<'a> {
+    lines: &'a [&'a str],
+}
+
+/// A scalar found: its value, line (from 1) and label as written.
+struct Scalar<'a> {
+    value: f64,
+    line: usize,
+    label: &'a str,
+}
+
+impl<'a> Scalars<'a> {
+    fn get(&self, name: &str) -> Result<Scalar<'a>, ElastoDynError> {
+        let key = label_key(name);
+        for (i, l) in self.lines.iter().enumerate() {
             let mut it = l.split_whitespace();
             if let (Some(v), Some(n)) = (it.next(), it.next()) {
-                if n.eq_ignore_ascii_case(name) {
-                    return number(v, i + 1, name);
+                if label_key(n) == key {
+                    let value = parse_number(v).ok_or_else(|| ElastoDynError::Value {
+                        place: format!("line {}", i + 1),
+                        name: n.to_string(),
+                        value: v.to_string(),
+                        expected: "is not a finite number".into(),
+                    })?;
+                    return Ok(Scalar {
+                        value,
+                        line: i + 1,
+                        label: n,
+                    });
                 }
             }
         }
         Err(ElastoDynError::Missing { name: name.into() })
-    };
+    }
+
+    /// A scalar that must be `> 0` (`strict`) or `≥ 0`.
+    fn checked(&self, name: &str, strict: bool) -> Result<f64, ElastoDynError> {
+        let s = self.get(name)?;
+        if (strict && s.value <= 0.0) || s.value < 0.0 {
+            return Err(ElastoDynError::Value {
+                place: format!("line {}", s.line),
+                name: s.label.to_string(),
+                value: s.value.to_string(),
+                expected: if strict {
+                    "must be greater than 0".into()
+                } else {
+                    "must not be negative".into()
+                },
+            });
+        }
+        Ok(s.value)
+    }
+}
+
+/// The property table's columns, in the order of [`BladeStation`]'s fields.
+const COLUMNS: [&str; 6] = [
+    "BlFract",
+    "PitchAxis",
+    "StrcTwst",
+    "BMassDen",
+    "FlpStff",
+    "EdgStff",
+];
+
+/// Read an ElastoDyn blade file (any layout OpenFAST has shipped; see the module documentation)
+/// and check it as ElastoDyn does.
+pub fn read_elastodyn_blade(text: &str) -> Result<ElastoDynBlade, ElastoDynError> {
+    let lines: Vec<&str> = text.lines().collect();
+    let sc = Scalars { lines: &lines };
     let title = lines
         .get(1)
         .map(|s| s.trim().to_string())
         .unwrap_or_default();
-    let n_st = scalar("NBlInpSt")?;
-    if !(n_st >= 2.0 && n_st.fract() == 0.0 && n_st <= 10_000.0) {
-        return Err(ElastoDynError::Table {
-            line: 0,
-            reason: format!("NBlInpSt = {n_st} must be a whole number of stations, at least 2"),
+    let n = sc.get("NBlInpSt")?;
+    if !(n.value >= 2.0 && n.value.fract() == 0.0) {
+        return Err(ElastoDynError::Value {
+            place: format!("line {}", n.line),
+            name: n.label.to_string(),
+            value: n.value.to_string(),
+            expected: "must be a whole number of stations, at least 2".into(),
         });
     }
-    let n_st = n_st as usize;
+    let stations = read_table(&lines, n.value)?;
+    let set = |name: &str| -> Result<ShapeCoefficients, ElastoDynError> {
+        let mut c = [0.0; 5];
+        for (k, v) in c.iter_mut().enumerate() {
+            *v = sc.get(&format!("{name}({})", k + 2))?.value;
+        }
+        Ok(c)
+    };
+    Ok(ElastoDynBlade {
+        title,
+        flap_damping: [
+            sc.checked("BldFlDmp(1)", false)?,
+            sc.checked("BldFlDmp(2)", false)?,
+        ],
+        edge_damping: sc.checked("BldEdDmp(1)", false)?,
+        flap_tuners: [
+            sc.checked("FlStTunr(1)", true)?,
+            sc.checked("FlStTunr(2)", true)?,
+        ],
+        adjust_mass: sc.checked("AdjBlMs", true)?,
+        adjust_flap_stiffness: sc.checked("AdjFlSt", true)?,
+        adjust_edge_stiffness: sc.checked("AdjEdSt", true)?,
+        stations,
+        flap1: set("BldFl1Sh")?,
+        flap2: set("BldFl2Sh")?,
+        edge1: set("BldEdgSh")?,
+    })
+}
+
+/// The `DISTRIBUTED BLADE PROPERTIES` table: `n` rows (as declared by NBlInpSt), columns by
+/// name, each value checked.
+fn read_table(lines: &[&str], n: f64) -> Result<Vec<BladeStation>, ElastoDynError> {
     let head = lines
         .iter()
         .position(|l| {
@@ -158,93 +268,106 @@ pub fn read_elastodyn_blade(text: &str) -> Result<ElastoDynBlade, ElastoDynError
         .split_whitespace()
         .map(|s| s.to_ascii_lowercase())
         .collect();
-    let wanted = [
-        "blfract",
-        "pitchaxis",
-        "strctwst",
-        "bmassden",
-        "flpstff",
-        "edgstff",
-    ];
-    let mut idx = [0usize; 6];
-    for (k, w) in wanted.iter().enumerate() {
-        idx[k] = cols
-            .iter()
-            .position(|c| c == w)
-            .ok_or_else(|| ElastoDynError::Table {
+    let find = |name: &str| cols.iter().position(|c| *c == name.to_ascii_lowercase());
+    let mut idx = [None; 6];
+    for (k, name) in COLUMNS.iter().enumerate() {
+        idx[k] = find(name);
+        if idx[k].is_none() && *name != "PitchAxis" {
+            return Err(ElastoDynError::Table {
                 line: names_line + 1,
                 reason: format!(
-                    "the blade property table has no {} column (columns: {})",
-                    [
-                        "BlFract",
-                        "PitchAxis",
-                        "StrcTwst",
-                        "BMassDen",
-                        "FlpStff",
-                        "EdgStff"
-                    ][k],
+                    "the blade property table has no {name} column (columns: {}); it needs BlFract, StrcTwst, BMassDen, FlpStff and EdgStff",
                     cols.join(" ")
                 ),
-            })?;
+            });
+        }
     }
     let first = names_line + 2; // skip the units line
-    let mut stations = Vec::with_capacity(n_st);
-    for r in 0..n_st {
+    let available = lines.len().saturating_sub(first);
+    // NBlInpSt is the file's claim: at most as many rows as the file has lines.
+    let n_rows = if n > available as f64 {
+        available + 1 // fails below at the end of the file, naming the row
+    } else {
+        n as usize
+    };
+    let mut stations: Vec<BladeStation> = Vec::with_capacity(n_rows.min(available));
+    for r in 0..n_rows {
         let ln = first + r;
         let l = lines.get(ln).ok_or_else(|| ElastoDynError::Table {
             line: ln + 1,
-            reason: format!("the file ends after {r} of the NBlInpSt = {n_st} blade property rows"),
+            reason: format!("the file ends after {r} of the NBlInpSt = {n} blade property rows"),
         })?;
         let v: Vec<&str> = l.split_whitespace().collect();
+        if l.trim_start().starts_with("---") || v.is_empty() {
+            return Err(ElastoDynError::Table {
+                line: ln + 1,
+                reason: format!("the blade property table ends after {r} rows, but NBlInpSt = {n}"),
+            });
+        }
         if v.len() < cols.len() {
             return Err(ElastoDynError::Table {
                 line: ln + 1,
                 reason: format!(
-                    "blade property row {} has {} values but the table has {} columns (row {r} of NBlInpSt = {n_st} ends the table early?)",
+                    "blade property row {} has {} values but the table has {} columns",
                     r + 1,
                     v.len(),
                     cols.len()
                 ),
             });
         }
-        let canonical = [
-            "BlFract",
-            "PitchAxis",
-            "StrcTwst",
-            "BMassDen",
-            "FlpStff",
-            "EdgStff",
-        ];
-        let g = |k: usize| number(v[idx[k]], ln + 1, canonical[k]);
+        let place = format!("line {}, blade property row {}", ln + 1, r + 1);
+        let bad = |k: usize, expected: String| ElastoDynError::Value {
+            place: place.clone(),
+            name: COLUMNS[k].into(),
+            value: idx[k].map_or("", |i| v[i]).to_string(),
+            expected,
+        };
+        let mut x = [0.0; 6];
+        for k in 0..6 {
+            if let Some(i) = idx[k] {
+                x[k] = parse_number(v[i]).ok_or_else(|| bad(k, "is not a finite number".into()))?;
+            }
+        }
+        // ElastoDyn's ValidateBladeData.
+        for k in [3, 4, 5] {
+            if x[k] <= 0.0 {
+                return Err(bad(k, "must be greater than 0".into()));
+            }
+        }
+        if !(x[2] > -180.0 && x[2] <= 180.0) {
+            return Err(bad(2, "must be in (-180, 180] deg".into()));
+        }
+        match stations.last() {
+            None if x[0] != 0.0 => {
+                return Err(bad(0, "must be 0 in the first row (the blade root)".into()))
+            }
+            Some(prev) if x[0] <= prev.bl_fract => {
+                return Err(bad(
+                    0,
+                    format!(
+                        "must be greater than BlFract = {} of row {}: the span fraction increases from root to tip",
+                        prev.bl_fract, r
+                    ),
+                ))
+            }
+            _ => {}
+        }
+        if r + 1 == n_rows && x[0] != 1.0 {
+            return Err(bad(
+                0,
+                format!("must be 1 in the last row, row {n_rows} of NBlInpSt = {n} (the blade tip)"),
+            ));
+        }
         stations.push(BladeStation {
-            bl_fract: g(0)?,
-            pitch_axis: g(1)?,
-            structural_twist_deg: g(2)?,
-            mass_density: g(3)?,
-            flap_stiffness: g(4)?,
-            edge_stiffness: g(5)?,
+            bl_fract: x[0],
+            pitch_axis: idx[1].map(|_| x[1]),
+            structural_twist_deg: x[2],
+            mass_density: x[3],
+            flap_stiffness: x[4],
+            edge_stiffness: x[5],
         });
     }
-    let set = |name: &str| -> Result<ShapeCoefficients, ElastoDynError> {
-        let mut c = [0.0; 5];
-        for (k, v) in c.iter_mut().enumerate() {
-            *v = scalar(&format!("{name}({})", k + 2))?;
-        }
-        Ok(c)
-    };
-    Ok(ElastoDynBlade {
-        title,
-        flap_damping: [scalar("BldFlDmp(1)")?, scalar("BldFlDmp(2)")?],
-        edge_damping: scalar("BldEdDmp(1)")?,
-        flap_tuners: [scalar("FlStTunr(1)")?, scalar("FlStTunr(2)")?],
-        adjust_mass: scalar("AdjBlMs")?,
-        adjust_flap_stiffness: scalar("AdjFlSt")?,
-        adjust_edge_stiffness: scalar("AdjEdSt")?,
-        stations,
-        flap1: set("BldFl1Sh")?,
-        flap2: set("BldFl2Sh")?,
-        edge1: set("BldEdgSh")?,
-    })
+    Ok(stations)
 }
 
 /// A coefficient set scaled to sum to 1: `c / Σc`. Returns the scaled set and the factor
@@ -272,9 +395,11 @@ pub struct Rescaled {
     pub factor: f64,
 }
 
-/// Write an ElastoDyn blade file in the NREL 5-MW layout. Coefficient sets not summing to 1
-/// (within 1e-9) are rescaled to do so (OpenFAST's requirement); the returned list says which
-/// and by what factor. A set summing to zero is refused and nothing is written.
+/// Write an ElastoDyn blade file in the NREL 5-MW layout: with the `PitchAxis` column when every
+/// station has one (read by every OpenFAST; OpenFAST 5 ignores the column), in OpenFAST 5's
+/// five-column layout otherwise. Coefficient sets not summing to 1 (within 1e-9) are rescaled to
+/// do so (OpenFAST's requirement); the returned list says which and by what factor. A set
+/// summing to zero is refused and nothing is written.
 pub fn write_elastodyn_blade(
     w: &mut dyn Write,
     blade: &ElastoDynBlade,
@@ -358,20 +483,29 @@ pub fn write_elastodyn_blade(
         w,
         "---------------------- DISTRIBUTED BLADE PROPERTIES ----------------------------"
     )?;
+    let pitch_axis = blade.stations.iter().all(|s| s.pitch_axis.is_some());
+    let (names, units) = if pitch_axis {
+        ("      PitchAxis", "           (-)")
+    } else {
+        ("", "")
+    };
     writeln!(
         w,
-        "    BlFract      PitchAxis      StrcTwst       BMassDen        FlpStff        EdgStff"
+        "    BlFract{names}      StrcTwst       BMassDen        FlpStff        EdgStff"
     )?;
     writeln!(
         w,
-        "      (-)           (-)          (deg)          (kg/m)         (Nm^2)         (Nm^2)"
+        "      (-){units}          (deg)          (kg/m)         (Nm^2)         (Nm^2)"
     )?;
     for s in &blade.stations {
+        let p = match s.pitch_axis {
+            Some(v) if pitch_axis => e(v),
+            _ => String::new(),
+        };
         writeln!(
             w,
-            "{}{}{}{}{}{}",
+            "{}{p}{}{}{}{}",
             e(s.bl_fract),
-            e(s.pitch_axis),
             e(s.structural_twist_deg),
             e(s.mass_density),
             e(s.flap_stiffness),

@@ -1,15 +1,19 @@
 //! File formats for rotorstate: configuration loading, atomic output files, raw telemetry and
 //! tagged-word files, UFF 58, OpenFAST ElastoDyn blade files, and (with the simulator)
-//! time-series tables in CSV and Parquet.
+//! time-series tables in CSV and Parquet. Every reader opens its file through [`input`]: special
+//! files are refused, and what is read is bounded by the file's real size.
 #![warn(missing_docs)]
 
 pub mod atomic;
 pub mod config;
 pub mod elastodyn;
 pub mod impact;
+pub mod input;
+mod parquet_read;
 pub mod table;
 pub mod telemetry;
 pub mod timeseries;
 pub mod uff;
 
 pub use atomic::write_atomically;
+pub use input::{open_input, read_input, read_input_text, InputError};

@@ -8,14 +8,9 @@ use thiserror::Error;
 #[derive(Debug, Error)]
 #[non_exhaustive]
 pub enum TableError {
-    /// The file could not be opened or read.
-    #[error("cannot read {path}: {error}")]
-    Read {
-        /// The file.
-        path: String,
-        /// Why.
-        error: std::io::Error,
-    },
+    /// The file could not be opened, or is not a regular file.
+    #[error(transparent)]
+    Input(#[from] crate::input::InputError),
     /// The CSV is malformed.
     #[error("{path}: {error}")]
     Csv {
@@ -101,14 +96,11 @@ impl Table {
     }
 }
 
-/// Read a numeric CSV file with a header row. `#` starts a comment line.
+/// Read a numeric CSV file with a header row. `#` starts a comment line. Special files are
+/// refused and no more than the file's size is read ([`crate::input`]).
 pub fn read_table(path: &Path) -> Result<Table, TableError> {
-    let source = path.display().to_string();
-    let file = std::fs::File::open(path).map_err(|error| TableError::Read {
-        path: source.clone(),
-        error,
-    })?;
-    read_table_from(file, &source)
+    let (file, _) = crate::input::bounded_input(path)?;
+    read_table_from(file, &path.display().to_string())
 }
 
 /// Read a numeric CSV table from any reader; `source` names it in messages.

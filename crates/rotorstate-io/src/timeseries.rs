@@ -13,11 +13,9 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use parquet::basic::{Repetition, Type as PhysicalType};
-use parquet::column::reader::ColumnReader;
 use parquet::data_type::DoubleType;
 use parquet::file::metadata::KeyValue;
 use parquet::file::properties::{EnabledStatistics, WriterProperties};
-use parquet::file::reader::{FileReader, SerializedFileReader};
 use parquet::file::writer::SerializedFileWriter;
 use parquet::schema::types::Type;
 use rotorstate::rotor::PitchSeries;
@@ -36,35 +34,42 @@ const STRIDE: usize = ROW_GROUP_ROWS + 8;
 #[non_exhaustive]
 pub enum TimeSeriesError {
     /// File system error.
-    #[error("{path}: {source}")]
+    // The causes are fields named `error`, not `source`: they are printed in the message, and a
+    // chained source would print them a second time ("x.csv: No such file…: No such file…").
+    #[error("{path}: {error}")]
     Io {
         /// The file.
         path: String,
         /// Why.
-        source: std::io::Error,
+        error: std::io::Error,
     },
     /// Parquet encoding or decoding error.
-    #[error("{path}: {source}")]
+    #[error("{path}: {error}")]
     Parquet {
         /// The file.
         path: String,
         /// Why.
-        source: parquet::errors::ParquetError,
+        error: parquet::errors::ParquetError,
     },
     /// CSV error.
-    #[error("{path}: {source}")]
+    #[error("{path}: {error}")]
     Csv {
         /// The file.
         path: String,
         /// Why.
-        source: csv::Error,
+        error: csv::Error,
     },
     /// The extension names no known format.
-    #[error("{path}: unknown output format; use a .csv or .parquet file name")]
+    #[error("{path}: unknown {role} format; use a .csv or .parquet file name")]
     Format {
         /// The file.
         path: String,
+        /// `input` or `output`.
+        role: Role,
     },
+    /// The input file cannot be opened, or is not a regular file.
+    #[error(transparent)]
+    Input(#[from] crate::input::InputError),
     /// A CSV table that is not a table of numbers.
     #[error(transparent)]
     Table(#[from] crate::table::TableError),
@@ -87,9 +92,28 @@ pub enum Format {
     Parquet,
 }
 
+/// Whether a table is read or written (named in messages).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Role {
+    /// A file read.
+    Input,
+    /// A file written.
+    Output,
+}
+
+impl std::fmt::Display for Role {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Role::Input => "input",
+            Role::Output => "output",
+        })
+    }
+}
+
 impl Format {
-    /// The format named by a path's extension (`.csv`, `.parquet`/`.pq`).
-    pub fn of(path: &Path) -> Result<Format, TimeSeriesError> {
+    /// The format named by a path's extension (`.csv`, `.parquet`/`.pq`); `role` says in the
+    /// message whether the file was to be read or written.
+    pub fn of(path: &Path, role: Role) -> Result<Format, TimeSeriesError> {
         match path
             .extension()
             .and_then(|e| e.to_str())
@@ -100,6 +124,7 @@ impl Format {
             Some("parquet") | Some("pq") => Ok(Format::Parquet),
             _ => Err(TimeSeriesError::Format {
                 path: path.display().to_string(),
+                role,
             }),
         }
     }
@@ -151,11 +176,11 @@ impl TimeSeriesWriter {
         columns: &[String],
         metadata: BTreeMap<String, String>,
     ) -> Result<TimeSeriesWriter, TimeSeriesError> {
-        let format = Format::of(path)?;
+        let format = Format::of(path, Role::Output)?;
         let p = path.display().to_string();
-        let io = |source| TimeSeriesError::Io {
+        let io = |error| TimeSeriesError::Io {
             path: p.clone(),
-            source,
+            error,
         };
         let dir = match path.parent() {
             Some(d) if !d.as_os_str().is_empty() => d,
@@ -172,16 +197,16 @@ impl TimeSeriesWriter {
             Format::Csv => {
                 let mut w = csv::Writer::from_writer(out);
                 w.write_record(columns)
-                    .map_err(|source| TimeSeriesError::Csv {
+                    .map_err(|error| TimeSeriesError::Csv {
                         path: p.clone(),
-                        source,
+                        error,
                     })?;
                 Inner::Csv(w)
             }
             Format::Parquet => {
-                let pq = |source| TimeSeriesError::Parquet {
+                let pq = |error| TimeSeriesError::Parquet {
                     path: p.clone(),
-                    source,
+                    error,
                 };
                 let fields = columns
                     .iter()
@@ -242,9 +267,9 @@ impl TimeSeriesWriter {
             if rows == 0 {
                 return Ok(());
             }
-            let pq = |source| TimeSeriesError::Parquet {
+            let pq = |error| TimeSeriesError::Parquet {
                 path: p.clone(),
-                source,
+                error,
             };
             let mut rg = writer.next_row_group().map_err(pq)?;
             let mut i = 0;
@@ -274,7 +299,7 @@ impl TimeSeriesWriter {
             Some(Inner::Csv(w)) => {
                 let mut buf = ryu_free_record(row);
                 w.write_record(buf.drain(..))
-                    .map_err(|source| TimeSeriesError::Csv { path: p, source })?;
+                    .map_err(|error| TimeSeriesError::Csv { path: p, error })?;
                 false
             }
             Some(Inner::Parquet {
@@ -362,9 +387,9 @@ impl TimeSeriesWriter {
         }
         self.metadata.extend(extra);
         let p = self.path.display().to_string();
-        let io = |source| TimeSeriesError::Io {
+        let io = |error| TimeSeriesError::Io {
             path: p.clone(),
-            source,
+            error,
         };
         match self.inner.take() {
             Some(Inner::Csv(mut w)) => {
@@ -378,9 +403,9 @@ impl TimeSeriesWriter {
             Some(Inner::Parquet { writer, .. }) => {
                 let out = writer
                     .into_inner()
-                    .map_err(|source| TimeSeriesError::Parquet {
+                    .map_err(|error| TimeSeriesError::Parquet {
                         path: p.clone(),
-                        source,
+                        error,
                     })?;
                 out.into_inner()
                     .map_err(|e| io(e.into_error()))?
@@ -458,98 +483,52 @@ impl TimeSeries {
     }
 }
 
-/// Read a CSV or Parquet table of numbers (format by extension).
+/// Read a CSV or Parquet table of numbers (format by extension). Special files are refused and
+/// sizes claimed inside the file are checked against its real size before anything is
+/// allocated from them (Parquet: see `parquet_read`); a CSV table's sidecar `<file>.json`, when
+/// present, gives its metadata.
 pub fn read_time_series(path: &Path) -> Result<TimeSeries, TimeSeriesError> {
-    let p = path.display().to_string();
-    match Format::of(path)? {
+    match Format::of(path, Role::Input)? {
         Format::Csv => {
             // One CSV reader for the whole crate: numbers checked, lines named in errors.
             let table = crate::table::read_table(path)?;
-            let (columns, data) = (table.names, table.columns);
-            let metadata = match std::fs::read_to_string(sidecar_path(path)) {
-                Ok(text) => serde_json::from_str::<BTreeMap<String, serde_json::Value>>(&text)
-                    .map(|m| {
-                        m.into_iter()
-                            .map(|(k, v)| {
-                                let s = match v {
-                                    serde_json::Value::String(s) => s,
-                                    other => other.to_string(),
-                                };
-                                (k, s)
-                            })
-                            .collect()
-                    })
-                    .unwrap_or_default(),
-                Err(_) => BTreeMap::new(),
-            };
             Ok(TimeSeries {
-                columns,
-                data,
-                metadata,
+                columns: table.names,
+                data: table.columns,
+                metadata: read_sidecar(path)?,
             })
         }
-        Format::Parquet => {
-            let pq = |source| TimeSeriesError::Parquet {
-                path: p.clone(),
-                source,
-            };
-            let file = File::open(path).map_err(|source| TimeSeriesError::Io {
-                path: p.clone(),
-                source,
-            })?;
-            let reader = SerializedFileReader::new(file).map_err(pq)?;
-            let meta = reader.metadata();
-            let schema = meta.file_metadata().schema_descr();
-            let columns: Vec<String> = schema
-                .columns()
-                .iter()
-                .map(|c| c.name().to_string())
-                .collect();
-            let metadata = meta
-                .file_metadata()
-                .key_value_metadata()
-                .map(|kv| {
-                    kv.iter()
-                        .map(|k| (k.key.clone(), k.value.clone().unwrap_or_default()))
-                        .collect()
-                })
-                .unwrap_or_default();
-            let mut data = vec![Vec::new(); columns.len()];
-            for g in 0..meta.num_row_groups() {
-                let rg = reader.get_row_group(g).map_err(pq)?;
-                let rows = rg.metadata().num_rows() as usize;
-                for (c, col) in data.iter_mut().enumerate() {
-                    match rg.get_column_reader(c).map_err(pq)? {
-                        ColumnReader::DoubleColumnReader(mut r) => {
-                            let mut values = Vec::with_capacity(rows);
-                            let mut read = 0;
-                            while read < rows {
-                                let (records, _, _) = r
-                                    .read_records(rows - read, None, None, &mut values)
-                                    .map_err(pq)?;
-                                if records == 0 {
-                                    break;
-                                }
-                                read += records;
-                            }
-                            col.extend_from_slice(&values);
-                        }
-                        _ => {
-                            return Err(TimeSeriesError::Content {
-                                path: p.clone(),
-                                reason: format!("column {} is not DOUBLE", columns[c]),
-                            })
-                        }
-                    }
-                }
-            }
-            Ok(TimeSeries {
-                columns,
-                data,
-                metadata,
-            })
-        }
+        Format::Parquet => crate::parquet_read::read_parquet(path),
     }
+}
+
+/// The sidecar metadata of a table (empty when there is none): string values as they are,
+/// others as JSON text.
+fn read_sidecar(path: &Path) -> Result<BTreeMap<String, String>, TimeSeriesError> {
+    let side = sidecar_path(path);
+    let text = match crate::input::read_input_text(&side, crate::input::TEXT_LIMIT, "a sidecar") {
+        Ok(text) => text,
+        Err(crate::input::InputError::Io {
+            kind: std::io::ErrorKind::NotFound,
+            ..
+        }) => return Ok(BTreeMap::new()),
+        Err(e) => return Err(e.into()),
+    };
+    let map: BTreeMap<String, serde_json::Value> =
+        serde_json::from_str(&text).map_err(|e| TimeSeriesError::Content {
+            path: side.display().to_string(),
+            reason: format!("not the JSON object of a table's metadata: {e}"),
+        })?;
+    Ok(map
+        .into_iter()
+        .map(|(k, v)| {
+            let s = match v {
+                serde_json::Value::String(s) => s,
+                other => other.to_string(),
+            };
+            (k, s)
+        })
+        .collect())
 }
 
 /// Read an individual-pitch time series from a CSV file for a `[[pitch]] kind = "file"` input:
@@ -561,17 +540,15 @@ pub fn read_pitch_csv(path: &Path) -> Result<PitchSeries, TimeSeriesError> {
         path: p.clone(),
         reason,
     };
-    // A quick check that it is text with a header before the full read.
-    let f = File::open(path).map_err(|source| TimeSeriesError::Io {
-        path: p.clone(),
-        source,
-    })?;
+    // A quick check that it is text with a header before the full read (a special file is
+    // refused, and no more than the file's size is read).
+    let (f, _) = crate::input::bounded_input(path)?;
     let mut first = String::new();
     BufReader::new(f)
         .read_line(&mut first)
-        .map_err(|source| TimeSeriesError::Io {
+        .map_err(|error| TimeSeriesError::Io {
             path: p.clone(),
-            source,
+            error,
         })?;
     if !first.contains("time_s") {
         return Err(bad(

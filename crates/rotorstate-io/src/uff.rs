@@ -64,9 +64,17 @@ pub enum UffError {
         /// What was allowed.
         expected: String,
     },
-    /// The file could not be read or written.
-    #[error("{0}")]
-    Io(#[from] std::io::Error),
+    /// The file cannot be opened, or is not a regular file.
+    #[error(transparent)]
+    Input(#[from] crate::input::InputError),
+    /// An error in a named file ([`read_uff58_file`]).
+    #[error("{path}: {error}")]
+    InFile {
+        /// The file.
+        path: String,
+        /// What is wrong (a field, not a chained source: printed once).
+        error: Box<UffError>,
+    },
 }
 
 /// Data characteristics of one axis (records 8–11).
@@ -228,6 +236,25 @@ fn int(text: &str, line: usize, field: &str) -> Result<i32, UffError> {
     })
 }
 
+/// A count (points, bytes): any whole number the field can hold, not negative.
+fn count(text: &str, line: usize, field: &str) -> Result<u64, UffError> {
+    let t = text.trim();
+    if t.is_empty() {
+        return Ok(0);
+    }
+    let v: i64 = t.parse().map_err(|_| UffError::BadNumber {
+        line,
+        field: field.into(),
+        text: t.into(),
+    })?;
+    u64::try_from(v).map_err(|_| UffError::BadValue {
+        line,
+        field: field.into(),
+        value: v.to_string(),
+        expected: "should not be negative".into(),
+    })
+}
+
 fn float(text: &str, line: usize, field: &str) -> Result<f64, UffError> {
     let t = text.trim().replace(['D', 'd'], "E");
     t.parse::<f64>()
@@ -238,6 +265,16 @@ fn float(text: &str, line: usize, field: &str) -> Result<f64, UffError> {
             field: field.into(),
             text: text.trim().into(),
         })
+}
+
+/// Read every dataset 58 of a universal file on disk ([`read_uff58`]): a special file is
+/// refused, no more than the file's size is read, and messages name the file.
+pub fn read_uff58_file(path: &std::path::Path) -> Result<Vec<Uff58>, UffError> {
+    let bytes = crate::input::read_input(path, u64::MAX, "a universal file")?;
+    read_uff58(&bytes).map_err(|e| UffError::InFile {
+        path: path.display().to_string(),
+        error: Box::new(e),
+    })
 }
 
 /// Read every dataset 58 of a universal file. Any other dataset is refused
@@ -277,7 +314,7 @@ pub fn read_uff58(bytes: &[u8]) -> Result<Vec<Uff58>, UffError> {
             });
         }
         let mut little = true;
-        let mut n_bytes = 0usize;
+        let mut n_bytes = 0u64;
         if binary {
             let f = fields(&head[7..], &[6, 6, 12, 12]);
             let bo = int(&f[0], head_line, "byte ordering")?;
@@ -299,7 +336,7 @@ pub fn read_uff58(bytes: &[u8]) -> Result<Vec<Uff58>, UffError> {
                 });
             }
             little = bo == 1;
-            n_bytes = int(&f[3], head_line, "number of data bytes")?.max(0) as usize;
+            n_bytes = count(&f[3], head_line, "number of data bytes")?;
         }
         let mut id: [String; 5] = Default::default();
         for (k, s) in id.iter_mut().enumerate() {
@@ -325,7 +362,7 @@ pub fn read_uff58(bytes: &[u8]) -> Result<Vec<Uff58>, UffError> {
         let l7 = lines.line;
         let f = fields(r7, &[10, 10, 10, 13, 13, 13]);
         let ordinate_type = int(&f[0], l7, "ordinate data type")?;
-        let n_i = int(&f[1], l7, "number of points")?;
+        let n_points = count(&f[1], l7, "number of points")?;
         let even = int(&f[2], l7, "abscissa spacing")?;
         let min = float(&f[3], l7, "abscissa minimum")?;
         let inc = float(&f[4], l7, "abscissa increment")?;
@@ -338,15 +375,6 @@ pub fn read_uff58(bytes: &[u8]) -> Result<Vec<Uff58>, UffError> {
                 expected: "should be 2, 4, 5 or 6 (real single, real double, complex single, complex double)".into(),
             });
         }
-        if n_i < 0 {
-            return Err(UffError::BadValue {
-                line: l7,
-                field: "number of points".into(),
-                value: n_i.to_string(),
-                expected: "should not be negative".into(),
-            });
-        }
-        let n = n_i as usize;
         let even = even == 1;
         let mut axes: [AxisSpec; 4] = Default::default();
         for (k, a) in axes.iter_mut().enumerate() {
@@ -364,11 +392,28 @@ pub fn read_uff58(bytes: &[u8]) -> Result<Vec<Uff58>, UffError> {
         }
         let complex = ordinate_type >= 5;
         let double = ordinate_type == 4 || ordinate_type == 6;
-        let per_point = usize::from(!even) + if complex { 2 } else { 1 };
-        let total = n * per_point;
+        let per_point = u64::from(!even) + if complex { 2 } else { 1 };
+        // The point count is the header's claim: checked against the bytes that follow before
+        // anything is reserved from it (each value takes at least one byte in ASCII, its
+        // width in binary).
+        let left = (bytes.len() - lines.pos) as u64;
+        let total = n_points.saturating_mul(per_point);
+        if total > left {
+            return Err(UffError::BadValue {
+                line: l7,
+                field: "number of points".into(),
+                value: n_points.to_string(),
+                expected: format!(
+                    "announces {total} values of record 12, but only {left} bytes follow"
+                ),
+            });
+        }
+        // Now bounded by the file's size.
+        let (n, total) = (n_points as usize, total as usize);
         let values: Vec<f64> = if binary {
             let width = if double { 8 } else { 4 };
             let need = total * width;
+            let n_bytes = usize::try_from(n_bytes).unwrap_or(usize::MAX);
             // pyuff 2.5.8 writes 8 bytes per *point* for complex double data (half the bytes
             // it then writes): accept that count too, and read what the data type needs.
             if n_bytes != need && !(complex && n_bytes * 2 == need) {
@@ -411,7 +456,9 @@ pub fn read_uff58(bytes: &[u8]) -> Result<Vec<Uff58>, UffError> {
                 (true, false, false) => vec![13, 20, 13, 20],
                 (true, false, true) => vec![13, 20, 20],
             };
-            let mut v = Vec::with_capacity(total);
+            // At most one value per field width of what is left of the file.
+            let narrowest = widths.iter().copied().min().unwrap_or(1);
+            let mut v = Vec::with_capacity(total.min(left as usize / narrowest + 1));
             while v.len() < total {
                 let l =
                     lines.expect_line(&format!("{} more values of record 12", total - v.len()))?;

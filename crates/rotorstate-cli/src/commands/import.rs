@@ -4,6 +4,7 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 use clap::Subcommand;
+use rotorstate_io::input::{read_input_text, TEXT_LIMIT};
 
 /// Arguments of `rotorstate import`.
 #[derive(clap::Args, Debug)]
@@ -14,7 +15,9 @@ pub struct Args {
 
 #[derive(Subcommand, Debug)]
 enum What {
-    /// An OpenFAST ElastoDyn blade file → the `[blade]` section of a rotorstate configuration.
+    /// An OpenFAST ElastoDyn blade file (any layout OpenFAST has shipped: with or without the
+    /// PitchAxis column, labels with or without parentheses) → the `[blade]` section of a
+    /// rotorstate configuration. The file is checked as ElastoDyn checks it.
     Elastodyn {
         /// The ElastoDyn blade file.
         file: PathBuf,
@@ -24,8 +27,8 @@ enum What {
 /// Run the subcommand.
 pub fn run(args: Args) -> Result<()> {
     let What::Elastodyn { file } = args.what;
-    let text = std::fs::read_to_string(&file)
-        .with_context(|| format!("cannot read {}", file.display()))?;
+    // The reader's errors name the file (and refuse a directory or a device).
+    let text = read_input_text(&file, TEXT_LIMIT, "an ElastoDyn blade file")?;
     let blade = rotorstate_io::elastodyn::read_elastodyn_blade(&text)
         .with_context(|| file.display().to_string())?;
     print!("{}", rotorstate_io::elastodyn::blade_section_toml(&blade));

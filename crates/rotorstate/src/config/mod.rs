@@ -31,9 +31,21 @@ pub enum ConfigError {
         /// What was expected (`must be smaller than rotor.radius = 8.0 m`).
         expected: String,
     },
-    /// The text is not valid TOML, or a key is unknown or of the wrong type.
+    /// The text is not valid TOML, or a key is unknown or of the wrong type (where no place in
+    /// the text is known).
     #[error("{0}")]
     Parse(String),
+    /// The text is not valid TOML, or a key is unknown or of the wrong type, at a place in the
+    /// text. One line: the place, the key when known, and what was expected.
+    #[error("line {line}, column {column}: {message}")]
+    Toml {
+        /// Line, from 1.
+        line: usize,
+        /// Column in characters, from 1.
+        column: usize,
+        /// `rotor.blades: invalid type: string "four", expected u32`.
+        message: String,
+    },
     /// An override is not of the form `key=value`, or names an unknown key.
     #[error("--set {text}: {reason}")]
     Override {
@@ -141,26 +153,12 @@ impl Config {
         text: &str,
         overrides: &[String],
     ) -> Result<Config, ConfigError> {
-        let mut table: toml::Table = text
-            .parse()
-            .map_err(|e: toml::de::Error| ConfigError::Parse(e.to_string()))?;
+        let mut table = parse_table(text)?;
         for o in overrides {
             apply_override(&mut table, o)?;
         }
         let value = toml::Value::Table(table);
-        Config::deserialize(value).map_err(|e| {
-            // The TOML deserializer ends its message with "in `section.key`"; lead with the key.
-            let text = e.to_string();
-            let text = text.trim_end();
-            match text.rsplit_once("\nin `") {
-                Some((msg, path)) => ConfigError::Parse(format!(
-                    "{}: {}",
-                    path.trim_end_matches('`'),
-                    msg.trim_end()
-                )),
-                None => ConfigError::Parse(text.to_string()),
-            }
-        })
+        Config::deserialize(value).map_err(|e| type_error(text, overrides, &e))
     }
 
     /// An embedded configuration by name (see [`PRESETS`]).
@@ -203,13 +201,88 @@ impl Config {
 /// The TOML text of a configuration after `key=value` overrides, so that a run can be repeated
 /// from its output file alone (the simulator stores it with the data).
 pub fn merged_toml(text: &str, overrides: &[String]) -> Result<String, ConfigError> {
-    let mut table: toml::Table = text
-        .parse()
-        .map_err(|e: toml::de::Error| ConfigError::Parse(e.to_string()))?;
+    let mut table = parse_table(text)?;
     for o in overrides {
         apply_override(&mut table, o)?;
     }
     toml::to_string(&table).map_err(|e| ConfigError::Parse(e.to_string()))
+}
+
+/// Line and column (from 1, the column in characters) of byte `offset` of `text`.
+fn line_column(text: &str, offset: usize) -> (usize, usize) {
+    let mut end = offset.min(text.len());
+    while !text.is_char_boundary(end) {
+        end -= 1;
+    }
+    let before = &text[..end];
+    let line = before.matches('\n').count() + 1;
+    let start = before.rfind('\n').map_or(0, |i| i + 1);
+    (line, before[start..].chars().count() + 1)
+}
+
+/// A TOML error as one line: where it is in `text` (when the parser says), and its message.
+fn located(text: &str, e: &toml::de::Error, message: String) -> ConfigError {
+    let message = message.replace('\n', " ");
+    match e.span() {
+        Some(span) => {
+            let (line, column) = line_column(text, span.start);
+            ConfigError::Toml {
+                line,
+                column,
+                message,
+            }
+        }
+        None => ConfigError::Parse(message),
+    }
+}
+
+/// Parse TOML text into a table; a syntax error is located in the text.
+fn parse_table(text: &str) -> Result<toml::Table, ConfigError> {
+    text.parse::<toml::Table>().map_err(|e| {
+        // What the parser pointed at, when it is a word on one line (`duplicate key: rotor`).
+        let at = e
+            .span()
+            .and_then(|s| text.get(s))
+            .filter(|t| !t.trim().is_empty() && t.len() <= 40 && !t.contains('\n'));
+        let message = match at {
+            Some(t) => format!("{}: `{}`", e.message(), t.trim()),
+            None => e.message().to_string(),
+        };
+        located(text, &e, message)
+    })
+}
+
+/// A key of the wrong type, or unknown, found when reading the parsed (and overridden) table:
+/// `section.key: what was expected`, located in the file when the file itself has the error,
+/// blamed on the `--set` override otherwise.
+fn type_error(text: &str, overrides: &[String], e: &toml::de::Error) -> ConfigError {
+    // The deserializer of a parsed table ends its message with "in `section.key`".
+    let full = e.to_string();
+    let (msg, key) = match full.trim_end().rsplit_once("\nin `") {
+        Some((msg, key)) => (msg.trim_end(), Some(key.trim_end_matches('`'))),
+        None => (full.trim_end(), None),
+    };
+    let message = match key {
+        Some(key) => format!("{key}: {msg}"),
+        None => msg.to_string(),
+    };
+    // The same error read from the text itself carries its place in the file.
+    if let Err(direct) = toml::from_str::<Config>(text) {
+        if direct.message() == msg && direct.span().is_some() {
+            return located(text, &direct, message);
+        }
+    }
+    let overridden = overrides.iter().find(|o| {
+        let k = o.split_once('=').map_or(o.as_str(), |(k, _)| k).trim();
+        key.is_some_and(|key| k == key || k.starts_with(&format!("{key}.")))
+    });
+    match overridden {
+        Some(o) => ConfigError::Override {
+            text: o.clone(),
+            reason: msg.replace('\n', " "),
+        },
+        None => ConfigError::Parse(message.replace('\n', " ")),
+    }
 }
 
 /// The TOML text of an embedded configuration.

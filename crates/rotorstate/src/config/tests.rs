@@ -113,16 +113,22 @@ fn a_sensor_off_the_blade_is_refused() {
 }
 
 #[test]
-fn unknown_keys_are_refused_with_their_path() {
+fn unknown_keys_are_refused_with_their_path_and_place() {
+    // BASE starts with a blank line: `sped` is on line 8 of the text.
     let e = err(&BASE.replace("speed = 27.0", "speed = 27.0\nsped = 3"));
     assert!(
-        e.starts_with("rotor: unknown field `sped`, expected one of"),
+        e.starts_with("line 8, column 1: rotor: unknown field `sped`, expected one of"),
         "{e}"
     );
+    assert!(!e.contains('\n'), "{e}");
+    // An override has no place in the file: the override is named.
     let e = Config::preset_with_overrides("prdl", &["blade.stifness=3".into()])
         .unwrap_err()
         .to_string();
-    assert!(e.starts_with("blade: unknown field `stifness`"), "{e}");
+    assert!(
+        e.starts_with("--set blade.stifness=3: unknown field `stifness`"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -130,8 +136,23 @@ fn a_unit_that_does_not_fit_the_field_is_refused() {
     let e = err(&BASE.replace("radius = 8.0", "radius = \"3 Hz\""));
     assert_eq!(
         e,
-        "rotor.radius: \"3 Hz\" is not a length: expected a number in m or a string such as \"0.6 m\", \"2 ft\", \"5.7 in\""
+        "line 4, column 10: rotor.radius: \"3 Hz\" is not a length: expected a number in m or a string such as \"0.6 m\", \"2 ft\", \"5.7 in\""
     );
+}
+
+#[test]
+fn toml_syntax_errors_are_one_line_with_their_place() {
+    // Before: toml's five-line message with an ASCII-art pointer at the text.
+    let e = err(&BASE.replace("[blade]", "[blade"));
+    assert_eq!(e, "line 8, column 7: unclosed table, expected `]`");
+    let e = err(&BASE.replace("chord = 0.5", "chord = 0.5\nblades = 3"));
+    assert_eq!(e, "line 7, column 1: duplicate key: `blades`");
+    let e = err(&BASE.replace("speed = 27.0", "speed = "));
+    assert!(e.starts_with("line 7, column 9: "), "{e}");
+    assert!(!e.contains('\n'), "{e}");
+    // A wrong type: the key and what was expected.
+    let e = err(&BASE.replace("blades = 4", "blades = \"four\""));
+    assert!(e.starts_with("line 3, column 10: rotor.blades: invalid type: string \"four\""), "{e}");
 }
 
 #[test]
