@@ -53,7 +53,8 @@ pub fn load(source: Source<'_>, overrides: &[String]) -> Result<Config, LoadErro
             })
         }
         Source::File(path) => {
-            let text = crate::input::read_input_text(path, crate::input::TEXT_LIMIT, "a configuration")?;
+            let text =
+                crate::input::read_input_text(path, crate::input::TEXT_LIMIT, "a configuration")?;
             Config::from_toml_with_overrides(&text, overrides).map_err(|error| LoadError::Config {
                 path: path.display().to_string(),
                 error,

@@ -355,7 +355,9 @@ fn read_table(lines: &[&str], n: f64) -> Result<Vec<BladeStation>, ElastoDynErro
         if r + 1 == n_rows && x[0] != 1.0 {
             return Err(bad(
                 0,
-                format!("must be 1 in the last row, row {n_rows} of NBlInpSt = {n} (the blade tip)"),
+                format!(
+                    "must be 1 in the last row, row {n_rows} of NBlInpSt = {n} (the blade tip)"
+                ),
             ));
         }
         stations.push(BladeStation {

@@ -163,7 +163,10 @@ mod tests {
         let e = read_input(dir.path(), TEXT_LIMIT, "a table").unwrap_err();
         assert_eq!(
             e.to_string(),
-            format!("{} is a directory, not a regular file", dir.path().display())
+            format!(
+                "{} is a directory, not a regular file",
+                dir.path().display()
+            )
         );
         #[cfg(unix)]
         {

@@ -50,11 +50,7 @@ pub fn read_parquet(path: &std::path::Path) -> Result<TimeSeries, TimeSeriesErro
     })?;
     let meta = reader.metadata();
     let schema = meta.file_metadata().schema_descr();
-    let columns: Vec<String> = schema
-        .columns()
-        .iter()
-        .map(|c| c.path().string())
-        .collect();
+    let columns: Vec<String> = schema.columns().iter().map(|c| c.path().string()).collect();
     for c in schema.columns() {
         check_column(c).map_err(|reason| content(&p, format!("column {}: {reason}", c.path())))?;
     }
@@ -62,7 +58,10 @@ pub fn read_parquet(path: &std::path::Path) -> Result<TimeSeries, TimeSeriesErro
     let total: usize = group_rows.iter().sum();
     // Plain encoding needs at least 4 bytes a value: a reservation the file can back.
     let reserve = total.min(usize::try_from(file_len / 4).unwrap_or(usize::MAX));
-    let mut data: Vec<Vec<f64>> = columns.iter().map(|_| Vec::with_capacity(reserve)).collect();
+    let mut data: Vec<Vec<f64>> = columns
+        .iter()
+        .map(|_| Vec::with_capacity(reserve))
+        .collect();
     let mut first_row = 0;
     for (g, &rows) in group_rows.iter().enumerate() {
         let rg = reader
@@ -78,9 +77,7 @@ pub fn read_parquet(path: &std::path::Path) -> Result<TimeSeries, TimeSeriesErro
                     format!("column {}, row group {g}: {reason}", columns[c]),
                 )
             };
-            let r = rg
-                .get_column_reader(c)
-                .map_err(|e| at(e.to_string()))?;
+            let r = rg.get_column_reader(c).map_err(|e| at(e.to_string()))?;
             let descr = schema.column(c);
             read_column(r, &descr, rows, first_row, col).map_err(at)?;
         }
@@ -113,8 +110,7 @@ fn check_column(c: &ColumnDescriptor) -> Result<(), String> {
         return Err("a nested column; only flat tables of numbers are read".into());
     }
     match c.physical_type() {
-        PhysicalType::DOUBLE | PhysicalType::FLOAT | PhysicalType::INT32 | PhysicalType::INT64 => {
-        }
+        PhysicalType::DOUBLE | PhysicalType::FLOAT | PhysicalType::INT32 | PhysicalType::INT64 => {}
         other => return Err(format!("type {other} is not a number")),
     }
     let plain_logical = match c.logical_type_ref() {
@@ -200,7 +196,10 @@ fn read_column(
         Some(LogicalType::Integer(t)) if !t.is_signed
     ) || matches!(
         descr.converted_type(),
-        ConvertedType::UINT_8 | ConvertedType::UINT_16 | ConvertedType::UINT_32 | ConvertedType::UINT_64
+        ConvertedType::UINT_8
+            | ConvertedType::UINT_16
+            | ConvertedType::UINT_32
+            | ConvertedType::UINT_64
     );
     let optional = descr.max_def_level() > 0;
     let chunk = Chunk {

@@ -102,10 +102,7 @@ fn truncated_tables_and_bad_numbers_are_refused_with_line_numbers() {
 // ---- Real files (tests/data/elastodyn/README.md says where each comes from) ----------------
 
 fn real(name: &str) -> ElastoDynBlade {
-    let path = format!(
-        "{}/tests/data/elastodyn/{name}",
-        env!("CARGO_MANIFEST_DIR")
-    );
+    let path = format!("{}/tests/data/elastodyn/{name}", env!("CARGO_MANIFEST_DIR"));
     let text = std::fs::read_to_string(&path).unwrap();
     read_elastodyn_blade(&text).unwrap_or_else(|e| panic!("{name}: {e}"))
 }
@@ -124,7 +121,10 @@ fn blade_mass(b: &ElastoDynBlade, length: f64) -> f64 {
 fn openfast_5_five_column_table_of_the_nrel_5mw_blade() {
     // r-test at OpenFAST v5.0.0: no PitchAxis column (refused before: "no PitchAxis column").
     let b = real("NRELOffshrBsline5MW_Blade_v5.dat");
-    assert_eq!(b.title, "NREL 5.0 MW offshore baseline blade input properties.");
+    assert_eq!(
+        b.title,
+        "NREL 5.0 MW offshore baseline blade input properties."
+    );
     assert_eq!(b.stations.len(), 49);
     let (s0, s48) = (b.stations[0], b.stations[48]);
     assert_eq!(
@@ -195,7 +195,11 @@ fn iea_15_240_rwt_blade_with_labels_without_parentheses() {
     );
     assert_eq!(
         (s0.mass_density, s0.flap_stiffness, s0.edge_stiffness),
-        (3.189145281139312e+03, 1.525338961805330e+11, 1.524792338826398e+11)
+        (
+            3.189145281139312e+03,
+            1.525338961805330e+11,
+            1.524792338826398e+11
+        )
     );
     assert_eq!(
         (s49.bl_fract, s49.structural_twist_deg, s49.mass_density),
@@ -222,10 +226,18 @@ fn a_four_station_file_with_crlf_and_trailing_blanks() {
     assert_eq!((b.flap_damping, b.edge_damping), ([3.0, 3.0], 5.0));
     let s = b.stations[0];
     assert_eq!(
-        (s.bl_fract, s.mass_density, s.flap_stiffness, s.edge_stiffness),
+        (
+            s.bl_fract,
+            s.mass_density,
+            s.flap_stiffness,
+            s.edge_stiffness
+        ),
         (0.0, 4.192, 4530.0, 1.99e5)
     );
-    assert_eq!((b.stations[3].bl_fract, b.stations[3].mass_density), (1.0, 3.848));
+    assert_eq!(
+        (b.stations[3].bl_fract, b.stations[3].mass_density),
+        (1.0, 3.848)
+    );
     assert_eq!(b.edge1, [1.617, -0.065, -1.424, 1.201, -0.329]);
 }
 
@@ -258,7 +270,10 @@ fn columns_are_found_by_name_in_any_order() {
     );
     let text = std::fs::read_to_string(path).unwrap();
     let moved = read_elastodyn_blade(&reordered(&text, [4, 2, 0, 3, 1])).unwrap();
-    assert_eq!(moved.stations, real("NRELOffshrBsline5MW_Blade_v5.dat").stations);
+    assert_eq!(
+        moved.stations,
+        real("NRELOffshrBsline5MW_Blade_v5.dat").stations
+    );
 }
 
 #[test]
@@ -290,12 +305,14 @@ fn with_row(row: usize, text: &str) -> Result<ElastoDynBlade, ElastoDynError> {
 }
 
 #[test]
-fn negative_stiffness_or_mass_non_monotonic_span_and_nan_are_refused_naming_row_column_and_value()
-{
+fn negative_stiffness_or_mass_non_monotonic_span_and_nan_are_refused_naming_row_column_and_value() {
     let e = |row: usize, t: &str| with_row(row, t).unwrap_err().to_string();
     // Row 4 is line 20 of the file: 0.25 0.375 11.48 426.54 5.017e9 1.045e10.
     assert_eq!(
-        e(3, "2.5E-01 3.75E-01 1.148E+01 4.2654E+02 -5.017E+09 1.045E+10"),
+        e(
+            3,
+            "2.5E-01 3.75E-01 1.148E+01 4.2654E+02 -5.017E+09 1.045E+10"
+        ),
         "line 20, blade property row 4: FlpStff = -5.017E+09 must be greater than 0"
     );
     assert_eq!(
@@ -303,7 +320,10 @@ fn negative_stiffness_or_mass_non_monotonic_span_and_nan_are_refused_naming_row_
         "line 20, blade property row 4: EdgStff = 0 must be greater than 0"
     );
     assert_eq!(
-        e(3, "2.5E-01 3.75E-01 1.148E+01 -4.2654E+02 5.017E+09 1.045E+10"),
+        e(
+            3,
+            "2.5E-01 3.75E-01 1.148E+01 -4.2654E+02 5.017E+09 1.045E+10"
+        ),
         "line 20, blade property row 4: BMassDen = -4.2654E+02 must be greater than 0"
     );
     assert_eq!(

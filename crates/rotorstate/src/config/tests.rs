@@ -152,7 +152,10 @@ fn toml_syntax_errors_are_one_line_with_their_place() {
     assert!(!e.contains('\n'), "{e}");
     // A wrong type: the key and what was expected.
     let e = err(&BASE.replace("blades = 4", "blades = \"four\""));
-    assert!(e.starts_with("line 3, column 10: rotor.blades: invalid type: string \"four\""), "{e}");
+    assert!(
+        e.starts_with("line 3, column 10: rotor.blades: invalid type: string \"four\""),
+        "{e}"
+    );
 }
 
 #[test]
