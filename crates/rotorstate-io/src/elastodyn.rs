@@ -199,6 +199,10 @@ const COLUMNS: [&str; 6] = [
     "EdgStff",
 ];
 
+/// How near 0 and 1 the first and last BlFract must be (ElastoDyn's `EqualRealNos` in single
+/// precision allows about this much).
+const ENDS_TOLERANCE: f64 = 1e-6;
+
 /// Read an ElastoDyn blade file (any layout OpenFAST has shipped; see the module documentation)
 /// and check it as ElastoDyn does.
 pub fn read_elastodyn_blade(text: &str) -> Result<ElastoDynBlade, ElastoDynError> {
@@ -338,7 +342,7 @@ fn read_table(lines: &[&str], n: f64) -> Result<Vec<BladeStation>, ElastoDynErro
             return Err(bad(2, "must be in (-180, 180] deg".into()));
         }
         match stations.last() {
-            None if x[0] != 0.0 => {
+            None if x[0].abs() > ENDS_TOLERANCE => {
                 return Err(bad(0, "must be 0 in the first row (the blade root)".into()))
             }
             Some(prev) if x[0] <= prev.bl_fract => {
@@ -352,7 +356,7 @@ fn read_table(lines: &[&str], n: f64) -> Result<Vec<BladeStation>, ElastoDynErro
             }
             _ => {}
         }
-        if r + 1 == n_rows && x[0] != 1.0 {
+        if r + 1 == n_rows && (x[0] - 1.0).abs() > ENDS_TOLERANCE {
             return Err(bad(
                 0,
                 format!(

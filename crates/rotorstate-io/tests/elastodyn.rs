@@ -2,6 +2,8 @@
 //! and the sum-to-1 rescaling OpenFAST requires.
 // A decimal read from a file is the same double as the same literal here: exact on purpose.
 #![allow(clippy::float_cmp)]
+// Values from the real files are written digit for digit as the files have them.
+#![allow(clippy::excessive_precision)]
 
 use rotorstate_io::elastodyn::*;
 

@@ -273,7 +273,7 @@ fn the_forged_footer_is_a_parquet_file_the_crate_itself_opens() {
     with_footer_rows(&good, &same, 10);
     let t = read_time_series(&same).unwrap();
     assert_eq!(t.rows(), 10);
-    assert_eq!(t.column("a").unwrap()[9], 9.0);
+    assert_eq!(t.column("a").unwrap()[9].to_bits(), 9f64.to_bits());
 }
 
 #[test]
