@@ -62,3 +62,68 @@ pub fn load(source: Source<'_>, overrides: &[String]) -> Result<Config, LoadErro
         }
     }
 }
+
+/// Where a configuration comes from (`preset NAME` or the file's path) and its TOML text after
+/// the `key=value` overrides — what travels with simulated data and reports. The file is read
+/// as [`load`] reads it (special files refused, size bounded) and errors are located the same
+/// way (`file:line:column: …`).
+pub fn merged_text(
+    source: Source<'_>,
+    overrides: &[String],
+) -> Result<(String, String), LoadError> {
+    let (name, text) = match source {
+        Source::Preset(name) => (
+            format!("preset {name}"),
+            rotorstate::config::preset_text(name)
+                .map_err(|error| LoadError::Config {
+                    path: format!("preset {name}"),
+                    error,
+                })?
+                .to_string(),
+        ),
+        Source::File(path) => (
+            path.display().to_string(),
+            crate::input::read_input_text(path, crate::input::TEXT_LIMIT, "a configuration")?,
+        ),
+    };
+    let merged =
+        rotorstate::config::merged_toml(&text, overrides).map_err(|error| LoadError::Config {
+            path: name.clone(),
+            error,
+        })?;
+    Ok((name, merged))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn errors_name_the_file_line_and_column_on_one_line() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("run.toml");
+        std::fs::write(&p, "[rotor]\nblades = \"three\"\n").unwrap();
+        let e = load(Source::File(&p), &[]).unwrap_err().to_string();
+        assert_eq!(
+            e,
+            format!(
+                "{}:2:10: rotor.blades: invalid type: string \"three\", expected usize",
+                p.display()
+            )
+        );
+        std::fs::write(&p, "[rotor\nblades = 3\n").unwrap();
+        for e in [
+            load(Source::File(&p), &[]).unwrap_err().to_string(),
+            merged_text(Source::File(&p), &[]).unwrap_err().to_string(),
+        ] {
+            assert_eq!(
+                e,
+                format!("{}:1:7: unclosed table, expected `]`", p.display())
+            );
+        }
+        let e = merged_text(Source::File(Path::new("/dev/zero")), &[])
+            .unwrap_err()
+            .to_string();
+        assert_eq!(e, "/dev/zero is a character device, not a regular file");
+    }
+}
