@@ -52,7 +52,8 @@ pub fn read_parquet(path: &std::path::Path) -> Result<TimeSeries, TimeSeriesErro
     let schema = meta.file_metadata().schema_descr();
     let columns: Vec<String> = schema.columns().iter().map(|c| c.path().string()).collect();
     for c in schema.columns() {
-        check_column(c).map_err(|reason| content(&p, format!("column {}: {reason}", c.path())))?;
+        check_column(c)
+            .map_err(|reason| content(&p, format!("column {}: {reason}", c.path().string())))?;
     }
     let group_rows = check_footer(meta, file_len).map_err(|r| content(&p, r))?;
     let total: usize = group_rows.iter().sum();
@@ -133,7 +134,14 @@ fn check_column(c: &ColumnDescriptor) -> Result<(), String> {
     if !(plain_logical && plain_converted) {
         let what = c
             .logical_type_ref()
-            .map(|l| format!("{l:?}"))
+            // The variant's name (`Timestamp`), not its fields.
+            .map(|l| {
+                let d = format!("{l:?}");
+                d.split(['(', ' ', '{'])
+                    .next()
+                    .unwrap_or_default()
+                    .to_string()
+            })
             .unwrap_or_else(|| c.converted_type().to_string());
         return Err(format!(
             "logical type {what} is not a plain number (decimals, dates and times are not read)"

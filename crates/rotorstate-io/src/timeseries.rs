@@ -3,8 +3,11 @@
 //! the configuration and seed carried along (Parquet key-value metadata, and a sidecar
 //! `<file>.json` for both formats); and the readers the estimators use.
 //!
-//! Parquet files have one `REQUIRED DOUBLE` column per series, uncompressed (the crate is built
-//! without codecs to keep compile times low), in row groups of [`ROW_GROUP_ROWS`] rows.
+//! Parquet files are written with one `REQUIRED DOUBLE` column per series, uncompressed, in row
+//! groups of [`ROW_GROUP_ROWS`] rows. Parquet files from other tools are read too: `DOUBLE`,
+//! `FLOAT`, `INT32` and `INT64` columns, `REQUIRED` or `OPTIONAL` (a null is refused with its
+//! column and row), uncompressed or compressed with snappy, zstd, gzip or lz4 (brotli and LZO
+//! are not built in); see `parquet_read` for the checks on the footer.
 
 use std::collections::BTreeMap;
 use std::fs::File;
@@ -544,7 +547,8 @@ pub fn read_pitch_csv(path: &Path) -> Result<PitchSeries, TimeSeriesError> {
     // refused, and no more than the file's size is read).
     let (f, _) = crate::input::bounded_input(path)?;
     let mut first = String::new();
-    BufReader::new(f)
+    // A header line is short: the first 64 KiB say whether this is one.
+    BufReader::new(std::io::Read::take(f, 64 << 10))
         .read_line(&mut first)
         .map_err(|error| TimeSeriesError::Io {
             path: p.clone(),
