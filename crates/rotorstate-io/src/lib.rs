@@ -1,7 +1,8 @@
 //! File formats for rotorstate: configuration loading, atomic output files, raw telemetry and
 //! tagged-word files, UFF 58, OpenFAST ElastoDyn blade files, and (with the simulator)
-//! time-series tables in CSV and Parquet. Every reader opens its file through [`input`]: special
-//! files are refused, and what is read is bounded by the file's real size.
+//! time-series tables in CSV and Parquet. The readers of tables, UFF files, configurations, pitch
+//! series and blade files open their files through [`input`]: special files are refused, and what
+//! is read is bounded by the file's real size (`telemetry` does not yet).
 #![warn(missing_docs)]
 
 pub mod atomic;
