@@ -40,23 +40,11 @@ impl ConfigArgs {
     /// Where the configuration comes from (`preset NAME` or the file) and its TOML text after the
     /// overrides — what travels with simulated data and reports.
     pub fn merged_text(&self, default_preset: &str) -> Result<(String, String)> {
-        let (source, text) = match (&self.config, &self.preset) {
-            (Some(path), _) => (
-                path.display().to_string(),
-                std::fs::read_to_string(path)
-                    .with_context(|| format!("cannot read {}", path.display()))?,
-            ),
-            (None, name) => {
-                let name = name.as_deref().unwrap_or(default_preset);
-                (
-                    format!("preset {name}"),
-                    rotorstate::config::preset_text(name)?.to_string(),
-                )
-            }
+        let source = match (&self.config, &self.preset) {
+            (Some(path), _) => Source::File(path),
+            (None, name) => Source::Preset(name.as_deref().unwrap_or(default_preset)),
         };
-        let merged = rotorstate::config::merged_toml(&text, &self.overrides)
-            .with_context(|| source.clone())?;
-        Ok((source, merged))
+        Ok(rotorstate_io::config::merged_text(source, &self.overrides)?)
     }
 
     /// The checked configuration.

@@ -8,7 +8,7 @@ use rotorstate::blade::FitOptions;
 use rotorstate::modal_test::{blade_shape_toml, process_impact_test, ImpactOptions};
 use rotorstate_io::impact::{frf_datasets, impact_from_table, impact_from_uff};
 use rotorstate_io::table::read_table;
-use rotorstate_io::uff::{read_uff58, write_uff58};
+use rotorstate_io::uff::write_uff58;
 use serde_json::json;
 
 use crate::common::{finite, print_json, write_text};
@@ -106,10 +106,7 @@ pub fn run(args: Args) -> Result<()> {
     let records = match format {
         Format::Csv => impact_from_table(&read_table(&args.input)?)?,
         Format::Uff => {
-            let bytes = std::fs::read(&args.input)
-                .with_context(|| format!("reading {}", args.input.display()))?;
-            let sets =
-                read_uff58(&bytes).with_context(|| format!("reading {}", args.input.display()))?;
+            let sets = rotorstate_io::uff::read_uff58_file(&args.input)?;
             impact_from_uff(&sets).with_context(|| format!("reading {}", args.input.display()))?
         }
     };
