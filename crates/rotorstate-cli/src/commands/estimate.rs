@@ -1,33 +1,53 @@
 //! `rotorstate estimate`: modal positions and velocities from blade accelerations in a recorded or
-//! simulated file (MODEL.md §3).
+//! simulated file (MODEL.md §3), through the library's [`EstimatorSpec`] pipeline.
 
-use std::collections::BTreeMap;
 use std::path::PathBuf;
 
-use anyhow::{bail, Context, Result};
+use anyhow::{Context, Result};
 use rotorstate::config::Config;
 use rotorstate::estimate::{
-    estimate_batch, fit_harmonics, AlphaSpec, Arrangement, ErrorMetric, Estimator,
-    HarmonicEstimatorSpec, InverseFilterSpec, KinematicObserverSpec, ObserverGains,
+    AlphaSpec, Arrangement, ErrorMetric, EstimateRun, EstimatorSpec, Method, ObserverGains, Rotor,
 };
+use rotorstate::record::{Record, Series};
 use rotorstate_io::config::{load, Source};
-use rotorstate_io::timeseries::{read_time_series, TimeSeriesWriter};
+use rotorstate_io::record::{read_record, write_record};
 use serde_json::json;
 
-use super::data::sample_time;
 use crate::common::print_json;
+
+/// Which estimator.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MethodArg {
+    /// The inverse-model filter, one sensor per mode.
+    Inverse,
+    /// The kinematic observer, two sensors per mode.
+    Kinematic,
+    /// The harmonic estimator of the periodic steady state.
+    Harmonic,
+}
+
+/// The error the inverse filter's bound applies to.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MetricArg {
+    /// The paper's ε = |1 − |g||.
+    Magnitude,
+    /// |F D_K − I| = |g − 1| (phase included).
+    Complex,
+}
 
 /// Arguments of `rotorstate estimate`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
     /// inverse (one sensor per mode), kinematic (two per mode) or harmonic (periodic steady state).
-    #[arg(long)]
-    method: String,
+    #[arg(long, value_enum)]
+    method: MethodArg,
     /// Input: a file from `rotorstate simulate` (Parquet or CSV) or a recording with columns
     /// `time_s`, `azimuth_rad` and `b{k}_acc{i}_mps2`.
     #[arg(long)]
     input: PathBuf,
-    /// Output file (.parquet or .csv) with `b{k}_q{j}_est`, `b{k}_qd{j}_est`.
+    /// Output file (.parquet or .csv): `time_s`, `azimuth_rad`, per blade `b{k}_q{j}_est`,
+    /// `b{k}_qd{j}_est` (1/s) and `b{k}_valid` (1 valid, 0 settling or reset), then the input's
+    /// other columns (see --keep).
     #[arg(long)]
     out: PathBuf,
     /// The nominal configuration the estimator is designed on (default: the one embedded in
@@ -47,9 +67,17 @@ pub struct Args {
     /// kinematic observer).
     #[arg(long, value_delimiter = ',')]
     use_sensors: Vec<usize>,
-    /// Approximation-error bound of the inverse filter's design rule.
-    #[arg(long, default_value_t = 0.05)]
+    /// Inverse filter: the approximation-error bound E of the design rule (the largest α with
+    /// error ≤ E at harmonics 1..H).
+    #[arg(long, default_value_t = 0.05, conflicts_with = "alpha")]
     error_bound: f64,
+    /// Inverse filter: the error the bound applies to.
+    #[arg(long, value_enum, default_value = "magnitude")]
+    metric: MetricArg,
+    /// Inverse filter: a given degree of stability α instead, per rev (α/Ω) — the value
+    /// `design-filter` prints.
+    #[arg(long)]
+    alpha: Option<f64>,
     /// Harmonics 1..H (filter design, harmonic estimator, error report).
     #[arg(long, default_value_t = 8)]
     harmonics: usize,
@@ -61,263 +89,225 @@ pub struct Args {
     /// Threshold of the pulse channel (default: halfway between its minimum and maximum).
     #[arg(long)]
     pulse_threshold: Option<f64>,
+    /// Input columns copied to the output, comma-separated (default: every input column the
+    /// output does not already hold; `none` for none).
+    #[arg(long, value_delimiter = ',')]
+    keep: Vec<String>,
     /// Print the error report as JSON.
     #[arg(long)]
     json: bool,
 }
 
+impl Args {
+    /// The configuration named on the command line, else the one embedded in the input, and
+    /// its TOML text after the overrides (what travels with the output).
+    fn config(&self, input: &Record) -> Result<(Config, String)> {
+        let source = match (&self.preset, &self.config) {
+            (Some(p), _) => Some(Source::Preset(p)),
+            (None, Some(c)) => Some(Source::File(c)),
+            (None, None) => None,
+        };
+        if let Some(source) = source {
+            let (_, merged) = rotorstate_io::config::merged_text(source.clone(), &self.overrides)?;
+            return Ok((load(source, &self.overrides)?, merged));
+        }
+        let text = input
+            .metadata
+            .get(rotorstate::record::META_CONFIG)
+            .with_context(|| {
+                format!(
+                    "{} carries no configuration; give --preset or --config for the nominal blade",
+                    self.input.display()
+                )
+            })?;
+        let context = "the configuration embedded in the input";
+        let merged = rotorstate::config::merged_toml(text, &self.overrides).context(context)?;
+        Ok((Config::from_toml(&merged).context(context)?, merged))
+    }
+
+    /// The estimator asked for.
+    fn spec(&self, rotor_speed: f64) -> Result<EstimatorSpec> {
+        let method = match self.method {
+            MethodArg::Inverse => Method::Inverse {
+                alpha: match self.alpha {
+                    Some(a) if a > 0.0 && a.is_finite() => AlphaSpec::Given(a * rotor_speed),
+                    Some(a) => anyhow::bail!("--alpha = {a} /rev must be a finite number > 0"),
+                    None => AlphaSpec::ErrorBound {
+                        bound: self.error_bound,
+                        metric: match self.metric {
+                            MetricArg::Magnitude => ErrorMetric::Magnitude,
+                            MetricArg::Complex => ErrorMetric::Complex,
+                        },
+                    },
+                },
+            },
+            MethodArg::Kinematic => Method::Kinematic {
+                gains: ObserverGains::thesis(),
+            },
+            MethodArg::Harmonic => Method::Harmonic {
+                arrangement: Arrangement::Inverse,
+            },
+        };
+        Ok(EstimatorSpec {
+            method,
+            modes: self.modes,
+            sensors: self.use_sensors.clone(),
+            harmonics: self.harmonics,
+        })
+    }
+}
+
 /// Run the subcommand.
 pub fn run(a: Args) -> Result<()> {
     crate::common::guard_outputs(&[Some(&a.input), a.config.as_deref()], &[Some(&a.out)])?;
-    let data = read_time_series(&a.input)?;
-    let config: Config = match (&a.preset, &a.config) {
-        (Some(p), _) => load(Source::Preset(p), &a.overrides)?,
-        (None, Some(c)) => load(Source::File(c), &a.overrides)?,
-        (None, None) => {
-            let text = data.metadata.get("rotorstate.config").with_context(|| {
-                format!(
-                    "{} carries no configuration; give --preset or --config for the nominal blade",
-                    a.input.display()
-                )
-            })?;
-            Config::from_toml_with_overrides(text, &a.overrides)
-                .context("the configuration embedded in the input")?
-        }
-    };
+    let input = read_record(&a.input)?;
+    let (config, config_text) = a.config(&input)?;
     let setup = config.check().context("nominal configuration")?;
-    let table = rotorstate_io::table::Table {
-        source: a.input.display().to_string(),
-        names: data.columns.clone(),
-        columns: data.data.clone(),
-    };
-    let ts = sample_time(&table)?;
+    let name = a.input.display().to_string();
+    let ts = input.sample_time().with_context(|| name.clone())?;
     let fs = 1.0 / ts;
-    let k = a.modes;
-    let needed = if a.method == "kinematic" { 2 * k } else { k };
-    let sensors: Vec<usize> = if a.use_sensors.is_empty() {
-        (1..=needed).collect()
-    } else {
-        a.use_sensors.clone()
-    };
-    if let Some(&bad) = sensors.iter().find(|&&i| i == 0 || i > setup.sensors.len()) {
-        bail!(
-            "--use-sensors {bad}: the configuration has sensors 1..{}",
-            setup.sensors.len()
-        );
-    }
-    let stations: Vec<f64> = sensors.iter().map(|&i| setup.sensors[i - 1]).collect();
     let omega = setup.rotor.speed();
     let modes = setup
         .blade
         .modes_at(omega)
         .context("computing the nominal blade modes")?;
-    let mut estimator: Box<dyn Estimator> = match a.method.as_str() {
-        "inverse" => Box::new(
-            InverseFilterSpec::new(
-                k,
-                stations.clone(),
-                AlphaSpec::ErrorBound {
-                    bound: a.error_bound,
-                    metric: ErrorMetric::Magnitude,
-                },
-                a.harmonics,
-                fs,
-            )
-            .design(&modes)
-            .context("designing the inverse-model filter")?,
-        ),
-        "kinematic" => Box::new(
-            KinematicObserverSpec::new(
-                k,
-                stations.clone(),
-                ObserverGains::thesis(),
-                a.harmonics,
-                fs,
-            )
-            .design(&modes)
-            .context("designing the kinematic observer")?,
-        ),
-        "harmonic" => Box::new(
-            HarmonicEstimatorSpec::new(k, stations.clone(), Arrangement::Inverse, a.harmonics, fs)
-                .design(&modes)
-                .context("designing the harmonic estimator")?,
-        ),
-        m => bail!("--method = {m}: expected inverse, kinematic or harmonic"),
+    let azimuth: Vec<f64> = match &a.pulses {
+        Some(c) => rotorstate::spectral::azimuth_from_pulses(
+            input.column(c).with_context(|| name.clone())?,
+            fs,
+            a.pulse_threshold,
+        )
+        .with_context(|| format!("{name}: azimuth from the 1/rev pulses of {c}"))?,
+        None => input
+            .column("azimuth_rad")
+            .with_context(|| name.clone())?
+            .to_vec(),
     };
-    let col = |name: &str| table.column(name);
-    let azimuth_owned: Vec<f64> = match &a.pulses {
-        Some(c) => azimuth_from_pulses(col(c)?, fs, a.pulse_threshold)?,
-        None => col("azimuth_rad")?.to_vec(),
+    let spec = a.spec(omega)?;
+    let rotor = Rotor {
+        modes: &modes,
+        stations: &setup.sensors,
+        blades: setup.rotor.blades(),
+        radius: setup.rotor.radius(),
     };
-    let azimuth = azimuth_owned.as_slice();
-    let time = col("time_s")?;
-    let blades = setup.rotor.blades();
-    let mut out_columns = vec!["time_s".to_string(), "azimuth_rad".to_string()];
-    let mut out_data: Vec<Vec<f64>> = vec![time.to_vec(), azimuth.to_vec()];
-    let mut report = Vec::new();
-    // Errors are evaluated over the whole revolutions of the second half of the record (after the
-    // estimator's transient), the window `spillover --amplitudes-from` reads its harmonics from.
-    let n = time.len();
-    let window = super::data::second_half_revolutions(azimuth);
-    let start = window.start;
-    for b in 1..=blades {
-        let channels: Vec<&[f64]> = sensors
-            .iter()
-            .map(|i| col(&format!("b{b}_acc{i}_mps2")))
-            .collect::<Result<_, _>>()?;
-        let offset = 2.0 * std::f64::consts::PI * (b - 1) as f64 / blades as f64;
-        let psi: Vec<f64> = azimuth.iter().map(|p| p + offset).collect();
-        estimator.reset();
-        let est = estimate_batch(estimator.as_mut(), &channels, &psi);
-        for j in 0..k {
-            out_columns.push(format!("b{b}_q{}_est", j + 1));
-            out_data.push(est.position[j].clone());
-            out_columns.push(format!("b{b}_qd{}_est", j + 1));
-            out_data.push(est.velocity[j].clone());
-            if let (Some(truth), Some(truth_d)) = (
-                data.column(&format!("b{b}_q{}", j + 1)),
-                data.column(&format!("b{b}_qd{}", j + 1)),
-            ) {
-                let rms = |e: &[f64], t: &[f64]| {
-                    (e[start..]
-                        .iter()
-                        .zip(&t[start..])
-                        .map(|(x, y)| (x - y).powi(2))
-                        .sum::<f64>()
-                        / (n - start) as f64)
-                        .sqrt()
-                };
-                let h_est = fit_harmonics(&est.position[j][start..], &psi[start..], 4);
-                let h_true = fit_harmonics(&truth[start..], &psi[start..], 4);
-                report.push(json!({
-                    "blade": b,
-                    "mode": j + 1,
-                    "rms_error": rms(&est.position[j], truth),
-                    "rms_velocity_error": rms(&est.velocity[j], truth_d),
-                    "rms_truth": rms(&vec![0.0; n], truth),
-                    "harmonic_errors": (1..=4).map(|h| {
-                        let e = h_est[h] - h_true[h];
-                        json!({"harmonic": h, "re": e.re, "im": e.im, "abs": e.norm(), "truth_abs": h_true[h].norm()})
-                    }).collect::<Vec<_>>(),
-                }));
-            }
+    let mut run = spec
+        .run(rotor, &input, &azimuth, fs)
+        .with_context(|| format!("estimating from {name}"))?;
+    keep_columns(&mut run.record, &input, &a.keep)?;
+    let fractions: Vec<f64> = run.stations.iter().map(|x| x / rotor.radius).collect();
+    let design = json!({
+        "method": spec.method.name(),
+        "modes": spec.modes,
+        "sensors": run.sensors,
+        "stations_radius_fraction": fractions,
+        "harmonics": spec.harmonics,
+        "alpha_rad_s": run.alpha,
+        "alpha_per_rev": run.alpha.map(|x| x / omega),
+        "error_bound": matches!(spec.method, Method::Inverse { alpha: AlphaSpec::ErrorBound { .. } }).then_some(a.error_bound),
+        "metric": format!("{:?}", a.metric).to_lowercase(),
+        "sample_rate_hz": fs,
+    });
+    let meta = &mut run.record.metadata;
+    meta.insert(
+        rotorstate::record::META_VERSION.into(),
+        env!("CARGO_PKG_VERSION").into(),
+    );
+    meta.insert(rotorstate::record::META_CONFIG.into(), config_text);
+    meta.insert("rotorstate.estimate".into(), design.to_string());
+    meta.insert("rotorstate.estimate.input".into(), name.clone());
+    write_record(&a.out, &run.record)?;
+    report(&a, &run, &design, fs)
+}
+
+/// Copy the input's columns the output lacks: those named in `keep` (all when empty, none
+/// for `none`).
+fn keep_columns(out: &mut Record, input: &Record, keep: &[String]) -> Result<()> {
+    if keep.len() == 1 && keep[0] == "none" {
+        return Ok(());
+    }
+    let names: Vec<String> = if keep.is_empty() {
+        input.names().map(str::to_string).collect()
+    } else {
+        keep.to_vec()
+    };
+    for n in names {
+        if out.get(&n).is_some() {
+            continue;
         }
-        let d = estimator.diagnostics();
-        if b == 1 && (d.flagged_samples > 0 || d.resets > 0) {
+        let values = input.column(&n).context("--keep")?.to_vec();
+        out.push(Series::new(n, values))?;
+    }
+    Ok(())
+}
+
+/// Print what was estimated and, when the input holds the truth, the errors.
+fn report(a: &Args, run: &EstimateRun, design: &serde_json::Value, fs: f64) -> Result<()> {
+    for (blade, d) in run.diagnostics.iter().enumerate() {
+        if d.flagged_samples > 0 || d.resets > 0 {
             eprintln!(
-                "note: blade 1: {} samples flagged, {} resets (bad-sample policy)",
-                d.flagged_samples, d.resets
+                "warning: blade {}: {} samples flagged, {} estimator resets (bad-sample policy); \
+                 see the b{}_valid column",
+                blade + 1,
+                d.flagged_samples,
+                d.resets,
+                blade + 1
             );
         }
     }
-    let mut meta = BTreeMap::new();
-    meta.insert("rotorstate.estimate.method".to_string(), a.method.clone());
-    meta.insert(
-        "rotorstate.estimate.stations_radius_fraction".to_string(),
-        format!(
-            "{:?}",
-            stations
-                .iter()
-                .map(|x| x / setup.rotor.radius())
-                .collect::<Vec<_>>()
-        ),
-    );
-    meta.insert(
-        "rotorstate.estimate.input".to_string(),
-        a.input.display().to_string(),
-    );
-    let mut writer = TimeSeriesWriter::create(&a.out, &out_columns, meta)?;
-    let mut row = vec![0.0; out_columns.len()];
-    for i in 0..n {
-        for (c, v) in out_data.iter().enumerate() {
-            row[c] = v[i];
-        }
-        writer.write(&row)?;
-    }
-    writer.finish()?;
     if a.json {
-        return print_json(
-            &json!({ "method": a.method, "modes": k, "stations_radius_fraction": stations.iter().map(|x| x / setup.rotor.radius()).collect::<Vec<_>>(), "errors": report, "out": a.out }),
-        );
+        return print_json(&json!({
+            "method": design["method"],
+            "modes": design["modes"],
+            "stations_radius_fraction": design["stations_radius_fraction"],
+            "alpha_per_rev": design["alpha_per_rev"],
+            "errors": run.errors,
+            "out": a.out,
+        }));
     }
-    let st: Vec<String> = stations
+    let st: Vec<String> = run
+        .stations
         .iter()
-        .map(|x| format!("{:.3}", x / setup.rotor.radius()))
+        .zip(
+            design["stations_radius_fraction"]
+                .as_array()
+                .into_iter()
+                .flatten(),
+        )
+        .map(|(_, f)| format!("{:.3}", f.as_f64().unwrap_or(f64::NAN)))
         .collect();
     println!(
-        "{} estimator, K = {k}, sensors at [{}] R, {} blades, {} samples at {} Hz",
-        a.method,
+        "{} estimator, K = {}, sensors at [{}] R, {} blades, {} samples at {} Hz",
+        design["method"].as_str().unwrap_or(""),
+        design["modes"],
         st.join(", "),
-        blades,
-        n,
+        run.diagnostics.len(),
+        run.record.rows(),
         fs
     );
-    if report.is_empty() {
+    if run.errors.is_empty() {
         println!("(the input holds no true states, so no errors are reported)");
     } else {
-        println!("Errors against the true states over the second half of the record:");
-        println!(
-            "{:>5} {:>5} {:>13} {:>13} {:>11} {:>11} {:>11} {:>11}",
-            "blade",
-            "mode",
-            "RMS error",
-            "RMS truth",
-            "|e| 1/rev",
-            "|e| 2/rev",
-            "|e| 3/rev",
-            "|e| 4/rev"
+        let shown = run.errors[0].harmonic_errors.len().min(4);
+        println!("Errors against the true states over whole revolutions of the second half:");
+        let mut head = format!(
+            "{:>5} {:>5} {:>13} {:>13}",
+            "blade", "mode", "RMS error", "RMS truth"
         );
-        for r in &report {
-            let h: Vec<f64> = r["harmonic_errors"]
-                .as_array()
-                .map(|v| {
-                    v.iter()
-                        .map(|e| e["abs"].as_f64().unwrap_or(f64::NAN))
-                        .collect()
-                })
-                .unwrap_or_default();
-            println!(
-                "{:>5} {:>5} {:>13.4e} {:>13.4e} {:>11.3e} {:>11.3e} {:>11.3e} {:>11.3e}",
-                r["blade"],
-                r["mode"],
-                r["rms_error"].as_f64().unwrap_or(f64::NAN),
-                r["rms_truth"].as_f64().unwrap_or(f64::NAN),
-                h[0],
-                h[1],
-                h[2],
-                h[3]
+        for n in 1..=shown {
+            head.push_str(&format!(" {:>11}", format!("|e| {n}/rev")));
+        }
+        println!("{head}");
+        for e in &run.errors {
+            let mut line = format!(
+                "{:>5} {:>5} {:>13.4e} {:>13.4e}",
+                e.blade, e.mode, e.rms_error, e.rms_truth
             );
+            for h in &e.harmonic_errors[..shown] {
+                line.push_str(&format!(" {:>11.3e}", h.abs));
+            }
+            println!("{line}");
         }
     }
     println!("wrote {}", a.out.display());
     Ok(())
-}
-
-/// Azimuth (rad) at every sample from a 1/rev pulse channel (MODEL.md §7): rising crossings of
-/// `threshold` are ψ = 0 (mod 2π); between pulses the azimuth is linear in time, before the first
-/// and after the last it continues at the speed of the nearest revolution.
-fn azimuth_from_pulses(signal: &[f64], fs: f64, threshold: Option<f64>) -> Result<Vec<f64>> {
-    use rotorstate::spectral::{pulse_times, AzimuthTrack};
-    let (lo, hi) = signal
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| {
-            (l.min(v), h.max(v))
-        });
-    let threshold = threshold.unwrap_or(0.5 * (lo + hi));
-    let times = pulse_times(signal, fs, threshold).context("finding the 1/rev pulses")?;
-    let track = AzimuthTrack::from_pulses(times, 0.0).context("azimuth from the 1/rev pulses")?;
-    let t = track.pulse_times();
-    let speed = track.rotor_speed();
-    let (t0, t1) = (t[0], t[t.len() - 1]);
-    let psi1 = track.azimuth(t1).unwrap_or(0.0);
-    Ok((0..signal.len())
-        .map(|k| {
-            let time = k as f64 / fs;
-            match track.azimuth(time) {
-                Some(p) => p,
-                None if time < t0 => (time - t0) * speed[0],
-                None => psi1 + (time - t1) * speed[speed.len() - 1],
-            }
-        })
-        .collect())
 }

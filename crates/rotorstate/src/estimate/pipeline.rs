@@ -99,7 +99,7 @@ pub enum PipelineError {
         available: usize,
     },
     /// More modes than the nominal blade has (or none).
-    #[error("{modes} mode(s) asked; the nominal blade has {available} (give 1..{available})")]
+    #[error("modes = {modes}, but the nominal blade has {available} modes (give 1..{available})")]
     Modes {
         /// Modes asked.
         modes: usize,
@@ -236,6 +236,17 @@ impl EstimatorSpec {
         Ok(sensors)
     }
 
+    /// The modes asked must be among the nominal blade's.
+    fn check_modes(&self, modes: &BladeModes) -> Result<(), PipelineError> {
+        if self.modes == 0 || self.modes > modes.count() {
+            return Err(PipelineError::Modes {
+                modes: self.modes,
+                available: modes.count(),
+            });
+        }
+        Ok(())
+    }
+
     /// Design the estimator on the nominal modes for the given stations (m) at `fs` Hz.
     pub fn design(
         &self,
@@ -244,12 +255,7 @@ impl EstimatorSpec {
         fs: f64,
     ) -> Result<Designed, PipelineError> {
         let (k, h) = (self.modes, self.harmonics);
-        if k == 0 || k > modes.count() {
-            return Err(PipelineError::Modes {
-                modes: k,
-                available: modes.count(),
-            });
-        }
+        self.check_modes(modes)?;
         Ok(match &self.method {
             Method::Inverse { alpha } => {
                 let filter = InverseFilterSpec::new(k, stations, *alpha, h, fs).design(modes)?;
@@ -290,6 +296,7 @@ impl EstimatorSpec {
                 expected: n,
             });
         }
+        self.check_modes(rotor.modes)?;
         let sensors = self.sensors_used(rotor.stations.len())?;
         let stations: Vec<f64> = sensors.iter().map(|&i| rotor.stations[i - 1]).collect();
         let Designed {
