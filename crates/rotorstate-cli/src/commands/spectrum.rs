@@ -3,9 +3,9 @@
 
 use std::path::PathBuf;
 
-use anyhow::{bail, Context, Result};
+use anyhow::{bail, Result};
 use clap::ValueEnum;
-use rotorstate::spectral::{Detrend, Scaling, WelchSpec, Window};
+use rotorstate::spectral::{Detrend, Scaling, SpectralError, WelchSpec, Window};
 use serde_json::json;
 
 use super::data::InputArgs;
@@ -89,30 +89,79 @@ pub fn run(args: Args) -> Result<()> {
             s => bail!("--scaling = {s}: expected density or spectrum"),
         },
     };
-    let mut plan = spec.plan()?;
+    if let Some(y) = y {
+        if y.len() != x.len() {
+            bail!(
+                "--x {} has {} samples but --y {} has {}",
+                args.x,
+                x.len(),
+                args.y.as_deref().unwrap_or_default(),
+                y.len()
+            );
+        }
+    }
+    if let Some(o) = args.overlap {
+        if o >= args.nperseg {
+            bail!(
+                "--overlap = {o} must be smaller than --nperseg = {}",
+                args.nperseg
+            );
+        }
+    }
+    // Sizes are checked against the record before anything is allocated.
+    let mut plan = spec.plan_for(x.len()).map_err(|e| match e {
+        SpectralError::SegmentLongerThanData { len, nperseg, .. } => anyhow::anyhow!(
+            "--nperseg = {nperseg} is longer than the record of {len} samples in {}",
+            args.input.input.display()
+        ),
+        e => e.into(),
+    })?;
     let f = plan.frequencies();
     let unit = if spec.scaling == Scaling::Density {
         "unit²/Hz"
     } else {
         "unit²"
     };
+    let y_name = args.y.clone().unwrap_or_default();
+    // The library names the channels by role (x, y; u, y for the FRF); name the columns.
+    let named = |e: SpectralError| -> anyhow::Error {
+        let column = |role: &str| match role {
+            "x" | "u" => args.x.clone(),
+            _ => y_name.clone(),
+        };
+        match e {
+            SpectralError::ZeroPower { channel, role } => anyhow::anyhow!(
+                "{role} column {} has zero power (every segment is constant after detrending): H1, H2 and the coherence are undefined",
+                column(channel)
+            ),
+            SpectralError::OutOfRange { channel, max } => anyhow::anyhow!(
+                "the spectrum of column {} is outside the range of f64 (its largest |value| is {max:e}): express the data in another unit",
+                column(channel)
+            ),
+            SpectralError::NotFinite { channel, index, value } => anyhow::anyhow!(
+                "column {} row {} = {value} is not finite",
+                column(channel),
+                index + 1
+            ),
+            e => e.into(),
+        }
+    };
     let mut columns: Vec<(String, Vec<f64>)> = Vec::new();
     match args.what {
-        What::Psd => columns.push(("psd".into(), plan.psd(x).context("PSD")?)),
+        What::Psd => columns.push(("psd".into(), plan.psd(x).map_err(named)?)),
         What::Csd => {
-            let g = plan.csd(x, y.unwrap_or_default()).context("CSD")?;
+            let g = plan.csd(x, y.unwrap_or_default()).map_err(named)?;
             columns.push(("csd_re".into(), g.iter().map(|c| c.re).collect()));
             columns.push(("csd_im".into(), g.iter().map(|c| c.im).collect()));
         }
         What::Coherence => columns.push((
             "coherence".into(),
-            plan.coherence(x, y.unwrap_or_default())
-                .context("coherence")?,
+            plan.coherence(x, y.unwrap_or_default()).map_err(named)?,
         )),
         What::Frf => {
             let s = plan
                 .cross_spectra(x, y.unwrap_or_default())
-                .context("FRF")?;
+                .map_err(named)?;
             let (h1, h2, c) = (s.h1(), s.h2(), s.coherence());
             columns.push(("h1_magnitude".into(), h1.iter().map(|h| h.norm()).collect()));
             columns.push((

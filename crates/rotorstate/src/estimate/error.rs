@@ -15,6 +15,9 @@ pub enum EstimateError {
     /// A discretisation failed.
     #[error(transparent)]
     Lti(#[from] LtiError),
+    /// A count (harmonics) outside its range.
+    #[error(transparent)]
+    Count(#[from] crate::numerics::CountError),
     /// A specification field out of range.
     #[error("{field} = {value} {expected}")]
     Field {

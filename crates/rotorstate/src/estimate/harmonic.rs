@@ -106,7 +106,7 @@ impl HarmonicEstimatorSpec {
         }
         let array = SensorArray::new(nominal, &self.stations)?;
         let omega = array.rotor_speed();
-        let h = self.harmonics;
+        let h = crate::numerics::check_harmonics("harmonics", self.harmonics)?;
         let required = (2 * h + 2) as f64 * omega / std::f64::consts::TAU;
         if !(self.sample_rate >= required) {
             return Err(EstimateError::SampleRateTooLow {
@@ -133,18 +133,19 @@ impl HarmonicEstimatorSpec {
                     .map(|n| {
                         let d =
                             array.polynomial_matrix(Complex64::new(0.0, n as f64 * omega), 0..k);
-                        let sv = d.clone().svd(false, false).singular_values;
+                        let singular = |cond: f64| EstimateError::SingularAtHarmonic {
+                            harmonic: n,
+                            stations: array.stations_text(),
+                            condition_number: cond,
+                        };
+                        let svd = crate::numerics::bounded_svd(&d, true, true)
+                            .ok_or_else(|| singular(f64::NAN))?;
+                        let sv = &svd.singular_values;
                         let cond = sv.max() / sv.min();
                         if !(cond < 1e10) {
-                            return Err(EstimateError::SingularAtHarmonic {
-                                harmonic: n,
-                                stations: array.stations_text(),
-                                condition_number: cond,
-                            });
+                            return Err(singular(cond));
                         }
-                        Ok(d.svd(true, true)
-                            .pseudo_inverse(0.0)
-                            .expect("U and V computed"))
+                        Ok(svd.pseudo_inverse(0.0).expect("U and V computed"))
                     })
                     .collect::<Result<_, _>>()?
             }

@@ -141,13 +141,7 @@ impl InverseFilterSpec {
                 given: self.stations.len(),
             });
         }
-        if self.harmonics == 0 {
-            return Err(EstimateError::Field {
-                field: "harmonics",
-                value: "0".into(),
-                expected: "must be at least 1".into(),
-            });
-        }
+        crate::numerics::check_harmonics("harmonics", self.harmonics)?;
         if !(self.sample_rate > 0.0 && self.sample_rate.is_finite()) {
             return Err(EstimateError::Field {
                 field: "sample_rate",
@@ -415,7 +409,7 @@ pub struct InverseFilter {
 }
 
 fn matrix_norm(m: &DMatrix<Complex64>) -> f64 {
-    m.clone().svd(false, false).singular_values.max()
+    crate::numerics::bounded_svd(m, false, false).map_or(f64::NAN, |svd| svd.singular_values.max())
 }
 
 impl InverseFilter {

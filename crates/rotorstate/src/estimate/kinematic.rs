@@ -168,6 +168,7 @@ impl KinematicObserverSpec {
                 expected: "must be positive and finite".into(),
             });
         }
+        crate::numerics::check_harmonics("harmonics", self.harmonics)?;
         let array = SensorArray::new(nominal, &self.stations)?;
         array.check_kinematic(k)?;
         let omega = array.rotor_speed();

@@ -13,15 +13,29 @@ pub struct IoData {
     u_names: Vec<String>,
 }
 
+/// Largest sum of squares `Σ x²` of a channel: the regression's Gram entries, R factor and
+/// loss are bounded by it (Cauchy–Schwarz) times the number of regressors and coefficients, so
+/// this leaves eight decades of headroom below `f64::MAX ≈ 1.8e308`.
+pub const MAX_SUM_SQUARES: f64 = 1e300;
+
 fn check_finite(name: &str, x: &[f64]) -> Result<(), IdentError> {
-    match x.iter().position(|v| !v.is_finite()) {
-        Some(index) => Err(IdentError::NotFinite {
+    if let Some(index) = x.iter().position(|v| !v.is_finite()) {
+        return Err(IdentError::NotFinite {
             channel: name.to_string(),
             index,
             value: x[index],
-        }),
-        None => Ok(()),
+        });
     }
+    let sum_squares: f64 = x.iter().map(|v| v * v).sum();
+    if !(sum_squares <= MAX_SUM_SQUARES) {
+        return Err(IdentError::Overflow {
+            channel: name.to_string(),
+            sum_squares,
+            max: x.iter().fold(0.0, |m, v| m.max(v.abs())),
+            limit: MAX_SUM_SQUARES,
+        });
+    }
+    Ok(())
 }
 
 impl IoData {
@@ -30,7 +44,8 @@ impl IoData {
     /// # Errors
     /// [`IdentError::Field`] for `ts` not finite and positive, [`IdentError::Channels`] for no
     /// output or a wrong number of names, [`IdentError::LengthMismatch`],
-    /// [`IdentError::NotFinite`] naming the channel and sample.
+    /// [`IdentError::NotFinite`] naming the channel and sample, [`IdentError::Overflow`] when a
+    /// channel's sum of squares is above [`MAX_SUM_SQUARES`].
     pub fn new(
         y: Vec<Vec<f64>>,
         u: Vec<Vec<f64>>,

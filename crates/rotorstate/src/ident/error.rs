@@ -71,6 +71,22 @@ pub enum IdentError {
         /// The limit.
         limit: f64,
     },
+    /// A channel's sum of squares exceeds [`crate::ident::MAX_SUM_SQUARES`]: the products of
+    /// the regression (Gram entries, the R factor, the loss) would overflow `f64`.
+    #[error("channel `{channel}`: its sum of squares {sum_squares:e} (largest |value| {max:e}) is above {limit:e}, so the regression products would overflow f64; express it in a larger unit")]
+    Overflow {
+        /// Channel name.
+        channel: String,
+        /// `Σ x²` (may be infinite).
+        sum_squares: f64,
+        /// Largest `|x|`.
+        max: f64,
+        /// The limit.
+        limit: f64,
+    },
+    /// The least-squares factor holds a non-finite entry (overflow in the regression).
+    #[error("the least-squares factor R holds a non-finite entry: the regression overflowed f64 (data or filtered signals too large; rescale the data)")]
+    NotFiniteFactor,
     /// An LTI helper failed (roots, filtering).
     #[error(transparent)]
     Lti(#[from] crate::lti::LtiError),

@@ -23,7 +23,7 @@ pub use arx::{
     arx, arx_order_search, select_order, ArxAccumulator, ArxFit, ArxOrders, OrderCriterion,
     OrderRow, MAX_ORDER,
 };
-pub use data::IoData;
+pub use data::{IoData, MAX_SUM_SQUARES};
 pub use error::IdentError;
 pub use model::{fit_percent, FitReport, PolyModel};
 pub use parx::{parx, parx_order_search, resample_to_azimuth, ParxFit, ParxForm, ParxOrderRow};

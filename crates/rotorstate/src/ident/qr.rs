@@ -212,7 +212,7 @@ impl QrAccumulator {
     /// # Errors
     /// [`IdentError::TooFewSamples`] if no more rows than parameters were added,
     /// [`IdentError::NotPersistentlyExciting`] if the column-scaled `R₁₁` has condition number
-    /// above `limit`.
+    /// above `limit`, [`IdentError::NotFiniteFactor`] if `R` holds a non-finite entry.
     pub fn solve(&self, limit: f64) -> Result<LsSolution, IdentError> {
         let d = self.n - 1;
         if self.rows <= d {
@@ -234,7 +234,10 @@ impl QrAccumulator {
                 scaled.column_mut(j).scale_mut(1.0 / norm);
             }
         }
-        let sv = scaled.singular_values();
+        // Bounded: an R factor with a non-finite entry would keep nalgebra's SVD spinning.
+        let sv = crate::numerics::bounded_svd(&scaled, false, false)
+            .ok_or(IdentError::NotFiniteFactor)?
+            .singular_values;
         let (smax, smin) = (sv.max(), sv.min());
         let condition = if smin > 0.0 {
             smax / smin

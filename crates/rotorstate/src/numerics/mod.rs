@@ -1,5 +1,84 @@
-//! Small numerical building blocks shared by the domain modules: Gauss–Legendre quadrature and
-//! piecewise-linear tables.
+//! Small numerical building blocks shared by the domain modules: Gauss–Legendre quadrature,
+//! piecewise-linear tables, a bounded SVD and the limits on counts a user may ask for.
+
+use nalgebra::{ComplexField, DMatrix, Dyn, SVD};
+use thiserror::Error;
+
+/// Implicit-shift QR iterations allowed to an SVD per singular value (it needs about two; a
+/// matrix that takes more than a hundred has non-finite or pathological entries).
+pub const SVD_ITERATIONS_PER_VALUE: usize = 100;
+
+/// The singular value decomposition of `m` (singular values in descending order), or `None`
+/// when an entry is not finite or the iteration does not converge within
+/// [`SVD_ITERATIONS_PER_VALUE`] iterations per singular value. nalgebra's `svd` and
+/// `singular_values` iterate without bound, forever on a NaN; every SVD of the library goes
+/// through here instead.
+pub fn bounded_svd<T: ComplexField<RealField = f64>>(
+    m: &DMatrix<T>,
+    compute_u: bool,
+    compute_v: bool,
+) -> Option<SVD<T, Dyn, Dyn>> {
+    if m.iter().any(|v| !v.is_finite()) {
+        return None;
+    }
+    let max_iterations = SVD_ITERATIONS_PER_VALUE * m.nrows().min(m.ncols()).max(1);
+    m.clone()
+        .try_svd(compute_u, compute_v, f64::EPSILON, max_iterations)
+}
+
+/// Largest number of harmonics (n/rev lines, harmonics of a fit, of an objective or of a filter's
+/// error report) any computation accepts. The blade models carry a handful of modes below
+/// 10/rev; a thousand harmonics bound the work (and the output) far above anything meaningful.
+pub const MAX_HARMONICS: usize = 1000;
+
+/// A count a user asked for is outside what the computation accepts.
+#[derive(Debug, Error, Clone, PartialEq, Eq)]
+#[error("{field} = {value} must be between {min} and {max}{why}")]
+pub struct CountError {
+    /// The option or field (`harmonics`, `--per-rev`).
+    pub field: String,
+    /// The value given.
+    pub value: usize,
+    /// Smallest accepted.
+    pub min: usize,
+    /// Largest accepted.
+    pub max: usize,
+    /// Why the bound (may be empty; starts with `: ` otherwise).
+    pub why: String,
+}
+
+/// Check `value` of `field` against `min..=max`.
+///
+/// # Errors
+/// [`CountError`] naming the field, the value and the range.
+pub fn check_count(field: &str, value: usize, min: usize, max: usize) -> Result<usize, CountError> {
+    if (min..=max).contains(&value) {
+        Ok(value)
+    } else {
+        Err(CountError {
+            field: field.to_string(),
+            value,
+            min,
+            max,
+            why: String::new(),
+        })
+    }
+}
+
+/// Check a number of harmonics `1..=`[`MAX_HARMONICS`].
+///
+/// # Errors
+/// [`CountError`] naming the field.
+pub fn check_harmonics(field: &str, value: usize) -> Result<usize, CountError> {
+    check_count(field, value, 1, MAX_HARMONICS).map_err(|mut e| {
+        e.why = if value == 0 {
+            ": with none there is nothing to compute".into()
+        } else {
+            format!(": the limit bounds the work (MAX_HARMONICS = {MAX_HARMONICS})")
+        };
+        e
+    })
+}
 
 /// Gauss–Legendre nodes and weights on `[-1, 1]` for `n` points (Golub–Welsch would be overkill:
 /// Newton iteration on `P_n` from the Chebyshev guess, exact to rounding for `n ≤ 100`).
@@ -130,6 +209,33 @@ impl LinearTable {
 mod tests {
     use super::*;
     use approx::assert_relative_eq;
+
+    #[test]
+    fn bounded_svd_refuses_non_finite_entries_instead_of_spinning() {
+        // nalgebra's `singular_values` never returns on this matrix.
+        let m = DMatrix::from_row_slice(2, 2, &[1.0, f64::NAN, 0.0, 1.0]);
+        assert!(bounded_svd(&m, false, false).is_none());
+        let m = DMatrix::from_row_slice(2, 2, &[f64::INFINITY, 1.0, 0.0, 1.0]);
+        assert!(bounded_svd(&m, false, false).is_none());
+        // Singular values of [[3, 0], [4, 5]]: √45 and √5 (σ₁σ₂ = |det| = 15, σ₁² + σ₂² = 50).
+        let m = DMatrix::from_row_slice(2, 2, &[3.0, 0.0, 4.0, 5.0]);
+        let sv = bounded_svd(&m, false, false).unwrap().singular_values;
+        assert_relative_eq!(sv[0], 45f64.sqrt(), max_relative = 1e-14);
+        assert_relative_eq!(sv[1], 5f64.sqrt(), max_relative = 1e-14);
+    }
+
+    #[test]
+    fn harmonic_counts_are_bounded_with_the_field_named() {
+        assert_eq!(check_harmonics("harmonics", 8), Ok(8));
+        let e = check_harmonics("--harmonics", 100_000_000).unwrap_err();
+        assert!(
+            e.to_string()
+                .starts_with("--harmonics = 100000000 must be between 1 and 1000"),
+            "{e}"
+        );
+        let e = check_harmonics("harmonics", 0).unwrap_err();
+        assert!(e.to_string().contains("nothing to compute"), "{e}");
+    }
 
     #[test]
     fn gauss_legendre_integrates_polynomials_exactly() {

@@ -98,7 +98,40 @@ pub enum PlacementError {
     /// Amplitudes or weights of the wrong shape.
     #[error("spillover objective: {0}")]
     Spillover(String),
+    /// A count (sensors, modes, harmonics, grid) outside its range.
+    #[error(transparent)]
+    Count(#[from] crate::numerics::CountError),
+    /// A spacing that is negative or not finite.
+    #[error("minimum spacing = {0} R must be finite and ≥ 0")]
+    Spacing(f64),
+    /// More fixed sensors than sensors in all.
+    #[error("{fixed} fixed sensors but only {sensors} sensors in all: the fixed ones are counted in the total")]
+    TooManyFixed {
+        /// Fixed sensors.
+        fixed: usize,
+        /// Sensors in all.
+        sensors: usize,
+    },
+    /// The exhaustive search would evaluate the objective more often than allowed.
+    #[error("the exhaustive search would evaluate the objective {needed} times ({free} free sensors among {candidates} candidates), more than the limit of {limit}: use fewer candidates (a coarser grid), a larger minimum spacing, fixed sensors, or raise the limit (--max-evaluations)")]
+    TooManyEvaluations {
+        /// Evaluations the search needs (combinations, profile and refinement).
+        needed: u64,
+        /// The limit.
+        limit: u64,
+        /// Free sensors.
+        free: usize,
+        /// Candidates.
+        candidates: usize,
+    },
 }
+
+/// Objective evaluations a search may perform unless [`PlacementSpec::max_evaluations`] says
+/// otherwise: ten million, a minute or so on two cores for the spillover objective.
+pub const DEFAULT_MAX_EVALUATIONS: u64 = 10_000_000;
+
+/// Largest candidate grid, points.
+pub const MAX_GRID: usize = 100_000;
 
 /// A placement objective (module docs).
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -154,6 +187,9 @@ pub struct PlacementSpec {
     pub top: usize,
     /// Refine the best continuously.
     pub refine: bool,
+    /// Most objective evaluations allowed (counted before the search starts; see
+    /// [`evaluations_needed`]).
+    pub max_evaluations: u64,
 }
 
 impl PlacementSpec {
@@ -177,6 +213,7 @@ impl PlacementSpec {
             grid: 50,
             top: 5,
             refine: true,
+            max_evaluations: DEFAULT_MAX_EVALUATIONS,
         }
     }
 }
@@ -212,7 +249,11 @@ struct Evaluator<'a> {
     blade: &'a BladeModes,
     spec: &'a PlacementSpec,
     evaluations: AtomicU64,
+    progress: &'a (dyn Fn(u64) + Sync),
 }
+
+/// Evaluations between two calls of the progress callback.
+const PROGRESS_EVERY: u64 = 1 << 14;
 
 impl Evaluator<'_> {
     fn rows(&self, x: f64) -> (Vec<f64>, Vec<f64>) {
@@ -235,7 +276,10 @@ impl Evaluator<'_> {
     /// Objective from precomputed rows `(η_j(x_i), x_i η_j'(x_i))` (row order is immaterial:
     /// every objective is invariant to permuting the sensors).
     fn eval_rows(&self, rows: &[&(Vec<f64>, Vec<f64>)]) -> f64 {
-        self.evaluations.fetch_add(1, Ordering::Relaxed);
+        let done = self.evaluations.fetch_add(1, Ordering::Relaxed) + 1;
+        if done % PROGRESS_EVERY == 0 {
+            (self.progress)(done);
+        }
         let k = self.spec.modes;
         let m = rows.len();
         let n_modes = self.blade.count();
@@ -344,7 +388,139 @@ impl TopK {
 }
 
 /// Search the placement (module docs) on the (true or nominal) blade.
+///
+/// # Errors
+/// [`PlacementError`] naming the bound, count or constraint at fault; in particular
+/// [`PlacementError::TooManyEvaluations`] before any work when the search would need more than
+/// [`PlacementSpec::max_evaluations`] objective evaluations.
 pub fn place(blade: &BladeModes, spec: &PlacementSpec) -> Result<PlacementReport, PlacementError> {
+    place_with_progress(blade, spec, &|_| {})
+}
+
+/// [`place`], calling `progress(done)` with the evaluations done so far every few thousand
+/// evaluations (from any thread); the total is [`evaluations_needed`].
+///
+/// # Errors
+/// As [`place`].
+pub fn place_with_progress(
+    blade: &BladeModes,
+    spec: &PlacementSpec,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<PlacementReport, PlacementError> {
+    let plan = plan_search(blade, spec)?;
+    if plan.needed > spec.max_evaluations {
+        return Err(PlacementError::TooManyEvaluations {
+            needed: plan.needed,
+            limit: spec.max_evaluations,
+            free: plan.free,
+            candidates: plan.candidates.len(),
+        });
+    }
+    search(blade, spec, plan.candidates, progress)
+}
+
+/// The objective evaluations [`place`] performs for `spec`: every feasible combination of the
+/// free sensors among the candidates (counted exactly, spacing included), the one-sensor
+/// profile, and the refinement sweeps. Computed in `O(free × candidates)`, without evaluating.
+///
+/// # Errors
+/// As [`place`], except the evaluation limit.
+pub fn evaluations_needed(blade: &BladeModes, spec: &PlacementSpec) -> Result<u64, PlacementError> {
+    Ok(plan_search(blade, spec)?.needed)
+}
+
+/// A checked search: its candidates, free sensors and evaluation count.
+struct SearchPlan {
+    candidates: Vec<f64>,
+    free: usize,
+    needed: u64,
+}
+
+/// Golden-section steps per free sensor and sweep of the refinement, and its sweeps.
+const REFINE_STEPS: u64 = 40;
+const REFINE_SWEEPS: u64 = 3;
+
+fn plan_search(blade: &BladeModes, spec: &PlacementSpec) -> Result<SearchPlan, PlacementError> {
+    use crate::numerics::{check_count, check_harmonics};
+    check_count("sensors", spec.sensors, 1, usize::MAX)?;
+    check_count("modes", spec.modes, 1, usize::MAX)?;
+    if spec.candidates.is_none() {
+        check_count("grid", spec.grid, 1, MAX_GRID)?;
+    }
+    if let Objective::Spillover { harmonics, .. } = &spec.objective {
+        check_harmonics("harmonics", *harmonics)?;
+    }
+    if !(spec.min_spacing.is_finite() && spec.min_spacing >= 0.0) {
+        return Err(PlacementError::Spacing(spec.min_spacing));
+    }
+    if spec.fixed.len() > spec.sensors {
+        return Err(PlacementError::TooManyFixed {
+            fixed: spec.fixed.len(),
+            sensors: spec.sensors,
+        });
+    }
+    let candidates = check_spec(blade, spec)?;
+    let free = spec.sensors - spec.fixed.len();
+    let eligible: Vec<bool> = candidates
+        .iter()
+        .map(|&x| {
+            spec.fixed
+                .iter()
+                .all(|o| (x - o).abs() >= spec.min_spacing - 1e-12)
+        })
+        .collect();
+    let combinations = count_combinations(&candidates, &eligible, free, spec.min_spacing);
+    let profile = if free == 1 {
+        candidates.len() as u128
+    } else {
+        0
+    };
+    let refine = if spec.refine && free > 0 {
+        1 + REFINE_SWEEPS as u128 * free as u128 * (2 + REFINE_STEPS as u128)
+    } else {
+        0
+    };
+    let needed = (combinations.max(1) + profile + refine).min(u64::MAX as u128) as u64;
+    Ok(SearchPlan {
+        candidates,
+        free,
+        needed,
+    })
+}
+
+/// Number of increasing index chains `i_1 < … < i_free` over the sorted `candidates`, each
+/// `eligible`, consecutive ones at least `spacing` apart (for sorted stations that is every
+/// pair) — the combinations the exhaustive search visits. Suffix sums, `O(free × n)`;
+/// saturates instead of overflowing.
+fn count_combinations(candidates: &[f64], eligible: &[bool], free: usize, spacing: f64) -> u128 {
+    let n = candidates.len();
+    if free == 0 {
+        return 1;
+    }
+    // next[i]: first j > i far enough from candidate i.
+    let next: Vec<usize> = (0..n)
+        .map(|i| {
+            let from =
+                candidates[i + 1..].partition_point(|&x| x - candidates[i] < spacing - 1e-12);
+            i + 1 + from
+        })
+        .collect();
+    // chains[i]: chains of the current length starting at i; suffix[i] = Σ_{j ≥ i} chains[j].
+    let mut chains: Vec<u128> = eligible.iter().map(|&e| e as u128).collect();
+    for _ in 1..free {
+        let mut suffix = vec![0u128; n + 1];
+        for i in (0..n).rev() {
+            suffix[i] = suffix[i + 1].saturating_add(chains[i]);
+        }
+        chains = (0..n)
+            .map(|i| if eligible[i] { suffix[next[i]] } else { 0 })
+            .collect();
+    }
+    chains.iter().fold(0u128, |a, &c| a.saturating_add(c))
+}
+
+/// Bounds, fixed sensors, sensors per mode, modes and objective shape; the candidates.
+fn check_spec(blade: &BladeModes, spec: &PlacementSpec) -> Result<Vec<f64>, PlacementError> {
     let root = blade.root / blade.radius;
     let (lo, hi) = spec.bounds;
     if !(lo > root && lo < hi && hi <= 1.0) {
@@ -406,7 +582,7 @@ pub fn place(blade: &BladeModes, spec: &PlacementSpec) -> Result<PlacementReport
             available: blade.count(),
         });
     }
-    let candidates: Vec<f64> = match &spec.candidates {
+    Ok(match &spec.candidates {
         Some(c) => {
             let mut c: Vec<f64> = c.iter().copied().filter(|x| *x >= lo && *x <= hi).collect();
             c.sort_by(f64::total_cmp);
@@ -421,12 +597,23 @@ pub fn place(blade: &BladeModes, spec: &PlacementSpec) -> Result<PlacementReport
                 }
             })
             .collect(),
-    };
-    let free = spec.sensors.saturating_sub(spec.fixed.len());
+    })
+}
+
+/// The exhaustive search and refinement on checked `candidates`.
+fn search(
+    blade: &BladeModes,
+    spec: &PlacementSpec,
+    candidates: Vec<f64>,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<PlacementReport, PlacementError> {
+    let (lo, hi) = spec.bounds;
+    let free = spec.sensors - spec.fixed.len();
     let ev = Evaluator {
         blade,
         spec,
         evaluations: AtomicU64::new(0),
+        progress,
     };
     let spacing_ok = |x: f64, others: &[f64]| {
         others
@@ -574,7 +761,7 @@ fn refine(ev: &Evaluator, spec: &PlacementSpec, idx: &[usize], cand: &[f64]) -> 
     let mut best = ev.eval(&all(&free));
     let (lo, hi) = spec.bounds;
     let g = (5f64.sqrt() - 1.0) / 2.0;
-    for _sweep in 0..3 {
+    for _sweep in 0..REFINE_SWEEPS {
         for s in 0..free.len() {
             let x0 = free[s];
             let others: Vec<f64> = spec
@@ -611,7 +798,7 @@ fn refine(ev: &Evaluator, spec: &PlacementSpec, idx: &[usize], cand: &[f64]) -> 
             };
             let (mut c, mut d) = (b - g * (b - a), a + g * (b - a));
             let (mut fc, mut fd) = (f(c), f(d));
-            for _ in 0..40 {
+            for _ in 0..REFINE_STEPS {
                 if fc < fd {
                     b = d;
                     d = c;

@@ -48,6 +48,24 @@ pub enum SpectralError {
         /// The value found.
         value: f64,
     },
+    /// A channel has no power left after detrending (every segment constant): the ratios that
+    /// divide by its spectrum (H1, H2, coherence) are undefined.
+    #[error("{role} channel {channel} has zero power (every segment is constant after detrending): H1, H2 and the coherence are undefined")]
+    ZeroPower {
+        /// Channel name (`u`, `y`, `x`).
+        channel: &'static str,
+        /// Its role (`input`, `output`).
+        role: &'static str,
+    },
+    /// A spectrum of this channel falls outside the range of normal `f64` numbers (it is
+    /// computed on the data scaled by a power of two, then scaled back).
+    #[error("the spectrum of {channel} is outside the range of f64 (its largest |value| is {max:e}): express the data in another unit")]
+    OutOfRange {
+        /// Channel name.
+        channel: &'static str,
+        /// Largest absolute sample value.
+        max: f64,
+    },
     /// Too few 1/rev pulses or not strictly increasing pulse times.
     #[error("pulse times: {0}")]
     Pulses(String),

@@ -40,6 +40,9 @@ pub enum SpilloverError {
         /// Condition number (may be infinite).
         condition_number: f64,
     },
+    /// A count (harmonics, modes) outside its range.
+    #[error(transparent)]
+    Count(#[from] crate::numerics::CountError),
     /// Amplitudes that do not fit the spillover modes and harmonics.
     #[error(
         "spillover amplitudes: need {modes} spillover modes × {harmonics} harmonics, got {given}"
@@ -64,7 +67,7 @@ pub enum SpilloverArrangement {
 }
 
 fn pinv_c(m: &DMatrix<Complex64>) -> Option<(DMatrix<Complex64>, f64)> {
-    let svd = m.clone().svd(true, true);
+    let svd = crate::numerics::bounded_svd(m, true, true)?;
     let sv = &svd.singular_values;
     let cond = sv.max() / sv.min();
     if !(cond < 1e12) {
@@ -111,9 +114,12 @@ pub fn kinematic_measured_spillover(
     n: usize,
 ) -> Result<DMatrix<Complex64>, SpilloverError> {
     array.check_kinematic(k)?;
-    let pinv = array
-        .sensitivity_matrix(k)
-        .svd(true, true)
+    let pinv = crate::numerics::bounded_svd(&array.sensitivity_matrix(k), true, true)
+        .ok_or_else(|| SpilloverError::Singular {
+            stations: array.stations_text(),
+            harmonic: n,
+            condition_number: f64::NAN,
+        })?
         .pseudo_inverse(0.0)
         .expect("U and V computed");
     Ok(pinv.map(|v| Complex64::new(v, 0.0)) * spillover_polynomial(array, k, n))
@@ -207,6 +213,11 @@ pub struct SpilloverReport {
 
 /// Spillover of an arrangement over harmonics `1..=h`; `amplitudes[s][n − 1]` is `q̄_{S,n}` of
 /// spillover mode `s` (optional).
+///
+/// # Errors
+/// [`SpilloverError::Count`] for `h` outside `1..=`[`crate::numerics::MAX_HARMONICS`] or `k`
+/// outside `1..N` (at least one mode must spill over); [`SpilloverError::Amplitudes`],
+/// [`SpilloverError::Singular`], [`SpilloverError::Sensor`].
 pub fn spillover_report(
     array: &SensorArray,
     k: usize,
@@ -214,7 +225,17 @@ pub fn spillover_report(
     h: usize,
     amplitudes: Option<&[Vec<Complex64>]>,
 ) -> Result<SpilloverReport, SpilloverError> {
-    let s = array.mode_count().saturating_sub(k);
+    crate::numerics::check_harmonics("harmonics", h)?;
+    crate::numerics::check_count("modes", k, 1, array.mode_count().saturating_sub(1)).map_err(
+        |mut e| {
+            e.why = format!(
+                ": the blade model has {} modes and at least one must spill over",
+                array.mode_count()
+            );
+            e
+        },
+    )?;
+    let s = array.mode_count() - k;
     if let Some(a) = amplitudes {
         if a.len() != s || a.iter().any(|v| v.len() != h) {
             return Err(SpilloverError::Amplitudes {
