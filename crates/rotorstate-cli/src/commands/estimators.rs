@@ -5,7 +5,12 @@ use std::path::PathBuf;
 
 use anyhow::{bail, Context, Result};
 use rotorstate::estimate::{AlphaSpec, ErrorMetric, InverseFilterSpec};
-use rotorstate::placement::{place, Objective, PlacementSpec};
+use std::io::IsTerminal;
+
+use indicatif::{ProgressBar, ProgressStyle};
+use rotorstate::placement::{
+    evaluations_needed, place_with_progress, Objective, PlacementError, PlacementSpec,
+};
 use rotorstate::sensor::{check_stations, SensorArray, StationConfig};
 use rotorstate::spillover::{spillover_report, SpilloverArrangement};
 use rotorstate_report::{LineChart, Series};
@@ -335,10 +340,16 @@ pub struct PlaceArgs {
     /// Harmonics 1..H of the spillover objective.
     #[arg(long, default_value_t = 8)]
     harmonics: usize,
+    /// Most objective evaluations the search may make (counted before it starts).
+    #[arg(long, default_value_t = rotorstate::placement::DEFAULT_MAX_EVALUATIONS)]
+    max_evaluations: u64,
     /// Print JSON instead of tables.
     #[arg(long)]
     json: bool,
 }
+
+/// Evaluations above which `place` shows a progress bar (when stderr is a terminal).
+const PROGRESS_EVALUATIONS: u64 = 200_000;
 
 /// Run `rotorstate place`.
 pub fn place_sensors(a: PlaceArgs) -> Result<()> {
@@ -349,6 +360,7 @@ pub fn place_sensors(a: PlaceArgs) -> Result<()> {
         .modes_at(omega)
         .context("computing blade modes")?;
     let arr = arrangement(&a.method)?;
+    rotorstate::numerics::check_count("--count", a.count, 1, usize::MAX)?;
     let k = a.modes.unwrap_or(match arr {
         SpilloverArrangement::Inverse => a.count,
         SpilloverArrangement::Kinematic => a.count / 2,
@@ -379,7 +391,29 @@ pub fn place_sensors(a: PlaceArgs) -> Result<()> {
         Some(a.candidates.clone())
     };
     spec.grid = a.grid;
-    let report = place(&modes, &spec).context("placing sensors")?;
+    spec.max_evaluations = a.max_evaluations;
+    let needed = evaluations_needed(&modes, &spec).context("placing sensors")?;
+    let bar = if needed >= PROGRESS_EVALUATIONS && std::io::stderr().is_terminal() {
+        let b = ProgressBar::new(needed);
+        b.set_style(
+            ProgressStyle::with_template(
+                "{spinner} placing [{bar:40}] {pos}/{len} evaluations, eta {eta}",
+            )
+            .expect("static template")
+            .progress_chars("=> "),
+        );
+        b
+    } else {
+        ProgressBar::hidden()
+    };
+    let report = place_with_progress(&modes, &spec, &|done| bar.set_position(done))
+        .map_err(|e| match e {
+            PlacementError::TooManyEvaluations { needed, limit, free, candidates } => anyhow::anyhow!(
+                "the search would evaluate the objective {needed} times ({free} free sensors among {candidates} candidates), more than --max-evaluations = {limit}: use a coarser --grid, a larger --min-spacing, --fixed sensors, or raise --max-evaluations"
+            ),
+            e => anyhow::Error::new(e).context("placing sensors"),
+        })?;
+    bar.finish_and_clear();
     if a.json {
         return print_json(&json!({
             "objective": a.objective,

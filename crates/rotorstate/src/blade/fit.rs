@@ -118,6 +118,12 @@ fn check_points(xi: &[f64], eta: &[f64], min_points: usize) -> Result<(), BladeE
                 i + 1
             )));
         }
+        if !(0.0..=1.0).contains(&x) {
+            return Err(fit_error(format!(
+                "point {} has ξ = {x}: span fractions run from 0 at the root to 1 at the tip",
+                i + 1
+            )));
+        }
         if i > 0 && x <= xi[i - 1] {
             return Err(fit_error(format!(
                 "ξ[{}] = {x} must be greater than ξ[{}] = {}: span fractions must be increasing",
@@ -135,8 +141,8 @@ fn check_points(xi: &[f64], eta: &[f64], min_points: usize) -> Result<(), BladeE
 /// of squares `V = ‖η − A c‖²`.
 ///
 /// # Errors
-/// [`BladeError::Fit`] for fewer points than powers, non-finite data, non-increasing `ξ`, or a
-/// rank-deficient design (e.g. every `ξ = 0`).
+/// [`BladeError::Fit`] for fewer points than powers, non-finite data, `ξ` outside `[0, 1]` or
+/// not increasing, a rank-deficient design (e.g. every `ξ = 0`), or a fit that is not finite.
 pub fn least_squares_polynomial(
     xi: &[f64],
     eta: &[f64],
@@ -160,7 +166,13 @@ pub fn least_squares_polynomial(
         .solve_upper_triangular(&qty)
         .ok_or_else(|| fit_error("the triangular factor of the design matrix is singular"))?;
     let v = (&y - &a * &c).norm_squared();
-    Ok((c.iter().copied().collect(), v))
+    let c: Vec<f64> = c.iter().copied().collect();
+    if !(v.is_finite() && c.iter().all(|x| x.is_finite())) {
+        return Err(fit_error(format!(
+            "the fit with powers {powers:?} is not finite (coefficients {c:?}, residual sum of squares {v:e}): the shape values are too large for f64 squares; express η in a larger unit"
+        )));
+    }
+    Ok((c, v))
 }
 
 /// Fit `η(ξ)` with powers `first_power..=P`, raising `P` while the F-test of the thesis
@@ -492,6 +504,39 @@ mod tests {
             elastodyn_coefficients(&xi[..4], &eta[..4]),
             Err(BladeError::Fit { .. })
         ));
+    }
+
+    #[test]
+    fn span_fractions_outside_the_blade_are_refused() {
+        // ξ = 1e40 made ξ⁸ overflow and the coefficients NaN/−inf, printed ready to paste.
+        let err = fit_shape(&[0.1, 0.5, 1e40], &[0.01, 0.2, 1.0], &FitOptions::default())
+            .unwrap_err()
+            .to_string();
+        assert_eq!(
+            err,
+            "shape fit: point 3 has ξ = 10000000000000000000000000000000000000000: span fractions run from 0 at the root to 1 at the tip"
+        );
+        assert!(fit_shape(&[-0.1, 0.5, 1.0], &[0.01, 0.2, 1.0], &FitOptions::default()).is_err());
+    }
+
+    #[test]
+    fn a_fit_whose_residual_overflows_is_an_error_not_nan() {
+        // η ~ 1e300: the residual sum of squares overflowed to inf and the F statistic became
+        // NaN, printed as a selected order. A shape of moderate size fits exactly (in the basis).
+        let xi: Vec<f64> = (1..=6).map(|i| i as f64 / 6.0).collect();
+        let shape = |scale: f64| -> Vec<f64> {
+            xi.iter()
+                .map(|x| scale * (0.5 * x * x + 0.25 * x.powi(3) + 0.1 * x.powi(5)))
+                .collect()
+        };
+        let err = least_squares_polynomial(&xi, &shape(1e300), &[2, 3])
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("is not finite"), "{err}");
+        let (c, _) = least_squares_polynomial(&xi, &shape(1e3), &[2, 3, 5]).unwrap();
+        assert_relative_eq!(c[0], 500.0, max_relative = 1e-10);
+        assert_relative_eq!(c[1], 250.0, max_relative = 1e-10);
+        assert_relative_eq!(c[2], 100.0, max_relative = 1e-10);
     }
 
     #[test]

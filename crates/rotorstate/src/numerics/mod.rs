@@ -33,7 +33,7 @@ pub const MAX_HARMONICS: usize = 1000;
 
 /// A count a user asked for is outside what the computation accepts.
 #[derive(Debug, Error, Clone, PartialEq, Eq)]
-#[error("{field} = {value} must be between {min} and {max}{why}")]
+#[error("{field} = {value} must be {}{why}", range_text(*.min, *.max))]
 pub struct CountError {
     /// The option or field (`harmonics`, `--per-rev`).
     pub field: String,
@@ -47,7 +47,15 @@ pub struct CountError {
     pub why: String,
 }
 
-/// Check `value` of `field` against `min..=max`.
+fn range_text(min: usize, max: usize) -> String {
+    if max == usize::MAX {
+        format!("at least {min}")
+    } else {
+        format!("between {min} and {max}")
+    }
+}
+
+/// Check `value` of `field` against `min..=max` (`max = usize::MAX`: no upper bound).
 ///
 /// # Errors
 /// [`CountError`] naming the field, the value and the range.

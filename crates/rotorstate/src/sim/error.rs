@@ -35,6 +35,25 @@ pub enum SimError {
         /// Blade (from 1).
         blade: usize,
     },
+    /// The rotor turns so slowly that one revolution of the periodic solution takes more
+    /// integration steps than allowed (the work grows as 1/Ω).
+    #[error("rotor speed Ω = {speed:e} rad/s is too slow for the steady periodic response: one revolution ({period:.4e} s) takes {steps:.3e} steps of {step_ms:.4} ms (set by the fastest blade mode and the output rate), more than the limit of {limit}; the lowest speed for this blade and step is {min_speed:.4e} rad/s ({min_rpm:.4} rpm)")]
+    TooSlow {
+        /// Rotor speed, rad/s.
+        speed: f64,
+        /// Revolution period, s.
+        period: f64,
+        /// Steps one revolution needs.
+        steps: f64,
+        /// Step, ms.
+        step_ms: f64,
+        /// [`crate::sim::MAX_STEPS_PER_REV`].
+        limit: usize,
+        /// Lowest speed within the limit, rad/s.
+        min_speed: f64,
+        /// The same in rpm.
+        min_rpm: f64,
+    },
     /// Trim failed.
     #[error("trim to flight.thrust_coefficient failed: {reason}")]
     Trim {

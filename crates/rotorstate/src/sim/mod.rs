@@ -45,7 +45,7 @@ pub use params::{
     AdcSpec, InitialConfig, InitialSpec, MeasurementConfig, MeasurementSpec, SimulationConfig,
     SimulationSpec,
 };
-pub use periodic::SteadyState;
+pub use periodic::{SteadyState, MAX_STEPS_PER_REV};
 pub use run::{MemorySink, NullSink, RunSummary, SampleSink, Simulation, BLOCK_ROWS, MAX_OMEGA_H};
 
 #[cfg(test)]

@@ -17,6 +17,12 @@ use crate::rotor::{glauert_inflow, momentum_inflow, FlightParams, Inflow};
 
 /// Smallest number of steps per revolution for a periodic solution.
 pub const MIN_STEPS_PER_REV: usize = 64;
+/// Largest number of steps per revolution for a periodic solution. The steady state integrates
+/// `2N + 2` revolutions per periodic solution (`N` modes) and up to 14 solutions for a trim, so
+/// the work is about 30 · (2N + 2) · steps: this limit keeps it to seconds. It sets the lowest
+/// rotor speed, `Ω_min = 2π / (MAX_STEPS_PER_REV · h)` with the step `h` (the smaller of the
+/// output step and `MAX_OMEGA_H / ω_max`).
+pub const MAX_STEPS_PER_REV: usize = 1 << 17;
 /// Control perturbation for the trim Jacobian, rad (the problem is affine: any size works).
 pub const TRIM_PERTURBATION: f64 = 0.01;
 
@@ -120,9 +126,26 @@ pub fn periodic_blade(
 /// Steps per revolution for a step no longer than `max_step` (s): when the revolution is a
 /// whole number of such steps, exactly that number, so that the periodic start is periodic for
 /// the run's own discretisation too.
-pub fn steps_per_rev(model: &Model, max_step: f64) -> usize {
+///
+/// # Errors
+/// [`SimError::TooSlow`] when that is more than [`MAX_STEPS_PER_REV`] (checked in floating
+/// point, before any conversion or allocation).
+pub fn steps_per_rev(model: &Model, max_step: f64) -> Result<usize, SimError> {
     let period = std::f64::consts::TAU / model.rotor_speed();
-    ((period / max_step - 1e-9).ceil() as usize).max(MIN_STEPS_PER_REV)
+    let steps = (period / max_step - 1e-9).ceil();
+    if !(steps <= MAX_STEPS_PER_REV as f64) {
+        let min_speed = std::f64::consts::TAU / (MAX_STEPS_PER_REV as f64 * max_step);
+        return Err(SimError::TooSlow {
+            speed: model.rotor_speed(),
+            period,
+            steps,
+            step_ms: max_step * 1e3,
+            limit: MAX_STEPS_PER_REV,
+            min_speed,
+            min_rpm: min_speed * 30.0 / std::f64::consts::PI,
+        });
+    }
+    Ok((steps as usize).max(MIN_STEPS_PER_REV))
 }
 
 /// The steady condition: inflow (given, or momentum theory iterated with the periodic thrust),
@@ -135,7 +158,7 @@ pub fn steady_state(
     method: Integrator,
     max_step: f64,
 ) -> Result<SteadyState, SimError> {
-    let steps = steps_per_rev(model, max_step);
+    let steps = steps_per_rev(model, max_step)?;
     let r = model.radius();
     let ct_scale = model.blades() as f64
         / (rho * std::f64::consts::PI * r * r * (model.rotor_speed() * r).powi(2));

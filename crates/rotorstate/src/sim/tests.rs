@@ -605,3 +605,39 @@ fn automatic_substeps_keep_the_fastest_mode_resolved() {
             > MAX_OMEGA_H
     );
 }
+
+#[test]
+fn a_very_slow_rotor_is_refused_at_once_with_the_lowest_speed_named() {
+    // Before, the steady state integrated 2π/(Ω h) steps per revolution for every periodic
+    // solution: 30 s at 0.001 rad/s, hours at 0.0001 rpm.
+    let setup = Config::preset_with_overrides("prdl", &["rotor.speed=0.001".into()])
+        .unwrap()
+        .check()
+        .unwrap();
+    let err = Simulation::new(&setup).unwrap_err();
+    match &err {
+        SimError::TooSlow {
+            speed,
+            period,
+            steps,
+            step_ms,
+            limit,
+            min_speed,
+            ..
+        } => {
+            assert_relative_eq!(*speed, 0.001);
+            assert_relative_eq!(*period, std::f64::consts::TAU / 0.001, max_relative = 1e-12);
+            assert!(*steps > *limit as f64);
+            // Ω_min = 2π / (limit · h): one revolution at Ω_min is exactly `limit` steps.
+            assert_relative_eq!(
+                std::f64::consts::TAU / min_speed / (step_ms * 1e-3),
+                MAX_STEPS_PER_REV as f64,
+                max_relative = 1e-12
+            );
+        }
+        e => panic!("expected TooSlow, got {e}"),
+    }
+    assert!(err
+        .to_string()
+        .contains("too slow for the steady periodic response"));
+}
