@@ -41,6 +41,7 @@ pub fn run(args: Args) -> Result<()> {
     if !(2..=10_000).contains(&args.points) {
         anyhow::bail!("--points = {} must be between 2 and 10000", args.points);
     }
+    rotorstate::numerics::check_harmonics("--per-rev", args.per_rev as usize)?;
     let speeds: Vec<f64> = (0..args.points)
         .map(|i| top * i as f64 / (args.points - 1) as f64)
         .collect();

@@ -92,8 +92,27 @@ pub fn run(a: Args) -> Result<()> {
     let ts = sample_time(&table)?;
     let fs = 1.0 / ts;
     let k = a.modes;
+    let omega = setup.rotor.speed();
+    let modes = setup
+        .blade
+        .modes_at(omega)
+        .context("computing the nominal blade modes")?;
+    if k == 0 || k > modes.count() {
+        bail!(
+            "--modes = {k} must be between 1 and the {} modes of the nominal blade",
+            modes.count()
+        );
+    }
     let needed = if a.method == "kinematic" { 2 * k } else { k };
     let sensors: Vec<usize> = if a.use_sensors.is_empty() {
+        if needed > setup.sensors.len() {
+            bail!(
+                "--modes = {k} needs {needed} sensors for the {} estimator ({}), but the configuration has {}",
+                a.method,
+                if a.method == "kinematic" { "two per mode" } else { "one per mode" },
+                setup.sensors.len()
+            );
+        }
         (1..=needed).collect()
     } else {
         a.use_sensors.clone()
@@ -105,11 +124,6 @@ pub fn run(a: Args) -> Result<()> {
         );
     }
     let stations: Vec<f64> = sensors.iter().map(|&i| setup.sensors[i - 1]).collect();
-    let omega = setup.rotor.speed();
-    let modes = setup
-        .blade
-        .modes_at(omega)
-        .context("computing the nominal blade modes")?;
     let mut estimator: Box<dyn Estimator> = match a.method.as_str() {
         "inverse" => Box::new(
             InverseFilterSpec::new(
@@ -149,6 +163,8 @@ pub fn run(a: Args) -> Result<()> {
         None => col("azimuth_rad")?.to_vec(),
     };
     let azimuth = azimuth_owned.as_slice();
+    rotorstate::numerics::check_revolutions(azimuth, "estimating modal states")
+        .with_context(|| a.input.display().to_string())?;
     let time = col("time_s")?;
     let blades = setup.rotor.blades();
     let mut out_columns = vec!["time_s".to_string(), "azimuth_rad".to_string()];

@@ -76,6 +76,7 @@ pub fn design_filter(a: DesignArgs) -> Result<()> {
         .blade
         .modes_at(omega)
         .context("computing blade modes")?;
+    rotorstate::numerics::check_harmonics("--harmonics", a.harmonics)?;
     let x = stations(&a.sensors, "--sensors", &setup)?;
     let metric = match a.metric.as_str() {
         "magnitude" => ErrorMetric::Magnitude,
@@ -196,6 +197,7 @@ pub fn spillover(a: SpilloverArgs) -> Result<()> {
         .blade
         .modes_at(omega)
         .context("computing blade modes")?;
+    rotorstate::numerics::check_harmonics("--harmonics", a.harmonics)?;
     let x = stations(&a.sensors, "--sensors", &setup)?;
     let arr = arrangement(&a.method)?;
     let array = SensorArray::new(&modes, &x)?;
@@ -361,6 +363,9 @@ pub fn place_sensors(a: PlaceArgs) -> Result<()> {
         .context("computing blade modes")?;
     let arr = arrangement(&a.method)?;
     rotorstate::numerics::check_count("--count", a.count, 1, usize::MAX)?;
+    if a.objective == "spillover" {
+        rotorstate::numerics::check_harmonics("--harmonics", a.harmonics)?;
+    }
     let k = a.modes.unwrap_or(match arr {
         SpilloverArrangement::Inverse => a.count,
         SpilloverArrangement::Kinematic => a.count / 2,
@@ -483,6 +488,9 @@ fn spillover_amplitudes(
     let azimuth = data
         .column("azimuth_rad")
         .with_context(|| format!("{}: no azimuth_rad column", path.display()))?;
+    rotorstate::numerics::check_revolutions(azimuth, "--amplitudes-from")
+        .with_context(|| path.display().to_string())?;
+    rotorstate::numerics::check_harmonics("--harmonics", h)?;
     let window = super::data::second_half_revolutions(azimuth);
     let offset = 2.0 * std::f64::consts::PI * (blade - 1) as f64 / blades as f64;
     let psi: Vec<f64> = azimuth[window.clone()].iter().map(|p| p + offset).collect();

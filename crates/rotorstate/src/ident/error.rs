@@ -87,6 +87,9 @@ pub enum IdentError {
     /// The least-squares factor holds a non-finite entry (overflow in the regression).
     #[error("the least-squares factor R holds a non-finite entry: the regression overflowed f64 (data or filtered signals too large; rescale the data)")]
     NotFiniteFactor,
+    /// The record is too short for periodic coefficients.
+    #[error(transparent)]
+    ShortRecord(#[from] crate::numerics::ShortRecord),
     /// An LTI helper failed (roots, filtering).
     #[error(transparent)]
     Lti(#[from] crate::lti::LtiError),

@@ -311,6 +311,7 @@ pub fn fit_periodic(spec: PeriodicSpec, s: PeriodicSamples<'_>) -> Result<Period
             });
         }
     }
+    crate::numerics::check_revolutions(s.psi, "the periodic-coefficient regression")?;
     let own = |j: usize| if spec.coupled { j } else { 0 };
     let mut reg = PeriodicRegression::new(spec.clone())?;
     let mut q = vec![0.0; m];

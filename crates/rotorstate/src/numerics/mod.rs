@@ -26,6 +26,62 @@ pub fn bounded_svd<T: ComplexField<RealField = f64>>(
         .try_svd(compute_u, compute_v, f64::EPSILON, max_iterations)
 }
 
+/// Least record, in revolutions, from which periodic or harmonic quantities (harmonics per
+/// revolution, periodic coefficients, estimates and their errors, spillover amplitudes) are
+/// computed: a revolution for the estimators' transients (their poles sit near 1/rev) and a
+/// whole revolution to fit harmonics over. Shorter records leave the harmonics unidentifiable
+/// (a fit over a fraction of a revolution cannot tell cos nψ from sin nψ).
+pub const MIN_REVOLUTIONS: f64 = 2.0;
+
+/// A record too short for a periodic quantity.
+#[derive(Debug, Error, Clone, PartialEq)]
+#[error("{what} needs a record of at least {min} revolutions, but the azimuth spans {revolutions:.4} revolutions ({samples} samples)")]
+pub struct ShortRecord {
+    /// What was to be computed.
+    pub what: String,
+    /// Revolutions the record spans, `(ψ_last − ψ_first)/2π`.
+    pub revolutions: f64,
+    /// Samples.
+    pub samples: usize,
+    /// [`MIN_REVOLUTIONS`].
+    pub min: f64,
+}
+
+/// The revolutions an azimuth record (rad, wrapped or not) spans — the sum of its sample-to-sample
+/// increments taken in `(−π, π]` over 2π — refused below [`MIN_REVOLUTIONS`].
+///
+/// # Errors
+/// [`ShortRecord`] naming `what`.
+pub fn check_revolutions(azimuth: &[f64], what: &str) -> Result<f64, ShortRecord> {
+    use std::f64::consts::{PI, TAU};
+    let turned: f64 = azimuth
+        .windows(2)
+        .map(|w| {
+            let d = (w[1] - w[0]).rem_euclid(TAU);
+            if d > PI {
+                d - TAU
+            } else {
+                d
+            }
+        })
+        .sum();
+    let revolutions = turned.abs() / TAU;
+    if revolutions >= MIN_REVOLUTIONS {
+        Ok(revolutions)
+    } else {
+        Err(ShortRecord {
+            what: what.to_string(),
+            revolutions: if revolutions.is_finite() {
+                revolutions
+            } else {
+                0.0
+            },
+            samples: azimuth.len(),
+            min: MIN_REVOLUTIONS,
+        })
+    }
+}
+
 /// Largest number of harmonics (n/rev lines, harmonics of a fit, of an objective or of a filter's
 /// error report) any computation accepts. The blade models carry a handful of modes below
 /// 10/rev; a thousand harmonics bound the work (and the output) far above anything meaningful.
@@ -230,6 +286,35 @@ mod tests {
         let sv = bounded_svd(&m, false, false).unwrap().singular_values;
         assert_relative_eq!(sv[0], 45f64.sqrt(), max_relative = 1e-14);
         assert_relative_eq!(sv[1], 5f64.sqrt(), max_relative = 1e-14);
+    }
+
+    #[test]
+    fn records_shorter_than_two_revolutions_are_refused() {
+        // 4 samples at 0.02 rad: 0.0095 revolutions.
+        let psi: Vec<f64> = (0..4).map(|i| 0.02 * i as f64).collect();
+        let e = check_revolutions(&psi, "the periodic coefficients").unwrap_err();
+        assert_relative_eq!(e.revolutions, 0.06 / std::f64::consts::TAU);
+        assert!(e.to_string().starts_with(
+            "the periodic coefficients needs a record of at least 2 revolutions, but the azimuth spans 0.0095 revolutions (4 samples)"
+        ), "{e}");
+        // 2.02 revolutions, unwrapped or wrapped to [0, 2π).
+        let psi: Vec<f64> = (0..=101)
+            .map(|i| 0.04 * std::f64::consts::PI * i as f64)
+            .collect();
+        assert_relative_eq!(
+            check_revolutions(&psi, "x").unwrap(),
+            2.02,
+            max_relative = 1e-12
+        );
+        let wrapped: Vec<f64> = psi
+            .iter()
+            .map(|p| p.rem_euclid(std::f64::consts::TAU))
+            .collect();
+        assert_relative_eq!(
+            check_revolutions(&wrapped, "x").unwrap(),
+            2.02,
+            max_relative = 1e-12
+        );
     }
 
     #[test]

@@ -136,3 +136,72 @@ fn condition_and_effective_independence_objectives() {
     .unwrap_err();
     assert_eq!(err.to_string(), "the condition-number objective with 1 modes needs at least 2 sensors, but 1 were asked for");
 }
+
+#[test]
+fn the_evaluation_count_is_known_before_the_search_and_exact() {
+    let blade = bl_blade(4);
+    // Spacing 0, no refinement: C(10, 3) = 120 combinations, exactly what the search evaluates.
+    let mut spec = PlacementSpec::new(3, 1, SpilloverArrangement::Inverse, spill(2));
+    spec.grid = 10;
+    spec.min_spacing = 0.0;
+    spec.refine = false;
+    assert_eq!(evaluations_needed(&blade, &spec).unwrap(), 120);
+    assert_eq!(place(&blade, &spec).unwrap().evaluations, 120);
+    // With spacing, a fixed sensor and refinement, the count still matches the search.
+    spec.grid = 25;
+    spec.min_spacing = 0.07;
+    spec.fixed = vec![0.5];
+    spec.sensors = 4;
+    spec.refine = true;
+    let needed = evaluations_needed(&blade, &spec).unwrap();
+    let done = place(&blade, &spec).unwrap().evaluations;
+    // Refinement skips a sensor with no room to move, so it may do fewer than counted.
+    assert!(
+        done <= needed && needed - done <= 3 * 3 * 42,
+        "{done} vs {needed}"
+    );
+    spec.refine = false;
+    assert_eq!(
+        evaluations_needed(&blade, &spec).unwrap(),
+        place(&blade, &spec).unwrap().evaluations
+    );
+}
+
+#[test]
+fn a_search_above_the_limit_is_refused_before_any_evaluation() {
+    let blade = bl_blade(4);
+    let mut spec = PlacementSpec::new(4, 1, SpilloverArrangement::Inverse, spill(8));
+    spec.grid = 200;
+    spec.min_spacing = 0.0;
+    spec.refine = false;
+    spec.max_evaluations = 1_000_000;
+    // C(200, 4) = 64 684 950.
+    match place(&blade, &spec).unwrap_err() {
+        PlacementError::TooManyEvaluations { needed, limit, .. } => {
+            assert_eq!(needed, 64_684_950);
+            assert_eq!(limit, 1_000_000);
+        }
+        e => panic!("{e}"),
+    }
+}
+
+#[test]
+fn no_sensors_no_modes_or_no_harmonics_are_errors_not_panics() {
+    let blade = bl_blade(4);
+    // `place --count 0 --objective spillover` used to index out of bounds.
+    let spec = PlacementSpec::new(0, 0, SpilloverArrangement::Inverse, spill(8));
+    assert_eq!(
+        place(&blade, &spec).unwrap_err().to_string(),
+        "sensors = 0 must be at least 1"
+    );
+    let spec = PlacementSpec::new(2, 0, SpilloverArrangement::Inverse, spill(8));
+    assert_eq!(
+        place(&blade, &spec).unwrap_err().to_string(),
+        "modes = 0 must be at least 1"
+    );
+    let spec = PlacementSpec::new(2, 1, SpilloverArrangement::Inverse, spill(0));
+    assert!(place(&blade, &spec)
+        .unwrap_err()
+        .to_string()
+        .starts_with("harmonics = 0 must be between 1 and 1000"));
+}
