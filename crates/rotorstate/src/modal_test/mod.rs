@@ -24,8 +24,10 @@
 //!    boxcar [`crate::spectral::WelchSpec`] (no detrend); the per-hit spectra are summed over the
 //!    usable hits of a station, giving `H1 = ΣF*Y/ΣF*F`, `H2 = ΣY*Y/ΣY*F` and the coherence.
 //!
-//! Then natural frequencies are the `modes` largest local maxima of `Σ_i |H1_i(f)|` over the
-//! stations, refined by a parabola through the three bins around each maximum; the damping
+//! Then natural frequencies are the `modes` largest resonances of `Σ_i |H1_i(f)|` over the
+//! stations — local maxima from which the sum falls to half power (`1/√2` of the peak) on both
+//! sides before rising above the peak again; ripples of noise and leakage are not modes, and
+//! asking for more modes than there are resonances is an error — refined by a parabola through the three bins around each maximum; the damping
 //! ratio is the half-power bandwidth of that sum less the exponential window's share. The shape
 //! of mode `r` is `Im H1_i(f_r)` (the quadrature response; its sign is the sign of the phase,
 //! `+90°` or `−90°`), interpolated linearly between bins at the refined `f_r`, normalised to the

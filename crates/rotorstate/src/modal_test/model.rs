@@ -396,7 +396,7 @@ pub fn process_impact_test(
                 u[i] = h.force[i] * force_window[i];
                 y[i] = h.response[i] * exp[i];
             }
-            let cs = plan.cross_spectra(&u, &y)?;
+            let cs = plan.cross_spectra_to_sum(&u, &y)?;
             let entry = &mut sums[slot];
             entry.2 += 1;
             match &mut entry.1 {
@@ -485,7 +485,7 @@ fn find_modes(
                 .sum()
         })
         .collect();
-    let mut peaks: Vec<usize> = (1..m.saturating_sub(1))
+    let maxima: Vec<usize> = (1..m.saturating_sub(1))
         .filter(|&j| {
             f[j] >= options.min_frequency
                 && f[j] < force_band
@@ -493,12 +493,22 @@ fn find_modes(
                 && sum[j] >= sum[j + 1]
         })
         .collect();
+    // A maximum is a mode only if it is a resonance: the summed magnitude falls to half power
+    // (peak/√2) on both sides before rising above the peak again (module docs). Noise ripples
+    // and leakage side lobes do not.
+    let mut peaks: Vec<usize> = maxima
+        .iter()
+        .copied()
+        .filter(|&j| half_power(f, &sum, j, sum[j]).is_some())
+        .collect();
     if peaks.len() < options.modes {
         return Err(ModalTestError::Insufficient(format!(
-            "{} peak(s) in the averaged FRF magnitude between {} and {force_band:.3} Hz but {} \
-             mode(s) asked for",
+            "{} resonance(s) in the averaged FRF magnitude between {} and {force_band:.3} Hz \
+             (of {} local maxima, those falling to half power on both sides) but {} mode(s) \
+             asked for",
             peaks.len(),
             options.min_frequency,
+            maxima.len(),
             options.modes
         )));
     }

@@ -356,3 +356,26 @@ fn full_scale_overload_and_single_pulse_checks() {
     let result = process_impact_test(&hits, &o).unwrap();
     assert!(result.hits.iter().all(|c| c.used()), "{:?}", result.hits);
 }
+
+#[test]
+fn asking_for_more_modes_than_resonances_is_an_error_not_noise_peaks() {
+    // The thesis beam has two modes in band (the first test above finds them); noise ripples
+    // used to fill a request for fifty with 48 "modes".
+    let hits = beam_test(thesis_shape);
+    let o = ImpactOptions {
+        modes: 50,
+        ..options()
+    };
+    let err = process_impact_test(&hits, &o).unwrap_err().to_string();
+    assert!(err.contains("but 50 mode(s) asked for"), "{err}");
+    // The old criterion (any local maximum) had far more than 50 candidates here.
+    let maxima: usize = err
+        .split("(of ")
+        .nth(1)
+        .and_then(|t| t.split(' ').next())
+        .and_then(|n| n.parse().ok())
+        .unwrap();
+    assert!(maxima >= 50, "{err}");
+    let resonances: usize = err.split(' ').next().unwrap().parse().unwrap();
+    assert!((2..50).contains(&resonances), "{err}");
+}

@@ -381,6 +381,20 @@ impl WelchPlan {
         self.cross_spectra_named("u", u, "y", y, true)
     }
 
+    /// [`WelchPlan::cross_spectra`] without the zero-power check, for callers that sum the
+    /// spectra of several records before dividing (an impact test's hits): the ratios of the
+    /// sums are theirs to guard.
+    ///
+    /// # Errors
+    /// As [`WelchPlan::csd`], naming the channels `u` and `y`.
+    pub fn cross_spectra_to_sum(
+        &mut self,
+        u: &[f64],
+        y: &[f64],
+    ) -> Result<CrossSpectra, SpectralError> {
+        self.cross_spectra_named("u", u, "y", y, false)
+    }
+
     fn cross_spectra_named(
         &mut self,
         nu: &'static str,
