@@ -272,3 +272,126 @@ fn validation_numbers_and_plots() {
         assert!(text.starts_with("<svg") && text.contains(title), "{name}");
     }
 }
+
+/// A record with a 12 Hz sine `x`, a zero channel `z` and a channel `big` ~ 1e200, at 200 Hz.
+fn write_bad_data(path: &std::path::Path) {
+    let mut text = String::from("time_s,x,z,big\n");
+    for t in 0..2000 {
+        let time = t as f64 / 200.0;
+        let s = (2.0 * std::f64::consts::PI * 12.0 * time).sin();
+        let noise = ((t * t) % 17) as f64 / 17.0 - 0.5;
+        text.push_str(&format!("{time},{s},0,{:e}\n", 1e200 * (s + noise)));
+    }
+    std::fs::write(path, text).unwrap();
+}
+
+#[test]
+fn spectrum_sizes_zero_power_and_huge_values_are_refused_with_the_column_named() {
+    use common::refused;
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("bad.csv");
+    write_bad_data(&csv);
+    let input = csv.to_str().unwrap();
+    // Both used to abort the process (capacity overflow, allocation failure).
+    for n in ["18446744073709551615", "5000000000", "2001"] {
+        refused(
+            &[
+                "spectrum",
+                "psd",
+                "--input",
+                input,
+                "--x",
+                "x",
+                "--nperseg",
+                n,
+            ],
+            &[&format!(
+                "--nperseg = {n} is longer than the record of 2000 samples"
+            )],
+        );
+    }
+    // All-NaN FRF and coherence columns before.
+    refused(
+        &[
+            "spectrum",
+            "frf",
+            "--input",
+            input,
+            "--x",
+            "z",
+            "--y",
+            "x",
+            "--nperseg",
+            "256",
+        ],
+        &["input column z has zero power"],
+    );
+    refused(
+        &[
+            "spectrum",
+            "coherence",
+            "--input",
+            input,
+            "--x",
+            "x",
+            "--y",
+            "z",
+            "--nperseg",
+            "256",
+        ],
+        &["output column z has zero power"],
+    );
+    // NaN PSD and `null` JSON before.
+    refused(
+        &[
+            "spectrum",
+            "psd",
+            "--input",
+            input,
+            "--x",
+            "big",
+            "--nperseg",
+            "256",
+            "--json",
+        ],
+        &["the spectrum of column big is outside the range of f64"],
+    );
+}
+
+#[test]
+fn identification_on_overflowing_values_is_refused_not_a_hang() {
+    use common::refused;
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("bad.csv");
+    write_bad_data(&csv);
+    let input = csv.to_str().unwrap();
+    // ARX and OE looped forever in the SVD of the overflowed R factor.
+    refused(
+        &[
+            "identify", "arx", "--input", input, "--y", "big", "--u", "x", "--orders", "2,2,1",
+        ],
+        &["channel `big`: its sum of squares", "above 1e300"],
+    );
+    refused(
+        &[
+            "identify", "oe", "--input", input, "--y", "x", "--u", "big", "--orders", "2,2,1",
+        ],
+        &["channel `big`"],
+    );
+}
+
+#[test]
+fn fit_shape_refuses_span_fractions_off_the_blade() {
+    use common::refused;
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("shape.csv");
+    // ξ = 1e40 made the coefficients NaN and −inf, printed ready to paste.
+    std::fs::write(&csv, "xi,eta\n0.1,0.01\n0.5,0.2\n0.8,0.6\n1e40,1\n").unwrap();
+    refused(
+        &["fit-shape", csv.to_str().unwrap()],
+        &[
+            "point 4 has ξ = 1",
+            "span fractions run from 0 at the root to 1 at the tip",
+        ],
+    );
+}

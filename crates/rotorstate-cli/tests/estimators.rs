@@ -240,3 +240,122 @@ fn harmonic_estimator_bias_equals_the_predicted_spillover_in_forward_flight() {
         gaps[1]
     );
 }
+
+#[test]
+fn harmonic_counts_outside_1_to_1000_are_refused_naming_the_option() {
+    use common::refused;
+    for (cmd, opt) in [
+        (&["spillover"][..], "--harmonics"),
+        (&["design-filter", "--sensors", "0.5"][..], "--harmonics"),
+        (
+            &["place", "--count", "1", "--modes", "1"][..],
+            "--harmonics",
+        ),
+        (&["campbell"][..], "--per-rev"),
+    ] {
+        for value in ["0", "100000000"] {
+            let mut args = cmd.to_vec();
+            args.extend([opt, value]);
+            refused(
+                &args,
+                &[&format!("{opt} = {value} must be between 1 and 1000")],
+            );
+        }
+    }
+}
+
+#[test]
+fn place_with_no_sensors_or_an_oversized_search_is_refused_at_once() {
+    use common::refused;
+    // `--count 0 --objective spillover` indexed out of bounds (a panic, status 101).
+    refused(
+        &["place", "--count", "0", "--objective", "spillover"],
+        &["--count = 0 must be at least 1"],
+    );
+    // C(200, 4) = 64 684 950 combinations plus 505 refinement evaluations.
+    refused(
+        &[
+            "place",
+            "--count",
+            "4",
+            "--modes",
+            "1",
+            "--grid",
+            "200",
+            "--min-spacing",
+            "0.001",
+        ],
+        &["64685455 times", "--max-evaluations = 10000000"],
+    );
+    refused(
+        &[
+            "place",
+            "--count",
+            "4",
+            "--modes",
+            "1",
+            "--grid",
+            "200",
+            "--min-spacing",
+            "0.001",
+            "--max-evaluations",
+            "1000",
+        ],
+        &["--max-evaluations = 1000"],
+    );
+}
+
+#[test]
+fn estimate_blames_the_real_cause_and_refuses_short_records() {
+    use common::refused;
+    let dir = std::env::temp_dir().join(format!("rotorstate-est-bad-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let short = dir.join("short.csv");
+    let out = dir.join("est.csv");
+    let (code, _, err) = rotorstate(&[
+        "simulate",
+        "--duration",
+        "0.004 s",
+        "--out",
+        short.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    // 5 samples at 1 kHz and Ω = 27 rad/s: 0.004 · 27 / 2π = 0.0172 revolutions.
+    refused(
+        &[
+            "estimate",
+            "--method",
+            "inverse",
+            "--input",
+            short.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        &[
+            "needs a record of at least 2 revolutions",
+            "0.0172 revolutions (5 samples)",
+        ],
+    );
+    assert!(!out.exists());
+    // The nominal blade has 4 modes; --use-sensors was not given and must not be blamed.
+    let line = refused(
+        &[
+            "estimate",
+            "--method",
+            "inverse",
+            "--input",
+            short.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--modes",
+            "99",
+        ],
+        &["--modes = 99 must be between 1 and the 4 modes"],
+    );
+    assert!(!line.contains("--use-sensors"), "{line}");
+    refused(
+        &["spillover", "--amplitudes-from", short.to_str().unwrap()],
+        &["--amplitudes-from needs a record of at least 2 revolutions"],
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}

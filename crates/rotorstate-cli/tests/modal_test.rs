@@ -223,3 +223,25 @@ fn modal_test_uff_input_matches_csv() {
         );
     }
 }
+
+#[test]
+fn modal_test_refuses_more_modes_than_resonances() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("hits.csv");
+    write_csv(&csv);
+    // It used to list 48 noise ripples as modes.
+    let line = common::refused(
+        &[
+            "modal-test",
+            "--input",
+            csv.to_str().unwrap(),
+            "--modes",
+            "50",
+        ],
+        &[
+            "resonance(s) in the averaged FRF magnitude",
+            "but 50 mode(s) asked for",
+        ],
+    );
+    assert!(line.contains("local maxima"), "{line}");
+}

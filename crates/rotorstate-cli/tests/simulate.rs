@@ -3,6 +3,10 @@
 
 use std::process::Command;
 
+mod common;
+
+use common::rotorstate;
+
 use rotorstate_io::timeseries::{read_time_series, sidecar_path};
 
 const CONFIG: &str = r#"
@@ -99,4 +103,40 @@ fn simulate_writes_parquet_and_csv_that_read_back_with_their_configuration() {
         "{err}"
     );
     assert!(!out.exists());
+}
+
+#[test]
+fn a_very_slow_rotor_is_refused_at_once_and_blade_answers_without_thrust() {
+    let dir = std::env::temp_dir().join(format!("rotorstate-slow-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = dir.join("slow.parquet");
+    // Both spun in the steady-state solver (30 s at 0.001 rad/s, hours at 0.0001 rpm).
+    for speed in ["rotor.speed=0.001", "rotor.speed=\"0.0001 rpm\""] {
+        let (code, stdout, err) = rotorstate(&[
+            "simulate",
+            "--set",
+            speed,
+            "--duration",
+            "1s",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert_eq!(code, 1, "{stdout} {err}");
+        assert_eq!(err.lines().count(), 1, "{err}");
+        assert!(
+            err.contains("too slow for the steady periodic response")
+                && err.contains("the lowest speed for this blade and step is"),
+            "{err}"
+        );
+        assert!(!out.exists());
+    }
+    let (code, stdout, err) = rotorstate(&["blade", "--omega", "0.001"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        stdout.contains(
+            "Flight condition: no thrust numbers (rotor speed Ω = 1e-3 rad/s is too slow"
+        ),
+        "{stdout}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
 }

@@ -6,6 +6,7 @@ use rotorstate::blade::{Description, DesignNumbers, RootCondition};
 use rotorstate::config::Setup;
 use serde_json::json;
 
+use super::number::num;
 use crate::common::{hz, print_json, ConfigArgs, SpeedArg};
 
 /// Arguments of `rotorstate blade`.
@@ -95,13 +96,13 @@ pub fn run(args: Args) -> Result<()> {
         }));
     }
     println!(
-        "Blade: {root} root at e = {:.4} m ({:.4} R), R = {:.4} m, {kind}; Ω = {:.4} rad/s ({:.3} Hz, {:.1} rpm)",
+        "Blade: {root} root at e = {:.4} m ({:.4} R), R = {:.4} m, {kind}; Ω = {} rad/s ({} Hz, {} rpm)",
         rotor.hinge_offset(),
         rotor.hinge_offset() / rotor.radius(),
         rotor.radius(),
-        omega,
-        hz(omega),
-        omega * 30.0 / std::f64::consts::PI
+        num(omega, 4),
+        num(hz(omega), 3),
+        num(omega * 30.0 / std::f64::consts::PI, 1)
     );
     println!();
     println!(
@@ -116,14 +117,14 @@ pub fn run(args: Args) -> Result<()> {
     );
     for (j, m) in modes.modes.iter().enumerate() {
         println!(
-            "{:>4} {:>14.4} {:>17.4} {:>10.4} {:>12.4} {:>14.5} {:>8.4}",
+            "{:>4} {:>14} {:>17} {:>10} {:>12} {:>14} {:>8}",
             j + 1,
-            hz(m.frequency),
-            hz(m.nonrotating_frequency),
-            m.frequency / omega,
-            m.southwell,
-            m.generalised_mass,
-            m.damping_ratio
+            num(hz(m.frequency), 4),
+            num(hz(m.nonrotating_frequency), 4),
+            num(m.frequency / omega, 4),
+            num(m.southwell, 4),
+            num(m.generalised_mass, 5),
+            num(m.damping_ratio, 4)
         );
     }
     println!();

@@ -16,6 +16,7 @@ use rotorstate::spillover::{spillover_report, SpilloverArrangement};
 use rotorstate_report::{LineChart, Series};
 use serde_json::json;
 
+use super::number::num;
 use crate::common::{finite, print_json, write_text, ConfigArgs, SpeedArg};
 
 /// Stations from `--sensors` (radius fractions or radii with a unit), or the configuration's.
@@ -134,8 +135,11 @@ pub fn design_filter(a: DesignArgs) -> Result<()> {
     );
     for e in &r.errors {
         println!(
-            "{:>8} {:>16.5} {:>16.5} {:>20.5}",
-            e.harmonic, e.magnitude_error, e.complex_error, e.discrete_complex_error
+            "{:>8} {:>16} {:>16} {:>20}",
+            e.harmonic,
+            num(e.magnitude_error, 5),
+            num(e.complex_error, 5),
+            num(e.discrete_complex_error, 5)
         );
     }
     println!();
@@ -281,11 +285,11 @@ pub fn spillover(a: SpilloverArgs) -> Result<()> {
     for h in &report.harmonics {
         print!("{:>8}", h.harmonic);
         for g in &h.gain {
-            print!(" {g:>14.5}");
+            print!(" {:>14}", num(*g, 5));
         }
         println!();
     }
-    println!("objective Σ_n ‖T(jnΩ)‖² = {:.5}", report.objective);
+    println!("objective Σ_n ‖T(jnΩ)‖² = {}", num(report.objective, 5));
     if let Some(path) = &a.amplitudes_from {
         println!();
         println!("Bias T(jnΩ) q_S,n of the estimated modes for the spillover harmonics of blade {} in {}:", a.blade, path.display());
@@ -442,21 +446,21 @@ pub fn place_sensors(a: PlaceArgs) -> Result<()> {
         a.count, a.method, a.objective, report.candidates, report.evaluations
     );
     println!(
-        "best (refined):     [{}] R   objective {:.6}",
+        "best (refined):     [{}] R   objective {}",
         fmt(&report.best.stations),
-        report.best.objective
+        num(report.best.objective, 6)
     );
     println!(
-        "best candidate:     [{}] R   objective {:.6}",
+        "best candidate:     [{}] R   objective {}",
         fmt(&report.best_candidate.stations),
-        report.best_candidate.objective
+        num(report.best_candidate.objective, 6)
     );
     for (i, p) in report.runners_up.iter().enumerate() {
         println!(
-            "runner-up {:>2}:       [{}] R   objective {:.6}",
+            "runner-up {:>2}:       [{}] R   objective {}",
             i + 1,
             fmt(&p.stations),
-            p.objective
+            num(p.objective, 6)
         );
     }
     if let Some(profile) = &report.profile {
@@ -464,7 +468,7 @@ pub fn place_sensors(a: PlaceArgs) -> Result<()> {
         println!("objective along the span (one sensor):");
         let step = (profile.len() / 10).max(1);
         for (x, v) in profile.iter().step_by(step) {
-            println!("  x/R = {x:.3}   {v:.6}");
+            println!("  x/R = {x:.3}   {}", num(*v, 6));
         }
     }
     Ok(())

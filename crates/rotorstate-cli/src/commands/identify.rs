@@ -12,6 +12,7 @@ use rotorstate::spectral::WelchSpec;
 use serde_json::json;
 
 use super::data::{Input, InputArgs};
+use super::number::num;
 use crate::common::{finite, print_json};
 
 /// Arguments of `rotorstate identify`.
@@ -366,7 +367,7 @@ fn report_model(
     println!("{:>10} {:>16} {:>14}", "parameter", "value", "std. error");
     for (i, n) in report.parameter_names.iter().enumerate() {
         match value_of(n) {
-            Some(v) => println!("{n:>10} {v:>16.6} {:>14.3e}", std[i]),
+            Some(v) => println!("{n:>10} {:>16} {:>14.3e}", num(v, 6), std[i]),
             None => println!("{n:>10} {:>16} {:>14.3e}", "?", std[i]),
         }
     }
@@ -582,9 +583,9 @@ fn run_periodic(a: PeriodicArgs) -> Result<()> {
             rows.push(("C".into(), c));
         }
         for (name, c) in rows {
-            print!("       {name:>14} {:>10.4}", c.constant);
+            print!("       {name:>14} {:>10}", num(c.constant, 4));
             for (cc, ss) in c.cos.iter().zip(&c.sin) {
-                print!(" {cc:>10.4} {ss:>10.4}");
+                print!(" {:>10} {:>10}", num(*cc, 4), num(*ss, 4));
             }
             println!();
         }

@@ -10,6 +10,7 @@ pub mod fit_shape;
 pub mod identify;
 pub mod import;
 pub mod modal_test;
+pub mod number;
 pub mod preset;
 pub mod sensors;
 pub mod simulate;

@@ -4,6 +4,7 @@ use anyhow::{Context, Result};
 use rotorstate::sensor::{check_stations, SensorArray, StationConfig};
 use serde_json::json;
 
+use super::number::num;
 use crate::common::{finite, hz, print_json, ConfigArgs, SpeedArg};
 
 /// Arguments of `rotorstate sensors`.
@@ -118,7 +119,7 @@ pub fn run(args: Args) -> Result<()> {
             (x - e) / (r - e)
         );
         for f in &char_freq[i] {
-            print!(" {:>12.4}", f);
+            print!(" {:>12}", num(*f, 4));
         }
         println!();
     }
@@ -132,13 +133,13 @@ pub fn run(args: Args) -> Result<()> {
     for (i, row) in rows.iter().enumerate() {
         print!("{:>6}", i + 1);
         for v in row {
-            print!(" {:>16.5}", v);
+            print!(" {:>16}", num(*v, 5));
         }
         println!();
     }
     println!();
     if cond.is_finite() {
-        println!("Condition number (non-dimensional): {cond:.4}");
+        println!("Condition number (non-dimensional): {}", num(cond, 4));
     } else {
         println!("Condition number (non-dimensional): inf — the matrix is singular or has fewer rows than columns");
     }
