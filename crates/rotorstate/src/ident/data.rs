@@ -195,3 +195,50 @@ impl IoData {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_channel_whose_squares_overflow_is_refused_by_name() {
+        // Values near 1e200 overflowed the Gram entries and R factor to inf/NaN, and the SVD
+        // of the condition check then never returned.
+        let u: Vec<f64> = (0..100).map(|i| ((i * 7) % 11) as f64 - 5.0).collect();
+        let y: Vec<f64> = u.iter().map(|v| 1e200 * v).collect();
+        match IoData::siso(y, u.clone(), 0.01).unwrap_err() {
+            IdentError::Overflow {
+                channel,
+                sum_squares,
+                max,
+                limit,
+            } => {
+                assert_eq!(channel, "y");
+                assert!(sum_squares.is_infinite());
+                approx::assert_relative_eq!(max, 5e200, max_relative = 1e-15);
+                approx::assert_relative_eq!(limit, MAX_SUM_SQUARES);
+            }
+            e => panic!("{e}"),
+        }
+        // 1e140 is fine: Σ y² ≈ 1e282.
+        let y: Vec<f64> = u.iter().map(|v| 1e140 * v).collect();
+        assert!(IoData::siso(y, u, 0.01).is_ok());
+    }
+
+    #[test]
+    fn a_non_finite_factor_is_an_error_not_a_hang() {
+        use crate::ident::qr::QrAccumulator;
+        let mut acc = QrAccumulator::new(2);
+        for k in 0..10 {
+            let x = k as f64;
+            let mut row = [x, 1.0, 2.0 * x + 1.0];
+            acc.add_row(&mut row);
+        }
+        // y = 2x + 1 exactly: θ = [2, 1].
+        let s = acc.solve(1e10).unwrap();
+        assert!((s.theta[0] - 2.0).abs() < 1e-12 && (s.theta[1] - 1.0).abs() < 1e-12);
+        let mut row = [f64::MAX, f64::MAX, 1.0];
+        acc.add_row(&mut row);
+        assert_eq!(acc.solve(1e10).unwrap_err(), IdentError::NotFiniteFactor);
+    }
+}
