@@ -5,12 +5,18 @@ use std::path::PathBuf;
 
 use anyhow::{bail, Context, Result};
 use rotorstate::estimate::{AlphaSpec, ErrorMetric, InverseFilterSpec};
-use rotorstate::placement::{place, Objective, PlacementSpec};
+use std::io::IsTerminal;
+
+use indicatif::{ProgressBar, ProgressStyle};
+use rotorstate::placement::{
+    evaluations_needed, place_with_progress, Objective, PlacementError, PlacementSpec,
+};
 use rotorstate::sensor::{check_stations, SensorArray, StationConfig};
 use rotorstate::spillover::{spillover_report, SpilloverArrangement};
 use rotorstate_report::{LineChart, Series};
 use serde_json::json;
 
+use super::number::num;
 use crate::common::{finite, print_json, write_text, ConfigArgs, SpeedArg};
 
 /// Stations from `--sensors` (radius fractions or radii with a unit), or the configuration's.
@@ -71,6 +77,7 @@ pub fn design_filter(a: DesignArgs) -> Result<()> {
         .blade
         .modes_at(omega)
         .context("computing blade modes")?;
+    rotorstate::numerics::check_harmonics("--harmonics", a.harmonics)?;
     let x = stations(&a.sensors, "--sensors", &setup)?;
     let metric = match a.metric.as_str() {
         "magnitude" => ErrorMetric::Magnitude,
@@ -128,8 +135,11 @@ pub fn design_filter(a: DesignArgs) -> Result<()> {
     );
     for e in &r.errors {
         println!(
-            "{:>8} {:>16.5} {:>16.5} {:>20.5}",
-            e.harmonic, e.magnitude_error, e.complex_error, e.discrete_complex_error
+            "{:>8} {:>16} {:>16} {:>20}",
+            e.harmonic,
+            num(e.magnitude_error, 5),
+            num(e.complex_error, 5),
+            num(e.discrete_complex_error, 5)
         );
     }
     println!();
@@ -195,6 +205,7 @@ pub fn spillover(a: SpilloverArgs) -> Result<()> {
         .blade
         .modes_at(omega)
         .context("computing blade modes")?;
+    rotorstate::numerics::check_harmonics("--harmonics", a.harmonics)?;
     let x = stations(&a.sensors, "--sensors", &setup)?;
     let arr = arrangement(&a.method)?;
     let array = SensorArray::new(&modes, &x)?;
@@ -278,11 +289,11 @@ pub fn spillover(a: SpilloverArgs) -> Result<()> {
     for h in &report.harmonics {
         print!("{:>8}", h.harmonic);
         for g in &h.gain {
-            print!(" {g:>14.5}");
+            print!(" {:>14}", num(*g, 5));
         }
         println!();
     }
-    println!("objective Σ_n ‖T(jnΩ)‖² = {:.5}", report.objective);
+    println!("objective Σ_n ‖T(jnΩ)‖² = {}", num(report.objective, 5));
     if let Some(path) = &a.amplitudes_from {
         println!();
         println!("Bias T(jnΩ) q_S,n of the estimated modes for the spillover harmonics of blade {} in {}:", a.blade, path.display());
@@ -339,10 +350,16 @@ pub struct PlaceArgs {
     /// Harmonics 1..H of the spillover objective.
     #[arg(long, default_value_t = 8)]
     harmonics: usize,
+    /// Most objective evaluations the search may make (counted before it starts).
+    #[arg(long, default_value_t = rotorstate::placement::DEFAULT_MAX_EVALUATIONS)]
+    max_evaluations: u64,
     /// Print JSON instead of tables.
     #[arg(long)]
     json: bool,
 }
+
+/// Evaluations above which `place` shows a progress bar (when stderr is a terminal).
+const PROGRESS_EVALUATIONS: u64 = 200_000;
 
 /// Run `rotorstate place`.
 pub fn place_sensors(a: PlaceArgs) -> Result<()> {
@@ -353,6 +370,10 @@ pub fn place_sensors(a: PlaceArgs) -> Result<()> {
         .modes_at(omega)
         .context("computing blade modes")?;
     let arr = arrangement(&a.method)?;
+    rotorstate::numerics::check_count("--count", a.count, 1, usize::MAX)?;
+    if a.objective == "spillover" {
+        rotorstate::numerics::check_harmonics("--harmonics", a.harmonics)?;
+    }
     let k = a.modes.unwrap_or(match arr {
         SpilloverArrangement::Inverse => a.count,
         SpilloverArrangement::Kinematic => a.count / 2,
@@ -383,7 +404,29 @@ pub fn place_sensors(a: PlaceArgs) -> Result<()> {
         Some(a.candidates.clone())
     };
     spec.grid = a.grid;
-    let report = place(&modes, &spec).context("placing sensors")?;
+    spec.max_evaluations = a.max_evaluations;
+    let needed = evaluations_needed(&modes, &spec).context("placing sensors")?;
+    let bar = if needed >= PROGRESS_EVALUATIONS && std::io::stderr().is_terminal() {
+        let b = ProgressBar::new(needed);
+        b.set_style(
+            ProgressStyle::with_template(
+                "{spinner} placing [{bar:40}] {pos}/{len} evaluations, eta {eta}",
+            )
+            .expect("static template")
+            .progress_chars("=> "),
+        );
+        b
+    } else {
+        ProgressBar::hidden()
+    };
+    let report = place_with_progress(&modes, &spec, &|done| bar.set_position(done))
+        .map_err(|e| match e {
+            PlacementError::TooManyEvaluations { needed, limit, free, candidates } => anyhow::anyhow!(
+                "the search would evaluate the objective {needed} times ({free} free sensors among {candidates} candidates), more than --max-evaluations = {limit}: use a coarser --grid, a larger --min-spacing, --fixed sensors, or raise --max-evaluations"
+            ),
+            e => anyhow::Error::new(e).context("placing sensors"),
+        })?;
+    bar.finish_and_clear();
     if a.json {
         return print_json(&json!({
             "objective": a.objective,
@@ -407,21 +450,21 @@ pub fn place_sensors(a: PlaceArgs) -> Result<()> {
         a.count, a.method, a.objective, report.candidates, report.evaluations
     );
     println!(
-        "best (refined):     [{}] R   objective {:.6}",
+        "best (refined):     [{}] R   objective {}",
         fmt(&report.best.stations),
-        report.best.objective
+        num(report.best.objective, 6)
     );
     println!(
-        "best candidate:     [{}] R   objective {:.6}",
+        "best candidate:     [{}] R   objective {}",
         fmt(&report.best_candidate.stations),
-        report.best_candidate.objective
+        num(report.best_candidate.objective, 6)
     );
     for (i, p) in report.runners_up.iter().enumerate() {
         println!(
-            "runner-up {:>2}:       [{}] R   objective {:.6}",
+            "runner-up {:>2}:       [{}] R   objective {}",
             i + 1,
             fmt(&p.stations),
-            p.objective
+            num(p.objective, 6)
         );
     }
     if let Some(profile) = &report.profile {
@@ -429,7 +472,7 @@ pub fn place_sensors(a: PlaceArgs) -> Result<()> {
         println!("objective along the span (one sensor):");
         let step = (profile.len() / 10).max(1);
         for (x, v) in profile.iter().step_by(step) {
-            println!("  x/R = {x:.3}   {v:.6}");
+            println!("  x/R = {x:.3}   {}", num(*v, 6));
         }
     }
     Ok(())
@@ -453,7 +496,10 @@ fn spillover_amplitudes(
     let azimuth = data
         .column("azimuth_rad")
         .with_context(|| format!("{}: no azimuth_rad column", path.display()))?;
-    let window = super::data::second_half_revolutions(azimuth);
+    rotorstate::numerics::check_revolutions(azimuth, "--amplitudes-from")
+        .with_context(|| path.display().to_string())?;
+    rotorstate::numerics::check_harmonics("--harmonics", h)?;
+    let window = rotorstate::spectral::steady_revolutions(azimuth);
     let offset = 2.0 * std::f64::consts::PI * (blade - 1) as f64 / blades as f64;
     let psi: Vec<f64> = azimuth[window.clone()].iter().map(|p| p + offset).collect();
     (k + 1..=n_modes)

@@ -134,6 +134,9 @@ pub enum PipelineError {
     /// The design failed.
     #[error(transparent)]
     Design(#[from] EstimateError),
+    /// The record is too short for the estimators' transients and a steady window.
+    #[error(transparent)]
+    ShortRecord(#[from] crate::numerics::ShortRecord),
     /// A column is missing or the record is malformed.
     #[error(transparent)]
     Record(#[from] RecordError),
@@ -297,6 +300,7 @@ impl EstimatorSpec {
             });
         }
         self.check_modes(rotor.modes)?;
+        crate::numerics::check_revolutions(azimuth, "estimating modal states")?;
         let sensors = self.sensors_used(rotor.stations.len())?;
         let stations: Vec<f64> = sensors.iter().map(|&i| rotor.stations[i - 1]).collect();
         let Designed {

@@ -24,7 +24,7 @@ pub use arx::{
     arx, arx_order_search, select_order, ArxAccumulator, ArxFit, ArxOrders, OrderCriterion,
     OrderRow, MAX_ORDER,
 };
-pub use data::IoData;
+pub use data::{IoData, MAX_SUM_SQUARES};
 pub use error::IdentError;
 pub use fit::{Family, Fit, Identified, ModelSpec, SearchReport, MAX_USER_ORDER};
 pub use model::{fit_percent, FitReport, PolyModel};
