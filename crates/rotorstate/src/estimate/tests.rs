@@ -638,68 +638,114 @@ fn harmonic_estimator_bias_is_the_spillover_matrix_times_the_spillover_harmonics
     }
 }
 
+/// `x η_j'(x) − η_j(x)`: the 1/rev accelerometer response of mode `j` at radius `x` over
+/// `R Ω²` (MODEL.md §2 at `s = jΩ`: `R η (−Ω² + Ω_j(x)²) = R Ω² (x η' − η)`), dimensionless.
+fn one_per_rev_gain(shape: &crate::blade::ModeShape, x: f64) -> f64 {
+    x * shape.slope(x) - shape.value(x)
+}
+
 #[test]
-fn table_1_root_sensor_is_close_and_tip_sensor_far_off() {
-    // MODEL.md §3.3, paper Table 1 (first-harmonic flapping from one sensor, K = 1, direct
-    // harmonic inversion): true 0.6951 − 0.0234i, 10% R 0.6904 + 0.0379i, 90% R 0.6717 − 2.3106i.
-    // Blade: rigid flap + 3 bending modes with the bittanti-lovera geometry (R = 8 m, e = 0.3 m).
+fn table_1_one_sensor_bias_on_a_simulated_rotor_is_the_closed_form_spillover() {
+    // MODEL.md §3.3, paper Table 1: first-harmonic flapping from one sensor (K = 1, harmonic
+    // inversion of the 1/rev acceleration) at 10% R and 90% R. The paper prints true
+    // 0.6951 − 0.0234i, root 0.6904 + 0.0379i, tip 0.6717 − 2.3106i, but not its rotor nor its
+    // bending amplitudes, so the table's numbers cannot be reproduced; what can be checked
+    // independently is (1) the bias law behind the table on a real simulation, and (2) the
+    // shape of the paper's numbers.
+    //
+    // (1) With K = 1 the estimate is β̂₁ = a₁ / D₁(jΩ) and a₁ = Σ_j D_j(jΩ) q_{j,1}, so the bias is
+    // Σ_{s≥2} [g_s(x)/g_1(x)] q_{s,1} with g_j(x) = x η_j'(x) − η_j(x) (hand-derived from MODEL.md
+    // §2; for a rigid flap g_1 = e/R: the 1/rev flapping is seen through the hinge offset only).
+    // The simulator (strip aerodynamics, all 4 modes coupled, μ = 0.2, periodic start) supplies the
+    // true harmonics q_{j,1} of every mode and the accelerometer signals; the harmonic estimator
+    // runs on the time histories. Nothing here is fitted to the paper.
+    use crate::config::Config;
+    use crate::sim::{MeasurementSpec, MemorySink, Simulation};
     use crate::spillover::inverse_spillover_matrix;
-    let blade = bl_blade(4);
-    let r = blade.radius;
-    let truth = Complex64::new(0.6951, -0.0234);
-    let root_est = Complex64::new(0.6904, 0.0379);
-    let tip_est = Complex64::new(0.6717, -2.3106);
-    let arr10 = SensorArray::new(&blade, &[0.1 * r]).unwrap();
-    let arr90 = SensorArray::new(&blade, &[0.9 * r]).unwrap();
-    let t10 = inverse_spillover_matrix(&arr10, 1, 1).unwrap();
-    let t90 = inverse_spillover_matrix(&arr90, 1, 1).unwrap();
-    // (a) With the same, plausible 1/rev bending amplitude on every bending mode, the tip sensor
-    // is far worse: the rigid flap is seen at 1/rev only through e Ω² β (MODEL.md §2).
-    let q_s = [Complex64::new(0.01, -0.005); 3];
-    let b10: Complex64 = (0..3).map(|s| t10[(0, s)] * q_s[s]).sum();
-    let b90: Complex64 = (0..3).map(|s| t90[(0, s)] * q_s[s]).sum();
-    eprintln!("Table 1 (a): equal bending amplitudes: root bias {b10:.5}, tip bias {b90:.5}");
-    assert!(
-        b90.norm() > 20.0 * b10.norm(),
-        "tip bias {b90} vs root bias {b10}"
-    );
-    // (b) Bending amplitudes of modes 2 and 3 chosen so that the two biases are the paper's; the
-    // harmonic estimator run on time data then reproduces the whole table.
-    let (d10, d90) = (root_est - truth, tip_est - truth);
-    let det = t10[(0, 0)] * t90[(0, 1)] - t10[(0, 1)] * t90[(0, 0)];
-    let q2 = (d10 * t90[(0, 1)] - t10[(0, 1)] * d90) / det;
-    let q3 = (t10[(0, 0)] * d90 - d10 * t90[(0, 0)]) / det;
-    eprintln!(
-        "Table 1 (b): bending 1/rev amplitudes reproducing the paper: q2 = {q2:.5}, q3 = {q3:.5}"
-    );
-    assert!(
-        q2.norm() < 0.5 && q3.norm() < 0.5,
-        "bending amplitudes {q2}, {q3}"
-    );
-    let mut harm = harmonics(4, 3);
-    harm[0][1] = truth;
-    harm[1][1] = q2;
-    harm[2][1] = q3;
-    harm[3][1] = Complex64::new(0.0, 0.0);
-    let m = PeriodicMotion {
-        rotor_speed: 27.0,
-        azimuth0: 0.0,
-        harmonics: harm,
-    };
-    let flap = blade.truncated(1).unwrap();
-    for (station, expected) in [(0.1 * r, root_est), (0.9 * r, tip_est)] {
-        let array = SensorArray::new(&blade, &[station]).unwrap();
-        let rec = m.sample(&array, 1000.0, 1500);
-        let mut est = HarmonicEstimatorSpec::new(1, vec![station], Arrangement::Inverse, 3, 1000.0)
+    let mut setup = Config::preset("bittanti-lovera").unwrap().check().unwrap();
+    let r = setup.rotor.radius();
+    let omega = setup.rotor.speed();
+    let stations = [0.1 * r, 0.9 * r];
+    setup.flight.advance_ratio = 0.2;
+    setup.sensors = stations.to_vec();
+    setup.simulation.duration = 2.0;
+    setup.simulation.rate = 1000.0;
+    setup.simulation.pitch.clear();
+    setup.simulation.measurement = MeasurementSpec::default();
+    setup.simulation.initial.periodic = true;
+    let n_states = setup.rotor.blades() * setup.blade.mode_count();
+    setup.simulation.initial.q = vec![0.0; n_states];
+    setup.simulation.initial.qd = vec![0.0; n_states];
+    let mut sim = Simulation::new(&setup).unwrap();
+    let mut sink = MemorySink::new(sim.columns());
+    sim.run(&mut sink, &mut |_| {}).unwrap();
+    let psi = sink.column("azimuth_rad").unwrap();
+    let modes = setup.blade.modes_at(omega).unwrap();
+    let n_modes = modes.count();
+    assert_eq!(n_modes, 4);
+    let q1: Vec<Complex64> = (1..=n_modes)
+        .map(|j| fit(&sink.column(&format!("b1_q{j}")).unwrap(), &psi, 8)[1])
+        .collect();
+    let flap = modes.truncated(1).unwrap();
+    let mut errors = Vec::new();
+    for (i, &x) in stations.iter().enumerate() {
+        let acc = sink.column(&format!("b1_acc{}_mps2", i + 1)).unwrap();
+        let mut est = HarmonicEstimatorSpec::new(1, vec![x], Arrangement::Inverse, 3, 1000.0)
             .design(&flap)
             .unwrap();
-        let res = harmonic_estimates(&mut est, &rec);
-        let got = Complex64::new(res.harmonics[0][1].re, res.harmonics[0][1].im);
-        assert!(
-            (got - expected).norm() < 1e-8,
-            "station {station}: {got} vs {expected}"
+        let h = est.analyse(&[&acc], &psi).harmonics[0][1];
+        let error = Complex64::new(h.re, h.im) - q1[0];
+        let g1 = one_per_rev_gain(&modes.modes[0].shape, x);
+        let gains: Vec<f64> = (1..n_modes)
+            .map(|s| one_per_rev_gain(&modes.modes[s].shape, x) / g1)
+            .collect();
+        // The library's spillover matrix is the same closed form.
+        let array = SensorArray::new(&modes, &[x]).unwrap();
+        let t = inverse_spillover_matrix(&array, 1, 1).unwrap();
+        assert_eq!(t.ncols(), gains.len());
+        for (s, g) in gains.iter().enumerate() {
+            assert!(
+                (t[(0, s)] - g).norm() <= 1e-9 * g.abs(),
+                "x = {x}: T[{s}] = {} vs closed form {g}",
+                t[(0, s)]
+            );
+        }
+        let predicted: Complex64 = (1..n_modes).map(|s| gains[s - 1] * q1[s]).sum();
+        eprintln!(
+            "Table 1 at x/R = {:.1}: truth {:.5}, estimate {:.5}, error {error:.3e}, closed-form bias {predicted:.3e}, gains {gains:.3?}",
+            x / r,
+            q1[0],
+            Complex64::new(h.re, h.im)
         );
+        // Observed 2e-6 (root) and 2e-7 (tip) of the bias; the truth's harmonic fit over a
+        // record of 8.6 revolutions (not whole ones) is what is left. With a 3-harmonic fit
+        // the leakage of the higher harmonics gives 3e-5.
+        assert!(
+            (error - predicted).norm() <= 1e-5 * predicted.norm(),
+            "x = {x}: error {error} vs closed-form bias {predicted}"
+        );
+        errors.push(error);
     }
+    // (2) The paper's numbers: its tip/root error ratio is −37.1 + 3.2i, real and negative to
+    // within 5°: the two biases are in opposite phase, as real 1/rev gains of opposite sign give
+    // (undamped bending modes; here the first bending gain is −2.0 at 10% R and +69 at 90% R).
+    // The ratio depends on the shapes and stations, not on the flight condition's amplitudes,
+    // so a rotor of the same kind (articulated, uniform blade, small offset) must come close;
+    // the paper's rotor is not given, so it is checked to a factor 1.5 in size and 10° in phase.
+    // (Measured: −32.5 + 1.1i.)
+    let paper = (Complex64::new(0.6717, -2.3106) - Complex64::new(0.6951, -0.0234))
+        / (Complex64::new(0.6904, 0.0379) - Complex64::new(0.6951, -0.0234));
+    assert!((paper.norm() - 37.2).abs() < 0.1, "{paper}");
+    assert!((paper.arg().abs() - std::f64::consts::PI).abs() < 5f64.to_radians());
+    let ours = errors[1] / errors[0];
+    eprintln!("tip/root error ratio: simulated {ours:.2}, paper {paper:.2}");
+    let size = ours.norm() / paper.norm();
+    assert!((1.0 / 1.5..1.5).contains(&size), "{ours} vs paper {paper}");
+    assert!(
+        (ours.arg() - paper.arg()).abs() < 10f64.to_radians()
+            || (ours.arg() - paper.arg()).abs() > 350f64.to_radians(),
+        "{ours} vs paper {paper}"
+    );
 }
 
 /// The blade with each bending shape replaced by its least-squares fit with powers ξ, ξ² on 41
