@@ -2,7 +2,7 @@
 
 mod common;
 
-use common::{json, rotorstate};
+use common::{json, rotorstate, zip_eq};
 
 /// y(t) = 1.5 y(t−1) − 0.7 y(t−2) + 1.0 u(t−1) + 0.5 u(t−2), noise-free, with a deterministic
 /// pseudo-random input; also a 12 Hz sine for the spectrum.
@@ -66,10 +66,10 @@ fn arx_recovers_a_known_noise_free_system() {
         .iter()
         .map(|x| x.as_f64().unwrap())
         .collect();
-    for (got, want) in a.iter().zip([1.0, -1.5, 0.7]) {
+    for (got, want) in zip_eq(&a, [1.0, -1.5, 0.7]) {
         assert!((got - want).abs() < 1e-9, "a = {a:?}");
     }
-    for (got, want) in b.iter().zip([1.0, 0.5]) {
+    for (got, want) in zip_eq(&b, [1.0, 0.5]) {
         assert!((got - want).abs() < 1e-9, "b = {b:?}");
     }
     for key in [
@@ -111,7 +111,7 @@ fn output_error_model_of_the_same_system() {
         .iter()
         .map(|x| x.as_f64().unwrap())
         .collect();
-    for (got, want) in f.iter().zip([1.0, -1.5, 0.7]) {
+    for (got, want) in zip_eq(&f, [1.0, -1.5, 0.7]) {
         // Prediction-error iterations stop on a relative loss change of 1e-10.
         assert!((got - want).abs() < 1e-4, "f = {f:?}");
     }

@@ -88,16 +88,23 @@ fn channels_of_a_tagged_word_file_with_the_prdl_map() {
     // A map naming a channel the card did not pass is refused.
     let (code, _, err) = rotorstate(&["daq", "channels", file.to_str().unwrap(), "--mask", "2,3"]);
     assert_eq!(code, 1);
-    assert!(
-        err.contains("not enabled") || err.contains("enabled"),
-        "{err}"
+    assert_eq!(
+        err,
+        "error: applying the channel map to the channels 2, 3: channel[3].id = 7 (\"pitch_blade_1\") is not enabled in the record: the enabled channels are 2, 3\n"
     );
-    // A truncated file (odd byte count) is refused.
-    let odd = dir.path().join("odd.tag");
-    std::fs::write(&odd, [1u8, 2, 3]).unwrap();
-    let (code, _, err) = rotorstate(&["daq", "channels", odd.to_str().unwrap()]);
+    // A truncated file (odd byte count) is refused; the file's name says nothing about it, so
+    // the message must.
+    let short = dir.path().join("short.tag");
+    std::fs::write(&short, [1u8, 2, 3]).unwrap();
+    let (code, _, err) = rotorstate(&["daq", "channels", short.to_str().unwrap()]);
     assert_eq!(code, 1);
-    assert!(err.contains("odd"), "{err}");
+    assert_eq!(
+        err,
+        format!(
+            "error: {}: tagged-word record of 3 bytes is truncated: 16-bit words need an even number of bytes (the last word has only 1 of its 2 bytes)\n",
+            short.display()
+        )
+    );
 }
 
 #[test]

@@ -2,7 +2,7 @@
 
 mod common;
 
-use common::{json, rotorstate};
+use common::{json, rotorstate, zip_eq};
 
 #[test]
 fn blade_json_has_the_documented_keys_and_thesis_ratios() {
@@ -128,7 +128,7 @@ fn fit_shape_selects_the_order_of_the_data_and_campbell_writes_svg() {
         .iter()
         .map(|c| c.as_f64().unwrap())
         .collect();
-    for (got, want) in c.iter().zip([0.4, 0.9, -0.3]) {
+    for (got, want) in zip_eq(&c, [0.4, 0.9, -0.3]) {
         assert!((got - want).abs() < 1e-9, "{c:?}");
     }
     let e: f64 = v["elastodyn_coefficients"]
@@ -184,8 +184,11 @@ fn blade_design_numbers_follow_momentum_theory_in_hover() {
         (ct - bemt).abs() < 0.05 * bemt,
         "C_T = {ct}, blade-element estimate {bemt}"
     );
-    assert!(
-        (v["lock_number"].as_f64().unwrap() - 8.2).abs() < 0.05,
-        "MODEL.md §9: γ ≈ 8.2"
-    );
+    // γ = ρ a c R⁴ / I_b by hand from the preset's numbers (MODEL.md §1.5, §9): uniform
+    // m = 12 kg/m hinged at e = 0.3 m, I_b = m (R − e)³/3 = 1826.13 kg·m²; γ = 1.225 · 5.73 ·
+    // 0.52 · 8⁴ / I_b = 8.1869.
+    let ib = 12.0 * 7.7f64.powi(3) / 3.0;
+    let gamma = 1.225 * 5.73 * 0.52 * 8f64.powi(4) / ib;
+    let got = v["lock_number"].as_f64().unwrap();
+    assert!((got - gamma).abs() < 1e-9 * gamma, "γ = {got}, by hand {gamma}");
 }

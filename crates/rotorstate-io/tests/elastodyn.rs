@@ -5,6 +5,10 @@
 
 use rotorstate_io::elastodyn::*;
 
+#[path = "../../rotorstate/src/testing/zip_eq.rs"]
+mod zip_eq;
+use zip_eq::zip_eq;
+
 fn text() -> String {
     std::fs::read_to_string(format!(
         "{}/tests/data/elastodyn_blade.dat",
@@ -50,10 +54,10 @@ fn coefficient_sets_round_trip_and_are_rescaled_to_sum_to_1() {
     assert!(close(rescaled[0].factor, 1.0 / 1.0001));
     let back = read_elastodyn_blade(std::str::from_utf8(&out).unwrap()).unwrap();
     assert_eq!(back.stations, b.stations);
-    for (x, y) in back.flap1.iter().zip(&b.flap1) {
+    for (x, y) in zip_eq(&back.flap1, &b.flap1) {
         assert!(close(*x, *y));
     }
-    for (x, y) in back.flap2.iter().zip(&b.flap2) {
+    for (x, y) in zip_eq(&back.flap2, &b.flap2) {
         assert!(close(*x, *y / 1.0001), "{x} vs {}", y / 1.0001);
     }
     assert!(close(back.flap2.iter().sum::<f64>(), 1.0));

@@ -6,6 +6,10 @@
 use num_complex::Complex64;
 use rotorstate_io::uff::*;
 
+#[path = "../../rotorstate/src/testing/zip_eq.rs"]
+mod zip_eq;
+use zip_eq::zip_eq;
+
 fn data(name: &str) -> Vec<u8> {
     std::fs::read(format!("{}/tests/data/{name}", env!("CARGO_MANIFEST_DIR"))).unwrap()
 }
@@ -127,16 +131,16 @@ fn arbitrary_values_round_trip() {
     let (Ordinate::Real(r0), Ordinate::Real(r1)) = (&back[0].data, &s[0].data) else {
         panic!()
     };
-    for (x, y) in r0.iter().zip(r1) {
+    for (x, y) in zip_eq(r0, r1) {
         assert!((x - y).abs() <= 1e-11 * y.abs().max(1e-300), "{x} vs {y}");
     }
-    for (x, y) in back[0].x().iter().zip(s[0].x()) {
+    for (x, y) in zip_eq(back[0].x().iter(), s[0].x().iter()) {
         assert!((x - y).abs() <= 5e-6 * y.abs(), "{x} vs {y}");
     }
     let (Ordinate::Complex(c0), Ordinate::Complex(c1)) = (&back[1].data, &s[1].data) else {
         panic!()
     };
-    for (x, y) in c0.iter().zip(c1) {
+    for (x, y) in zip_eq(c0, c1) {
         assert!((x - y).norm() <= 1e-11 * y.norm(), "{x} vs {y}");
     }
 }

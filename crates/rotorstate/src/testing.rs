@@ -5,6 +5,9 @@ use num_complex::Complex64;
 
 use crate::blade::{BladeModes, Mode, ModeShape, ShapeCurve};
 
+mod zip_eq;
+pub(crate) use zip_eq::zip_eq;
+
 /// A `bittanti-lovera`-like articulated blade (R = 8 m, e = 0.3 m, Ω = 27 rad/s, MODEL.md §9)
 /// with the rigid flap and `n − 1` polynomial bending shapes in `ξ`: odd powers `ξ, ξ³, ξ⁵, …`
 /// made orthogonal to each other and to the rigid flap in `∫_0^1 f g dξ` (the uniform-mass

@@ -6,6 +6,10 @@ use rotorstate::ident::*;
 use rotorstate::lti::filter;
 use serde_json::Value;
 
+#[path = "../src/testing/zip_eq.rs"]
+mod zip_eq;
+use zip_eq::zip_eq;
+
 const REFS: &str = include_str!("data/arx_refs.json");
 
 fn vecf(v: &Value) -> Vec<f64> {
@@ -46,7 +50,7 @@ fn arx_equals_numpy_lstsq() {
         let data = IoData::miso(y, u, 1.0 / 175.0).unwrap();
         let fit = arx(&data, &orders).unwrap();
         let expected = vecf(&c["theta"]);
-        for (a, b) in theta_of(&fit).iter().zip(&expected) {
+        for (a, b) in zip_eq(&theta_of(&fit), &expected) {
             assert_relative_eq!(a, b, max_relative = 1e-10, epsilon = 1e-12);
         }
         let rss = c["rss"].as_f64().unwrap();
@@ -93,7 +97,7 @@ fn noise_free_siso_and_miso_recovered_exactly() {
         &ArxOrders::siso(4, 2, 1),
     )
     .unwrap();
-    for (x, e) in theta_of(&fit).iter().zip([-1.5, 0.7, -0.1, 0.05, 1.0, 0.5]) {
+    for (x, e) in zip_eq(&theta_of(&fit), [-1.5, 0.7, -0.1, 0.05, 1.0, 0.5]) {
         assert_relative_eq!(*x, e, epsilon = 1e-10);
     }
     assert!(fit.report.fit_simulation_percent.unwrap() > 99.999_999);
@@ -111,9 +115,7 @@ fn noise_free_siso_and_miso_recovered_exactly() {
         nk: vec![1, 2],
     };
     let fit = arx(&IoData::miso(y, vec![u1, u2], 0.01).unwrap(), &orders).unwrap();
-    for (x, e) in theta_of(&fit)
-        .iter()
-        .zip([-0.9, 0.2, 0.8, -0.3, 0.4, 0.2, 0.1])
+    for (x, e) in zip_eq(&theta_of(&fit), [-0.9, 0.2, 0.8, -0.3, 0.4, 0.2, 0.1])
     {
         assert_relative_eq!(*x, e, epsilon = 1e-10);
     }
@@ -136,7 +138,7 @@ fn streaming_in_chunks_equals_batch() {
     let orders = ArxOrders::siso(2, 2, 1);
     let batch = arx(&IoData::siso(y.clone(), u.clone(), 1.0).unwrap(), &orders).unwrap();
     let mut acc = ArxAccumulator::new(orders).unwrap();
-    for (yc, uc) in y.chunks(37).zip(u.chunks(37)) {
+    for (yc, uc) in zip_eq(y.chunks(37), u.chunks(37)) {
         acc.push_block(yc, &[uc]);
     }
     let s = acc.finish().unwrap();

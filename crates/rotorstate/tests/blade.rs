@@ -8,6 +8,10 @@ use rotorstate::blade::{Blade, BladeConfig, BladeError, Distribution, RootCondit
 use rotorstate::config::units::Quantity;
 use rotorstate::config::Config;
 
+#[path = "../src/testing/zip_eq.rs"]
+mod zip_eq;
+use zip_eq::zip_eq;
+
 /// Published values carry 5 significant figures; the brief asks for 0.1%.
 const PUBLISHED: f64 = 1e-3;
 /// The classic Southwell coefficients 1.193 and 6.48 are quoted to 4 and 3 figures.
@@ -58,11 +62,11 @@ fn uniform_cantilever_matches_published_rotating_beam_frequencies() {
     let blade = uniform(RootCondition::Cantilever, 0.0, 1.0, 1.0, 1.0, 50, 3);
     let fem = FemModel::new(&blade).unwrap();
     let rest = fem.modes_at(0.0).unwrap();
-    for (mode, reference) in rest.modes.iter().zip([3.5160, 22.034, 61.697]) {
+    for (mode, reference) in zip_eq(&rest.modes, [3.5160, 22.034, 61.697]) {
         assert_relative_eq!(mode.frequency, reference, max_relative = PUBLISHED);
     }
     let spinning = fem.modes_at(4.0).unwrap();
-    for (mode, reference) in spinning.modes.iter().zip([5.5850, 24.273]) {
+    for (mode, reference) in zip_eq(&spinning.modes[..2], [5.5850, 24.273]) {
         assert_relative_eq!(mode.frequency, reference, max_relative = PUBLISHED);
     }
     // The same through Blade::modes_at.
@@ -86,7 +90,7 @@ fn uniform_cantilever_southwell_coefficients_are_the_classic_ones() {
     assert_relative_eq!(k[1], 6.48, max_relative = SOUTHWELL_QUOTED);
     // The Rayleigh quotient of Blade::rayleigh_southwell on the returned non-rotating shape.
     let rest = fem.modes_at(0.0).unwrap();
-    for (mode, &kj) in rest.modes.iter().zip(k) {
+    for (mode, &kj) in zip_eq(&rest.modes, k) {
         assert_relative_eq!(
             blade.rayleigh_southwell(&mode.shape),
             kj,
@@ -271,17 +275,107 @@ fn cantilever_with_tip_mass_matches_its_frequency_equation() {
     assert_relative_eq!(modes.modes[1].frequency, b2 * b2, max_relative = 1e-6);
 }
 
-/// `bittanti-lovera` preset: MODEL.md §9 gives ≈ 1.03, 2.70, 5.12, 8.51 /rev.
-#[test]
-fn bittanti_lovera_preset_frequencies() {
-    let setup = Config::preset("bittanti-lovera").unwrap().check().unwrap();
-    let modes = setup.blade.modes_at(setup.rotor.speed()).unwrap();
-    let ratios: Vec<f64> = (0..4).map(|j| modes.frequency_ratio(j)).collect();
-    eprintln!("bittanti-lovera ratios {ratios:?}");
-    for (nu, reference) in ratios.iter().zip([1.03, 2.70, 5.12, 8.51]) {
-        // MODEL.md rounds to three figures.
-        assert_relative_eq!(*nu, reference, max_relative = 2e-3);
+/// `P_n(t)`, `P_n'(t)`, `P_n''(t)` for `|t| < 1`: the three-term recurrence, the derivatives from
+/// `(1 − t²) P_n' = n (P_{n−1} − t P_n)` and Legendre's equation.
+fn legendre(n: usize, t: f64) -> (f64, f64, f64) {
+    if n == 0 {
+        return (1.0, 0.0, 0.0);
     }
+    let (mut prev, mut p) = (1.0, t);
+    for k in 2..=n {
+        let k = k as f64;
+        let next = ((2.0 * k - 1.0) * t * p - (k - 1.0) * prev) / k;
+        prev = p;
+        p = next;
+    }
+    let nf = n as f64;
+    let dp = nf * (prev - t * p) / (1.0 - t * t);
+    let ddp = (2.0 * t * dp - nf * (nf + 1.0) * p) / (1.0 - t * t);
+    (p, dp, ddp)
+}
+
+/// Gauss–Legendre nodes and weights on `[−1, 1]` (Newton's method on `P_n`).
+fn gauss_legendre(n: usize) -> Vec<(f64, f64)> {
+    (0..n)
+        .map(|i| {
+            let mut t = (std::f64::consts::PI * (i as f64 + 0.75) / (n as f64 + 0.5)).cos();
+            for _ in 0..100 {
+                let (p, dp, _) = legendre(n, t);
+                t -= p / dp;
+                if (p / dp).abs() < 1e-16 {
+                    break;
+                }
+            }
+            let (_, dp, _) = legendre(n, t);
+            (t, 2.0 / ((1.0 - t * t) * dp * dp))
+        })
+        .collect()
+}
+
+/// Rotating flap frequencies (rad/s, ascending) of a uniform blade hinged at `e` by the
+/// Rayleigh–Ritz method — an independent reference for the FEM: the weak form of MODEL.md §1.2,
+/// `(K_EI + K_T(Ω)) c = ω² M c` with `T(r) = m Ω² (R² − r²)/2`, on the global polynomial basis
+/// `w_k = P_k(t) − P_k(−1)`, `k = 1..p`, `t = 2(r − e)/(R − e) − 1` (zero deflection at the hinge;
+/// the moment-free root and free tip are natural), integrals exact by Gauss quadrature.
+fn ritz_hinged_uniform(e: f64, big_r: f64, m: f64, ei: f64, omega: f64, p: usize) -> Vec<f64> {
+    use nalgebra::DMatrix;
+    let l = big_r - e;
+    let mut k = DMatrix::<f64>::zeros(p, p);
+    let mut mass = DMatrix::<f64>::zeros(p, p);
+    for (t, w) in gauss_legendre(p + 2) {
+        let r = e + 0.5 * (t + 1.0) * l;
+        let dr = 0.5 * l * w;
+        let tension = 0.5 * m * omega * omega * (big_r * big_r - r * r);
+        let basis: Vec<(f64, f64, f64)> = (1..=p)
+            .map(|n| {
+                let (v, d, dd) = legendre(n, t);
+                let at_root = if n % 2 == 0 { 1.0 } else { -1.0 };
+                (v - at_root, d * 2.0 / l, dd * 4.0 / (l * l))
+            })
+            .collect();
+        for (i, bi) in basis.iter().enumerate() {
+            for (j, bj) in basis.iter().enumerate() {
+                k[(i, j)] += dr * (ei * bi.2 * bj.2 + tension * bi.1 * bj.1);
+                mass[(i, j)] += dr * m * bi.0 * bj.0;
+            }
+        }
+    }
+    let l_inv = mass.cholesky().unwrap().l().try_inverse().unwrap();
+    let a = &l_inv * k * l_inv.transpose();
+    let mut w: Vec<f64> = a
+        .symmetric_eigen()
+        .eigenvalues
+        .iter()
+        .map(|v| v.sqrt())
+        .collect();
+    w.sort_by(f64::total_cmp);
+    w
+}
+
+/// `bittanti-lovera` preset (uniform m = 12 kg/m, EI = 1e5 N·m², hinged at e = 0.3 m, R = 8 m,
+/// Ω = 27 rad/s, MODEL.md §9): the FEM's rotating frequencies against the Rayleigh–Ritz solution
+/// of the same beam. (MODEL.md §9's "≈ 1.03, 2.70, 5.12, 8.51 /rev" were printed from this code,
+/// so they are no reference; the rigid-flap Rayleigh quotient `ν² = 1 + (3/2) e/(R − e)` of
+/// MODEL.md §1.2 is, as an upper bound on the nearly rigid first mode.)
+#[test]
+fn bittanti_lovera_preset_frequencies_match_a_rayleigh_ritz_solution() {
+    let setup = Config::preset("bittanti-lovera").unwrap().check().unwrap();
+    let omega = setup.rotor.speed();
+    assert_relative_eq!(omega, 27.0);
+    let modes = setup.blade.modes_at(omega).unwrap();
+    let ratios: Vec<f64> = (0..4).map(|j| modes.frequency_ratio(j)).collect();
+    // Ritz with 16 and 18 terms agree to 1e-12 on these four: converged.
+    let ritz = ritz_hinged_uniform(0.3, 8.0, 12.0, 1.0e5, 27.0, 18);
+    let ritz16 = ritz_hinged_uniform(0.3, 8.0, 12.0, 1.0e5, 27.0, 16);
+    eprintln!("bittanti-lovera ratios: FEM {ratios:?}, Ritz {:?}", &ritz[..4]);
+    assert_eq!(ratios.len(), 4);
+    for (j, nu) in ratios.iter().enumerate() {
+        assert_relative_eq!(ritz[j], ritz16[j], max_relative = 1e-10);
+        // 50 Hermite elements: the FEM's frequency error falls as h⁴, far below 1e-6 here.
+        assert_relative_eq!(*nu, ritz[j] / 27.0, max_relative = 1e-6);
+    }
+    let rigid = (1.0 + 1.5 * 0.3 / 7.7f64).sqrt();
+    assert!(ratios[0] <= rigid && ratios[0] > rigid - 1e-3, "{ratios:?}");
     assert_relative_eq!(modes.modes[1].damping_ratio, 0.01);
     assert_relative_eq!(modes.modes[0].damping_ratio, 0.0);
 }

@@ -10,6 +10,10 @@ use rotorstate::lti::filter;
 use rotorstate::spectral::WelchSpec;
 use std::f64::consts::PI;
 
+#[path = "../src/testing/zip_eq.rs"]
+mod zip_eq;
+use zip_eq::zip_eq;
+
 fn gauss(n: usize, seed: u64) -> Vec<f64> {
     let mut r = ChaCha8Rng::seed_from_u64(seed);
     (0..n).map(|_| r.sample(StandardNormal)).collect()
@@ -42,15 +46,15 @@ fn parx_both_forms_recover_noise_free_periodic_system() {
     let f = parx(&data, &psi, &o, ParxForm::Fourier { harmonics: 1 }).unwrap();
     // rows: c0, c1c, c1s; columns a1, a2, b1
     let expected = [[-1.2, 0.5, 1.0], [0.2, 0.0, 0.0], [0.0, 0.0, 0.3]];
-    for (r, e) in f.coefficients.iter().zip(&expected) {
-        for (x, t) in r.iter().zip(e) {
+    for (r, e) in zip_eq(&f.coefficients, &expected) {
+        for (x, t) in zip_eq(r, e) {
             assert!((x - t).abs() < 1e-9, "{x} vs {t}");
         }
     }
     let p = parx(&data, &psi, &o, ParxForm::PerPhase { period }).unwrap();
     for (ph, c) in p.coefficients.iter().enumerate() {
         let t = coeffs(2.0 * PI * ph as f64 / period as f64);
-        for (x, e) in c.iter().zip(&t) {
+        for (x, e) in zip_eq(c, &t) {
             assert!((x - e).abs() < 1e-9, "phase {ph}: {x} vs {e}");
         }
     }

@@ -7,6 +7,10 @@ use rand_distr::StandardNormal;
 use rotorstate::ident::*;
 use rotorstate::lti::{filter, poly_mul, poly_roots};
 
+#[path = "../src/testing/zip_eq.rs"]
+mod zip_eq;
+use zip_eq::zip_eq;
+
 fn gauss(n: usize, seed: u64) -> Vec<f64> {
     let mut r = ChaCha8Rng::seed_from_u64(seed);
     (0..n).map(|_| r.sample(StandardNormal)).collect()
@@ -126,7 +130,7 @@ fn oe_recovers_known_system() {
         fit.model.f[0][2],
     ];
     let sd = fit.report.std_errors();
-    for (i, (e, t)) in est.iter().zip([0.8, 0.4, -1.3, 0.6]).enumerate() {
+    for (i, (e, t)) in zip_eq(&est, [0.8, 0.4, -1.3, 0.6]).enumerate() {
         assert!(
             (e - t).abs() < 4.0 * sd[i] && (e - t).abs() < 0.01,
             "{i}: {e} vs {t} (sd {})",
@@ -154,7 +158,7 @@ fn armax_recovers_known_system() {
     let m = &fit.model;
     let est = [m.a[1], m.a[2], m.b[0][0], m.b[0][1], m.c[1], m.c[2]];
     let sd = fit.report.std_errors();
-    for (i, (x, t)) in est.iter().zip([-1.5, 0.7, 1.0, 0.5, -0.3, 0.2]).enumerate() {
+    for (i, (x, t)) in zip_eq(&est, [-1.5, 0.7, 1.0, 0.5, -0.3, 0.2]).enumerate() {
         assert!(
             (x - t).abs() < 4.5 * sd[i],
             "{}: {x} vs {t} (sd {})",
@@ -226,7 +230,7 @@ fn k_step_prediction_spans_one_step_to_simulation() {
     }
     // prediction error variance grows with the horizon towards the simulation error's
     let mse =
-        |p: &[f64]| y.iter().zip(p).map(|(a, b)| (a - b).powi(2)).sum::<f64>() / y.len() as f64;
+        |p: &[f64]| zip_eq(y, p).map(|(a, b)| (a - b).powi(2)).sum::<f64>() / y.len() as f64;
     let p5 = model.predict(y, &u, 5).unwrap();
     assert!(mse(&p1) < mse(&p5) && mse(&p5) < mse(&ys));
     assert_eq!(
@@ -255,9 +259,7 @@ fn transient_samples_keep_a_record_cut_from_mid_response_from_biasing_the_fit() 
         let fit = pem(&data, PemOrders::oe(2, 4, 1), options).unwrap();
         let mut v = fit.model.b[0].clone();
         v.extend_from_slice(&fit.model.f[0][1..]);
-        let err = v
-            .iter()
-            .zip(&truth)
+        let err = zip_eq(&v, &truth)
             .map(|(a, b)| (a - b).abs())
             .fold(0.0, f64::max);
         (err, fit.report)

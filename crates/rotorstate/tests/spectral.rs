@@ -8,6 +8,10 @@ use rotorstate::spectral::*;
 use serde_json::Value;
 use std::f64::consts::PI;
 
+#[path = "../src/testing/zip_eq.rs"]
+mod zip_eq;
+use zip_eq::zip_eq;
+
 const REFS: &str = include_str!("data/spectral_refs.json");
 
 fn vecf(v: &Value) -> Vec<f64> {
@@ -219,11 +223,11 @@ fn azimuth_from_pulses_with_varying_speed() {
     let s = pulse_signal(&times, fs, n);
     let found = pulse_times(&s, fs, 0.5).unwrap();
     assert_eq!(found.len(), times.len());
-    for (a, b) in found.iter().zip(&times) {
+    for (a, b) in zip_eq(&found, &times) {
         assert_relative_eq!(a, b, epsilon = 1e-12);
     }
     let track = AzimuthTrack::from_pulses(found, 0.25).unwrap();
-    for (w, p) in track.rotor_speed().iter().zip([0.10, 0.11, 0.09, 0.105]) {
+    for (w, p) in zip_eq(track.rotor_speed(), [0.10, 0.11, 0.09, 0.105]) {
         assert_relative_eq!(*w, 2.0 * PI / p, max_relative = 1e-10);
     }
     // halfway through the third revolution
@@ -268,7 +272,7 @@ fn harmonics_convention_on_exact_grid() {
         Complex64::new(0.0, 0.0),
     ];
     for rev in &h {
-        for (a, e) in rev.iter().zip(&expected) {
+        for (a, e) in zip_eq(rev, &expected) {
             assert!((a - e).norm() < 1e-13, "{a} vs {e}");
         }
         // reconstruct at an arbitrary azimuth

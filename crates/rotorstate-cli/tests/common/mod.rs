@@ -4,6 +4,10 @@
 
 use std::process::Command;
 
+#[path = "../../../rotorstate/src/testing/zip_eq.rs"]
+mod zip_eq;
+pub use zip_eq::zip_eq;
+
 /// Run `rotorstate ARGS`: exit status, stdout, stderr.
 pub fn rotorstate(args: &[&str]) -> (i32, String, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_rotorstate"))

@@ -353,7 +353,7 @@ mod tests {
             .map(|x| 0.3 * x * x - 1.1 * x.powi(3) + 1.8 * x.powi(5))
             .collect();
         let (c, v) = least_squares_polynomial(&xi, &eta, &[2, 3, 4, 5]).unwrap();
-        for (got, want) in c.iter().zip([0.3, -1.1, 0.0, 1.8]) {
+        for (got, want) in crate::testing::zip_eq(&c, [0.3, -1.1, 0.0, 1.8]) {
             assert_relative_eq!(*got, want, epsilon = 1e-11);
         }
         assert!(v < 1e-24);
@@ -427,7 +427,7 @@ mod tests {
             .collect();
         let c = elastodyn_coefficients(&xi, &eta).unwrap();
         assert_relative_eq!(c.iter().sum::<f64>(), 1.0, epsilon = 1e-12);
-        for (got, want) in c.iter().zip([2.0, -1.0, 0.0, 0.0, 0.5]) {
+        for (got, want) in crate::testing::zip_eq(&c, [2.0, -1.0, 0.0, 0.0, 0.5]) {
             assert_relative_eq!(*got, want / 1.5, epsilon = 1e-9);
         }
         let shape = ModeShape::new(

@@ -6,7 +6,7 @@ use num_complex::Complex64;
 
 use super::*;
 use crate::sensor::SensorArray;
-use crate::testing::{bl_blade, harmonics};
+use crate::testing::{bl_blade, harmonics, zip_eq};
 
 /// The batch harmonic oracle (SVD least squares), shared with the spillover tests.
 pub(crate) fn fit(signal: &[f64], azimuth: &[f64], h: usize) -> Vec<Complex64> {
@@ -294,7 +294,7 @@ fn inverse_filter_sections_reproduce_the_state_space_filter() {
             &out.velocity[o - 2]
         };
         let scale = reference.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        for (a, b) in sum.iter().zip(reference) {
+        for (a, b) in zip_eq(&sum, reference) {
             assert!((a - b).abs() <= 1e-8 * scale, "{name}: {a} vs {b}");
         }
     }

@@ -331,7 +331,7 @@ pub(super) mod tests {
             // Cholesky factor and Householder factor solve alike
             let a1 = s.solve(&cols, 1e10).unwrap();
             let a2 = s.factor_rows(&cols).solve(1e10).unwrap();
-            for (p, q) in a1.iter().zip(&a2.theta) {
+            for (p, q) in crate::testing::zip_eq(&a1, &a2.theta) {
                 assert!((p - q).abs() < 1e-12);
             }
             let g = QrAccumulator::from_gram(&g, 5, 300 - t0, GRAM_CONDITION_GUARD).unwrap();

@@ -1196,7 +1196,7 @@ mod tests {
             };
             let scale = er.iter().map(|x| x * x).sum::<f64>();
             assert!((loss * n as f64 - scale).abs() < 1e-12 * scale);
-            for (a, b) in e.iter().zip(&er) {
+            for (a, b) in crate::testing::zip_eq(&e, &er) {
                 assert!((a - b).abs() < 1e-12 * (1.0 + b.abs()));
             }
             let mut want = vec![0.0; k * k];
@@ -1221,7 +1221,7 @@ mod tests {
             let rows = s.pass(&p, Output::Rows, &mut [], &mut []).1.unwrap();
             let chol = QrAccumulator::from_gram(&g, d, n, GRAM_CONDITION_GUARD).unwrap();
             let (a, b) = (rows.solve(1e10).unwrap(), chol.solve(1e10).unwrap());
-            for (x, z) in a.theta.iter().zip(&b.theta) {
+            for (x, z) in crate::testing::zip_eq(&a.theta, &b.theta) {
                 assert!((x - z).abs() < 1e-9 * (1.0 + x.abs()), "{o:?}");
             }
         }

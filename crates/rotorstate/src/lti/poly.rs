@@ -264,7 +264,7 @@ mod tests {
             }
             yr[t] = s / a[0];
         }
-        for (u, v) in y.iter().zip(&yr) {
+        for (u, v) in crate::testing::zip_eq(&y, &yr) {
             assert_relative_eq!(u, v, epsilon = 1e-14);
         }
     }

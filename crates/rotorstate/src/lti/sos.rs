@@ -376,7 +376,7 @@ mod tests {
         let mut y = vec![0.0; 30];
         sos.runner().run(&x, &mut y);
         let direct = lfilter_oracle(&b, &a, &x);
-        for (u, v) in y.iter().zip(&direct) {
+        for (u, v) in crate::testing::zip_eq(&y, &direct) {
             assert_relative_eq!(*u, *v, epsilon = 1e-15);
         }
         // Batch across channels equals the streaming runner.
@@ -394,7 +394,7 @@ mod tests {
                 o, &single,
                 "channel {c}: lanes and the runner do the same arithmetic"
             );
-            for (u, v) in o.iter().zip(&y) {
+            for (u, v) in crate::testing::zip_eq(o, &y) {
                 assert_relative_eq!(*u, v * (c as f64 + 1.0), epsilon = 1e-14);
             }
         }

@@ -133,7 +133,7 @@ fn peak(x: &[f64]) -> f64 {
 }
 
 fn mac(a: &[f64], b: &[f64]) -> f64 {
-    let ab: f64 = a.iter().zip(b).map(|(x, y)| x * y).sum();
+    let ab: f64 = crate::testing::zip_eq(a, b).map(|(x, y)| x * y).sum();
     let aa: f64 = a.iter().map(|x| x * x).sum();
     let bb: f64 = b.iter().map(|x| x * x).sum();
     ab * ab / (aa * bb)

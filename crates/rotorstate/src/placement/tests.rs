@@ -82,7 +82,9 @@ fn exhaustive_search_equals_brute_force_with_fixed_sensor_and_spacing() {
     brute.sort_by(|a, b| a.0.total_cmp(&b.0));
     assert_eq!(rep.best.stations, brute[0].1);
     assert!((rep.best.objective - brute[0].0).abs() <= 1e-9 * brute[0].0);
-    for (p, b) in rep.runners_up.iter().zip(&brute[1..]) {
+    // top = 4 runners-up: the next four of the brute-force ranking.
+    assert!(brute.len() > 5);
+    for (p, b) in crate::testing::zip_eq(&rep.runners_up, &brute[1..5]) {
         assert_eq!(p.stations, b.1);
     }
     assert_eq!(rep.evaluations, brute.len() as u64);

@@ -362,10 +362,10 @@ mod tests {
         let refs: Vec<&[f64]> = signals.iter().map(|s| s.as_slice()).collect();
         let n = measured.rows();
         let out = record_through_chain(&spec, 1000.0, 175.0, n, &refs);
-        for (c, o) in channels.iter().zip(&out) {
+        for (c, o) in crate::testing::zip_eq(&channels, &out) {
             let m = measured.column(c).unwrap();
             let scale = m.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-            for (a, b) in o.iter().zip(&m) {
+            for (a, b) in crate::testing::zip_eq(o, &m) {
                 assert!((a - b).abs() <= 1e-12 * scale, "{c}: {a} vs {b}");
             }
         }

@@ -8,6 +8,7 @@ use approx::assert_relative_eq;
 use super::*;
 use crate::config::{Config, Setup};
 use crate::rotor::to_multiblade;
+use crate::testing::zip_eq;
 
 /// A rigid-flap rotor: e = r0 = 0, uniform blade, no twist (MODEL.md §5's check case).
 /// γ = ρacR⁴/I_b with I_b = mR³/3: 1.2 · 5.7 · 0.47 · 625 / 250 = 8.0370.
@@ -94,7 +95,7 @@ fn hover_coning_matches_the_closed_form() {
 fn fit_sinusoid(t: &[f64], y: &[f64], w: f64) -> (f64, f64) {
     let mut ata = nalgebra::Matrix3::<f64>::zeros();
     let mut aty = nalgebra::Vector3::<f64>::zeros();
-    for (&ti, &yi) in t.iter().zip(y) {
+    for (&ti, &yi) in zip_eq(t, y) {
         let row = nalgebra::Vector3::new(1.0, (w * ti).cos(), (w * ti).sin());
         ata += row * row.transpose();
         aty += row * yi;
@@ -208,7 +209,7 @@ fn forward_flight_flap_matches_the_closed_form_equation_at_mu_0_3() {
     let q = sink.column("b1_q1").unwrap();
     let step = reference[1].0;
     let mut worst = 0.0f64;
-    for (ti, qi) in t.iter().zip(&q) {
+    for (ti, qi) in zip_eq(&t, &q) {
         let psi = 30.0 * ti;
         let i = (psi / step).round() as usize;
         assert!((reference[i].0 - psi).abs() < 1e-9, "reference grid");
@@ -270,8 +271,7 @@ fn rk4_converges_at_fourth_order_and_heun_at_second_on_free_vibration() {
         let t = sink.column("time_s").unwrap();
         let q1 = sink.column("b1_q1").unwrap();
         let q2 = sink.column("b1_q2").unwrap();
-        t.iter()
-            .zip(q1.iter().zip(&q2))
+        zip_eq(&t, zip_eq(&q1, &q2))
             .map(|(t, (a, b))| {
                 ((a - 0.01 * (w1 * t).cos()).abs()).max((b - 0.002 * (w2 * t).cos()).abs())
             })
@@ -320,7 +320,7 @@ fn undamped_modes_keep_their_energy() {
 /// DFT magnitude of `x` at harmonic `n` over a whole number of revolutions.
 fn harmonic(x: &[f64], psi: &[f64], n: f64) -> f64 {
     let (mut c, mut s) = (0.0, 0.0);
-    for (v, p) in x.iter().zip(psi) {
+    for (v, p) in zip_eq(x, psi) {
         c += v * (n * p).cos();
         s += v * (n * p).sin();
     }
@@ -477,10 +477,7 @@ fn hub_shear_is_lift_minus_inertia_from_the_slow_reference() {
                 .lift_at(rr, psi, input.pitch[k], input.inflow, q, qd, &eta, &slope)
         };
         let inertia = |rr: f64| {
-            let zdd: f64 = r * modes
-                .modes
-                .iter()
-                .zip(qdd)
+            let zdd: f64 = r * zip_eq(&modes.modes, qdd)
                 .map(|(m, a)| m.shape.value(rr) * a)
                 .sum::<f64>();
             setup.blade.mass_per_length(rr) * zdd
@@ -516,7 +513,7 @@ fn noise_at_a_requested_snr_measures_within_0_2_db() {
             let s = clean.column(&name).unwrap();
             let y = noisy.column(&name).unwrap();
             let ps: f64 = s.iter().map(|v| v * v).sum();
-            let pn: f64 = s.iter().zip(&y).map(|(a, b)| (a - b).powi(2)).sum();
+            let pn: f64 = zip_eq(&s, &y).map(|(a, b)| (a - b).powi(2)).sum();
             let snr = 10.0 * (ps / pn).log10();
             assert!((snr - 20.0).abs() < 0.2, "{name}: {snr} dB");
         }

@@ -104,7 +104,7 @@ fn noisy_cases_recover_h_within_the_reported_covariance() {
     let mean = sum / n;
     let sd = (sum2 / n - mean.component_mul(&mean)).map(f64::sqrt);
     let se = se / n;
-    for (a, b) in sd.iter().zip(se.iter()) {
+    for (a, b) in crate::testing::zip_eq(sd.iter(), se.iter()) {
         assert_relative_eq!(*a, *b, max_relative = 0.2);
     }
     // The mean error is within 4 standard errors of the mean.
@@ -118,7 +118,7 @@ fn applying_h_to_a_run_gives_the_loads() {
     let c = calibrate(&cs).unwrap();
     let last = cs.last().unwrap();
     let y = c.apply_run(&last.voltages, &last.zero_voltages);
-    for (a, b) in y.iter().zip(&last.loads) {
+    for (a, b) in crate::testing::zip_eq(&y, &last.loads) {
         for i in 0..6 {
             assert_relative_eq!(a[i], b[i], epsilon = 1e-8);
         }
