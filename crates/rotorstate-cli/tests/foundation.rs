@@ -190,5 +190,8 @@ fn blade_design_numbers_follow_momentum_theory_in_hover() {
     let ib = 12.0 * 7.7f64.powi(3) / 3.0;
     let gamma = 1.225 * 5.73 * 0.52 * 8f64.powi(4) / ib;
     let got = v["lock_number"].as_f64().unwrap();
-    assert!((got - gamma).abs() < 1e-9 * gamma, "γ = {got}, by hand {gamma}");
+    assert!(
+        (got - gamma).abs() < 1e-9 * gamma,
+        "γ = {got}, by hand {gamma}"
+    );
 }

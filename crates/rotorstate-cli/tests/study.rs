@@ -82,14 +82,19 @@ fn bad_configuration_fails_before_any_work_and_creates_nothing() {
 
 #[test]
 fn report_renders_in_headless_chromium_without_console_errors() {
-    let chromium = Path::new("/usr/bin/chromium");
-    if !chromium.exists() {
-        if std::env::var("ROTORSTATE_SKIP_BROWSER").as_deref() == Ok("1") {
-            eprintln!("skipping: chromium not installed and ROTORSTATE_SKIP_BROWSER=1");
-            return;
-        }
-        panic!("/usr/bin/chromium is missing: install it (apt-get install -y chromium) or set ROTORSTATE_SKIP_BROWSER=1");
+    // The only way to skip this test is to ask for it: ROTORSTATE_SKIP_BROWSER=1 (run-tests.sh
+    // then prints a warning banner; .ci/run never sets it). A missing Chromium fails the test.
+    if std::env::var("ROTORSTATE_SKIP_BROWSER").as_deref() == Ok("1") {
+        let line = "SKIPPED: report_renders_in_headless_chromium_without_console_errors (ROTORSTATE_SKIP_BROWSER=1): the report was NOT rendered";
+        println!("{line}");
+        eprintln!("{line}");
+        return;
     }
+    let chromium = ["/usr/bin/chromium", "/usr/bin/chromium-browser"]
+        .into_iter()
+        .map(Path::new)
+        .find(|p| p.exists())
+        .expect("chromium is missing (/usr/bin/chromium): install it (apt-get install -y chromium), or set ROTORSTATE_SKIP_BROWSER=1 to skip this test on purpose");
     let tmp = tempfile::Builder::new()
         .prefix("rotorstate-browser-")
         .tempdir()
@@ -119,6 +124,11 @@ fn report_renders_in_headless_chromium_without_console_errors() {
         .output()
         .unwrap();
     let log = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        out.status.success(),
+        "chromium failed ({}):\n{log}",
+        out.status
+    );
     assert!(
         !log.contains("Uncaught") && !log.contains("ERROR:CONSOLE"),
         "console errors:\n{log}"

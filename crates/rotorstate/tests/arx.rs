@@ -115,8 +115,7 @@ fn noise_free_siso_and_miso_recovered_exactly() {
         nk: vec![1, 2],
     };
     let fit = arx(&IoData::miso(y, vec![u1, u2], 0.01).unwrap(), &orders).unwrap();
-    for (x, e) in zip_eq(&theta_of(&fit), [-0.9, 0.2, 0.8, -0.3, 0.4, 0.2, 0.1])
-    {
+    for (x, e) in zip_eq(&theta_of(&fit), [-0.9, 0.2, 0.8, -0.3, 0.4, 0.2, 0.1]) {
         assert_relative_eq!(*x, e, epsilon = 1e-10);
     }
     assert_eq!(

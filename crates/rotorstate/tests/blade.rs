@@ -367,7 +367,10 @@ fn bittanti_lovera_preset_frequencies_match_a_rayleigh_ritz_solution() {
     // Ritz with 16 and 18 terms agree to 1e-12 on these four: converged.
     let ritz = ritz_hinged_uniform(0.3, 8.0, 12.0, 1.0e5, 27.0, 18);
     let ritz16 = ritz_hinged_uniform(0.3, 8.0, 12.0, 1.0e5, 27.0, 16);
-    eprintln!("bittanti-lovera ratios: FEM {ratios:?}, Ritz {:?}", &ritz[..4]);
+    eprintln!(
+        "bittanti-lovera ratios: FEM {ratios:?}, Ritz {:?}",
+        &ritz[..4]
+    );
     assert_eq!(ratios.len(), 4);
     for (j, nu) in ratios.iter().enumerate() {
         assert_relative_eq!(ritz[j], ritz16[j], max_relative = 1e-10);

@@ -229,8 +229,7 @@ fn k_step_prediction_spans_one_step_to_simulation() {
         );
     }
     // prediction error variance grows with the horizon towards the simulation error's
-    let mse =
-        |p: &[f64]| zip_eq(y, p).map(|(a, b)| (a - b).powi(2)).sum::<f64>() / y.len() as f64;
+    let mse = |p: &[f64]| zip_eq(y, p).map(|(a, b)| (a - b).powi(2)).sum::<f64>() / y.len() as f64;
     let p5 = model.predict(y, &u, 5).unwrap();
     assert!(mse(&p1) < mse(&p5) && mse(&p5) < mse(&ys));
     assert_eq!(

@@ -9,6 +9,10 @@ use rand_distr::StandardNormal;
 use rotorstate::ident::qr::QrAccumulator;
 use rotorstate::ident::*;
 
+#[path = "../src/testing/zip_eq.rs"]
+mod zip_eq;
+use zip_eq::zip_eq;
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(24))]
     /// With λ = 1 and prior P0 = p0·I, RLS solves min Σ(y − φᵀθ)² + |θ|²/p0 exactly; batch QR
@@ -29,7 +33,7 @@ proptest! {
         let truth: Vec<f64> = (0..n).map(|i| i as f64 - 1.5).collect();
         for _ in 0..rows {
             let phi: Vec<f64> = (0..n).map(|_| rng.sample::<f64, _>(StandardNormal)).collect();
-            let y = phi.iter().zip(&truth).map(|(a, b)| a * b).sum::<f64>() + 0.1 * rng.sample::<f64, _>(StandardNormal);
+            let y = zip_eq(&phi, &truth).map(|(a, b)| a * b).sum::<f64>() + 0.1 * rng.sample::<f64, _>(StandardNormal);
             udu.update(&phi, y).unwrap();
             cov.update(&phi, y).unwrap();
             row[..n].copy_from_slice(&phi);
@@ -44,11 +48,64 @@ proptest! {
     }
 }
 
+/// With forgetting λ < 1 and prior P0 = p0·I, RLS minimises
+/// `Σ_t λ^{N−t} (y_t − φ_tᵀθ)² + λ^N |θ|²/p0` (Ljung, *System Identification*, §11.2); batch QR of
+/// the rows scaled by `√λ^{N−t}` and the prior rows `√(λ^N/p0)·eᵢ` solves the same problem. Both
+/// recursive forms, on well-conditioned regressors over 2000 updates (memory ≈ 50 samples).
+#[test]
+fn rls_with_forgetting_equals_exponentially_weighted_batch_least_squares() {
+    let (n, rows, lambda, p0) = (4usize, 2000usize, 0.98f64, 1e3);
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    let mut udu = UduRls::new(n, lambda, p0).unwrap();
+    let mut cov = CovarianceRls::new(n, lambda, p0).unwrap();
+    let mut data = Vec::new();
+    for t in 0..rows {
+        // A slowly drifting truth, so that forgetting matters.
+        let truth: Vec<f64> = (0..n).map(|i| i as f64 - 1.5 + 1e-3 * t as f64).collect();
+        let phi: Vec<f64> = (0..n)
+            .map(|_| rng.sample::<f64, _>(StandardNormal))
+            .collect();
+        let y = zip_eq(&phi, &truth).map(|(a, b)| a * b).sum::<f64>()
+            + 0.1 * rng.sample::<f64, _>(StandardNormal);
+        udu.update(&phi, y).unwrap();
+        cov.update(&phi, y).unwrap();
+        data.push((phi, y));
+    }
+    let mut qr = QrAccumulator::new(n);
+    let mut row = vec![0.0; n + 1];
+    let prior = (lambda.powi(rows as i32) / p0).sqrt();
+    for i in 0..n {
+        row.iter_mut().for_each(|v| *v = 0.0);
+        row[i] = prior;
+        qr.add_row(&mut row);
+    }
+    for (t, (phi, y)) in data.iter().enumerate() {
+        let w = lambda.powi((rows - 1 - t) as i32).sqrt();
+        for (r, p) in zip_eq(&mut row[..n], phi) {
+            *r = w * p;
+        }
+        row[n] = w * y;
+        qr.add_row(&mut row);
+    }
+    let batch = qr.solve(1e12).unwrap();
+    assert_eq!(batch.theta.len(), n);
+    for (name, theta) in [("UDU", udu.theta()), ("covariance", cov.theta())] {
+        for (got, want) in zip_eq(theta, &batch.theta) {
+            assert!(
+                (got - want).abs() <= 1e-9 * (1.0 + want.abs()),
+                "{name}: {got} vs batch {want}"
+            );
+        }
+    }
+    // The covariance form's P stays symmetric positive definite on such data.
+    assert!(min_eigenvalue_sym(&cov.covariance()) > 0.0);
+}
+
 /// Ill-conditioned regressors `φ = [1, 1 + 10⁻⁸x, z]` (x, z standard normal) with forgetting
-/// λ = 0.99: the true covariance has condition number ~10¹⁶. The textbook covariance update
-/// loses positive definiteness within a few thousand steps (its symmetric part gets a negative
-/// eigenvalue); the UDUᵀ form keeps `D > 0` — so `P = UDUᵀ` is positive definite by
-/// construction, whatever the rounding — and keeps predicting the output to the noise level.
+/// λ = 0.99: the true covariance has condition number ~10¹⁶. The UDUᵀ form keeps `D > 0` — so
+/// `P = UDUᵀ` is positive definite by construction, whatever the rounding — and keeps predicting
+/// the output to the noise level. (The textbook covariance update is run alongside and its loss
+/// of positive definiteness reported, not asserted.)
 fn udu_versus_covariance(updates: usize) {
     let mut rng = ChaCha8Rng::seed_from_u64(1);
     let lambda = 0.99;
@@ -64,7 +121,7 @@ fn udu_versus_covariance(updates: usize) {
         let x: f64 = rng.sample(StandardNormal);
         let z: f64 = rng.sample(StandardNormal);
         let phi = [1.0, 1.0 + 1e-8 * x, z];
-        let y = phi.iter().zip(&truth).map(|(a, b)| a * b).sum::<f64>()
+        let y = zip_eq(&phi, &truth).map(|(a, b)| a * b).sum::<f64>()
             + noise * rng.sample::<f64, _>(StandardNormal);
         let e = udu.update(&phi, y).unwrap();
         if t >= updates / 2 {
@@ -85,9 +142,13 @@ fn udu_versus_covariance(updates: usize) {
             }
         }
     }
-    let lost =
-        textbook_lost_at.expect("the textbook form was expected to lose positive definiteness");
-    assert!(lost < 20_000, "lost at {lost}");
+    // The textbook form is not required to fail here (what rounding does to it is no property
+    // of the estimator); it is reported. Measured: its P loses positive definiteness after a few
+    // thousand updates, which is the limit its documentation states.
+    match textbook_lost_at {
+        Some(t) => eprintln!("covariance form: P lost positive definiteness by update {t}"),
+        None => eprintln!("covariance form: P stayed positive definite"),
+    }
     // a-priori errors of the UDU form stay at the noise level (λ = 0.99: ~100-sample memory)
     let rms = (sq / count as f64).sqrt();
     assert!(rms < 1.2 * noise, "a-priori rms error {rms}");

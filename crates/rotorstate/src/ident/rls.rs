@@ -216,8 +216,12 @@ impl UduRls {
 }
 
 /// Textbook covariance-form RLS, `P ← (P − Pφ φᵀP/(λ/w + φᵀPφ))/λ`, kept for comparison with
-/// [`UduRls`]: in floating point `P` drifts from symmetry and can lose positive definiteness.
-/// No allocation in [`CovarianceRls::update`].
+/// [`UduRls`]. On well-conditioned regressors it gives the exponentially weighted least-squares
+/// estimate (to 1e-9 of batch QR, `tests/rls.rs`). **Limit:** in floating point `P` drifts from
+/// symmetry, and with forgetting on ill-conditioned regressors (condition number of the
+/// covariance near 1/ε) it loses positive definiteness within a few thousand updates, after
+/// which its estimates are meaningless; use [`UduRls`] there. No allocation in
+/// [`CovarianceRls::update`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct CovarianceRls {
     n: usize,

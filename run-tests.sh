@@ -1,0 +1,65 @@
+#!/usr/bin/env bash
+# The project's test command (README, CI): the workspace suite, then the fuzz entry points on
+# their seeded corpus (stable toolchain), then a short real fuzz run of every cargo-fuzz target
+# when a nightly toolchain and cargo-fuzz are installed.
+#
+#   ./run-tests.sh                       everything
+#   FUZZ_SECONDS=60 ./run-tests.sh       longer fuzz runs (default 20 s per target)
+#   ROTORSTATE_SKIP_FUZZ_RUN=1 ...       skip the short fuzz run (the seeded corpus still runs)
+#   ROTORSTATE_SKIP_BROWSER=1 ...        skip the headless-Chromium report test (printed loudly)
+set -euo pipefail
+cd "$(dirname "$0")"
+
+fuzz_seconds="${FUZZ_SECONDS:-20}"
+fuzz_targets=(frame_sync tagged_words uff58)
+
+banner() { printf '\n==== %s\n' "$*"; }
+
+if [[ "${ROTORSTATE_SKIP_BROWSER:-}" == "1" ]]; then
+    printf '\n**********************************************************************\n'
+    printf '* WARNING: ROTORSTATE_SKIP_BROWSER=1: the report is NOT rendered in  *\n'
+    printf '* Chromium; report_renders_in_headless_chromium... checks nothing.   *\n'
+    printf '**********************************************************************\n\n'
+fi
+
+banner "workspace tests (cargo test --workspace)"
+cargo test --workspace
+
+banner "fuzz entry points on the seeded corpus (cargo test --release --manifest-path fuzz/Cargo.toml)"
+cargo test --release --manifest-path fuzz/Cargo.toml
+
+banner "short fuzz run (${fuzz_seconds} s per target)"
+if [[ "${ROTORSTATE_SKIP_FUZZ_RUN:-}" == "1" ]]; then
+    echo "skipped: ROTORSTATE_SKIP_FUZZ_RUN=1"
+elif ! rustup toolchain list 2>/dev/null | grep -q '^nightly'; then
+    echo "skipped: no nightly toolchain (rustup toolchain install nightly), so no cargo-fuzz run"
+elif ! cargo +nightly fuzz --version >/dev/null 2>&1; then
+    echo "skipped: cargo-fuzz is not installed (cargo install cargo-fuzz --locked)"
+else
+    (
+        cd fuzz
+        cargo +nightly fuzz build
+        log="$(mktemp)"
+        scratch="$(mktemp -d)"
+        trap 'rm -rf "$log" "$scratch"' EXIT
+        for t in "${fuzz_targets[@]}"; do
+            # Start from the committed seeds (if any) in a scratch directory: what the run adds
+            # to the corpus is not kept.
+            rm -rf "${scratch:?}"/*
+            if [[ -d "corpus/$t" ]]; then cp -a "corpus/$t/." "$scratch/"; fi
+            echo "fuzz $t for ${fuzz_seconds} s"
+            if ! cargo +nightly fuzz run "$t" "$scratch" -- \
+                -max_total_time="$fuzz_seconds" -max_len=8192 -print_final_stats=1 >"$log" 2>&1; then
+                tail -n 40 "$log"
+                echo "fuzz target $t FAILED; the crashing input is under fuzz/artifacts/$t/"
+                exit 1
+            fi
+            grep -E '^(Done|stat::number_of_executed_units|stat::peak_rss_mb)' "$log" || true
+        done
+    )
+fi
+
+if [[ "${ROTORSTATE_SKIP_BROWSER:-}" == "1" ]]; then
+    printf '\nWARNING: the headless-Chromium report test was SKIPPED (ROTORSTATE_SKIP_BROWSER=1).\n'
+fi
+echo "all tests passed"
