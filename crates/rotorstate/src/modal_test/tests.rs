@@ -172,6 +172,45 @@ fn beam_test(shape: fn(usize, f64) -> f64) -> Vec<HitRecord> {
     hits
 }
 
+/// The thesis's F-test (§3.4, MODEL.md §1.4) recomputed independently of `fit_shape`: least
+/// squares on powers `ξ², …, ξ^p` by SVD, `V_n` the residual sum of squares with `n`
+/// coefficients, `F = ((V_{n−1} − V_n)/V_n)(N − n)/1`; the order rises while `F ≥ 4.7`. (The
+/// thesis writes `n_i = order + 1`, the parameter count of a full polynomial; its fits have no
+/// constant or linear term, so the count of fitted coefficients is the `n` of the F
+/// distribution. With the literal `order + 1`, `N − n` is 2 smaller and every F is smaller.)
+fn assert_f_test_follows_the_thesis(eta: &[f64], fit: &crate::blade::ShapeFit) {
+    let n_points = STATIONS.len();
+    assert_eq!(eta.len(), n_points);
+    let rss = |n: usize| -> f64 {
+        let a = nalgebra::DMatrix::from_fn(n_points, n, |i, p| STATIONS[i].powi(p as i32 + 2));
+        let y = nalgebra::DVector::from_column_slice(eta);
+        let c = a.clone().svd(true, true).solve(&y, 1e-14).unwrap();
+        (&a * c - y).norm_squared()
+    };
+    let mut expected_order = None;
+    for (k, step) in fit.table.iter().enumerate() {
+        let n = k + 1;
+        assert_eq!(step.coefficients, n);
+        let v = rss(n);
+        assert!(
+            (step.residual_sum_squares - v).abs() <= 1e-9 * v.max(1e-30),
+            "n = {n}: V {} vs {v}",
+            step.residual_sum_squares
+        );
+        if n > 1 {
+            let f = (rss(n - 1) - v) / v * (n_points - n) as f64;
+            let got = step.f_statistic.unwrap();
+            assert!((got - f).abs() <= 1e-6 * f.abs(), "n = {n}: F {got} vs {f}");
+            if f < crate::blade::fit::THESIS_CRITICAL_F && expected_order.is_none() {
+                expected_order = Some(n as i32); // the order of n − 1 coefficients: 2 + n − 2
+            }
+        }
+    }
+    // Stopped at the first F below 4.7, keeping the previous order; else the highest tried.
+    let expected = expected_order.unwrap_or(fit.table.len() as i32 + 1);
+    assert_eq!(fit.order, expected, "{:?}", fit.table);
+}
+
 #[test]
 fn thesis_polynomial_beam_frequencies_shapes_checks_and_f_test() {
     let hits = beam_test(thesis_shape);
@@ -208,19 +247,47 @@ fn thesis_polynomial_beam_frequencies_shapes_checks_and_f_test() {
         let mac_value = mac(&m.shape, &truth);
         assert!(mac_value > 0.99, "mode {}: MAC {mac_value}", r + 1);
         assert!((m.shape[7] - 1.0).abs() < 1e-12);
-        // The true shapes are 5th-order polynomials and the F-test picks 5 on both exact
-        // shapes. Mode 2's measured shape gives 5 too. Mode 1 is a knife edge at these 8
-        // stations: on the exact shape the ξ³ step has F = 4.713 against 4.7, so a shape error
-        // of 0.3% (the residual of mode 2 and the noise) stops the test at order 2 (F ≈ 4.67);
-        // that outcome is pinned here, and the order-2 fit must still match the true shape.
+        // The true shapes are the thesis's 5th-order polynomials and the F-test picks 5 on
+        // both exact shapes, and on mode 2's measured shape (the thesis's order). Mode 1's
+        // measured shape stops at 2: see `regression_pin_mode_1_measured_shape_stops_at_order_2`.
+        // Here: the F statistics and the stopping rule against an independent computation of
+        // the thesis's formula.
         let exact = crate::blade::fit_shape(&STATIONS, &truth, &Default::default()).unwrap();
         assert_eq!(exact.order, 5, "{:?}", exact.table);
-        assert_eq!(m.fit.order, [2, 5][r], "mode {}: {:?}", r + 1, m.fit.table);
+        assert_f_test_follows_the_thesis(&m.shape, &m.fit);
+        if r == 1 {
+            assert_eq!(m.fit.order, 5, "mode 2: {:?}", m.fit.table);
+        }
         let fitted: Vec<f64> = STATIONS.iter().map(|&x| m.fit.eval(x)).collect();
         assert!(mac(&fitted, &truth) > 0.99);
         let z = m.damping_ratio.unwrap();
         assert!((z - ZETA).abs() < 0.005, "mode {}: damping {z}", r + 1);
     }
+}
+
+/// REGRESSION PIN, not a reference: no independent value exists for what the thesis's F-test
+/// gives on these synthetic measurements. The thesis fitted order 5 to its own measured mode 1;
+/// here, at 8 stations, the exact thesis shape's ξ³ step has F = 4.713 against the critical 4.7,
+/// so a shape error of 0.3% (mode 2's residual and the noise) makes it F ≈ 4.67 and the test
+/// stops at order 2. The F-test itself is checked against the thesis's formula in
+/// `thesis_polynomial_beam_frequencies_shapes_checks_and_f_test`; this pins the outcome so that a
+/// change in the processing chain (shape extraction, noise, stations) shows up, and checks that
+/// the order-2 fit still matches the true shape.
+#[test]
+fn regression_pin_mode_1_measured_shape_stops_at_order_2() {
+    let hits = beam_test(thesis_shape);
+    let result = process_impact_test(&hits, &options()).unwrap();
+    let m = &result.modes[0];
+    let steps: Vec<f64> = m.fit.table.iter().filter_map(|s| s.f_statistic).collect();
+    assert!(
+        (4.6..4.7).contains(&steps[0]),
+        "ξ³ step F = {} (pinned ≈ 4.67)",
+        steps[0]
+    );
+    assert_eq!(m.fit.order, 2, "{:?}", m.fit.table);
+    let truth: Vec<f64> = STATIONS.iter().map(|&x| thesis_shape(0, x)).collect();
+    let fitted: Vec<f64> = STATIONS.iter().map(|&x| m.fit.eval(x)).collect();
+    assert!(mac(&fitted, &truth) > 0.99);
 }
 
 #[test]
