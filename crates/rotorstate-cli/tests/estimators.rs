@@ -3,6 +3,63 @@
 mod common;
 
 use common::{json, rotorstate};
+use num_complex::Complex64;
+
+/// The steady-state rms error of blade 1's K = 1 inverse-filter estimate of the flap from one
+/// sensor at `x_over_r`, predicted in the frequency domain from the simulated truth's harmonics
+/// `0..=h` (see the derivation at its use).
+fn predicted_rms_error(run: &std::path::Path, x_over_r: f64, h: usize) -> f64 {
+    use rotorstate::config::Config;
+    use rotorstate::estimate::{fit_harmonics, AlphaSpec, ErrorMetric, InverseFilterSpec};
+    use rotorstate::sensor::SensorArray;
+    let ts = rotorstate_io::timeseries::read_time_series(run).unwrap();
+    let setup = Config::from_toml(ts.metadata.get("rotorstate.config").unwrap())
+        .unwrap()
+        .check()
+        .unwrap();
+    let omega = setup.rotor.speed();
+    let modes = setup.blade.modes_at(omega).unwrap();
+    let x = x_over_r * setup.rotor.radius();
+    let array = SensorArray::new(&modes, &[x]).unwrap();
+    let t = ts.column("time_s").unwrap();
+    let fs = 1.0 / (t[1] - t[0]);
+    let filter = InverseFilterSpec::new(
+        1,
+        vec![x],
+        AlphaSpec::ErrorBound {
+            bound: 0.05,
+            metric: ErrorMetric::Magnitude,
+        },
+        8,
+        fs,
+    )
+    .design(&modes)
+    .unwrap();
+    let psi = ts.column("azimuth_rad").unwrap();
+    let half = psi.len() / 2;
+    let q: Vec<Vec<Complex64>> = (1..=modes.count())
+        .map(|j| {
+            let c = ts.column(&format!("b1_q{j}")).unwrap();
+            fit_harmonics(&c[half..], &psi[half..], h)
+        })
+        .collect();
+    let mut power = 0.0;
+    for n in 0..=h {
+        let w = n as f64 * omega;
+        let f = filter.discrete_response(w);
+        let d = array.polynomial_matrix(Complex64::new(0.0, w), 0..modes.count());
+        let mut e = -q[0][n];
+        for (j, qj) in q.iter().enumerate() {
+            e += f[(0, 0)] * d[(0, j)] * qj[n];
+        }
+        power += if n == 0 {
+            e.norm_sqr()
+        } else {
+            0.5 * e.norm_sqr()
+        };
+    }
+    power.sqrt()
+}
 
 #[test]
 fn design_filter_json_meets_its_bound_and_places_poles_at_the_characteristic_frequency() {
@@ -81,10 +138,23 @@ fn estimate_spillover_and_place_on_the_bittanti_lovera_rotor() {
     ]);
     let errors = v["errors"].as_array().unwrap();
     assert_eq!(errors.len(), 5, "one row per blade");
+    // The bound, derived: in periodic steady state the K = 1 filter's error at harmonic n is
+    // e_n = (F_d(e^{jnΩT}) D_1(jnΩ) − 1) q_{1,n} + F_d(e^{jnΩT}) D_S(jnΩ) q_{S,n} (MODEL.md §3.2:
+    // approximation plus spillover), with the digital filter actually run and the true harmonics
+    // q_{j,n} of all four modes read off the simulated record (second half, as the report's
+    // window). Its rms is √(e_0² + ½ Σ_{n≥1} |e_n|²); harmonics above 4 carry < 1e-6 rad. The
+    // time-domain run must agree with this frequency-domain prediction to the filter's leftover
+    // start-up transient (e^{−α t} with α = 2.34 rad/s over the 3 s skipped: 1e-3) and the fit of
+    // non-whole revolutions, and blade 1's truth stands for all five (identical blades, phase
+    // shifted): 1%. (Measured: within 0.4% on every blade; the rms error is 21% of the rms
+    // flapping, dominated by the static bending seen at 10% R, e_0 ≈ 4.3e-3 rad.)
+    let predicted = predicted_rms_error(&run, 0.1, 4);
+    eprintln!("predicted steady-state rms error {predicted:.6e} rad");
     for e in errors {
+        let got = e["rms_error"].as_f64().unwrap();
         assert!(
-            e["rms_error"].as_f64().unwrap() < 0.5 * e["rms_truth"].as_f64().unwrap(),
-            "{e}"
+            (got - predicted).abs() < 0.01 * predicted,
+            "rms error {got} vs predicted {predicted}: {e}"
         );
     }
     let text = std::fs::read_to_string(&est).unwrap();
