@@ -6,6 +6,7 @@ use std::process::Command;
 
 #[path = "../../../rotorstate/src/testing/zip_eq.rs"]
 mod zip_eq;
+#[allow(unused_imports)] // not every CLI test compares sequences
 pub use zip_eq::zip_eq;
 
 /// Run `rotorstate ARGS`: exit status, stdout, stderr.
