@@ -25,8 +25,10 @@ fi
 banner "workspace tests (cargo test --workspace)"
 cargo test --workspace
 
-banner "fuzz entry points on the seeded corpus (cargo test --release --manifest-path fuzz/Cargo.toml)"
-cargo test --release --manifest-path fuzz/Cargo.toml
+banner "fuzz entry points on the seeded corpus (cargo test --manifest-path fuzz/Cargo.toml)"
+# In the workspace's target directory and test profile, so the dependencies built for the
+# workspace suite are reused (a separate release build of them takes many minutes on 2 cores).
+CARGO_TARGET_DIR="$PWD/target" cargo test --manifest-path fuzz/Cargo.toml
 
 banner "short fuzz run (${fuzz_seconds} s per target)"
 if [[ "${ROTORSTATE_SKIP_FUZZ_RUN:-}" == "1" ]]; then

@@ -215,7 +215,17 @@ impl SensorModel {
                 condition_number: f64::INFINITY,
             })?;
         let m = -(&inv * &a0);
-        let lambda: Vec<Complex64> = m.complex_eigenvalues().iter().copied().collect();
+        // Bounded Schur iteration (nalgebra's `complex_eigenvalues` iterates without limit and
+        // never returns on a NaN).
+        let lambda: Vec<Complex64> = nalgebra::linalg::Schur::try_new(m, f64::EPSILON, 10_000)
+            .ok_or(EstimateError::SingularShapes {
+                stations: array.stations_text(),
+                condition_number: f64::INFINITY,
+            })?
+            .complex_eigenvalues()
+            .iter()
+            .copied()
+            .collect();
         let roots = lambda
             .iter()
             .map(|l| {

@@ -242,7 +242,10 @@ pub fn condition_number(m: &DMatrix<f64>) -> f64 {
     if m.nrows() < m.ncols() || m.is_empty() {
         return f64::INFINITY;
     }
-    let sv = m.clone().svd(false, false).singular_values;
+    let Some(svd) = crate::numerics::bounded_svd(m, false, false) else {
+        return f64::INFINITY; // non-finite entries, or no convergence: nothing to separate
+    };
+    let sv = svd.singular_values;
     let max = sv.max();
     let min = sv.min();
     if min <= max * f64::EPSILON {
