@@ -13,8 +13,9 @@
 //!     format.encode_frame(&format.frame_with_data(&data), &mut w);
 //! }
 //! let (frames, summary) = decode_all(&format, SyncSettings::default(), &w.into_bytes()).unwrap();
-//! assert_eq!(summary.frames, 10);
-//! assert_eq!(summary.lost_frames, 0);
+//! // The last frame has no sync after it to confirm it: it is counted lost, not delivered.
+//! assert_eq!(summary.frames, 9);
+//! assert_eq!(summary.lost_frames, 1);
 //! assert_eq!(frames.frame(3)[2], 3 * 44);
 //! ```
 

@@ -9,22 +9,39 @@
 //!   [`SyncSettings::flywheel`] consecutive frames (*flywheel*); one more and the synchroniser
 //!   drops back to SEARCH.
 //!
+//! **A frame is delivered only when it is confirmed**: its own sync *and the sync that follows
+//! it*, one frame period later, are both found (each within the tolerance). A bit slip (an
+//! inserted or deleted bit) inside a frame moves everything after it, so the following sync is
+//! not where it must be: the slipped frame is dropped and counted as lost, never delivered with
+//! words read off the wrong bit grid. A frame next to a destroyed sync is dropped for the same
+//! reason (the synchroniser cannot tell a damaged sync from a slip before it), and so is the
+//! last frame of a stream, which has no following sync: a stream of `n` clean frames delivers
+//! `n − 1` and reports the last one lost. PCM frames carry no checksum, so a bit *inverted*
+//! inside a data word cannot be seen; what a delivered frame guarantees is its framing: every
+//! word is read from the bits sent in its place.
+//!
+//! A slip of `s` bits passes for a good sync only if the pattern differs from its own `s`-bit
+//! shift in at most `max_sync_errors` bits; [`SyncSettings::check_for`] refuses a tolerance
+//! that lets a one- or two-bit slip through (the PRDL pattern differs from its 1- and 2-bit
+//! shifts in 9 bits, against a largest tolerance of 4).
+//!
 //! **No good frame is lost after lock is regained.** The synchroniser keeps the bits since the
-//! last good sync. On losing lock it searches again from one bit after that sync, so a bit slip
-//! (an inserted or deleted bit) costs no frame whose sync is intact; on reaching LOCK it emits the
-//! frames it verified during CHECK, starting with the candidate.
+//! last sync found on the grid. On losing lock it searches again from one bit after that sync,
+//! so a bit slip costs no frame whose sync and following sync are intact; on reaching LOCK it
+//! emits the frames it verified during CHECK, starting with the candidate.
 //!
 //! **Frame indices and lost frames.** The first frame found is index 0. A frame found after a
-//! loss of lock gets the index of the last good frame plus the number of frame periods between
-//! them, rounded (bit slips shift frames by a few bits, far less than half a frame). Frames
-//! whose sync failed, on the flywheel or during SEARCH, are *lost*: they are counted, and each
-//! run of them is reported as a [`LostSpan`] with its first index and bit position; time is
-//! `index / frame rate`. A frame whose sync was accepted is emitted even if its data words are
-//! damaged: PCM frames carry no checksum.
+//! loss of lock gets the index of the last sync found on the grid plus the number of frame
+//! periods between them, rounded (bit slips shift frames by a few bits, far less than half a
+//! frame). Every frame period from index 0 to the end of the stream that was not delivered is
+//! *lost*: counted, and each run of them reported as a [`LostSpan`] with its first index and
+//! bit position; time is `index / frame rate`. So `frames + lost_frames` is the number of frame
+//! periods from the first frame found to the end of the stream.
 //!
 //! **Streaming.** [`FrameSynchronizer::feed`] takes chunks of any size; frames go to a
-//! [`FrameSink`] (a closure, or [`FrameCollector`]) as soon as all their bits have arrived, as a
-//! borrowed slice of one scratch buffer: nothing is allocated per frame.
+//! [`FrameSink`] (a closure, or [`FrameCollector`]) as soon as the bits of their following sync
+//! have arrived, as a borrowed slice of one scratch buffer: nothing is allocated per frame, and
+//! the synchroniser keeps at most `(max(check, flywheel) + 3)` frames of bits besides the chunk.
 //!
 //! The raw stream is packed most significant bit first (see [`super::format`]).
 
@@ -76,6 +93,18 @@ impl SyncSettings {
                 ),
             });
         }
+        for shift in 1..=2u32.min(l - 1) {
+            let d = shift_disagreement(format.pattern(), l, shift);
+            if self.max_sync_errors >= d {
+                return Err(ConfigError::Field {
+                    field: "sync.max_sync_errors".into(),
+                    value: self.max_sync_errors.to_string(),
+                    expected: format!(
+                        "must be below {d}: the sync pattern differs from itself shifted by {shift} bit(s) in only {d} bits, so a {shift}-bit slip would pass for sync"
+                    ),
+                });
+            }
+        }
         for (name, v) in [("sync.check", self.check), ("sync.flywheel", self.flywheel)] {
             if v > MAX_CHECK_OR_FLYWHEEL {
                 return Err(ConfigError::Field {
@@ -87,6 +116,14 @@ impl SyncSettings {
         }
         Ok(())
     }
+}
+
+/// Bits in which an `l`-bit pattern and its copy shifted by `shift` bits differ, over the
+/// `l − shift` bits where they overlap: the sync errors a `shift`-bit slip shows at least.
+fn shift_disagreement(pattern: u64, l: u32, shift: u32) -> u32 {
+    let overlap = l - shift;
+    let mask = (1u64 << overlap) - 1;
+    ((pattern >> shift) ^ (pattern & mask)).count_ones()
 }
 
 /// State of the synchroniser.
@@ -149,9 +186,11 @@ pub struct LockEvent {
 pub struct SyncSummary {
     /// Bits fed.
     pub bits: u64,
-    /// Frames emitted.
+    /// Frames delivered: confirmed by their own sync and the one after them.
     pub frames: u64,
-    /// Frames lost (sum of [`Self::lost`]).
+    /// Frame periods from the first frame found to the end of the stream that were not
+    /// delivered (sum of [`Self::lost`]): syncs missed, frames whose following sync was
+    /// missing (a slip inside, or a damaged sync after), dropouts, the unconfirmed last frame.
     pub lost_frames: u64,
     /// Every run of lost frames, in order.
     pub lost: Vec<LostSpan>,
@@ -161,11 +200,11 @@ pub struct SyncSummary {
     pub lock_losses: u64,
     /// Candidates rejected during CHECK (false syncs in the data, or damage).
     pub rejected_candidates: u64,
-    /// Bit errors in the syncs of emitted frames, summed.
+    /// Bit errors in the syncs of delivered frames, summed.
     pub sync_bit_errors: u64,
     /// Bits before the first frame found (`None` if none was found).
     pub leading_bits: Option<u64>,
-    /// Bits after the end of the last emitted frame, set by [`FrameSynchronizer::finish`].
+    /// Bits after the end of the last delivered frame, set by [`FrameSynchronizer::finish`].
     pub trailing_bits: u64,
 }
 
@@ -250,8 +289,11 @@ pub struct FrameSynchronizer {
     buf: Vec<u8>,
     base_bit: u64,
     state: State,
-    /// Index and bit position of the last emitted frame.
+    /// Index and bit position of the last delivered frame.
     last_good: Option<(u64, u64)>,
+    /// Index and bit position of the last sync found on the grid in LOCK (the frame may not
+    /// have been delivered: its following sync may be missing). SEARCH resumes after it.
+    last_sync: Option<(u64, u64)>,
     scratch: Vec<u32>,
     summary: SyncSummary,
 }
@@ -394,6 +436,7 @@ impl FrameSynchronizer {
             base_bit: 0,
             state: State::Search { pos: 0 },
             last_good: None,
+            last_sync: None,
             summary: SyncSummary::default(),
         })
     }
@@ -412,12 +455,12 @@ impl FrameSynchronizer {
         }
     }
 
-    /// What was found so far.
+    /// What was found so far (frame periods still undecided are not yet counted as lost).
     pub fn summary(&self) -> &SyncSummary {
         &self.summary
     }
 
-    /// Feed the next chunk of the raw stream; complete frames go to `sink`.
+    /// Feed the next chunk of the raw stream; confirmed frames go to `sink`.
     pub fn feed<S: FrameSink + ?Sized>(&mut self, chunk: &[u8], sink: &mut S) {
         self.compact();
         self.buf.extend_from_slice(chunk);
@@ -425,21 +468,22 @@ impl FrameSynchronizer {
         self.run(sink);
     }
 
-    /// End of stream: frame periods after the last good frame that could not be decoded are
-    /// counted as lost (a CHECK still in progress is not confirmed, so its frames are lost too),
-    /// and the bits after the last frame are recorded. Returns the summary.
+    /// End of stream: every whole frame period after the last delivered frame is counted as
+    /// lost (the last frame of the stream has no following sync to confirm it; a CHECK still
+    /// in progress is not confirmed either), and the bits after the last delivered frame are
+    /// recorded. Returns the summary.
     pub fn finish(mut self) -> SyncSummary {
         let end = self.end_bit();
         let f = self.format.frame_bits();
-        if let Some((i0, p0)) = self.last_good {
-            let after = p0 + f;
-            let periods = end.saturating_sub(after) / f;
-            if periods > 0 {
-                self.record_lost(i0 + 1, periods, after);
+        match self.next_undelivered() {
+            Some((index, after)) => {
+                let periods = end.saturating_sub(after) / f;
+                if periods > 0 {
+                    self.record_lost(index, periods, after);
+                }
+                self.summary.trailing_bits = end.saturating_sub(after);
             }
-            self.summary.trailing_bits = end.saturating_sub(after);
-        } else {
-            self.summary.trailing_bits = end;
+            None => self.summary.trailing_bits = end,
         }
         self.summary
     }
@@ -448,12 +492,21 @@ impl FrameSynchronizer {
         self.base_bit + self.buf.len() as u64 * 8
     }
 
+    /// Index and bit position of the first frame period after the last delivered frame, or of
+    /// the first frame found when none was delivered yet (`None` before the first lock).
+    fn next_undelivered(&self) -> Option<(u64, u64)> {
+        match self.last_good {
+            Some((i0, p0)) => Some((i0 + 1, p0 + self.format.frame_bits())),
+            None => self.summary.leading_bits.map(|p| (0, p)),
+        }
+    }
+
     /// Drop the bytes no state can return to.
     fn compact(&mut self) {
         let keep_from = match self.state {
             State::Search { pos } => pos,
             State::Check { candidate, .. } => candidate,
-            State::Lock { next_pos, .. } => match self.last_good {
+            State::Lock { next_pos, .. } => match self.last_sync {
                 Some((_, p)) => (p + 1).min(next_pos),
                 None => next_pos,
             },
@@ -466,13 +519,18 @@ impl FrameSynchronizer {
         }
     }
 
+    /// Count `count` lost frames from `first_index`, merging with the previous span when they
+    /// follow it.
     fn record_lost(&mut self, first_index: u64, count: u64, bit_position: u64) {
         self.summary.lost_frames += count;
-        self.summary.lost.push(LostSpan {
-            first_index,
-            count,
-            bit_position,
-        });
+        match self.summary.lost.last_mut() {
+            Some(last) if last.first_index + last.count == first_index => last.count += count,
+            _ => self.summary.lost.push(LostSpan {
+                first_index,
+                count,
+                bit_position,
+            }),
+        }
     }
 
     #[inline(always)]
@@ -543,17 +601,12 @@ impl FrameSynchronizer {
         }
     }
 
-    /// Lock on the candidate frame at `candidate`.
+    /// Lock on the candidate frame at `candidate`. Its index counts the frame periods from the
+    /// last sync found on the grid (lost frames are counted when the next frame is delivered).
     fn acquire(&mut self, candidate: u64, locked_at_bit: u64) {
         let f = self.format.frame_bits();
-        let index = match self.last_good {
-            Some((i0, p0)) => {
-                let periods = ((candidate.saturating_sub(p0) + f / 2) / f).max(1);
-                if periods > 1 {
-                    self.record_lost(i0 + 1, periods - 1, p0 + f);
-                }
-                i0 + periods
-            }
+        let index = match self.last_sync {
+            Some((i0, p0)) => i0 + ((candidate.saturating_sub(p0) + f / 2) / f).max(1),
             None => {
                 self.summary.leading_bits = Some(candidate);
                 0
@@ -571,8 +624,8 @@ impl FrameSynchronizer {
         };
     }
 
-    /// Frames in LOCK while whole frames are available. Returns false when more bits are needed,
-    /// true when the state changed to SEARCH.
+    /// Frames in LOCK while a whole frame and its following sync are available. Returns false
+    /// when more bits are needed, true when the state changed to SEARCH.
     fn run_lock<S: FrameSink + ?Sized>(&mut self, sink: &mut S) -> bool {
         let State::Lock {
             mut next_pos,
@@ -583,48 +636,27 @@ impl FrameSynchronizer {
             unreachable!("run_lock outside LOCK")
         };
         let f = self.format.frame_bits();
-        let wb = self.format.word_bits();
-        let nw = self.format.words_per_frame();
         let l = self.format.pattern_bits();
         let pattern = self.format.pattern();
         let tol = self.settings.max_sync_errors;
-        let lsb = self.format.bit_order() == BitOrder::LsbFirst;
-        let sync_words = self.format.sync_words();
         let end = self.end_bit();
         let base = self.base_bit;
-        let buf = &self.buf[..];
         let mut dropped = false;
-        while next_pos + f <= end {
+        // The following sync of one frame is the own sync of the next: read each once.
+        let mut carried: Option<u32> = None;
+        while next_pos + f + u64::from(l) <= end {
             let rel = next_pos - base;
-            let errors = (read_bits(buf, rel, l) ^ pattern).count_ones();
-            if errors <= tol {
-                if misses > 0 {
-                    let m = u64::from(misses);
-                    self.summary.lost_frames += m;
-                    self.summary.lost.push(LostSpan {
-                        first_index: next_index - m,
-                        count: m,
-                        bit_position: next_pos - m * f,
-                    });
-                    misses = 0;
+            let own = carried
+                .take()
+                .unwrap_or_else(|| (read_bits(&self.buf, rel, l) ^ pattern).count_ones());
+            if own <= tol {
+                misses = 0;
+                self.last_sync = Some((next_index, next_pos));
+                let following = (read_bits(&self.buf, rel + f, l) ^ pattern).count_ones();
+                carried = Some(following);
+                if following <= tol {
+                    self.deliver(next_index, next_pos, own, sink);
                 }
-                extract_words(buf, rel, wb, &mut self.scratch);
-                if lsb {
-                    for w in self.scratch.iter_mut() {
-                        *w = wire_word(*w, wb, BitOrder::LsbFirst);
-                    }
-                }
-                debug_assert_eq!(self.scratch.len(), nw);
-                sink.frame(&Frame {
-                    index: next_index,
-                    bit_position: next_pos,
-                    sync_errors: errors,
-                    words: &self.scratch,
-                    sync_words,
-                });
-                self.summary.frames += 1;
-                self.summary.sync_bit_errors += u64::from(errors);
-                self.last_good = Some((next_index, next_pos));
             } else {
                 misses += 1;
                 if misses > self.settings.flywheel {
@@ -638,8 +670,8 @@ impl FrameSynchronizer {
         if dropped {
             self.summary.lock_losses += 1;
             let (_, p0) = self
-                .last_good
-                .expect("LOCK always starts with a good frame");
+                .last_sync
+                .expect("LOCK always starts with a sync on the grid");
             self.state = State::Search { pos: p0 + 1 };
             true
         } else {
@@ -650,6 +682,34 @@ impl FrameSynchronizer {
             };
             false
         }
+    }
+
+    /// Deliver the confirmed frame at absolute bit `pos`, counting the frame periods since the
+    /// last delivered frame as lost.
+    #[inline(always)]
+    fn deliver<S: FrameSink + ?Sized>(&mut self, index: u64, pos: u64, errors: u32, sink: &mut S) {
+        if let Some((first, at)) = self.next_undelivered() {
+            if index > first {
+                self.record_lost(first, index - first, at);
+            }
+        }
+        let wb = self.format.word_bits();
+        extract_words(&self.buf, pos - self.base_bit, wb, &mut self.scratch);
+        if self.format.bit_order() == BitOrder::LsbFirst {
+            for w in self.scratch.iter_mut() {
+                *w = wire_word(*w, wb, BitOrder::LsbFirst);
+            }
+        }
+        sink.frame(&Frame {
+            index,
+            bit_position: pos,
+            sync_errors: errors,
+            words: &self.scratch,
+            sync_words: self.format.sync_words(),
+        });
+        self.summary.frames += 1;
+        self.summary.sync_bit_errors += u64::from(errors);
+        self.last_good = Some((index, pos));
     }
 }
 

@@ -1,6 +1,7 @@
 //! Frame synchroniser tests: synthetic telemetry with damage injected at known places; the
-//! oracle is the bookkeeping of the damage itself (where each original frame ends up and
-//! whether its sync is still within tolerance), independent of the synchroniser.
+//! oracle is the bookkeeping of the damage itself (where each bit of the damaged stream came
+//! from, where each original frame ends up and whether its syncs are still within tolerance),
+//! independent of the synchroniser.
 
 use proptest::prelude::*;
 use rand::SeedableRng;
@@ -9,15 +10,18 @@ use rand_chacha::ChaCha8Rng;
 use crate::config::ConfigError;
 use crate::daq::*;
 
+/// Where a bit of the damaged stream came from: (original frame, bit offset in it), or `None`
+/// for a bit that was never part of a frame (leading noise, an inserted bit or burst).
+type Origin = Option<(usize, usize)>;
+
 /// Telemetry as a vector of bits, with each original frame's start tracked through the damage.
 struct Telemetry {
     bits: Vec<bool>,
+    origin: Vec<Origin>,
     /// Words of each original frame.
     frames: Vec<Vec<u32>>,
     /// Start of each original frame in `bits` (after damage).
     starts: Vec<usize>,
-    /// Frames a slip touched: their position or content is uncertain.
-    slipped: Vec<bool>,
     /// Frames any damage touched.
     touched: Vec<bool>,
 }
@@ -55,63 +59,58 @@ impl Telemetry {
         }
         let len = w.len_bits() as usize;
         let bits = bits_of(&w.into_bytes(), len);
+        let fb = format.frame_bits() as usize;
+        let origin = (0..len)
+            .map(|p| (p >= leading).then(|| ((p - leading) / fb, (p - leading) % fb)))
+            .collect();
         Telemetry {
             bits,
+            origin,
             frames,
             starts,
-            slipped: vec![false; n],
             touched: vec![false; n],
         }
     }
-    /// The original frame that bit `p` (of the damaged stream) belongs to.
-    fn frame_at(&self, p: usize, frame_bits: usize) -> Option<usize> {
-        self.starts
-            .iter()
-            .rposition(|&s| s <= p)
-            .filter(|&k| p < self.starts[k] + frame_bits)
+    fn touch(&mut self, p: usize) {
+        if let Some(Some((k, _))) = self.origin.get(p) {
+            self.touched[*k] = true;
+        }
     }
-    fn invert(&mut self, p: usize, count: usize, frame_bits: usize) {
-        for q in p..p + count {
+    fn invert(&mut self, p: usize, count: usize) {
+        for q in p..(p + count).min(self.bits.len()) {
             self.bits[q] = !self.bits[q];
-            if let Some(k) = self.frame_at(q, frame_bits) {
-                self.touched[k] = true;
-            }
+            self.touch(q);
         }
     }
-    fn zero(&mut self, p: usize, count: usize, frame_bits: usize) {
-        for q in p..p + count {
-            self.bits[q] = false;
-            if let Some(k) = self.frame_at(q, frame_bits) {
-                self.touched[k] = true;
-            }
+    /// Overwrite bits with `fill` (a dropout: all zeros) or with noise (garbage).
+    fn overwrite(&mut self, p: usize, count: usize, mut fill: impl FnMut() -> bool) {
+        for q in p..(p + count).min(self.bits.len()) {
+            self.bits[q] = fill();
+            self.touch(q);
         }
     }
-    /// Insert a bit before `p`, or delete bit `p`.
-    fn slip(&mut self, p: usize, insert: bool, bit: bool, frame_bits: usize) {
-        for q in [p.saturating_sub(1), p] {
-            if let Some(k) = self.frame_at(q, frame_bits) {
-                self.touched[k] = true;
-                self.slipped[k] = true;
-            }
+    /// Insert `new` bits before `p`, or delete `count` bits from `p` (a slip).
+    fn splice(&mut self, p: usize, delete: usize, new: &[bool]) {
+        for q in [p.saturating_sub(1), p, p + delete] {
+            self.touch(q);
         }
-        if insert {
-            self.bits.insert(p, bit);
-        } else {
-            self.bits.remove(p);
-        }
+        self.bits.splice(p..p + delete, new.iter().copied());
+        self.origin
+            .splice(p..p + delete, std::iter::repeat_n(None, new.len()));
+        // A frame starting after the change moves with it; one whose first bit was deleted now
+        // starts at the next bit left (and has lost its framing).
         for s in self.starts.iter_mut() {
-            if *s > p || (insert && *s == p) {
-                if insert {
-                    *s += 1;
-                } else {
-                    *s -= 1;
-                }
+            if *s >= p + delete {
+                *s = *s + new.len() - delete;
+            } else if *s >= p {
+                *s = p + new.len();
             }
         }
     }
-    fn sync_errors(&self, k: usize, format: &FrameFormat) -> u32 {
+    /// Bits of the sync pattern that differ at bit `s` of the damaged stream (bits beyond the
+    /// end count as wrong).
+    fn sync_errors_at(&self, s: usize, format: &FrameFormat) -> u32 {
         let l = format.pattern_bits() as usize;
-        let s = self.starts[k];
         (0..l)
             .filter(|&i| {
                 let expected = (format.pattern() >> (l - 1 - i)) & 1 == 1;
@@ -119,10 +118,43 @@ impl Telemetry {
             })
             .count() as u32
     }
+    /// The words at bit `s` of the damaged stream, read by the simplest loop there is.
+    fn words_at(&self, s: usize, format: &FrameFormat) -> Vec<u32> {
+        let wb = format.word_bits() as usize;
+        (0..format.words_per_frame())
+            .map(|w| {
+                let v = (0..wb).fold(0u32, |v, b| (v << 1) | u32::from(self.bits[s + w * wb + b]));
+                match format.bit_order() {
+                    BitOrder::MsbFirst => v,
+                    BitOrder::LsbFirst => v.reverse_bits() >> (32 - wb),
+                }
+            })
+            .collect()
+    }
+    /// Whether frame `k` lies whole and in order at its start: every bit of it came from frame
+    /// `k` at its own offset (no bit inserted or deleted inside).
+    fn intact_framing(&self, k: usize, fb: usize) -> bool {
+        let s = self.starts[k];
+        s != usize::MAX
+            && s + fb <= self.bits.len()
+            && (0..fb).all(|i| self.origin[s + i] == Some((k, i)))
+    }
 }
 
+/// Decode the damaged stream in chunks and check it against the damage bookkeeping:
+///
+/// - every delivered frame is an original frame `k`, delivered once with index `k`, every data
+///   bit read from the place it was sent (no slip inside the frame), its following sync within
+///   tolerance, and its words are the bits there (the original words where no bit was
+///   inverted);
+/// - every frame whose framing is intact, whose own sync and following sync (one frame period
+///   later) are within tolerance, and which no damage touched, is delivered, exactly;
+/// - no frame without a following sync within tolerance at one frame period is delivered;
+/// - `lost_frames` is exactly the frames sent and not delivered (ground truth `n − delivered`),
+///   the spans cover exactly the missing indices.
 fn check_recovery(t: &Telemetry, format: &FrameFormat, settings: SyncSettings, chunk: usize) {
-    let f = format.frame_bits() as usize;
+    let fb = format.frame_bits() as usize;
+    let tol = settings.max_sync_errors;
     let bytes = to_bytes(&t.bits);
     let mut sync = FrameSynchronizer::new(format.clone(), settings).unwrap();
     let mut got = FrameCollector::new();
@@ -133,62 +165,70 @@ fn check_recovery(t: &Telemetry, format: &FrameFormat, settings: SyncSettings, c
     let n = t.frames.len();
     let mut emitted = vec![None; n];
     for i in 0..got.len() {
-        let idx = got.index[i] as usize;
-        assert!(idx < n, "frame index {idx} beyond the {n} frames sent");
-        assert!(emitted[idx].is_none(), "frame index {idx} emitted twice");
-        emitted[idx] = Some(i);
+        let k = got.index[i] as usize;
+        assert!(k < n, "frame index {k} beyond the {n} frames sent");
+        assert!(emitted[k].is_none(), "frame index {k} emitted twice");
+        emitted[k] = Some(i);
+        // A slip inside the sync pattern may leave a frame whose sync still matches one bit
+        // off: what must hold is that every data bit is read from its own place.
+        let p = got.bit_position[i] as usize;
+        let l = format.pattern_bits() as usize;
+        assert!(
+            (l..fb).all(|j| t.origin.get(p + j) == Some(&Some((k, j)))),
+            "frame {k} delivered across a slip (at bit {p}, sent at {})",
+            t.starts[k]
+        );
+        assert!(
+            t.sync_errors_at(p + fb, format) <= tol,
+            "frame {k} delivered without its following sync"
+        );
+        assert_eq!(got.frame(i), &t.words_at(p, format)[..], "frame {k} words");
+        if !t.touched[k] {
+            assert_eq!(got.frame(i), &t.frames[k][..], "frame {k} words");
+        }
     }
-    for (k, &slot) in emitted.iter().enumerate() {
-        let must_emit = !t.slipped[k] && t.sync_errors(k, format) <= settings.max_sync_errors;
-        let must_lose = !t.slipped[k] && t.sync_errors(k, format) > settings.max_sync_errors;
+    for k in 0..n {
+        let must_emit = !t.touched[k]
+            && t.intact_framing(k, fb)
+            && t.sync_errors_at(t.starts[k], format) <= tol
+            && t.sync_errors_at(t.starts[k] + fb, format) <= tol;
         if must_emit {
-            let i = slot.unwrap_or_else(|| panic!("frame {k} (sync intact) was lost"));
-            assert_eq!(
-                got.bit_position[i], t.starts[k] as u64,
-                "frame {k} position"
-            );
-            if !t.touched[k] {
-                assert_eq!(got.frame(i), &t.frames[k][..], "frame {k} words");
-            }
-        }
-        if must_lose {
             assert!(
-                emitted[k].is_none(),
-                "frame {k} (sync destroyed) was emitted"
+                emitted[k].is_some(),
+                "frame {k} (intact, confirmed) was lost"
             );
         }
     }
-    let first = got.index[0];
-    let last = *got.index.last().unwrap();
-    assert_eq!(first, 0);
-    assert_eq!(last as usize, n - 1);
+    // The last frame has no following sync: never delivered.
+    assert!(emitted[n - 1].is_none());
+    assert_eq!(got.index[0], 0);
     let expected_lost = n as u64 - got.len() as u64;
     assert_eq!(summary.lost_frames, expected_lost, "lost-frame count");
-    assert_eq!(
-        summary.lost.iter().map(|s| s.count).sum::<u64>(),
-        expected_lost
-    );
+    let mut reported = vec![false; n];
     for span in &summary.lost {
         for k in span.first_index..span.first_index + span.count {
             assert!(
                 emitted[k as usize].is_none(),
                 "frame {k} reported lost but emitted"
             );
+            reported[k as usize] = true;
         }
+    }
+    for k in 0..n {
+        assert!(
+            emitted[k].is_some() != reported[k],
+            "frame {k} neither delivered nor reported lost"
+        );
     }
     assert_eq!(summary.frames, got.len() as u64);
     let l = u64::from(format.pattern_bits());
     for lock in &summary.locks {
         assert!(
             lock.locked_at_bit - lock.candidate_bit_position
-                == u64::from(settings.check) * f as u64 + l,
+                == u64::from(settings.check) * fb as u64 + l,
             "lock declared {} bits after its candidate, more than check = {} frames",
             lock.locked_at_bit - lock.candidate_bit_position,
             settings.check
-        );
-        assert!(
-            emitted[lock.frame_index as usize].is_some(),
-            "the candidate frame of a lock was not emitted"
         );
     }
 }
@@ -199,35 +239,71 @@ enum Damage {
     Invert { offset: usize, count: usize },
     /// Invert more than the tolerance inside the sync pattern.
     CorruptSync,
-    /// Insert (true) or delete a bit at an offset into the frame.
-    Slip { offset: usize, insert: bool },
-    /// Zero `frames` whole frame periods and a bit more, from an offset.
+    /// Insert (true) or delete 1 to 3 bits at an offset into the frame.
+    Slip {
+        offset: usize,
+        insert: bool,
+        bits: usize,
+    },
+    /// Insert a burst of 4 to 99 random bits (well under half a frame) at an offset.
+    Burst { offset: usize, bits: usize },
+    /// Zero `frames` whole frame periods and a bit more, from an offset (a dropout).
     Gap { offset: usize, frames: usize },
+    /// Overwrite 1 to 1999 bits with noise, from an offset (garbage).
+    Garbage { offset: usize, bits: usize },
 }
 
 fn damage_strategy() -> impl Strategy<Value = Damage> {
     prop_oneof![
         (0usize..460, 1usize..12).prop_map(|(offset, count)| Damage::Invert { offset, count }),
         Just(Damage::CorruptSync),
-        (0usize..460, any::<bool>()).prop_map(|(offset, insert)| Damage::Slip { offset, insert }),
+        (0usize..460, any::<bool>(), 1usize..4).prop_map(|(offset, insert, bits)| Damage::Slip {
+            offset,
+            insert,
+            bits
+        }),
+        (0usize..460, 4usize..100).prop_map(|(offset, bits)| Damage::Burst { offset, bits }),
         (0usize..460, 1usize..4).prop_map(|(offset, frames)| Damage::Gap { offset, frames }),
+        (0usize..460, 1usize..2000).prop_map(|(offset, bits)| Damage::Garbage { offset, bits }),
     ]
 }
 
-fn apply(t: &mut Telemetry, format: &FrameFormat, settings: SyncSettings, k: usize, d: Damage) {
+fn apply(
+    t: &mut Telemetry,
+    format: &FrameFormat,
+    settings: SyncSettings,
+    k: usize,
+    d: Damage,
+    rng: &mut ChaCha8Rng,
+) {
     let f = format.frame_bits() as usize;
     let s = t.starts[k];
     match d {
-        Damage::Invert { offset, count } => t.invert(s + offset, count.min(f - offset), f),
+        Damage::Invert { offset, count } => t.invert(s + offset, count.min(f - offset)),
         Damage::CorruptSync => {
             let l = format.pattern_bits() as usize;
             let n = settings.max_sync_errors as usize + 1;
             for i in 0..n {
-                t.invert(s + (i * 7) % l, 1, f);
+                t.invert(s + (i * 7) % l, 1);
             }
         }
-        Damage::Slip { offset, insert } => t.slip(s + offset, insert, true, f),
-        Damage::Gap { offset, frames } => t.zero(s + offset, frames * f + 3, f),
+        Damage::Slip {
+            offset,
+            insert,
+            bits,
+        } => {
+            if insert {
+                t.splice(s + offset, 0, &vec![true; bits]);
+            } else {
+                t.splice(s + offset, bits, &[]);
+            }
+        }
+        Damage::Burst { offset, bits } => {
+            let noise: Vec<bool> = (0..bits).map(|_| rng.random()).collect();
+            t.splice(s + offset, 0, &noise);
+        }
+        Damage::Gap { offset, frames } => t.overwrite(s + offset, frames * f + 3, || false),
+        Damage::Garbage { offset, bits } => t.overwrite(s + offset, bits, || rng.random()),
     }
 }
 
@@ -238,9 +314,8 @@ proptest! {
         ..ProptestConfig::default()
     })]
 
-    /// Damage at known places: every frame outside the damage is recovered exactly, with its
-    /// index; frames whose sync was destroyed are lost and counted exactly; every lock is
-    /// declared `check` frames after its candidate, and the candidate is emitted.
+    /// Damage at known places (inverted bits, destroyed syncs, slips, bursts, dropouts,
+    /// garbage): see `check_recovery` for what is asserted against the damage bookkeeping.
     #[test]
     fn recovers_every_frame_outside_the_damage(
         seed in any::<u64>(),
@@ -254,7 +329,9 @@ proptest! {
         let format = FrameFormat::prdl();
         let settings = SyncSettings { max_sync_errors: tol, check, flywheel };
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let spacing = (check + flywheel) as usize + 8;
+        // Garbage spans up to 5 frames; after the damage the synchroniser needs `check` clean
+        // frames to lock again.
+        let spacing = (check + flywheel) as usize + 14;
         // Damage within the first `check` frames would stop the first lock from being confirmed
         // (those frames are lost by design), so the first damage comes one spacing in.
         let n = (damages.len() + 2) * spacing;
@@ -262,7 +339,7 @@ proptest! {
         // Apply from the last to the first so that earlier frame starts stay put.
         let places: Vec<usize> = (0..damages.len()).map(|i| (i + 1) * spacing).collect();
         for (i, &(d, extra)) in damages.iter().enumerate().rev() {
-            apply(&mut t, &format, settings, places[i] + extra, d);
+            apply(&mut t, &format, settings, places[i] + extra, d, &mut rng);
         }
         check_recovery(&t, &format, settings, chunk);
     }
@@ -285,41 +362,63 @@ fn a_clean_stream_decodes_whole_in_any_chunking() {
             sync.feed(c, &mut got);
         }
         let s = sync.finish();
-        assert_eq!(got.len(), 200);
-        assert_eq!(s.lost_frames, 0);
+        // The last frame has no sync after it to confirm it: 199 delivered, 1 lost.
+        assert_eq!(got.len(), 199);
+        assert_eq!(s.lost_frames, 1);
+        assert_eq!(
+            s.lost,
+            vec![LostSpan {
+                first_index: 199,
+                count: 1,
+                bit_position: 199 * 460
+            }]
+        );
         assert_eq!(s.locks.len(), 1);
         assert_eq!(s.leading_bits, Some(0));
-        // 200 frames of 460 bits = 92000 bits = 11500 bytes exactly.
-        assert_eq!(s.trailing_bits, 0);
-        for k in 0..200 {
+        // 200 frames of 460 bits = 92000 bits = 11500 bytes exactly: the last frame is left.
+        assert_eq!(s.trailing_bits, 460);
+        for k in 0..199 {
             assert_eq!(got.frame(k), &t.frames[k][..]);
             assert_eq!(got.index[k], k as u64);
         }
     }
 }
 
+/// The case: two bit slips inside frames. Before, both slipped frames were delivered
+/// (their words read off the wrong grid) and 0 frames reported lost; now exactly the two
+/// slipped frames (and the unconfirmed last one) are lost, every other frame is delivered.
 #[test]
-fn a_bit_slip_costs_no_frame_with_an_intact_sync() {
+fn a_bit_slip_loses_exactly_the_slipped_frame() {
     let format = FrameFormat::prdl();
     let settings = SyncSettings::default();
     let mut t = prdl_stream(40, 2);
-    // Insert a bit in the data of frame 10: frame 10 is damaged, all the others come back.
-    let p = t.starts[10] + 200;
-    t.slip(p, true, true, 460);
+    // A deleted bit in frame 25's data and an inserted bit in frame 10's (later one first).
+    t.splice(t.starts[25] + 300, 1, &[]);
+    t.splice(t.starts[10] + 200, 0, &[true]);
     let (got, s) = decode_all(&format, settings, &to_bytes(&t.bits)).unwrap();
-    assert_eq!(s.lost_frames, 0);
-    assert_eq!(got.len(), 40);
-    assert_eq!(s.lock_losses, 1);
-    assert_eq!(s.locks.len(), 2);
+    assert_eq!(s.lost_frames, 3);
+    let lost: Vec<(u64, u64)> = s.lost.iter().map(|l| (l.first_index, l.count)).collect();
+    assert_eq!(lost, vec![(10, 1), (25, 1), (39, 1)]);
+    assert_eq!(got.len(), 37);
+    assert_eq!(s.lock_losses, 2);
+    assert_eq!(s.locks.len(), 3);
     assert_eq!(s.locks[1].frame_index, 11);
     assert_eq!(s.locks[1].candidate_bit_position, 11 * 460 + 1);
-    for k in (0..40).filter(|&k| k != 10) {
-        assert_eq!(got.frame(k), &t.frames[k][..], "frame {k}");
+    assert_eq!(s.locks[2].candidate_bit_position, 26 * 460);
+    let want: Vec<usize> = (0..39).filter(|&k| k != 10 && k != 25).collect();
+    assert_eq!(
+        got.index,
+        want.iter().map(|&k| k as u64).collect::<Vec<_>>()
+    );
+    for (i, &k) in want.iter().enumerate() {
+        assert_eq!(got.frame(i), &t.frames[k][..], "frame {k}");
     }
 }
 
+/// A destroyed sync loses its own frame and the one before it, whose confirmation it was (a
+/// damaged sync cannot be told from a slip before it).
 #[test]
-fn a_corrupted_sync_is_flywheeled_or_searched_past() {
+fn a_corrupted_sync_loses_its_frame_and_the_one_before() {
     let format = FrameFormat::prdl();
     for flywheel in [0, 2] {
         let settings = SyncSettings {
@@ -328,40 +427,47 @@ fn a_corrupted_sync_is_flywheeled_or_searched_past() {
         };
         let mut t = prdl_stream(30, 3);
         let s0 = t.starts[12];
-        t.invert(s0, 4, 460);
+        t.invert(s0, 4);
         let (got, s) = decode_all(&format, settings, &to_bytes(&t.bits)).unwrap();
-        assert_eq!(s.lost_frames, 1);
+        assert_eq!(s.lost_frames, 3);
         assert_eq!(
             s.lost,
-            vec![LostSpan {
-                first_index: 12,
-                count: 1,
-                bit_position: 12 * 460
-            }]
+            vec![
+                LostSpan {
+                    first_index: 11,
+                    count: 2,
+                    bit_position: 11 * 460
+                },
+                LostSpan {
+                    first_index: 29,
+                    count: 1,
+                    bit_position: 29 * 460
+                }
+            ]
         );
-        assert_eq!(got.len(), 29);
+        assert_eq!(got.len(), 27);
         assert_eq!(s.lock_losses, u64::from(flywheel == 0));
     }
 }
 
 #[test]
-fn a_dropout_of_five_frames_loses_exactly_five() {
+fn a_dropout_of_five_frames_loses_those_and_the_one_before() {
     let format = FrameFormat::prdl();
     let mut t = prdl_stream(40, 4);
     let s0 = t.starts[20];
-    t.zero(s0, 5 * 460, 460);
+    t.overwrite(s0, 5 * 460, || false);
     let (got, s) = decode_all(&format, SyncSettings::default(), &to_bytes(&t.bits)).unwrap();
-    assert_eq!(s.lost_frames, 5);
+    assert_eq!(s.lost_frames, 7);
     assert_eq!(
-        s.lost,
-        vec![LostSpan {
-            first_index: 20,
-            count: 5,
-            bit_position: 20 * 460
-        }]
+        s.lost[0],
+        LostSpan {
+            first_index: 19,
+            count: 6,
+            bit_position: 19 * 460
+        }
     );
-    assert_eq!(got.index[20], 25);
-    assert_eq!(got.frame(20), &t.frames[25][..]);
+    assert_eq!(got.index[19], 25);
+    assert_eq!(got.frame(19), &t.frames[25][..]);
 }
 
 #[test]
@@ -369,11 +475,31 @@ fn a_stream_ending_in_a_dropout_counts_the_trailing_frames_as_lost() {
     let format = FrameFormat::prdl();
     let mut t = prdl_stream(20, 5);
     let s0 = t.starts[17];
-    t.zero(s0, 3 * 460, 460);
+    t.overwrite(s0, 3 * 460, || false);
     let (got, s) = decode_all(&format, SyncSettings::default(), &to_bytes(&t.bits)).unwrap();
-    assert_eq!(got.len(), 17);
-    assert_eq!(s.lost_frames, 3);
-    assert_eq!(s.trailing_bits, 3 * 460);
+    // Frames 0..=15 delivered; 16 (its following sync is in the dropout) and 17..=19 lost.
+    assert_eq!(got.len(), 16);
+    assert_eq!(s.lost_frames, 4);
+    assert_eq!(s.trailing_bits, 4 * 460);
+}
+
+#[test]
+fn a_tolerance_that_lets_a_slip_pass_for_sync_is_refused() {
+    // 0xFF00 differs from its one-bit shift in a single bit of the overlap.
+    let format = FrameFormat::new(8, 10, &[0xFF, 0x00], BitOrder::MsbFirst).unwrap();
+    let s = SyncSettings {
+        max_sync_errors: 1,
+        ..SyncSettings::default()
+    };
+    assert_eq!(
+        FrameSynchronizer::new(format.clone(), s).unwrap_err().to_string(),
+        "sync.max_sync_errors = 1 must be below 1: the sync pattern differs from itself shifted by 1 bit(s) in only 1 bits, so a 1-bit slip would pass for sync"
+    );
+    let exact = SyncSettings {
+        max_sync_errors: 0,
+        ..SyncSettings::default()
+    };
+    assert!(FrameSynchronizer::new(format, exact).is_ok());
 }
 
 #[test]
@@ -388,9 +514,10 @@ fn lsb_first_words_and_16_bit_words_round_trip() {
         frames.push(f);
     }
     let (got, s) = decode_all(&format, SyncSettings::default(), &w.into_bytes()).unwrap();
-    assert_eq!(s.lost_frames, 0);
-    assert_eq!(got.len(), 50);
-    for (k, f) in frames.iter().enumerate() {
+    // The last frame has no following sync: unconfirmed, lost.
+    assert_eq!(s.lost_frames, 1);
+    assert_eq!(got.len(), 49);
+    for (k, f) in frames.iter().take(49).enumerate() {
         assert_eq!(got.frame(k), &f[..]);
     }
     // On the wire, the first word goes LSB first: 0xEB90 reversed is 0x09D7.

@@ -35,7 +35,8 @@ fn pcm_frames_through_the_buffer_card_come_back_per_channel() {
     sync.feed(&w.into_bytes(), &mut |f: &Frame<'_>| {
         card.tag_frame(f.index, f.data(), &mut words)
     });
-    assert_eq!(sync.finish().frames, 90);
+    // Frame 89, the last, has no sync after it to confirm it (and divide 3 skips it anyway).
+    assert_eq!(sync.finish().frames, 89);
     assert_eq!(words.len(), 30 * 13);
     let bytes = words_to_le_bytes(&words);
     assert_eq!(words_from_le_bytes(&bytes).unwrap(), words);
