@@ -7,8 +7,10 @@ use rotorstate::daq::{
 };
 
 /// Frame synchroniser: the first byte picks the settings and the chunking, the rest is the
-/// stream. Checks the invariants: indices strictly increase, frames + lost frames never exceed
-/// the frame periods between the first and the last frame, positions lie inside the stream.
+/// stream. Checks the invariants: indices strictly increase, positions lie inside the stream,
+/// every delivered frame is followed one frame period later by a sync within tolerance (read
+/// here from the stream, bit by bit), and the lost spans add up to the lost
+/// frames.
 pub fn frame_sync(data: &[u8]) {
     let Some((&sel, stream)) = data.split_first() else {
         return;
@@ -21,6 +23,7 @@ pub fn frame_sync(data: &[u8]) {
     let chunk = 1 + usize::from(sel >> 6) * 37;
     let format = FrameFormat::prdl();
     let fbits = format.frame_bits();
+    let (l, pattern) = (format.pattern_bits(), format.pattern());
     let mut sync = FrameSynchronizer::new(format, settings).expect("valid settings");
     let mut last: Option<u64> = None;
     let mut count = 0u64;
@@ -29,7 +32,12 @@ pub fn frame_sync(data: &[u8]) {
         if let Some(l) = last {
             assert!(f.index > l, "frame indices must increase");
         }
-        assert!(f.bit_position + fbits <= total_bits);
+        assert!(f.bit_position + fbits + u64::from(l) <= total_bits);
+        let following = (0..u64::from(l)).fold(0u64, |v, i| {
+            let p = f.bit_position + fbits + i;
+            (v << 1) | u64::from((stream[(p / 8) as usize] >> (7 - p % 8)) & 1)
+        });
+        assert!((following ^ pattern).count_ones() <= settings.max_sync_errors);
         assert_eq!(f.words.len(), 46);
         assert!(f.words.iter().all(|&w| w < 1024));
         last = Some(f.index);
@@ -40,6 +48,7 @@ pub fn frame_sync(data: &[u8]) {
     }
     let s = sync.finish();
     assert_eq!(s.frames, count);
+    assert_eq!(s.gaps, s.lost.len() as u64);
     assert_eq!(s.lost.iter().map(|l| l.count).sum::<u64>(), s.lost_frames);
     if let Some(l) = last {
         assert!(s.frames <= l + 1);

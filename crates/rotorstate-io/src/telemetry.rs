@@ -1,14 +1,18 @@
 //! Raw telemetry files: a PCM bit stream (as recorded from the bit synchroniser, packed MSB
 //! first) decoded in chunks through [`rotorstate::daq::FrameSynchronizer`], and tagged-word
 //! files of the PRDL buffer card (16-bit little-endian words). Thin wrappers over the core.
+//!
+//! Both are read in chunks of [`CHUNK_BYTES`], so memory stays bounded whatever the file
+//! size, and only regular files are accepted: a FIFO, a device (`/dev/zero`) or a directory is
+//! refused before anything is read, with one line naming it.
 
+use std::fs::File;
 use std::io::Read;
 use std::path::Path;
 
 use rotorstate::config::ConfigError;
 use rotorstate::daq::{
-    words_from_le_bytes, DaqError, FrameFormat, FrameSink, FrameSynchronizer, SyncSettings,
-    SyncSummary,
+    DaqError, FrameFormat, FrameSink, FrameSynchronizer, SyncSettings, SyncSummary,
 };
 use thiserror::Error;
 
@@ -24,6 +28,14 @@ pub enum TelemetryError {
         /// Why.
         error: std::io::Error,
     },
+    /// Not a regular file: it has no size to bound the reading by.
+    #[error("{path} is {kind}, not a regular file: give a recorded file")]
+    NotRegular {
+        /// The file.
+        path: String,
+        /// What it is (`a directory`, `a FIFO`, `a character device`, …).
+        kind: &'static str,
+    },
     /// The content is unusable.
     #[error("{path}: {error}")]
     Daq {
@@ -32,19 +44,119 @@ pub enum TelemetryError {
         /// What is wrong.
         error: DaqError,
     },
+    /// A PCM file in which no frame was found.
+    #[error("{path}: no frames found in {bytes} bytes{hint}")]
+    NoFrames {
+        /// The file.
+        path: String,
+        /// Its size, bytes.
+        bytes: u64,
+        /// Why, for the message (` (the file is empty)`, or what the synchroniser saw).
+        hint: String,
+    },
 }
 
-/// Bytes read per chunk when streaming a PCM file.
-pub const CHUNK_BYTES: usize = 1 << 20;
+/// Bytes read per chunk when streaming a telemetry file (4 MiB).
+pub const CHUNK_BYTES: usize = 1 << 22;
+
+/// Open `path` for reading if it is a regular file; returns the file and its size in bytes.
+/// Anything else (directory, FIFO, socket, device) is refused without reading a byte.
+pub fn open_regular(path: &Path) -> Result<(File, u64), TelemetryError> {
+    let p = || path.display().to_string();
+    let meta =
+        std::fs::metadata(path).map_err(|error| TelemetryError::Read { path: p(), error })?;
+    if !meta.is_file() {
+        return Err(TelemetryError::NotRegular {
+            path: p(),
+            kind: file_kind(&meta.file_type()),
+        });
+    }
+    let file = File::open(path).map_err(|error| TelemetryError::Read { path: p(), error })?;
+    Ok((file, meta.len()))
+}
+
+fn file_kind(t: &std::fs::FileType) -> &'static str {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        if t.is_fifo() {
+            return "a FIFO";
+        }
+        if t.is_char_device() {
+            return "a character device";
+        }
+        if t.is_block_device() {
+            return "a block device";
+        }
+        if t.is_socket() {
+            return "a socket";
+        }
+    }
+    if t.is_dir() {
+        "a directory"
+    } else {
+        "not a file"
+    }
+}
+
+/// Read a regular file in chunks of [`CHUNK_BYTES`] into one reused buffer, calling `each`
+/// with every chunk and the bytes read so far (of `total`). Reads never go past the size the
+/// file had when opened: a file still growing is read up to that size.
+fn for_each_chunk<E: From<TelemetryError>>(
+    path: &Path,
+    mut each: impl FnMut(&[u8], u64, u64) -> Result<(), E>,
+) -> Result<u64, E> {
+    let (file, total) = open_regular(path)?;
+    let mut file = file.take(total);
+    let mut buf = vec![0u8; CHUNK_BYTES.min(total as usize).max(1)];
+    let mut done = 0u64;
+    loop {
+        let mut filled = 0;
+        while filled < buf.len() {
+            let n = file
+                .read(&mut buf[filled..])
+                .map_err(|error| TelemetryError::Read {
+                    path: path.display().to_string(),
+                    error,
+                })?;
+            if n == 0 {
+                break;
+            }
+            filled += n;
+        }
+        if filled == 0 {
+            return Ok(total);
+        }
+        done += filled as u64;
+        each(&buf[..filled], done, total)?;
+    }
+}
 
 /// Decode a raw PCM file in chunks of [`CHUNK_BYTES`]; frames go to `sink`. Returns the summary
-/// (frames, lost frames and where, locks).
+/// (frames, lost frames and where, locks). A file in which no frame is found (an empty file,
+/// noise, the wrong `format`) is an error naming it.
 pub fn decode_pcm_file<S: FrameSink + ?Sized>(
     path: &Path,
     format: &FrameFormat,
     settings: SyncSettings,
     sink: &mut S,
 ) -> Result<SyncSummary, TelemetryError> {
+    decode_pcm_file_with(path, format, settings, sink, |_, _, _| Ok(()))
+}
+
+/// [`decode_pcm_file`], calling `after_chunk(sink, bytes_done, bytes_total)` after each chunk
+/// (to flush what the sink gathered, or show progress); its error stops the decoding.
+pub fn decode_pcm_file_with<S, E>(
+    path: &Path,
+    format: &FrameFormat,
+    settings: SyncSettings,
+    sink: &mut S,
+    mut after_chunk: impl FnMut(&mut S, u64, u64) -> Result<(), E>,
+) -> Result<SyncSummary, E>
+where
+    S: FrameSink + ?Sized,
+    E: From<TelemetryError>,
+{
     let p = || path.display().to_string();
     let mut sync = FrameSynchronizer::new(format.clone(), settings).map_err(|e: ConfigError| {
         TelemetryError::Daq {
@@ -52,26 +164,74 @@ pub fn decode_pcm_file<S: FrameSink + ?Sized>(
             error: e.into(),
         }
     })?;
-    let mut file =
-        std::fs::File::open(path).map_err(|error| TelemetryError::Read { path: p(), error })?;
-    let mut buf = vec![0u8; CHUNK_BYTES];
-    loop {
-        let n = file
-            .read(&mut buf)
-            .map_err(|error| TelemetryError::Read { path: p(), error })?;
-        if n == 0 {
-            break;
+    let total = for_each_chunk(path, |chunk, done, total| {
+        sync.feed(chunk, sink);
+        after_chunk(sink, done, total)
+    })?;
+    let summary = sync.finish();
+    if summary.frames == 0 {
+        let hint = if total == 0 {
+            " (the file is empty)".to_string()
+        } else if summary.leading_bits.is_none() {
+            format!(
+                ": the {}-bit frame-sync pattern never recurs one {}-bit frame apart (is the frame format right?)",
+                format.pattern_bits(),
+                format.frame_bits()
+            )
+        } else {
+            ": no frame was confirmed by the sync after it".to_string()
+        };
+        return Err(TelemetryError::NoFrames {
+            path: p(),
+            bytes: total,
+            hint,
         }
-        sync.feed(&buf[..n], sink);
+        .into());
     }
-    Ok(sync.finish())
+    Ok(summary)
 }
 
-/// Read a tagged-word file: 16-bit little-endian words. An odd byte count is refused.
-pub fn read_tagged_file(path: &Path) -> Result<Vec<u16>, TelemetryError> {
+/// Read a tagged-word file in chunks of [`CHUNK_BYTES`]: `each` gets the 16-bit little-endian
+/// words of every chunk and the bytes read so far (of the total). An odd byte count is refused
+/// before anything is read. Returns the number of words.
+pub fn for_each_tagged_chunk<E: From<TelemetryError>>(
+    path: &Path,
+    mut each: impl FnMut(&[u16], u64, u64) -> Result<(), E>,
+) -> Result<u64, E> {
     let p = || path.display().to_string();
-    let bytes = std::fs::read(path).map_err(|error| TelemetryError::Read { path: p(), error })?;
-    words_from_le_bytes(&bytes).map_err(|error| TelemetryError::Daq { path: p(), error })
+    let (_, len) = open_regular(path)?;
+    if len % 2 != 0 {
+        return Err(TelemetryError::Daq {
+            path: p(),
+            error: DaqError::OddLength {
+                bytes: usize::try_from(len).unwrap_or(usize::MAX),
+            },
+        }
+        .into());
+    }
+    let mut words = Vec::with_capacity(CHUNK_BYTES / 2);
+    let total = for_each_chunk(path, |chunk, done, total| {
+        // Chunks are CHUNK_BYTES (even) long except the last, and the length is even.
+        words.clear();
+        words.extend(
+            chunk
+                .chunks_exact(2)
+                .map(|c| u16::from_le_bytes([c[0], c[1]])),
+        );
+        each(&words, done, total)
+    })?;
+    Ok(total / 2)
+}
+
+/// Read a whole tagged-word file: 16-bit little-endian words. An odd byte count is refused.
+/// Memory is two bytes per word: for large files use [`for_each_tagged_chunk`].
+pub fn read_tagged_file(path: &Path) -> Result<Vec<u16>, TelemetryError> {
+    let mut all = Vec::new();
+    for_each_tagged_chunk(path, |w, _, _| {
+        all.extend_from_slice(w);
+        Ok::<_, TelemetryError>(())
+    })?;
+    Ok(all)
 }
 
 #[cfg(test)]

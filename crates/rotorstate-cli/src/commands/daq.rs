@@ -6,13 +6,16 @@ use std::path::PathBuf;
 
 use anyhow::{bail, Context, Result};
 use clap::Subcommand;
+use std::io::IsTerminal;
+
+use indicatif::{ProgressBar, ProgressStyle};
 use rotorstate::daq::{
     calibrate, carriage_speed, census, code_to_volts, demultiplex, ramp_jumps, ChannelMap,
-    ChannelMask, ChannelRole, FrameCollector, FrameFormat, FrameFormatConfig, LoadCase, RampCheck,
-    SyncSettings, BALANCE_COMPONENTS, POSITION_PULSE_SPACING,
+    ChannelMask, Demux, ChannelRole, Frame, FrameFormat, FrameFormatConfig, FrameSink, LoadCase,
+    RampCheck, SyncSettings, SyncSummary, BALANCE_COMPONENTS, POSITION_PULSE_SPACING,
 };
 use rotorstate::spectral::{pulse_times, AzimuthTrack};
-use rotorstate_io::telemetry::{decode_pcm_file, read_tagged_file};
+use rotorstate_io::telemetry::{decode_pcm_file_with, open_regular, read_tagged_file};
 use rotorstate_io::timeseries::TimeSeriesWriter;
 use serde_json::json;
 
@@ -104,6 +107,60 @@ fn frame_format(spec: &str) -> Result<FrameFormat> {
     config.check().with_context(|| spec.to_string())
 }
 
+/// Frames decoded into rows of the output table (`time_s`, `frame`, the data words in volts),
+/// gathered per chunk of the raw file and then handed to the writer.
+struct RowSink {
+    rows: Vec<f64>,
+    frame_rate: f64,
+}
+
+impl FrameSink for RowSink {
+    fn frame(&mut self, frame: &Frame<'_>) {
+        let index = frame.index as f64;
+        self.rows.push(index / self.frame_rate);
+        self.rows.push(index);
+        self.rows
+            .extend(frame.data().iter().map(|&code| code_to_volts(code as u16)));
+    }
+}
+
+/// A progress bar over the bytes of a file, shown only when stderr is a terminal and the
+/// file is large enough for the wait to be felt (64 MiB).
+fn byte_progress(what: &str, total: u64) -> ProgressBar {
+    if total < 64 << 20 || !std::io::stderr().is_terminal() {
+        return ProgressBar::hidden();
+    }
+    let b = ProgressBar::new(total);
+    b.set_style(
+        ProgressStyle::with_template(&format!(
+            "{{spinner}} {what} [{{bar:40}}] {{bytes}}/{{total_bytes}} {{bytes_per_sec}} eta {{eta}}"
+        ))
+        .expect("static template")
+        .progress_chars("=> "),
+    );
+    b
+}
+
+/// The decoding summary as JSON (also the output file's `rotorstate.daq.summary` metadata):
+/// lost spans with their first frame, count, bit position and time.
+fn decode_summary_json(summary: &SyncSummary, frame_rate: f64, data_words: usize) -> serde_json::Value {
+    json!({
+        "bits": summary.bits,
+        "frames": summary.frames,
+        "lost_frames": summary.lost_frames,
+        "gaps": summary.gaps,
+        "lost": summary.lost.iter().map(|l| json!({"first_frame": l.first_index, "count": l.count, "bit_position": l.bit_position, "time_s": l.first_index as f64 / frame_rate})).collect::<Vec<_>>(),
+        "lost_listed": summary.lost.len(),
+        "lock_losses": summary.lock_losses,
+        "sync_bit_errors": summary.sync_bit_errors,
+        "rejected_candidates": summary.rejected_candidates,
+        "leading_bits": summary.leading_bits,
+        "trailing_bits": summary.trailing_bits,
+        "data_words_per_frame": data_words,
+        "frame_rate_hz": frame_rate,
+    })
+}
+
 fn decode(a: DecodeArgs) -> Result<()> {
     let format = frame_format(&a.format)?;
     if !(a.frame_rate > 0.0 && a.frame_rate.is_finite()) {
@@ -114,43 +171,52 @@ fn decode(a: DecodeArgs) -> Result<()> {
         check: a.check,
         flywheel: a.flywheel,
     };
-    let mut frames = FrameCollector::new();
-    let summary = decode_pcm_file(&a.raw, &format, settings, &mut frames)?;
-    let data_words = format.words_per_frame() - format.sync_words();
-    if let Some(out) = &a.out {
-        let mut columns = vec!["time_s".to_string(), "frame".to_string()];
-        columns.extend((1..=data_words).map(|i| format!("ch{i}_v")));
-        let mut meta = BTreeMap::new();
-        meta.insert("rotorstate.source".into(), a.raw.display().to_string());
-        meta.insert(
+    let data_words = format.data_words();
+    let width = 2 + data_words;
+    let (_, size) = open_regular(&a.raw)?;
+    let mut writer = match &a.out {
+        Some(out) => {
+            let mut columns = vec!["time_s".to_string(), "frame".to_string()];
+            columns.extend((1..=data_words).map(|i| format!("ch{i}_v")));
+            let mut meta = BTreeMap::new();
+            meta.insert("rotorstate.source".into(), a.raw.display().to_string());
+            Some(TimeSeriesWriter::create(out, &columns, meta)?)
+        }
+        None => None,
+    };
+    let bar = byte_progress("decoding", size);
+    let mut sink = RowSink {
+        rows: Vec::new(),
+        frame_rate: a.frame_rate,
+    };
+    let summary = decode_pcm_file_with(
+        &a.raw,
+        &format,
+        settings,
+        &mut sink,
+        |sink: &mut RowSink, done, _| -> Result<()> {
+            if let Some(w) = writer.as_mut() {
+                w.write_rows(&sink.rows, width)?;
+            }
+            sink.rows.clear();
+            bar.set_position(done);
+            Ok(())
+        },
+    )?;
+    bar.finish_and_clear();
+    let report = decode_summary_json(&summary, a.frame_rate, data_words);
+    if let Some(w) = writer {
+        let mut extra = BTreeMap::new();
+        extra.insert(
             "rotorstate.daq.lost_frames".into(),
             summary.lost_frames.to_string(),
         );
-        let mut w = TimeSeriesWriter::create(out, &columns, meta)?;
-        let mut row = vec![0.0; columns.len()];
-        for f in 0..frames.len() {
-            let words = frames.frame(f);
-            let index = frames.index[f];
-            row[0] = index as f64 / a.frame_rate;
-            row[1] = index as f64;
-            for (i, &code) in words[format.sync_words()..].iter().enumerate() {
-                row[2 + i] = code_to_volts(code as u16);
-            }
-            w.write(&row)?;
-        }
-        w.finish()?;
+        extra.insert("rotorstate.daq.summary".into(), report.to_string());
+        w.finish_with(extra)?;
     }
+    warn_if_mostly_lost(&summary, &a.raw);
     if a.json {
-        return print_json(&json!({
-            "bits": summary.bits,
-            "frames": summary.frames,
-            "lost_frames": summary.lost_frames,
-            "lost": summary.lost.iter().map(|l| json!({"first_frame": l.first_index, "count": l.count, "bit_position": l.bit_position, "time_s": l.first_index as f64 / a.frame_rate})).collect::<Vec<_>>(),
-            "lock_losses": summary.lock_losses,
-            "sync_bit_errors": summary.sync_bit_errors,
-            "rejected_candidates": summary.rejected_candidates,
-            "data_words_per_frame": data_words,
-        }));
+        return print_json(&report);
     }
     println!(
         "{}: {} bits, {} frames decoded, {} frames lost in {} gap(s), {} loss(es) of lock, {} sync bit errors",
@@ -158,7 +224,7 @@ fn decode(a: DecodeArgs) -> Result<()> {
         summary.bits,
         summary.frames,
         summary.lost_frames,
-        summary.lost.len(),
+        summary.gaps,
         summary.lock_losses,
         summary.sync_bit_errors
     );
@@ -171,8 +237,16 @@ fn decode(a: DecodeArgs) -> Result<()> {
             l.bit_position
         );
     }
-    if summary.lost.len() > 20 {
-        println!("  … and {} more gaps", summary.lost.len() - 20);
+    if summary.gaps > 20 {
+        println!(
+            "  … and {} more gaps{}",
+            summary.gaps - 20,
+            if a.out.is_some() {
+                " (listed in the output's rotorstate.daq.summary metadata)"
+            } else {
+                ""
+            }
+        );
     }
     println!(
         "{} data channels per frame at {} frames/s",
@@ -182,6 +256,20 @@ fn decode(a: DecodeArgs) -> Result<()> {
         println!("wrote {}", out.display());
     }
     Ok(())
+}
+
+/// A `warning:` line when most frame periods of a decoded stream were lost.
+fn warn_if_mostly_lost(summary: &SyncSummary, raw: &std::path::Path) {
+    let periods = summary.frames + summary.lost_frames;
+    if periods > 0 && summary.lost_frames * 2 > periods {
+        eprintln!(
+            "warning: {}: {} of {} frame periods ({:.1} %) were lost: the recording is mostly damaged",
+            raw.display(),
+            summary.lost_frames,
+            periods,
+            100.0 * summary.lost_frames as f64 / periods as f64
+        );
+    }
 }
 
 /// Parse `2,3,7-17` into a channel mask.
@@ -205,8 +293,42 @@ fn parse_mask(text: &str) -> Result<ChannelMask> {
     Ok(ChannelMask::from_channels(ids)?)
 }
 
+/// Refuse a record in which most words do not form complete scans of the enabled channels:
+/// random bytes, the wrong mask, or a recording mostly lost. Below half, nothing derived from it
+/// would mean anything (an error); below 99 %, a `warning:` line names the doubt.
+fn check_scans_valid(file: &std::path::Path, words: usize, demux: &Demux, mask: &ChannelMask) -> Result<()> {
+    let complete = demux.scans - demux.incomplete_scans;
+    let valid = complete * demux.channels.len();
+    let share = 100.0 * valid as f64 / words.max(1) as f64;
+    let doubt = format!(
+        "only {share:.1} % of the {words} words form complete scans of the channels {mask} ({} of {} scans incomplete, {} words of other channels)",
+        demux.incomplete_scans,
+        demux.scans,
+        demux.unexpected.len()
+    );
+    if 2 * valid < words {
+        bail!(
+            "{}: {doubt}: not a tagged-word recording of these channels, or mostly lost; give the right --mask or file",
+            file.display()
+        );
+    }
+    if 100 * valid < 99 * words {
+        eprintln!("warning: {}: {doubt}", file.display());
+    }
+    Ok(())
+}
+
 fn channels(a: ChannelsArgs) -> Result<()> {
+    if !(a.rate > 0.0 && a.rate.is_finite()) {
+        bail!(
+            "--rate = {} must be > 0 Hz (the sample rate of each channel)",
+            a.rate
+        );
+    }
     let words = read_tagged_file(&a.file)?;
+    if words.is_empty() {
+        bail!("{}: the file is empty: no tagged words found", a.file.display());
+    }
     let counts = census(&words);
     let mask = match &a.mask {
         Some(m) => parse_mask(m)?,
@@ -223,6 +345,7 @@ fn channels(a: ChannelsArgs) -> Result<()> {
     let converted = map
         .convert(&demux)
         .with_context(|| format!("applying the channel map to the channels {mask}"))?;
+    check_scans_valid(&a.file, words.len(), &demux, &mask)?;
     let fs = a.rate;
     let n = demux.scans;
     // Lost telemetry from the ramp, rotor speed from the 1/rev pulse, carriage speed.

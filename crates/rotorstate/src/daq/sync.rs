@@ -126,6 +126,10 @@ fn shift_disagreement(pattern: u64, l: u32, shift: u32) -> u32 {
     ((pattern >> shift) ^ (pattern & mask)).count_ones()
 }
 
+/// Most lost spans and lock events a [`SyncSummary`] records one by one (beyond, they are only
+/// counted): 65 536 of each, 1.5 MiB each at most.
+pub const MAX_RECORDED_EVENTS: usize = 1 << 16;
+
 /// State of the synchroniser.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum SyncState {
@@ -192,10 +196,15 @@ pub struct SyncSummary {
     /// delivered (sum of [`Self::lost`]): syncs missed, frames whose following sync was
     /// missing (a slip inside, or a damaged sync after), dropouts, the unconfirmed last frame.
     pub lost_frames: u64,
-    /// Every run of lost frames, in order.
+    /// The runs of lost frames, in order: all of them, or the first [`MAX_RECORDED_EVENTS`]
+    /// (memory stays bounded on any stream; [`Self::gaps`] counts them all).
     pub lost: Vec<LostSpan>,
-    /// Every LOCK reached, in order.
+    /// Runs of lost frames (gaps), all counted.
+    pub gaps: u64,
+    /// The LOCKs reached, in order: all, or the first [`MAX_RECORDED_EVENTS`].
     pub locks: Vec<LockEvent>,
+    /// LOCKs reached, all counted.
+    pub lock_count: u64,
     /// Times LOCK was lost (flywheel exhausted).
     pub lock_losses: u64,
     /// Candidates rejected during CHECK (false syncs in the data, or damage).
@@ -294,6 +303,8 @@ pub struct FrameSynchronizer {
     /// Index and bit position of the last sync found on the grid in LOCK (the frame may not
     /// have been delivered: its following sync may be missing). SEARCH resumes after it.
     last_sync: Option<(u64, u64)>,
+    /// One past the index of the last lost frame counted (to merge adjacent runs).
+    lost_end: Option<u64>,
     scratch: Vec<u32>,
     summary: SyncSummary,
 }
@@ -437,6 +448,7 @@ impl FrameSynchronizer {
             state: State::Search { pos: 0 },
             last_good: None,
             last_sync: None,
+            lost_end: None,
             summary: SyncSummary::default(),
         })
     }
@@ -522,14 +534,25 @@ impl FrameSynchronizer {
     /// Count `count` lost frames from `first_index`, merging with the previous span when they
     /// follow it.
     fn record_lost(&mut self, first_index: u64, count: u64, bit_position: u64) {
-        self.summary.lost_frames += count;
-        match self.summary.lost.last_mut() {
-            Some(last) if last.first_index + last.count == first_index => last.count += count,
-            _ => self.summary.lost.push(LostSpan {
+        let s = &mut self.summary;
+        s.lost_frames += count;
+        let follows = self.lost_end == Some(first_index);
+        self.lost_end = Some(first_index + count);
+        if follows {
+            if s.gaps == s.lost.len() as u64 {
+                if let Some(last) = s.lost.last_mut() {
+                    last.count += count;
+                }
+            }
+            return;
+        }
+        s.gaps += 1;
+        if s.lost.len() < MAX_RECORDED_EVENTS {
+            s.lost.push(LostSpan {
                 first_index,
                 count,
                 bit_position,
-            }),
+            });
         }
     }
 
@@ -612,11 +635,14 @@ impl FrameSynchronizer {
                 0
             }
         };
-        self.summary.locks.push(LockEvent {
-            frame_index: index,
-            candidate_bit_position: candidate,
-            locked_at_bit,
-        });
+        self.summary.lock_count += 1;
+        if self.summary.locks.len() < MAX_RECORDED_EVENTS {
+            self.summary.locks.push(LockEvent {
+                frame_index: index,
+                candidate_bit_position: candidate,
+                locked_at_bit,
+            });
+        }
         self.state = State::Lock {
             next_pos: candidate,
             next_index: index,
