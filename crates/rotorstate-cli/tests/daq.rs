@@ -2,9 +2,15 @@
 
 mod common;
 
+use std::path::Path;
+use std::process::Command;
+
 use common::{json, rotorstate};
 
-use rotorstate::daq::{words_to_le_bytes, BitWriter, BufferCard, ChannelMask, FrameFormat};
+use rotorstate::daq::{
+    code_to_volts, words_to_le_bytes, BitWriter, BufferCard, ChannelMask, FrameFormat,
+    RecordingTruth, SyntheticRecording,
+};
 
 /// 44 data words per frame: word i of frame k carries (k·44 + i) mod 1024.
 fn data_of(k: u32) -> Vec<u32> {
@@ -37,9 +43,12 @@ fn decode_counts_a_dropout_exactly_and_recovers_the_rest() {
         out.to_str().unwrap(),
         "--json",
     ]);
-    assert_eq!(v["lost_frames"], 5, "{v}");
-    assert_eq!(v["frames"], 195);
-    assert_eq!(v["lost"][0]["first_frame"], 100);
+    // Frames 100..=104 are zeros; frame 99 has no sync after it, nor has frame 199, the last.
+    assert_eq!(v["lost_frames"], 7, "{v}");
+    assert_eq!(v["frames"], 193);
+    assert_eq!(v["lost"][0]["first_frame"], 99);
+    assert_eq!(v["lost"][0]["count"], 6);
+    assert_eq!(v["lost"][1]["first_frame"], 199);
     let t = rotorstate_io::table::read_table(&out).unwrap();
     let frame = t.column("frame").unwrap();
     let ch3 = t.column("ch3_v").unwrap();
@@ -97,7 +106,11 @@ fn channels_of_a_tagged_word_file_with_the_prdl_map() {
     std::fs::write(&odd, [1u8, 2, 3]).unwrap();
     let (code, _, err) = rotorstate(&["daq", "channels", odd.to_str().unwrap()]);
     assert_eq!(code, 1);
-    assert!(err.contains("odd"), "{err}");
+    // The message, not the file name (`odd.tag`), must say what is wrong.
+    assert!(
+        err.contains("tagged-word record of 3 bytes is truncated"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -176,5 +189,272 @@ fn an_elastodyn_blade_file_becomes_a_blade_the_toolkit_uses() {
     assert!(
         (mass - trapezoid).abs() < 1e-3 * trapezoid,
         "{mass} vs {trapezoid}"
+    );
+}
+
+/// A synthetic PRDL recording of about `mib` MiB in `dir`, with its ground truth.
+fn recording(
+    dir: &Path,
+    mib: u64,
+    spacing: u64,
+) -> (std::path::PathBuf, SyntheticRecording, RecordingTruth) {
+    let format = FrameFormat::prdl();
+    let rec = SyntheticRecording {
+        frames: mib * (1 << 20) * 8 / format.frame_bits(),
+        format,
+        seed: 11,
+        damage_spacing: spacing,
+        leading_bits: 999,
+        trailing_bits: 5,
+    };
+    let path = dir.join("rec.pcm");
+    let file = std::io::BufWriter::new(std::fs::File::create(&path).unwrap());
+    let truth = rec.write(file).unwrap();
+    (path, rec, truth)
+}
+
+/// Run `rotorstate ARGS` under `/usr/bin/time -v`: exit status, stdout, stderr (without the
+/// report of `time`) and the child's maximum resident set size in bytes.
+fn rotorstate_rss(args: &[&str]) -> (i32, String, String, u64) {
+    let out = Command::new("/usr/bin/time")
+        .arg("-v")
+        .arg(env!("CARGO_BIN_EXE_rotorstate"))
+        .args(args)
+        .output()
+        .expect("run /usr/bin/time -v rotorstate");
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    let kib: u64 = err
+        .lines()
+        .find_map(|l| {
+            l.trim()
+                .strip_prefix("Maximum resident set size (kbytes): ")
+        })
+        .expect("time -v reports the maximum resident set size")
+        .parse()
+        .unwrap();
+    let own = err
+        .lines()
+        .take_while(|l| !l.trim_start().starts_with("Command being timed"))
+        .collect::<Vec<_>>()
+        .join("\n");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        own,
+        kib * 1024,
+    )
+}
+
+/// The lost spans of a `daq decode --json` summary as (first frame, count).
+fn lost_spans(v: &serde_json::Value) -> Vec<(u64, u64)> {
+    v["lost"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|l| {
+            (
+                l["first_frame"].as_u64().unwrap(),
+                l["count"].as_u64().unwrap(),
+            )
+        })
+        .collect()
+}
+
+const MAX_RSS: u64 = 64 << 20;
+
+/// 128 MiB of PRDL stream with a damage every 50 frames (slips, flips, destroyed syncs,
+/// dropouts, garbage): the binary streams it in bounded memory and loses exactly the frames the
+/// generator's ground truth says, at the places it says.
+#[test]
+fn a_damaged_128_mib_recording_decodes_in_bounded_memory_with_exact_losses() {
+    let dir = tempfile::tempdir().unwrap();
+    let (raw, _, truth) = recording(dir.path(), 128, 50);
+    let (code, out, err, rss) = rotorstate_rss(&["daq", "decode", raw.to_str().unwrap(), "--json"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(rss < MAX_RSS, "max RSS {rss} bytes");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["frames"], truth.frames_sent - truth.lost_frames);
+    assert_eq!(v["lost_frames"], truth.lost_frames);
+    assert_eq!(v["gaps"], truth.lost.len());
+    assert_eq!(lost_spans(&v), truth.lost);
+    assert_eq!(v["leading_bits"], 999);
+    assert!(
+        truth.damages.iter().all(|&d| d > 1000),
+        "{:?}",
+        truth.damages
+    );
+}
+
+/// Every delivered row of the Parquet output is an original frame with the words the generator
+/// sent (a data flip delivered as flipped: PCM has no checksum), every frame the truth keeps is
+/// there, memory stays bounded, and the losses are in the file's metadata.
+#[test]
+fn decoded_parquet_rows_are_exactly_the_frames_sent() {
+    let dir = tempfile::tempdir().unwrap();
+    let (raw, rec, truth) = recording(dir.path(), 6, 20);
+    let out = dir.path().join("frames.parquet");
+    let (code, _, err, rss) = rotorstate_rss(&[
+        "daq",
+        "decode",
+        raw.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(rss < MAX_RSS, "max RSS {rss} bytes");
+    let t = rotorstate_io::timeseries::read_time_series(&out).unwrap();
+    let frame = t.column("frame").unwrap();
+    let mut lost = vec![false; truth.frames_sent as usize];
+    for &(first, count) in &truth.lost {
+        lost[first as usize..(first + count) as usize].fill(true);
+    }
+    let kept: Vec<u64> = (0..truth.frames_sent)
+        .filter(|&k| !lost[k as usize])
+        .collect();
+    assert_eq!(frame.len(), kept.len());
+    let flips: std::collections::HashMap<(u64, usize), u32> =
+        truth.flips.iter().map(|&(k, w, m)| ((k, w), m)).collect();
+    let channels: Vec<&[f64]> = (1..=44)
+        .map(|i| t.column(&format!("ch{i}_v")).unwrap())
+        .collect();
+    let time = t.column("time_s").unwrap();
+    for (row, &k) in kept.iter().enumerate() {
+        assert_eq!(frame[row], k as f64, "row {row}");
+        assert_eq!(time[row], k as f64 / 1000.0);
+        for (i, ch) in channels.iter().enumerate() {
+            let code = rec.word(k, i) ^ flips.get(&(k, i)).copied().unwrap_or(0);
+            assert_eq!(ch[row], code_to_volts(code as u16), "frame {k} word {i}");
+        }
+    }
+    let side: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.path().join("frames.parquet.json")).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(side["rotorstate.daq.lost_frames"], truth.lost_frames);
+    assert_eq!(lost_spans(&side["rotorstate.daq.summary"]), truth.lost);
+}
+
+#[test]
+fn decode_refuses_empty_and_special_files_naming_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let empty = dir.path().join("empty.pcm");
+    std::fs::write(&empty, b"").unwrap();
+    let out = dir.path().join("x.parquet");
+    let (code, stdout, err) = rotorstate(&[
+        "daq",
+        "decode",
+        empty.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 1);
+    assert!(stdout.is_empty());
+    assert_eq!(
+        err.trim(),
+        format!(
+            "error: {}: no frames found in 0 bytes (the file is empty)",
+            empty.display()
+        )
+    );
+    assert!(!out.exists());
+    // Noise holds no frame either.
+    let noise = dir.path().join("noise.pcm");
+    let mut x = 1u64;
+    let bytes: Vec<u8> = (0..100_000)
+        .map(|_| {
+            x = x
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (x >> 56) as u8
+        })
+        .collect();
+    std::fs::write(&noise, bytes).unwrap();
+    let (code, _, err) = rotorstate(&["daq", "decode", noise.to_str().unwrap()]);
+    assert_eq!(code, 1);
+    assert!(err.contains("noise.pcm: no frames found in 100000 bytes: the 20-bit frame-sync pattern never recurs"), "{err}");
+    // /dev/zero and a FIFO: refused up front (a FIFO with no writer would block a reader).
+    let fifo = dir.path().join("fifo.pcm");
+    let made = Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .is_ok_and(|s| s.success());
+    for (file, kind) in [
+        (Path::new("/dev/zero"), "a character device"),
+        (fifo.as_path(), "a FIFO"),
+        (dir.path(), "a directory"),
+    ] {
+        if kind == "a FIFO" && !made {
+            continue;
+        }
+        for cmd in ["decode", "channels"] {
+            let (code, _, err) = rotorstate(&["daq", cmd, file.to_str().unwrap()]);
+            assert_eq!(code, 1, "{cmd} {}", file.display());
+            assert_eq!(
+                err.trim(),
+                format!(
+                    "error: {} is {kind}, not a regular file: give a recorded file",
+                    file.display()
+                )
+            );
+        }
+    }
+}
+
+#[test]
+fn channels_refuses_a_zero_rate_random_bytes_and_an_empty_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let card = BufferCard {
+        mask: ChannelMask::from_channels((2..=3).chain(7..=17)).unwrap(),
+        divide: 1,
+        first_channel: 1,
+    };
+    let mut words = Vec::new();
+    for k in 0..500u64 {
+        card.tag_frame(k, &[512u32; 44], &mut words);
+    }
+    let good = dir.path().join("run.tag");
+    std::fs::write(&good, words_to_le_bytes(&words)).unwrap();
+    for rate in ["0", "-1000", "nan", "inf"] {
+        let (code, _, err) = rotorstate(&[
+            "daq",
+            "channels",
+            good.to_str().unwrap(),
+            &format!("--rate={rate}"),
+        ]);
+        assert_eq!(code, 1, "--rate {rate}");
+        assert!(err.starts_with(&format!("error: --rate = ")), "{err}");
+        assert!(err.contains("must be > 0 Hz"), "{err}");
+    }
+    // Random bytes: the census shows no scan structure; no rotor or carriage speed is printed.
+    let noise = dir.path().join("noise.tag");
+    let mut x = 7u64;
+    let bytes: Vec<u8> = (0..200_000)
+        .map(|_| {
+            x = x
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (x >> 56) as u8
+        })
+        .collect();
+    std::fs::write(&noise, bytes).unwrap();
+    let (code, out, err) = rotorstate(&["daq", "channels", noise.to_str().unwrap()]);
+    assert_eq!(code, 1, "{out}");
+    assert!(out.is_empty(), "{out}");
+    assert!(
+        err.contains("noise.tag: only 0.")
+            && err.contains("% of the 100000 words form complete scans"),
+        "{err}"
+    );
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    let empty = dir.path().join("empty.tag");
+    std::fs::write(&empty, b"").unwrap();
+    let (code, _, err) = rotorstate(&["daq", "channels", empty.to_str().unwrap()]);
+    assert_eq!(code, 1);
+    assert_eq!(
+        err.trim(),
+        format!(
+            "error: {}: the file is empty: no tagged words found",
+            empty.display()
+        )
     );
 }

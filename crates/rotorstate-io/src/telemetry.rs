@@ -56,8 +56,8 @@ pub enum TelemetryError {
     },
 }
 
-/// Bytes read per chunk when streaming a telemetry file (4 MiB).
-pub const CHUNK_BYTES: usize = 1 << 22;
+/// Bytes read per chunk when streaming a telemetry file (1 MiB).
+pub const CHUNK_BYTES: usize = 1 << 20;
 
 /// Open `path` for reading if it is a regular file; returns the file and its size in bytes.
 /// Anything else (directory, FIFO, socket, device) is refused without reading a byte.

@@ -66,7 +66,10 @@ fn write(path: &str, mib: u64, spacing: u64) {
         truth.flips.len()
     );
     std::fs::write(format!("{path}.truth.json"), &json).expect("write truth");
-    eprintln!("wrote {path} ({} bytes) in {s:.1} s", truth.bits.div_ceil(8));
+    eprintln!(
+        "wrote {path} ({} bytes) in {s:.1} s",
+        truth.bits.div_ceil(8)
+    );
     print!("{json}");
 }
 

@@ -11,7 +11,7 @@ use std::io::IsTerminal;
 use indicatif::{ProgressBar, ProgressStyle};
 use rotorstate::daq::{
     calibrate, carriage_speed, census, code_to_volts, demultiplex, ramp_jumps, ChannelMap,
-    ChannelMask, Demux, ChannelRole, Frame, FrameFormat, FrameFormatConfig, FrameSink, LoadCase,
+    ChannelMask, ChannelRole, Demux, Frame, FrameFormat, FrameFormatConfig, FrameSink, LoadCase,
     RampCheck, SyncSettings, SyncSummary, BALANCE_COMPONENTS, POSITION_PULSE_SPACING,
 };
 use rotorstate::spectral::{pulse_times, AzimuthTrack};
@@ -108,14 +108,20 @@ fn frame_format(spec: &str) -> Result<FrameFormat> {
 }
 
 /// Frames decoded into rows of the output table (`time_s`, `frame`, the data words in volts),
-/// gathered per chunk of the raw file and then handed to the writer.
+/// gathered per chunk of the raw file (1 MiB: about 18 000 PRDL frames, 6.7 MB of rows) and
+/// then handed to the writer.
 struct RowSink {
     rows: Vec<f64>,
     frame_rate: f64,
+    /// Whether rows are wanted at all (an output file).
+    keep: bool,
 }
 
 impl FrameSink for RowSink {
     fn frame(&mut self, frame: &Frame<'_>) {
+        if !self.keep {
+            return;
+        }
         let index = frame.index as f64;
         self.rows.push(index / self.frame_rate);
         self.rows.push(index);
@@ -141,24 +147,66 @@ fn byte_progress(what: &str, total: u64) -> ProgressBar {
     b
 }
 
-/// The decoding summary as JSON (also the output file's `rotorstate.daq.summary` metadata):
-/// lost spans with their first frame, count, bit position and time.
-fn decode_summary_json(summary: &SyncSummary, frame_rate: f64, data_words: usize) -> serde_json::Value {
-    json!({
-        "bits": summary.bits,
-        "frames": summary.frames,
-        "lost_frames": summary.lost_frames,
-        "gaps": summary.gaps,
-        "lost": summary.lost.iter().map(|l| json!({"first_frame": l.first_index, "count": l.count, "bit_position": l.bit_position, "time_s": l.first_index as f64 / frame_rate})).collect::<Vec<_>>(),
-        "lost_listed": summary.lost.len(),
-        "lock_losses": summary.lock_losses,
-        "sync_bit_errors": summary.sync_bit_errors,
-        "rejected_candidates": summary.rejected_candidates,
-        "leading_bits": summary.leading_bits,
-        "trailing_bits": summary.trailing_bits,
-        "data_words_per_frame": data_words,
-        "frame_rate_hz": frame_rate,
-    })
+/// Most lost spans listed in the output file's metadata (all are counted in `gaps`).
+const METADATA_SPANS: usize = 10_000;
+
+/// One run of lost frames in the decoding summary.
+#[derive(serde::Serialize)]
+struct LostJson {
+    first_frame: u64,
+    count: u64,
+    bit_position: u64,
+    time_s: f64,
+}
+
+/// The decoding summary printed by `--json` and stored as the output's
+/// `rotorstate.daq.summary` metadata: lost spans with their first frame, count, bit position
+/// and time (s). Serialised straight from this struct: no JSON tree of the spans is built.
+#[derive(serde::Serialize)]
+struct DecodeReport {
+    bits: u64,
+    frames: u64,
+    lost_frames: u64,
+    gaps: u64,
+    lost: Vec<LostJson>,
+    /// Spans listed in `lost` (all of them, or the first `MAX_RECORDED_EVENTS`).
+    lost_listed: usize,
+    lock_losses: u64,
+    sync_bit_errors: u64,
+    rejected_candidates: u64,
+    leading_bits: Option<u64>,
+    trailing_bits: u64,
+    data_words_per_frame: usize,
+    frame_rate_hz: f64,
+}
+
+impl DecodeReport {
+    fn new(summary: &SyncSummary, frame_rate: f64, data_words: usize) -> Self {
+        DecodeReport {
+            bits: summary.bits,
+            frames: summary.frames,
+            lost_frames: summary.lost_frames,
+            gaps: summary.gaps,
+            lost: summary
+                .lost
+                .iter()
+                .map(|l| LostJson {
+                    first_frame: l.first_index,
+                    count: l.count,
+                    bit_position: l.bit_position,
+                    time_s: l.first_index as f64 / frame_rate,
+                })
+                .collect(),
+            lost_listed: summary.lost.len(),
+            lock_losses: summary.lock_losses,
+            sync_bit_errors: summary.sync_bit_errors,
+            rejected_candidates: summary.rejected_candidates,
+            leading_bits: summary.leading_bits,
+            trailing_bits: summary.trailing_bits,
+            data_words_per_frame: data_words,
+            frame_rate_hz: frame_rate,
+        }
+    }
 }
 
 fn decode(a: DecodeArgs) -> Result<()> {
@@ -188,6 +236,7 @@ fn decode(a: DecodeArgs) -> Result<()> {
     let mut sink = RowSink {
         rows: Vec::new(),
         frame_rate: a.frame_rate,
+        keep: writer.is_some(),
     };
     let summary = decode_pcm_file_with(
         &a.raw,
@@ -196,7 +245,11 @@ fn decode(a: DecodeArgs) -> Result<()> {
         &mut sink,
         |sink: &mut RowSink, done, _| -> Result<()> {
             if let Some(w) = writer.as_mut() {
-                w.write_rows(&sink.rows, width)?;
+                // Blocks of 1024 rows (368 KB for the PRDL) stay in cache while the writer
+                // transposes them into its column-major row group.
+                for block in sink.rows.chunks(1024 * width) {
+                    w.write_rows(block, width)?;
+                }
             }
             sink.rows.clear();
             bar.set_position(done);
@@ -204,19 +257,26 @@ fn decode(a: DecodeArgs) -> Result<()> {
         },
     )?;
     bar.finish_and_clear();
-    let report = decode_summary_json(&summary, a.frame_rate, data_words);
     if let Some(w) = writer {
         let mut extra = BTreeMap::new();
         extra.insert(
             "rotorstate.daq.lost_frames".into(),
             summary.lost_frames.to_string(),
         );
-        extra.insert("rotorstate.daq.summary".into(), report.to_string());
+        let mut report = DecodeReport::new(&summary, a.frame_rate, data_words);
+        // The writer parses metadata back into a JSON tree for the sidecar (about 600 bytes a
+        // span): list at most METADATA_SPANS there.
+        report.lost.truncate(METADATA_SPANS);
+        report.lost_listed = report.lost.len();
+        extra.insert(
+            "rotorstate.daq.summary".into(),
+            serde_json::to_string(&report)?,
+        );
         w.finish_with(extra)?;
     }
     warn_if_mostly_lost(&summary, &a.raw);
     if a.json {
-        return print_json(&report);
+        return print_json(&DecodeReport::new(&summary, a.frame_rate, data_words));
     }
     println!(
         "{}: {} bits, {} frames decoded, {} frames lost in {} gap(s), {} loss(es) of lock, {} sync bit errors",
@@ -296,7 +356,12 @@ fn parse_mask(text: &str) -> Result<ChannelMask> {
 /// Refuse a record in which most words do not form complete scans of the enabled channels:
 /// random bytes, the wrong mask, or a recording mostly lost. Below half, nothing derived from it
 /// would mean anything (an error); below 99 %, a `warning:` line names the doubt.
-fn check_scans_valid(file: &std::path::Path, words: usize, demux: &Demux, mask: &ChannelMask) -> Result<()> {
+fn check_scans_valid(
+    file: &std::path::Path,
+    words: usize,
+    demux: &Demux,
+    mask: &ChannelMask,
+) -> Result<()> {
     let complete = demux.scans - demux.incomplete_scans;
     let valid = complete * demux.channels.len();
     let share = 100.0 * valid as f64 / words.max(1) as f64;
@@ -327,7 +392,10 @@ fn channels(a: ChannelsArgs) -> Result<()> {
     }
     let words = read_tagged_file(&a.file)?;
     if words.is_empty() {
-        bail!("{}: the file is empty: no tagged words found", a.file.display());
+        bail!(
+            "{}: the file is empty: no tagged words found",
+            a.file.display()
+        );
     }
     let counts = census(&words);
     let mask = match &a.mask {

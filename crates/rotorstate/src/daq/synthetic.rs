@@ -245,7 +245,12 @@ impl SyntheticRecording {
     /// `frames` frame periods of zeros (a dropout) or of random bits (garbage); a garbage
     /// frame whose sync slot falls within 3 bits of the pattern is drawn again, so that no
     /// garbage passes for a frame.
-    fn damaged_run(&self, garbage: bool, frames: usize, random: &mut impl FnMut() -> u64) -> Vec<bool> {
+    fn damaged_run(
+        &self,
+        garbage: bool,
+        frames: usize,
+        random: &mut impl FnMut() -> u64,
+    ) -> Vec<bool> {
         let fb = self.format.frame_bits() as usize;
         let l = self.format.pattern_bits();
         let pattern = self.format.pattern();
