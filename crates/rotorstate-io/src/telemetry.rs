@@ -245,16 +245,32 @@ mod tests {
         let path = dir.path().join("run.pcm");
         let f = FrameFormat::prdl();
         let mut w = BitWriter::new();
-        // 5000 frames = 2.3 MB: more than two chunks.
-        for k in 0..5000u32 {
+        // 40 000 frames = 2.3 MB: more than two chunks.
+        for k in 0..40_000u32 {
             let data: Vec<u32> = (0..44).map(|i| (k + i) % 1024).collect();
             f.encode_frame(&f.frame_with_data(&data), &mut w);
         }
         std::fs::write(&path, w.into_bytes()).unwrap();
         let mut frames = FrameCollector::new();
         let s = decode_pcm_file(&path, &f, SyncSettings::default(), &mut frames).unwrap();
-        assert_eq!((s.frames, s.lost_frames), (5000, 0));
+        // The last frame has no sync after it to confirm it.
+        assert_eq!((s.frames, s.lost_frames), (39_999, 1));
         assert_eq!(frames.frame(4321)[2], 4321 % 1024);
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn special_files_are_refused_before_reading() {
+        let mut frames = FrameCollector::new();
+        let f = FrameFormat::prdl();
+        let zero = Path::new("/dev/zero");
+        let e = decode_pcm_file(zero, &f, SyncSettings::default(), &mut frames).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "/dev/zero is a character device, not a regular file: give a recorded file"
+        );
+        let e = read_tagged_file(zero).unwrap_err();
+        assert!(matches!(e, TelemetryError::NotRegular { .. }), "{e}");
     }
 
     #[test]
