@@ -319,11 +319,16 @@ fn decoded_parquet_rows_are_exactly_the_frames_sent() {
         .collect();
     let time = t.column("time_s").unwrap();
     for (row, &k) in kept.iter().enumerate() {
-        assert_eq!(frame[row], k as f64, "row {row}");
-        assert_eq!(time[row], k as f64 / 1000.0);
+        // Exact, bit for bit: the values are written and read back as f64.
+        assert_eq!(frame[row].to_bits(), (k as f64).to_bits(), "row {row}");
+        assert_eq!(time[row].to_bits(), (k as f64 / 1000.0).to_bits());
         for (i, ch) in channels.iter().enumerate() {
             let code = rec.word(k, i) ^ flips.get(&(k, i)).copied().unwrap_or(0);
-            assert_eq!(ch[row], code_to_volts(code as u16), "frame {k} word {i}");
+            assert_eq!(
+                ch[row].to_bits(),
+                code_to_volts(code as u16).to_bits(),
+                "frame {k} word {i}"
+            );
         }
     }
     let side: serde_json::Value = serde_json::from_str(
@@ -422,7 +427,7 @@ fn channels_refuses_a_zero_rate_random_bytes_and_an_empty_file() {
             &format!("--rate={rate}"),
         ]);
         assert_eq!(code, 1, "--rate {rate}");
-        assert!(err.starts_with(&format!("error: --rate = ")), "{err}");
+        assert!(err.starts_with("error: --rate = "), "{err}");
         assert!(err.contains("must be > 0 Hz"), "{err}");
     }
     // Random bytes: the census shows no scan structure; no rotor or carriage speed is printed.
