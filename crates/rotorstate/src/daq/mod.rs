@@ -13,8 +13,9 @@
 //!     format.encode_frame(&format.frame_with_data(&data), &mut w);
 //! }
 //! let (frames, summary) = decode_all(&format, SyncSettings::default(), &w.into_bytes()).unwrap();
-//! assert_eq!(summary.frames, 10);
-//! assert_eq!(summary.lost_frames, 0);
+//! // The last frame has no sync after it to confirm it: it is counted lost, not delivered.
+//! assert_eq!(summary.frames, 9);
+//! assert_eq!(summary.lost_frames, 1);
 //! assert_eq!(frames.frame(3)[2], 3 * 44);
 //! ```
 
@@ -24,6 +25,7 @@ mod error;
 mod format;
 mod signals;
 mod sync;
+mod synthetic;
 mod tagged;
 
 pub use balance::{
@@ -44,8 +46,9 @@ pub use signals::{
 };
 pub use sync::{
     decode_all, Frame, FrameCollector, FrameSink, FrameSynchronizer, LockEvent, LostSpan,
-    SyncSettings, SyncState, SyncSummary, MAX_CHECK_OR_FLYWHEEL,
+    SyncSettings, SyncState, SyncSummary, MAX_CHECK_OR_FLYWHEEL, MAX_RECORDED_EVENTS,
 };
+pub use synthetic::{RecordingTruth, SyntheticRecording};
 pub use tagged::{
     census, channel_of, code_of, code_to_volts, demultiplex, getchn, tag, words_from_le_bytes,
     words_to_le_bytes, BufferCard, ChannelCensus, ChannelMask, ChannelRecord, Demux, RecordStatus,
