@@ -183,7 +183,9 @@ fn controls() -> Vec<Case> {
             ok(Box::new(|o, _| {
                 let v: serde_json::Value =
                     serde_json::from_str(&o.stdout).map_err(|e| e.to_string())?;
-                (v["frames"] == 200 && v["lost_frames"] == 0)
+                // The last frame of a file has no sync after it to confirm it, so the decoder
+                // counts it lost (docs/model.md §8.1): 199 delivered, the 200th lost.
+                (v["frames"] == 199 && v["lost_frames"] == 1 && v["lost"][0]["first_frame"] == 199)
                     .then_some(())
                     .ok_or_else(|| format!("200 clean frames decoded as {v}"))
             })),
@@ -2186,24 +2188,26 @@ fn tiny_and_short_records() -> Vec<Case> {
         case("calibrate-one-case", "calibrate balance c.csv", vec![text("c.csv", &fixtures::read_text("cal.csv").lines().take(12).map(|l| l.to_string() + "\n").collect::<String>())], err(&["c.csv"])),
         case("daq-decode-4-bytes", "daq decode t.pcm", vec![bytes("t.pcm", fixtures::head("run.pcm", 4))], err(&["t.pcm"])),
         case("daq-channels-4-words", "daq channels t.tag", vec![bytes("t.tag", fixtures::head("run.tag", 4 * 13 * 2))], err(&["t.tag"])),
-        // Results with a doubt: a record of 1.5 revolutions, telemetry mostly lost.
+        // A record of 1.5 revolutions: estimates, spillover amplitudes and periodic coefficients
+        // need 2 (numerics::MIN_REVOLUTIONS), so an error naming the revolutions; PARX gives a
+        // result with a warning; telemetry mostly lost gives a result with a warning.
         case(
             "estimate-few-revolutions",
             "estimate --method inverse --input short.csv --out e.csv",
             rows_of("sim.csv", "short.csv", fixtures::SHORT_ROWS),
-            warn(&["revolution"]),
+            err(&["revolutions"]),
         ),
         case(
             "spillover-amplitudes-few-revolutions",
             "spillover --amplitudes-from short.csv",
             rows_of("sim.csv", "short.csv", fixtures::SHORT_ROWS),
-            warn(&["revolution"]),
+            err(&["revolutions"]),
         ),
         case(
             "identify-periodic-few-revolutions",
             "identify periodic --input short.csv",
             rows_of("prdl.csv", "short.csv", 150),
-            warn(&["revolution"]),
+            err(&["revolutions"]),
         ),
         case(
             "identify-parx-few-revolutions",

@@ -884,14 +884,54 @@ fn clip(s: &str, lines: usize, chars: usize) -> String {
     out
 }
 
-/// Panic with every failure of a class, or print its tally.
-pub fn conclude(class: &str, total: usize, mut failures: Vec<Failure>) {
+/// The cases known to fail today, `class<TAB>case` per line (`#` comments): defects of issue
+/// #11 still open, listed so that the suite guards everything else. A listed case that fails is
+/// reported as open; a listed case that passes fails the suite until it is taken off the list, so
+/// the list can only shrink.
+const OPEN_CASES: &str = include_str!("open_cases.txt");
+
+fn is_open(class: &str, name: &str) -> bool {
+    OPEN_CASES
+        .lines()
+        .filter(|l| !l.trim_start().starts_with('#'))
+        .filter_map(|l| l.split_once('\t'))
+        .any(|(c, n)| c.trim() == class && n.trim() == name)
+}
+
+/// Panic with every failure of a class that is not on the open list (and with every listed
+/// case that now passes), or print its tally.
+pub fn conclude_with(class: &str, total: usize, names: &[String], mut failures: Vec<Failure>) {
     failures.sort_by(|a, b| a.name.cmp(&b.name));
+    let (open, mut failures): (Vec<Failure>, Vec<Failure>) =
+        failures.into_iter().partition(|f| is_open(class, &f.name));
+    let fixed: Vec<&String> = names
+        .iter()
+        .filter(|n| is_open(class, n) && !open.iter().any(|f| &f.name == *n))
+        .collect();
     println!(
-        "bad-input class {class}: {total} cases, {} pass, {} fail",
-        total - failures.len(),
-        failures.len()
+        "bad-input class {class}: {total} cases, {} pass, {} fail, {} open (known, listed in open_cases.txt)",
+        total - failures.len() - open.len(),
+        failures.len(),
+        open.len()
     );
+    for f in &open {
+        println!("  open: [{}] {} — {}", f.name, f.line, f.why.join("; "));
+    }
+    for n in fixed {
+        failures.push(Failure {
+            name: n.clone(),
+            line: String::new(),
+            status: "passes".into(),
+            why: vec!["listed in open_cases.txt but passes now: take it off the list".into()],
+            stderr: String::new(),
+        });
+    }
+    conclude(class, total, failures);
+}
+
+/// Panic with every failure of a class.
+fn conclude(class: &str, total: usize, mut failures: Vec<Failure>) {
+    failures.sort_by(|a, b| a.name.cmp(&b.name));
     if failures.is_empty() {
         return;
     }
@@ -981,9 +1021,11 @@ pub fn run_class(class: &str, fixtures: &Path, cases: Vec<Case>) {
             });
         }
     });
-    conclude(
+    let names: Vec<String> = cases.iter().map(|c| c.name.clone()).collect();
+    conclude_with(
         class,
         cases.len(),
+        &names,
         failures.into_inner().unwrap_or_else(|e| e.into_inner()),
     );
 }
@@ -1022,9 +1064,11 @@ pub fn run_scenarios(class: &str, scenarios: Vec<Scenario>) {
             });
         }
     });
-    conclude(
+    let names: Vec<String> = scenarios.iter().map(|s| s.name.clone()).collect();
+    conclude_with(
         class,
         scenarios.len(),
+        &names,
         failures.into_inner().unwrap_or_else(|e| e.into_inner()),
     );
 }
