@@ -645,7 +645,7 @@ pub fn calibrate_command(args: CalibrateArgs) -> Result<()> {
                 .collect(),
         });
     }
-    let cal = calibrate(&cases).context("balance calibration")?;
+    let cal = calibrate(&cases).with_context(|| a.cases.display().to_string())?;
     let mut run_loads = None;
     if let Some(run) = &a.apply {
         let r = rotorstate_io::table::read_table(run)?;

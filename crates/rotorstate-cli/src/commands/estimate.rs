@@ -3,7 +3,7 @@
 
 use std::path::PathBuf;
 
-use anyhow::{Context, Result};
+use anyhow::{bail, Context, Result};
 use rotorstate::config::Config;
 use rotorstate::estimate::{
     AlphaSpec, Arrangement, ErrorMetric, EstimateRun, EstimatorSpec, Method, ObserverGains, Rotor,
@@ -157,12 +157,27 @@ impl Args {
     }
 }
 
+/// Refuse `--use-sensors` numbers outside the configuration's `1..=n_sensors` and a
+/// `--pulse-threshold` that is not a finite level, before any work.
+fn check_sensor_options(a: &Args, n_sensors: usize) -> Result<()> {
+    if let Some(&s) = a.use_sensors.iter().find(|&&s| s == 0 || s > n_sensors) {
+        bail!("--use-sensors: sensor {s} is not one of the configuration's sensors 1..{n_sensors}");
+    }
+    if let Some(t) = a.pulse_threshold {
+        if !t.is_finite() {
+            bail!("--pulse-threshold = {t} must be a finite level of the pulse channel");
+        }
+    }
+    Ok(())
+}
+
 /// Run the subcommand.
 pub fn run(a: Args) -> Result<()> {
     crate::common::guard_outputs(&[Some(&a.input), a.config.as_deref()], &[Some(&a.out)])?;
     let input = read_record(&a.input)?;
     let (config, config_text) = a.config(&input)?;
     let setup = config.check().context("nominal configuration")?;
+    check_sensor_options(&a, setup.sensors.len())?;
     let name = a.input.display().to_string();
     let ts = input.sample_time().with_context(|| name.clone())?;
     let fs = 1.0 / ts;

@@ -27,7 +27,7 @@ pub struct Args {
     /// Lowest power of ξ (2: no constant or linear term, as for a cantilever).
     #[arg(long, default_value_t = 2)]
     first_power: i32,
-    /// Highest power tried.
+    /// Highest power tried (at most 12).
     #[arg(long, default_value_t = 8)]
     max_power: i32,
     /// Print JSON instead of tables.
@@ -48,8 +48,18 @@ pub fn run(args: Args) -> Result<()> {
         max_power: args.max_power,
         critical_f: args.critical_f,
     };
-    let fit =
-        fit_shape(xi, eta, &options).with_context(|| format!("fitting {}", args.data.display()))?;
+    let xi_name = match &args.xi_column {
+        Some(c) => c.as_str(),
+        None if table.column("xi").is_ok() => "xi",
+        None => "span_fraction",
+    };
+    let fit = fit_shape(xi, eta, &options).with_context(|| {
+        format!(
+            "fitting ξ = {xi_name}, η = {} of {}",
+            args.eta_column,
+            args.data.display()
+        )
+    })?;
     let elastodyn = elastodyn_coefficients(xi, eta).ok();
     if args.json {
         return print_json(&json!({

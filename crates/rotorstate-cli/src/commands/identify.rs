@@ -4,9 +4,12 @@
 use anyhow::{bail, Context, Result};
 use clap::Subcommand;
 use num_complex::Complex64;
+use std::path::Path;
+
 use rotorstate::ident::{
     arx, fit_percent, fit_periodic, parx, pem, validate, ArxOrders, FitReport, IoData, ParxForm,
-    PemOptions, PemOrders, PeriodicSamples, PeriodicSpec, PolyModel,
+    PemOptions, PemOrders, PeriodicSamples, PeriodicSpec, PolyModel, MAX_PARX_PERIOD,
+    MAX_PERIODIC_HARMONICS, MAX_PERIODIC_MODES,
 };
 use rotorstate::spectral::WelchSpec;
 use serde_json::json;
@@ -128,19 +131,16 @@ pub fn run(args: Args) -> Result<()> {
     }
 }
 
-fn io_data(input: &Input, y: &str, u: &[String]) -> Result<IoData> {
+/// The output column `y` and input columns `u` of `input` as identification data; an error about
+/// the data names the file `path`.
+fn io_data(input: &Input, path: &Path, y: &str, u: &[String]) -> Result<IoData> {
     let yv = input.table.column(y)?.to_vec();
     let uv = u
         .iter()
         .map(|c| Ok(input.table.column(c)?.to_vec()))
         .collect::<Result<Vec<_>>>()?;
-    Ok(IoData::new(
-        vec![yv],
-        uv,
-        input.ts,
-        vec![y.to_string()],
-        u.to_vec(),
-    )?)
+    IoData::new(vec![yv], uv, input.ts, vec![y.to_string()], u.to_vec())
+        .with_context(|| path.display().to_string())
 }
 
 fn orders_usize(orders: &[i64], names: &str) -> Result<Vec<usize>> {
@@ -173,7 +173,7 @@ fn join(v: &[i64]) -> String {
 
 fn poly(kind: &str, a: PolyArgs) -> Result<()> {
     let input = a.input.load()?;
-    let data = io_data(&input, &a.y, &a.u)?;
+    let data = io_data(&input, &a.input.input, &a.y, &a.u)?;
     let context = || {
         format!(
             "identifying a {} model of {} from {}",
@@ -184,16 +184,10 @@ fn poly(kind: &str, a: PolyArgs) -> Result<()> {
     };
     let (model, report, extra) = match kind {
         "arx" => {
-            if a.orders.len() != 3 {
-                bail!(
-                    "--orders {} gives {} numbers; expected 3: na,nb,nk",
-                    join(&a.orders),
-                    a.orders.len()
-                );
-            }
+            let o = orders_usize(&a.orders, "na,nb,nk")?;
             let m = data.n_inputs();
             let orders =
-                ArxOrders::from_signed(a.orders[0], &vec![a.orders[1]; m], &vec![a.orders[2]; m])?;
+                ArxOrders::from_signed(o[0] as i64, &vec![o[1] as i64; m], &vec![o[2] as i64; m])?;
             let fit = arx(&data, &orders).with_context(context)?;
             (fit.model, fit.report, json!({}))
         }
@@ -428,17 +422,27 @@ fn parameter_value(model: &PolyModel, name: &str) -> Option<f64> {
 
 fn run_parx(a: ParxArgs) -> Result<()> {
     let input = a.poly.input.load()?;
-    let data = io_data(&input, &a.poly.y, &a.poly.u)?;
+    let data = io_data(&input, &a.poly.input.input, &a.poly.y, &a.poly.u)?;
     let psi = input.table.column(&a.azimuth)?;
     let o = orders_usize(&a.poly.orders, "na,nb,nk")?;
     let form = match (a.harmonics, a.per_phase) {
         (Some(h), None) => ParxForm::Fourier { harmonics: h },
-        (None, Some(n)) => ParxForm::PerPhase { period: n },
+        (None, Some(n)) => {
+            if n == 0 || n > MAX_PARX_PERIOD {
+                bail!("--per-phase = {n} must be between 1 and {MAX_PARX_PERIOD} samples per revolution");
+            }
+            ParxForm::PerPhase { period: n }
+        }
         _ => bail!("give --harmonics H (Fourier form) or --per-phase N (samples per revolution)"),
     };
     let m = data.n_inputs();
     let orders = ArxOrders::from_signed(o[0] as i64, &vec![o[1] as i64; m], &vec![o[2] as i64; m])?;
-    let fit = parx(&data, psi, &orders, form).context("identifying a PARX model")?;
+    let fit = parx(&data, psi, &orders, form).with_context(|| {
+        format!(
+            "identifying a PARX model from {}",
+            a.poly.input.input.display()
+        )
+    })?;
     let y = data.y(0);
     let inputs = data.inputs();
     let from = orders.max_lag();
@@ -478,6 +482,9 @@ fn run_periodic(a: PeriodicArgs) -> Result<()> {
     let input = a.input.load()?;
     let t = &input.table;
     let blades = match a.blades {
+        Some(b) if b == 0 || b > MAX_BLADES => {
+            bail!("--blades = {b} must be between 1 and {MAX_BLADES}")
+        }
         Some(b) => b,
         None => (1..=12)
             .take_while(|k| t.column(&format!("b{k}_q1{}", a.suffix)).is_ok())
@@ -503,6 +510,7 @@ fn run_periodic(a: PeriodicArgs) -> Result<()> {
             (unwrapped[i1] - unwrapped[i0]) / ((i1 - i0) as f64 * input.ts)
         })
         .collect();
+    check_periodic_counts(&a, &input)?;
     let col = |name: String| -> Result<&[f64]> { Ok(t.column(&name)?) };
     let q: Vec<&[f64]> = (1..=a.modes)
         .map(|j| col(format!("b{k}_q{j}{}", a.suffix)))
@@ -530,7 +538,7 @@ fn run_periodic(a: PeriodicArgs) -> Result<()> {
         qddot: &qdd,
         theta,
     };
-    let fit = fit_periodic(spec, samples).context("periodic-coefficient regression")?;
+    let fit = fit_periodic(spec, samples).with_context(|| a.input.input.display().to_string())?;
     let series = |c: &rotorstate::ident::FourierCoefficient| json!({"constant": c.constant, "cos": c.cos, "sin": c.sin});
     if a.json {
         return print_json(&json!({
@@ -589,6 +597,45 @@ fn run_periodic(a: PeriodicArgs) -> Result<()> {
             }
             println!();
         }
+    }
+    Ok(())
+}
+
+/// Largest `--blades` of `identify periodic`.
+const MAX_BLADES: usize = 100;
+
+/// Refuse `--harmonics` and `--modes` of `identify periodic` out of range, and `--modes` beyond
+/// the modes whose state columns the file holds, before the regression.
+fn check_periodic_counts(a: &PeriodicArgs, input: &Input) -> Result<()> {
+    if a.harmonics == 0 || a.harmonics > MAX_PERIODIC_HARMONICS {
+        bail!(
+            "--harmonics = {} must be between 1 and {MAX_PERIODIC_HARMONICS} (H = 0 is a constant coefficient, not a periodic one)",
+            a.harmonics
+        );
+    }
+    if a.modes == 0 || a.modes > MAX_PERIODIC_MODES {
+        bail!(
+            "--modes = {} must be between 1 and {MAX_PERIODIC_MODES}",
+            a.modes
+        );
+    }
+    let k = a.blade;
+    let has = |j: usize| {
+        ["q", "qd", "qdd"].iter().all(|s| {
+            input
+                .table
+                .column(&format!("b{k}_{s}{j}{}", a.suffix))
+                .is_ok()
+        })
+    };
+    let available = (1..=a.modes).take_while(|&j| has(j)).count();
+    if available < a.modes {
+        bail!(
+            "--modes = {} but {} holds the states (b{k}_q{{j}}{s}, b{k}_qd{{j}}{s}, b{k}_qdd{{j}}{s}) of {available} mode(s) of blade {k}",
+            a.modes,
+            a.input.input.display(),
+            s = a.suffix
+        );
     }
     Ok(())
 }

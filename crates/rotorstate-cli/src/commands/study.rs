@@ -23,7 +23,8 @@ pub struct Args {
     /// directory with other files, or a file, is refused).
     #[arg(long)]
     out: PathBuf,
-    /// Repeat the robustness study N times over random noise, station and shape errors.
+    /// Repeat the robustness study N times over random noise, station and shape errors
+    /// (at most [`MAX_MONTE_CARLO`]).
     #[arg(long, default_value_t = 0)]
     monte_carlo: usize,
     /// Seed of the noise; Monte Carlo run i uses a seed derived from it.
@@ -86,8 +87,18 @@ fn write_parquet(dir: &Path, ts: &TimeSeries, meta: &BTreeMap<String, String>) -
     Ok(name)
 }
 
+/// Largest `--monte-carlo` run count: a study of more runs would take days and its per-run
+/// results would not fit in memory.
+pub const MAX_MONTE_CARLO: usize = 10_000;
+
 /// Run the subcommand.
 pub fn run(args: Args) -> Result<()> {
+    if args.monte_carlo > MAX_MONTE_CARLO {
+        anyhow::bail!(
+            "--monte-carlo = {} must be at most {MAX_MONTE_CARLO} runs",
+            args.monte_carlo
+        );
+    }
     let default = "bittanti-lovera";
     let cfg = &args.config;
     let (source, merged) = cfg.merged_text(default)?;

@@ -16,15 +16,49 @@ pub const THESIS_CRITICAL_F: f64 = 4.7;
 /// The powers of an OpenFAST ElastoDyn mode-shape polynomial: `x², …, x⁶`.
 pub const ELASTODYN_POWERS: [i32; 5] = [2, 3, 4, 5, 6];
 
+/// Highest power of `ξ` a shape fit may use: powers above 12 are nearly collinear on `[0, 1]`
+/// (the design matrix turns rank deficient), and no measured shape needs them.
+pub const MAX_POWER: i32 = 12;
+
 /// Options of [`fit_shape`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FitOptions {
-    /// Lowest power (default 2).
+    /// Lowest power (default 2), `0..=`[`MAX_POWER`].
     pub first_power: i32,
-    /// Highest power tried (default 8); also limited by the number of points.
+    /// Highest power tried (default 8), `first_power..=`[`MAX_POWER`]; also limited by the
+    /// number of points.
     pub max_power: i32,
     /// Critical F value (default [`THESIS_CRITICAL_F`] = 4.7).
     pub critical_f: f64,
+}
+
+impl FitOptions {
+    /// Check the options: `0 ≤ first_power ≤ max_power ≤ `[`MAX_POWER`], a finite positive
+    /// critical F.
+    ///
+    /// # Errors
+    /// [`BladeError::Fit`] naming the option (`first_power`, `max_power`, `critical F`).
+    pub fn check(&self) -> Result<(), BladeError> {
+        if !(0..=MAX_POWER).contains(&self.first_power) {
+            return Err(fit_error(format!(
+                "first_power = {} must be between 0 and {MAX_POWER}",
+                self.first_power
+            )));
+        }
+        if !(self.first_power..=MAX_POWER).contains(&self.max_power) {
+            return Err(fit_error(format!(
+                "max_power = {} must be between first_power = {} and {MAX_POWER}",
+                self.max_power, self.first_power
+            )));
+        }
+        if !(self.critical_f.is_finite() && self.critical_f > 0.0) {
+            return Err(fit_error(format!(
+                "critical F = {} must be finite and > 0",
+                self.critical_f
+            )));
+        }
+        Ok(())
+    }
 }
 
 impl Default for FitOptions {
@@ -182,19 +216,15 @@ pub fn least_squares_polynomial(
 ///
 /// # Errors
 /// [`BladeError::Fit`] for fewer than 3 points, non-finite values, non-increasing `ξ`, options
-/// out of range, or a rank-deficient design.
+/// out of range ([`FitOptions::check`]), a shape that is zero everywhere, or a rank-deficient
+/// design.
 pub fn fit_shape(xi: &[f64], eta: &[f64], options: &FitOptions) -> Result<ShapeFit, BladeError> {
     check_points(xi, eta, 3)?;
-    if !(0..=12).contains(&options.first_power) || options.max_power < options.first_power {
+    options.check()?;
+    if eta.iter().all(|&y| y == 0.0) {
         return Err(fit_error(format!(
-            "powers {}..={} must satisfy 0 ≤ first ≤ max, first ≤ 12",
-            options.first_power, options.max_power
-        )));
-    }
-    if !(options.critical_f.is_finite() && options.critical_f > 0.0) {
-        return Err(fit_error(format!(
-            "critical F = {} must be finite and > 0",
-            options.critical_f
+            "every one of the {} shape values η is 0: a mode shape must move somewhere",
+            eta.len()
         )));
     }
     let n_points = xi.len();

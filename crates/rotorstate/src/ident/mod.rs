@@ -28,11 +28,13 @@ pub use data::{IoData, MAX_SUM_SQUARES};
 pub use error::IdentError;
 pub use fit::{Family, Fit, Identified, ModelSpec, SearchReport, MAX_USER_ORDER};
 pub use model::{fit_percent, FitReport, PolyModel};
-pub use parx::{parx, parx_order_search, resample_to_azimuth, ParxFit, ParxForm, ParxOrderRow};
+pub use parx::{
+    parx, parx_order_search, resample_to_azimuth, ParxFit, ParxForm, ParxOrderRow, MAX_PARX_PERIOD,
+};
 pub use pem::{armax, bj, oe, pem, Convergence, PemFit, PemOptions, PemOrders};
 pub use periodic::{
     fit_periodic, FourierCoefficient, ModeCoefficients, PeriodicFit, PeriodicRegression,
-    PeriodicSamples, PeriodicSpec,
+    PeriodicSamples, PeriodicSpec, MAX_PERIODIC_HARMONICS, MAX_PERIODIC_MODES,
 };
 pub use rls::{min_eigenvalue_sym, CovarianceRls, UduRls};
 pub use validation::{

@@ -135,6 +135,10 @@ impl ParxFit {
     }
 }
 
+/// Largest period `P` of the per-phase form, samples per revolution: one coefficient set per
+/// phase, so `P` sets of QR accumulators.
+pub const MAX_PARX_PERIOD: usize = 100_000;
+
 /// Estimate a periodic ARX model. `psi` (rad) is the azimuth of every sample, needed for
 /// [`ParxForm::Fourier`] (for `PerPhase` pass an empty slice or any values).
 ///
@@ -158,11 +162,13 @@ pub fn parx(
     let mut row = vec![0.0; d0];
     match form {
         ParxForm::PerPhase { period } => {
-            if period == 0 || period > 100_000 {
+            if period == 0 || period > MAX_PARX_PERIOD {
                 return Err(IdentError::Field {
-                    field: "period".into(),
+                    field: "per-phase period".into(),
                     value: period.to_string(),
-                    expected: "must be between 1 and 100000 samples per revolution".into(),
+                    expected: format!(
+                        "must be between 1 and {MAX_PARX_PERIOD} samples per revolution"
+                    ),
                 });
             }
             let mut accs = vec![QrAccumulator::new(d0); period];

@@ -51,6 +51,12 @@ impl FourierCoefficient {
     }
 }
 
+/// Most modes `M` of a periodic regression.
+pub const MAX_PERIODIC_MODES: usize = 20;
+
+/// Most harmonics `H` of each periodic coefficient.
+pub const MAX_PERIODIC_HARMONICS: usize = 50;
+
 /// Specification of the periodic regression.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PeriodicSpec {
@@ -95,20 +101,23 @@ impl PeriodicRegression {
     /// Set up the regression.
     ///
     /// # Errors
-    /// [`IdentError::Field`] for no modes, `H > 50`, or an invalid `λ`/`p0`.
+    /// [`IdentError::Field`] for modes outside `1..=`[`MAX_PERIODIC_MODES`], harmonics outside
+    /// `1..=`[`MAX_PERIODIC_HARMONICS`], or an invalid `λ`/`p0`.
     pub fn new(spec: PeriodicSpec) -> Result<Self, IdentError> {
-        if spec.n_modes == 0 || spec.n_modes > 20 {
+        if spec.n_modes == 0 || spec.n_modes > MAX_PERIODIC_MODES {
             return Err(IdentError::Field {
                 field: "n_modes".into(),
                 value: spec.n_modes.to_string(),
-                expected: "must be between 1 and 20".into(),
+                expected: format!("must be between 1 and {MAX_PERIODIC_MODES}"),
             });
         }
-        if spec.harmonics > 50 {
+        if spec.harmonics == 0 || spec.harmonics > MAX_PERIODIC_HARMONICS {
             return Err(IdentError::Field {
                 field: "harmonics".into(),
                 value: spec.harmonics.to_string(),
-                expected: "is absurd: must be at most 50".into(),
+                expected: format!(
+                    "must be between 1 and {MAX_PERIODIC_HARMONICS} (H = 0 is a constant coefficient, not a periodic one)"
+                ),
             });
         }
         let nb = 2 * spec.harmonics + 1;

@@ -216,6 +216,19 @@ fn check_options(o: &ImpactOptions) -> Result<(), ModalTestError> {
             "must be finite and ≥ 0",
         ));
     }
+    if let Some(f) = o.max_frequency {
+        if !(f.is_finite() && f > o.min_frequency) {
+            return Err(option_error(
+                "max_frequency",
+                format!("{f} Hz"),
+                &format!(
+                    "must be finite and above min_frequency = {} Hz",
+                    o.min_frequency
+                ),
+            ));
+        }
+    }
+    o.fit.check()?;
     Ok(())
 }
 
@@ -324,7 +337,9 @@ fn overload(x: &[f64], full_scale: Option<f64>) -> usize {
 /// [`ModalTestError::NoHits`] without records; [`ModalTestError::Station`] for a station
 /// outside `[0, 1]`; [`ModalTestError::Record`] for a force and response of different lengths,
 /// records of different lengths, fewer than 4 samples or a non-finite sample;
-/// [`ModalTestError::Option`] for options out of range; [`ModalTestError::Insufficient`] when a
+/// [`ModalTestError::Option`] for options out of range (a force window longer than the record,
+/// `max_frequency` not above `min_frequency`, shape-fit powers outside
+/// [`FitOptions::check`]); [`ModalTestError::Insufficient`] when a
 /// station has no usable hit, there are fewer than 3 stations, fewer peaks than modes, or the
 /// largest-`ξ` station does not move in a mode; [`ModalTestError::Fit`] if a fit fails.
 pub fn process_impact_test(
@@ -334,6 +349,14 @@ pub fn process_impact_test(
     check_options(options)?;
     let n = check_records(hits)?;
     let fs = options.sample_rate;
+    let record = n as f64 / fs;
+    if options.force_window > record {
+        return Err(option_error(
+            "force_window",
+            format!("{} s", options.force_window),
+            &format!("must be shorter than the record ({record} s, {n} samples)"),
+        ));
+    }
     let nfft = n * options.padding;
     let mut spec = WelchSpec::new(fs, nfft);
     spec.noverlap = Some(0);
@@ -503,13 +526,13 @@ fn find_modes(
         .collect();
     if peaks.len() < options.modes {
         return Err(ModalTestError::Insufficient(format!(
-            "{} resonance(s) in the averaged FRF magnitude between {} and {force_band:.3} Hz \
-             (of {} local maxima, those falling to half power on both sides) but {} mode(s) \
-             asked for",
+            "modes = {} asked for, but {} resonance(s) in the averaged FRF magnitude between {} \
+             and {force_band:.3} Hz (of {} local maxima, those falling to half power on both \
+             sides)",
+            options.modes,
             peaks.len(),
             options.min_frequency,
-            maxima.len(),
-            options.modes
+            maxima.len()
         )));
     }
     peaks.sort_by(|&a, &b| sum[b].total_cmp(&sum[a]));

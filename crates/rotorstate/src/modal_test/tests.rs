@@ -434,7 +434,7 @@ fn asking_for_more_modes_than_resonances_is_an_error_not_noise_peaks() {
         ..options()
     };
     let err = process_impact_test(&hits, &o).unwrap_err().to_string();
-    assert!(err.contains("but 50 mode(s) asked for"), "{err}");
+    assert!(err.contains("modes = 50 asked for"), "{err}");
     // The old criterion (any local maximum) had far more than 50 candidates here.
     let maxima: usize = err
         .split("(of ")
