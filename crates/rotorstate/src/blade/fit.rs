@@ -537,6 +537,38 @@ mod tests {
     }
 
     #[test]
+    fn a_zero_shape_and_powers_beyond_the_limit_are_refused() {
+        let xi: Vec<f64> = (1..=6).map(|i| i as f64 / 6.0).collect();
+        assert_eq!(
+            fit_shape(&xi, &[0.0; 6], &FitOptions::default())
+                .unwrap_err()
+                .to_string(),
+            "shape fit: every one of the 6 shape values η is 0: a mode shape must move somewhere"
+        );
+        let eta: Vec<f64> = xi.iter().map(|x| x * x).collect();
+        let with = |first_power, max_power| FitOptions {
+            first_power,
+            max_power,
+            ..FitOptions::default()
+        };
+        let msg = |o: FitOptions| fit_shape(&xi, &eta, &o).unwrap_err().to_string();
+        assert_eq!(
+            msg(with(2, i32::MAX)),
+            "shape fit: max_power = 2147483647 must be between first_power = 2 and 12"
+        );
+        assert_eq!(
+            msg(with(2, 1)),
+            "shape fit: max_power = 1 must be between first_power = 2 and 12"
+        );
+        assert_eq!(
+            msg(with(-3, 8)),
+            "shape fit: first_power = -3 must be between 0 and 12"
+        );
+        // The limit itself is allowed.
+        assert!(fit_shape(&xi, &eta, &with(2, MAX_POWER)).is_ok());
+    }
+
+    #[test]
     fn span_fractions_outside_the_blade_are_refused() {
         // ξ = 1e40 made ξ⁸ overflow and the coefficients NaN/−inf, printed ready to paste.
         let err = fit_shape(&[0.1, 0.5, 1e40], &[0.01, 0.2, 1.0], &FitOptions::default())

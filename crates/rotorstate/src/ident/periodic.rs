@@ -358,3 +358,35 @@ pub fn fit_periodic(spec: PeriodicSpec, s: PeriodicSamples<'_>) -> Result<Period
         history,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn spec(n_modes: usize, harmonics: usize) -> PeriodicSpec {
+        PeriodicSpec {
+            n_modes,
+            harmonics,
+            coupled: false,
+            with_constant: true,
+            lambda: 1.0,
+            p0: 1e6,
+        }
+    }
+
+    #[test]
+    fn harmonics_and_modes_outside_their_ranges_are_refused() {
+        let msg = |s| PeriodicRegression::new(s).unwrap_err().to_string();
+        assert_eq!(
+            msg(spec(1, 0)),
+            "harmonics = 0 must be between 1 and 50 (H = 0 is a constant coefficient, not a periodic one)"
+        );
+        assert_eq!(
+            msg(spec(1, 51)),
+            "harmonics = 51 must be between 1 and 50 (H = 0 is a constant coefficient, not a periodic one)"
+        );
+        assert_eq!(msg(spec(21, 2)), "n_modes = 21 must be between 1 and 20");
+        // One harmonic: 3 basis functions × (stiffness, damping, pitch, forcing) = 12 parameters.
+        assert_eq!(PeriodicRegression::new(spec(1, 1)).unwrap().n_params(), 12);
+    }
+}

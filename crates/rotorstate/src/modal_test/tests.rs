@@ -345,7 +345,11 @@ fn blade_shape_toml_is_a_modal_blade_configuration() {
 
 #[test]
 fn bad_input_has_exact_messages() {
-    let o = options();
+    // Records of 5 samples: a force window of 2 samples fits in them.
+    let o = ImpactOptions {
+        force_window: 2.0 / FS,
+        ..options()
+    };
     let good = |xi: f64| HitRecord {
         station: xi,
         label: 1,
@@ -393,6 +397,39 @@ fn bad_input_has_exact_messages() {
             .unwrap_err()
             .to_string(),
         "exp_window = 0 s must be finite and positive"
+    );
+    let message = |bad: ImpactOptions| {
+        process_impact_test(&[good(0.5), good(0.75), good(1.0)], &bad)
+            .unwrap_err()
+            .to_string()
+    };
+    // 5 samples at 512 Hz are 0.009765625 s.
+    assert_eq!(
+        message(ImpactOptions {
+            force_window: 1e300,
+            ..o
+        }),
+        "force_window = 1e300 s must be shorter than the record (0.009765625 s, 5 samples)"
+    );
+    for f in [f64::NAN, 0.0, -1.0] {
+        assert_eq!(
+            message(ImpactOptions {
+                max_frequency: Some(f),
+                ..o
+            }),
+            format!("max_frequency = {f} Hz must be finite and above min_frequency = 0 Hz")
+        );
+    }
+    // The shape fit's own limit, MAX_POWER = 12.
+    assert_eq!(
+        message(ImpactOptions {
+            fit: FitOptions {
+                max_power: 13,
+                ..o.fit
+            },
+            ..o
+        }),
+        "shape fit: max_power = 13 must be between first_power = 2 and 12"
     );
 }
 
