@@ -8,8 +8,7 @@ use std::path::Path;
 
 use rotorstate::ident::{
     arx, fit_percent, fit_periodic, parx, pem, validate, ArxOrders, FitReport, IoData, ParxForm,
-    PemOptions, PemOrders, PeriodicSamples, PeriodicSpec, PolyModel, MAX_PARX_PERIOD,
-    MAX_PERIODIC_HARMONICS, MAX_PERIODIC_MODES,
+    PemOptions, PemOrders, PeriodicSamples, PeriodicSpec, PolyModel,
 };
 use rotorstate::spectral::WelchSpec;
 use serde_json::json;
@@ -427,12 +426,7 @@ fn run_parx(a: ParxArgs) -> Result<()> {
     let o = orders_usize(&a.poly.orders, "na,nb,nk")?;
     let form = match (a.harmonics, a.per_phase) {
         (Some(h), None) => ParxForm::Fourier { harmonics: h },
-        (None, Some(n)) => {
-            if n == 0 || n > MAX_PARX_PERIOD {
-                bail!("--per-phase = {n} must be between 1 and {MAX_PARX_PERIOD} samples per revolution");
-            }
-            ParxForm::PerPhase { period: n }
-        }
+        (None, Some(n)) => ParxForm::PerPhase { period: n },
         _ => bail!("give --harmonics H (Fourier form) or --per-phase N (samples per revolution)"),
     };
     let m = data.n_inputs();
@@ -604,21 +598,9 @@ fn run_periodic(a: PeriodicArgs) -> Result<()> {
 /// Largest `--blades` of `identify periodic`.
 const MAX_BLADES: usize = 100;
 
-/// Refuse `--harmonics` and `--modes` of `identify periodic` out of range, and `--modes` beyond
-/// the modes whose state columns the file holds, before the regression.
+/// Refuse `--modes` of `identify periodic` beyond the modes whose state columns the file holds
+/// (the regression itself checks the ranges of `--modes` and `--harmonics`).
 fn check_periodic_counts(a: &PeriodicArgs, input: &Input) -> Result<()> {
-    if a.harmonics == 0 || a.harmonics > MAX_PERIODIC_HARMONICS {
-        bail!(
-            "--harmonics = {} must be between 1 and {MAX_PERIODIC_HARMONICS} (H = 0 is a constant coefficient, not a periodic one)",
-            a.harmonics
-        );
-    }
-    if a.modes == 0 || a.modes > MAX_PERIODIC_MODES {
-        bail!(
-            "--modes = {} must be between 1 and {MAX_PERIODIC_MODES}",
-            a.modes
-        );
-    }
     let k = a.blade;
     let has = |j: usize| {
         ["q", "qd", "qdd"].iter().all(|s| {
