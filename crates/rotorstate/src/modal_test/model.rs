@@ -169,6 +169,15 @@ fn option_error(field: &'static str, value: impl ToString, expected: &str) -> Mo
     }
 }
 
+/// `v` as written by `{}`, or in exponent form when it is large (1e300 rather than 301 digits).
+fn readable(v: f64) -> String {
+    if v.abs() >= 1e15 {
+        format!("{v:e}")
+    } else {
+        v.to_string()
+    }
+}
+
 fn check_options(o: &ImpactOptions) -> Result<(), ModalTestError> {
     let positive = |field, v: f64, unit: &str| {
         if v.is_finite() && v > 0.0 {
@@ -353,7 +362,7 @@ pub fn process_impact_test(
     if options.force_window > record {
         return Err(option_error(
             "force_window",
-            format!("{} s", options.force_window),
+            format!("{} s", readable(options.force_window)),
             &format!("must be shorter than the record ({record} s, {n} samples)"),
         ));
     }
