@@ -1,6 +1,7 @@
 //! Impact tests on synthetic hits of a known 2-mode cantilever beam (MODEL.md §7).
 
 use super::*;
+use crate::blade::FitOptions;
 use rand::SeedableRng;
 use rand_distr::{Distribution, Normal};
 use std::f64::consts::PI;
