@@ -1,6 +1,7 @@
 //! Impact tests on synthetic hits of a known 2-mode cantilever beam (MODEL.md §7).
 
 use super::*;
+use crate::blade::FitOptions;
 use rand::SeedableRng;
 use rand_distr::{Distribution, Normal};
 use std::f64::consts::PI;
@@ -345,7 +346,11 @@ fn blade_shape_toml_is_a_modal_blade_configuration() {
 
 #[test]
 fn bad_input_has_exact_messages() {
-    let o = options();
+    // Records of 5 samples: a force window of 2 samples fits in them.
+    let o = ImpactOptions {
+        force_window: 2.0 / FS,
+        ..options()
+    };
     let good = |xi: f64| HitRecord {
         station: xi,
         label: 1,
@@ -394,6 +399,39 @@ fn bad_input_has_exact_messages() {
             .to_string(),
         "exp_window = 0 s must be finite and positive"
     );
+    let message = |bad: ImpactOptions| {
+        process_impact_test(&[good(0.5), good(0.75), good(1.0)], &bad)
+            .unwrap_err()
+            .to_string()
+    };
+    // 5 samples at 512 Hz are 0.009765625 s.
+    assert_eq!(
+        message(ImpactOptions {
+            force_window: 1e300,
+            ..o
+        }),
+        "force_window = 1e300 s must be shorter than the record (0.009765625 s, 5 samples)"
+    );
+    for f in [f64::NAN, 0.0, -1.0] {
+        assert_eq!(
+            message(ImpactOptions {
+                max_frequency: Some(f),
+                ..o
+            }),
+            format!("max_frequency = {f} Hz must be finite and above min_frequency = 0 Hz")
+        );
+    }
+    // The shape fit's own limit, MAX_POWER = 12.
+    assert_eq!(
+        message(ImpactOptions {
+            fit: FitOptions {
+                max_power: 13,
+                ..o.fit
+            },
+            ..o
+        }),
+        "shape fit: max_power = 13 must be between first_power = 2 and 12"
+    );
 }
 
 #[test]
@@ -434,7 +472,7 @@ fn asking_for_more_modes_than_resonances_is_an_error_not_noise_peaks() {
         ..options()
     };
     let err = process_impact_test(&hits, &o).unwrap_err().to_string();
-    assert!(err.contains("but 50 mode(s) asked for"), "{err}");
+    assert!(err.contains("modes = 50 asked for"), "{err}");
     // The old criterion (any local maximum) had far more than 50 candidates here.
     let maxima: usize = err
         .split("(of ")
