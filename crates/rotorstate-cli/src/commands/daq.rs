@@ -10,12 +10,12 @@ use std::io::IsTerminal;
 
 use indicatif::{ProgressBar, ProgressStyle};
 use rotorstate::daq::{
-    calibrate, carriage_speed, census, code_to_volts, demultiplex, ramp_jumps, ChannelMap,
-    ChannelMask, ChannelRole, Demux, Frame, FrameFormat, FrameFormatConfig, FrameSink, LoadCase,
-    RampCheck, SyncSettings, SyncSummary, BALANCE_COMPONENTS, POSITION_PULSE_SPACING,
+    calibrate, channel_of, code_of, code_to_volts, CarriageTracker, ChannelMap, ChannelMask,
+    ChannelRole, DemuxCounts, Frame, FrameFormat, FrameFormatConfig, FrameSink, LoadCase,
+    PulseDetector, RampCheck, RampStats, ScanDemux, SyncSettings, SyncSummary, BALANCE_COMPONENTS,
+    MISSING_CODE, POSITION_PULSE_SPACING,
 };
-use rotorstate::spectral::{pulse_times, AzimuthTrack};
-use rotorstate_io::telemetry::{decode_pcm_file_with, open_regular, read_tagged_file};
+use rotorstate_io::telemetry::{decode_pcm_file_with, for_each_tagged_chunk, open_regular};
 use rotorstate_io::timeseries::TimeSeriesWriter;
 use serde_json::json;
 
@@ -360,18 +360,16 @@ fn parse_mask(text: &str) -> Result<ChannelMask> {
 /// would mean anything (an error); below 99 %, a `warning:` line names the doubt.
 fn check_scans_valid(
     file: &std::path::Path,
-    words: usize,
-    demux: &Demux,
+    counts: &DemuxCounts,
+    channels: usize,
     mask: &ChannelMask,
 ) -> Result<()> {
-    let complete = demux.scans - demux.incomplete_scans;
-    let valid = complete * demux.channels.len();
+    let words = counts.words;
+    let valid = (counts.scans - counts.incomplete_scans) * channels as u64;
     let share = 100.0 * valid as f64 / words.max(1) as f64;
     let doubt = format!(
         "only {share:.1} % of the {words} words form complete scans of the channels {mask} ({} of {} scans incomplete, {} words of other channels)",
-        demux.incomplete_scans,
-        demux.scans,
-        demux.unexpected.len()
+        counts.incomplete_scans, counts.scans, counts.unexpected
     );
     if 2 * valid < words {
         bail!(
@@ -385,6 +383,171 @@ fn check_scans_valid(
     Ok(())
 }
 
+/// Most values of buffered rows awaiting their revolution's closing 1/rev pulse (16 MB).
+const MAX_PENDING_VALUES: usize = 2 << 20;
+
+/// Rows of `daq channels` held back one revolution until the 1/rev pulse that closes it, then
+/// written with their azimuth (column 1) — MODEL.md §7.2, the policy of
+/// `spectral::azimuth_from_pulses`: pulse `i` is ψ = 2πi, linear in time between pulses, and
+/// before the first pulse and after the last ψ continues at the speed of the nearest
+/// revolution. A revolution longer than [`MAX_PENDING_VALUES`] allows is written extrapolated
+/// from the last revolution (NaN before two pulses), with a warning.
+struct AzimuthRows {
+    fs: f64,
+    width: usize,
+    rows: Vec<f64>,
+    first_k: u64,
+    first_pulse: f64,
+    prev: f64,
+    pulses: u64,
+    speed_sum: f64,
+    last_speed: f64,
+    overflowed: bool,
+}
+
+impl AzimuthRows {
+    fn new(fs: f64, width: usize) -> Self {
+        AzimuthRows {
+            fs,
+            width,
+            rows: Vec::new(),
+            first_k: 0,
+            first_pulse: f64::NAN,
+            prev: f64::NAN,
+            pulses: 0,
+            speed_sum: 0.0,
+            last_speed: f64::NAN,
+            overflowed: false,
+        }
+    }
+
+    /// Write the buffered rows with time ≤ `until` (all with `None`), azimuth from `psi(time)`.
+    fn flush(
+        &mut self,
+        until: Option<f64>,
+        psi: impl Fn(f64) -> f64,
+        w: &mut Option<TimeSeriesWriter>,
+    ) -> Result<()> {
+        let mut done = 0;
+        for row in self.rows.chunks_exact_mut(self.width) {
+            let time = (self.first_k + (done / self.width) as u64) as f64 / self.fs;
+            if until.is_some_and(|u| time > u) {
+                break;
+            }
+            row[1] = psi(time);
+            if let Some(w) = w {
+                w.write(row)?;
+            }
+            done += self.width;
+        }
+        self.rows.drain(..done);
+        self.first_k += (done / self.width) as u64;
+        Ok(())
+    }
+
+    /// ψ after the last pulse (or NaN before two).
+    fn after_last(&self) -> impl Fn(f64) -> f64 {
+        let (t1, speed) = (self.prev, self.last_speed);
+        let psi1 = std::f64::consts::TAU * self.pulses.saturating_sub(1) as f64;
+        move |time| psi1 + (time - t1) * speed
+    }
+
+    fn row(&mut self, row: &[f64], w: &mut Option<TimeSeriesWriter>) -> Result<()> {
+        self.rows.extend_from_slice(row);
+        if self.rows.len() > MAX_PENDING_VALUES {
+            if !self.overflowed {
+                eprintln!(
+                    "warning: no 1/rev pulse for {} scans: azimuth extrapolated from the last revolution there (NaN before two pulses)",
+                    self.rows.len() / self.width
+                );
+                self.overflowed = true;
+            }
+            let psi = self.after_last();
+            self.flush(None, psi, w)?;
+        }
+        Ok(())
+    }
+
+    fn pulse(&mut self, t: f64, w: &mut Option<TimeSeriesWriter>) -> Result<()> {
+        const TAU: f64 = std::f64::consts::TAU;
+        self.pulses += 1;
+        if self.pulses == 1 {
+            (self.first_pulse, self.prev) = (t, t);
+            return Ok(());
+        }
+        let (t0, speed) = (self.prev, TAU / (t - self.prev));
+        let rev = (self.pulses - 2) as f64;
+        let first = self.first_pulse;
+        self.flush(
+            Some(t),
+            move |time| {
+                if time < t0 {
+                    (time - first) * speed // before the first pulse
+                } else {
+                    TAU * (rev + (time - t0) / (t - t0))
+                }
+            },
+            w,
+        )?;
+        self.speed_sum += speed;
+        (self.prev, self.last_speed) = (t, speed);
+        Ok(())
+    }
+
+    /// Write the rest; the mean rotor speed (Hz) if two pulses were found.
+    fn finish(mut self, w: &mut Option<TimeSeriesWriter>) -> Result<Option<f64>> {
+        let psi = self.after_last();
+        self.flush(None, psi, w)?;
+        if self.pulses < 2 {
+            eprintln!(
+                "warning: {} 1/rev pulse(s) found: azimuth_rad is NaN (two are needed for a revolution)",
+                self.pulses
+            );
+            return Ok(None);
+        }
+        let revs = (self.pulses - 1) as f64;
+        Ok(Some(self.speed_sum / revs / std::f64::consts::TAU))
+    }
+}
+
+/// First pass over a tagged-word file: words, lowest and highest code of each channel, and the
+/// ramp statistics of channel `ramp`.
+struct FirstPass {
+    counts: [u64; 64],
+    lo: [u16; 64],
+    hi: [u16; 64],
+    ramp: RampStats,
+    words: u64,
+}
+
+fn first_pass(file: &Path, ramp: Option<u8>) -> Result<FirstPass> {
+    let mut f = FirstPass {
+        counts: [0; 64],
+        lo: [u16::MAX; 64],
+        hi: [0; 64],
+        ramp: RampStats::default(),
+        words: 0,
+    };
+    f.words = for_each_tagged_chunk(file, |words, _, _| {
+        for &w in words {
+            let (c, v) = (usize::from(channel_of(w)), code_of(w));
+            f.counts[c] += 1;
+            f.lo[c] = f.lo[c].min(v);
+            f.hi[c] = f.hi[c].max(v);
+            if Some(c as u8) == ramp {
+                f.ramp.push(v);
+            }
+        }
+        Ok::<_, anyhow::Error>(())
+    })?;
+    Ok(f)
+}
+
+/// `daq channels`: two streaming passes over the file (1 MiB chunks, O(channels) state): the
+/// first counts the words of each channel and finds what the checks estimate from the whole
+/// record (ramp step and span, pulse thresholds); the second demultiplexes and writes each row
+/// as its scan completes (one revolution behind when there is a 1/rev channel). A scan that
+/// lacks a word gets NaN in that channel's column (the explicit marker), never a shift.
 fn channels(a: ChannelsArgs) -> Result<()> {
     let map_file = (a.map != "prdl").then(|| Path::new(&a.map));
     crate::common::guard_outputs(&[Some(&a.file), map_file], &[a.out.as_deref()])?;
@@ -394,19 +557,6 @@ fn channels(a: ChannelsArgs) -> Result<()> {
             a.rate
         );
     }
-    let words = read_tagged_file(&a.file)?;
-    if words.is_empty() {
-        bail!(
-            "{}: the file is empty: no tagged words found",
-            a.file.display()
-        );
-    }
-    let counts = census(&words);
-    let mask = match &a.mask {
-        Some(m) => parse_mask(m)?,
-        None => ChannelMask::from_channels((0..64u32).filter(|&c| counts.counts[c as usize] > 0))?,
-    };
-    let demux = demultiplex(&words, &mask)?;
     let map = if a.map == "prdl" {
         ChannelMap::prdl()
     } else {
@@ -414,100 +564,146 @@ fn channels(a: ChannelsArgs) -> Result<()> {
             .with_context(|| format!("--map {}: not `prdl` and not a readable file", a.map))?;
         ChannelMap::from_toml(&text).with_context(|| a.map.clone())?
     };
-    let converted = map
-        .convert(&demux)
-        .with_context(|| format!("applying the channel map to the channels {mask}"))?;
-    check_scans_valid(&a.file, words.len(), &demux, &mask)?;
-    let fs = a.rate;
-    let n = demux.scans;
-    // Lost telemetry from the ramp, rotor speed from the 1/rev pulse, carriage speed.
-    let role_codes = |role: ChannelRole| -> Option<&[u16]> {
+    let role = |role: ChannelRole| {
         map.channels()
             .iter()
             .find(|c| c.role == Some(role))
-            .and_then(|c| demux.channel(c.id).ok())
+            .map(|c| c.id)
     };
-    let ramp = role_codes(ChannelRole::Ramp)
-        .map(|c| ramp_jumps(c, RampCheck::default()))
-        .transpose()?;
-    let mut azimuth: Option<Vec<f64>> = None;
-    let mut speed_hz: Option<f64> = None;
-    if let Some(c) = role_codes(ChannelRole::OnePerRev) {
-        let volts: Vec<f64> = c.iter().map(|&v| code_to_volts(v)).collect();
-        let (lo, hi) = volts
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| {
-                (l.min(v), h.max(v))
-            });
-        if hi > lo {
-            if let Ok(track) = pulse_times(&volts, fs, 0.5 * (lo + hi))
-                .map_err(anyhow::Error::from)
-                .and_then(|t| Ok(AzimuthTrack::from_pulses(t, 0.0)?))
-            {
-                let s = track.rotor_speed();
-                speed_hz =
-                    Some(s.iter().sum::<f64>() / s.len() as f64 / (2.0 * std::f64::consts::PI));
-                azimuth = Some(
-                    (0..n)
-                        .map(|k| track.azimuth(k as f64 / fs).unwrap_or(f64::NAN))
-                        .collect(),
-                );
-            }
-        }
-    }
-    let carriage = role_codes(ChannelRole::CarriagePosition)
-        .and_then(|c| carriage_speed(c, fs, POSITION_PULSE_SPACING).ok());
-    if let Some(out) = &a.out {
-        let mut columns = vec!["time_s".to_string()];
-        if azimuth.is_some() {
-            columns.push("azimuth_rad".into());
-        }
-        columns.extend(
-            converted
-                .iter()
-                .map(|(c, _)| format!("{}_{}", c.name, c.unit.replace('/', "p"))),
+    let first = first_pass(&a.file, role(ChannelRole::Ramp))?;
+    if first.words == 0 {
+        bail!(
+            "{}: the file is empty: no tagged words found",
+            a.file.display()
         );
-        let mut meta = BTreeMap::new();
-        meta.insert("rotorstate.source".into(), a.file.display().to_string());
-        let mut w = TimeSeriesWriter::create(out, &columns, meta)?;
-        let mut row = vec![0.0; columns.len()];
-        for k in 0..n {
-            let mut i = 0;
-            row[i] = k as f64 / fs;
-            i += 1;
-            if let Some(az) = &azimuth {
-                row[i] = az[k];
-                i += 1;
-            }
-            for (_, v) in &converted {
-                row[i] = v.get(k).copied().unwrap_or(f64::NAN);
-                i += 1;
-            }
-            w.write(&row)?;
+    }
+    let mask = match &a.mask {
+        Some(m) => parse_mask(m)?,
+        None => ChannelMask::from_channels((0..64u32).filter(|&c| first.counts[c as usize] > 0))?,
+    };
+    let mut demux = ScanDemux::new(&mask)?;
+    map.check_enabled(&mask)
+        .with_context(|| format!("applying the channel map to the channels {mask}"))?;
+    let slot = |id: u8| demux.channels().iter().position(|&c| c == id);
+    let mapped: Vec<(&rotorstate::daq::Channel, usize)> = map
+        .channels()
+        .iter()
+        .map(|c| (c, slot(c.id).expect("checked enabled")))
+        .collect();
+    let fs = a.rate;
+    let ramp_slot = role(ChannelRole::Ramp).and_then(slot);
+    let mut ramp = ramp_slot
+        .map(|_| first.ramp.tracker(RampCheck::default()))
+        .transpose()?;
+    let pulse_id = role(ChannelRole::OnePerRev)
+        .filter(|&c| first.hi[usize::from(c)] > first.lo[usize::from(c)]);
+    let pulse_slot = pulse_id.and_then(slot);
+    let mut pulse = pulse_id.map(|c| {
+        let (lo, hi) = (first.lo[usize::from(c)], first.hi[usize::from(c)]);
+        PulseDetector::new(0.5 * (code_to_volts(lo) + code_to_volts(hi)), fs)
+    });
+    let carriage_id = role(ChannelRole::CarriagePosition);
+    let carriage_slot = carriage_id.and_then(slot);
+    let mut carriage = carriage_id.and_then(|c| {
+        CarriageTracker::new(
+            first.lo[usize::from(c)],
+            first.hi[usize::from(c)],
+            fs,
+            POSITION_PULSE_SPACING,
+        )
+        .ok()
+    });
+    let (mut carriage_sum, mut carriage_n) = (0.0, 0usize);
+    let mut columns = vec!["time_s".to_string()];
+    if pulse.is_some() {
+        columns.push("azimuth_rad".into());
+    }
+    columns.extend(
+        mapped
+            .iter()
+            .map(|(c, _)| format!("{}_{}", c.name, c.unit.replace('/', "p"))),
+    );
+    let mut writer = match &a.out {
+        Some(out) => {
+            let mut meta = BTreeMap::new();
+            meta.insert("rotorstate.source".into(), a.file.display().to_string());
+            Some(TimeSeriesWriter::create(out, &columns, meta)?)
         }
+        None => None,
+    };
+    let mut azimuth = pulse.map(|_| AzimuthRows::new(fs, columns.len()));
+    let offset = 1 + usize::from(azimuth.is_some());
+    let mut row = vec![f64::NAN; columns.len()];
+    let mut k = 0u64;
+    let mut on_scan = |scan: &[u16]| -> Result<()> {
+        let present = |s: Option<usize>| s.map(|s| scan[s]).filter(|&c| c != MISSING_CODE);
+        if let (Some(r), Some(c)) = (&mut ramp, present(ramp_slot)) {
+            r.push(c);
+        }
+        if let (Some(t), Some(c)) = (&mut carriage, present(carriage_slot)) {
+            if let Some(s) = t.push(k, c) {
+                carriage_sum += s.speed;
+                carriage_n += 1;
+            }
+        }
+        let pulse_at = match (&mut pulse, present(pulse_slot)) {
+            (Some(p), Some(c)) => p.push(k, code_to_volts(c)),
+            _ => None,
+        };
+        row[0] = k as f64 / fs;
+        for (i, (c, s)) in mapped.iter().enumerate() {
+            row[offset + i] = c.from_code(scan[*s]);
+        }
+        k += 1;
+        match &mut azimuth {
+            Some(az) => {
+                if let Some(t) = pulse_at {
+                    az.pulse(t, &mut writer)?;
+                }
+                az.row(&row, &mut writer)
+            }
+            None => match &mut writer {
+                Some(w) => Ok(w.write(&row)?),
+                None => Ok(()),
+            },
+        }
+    };
+    for_each_tagged_chunk(&a.file, |words, _, _| demux.feed(words, &mut on_scan))?;
+    demux.finish(&mut on_scan)?;
+    let speed_hz = match azimuth {
+        Some(az) => az.finish(&mut writer)?,
+        None => None,
+    };
+    let counts = demux.counts().clone();
+    check_scans_valid(&a.file, &counts, demux.channels().len(), &mask)?;
+    let ramp = ramp.map(|r| r.finish());
+    if let Some(w) = writer {
         w.finish()?;
     }
+    let carriage = (carriage_n > 0).then(|| (carriage_sum / carriage_n as f64, carriage_n));
     let channels_found: Vec<serde_json::Value> = (0..64usize)
-        .filter(|&c| counts.counts[c] > 0)
-        .map(|c| json!({"id": c, "words": counts.counts[c], "enabled": mask.contains(c as u8)}))
+        .filter(|&c| first.counts[c] > 0)
+        .map(|c| json!({"id": c, "words": first.counts[c], "enabled": mask.contains(c as u8)}))
         .collect();
     if a.json {
         return print_json(&json!({
-            "words": words.len(),
+            "words": first.words,
             "channels": channels_found,
-            "scans": demux.scans,
-            "incomplete_scans": demux.incomplete_scans,
-            "unexpected_words": demux.unexpected.len(),
-            "ramp_jumps": ramp.as_ref().map(|r| r.jumps.len()),
+            "scans": counts.scans,
+            "incomplete_scans": counts.incomplete_scans,
+            "missing_words": counts.missing.iter().sum::<u64>(),
+            "unexpected_words": counts.unexpected,
+            "ramp_jumps": ramp.as_ref().map(|r| r.jump_count),
+            "ramp_lost_samples": ramp.as_ref().map(|r| r.lost_samples),
             "rotor_speed_hz": speed_hz,
-            "carriage_speed_m_s": carriage.as_ref().map(|c| c.iter().map(|s| s.speed).sum::<f64>() / c.len().max(1) as f64),
-            "mapped": converted.iter().map(|(c, _)| json!({"id": c.id, "name": c.name, "unit": c.unit})).collect::<Vec<_>>(),
+            "carriage_speed_m_s": carriage.map(|c| c.0),
+            "mapped": mapped.iter().map(|(c, _)| json!({"id": c.id, "name": c.name, "unit": c.unit})).collect::<Vec<_>>(),
         }));
     }
     println!(
         "{}: {} words, channels enabled {mask}",
         a.file.display(),
-        words.len()
+        first.words
     );
     println!("{:>8} {:>10} {:>9}", "channel", "words", "enabled");
     for c in &channels_found {
@@ -524,15 +720,13 @@ fn channels(a: ChannelsArgs) -> Result<()> {
     }
     println!(
         "{} scans ({} incomplete), {} unexpected words",
-        demux.scans,
-        demux.incomplete_scans,
-        demux.unexpected.len()
+        counts.scans, counts.incomplete_scans, counts.unexpected
     );
     match &ramp {
         Some(r) if r.jumps.is_empty() => println!("ramp channel: no jumps — no telemetry lost"),
         Some(r) => println!(
             "ramp channel: {} jump(s) — telemetry lost there",
-            r.jumps.len()
+            r.jump_count
         ),
         None => println!("no ramp channel in the map: lost data cannot be checked"),
     }
@@ -542,18 +736,12 @@ fn channels(a: ChannelsArgs) -> Result<()> {
             s * 60.0
         );
     }
-    if let Some(c) = &carriage {
-        if !c.is_empty() {
-            println!(
-                "carriage speed from the 10 ft pulses: {:.3} m/s (mean of {} intervals)",
-                c.iter().map(|s| s.speed).sum::<f64>() / c.len() as f64,
-                c.len()
-            );
-        }
+    if let Some((speed, n)) = carriage {
+        println!("carriage speed from the 10 ft pulses: {speed:.3} m/s (mean of {n} intervals)");
     }
     println!(
         "mapped channels: {}",
-        converted
+        mapped
             .iter()
             .map(|(c, _)| format!("{} ({}, {})", c.id, c.name, c.unit))
             .collect::<Vec<_>>()

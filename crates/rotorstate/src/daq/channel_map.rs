@@ -104,7 +104,13 @@ impl Channel {
             .fold(0.0, |acc, &c| acc * volts + c)
     }
     /// Engineering value of a 10-bit code.
+    ///
+    /// [`MISSING_CODE`](super::tagged::MISSING_CODE) (a word lost from its scan) gives NaN:
+    /// the explicit marker of a missing sample in a row of `daq channels`.
     pub fn from_code(&self, code: u16) -> f64 {
+        if code == super::tagged::MISSING_CODE {
+            return f64::NAN;
+        }
         self.from_volts(code_to_volts(code))
     }
 }

@@ -41,8 +41,8 @@ pub use format::{
     MAX_WORD_BITS, PRDL_SYNC,
 };
 pub use signals::{
-    carriage_speed, ramp_jumps, CarriageSpeed, RampCheck, RampJump, RampReport,
-    POSITION_PULSE_SPACING,
+    carriage_speed, ramp_jumps, CarriageSpeed, CarriageTracker, PulseDetector, RampCheck, RampJump,
+    RampReport, RampStats, RampTracker, MAX_LISTED_JUMPS, POSITION_PULSE_SPACING,
 };
 pub use sync::{
     decode_all, Frame, FrameCollector, FrameSink, FrameSynchronizer, LockEvent, LostSpan,
@@ -51,8 +51,9 @@ pub use sync::{
 pub use synthetic::{RecordingTruth, SyntheticRecording};
 pub use tagged::{
     census, channel_of, code_of, code_to_volts, demultiplex, getchn, tag, words_from_le_bytes,
-    words_to_le_bytes, BufferCard, ChannelCensus, ChannelMask, ChannelRecord, Demux, RecordStatus,
-    UnexpectedWord, CHANNEL_BITS, MAX_CHANNEL, VALUE_BITS, VOLTS_PER_CODE,
+    words_to_le_bytes, BufferCard, ChannelCensus, ChannelMask, ChannelRecord, Demux, DemuxCounts,
+    RecordStatus, ScanDemux, UnexpectedWord, CHANNEL_BITS, MAX_CHANNEL, MISSING_CODE, VALUE_BITS,
+    VOLTS_PER_CODE,
 };
 
 #[cfg(test)]

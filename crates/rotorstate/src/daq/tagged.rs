@@ -285,13 +285,157 @@ pub struct UnexpectedWord {
     pub channel: u8,
 }
 
+/// Marker of a missing word in a scan from [`ScanDemux`] and in [`Demux::codes`]: no 10-bit
+/// code has this value.
+pub const MISSING_CODE: u16 = u16::MAX;
+
+/// Counts of a demultiplexed record ([`ScanDemux::counts`]).
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub struct DemuxCounts {
+    /// Scans begun.
+    pub scans: u64,
+    /// Scans missing one or more words (a word lost, or the record ending inside a scan).
+    pub incomplete_scans: u64,
+    /// Words missing from incomplete scans, per enabled channel (ascending).
+    pub missing: Vec<u64>,
+    /// Words of channels not enabled (refused, not used).
+    pub unexpected: u64,
+    /// Words seen.
+    pub words: u64,
+}
+
+/// A streaming demultiplexer: words go in by chunks ([`ScanDemux::feed`]), every scan comes
+/// out as soon as it is complete — or known to be incomplete — as one code per enabled channel
+/// (ascending), [`MISSING_CODE`] where its word is missing. A scan with a lost word is
+/// therefore **filled with the marker, never shifted**: slot `i` of every scan is always
+/// channel `i`. State across chunks: the partial scan only (O(channels)).
+///
+/// The buffer card's order (MODEL.md §8): each scan has one word per enabled channel,
+/// ascending. A word of a channel earlier than expected starts a new scan (the rest of the
+/// current one is missing); a later one means the words in between are missing; a word of a
+/// channel not enabled is set aside as unexpected.
+#[derive(Debug, Clone)]
+pub struct ScanDemux {
+    channels: Vec<u8>,
+    slot: [usize; 64],
+    scan: Vec<u16>,
+    next: usize,
+    in_scan: bool,
+    broken: bool,
+    counts: DemuxCounts,
+}
+
+impl ScanDemux {
+    /// A demultiplexer for the channels of `mask`; an empty mask is refused.
+    pub fn new(mask: &ChannelMask) -> Result<Self, DaqError> {
+        if mask.is_empty() {
+            return Err(DaqError::Signal {
+                signal: "tagged-word record".into(),
+                reason: "no channel is enabled: give the channels the buffer card passed".into(),
+            });
+        }
+        let channels: Vec<u8> = mask.channels().collect();
+        let mut slot = [usize::MAX; 64];
+        for (i, &c) in channels.iter().enumerate() {
+            slot[usize::from(c)] = i;
+        }
+        let n = channels.len();
+        Ok(ScanDemux {
+            channels,
+            slot,
+            scan: vec![MISSING_CODE; n],
+            next: 0,
+            in_scan: false,
+            broken: false,
+            counts: DemuxCounts {
+                missing: vec![0; n],
+                ..DemuxCounts::default()
+            },
+        })
+    }
+
+    /// The enabled channels, ascending (the order of the codes in a scan).
+    pub fn channels(&self) -> &[u8] {
+        &self.channels
+    }
+
+    /// The counts so far.
+    pub fn counts(&self) -> &DemuxCounts {
+        &self.counts
+    }
+
+    /// Feed the next words; `each` gets every scan completed by them, in order. Its error
+    /// stops the feeding.
+    pub fn feed<E>(
+        &mut self,
+        words: &[u16],
+        mut each: impl FnMut(&[u16]) -> Result<(), E>,
+    ) -> Result<(), E> {
+        let n = self.channels.len();
+        for &w in words {
+            self.counts.words += 1;
+            let s = self.slot[usize::from(channel_of(w))];
+            if s == usize::MAX {
+                self.counts.unexpected += 1;
+                continue;
+            }
+            if self.in_scan && s < self.next {
+                // The current scan ended early.
+                self.close(&mut each)?;
+            }
+            if !self.in_scan {
+                self.counts.scans += 1;
+                self.in_scan = true;
+                self.next = 0;
+                self.broken = false;
+            }
+            if s > self.next {
+                for m in &mut self.counts.missing[self.next..s] {
+                    *m += 1;
+                }
+                self.broken = true;
+            }
+            self.scan[s] = code_of(w);
+            self.next = s + 1;
+            if self.next == n {
+                self.close(&mut each)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// The end of the record: a scan begun is delivered (its missing words marked).
+    pub fn finish<E>(&mut self, mut each: impl FnMut(&[u16]) -> Result<(), E>) -> Result<(), E> {
+        if self.in_scan {
+            self.close(&mut each)?;
+        }
+        Ok(())
+    }
+
+    fn close<E>(&mut self, each: &mut impl FnMut(&[u16]) -> Result<(), E>) -> Result<(), E> {
+        let n = self.channels.len();
+        if self.next < n {
+            for m in &mut self.counts.missing[self.next..] {
+                *m += 1;
+            }
+            self.broken = true;
+        }
+        self.counts.incomplete_scans += u64::from(self.broken);
+        self.in_scan = false;
+        self.next = 0;
+        let r = each(&self.scan);
+        self.scan.fill(MISSING_CODE);
+        r
+    }
+}
+
 /// A record split into scans (one word per enabled channel, ascending) by [`demultiplex`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct Demux {
     /// The enabled channels, ascending.
     pub channels: Vec<u8>,
-    /// Codes of each channel (same order as `channels`); a scan missing a channel's word gets
-    /// no sample there, so the channels can differ in length by the missing samples.
+    /// Codes of each channel (same order as `channels`), one per scan: all channels have
+    /// `scans` codes, [`MISSING_CODE`] where the scan lacks that channel's word.
     pub codes: Vec<Vec<u16>>,
     /// Scans begun.
     pub scans: usize,
@@ -303,82 +447,36 @@ pub struct Demux {
     pub unexpected: Vec<UnexpectedWord>,
 }
 
-/// Split a record into channels, following the buffer card's order: each scan has one word per
-/// enabled channel, ascending. A word of a channel earlier than expected starts a new scan (the
-/// rest of the current one is missing); a later one means the words in between are missing;
-/// a word of a channel not enabled is set aside as unexpected.
-///
-/// An empty `mask` is refused.
+/// Split a whole record into channels with [`ScanDemux`] (see there for the buffer card's
+/// order and the marking of missing words). An empty `mask` is refused.
 pub fn demultiplex(words: &[u16], mask: &ChannelMask) -> Result<Demux, DaqError> {
-    if mask.is_empty() {
-        return Err(DaqError::Signal {
-            signal: "tagged-word record".into(),
-            reason: "no channel is enabled: give the channels the buffer card passed".into(),
-        });
-    }
-    let channels: Vec<u8> = mask.channels().collect();
-    let mut slot = [usize::MAX; 64];
-    for (i, &c) in channels.iter().enumerate() {
-        slot[usize::from(c)] = i;
-    }
-    let n = channels.len();
-    let per = words.len() / n + 1;
-    let mut codes: Vec<Vec<u16>> = (0..n).map(|_| Vec::with_capacity(per)).collect();
-    let mut missing = vec![0usize; n];
-    let mut unexpected = Vec::new();
-    let (mut scans, mut incomplete) = (0usize, 0usize);
-    let mut next = 0usize; // slot expected next within the current scan
-    let mut in_scan = false;
-    let mut broken = false; // the current scan lacks a word
-    for (position, &w) in words.iter().enumerate() {
-        let c = channel_of(w);
-        let s = slot[usize::from(c)];
-        if s == usize::MAX {
-            unexpected.push(UnexpectedWord {
-                position,
-                channel: c,
-            });
-            continue;
+    let mut d = ScanDemux::new(mask)?;
+    let n = d.channels().len();
+    let mut codes: Vec<Vec<u16>> = (0..n).map(|_| Vec::new()).collect();
+    let mut push = |scan: &[u16]| {
+        for (col, &c) in codes.iter_mut().zip(scan) {
+            col.push(c);
         }
-        if !in_scan || s < next {
-            if in_scan {
-                // The current scan ended early.
-                for m in &mut missing[next..] {
-                    *m += 1;
-                }
-                incomplete += 1;
-            }
-            scans += 1;
-            in_scan = true;
-            next = 0;
-            broken = false;
-        }
-        if s > next {
-            for m in &mut missing[next..s] {
-                *m += 1;
-            }
-            broken = true;
-        }
-        codes[s].push(code_of(w));
-        next = s + 1;
-        if next == n {
-            incomplete += usize::from(broken);
-            in_scan = false;
-            next = 0;
-        }
-    }
-    if in_scan {
-        for m in &mut missing[next..] {
-            *m += 1;
-        }
-        incomplete += 1;
-    }
+        Ok::<_, std::convert::Infallible>(())
+    };
+    let Ok(()) = d.feed(words, &mut push);
+    let Ok(()) = d.finish(&mut push);
+    let unexpected = words
+        .iter()
+        .enumerate()
+        .filter(|(_, &w)| !mask.contains(channel_of(w)))
+        .map(|(position, &w)| UnexpectedWord {
+            position,
+            channel: channel_of(w),
+        })
+        .collect();
+    let c = d.counts();
     Ok(Demux {
-        channels,
+        channels: d.channels().to_vec(),
         codes,
-        scans,
-        incomplete_scans: incomplete,
-        missing,
+        scans: c.scans as usize,
+        incomplete_scans: c.incomplete_scans as usize,
+        missing: c.missing.iter().map(|&m| m as usize).collect(),
         unexpected,
     })
 }
