@@ -466,3 +466,143 @@ fn channels_refuses_a_zero_rate_random_bytes_and_an_empty_file() {
         )
     );
 }
+
+/// PRDL channels 2, 3, 7-17 at 1000 Hz: channel 2 a 1/rev pulse at 4 Hz (code 1000 for the
+/// first 10 samples of every 250, else 0), channel 3 a ramp restarting at every pulse, data
+/// channel `c` of scan `k` the code `(3k + c) mod 1024`. Scans listed in `lose` (scan, channel)
+/// lose that word.
+fn prdl_tagged(scans: u64, lose: &[(u64, u8)]) -> Vec<u16> {
+    let card = BufferCard {
+        mask: ChannelMask::from_channels((2..=3).chain(7..=17)).unwrap(),
+        divide: 1,
+        first_channel: 1,
+    };
+    let mut words = Vec::new();
+    let mut frame = Vec::new();
+    for k in 0..scans {
+        let phase = (k % 250) as u32;
+        let mut data: Vec<u32> = (1..=44u32)
+            .map(|c| ((3 * k + u64::from(c)) % 1024) as u32)
+            .collect();
+        data[1] = if phase < 10 { 1000 } else { 0 };
+        data[2] = phase * 4;
+        frame.clear();
+        card.tag_frame(k, &data, &mut frame);
+        words.extend(
+            frame
+                .iter()
+                .filter(|&&w| !lose.contains(&(k, rotorstate::daq::channel_of(w)))),
+        );
+    }
+    words
+}
+
+/// Every row of `daq channels --out` against the generator's known values: the mapped channels
+/// through the PRDL map's polynomials, NaN exactly where a word was lost (the other channels of
+/// that scan intact, none shifted), and the azimuth of pulses at (250m − ½)/1000 s — the
+/// crossing halfway between codes 0 and 1000 — so ψ_k = 2π(k − 249.5)/250, extrapolated at the
+/// same speed before the first pulse and after the last.
+#[test]
+fn channels_rows_are_the_generated_values_with_lost_words_marked_not_shifted() {
+    let dir = tempfile::tempdir().unwrap();
+    let lose = [(1000u64, 9u8), (1001, 17), (2222, 7)];
+    let file = dir.path().join("run.tag");
+    std::fs::write(&file, words_to_le_bytes(&prdl_tagged(3000, &lose))).unwrap();
+    let out = dir.path().join("run.parquet");
+    let v = json(&[
+        "daq",
+        "channels",
+        file.to_str().unwrap(),
+        "--rate",
+        "1000",
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(v["scans"], 3000, "{v}");
+    assert_eq!(v["incomplete_scans"], 3);
+    assert_eq!(v["missing_words"], 3);
+    assert_eq!(v["ramp_jumps"], 0);
+    assert!(
+        (v["rotor_speed_hz"].as_f64().unwrap() - 4.0).abs() < 1e-9,
+        "{v}"
+    );
+    let t = rotorstate_io::timeseries::read_time_series(&out).unwrap();
+    let map = rotorstate::daq::ChannelMap::prdl();
+    let az = t.column("azimuth_rad").unwrap();
+    assert_eq!(az.len(), 3000);
+    for (k, &psi) in az.iter().enumerate() {
+        let want = std::f64::consts::TAU * (k as f64 - 249.5) / 250.0;
+        assert!((psi - want).abs() < 1e-9, "row {k}: {psi} vs {want}");
+    }
+    for c in map.channels() {
+        let col = t
+            .column(&format!("{}_{}", c.name, c.unit.replace('/', "p")))
+            .unwrap();
+        assert_eq!(col.len(), 3000);
+        for (k, &x) in col.iter().enumerate() {
+            let code = match c.id {
+                2 => {
+                    if k % 250 < 10 {
+                        1000
+                    } else {
+                        0
+                    }
+                }
+                3 => (k % 250) as u16 * 4,
+                id => ((3 * k + usize::from(id)) % 1024) as u16,
+            };
+            if lose.contains(&(k as u64, c.id)) {
+                assert!(x.is_nan(), "channel {} row {k}: {x}", c.id);
+            } else {
+                assert_eq!(
+                    x.to_bits(),
+                    c.from_code(code).to_bits(),
+                    "channel {} row {k}",
+                    c.id
+                );
+            }
+        }
+    }
+}
+
+/// A 104 MB tagged-word file (4 million scans of 13 channels, a word lost every 100 000 scans)
+/// goes to Parquet in bounded memory with the counts the generator knows.
+#[test]
+fn a_104_mb_tagged_file_goes_to_parquet_in_bounded_memory() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("big.tag");
+    {
+        use std::io::Write;
+        let mut f = std::io::BufWriter::new(std::fs::File::create(&file).unwrap());
+        // 40 blocks of 100 000 scans; scan 500 of every block loses channel 12's word. The
+        // data codes repeat every 1024 scans and the pulses every 250, so each block is the
+        // same record shifted by a whole number of both (100 000 = 1024·97 + 672: no), hence
+        // built per block.
+        for b in 0..40u64 {
+            let words = prdl_tagged(100_000, &[(500, 12)]);
+            let _ = b;
+            f.write_all(&words_to_le_bytes(&words)).unwrap();
+        }
+    }
+    let bytes = std::fs::metadata(&file).unwrap().len();
+    assert_eq!(bytes, 40 * (100_000 * 13 - 1) * 2);
+    let out = dir.path().join("big.parquet");
+    let (code, stdout, err, rss) = rotorstate_rss(&[
+        "daq",
+        "channels",
+        file.to_str().unwrap(),
+        "--rate",
+        "1000",
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(rss < MAX_RSS, "max RSS {rss} bytes");
+    let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    assert_eq!(v["scans"], 4_000_000);
+    assert_eq!(v["missing_words"], 40);
+    assert_eq!(v["incomplete_scans"], 40);
+    assert!(out.exists());
+}

@@ -670,12 +670,12 @@ fn channels(a: ChannelsArgs) -> Result<()> {
     };
     for_each_tagged_chunk(&a.file, |words, _, _| demux.feed(words, &mut on_scan))?;
     demux.finish(&mut on_scan)?;
+    let counts = demux.counts().clone();
+    check_scans_valid(&a.file, &counts, demux.channels().len(), &mask)?;
     let speed_hz = match azimuth {
         Some(az) => az.finish(&mut writer)?,
         None => None,
     };
-    let counts = demux.counts().clone();
-    check_scans_valid(&a.file, &counts, demux.channels().len(), &mask)?;
     let ramp = ramp.map(|r| r.finish());
     if let Some(w) = writer {
         w.finish()?;

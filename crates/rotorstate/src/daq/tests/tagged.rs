@@ -130,8 +130,13 @@ fn a_lost_word_and_a_stray_channel_are_flagged() {
     assert_eq!(d.scans, 6);
     assert_eq!(d.incomplete_scans, 2);
     assert_eq!(d.missing, vec![0, 1, 1]);
-    assert_eq!(d.channel(3).unwrap(), &[0, 1, 3, 4, 5]);
-    assert_eq!(d.channel(7).unwrap(), &[0, 1, 2, 3, 4]);
+    // Scan k carries code k on every channel: a lost word is marked in its own scan, and
+    // every channel stays aligned with the others (before the fix, channel 3 read
+    // [0, 1, 3, 4, 5]: from scan 2 on, its samples sat one scan early).
+    const M: u16 = MISSING_CODE;
+    assert_eq!(d.channel(2).unwrap(), &[0, 1, 2, 3, 4, 5]);
+    assert_eq!(d.channel(3).unwrap(), &[0, 1, M, 3, 4, 5]);
+    assert_eq!(d.channel(7).unwrap(), &[0, 1, 2, 3, 4, M]);
     assert_eq!(
         d.unexpected,
         vec![UnexpectedWord {
@@ -316,4 +321,56 @@ fn engineering_units_from_gain_offset_and_polynomial() {
         max_relative = 1e-12
     );
     assert_eq!(out[1].0.unit, "rad");
+}
+
+/// The streaming demultiplexer, fed in chunks of every awkward size (1 word, a prime, more than
+/// the record), gives the scans the generator built — code `k + slot` in scan `k` — with the
+/// lost words marked in place, and the same counts as the whole-record path.
+#[test]
+fn scans_stream_across_chunks_with_lost_words_marked_in_place() {
+    let mask = ChannelMask::from_channels([2, 3, 7, 9]).unwrap();
+    let chans = [2u8, 3, 7, 9];
+    let lost = |k: u16, s: usize| (k % 37 == 5 && s == 1) || (k % 53 == 9 && s == 3);
+    let mut words = Vec::new();
+    for k in 0..2000u16 {
+        for (s, &c) in chans.iter().enumerate() {
+            if !lost(k, s) {
+                words.push(tag(c, (k + s as u16) % 1024));
+            }
+        }
+    }
+    let whole = demultiplex(&words, &mask).unwrap();
+    for chunk in [1usize, 7, 997, 100_000] {
+        let mut d = ScanDemux::new(&mask).unwrap();
+        let mut scans: Vec<Vec<u16>> = Vec::new();
+        let mut push = |s: &[u16]| {
+            scans.push(s.to_vec());
+            Ok::<_, ()>(())
+        };
+        for part in words.chunks(chunk) {
+            d.feed(part, &mut push).unwrap();
+        }
+        d.finish(&mut push).unwrap();
+        assert_eq!(scans.len(), 2000, "chunk {chunk}");
+        for (k, scan) in scans.iter().enumerate() {
+            assert_eq!(scan.len(), 4);
+            for (s, &c) in scan.iter().enumerate() {
+                let want = if lost(k as u16, s) {
+                    MISSING_CODE
+                } else {
+                    ((k + s) % 1024) as u16
+                };
+                assert_eq!(c, want, "chunk {chunk}, scan {k}, slot {s}");
+                assert_eq!(whole.codes[s][k], want);
+            }
+        }
+        let n_lost = (0..2000u16)
+            .map(|k| (0..4).filter(|&s| lost(k, s)).count() as u64)
+            .sum::<u64>();
+        let c = d.counts();
+        assert_eq!(c.scans, 2000);
+        assert_eq!(c.missing.iter().sum::<u64>(), n_lost);
+        assert_eq!(c.incomplete_scans as usize, whole.incomplete_scans);
+        assert_eq!(c.words, words.len() as u64);
+    }
 }
