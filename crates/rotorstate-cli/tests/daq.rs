@@ -322,7 +322,7 @@ fn decoded_parquet_rows_are_exactly_the_frames_sent() {
         .collect();
     let time = t.column("time_s").unwrap();
     for (row, &k) in kept.iter().enumerate() {
-        // Exact, bit for bit: the values are written and read back as f64.
+        // Exact, bit for bit: the values are read back as f64.
         assert_eq!(frame[row].to_bits(), (k as f64).to_bits(), "row {row}");
         assert_eq!(time[row].to_bits(), (k as f64 / 1000.0).to_bits());
         for (i, ch) in channels.iter().enumerate() {
@@ -334,6 +334,15 @@ fn decoded_parquet_rows_are_exactly_the_frames_sent() {
             );
         }
     }
+    // The volts are stored as 4-byte FLOAT (exact for 10-bit codes: checked bit for bit above
+    // against the generator's codes), time as DOUBLE and the frame as INT64: 192 bytes a row
+    // against 368 for DOUBLE columns, plus pages and footer.
+    let bytes = std::fs::metadata(&out).unwrap().len();
+    assert!(
+        bytes < 200 * kept.len() as u64,
+        "{bytes} bytes for {} rows",
+        kept.len()
+    );
     let side: serde_json::Value = serde_json::from_str(
         &std::fs::read_to_string(dir.path().join("frames.parquet.json")).unwrap(),
     )

@@ -4,7 +4,9 @@
 //! `<file>.json` for both formats); and the readers the estimators use.
 //!
 //! Parquet files are written with one `REQUIRED DOUBLE` column per series, uncompressed, in row
-//! groups of [`ROW_GROUP_ROWS`] rows. Parquet files from other tools are read too: `DOUBLE`,
+//! groups of [`ROW_GROUP_ROWS`] rows; [`TimeSeriesWriter::create_typed`] stores chosen columns
+//! narrower ([`ColumnType`]: `FLOAT`, `INT64`, values checked to be exact) in row groups of
+//! about [`TYPED_GROUP_BYTES`] of gathered values. Parquet files from other tools are read too: `DOUBLE`,
 //! `FLOAT`, `INT32` and `INT64` columns, `REQUIRED` or `OPTIONAL` (a null is refused with its
 //! column and row), uncompressed or compressed with snappy, zstd, gzip or lz4 (brotli and LZO
 //! are not built in); see `parquet_read` for the checks on the footer.
@@ -16,7 +18,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use parquet::basic::{Repetition, Type as PhysicalType};
-use parquet::data_type::DoubleType;
+use parquet::data_type::{DoubleType, FloatType, Int64Type};
 use parquet::file::metadata::KeyValue;
 use parquet::file::properties::{EnabledStatistics, WriterProperties};
 use parquet::file::writer::SerializedFileWriter;
@@ -27,9 +29,34 @@ use thiserror::Error;
 
 /// Rows per Parquet row group (memory held while writing: this times the columns times 8 bytes).
 pub const ROW_GROUP_ROWS: usize = 16_384;
-/// Distance between two columns of the row group being gathered, in values: one cache line
-/// more than the rows (a power-of-two distance would put every column in the same cache sets).
-const STRIDE: usize = ROW_GROUP_ROWS + 8;
+/// Values gathered per row group by a [`TimeSeriesWriter::create_typed`] table, in bytes (8 per
+/// value while gathering): fewer, larger row groups keep the footer small (its metadata, about
+/// 600 bytes per column chunk, is held in memory until the end).
+pub const TYPED_GROUP_BYTES: usize = 24 << 20;
+
+/// How a column is stored in a Parquet file (a CSV file writes every value as text). Values
+/// are given as `f64`; a narrower type is written only when it holds each value exactly,
+/// otherwise the write is refused naming the column and row.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ColumnType {
+    /// `DOUBLE` (8 bytes a value).
+    Double,
+    /// `FLOAT` (4 bytes a value): for values that are exactly `f32`, such as the volts of a
+    /// 10-bit code (multiples of 10/1024 V within ±5 V).
+    Float,
+    /// `INT64` (8 bytes a value, integers up to ±2⁵³, which read back exactly as `f64`).
+    Int64,
+}
+
+impl ColumnType {
+    fn physical(self) -> PhysicalType {
+        match self {
+            ColumnType::Double => PhysicalType::DOUBLE,
+            ColumnType::Float => PhysicalType::FLOAT,
+            ColumnType::Int64 => PhysicalType::INT64,
+        }
+    }
+}
 
 /// A time-series file that cannot be written or read.
 #[derive(Debug, Error)]
@@ -143,10 +170,22 @@ enum Inner {
     Csv(csv::Writer<BufWriter<File>>),
     Parquet {
         writer: SerializedFileWriter<BufWriter<File>>,
-        /// The row group being gathered, column-major: column `c` at `[c·STRIDE, c·STRIDE + rows)`.
+        /// The row group being gathered, column-major: column `c` at `[c·stride, c·stride + rows)`.
         group: Vec<f64>,
         /// Rows in `group`.
         group_rows: usize,
+        /// Rows per row group.
+        group_capacity: usize,
+        /// Distance between two columns of `group`, in values: one cache line more than the
+        /// rows (a power-of-two distance would put every column in the same cache sets).
+        stride: usize,
+        /// Storage of each column.
+        types: Vec<ColumnType>,
+        /// Column names (for messages).
+        names: Vec<String>,
+        /// Reused buffers for the columns stored narrower, converted at each row group.
+        floats: Vec<f32>,
+        ints: Vec<i64>,
     },
 }
 
@@ -172,10 +211,42 @@ impl std::fmt::Debug for TimeSeriesWriter {
 
 impl TimeSeriesWriter {
     /// Start writing `columns` to `path` (format by extension), with key-value `metadata` (stored
-    /// in the Parquet footer and in the sidecar JSON).
+    /// in the Parquet footer and in the sidecar JSON); Parquet columns are `DOUBLE`, in row
+    /// groups of [`ROW_GROUP_ROWS`] rows.
     pub fn create(
         path: &Path,
         columns: &[String],
+        metadata: BTreeMap<String, String>,
+    ) -> Result<TimeSeriesWriter, TimeSeriesError> {
+        let types = vec![ColumnType::Double; columns.len()];
+        Self::open(path, columns, &types, ROW_GROUP_ROWS, metadata)
+    }
+
+    /// [`Self::create`] with the Parquet storage of each column (`types`, one per column) and
+    /// row groups of about [`TYPED_GROUP_BYTES`] of gathered values (at least
+    /// [`ROW_GROUP_ROWS`] rows): the writer for large tables of narrow values.
+    pub fn create_typed(
+        path: &Path,
+        columns: &[String],
+        types: &[ColumnType],
+        metadata: BTreeMap<String, String>,
+    ) -> Result<TimeSeriesWriter, TimeSeriesError> {
+        if types.len() != columns.len() {
+            return Err(TimeSeriesError::Content {
+                path: path.display().to_string(),
+                reason: format!("{} column types for {} columns", types.len(), columns.len()),
+            });
+        }
+        let rows =
+            (TYPED_GROUP_BYTES / (8 * columns.len().max(1))).max(ROW_GROUP_ROWS) / 1024 * 1024;
+        Self::open(path, columns, types, rows, metadata)
+    }
+
+    fn open(
+        path: &Path,
+        columns: &[String],
+        types: &[ColumnType],
+        group_capacity: usize,
         metadata: BTreeMap<String, String>,
     ) -> Result<TimeSeriesWriter, TimeSeriesError> {
         let format = Format::of(path, Role::Output)?;
@@ -204,8 +275,9 @@ impl TimeSeriesWriter {
                 };
                 let fields = columns
                     .iter()
-                    .map(|c| {
-                        Type::primitive_type_builder(c, PhysicalType::DOUBLE)
+                    .zip(types)
+                    .map(|(c, t)| {
+                        Type::primitive_type_builder(c, t.physical())
                             .with_repetition(Repetition::REQUIRED)
                             .build()
                             .map(Arc::new)
@@ -227,10 +299,17 @@ impl TimeSeriesWriter {
                     .build();
                 let writer = SerializedFileWriter::new(out, Arc::new(schema), Arc::new(props))
                     .map_err(pq)?;
+                let stride = group_capacity + 8;
                 Inner::Parquet {
                     writer,
-                    group: vec![0.0; STRIDE * columns.len()],
+                    group: vec![0.0; stride * columns.len()],
                     group_rows: 0,
+                    group_capacity,
+                    stride,
+                    types: types.to_vec(),
+                    names: columns.to_vec(),
+                    floats: Vec::new(),
+                    ints: Vec::new(),
                 }
             }
         };
@@ -251,10 +330,17 @@ impl TimeSeriesWriter {
 
     fn flush_row_group(&mut self) -> Result<(), TimeSeriesError> {
         let p = self.path.display().to_string();
+        let first_row = self.rows;
         if let Some(Inner::Parquet {
             writer,
             group,
             group_rows,
+            stride,
+            types,
+            names,
+            floats,
+            ints,
+            ..
         }) = &mut self.inner
         {
             let rows = *group_rows;
@@ -268,9 +354,51 @@ impl TimeSeriesWriter {
             let mut rg = writer.next_row_group().map_err(pq)?;
             let mut i = 0;
             while let Some(mut col) = rg.next_column().map_err(pq)? {
-                col.typed::<DoubleType>()
-                    .write_batch(&group[i * STRIDE..i * STRIDE + rows], None, None)
-                    .map_err(pq)?;
+                let values = &group[i * *stride..i * *stride + rows];
+                let inexact = |row: usize, what: &str| TimeSeriesError::Content {
+                    path: p.clone(),
+                    reason: format!(
+                        "column {} row {}: {} is not exactly {what}",
+                        names[i],
+                        first_row - rows + row,
+                        values[row]
+                    ),
+                };
+                match types[i] {
+                    ColumnType::Double => {
+                        col.typed::<DoubleType>()
+                            .write_batch(values, None, None)
+                            .map_err(pq)?;
+                    }
+                    ColumnType::Float => {
+                        floats.clear();
+                        floats.extend(values.iter().map(|&v| v as f32));
+                        if let Some(row) = values
+                            .iter()
+                            .zip(floats.iter())
+                            .position(|(&v, &f)| f64::from(f) != v && !v.is_nan())
+                        {
+                            return Err(inexact(row, "a FLOAT (f32)"));
+                        }
+                        col.typed::<FloatType>()
+                            .write_batch(floats, None, None)
+                            .map_err(pq)?;
+                    }
+                    ColumnType::Int64 => {
+                        ints.clear();
+                        ints.extend(values.iter().map(|&v| v as i64));
+                        if let Some(row) = values
+                            .iter()
+                            .zip(ints.iter())
+                            .position(|(&v, &n)| n as f64 != v || n.unsigned_abs() > 1 << 53)
+                        {
+                            return Err(inexact(row, "an integer within ±2^53"));
+                        }
+                        col.typed::<Int64Type>()
+                            .write_batch(ints, None, None)
+                            .map_err(pq)?;
+                    }
+                }
                 col.close().map_err(pq)?;
                 i += 1;
             }
@@ -297,13 +425,17 @@ impl TimeSeriesWriter {
                 false
             }
             Some(Inner::Parquet {
-                group, group_rows, ..
+                group,
+                group_rows,
+                group_capacity,
+                stride,
+                ..
             }) => {
                 for (c, v) in row.iter().enumerate() {
-                    group[c * STRIDE + *group_rows] = *v;
+                    group[c * *stride + *group_rows] = *v;
                 }
                 *group_rows += 1;
-                *group_rows >= ROW_GROUP_ROWS
+                *group_rows >= *group_capacity
             }
             None => false,
         };
@@ -338,14 +470,18 @@ impl TimeSeriesWriter {
         while !rest.is_empty() {
             let full = match self.inner.as_mut() {
                 Some(Inner::Parquet {
-                    group, group_rows, ..
+                    group,
+                    group_rows,
+                    group_capacity,
+                    stride,
+                    ..
                 }) => {
-                    let take = (ROW_GROUP_ROWS - *group_rows).min(rest.len() / width);
+                    let take = (*group_capacity - *group_rows).min(rest.len() / width);
                     let (now, later) = rest.split_at(take * width);
                     // Column by column: the block is in cache, each column is written in
                     // sequence.
                     let r0 = *group_rows;
-                    for (c, col) in group.chunks_exact_mut(STRIDE).enumerate() {
+                    for (c, col) in group.chunks_exact_mut(*stride).enumerate() {
                         for (g, row) in col[r0..r0 + take].iter_mut().zip(now.chunks_exact(width)) {
                             *g = row[c];
                         }
@@ -353,7 +489,7 @@ impl TimeSeriesWriter {
                     *group_rows += take;
                     self.rows += take;
                     rest = later;
-                    *group_rows >= ROW_GROUP_ROWS
+                    *group_rows >= *group_capacity
                 }
                 _ => unreachable!("checked above"),
             };
@@ -673,6 +809,71 @@ mod tests {
             w.finish().unwrap();
             assert!(std::fs::read(&one).unwrap() == std::fs::read(&blocks).unwrap());
         }
+    }
+
+    /// Narrow columns read back as the same `f64` values, in fewer bytes (4 a `FLOAT` value
+    /// against 8), and a value the narrow type would round is refused, not rounded.
+    #[test]
+    fn typed_columns_round_trip_exactly_and_refuse_inexact_values() {
+        let dir = tempfile::tempdir().unwrap();
+        let cols: Vec<String> = ["time_s", "frame", "v"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+        let types = [ColumnType::Double, ColumnType::Int64, ColumnType::Float];
+        let rows = 3 * ROW_GROUP_ROWS + 5;
+        // Volts of 10-bit codes: -5 + code·10/1024, computed here in f64.
+        let volts = |i: usize| -5.0 + ((i * 37) % 1024) as f64 * 10.0 / 1024.0;
+        let data: Vec<f64> = (0..rows)
+            .flat_map(|i| [i as f64 / 1000.0, i as f64, volts(i)])
+            .collect();
+        let typed = dir.path().join("typed.parquet");
+        let mut w = TimeSeriesWriter::create_typed(&typed, &cols, &types, BTreeMap::new()).unwrap();
+        w.write_rows(&data, 3).unwrap();
+        w.finish().unwrap();
+        let plain = dir.path().join("plain.parquet");
+        let mut w = TimeSeriesWriter::create(&plain, &cols, BTreeMap::new()).unwrap();
+        w.write_rows(&data, 3).unwrap();
+        w.finish().unwrap();
+        let t = read_time_series(&typed).unwrap();
+        assert_eq!(t.rows(), rows);
+        for (i, row) in data.chunks_exact(3).enumerate() {
+            for (c, v) in row.iter().enumerate() {
+                assert_eq!(t.data[c][i].to_bits(), v.to_bits(), "row {i} column {c}");
+            }
+        }
+        let (typed_len, plain_len) = (
+            std::fs::metadata(&typed).unwrap().len(),
+            std::fs::metadata(&plain).unwrap().len(),
+        );
+        // 20 bytes a row against 24, plus the footers.
+        assert!(
+            typed_len < plain_len - 3 * rows as u64,
+            "{typed_len} {plain_len}"
+        );
+
+        for (bad, what) in [
+            (
+                [0.0, 1.0, 0.1],
+                "column v row 1: 0.1 is not exactly a FLOAT (f32)",
+            ),
+            (
+                [0.0, 1.5, 0.5],
+                "column frame row 1: 1.5 is not exactly an integer",
+            ),
+        ] {
+            let path = dir.path().join("bad.parquet");
+            let mut w =
+                TimeSeriesWriter::create_typed(&path, &cols, &types, BTreeMap::new()).unwrap();
+            w.write(&[0.0, 0.0, 0.0]).unwrap();
+            w.write(&bad).unwrap();
+            let e = w.finish().unwrap_err().to_string();
+            assert!(e.contains(what), "{e}");
+            assert!(!path.exists());
+        }
+        assert!(
+            TimeSeriesWriter::create_typed(&typed, &cols, &types[..2], BTreeMap::new()).is_err()
+        );
     }
 
     #[test]

@@ -16,7 +16,7 @@ use rotorstate::daq::{
 };
 use rotorstate::spectral::{pulse_times, AzimuthTrack};
 use rotorstate_io::telemetry::{decode_pcm_file_with, open_regular, read_tagged_file};
-use rotorstate_io::timeseries::TimeSeriesWriter;
+use rotorstate_io::timeseries::{ColumnType, TimeSeriesWriter};
 use serde_json::json;
 
 use crate::common::{print_json, write_text};
@@ -58,7 +58,7 @@ struct DecodeArgs {
     #[arg(long, default_value_t = 1000.0)]
     frame_rate: f64,
     /// Output (.parquet or .csv): `time_s`, `frame`, and `ch{i}_v` per data word i (from 1), in V
-    /// (10-bit codes over −5..+5 V).
+    /// (10-bit codes over −5..+5 V; Parquet: `DOUBLE`, `INT64` and exact `FLOAT` columns).
     #[arg(long)]
     out: Option<PathBuf>,
     /// Print the summary as JSON.
@@ -228,9 +228,13 @@ fn decode(a: DecodeArgs) -> Result<()> {
         Some(out) => {
             let mut columns = vec!["time_s".to_string(), "frame".to_string()];
             columns.extend((1..=data_words).map(|i| format!("ch{i}_v")));
+            // Volts of 10-bit codes are multiples of 10/1024 V within ±5 V, exact in `FLOAT`
+            // (the writer checks): half the bytes of `DOUBLE`, read back as the same `f64`.
+            let mut types = vec![ColumnType::Double, ColumnType::Int64];
+            types.resize(columns.len(), ColumnType::Float);
             let mut meta = BTreeMap::new();
             meta.insert("rotorstate.source".into(), a.raw.display().to_string());
-            Some(TimeSeriesWriter::create(out, &columns, meta)?)
+            Some(TimeSeriesWriter::create_typed(out, &columns, &types, meta)?)
         }
         None => None,
     };
