@@ -4,6 +4,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 use clap::Args;
+use rotorstate::config::units::format_number;
 use rotorstate::config::{Config, Setup};
 use rotorstate_io::config::{load, Source};
 
@@ -80,6 +81,17 @@ impl SpeedArg {
             None => Ok(default),
         }
     }
+
+    /// Where the speed `omega` (rad/s) came from, for the context of an error computed at it:
+    /// `--omega = 27 rad/s` or `rotor.speed = 27 rad/s`.
+    pub fn source(&self, omega: f64) -> String {
+        let key = if self.omega.is_some() {
+            "--omega"
+        } else {
+            "rotor.speed"
+        };
+        format!("{key} = {} rad/s", format_number(omega))
+    }
 }
 
 /// Print a value as pretty JSON on stdout.
@@ -122,9 +134,22 @@ pub fn parse_speed(text: &str, option: &str) -> Result<f64> {
     let q = rotorstate::config::units::Rate::parse(text)
         .map_err(|e| anyhow::anyhow!("{option} {e}"))?;
     if !(q.value() > 0.0 && q.value().is_finite()) {
-        anyhow::bail!("{option} = {text} must be a rotor speed > 0");
+        anyhow::bail!("{option} = {} must be a rotor speed > 0", text.trim());
     }
     Ok(q.value())
+}
+
+/// `value` of `option` when it is finite, > 0 and at most `max` (in `unit`), or an error
+/// naming the option, the value and the range.
+pub fn positive_at_most(value: f64, option: &str, unit: &str, max: f64) -> Result<f64> {
+    if !(value > 0.0 && value <= max) {
+        anyhow::bail!(
+            "{option} = {} {unit} must be > 0 and at most {} {unit}",
+            format_number(value),
+            format_number(max)
+        );
+    }
+    Ok(value)
 }
 
 /// Hz from rad/s.

@@ -118,7 +118,10 @@ mod tests {
         ] {
             assert_eq!(
                 e,
-                format!("{}:1:7: unclosed table, expected `]`", p.display())
+                format!(
+                    "{}:1:7: unclosed table, expected `]` in `[rotor`",
+                    p.display()
+                )
             );
         }
         let e = merged_text(Source::File(Path::new("/dev/zero")), &[])

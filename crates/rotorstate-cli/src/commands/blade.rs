@@ -29,7 +29,9 @@ pub fn run(args: Args) -> Result<()> {
     let setup = args.config.setup("prdl")?;
     let omega = args.speed.or(setup.rotor.speed())?;
     let blade = &setup.blade;
-    let modes = blade.modes_at(omega).context("computing blade modes")?;
+    let modes = blade
+        .modes_at(omega)
+        .with_context(|| format!("computing blade modes at {}", args.speed.source(omega)))?;
     let rotor = setup.rotor.with_speed(omega);
     let at_speed = Setup {
         rotor: rotor.clone(),

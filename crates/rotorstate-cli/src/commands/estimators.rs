@@ -17,7 +17,7 @@ use rotorstate_report::{LineChart, Series};
 use serde_json::json;
 
 use super::number::num;
-use crate::common::{finite, print_json, write_text, ConfigArgs, SpeedArg};
+use crate::common::{finite, positive_at_most, print_json, write_text, ConfigArgs, SpeedArg};
 
 /// Stations from `--sensors` (radius fractions or radii with a unit), or the configuration's.
 fn stations(arg: &[String], name: &str, setup: &rotorstate::config::Setup) -> Result<Vec<f64>> {
@@ -69,6 +69,10 @@ pub struct DesignArgs {
     json: bool,
 }
 
+/// Largest degree of stability α/Ω accepted by `design-filter --alpha`, per rev: a filter pole
+/// a thousand times faster than the rotor is far beyond any useful design.
+const MAX_ALPHA_PER_REV: f64 = 1e3;
+
 /// Run `rotorstate design-filter`.
 pub fn design_filter(a: DesignArgs) -> Result<()> {
     let setup = a.config.setup("bittanti-lovera")?;
@@ -76,7 +80,7 @@ pub fn design_filter(a: DesignArgs) -> Result<()> {
     let modes = setup
         .blade
         .modes_at(omega)
-        .context("computing blade modes")?;
+        .with_context(|| format!("computing blade modes at {}", a.speed.source(omega)))?;
     rotorstate::numerics::check_harmonics("--harmonics", a.harmonics)?;
     let x = stations(&a.sensors, "--sensors", &setup)?;
     let metric = match a.metric.as_str() {
@@ -84,14 +88,17 @@ pub fn design_filter(a: DesignArgs) -> Result<()> {
         "complex" => ErrorMetric::Complex,
         m => bail!("--metric = {m}: expected magnitude or complex"),
     };
+    let rate = positive_at_most(a.rate, "--rate", "Hz", rotorstate::sim::params::MAX_RATE)?;
     let alpha = match a.alpha {
-        Some(per_rev) => AlphaSpec::Given(per_rev * omega),
+        Some(per_rev) => AlphaSpec::Given(
+            positive_at_most(per_rev, "--alpha", "per rev", MAX_ALPHA_PER_REV)? * omega,
+        ),
         None => AlphaSpec::ErrorBound {
             bound: a.error_bound,
             metric,
         },
     };
-    let filter = InverseFilterSpec::new(a.modes, x, alpha, a.harmonics, a.rate)
+    let filter = InverseFilterSpec::new(a.modes, x, alpha, a.harmonics, rate)
         .design(&modes)
         .context("designing the inverse-model filter")?;
     let r = filter.report();
@@ -204,7 +211,7 @@ pub fn spillover(a: SpilloverArgs) -> Result<()> {
     let modes = setup
         .blade
         .modes_at(omega)
-        .context("computing blade modes")?;
+        .with_context(|| format!("computing blade modes at {}", a.speed.source(omega)))?;
     rotorstate::numerics::check_harmonics("--harmonics", a.harmonics)?;
     let x = stations(&a.sensors, "--sensors", &setup)?;
     let arr = arrangement(&a.method)?;
@@ -496,10 +503,22 @@ fn spillover_amplitudes(
     let azimuth = data
         .column("azimuth_rad")
         .with_context(|| format!("{}: no azimuth_rad column", path.display()))?;
-    rotorstate::numerics::check_revolutions(azimuth, "--amplitudes-from")
-        .with_context(|| path.display().to_string())?;
     rotorstate::numerics::check_harmonics("--harmonics", h)?;
-    let window = rotorstate::spectral::steady_revolutions(azimuth);
+    // Whole revolutions of the second half (after the start-up transient); a record of one to
+    // two revolutions is fitted whole, with a warning, and a shorter one refused.
+    let window = match rotorstate::numerics::check_revolutions(azimuth, "--amplitudes-from") {
+        Ok(_) => rotorstate::spectral::steady_revolutions(azimuth),
+        Err(short) if short.revolutions >= 1.0 => {
+            eprintln!(
+                "warning: {}: the azimuth spans only {:.4} revolutions (fewer than {}): the spillover amplitudes are fitted over the whole record, start-up transient included, and are rough",
+                path.display(),
+                short.revolutions,
+                short.min
+            );
+            0..azimuth.len()
+        }
+        Err(short) => return Err(short).with_context(|| path.display().to_string()),
+    };
     let offset = 2.0 * std::f64::consts::PI * (blade - 1) as f64 / blades as f64;
     let psi: Vec<f64> = azimuth[window.clone()].iter().map(|p| p + offset).collect();
     (k + 1..=n_modes)

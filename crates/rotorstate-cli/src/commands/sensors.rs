@@ -44,7 +44,7 @@ pub fn run(args: Args) -> Result<()> {
     let modes = setup
         .blade
         .modes_at(omega)
-        .context("computing blade modes")?;
+        .with_context(|| format!("computing blade modes at {}", args.speed.source(omega)))?;
     let array = SensorArray::new(&modes, &stations)?;
     let k = args
         .modes

@@ -73,7 +73,16 @@ pub fn run(args: Args) -> Result<()> {
     let default = "bittanti-lovera";
     let (source, merged) = cfg.merged_text(default)?;
     let setup = cfg.setup(default)?;
-    let mut sim = Simulation::new(&setup).with_context(|| source.clone())?;
+    // A rotor too slow for the periodic solution: blame the key that sets the speed.
+    let mut sim = Simulation::new(&setup)
+        .map_err(|e| match e {
+            rotorstate::sim::SimError::TooSlow { .. } => anyhow::Error::new(e).context(format!(
+                "rotor.speed = {} rad/s",
+                rotorstate::config::units::format_number(setup.rotor.speed())
+            )),
+            e => anyhow::Error::new(e),
+        })
+        .with_context(|| source.clone())?;
     let base = cfg
         .config
         .as_ref()

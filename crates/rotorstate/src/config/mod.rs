@@ -59,7 +59,9 @@ pub enum ConfigError {
     UnknownPreset(String),
 }
 
-/// A [`ConfigError::Field`] for `field = value` with what was expected.
+/// A [`ConfigError::Field`] for `field = value` with what was expected. A value that is a
+/// number written out at length (an `f64` of 1e300 prints 301 digits) is shortened to
+/// [`units::format_number`]'s form.
 pub fn field(
     field: &str,
     value: impl std::fmt::Display,
@@ -67,8 +69,17 @@ pub fn field(
 ) -> ConfigError {
     ConfigError::Field {
         field: field.to_string(),
-        value: value.to_string(),
+        value: short_number(value.to_string()),
         expected: expected.into(),
+    }
+}
+
+/// `text` as written, unless it is a number longer than 16 characters: then in
+/// [`units::format_number`]'s form.
+fn short_number(text: String) -> String {
+    match text.parse::<f64>() {
+        Ok(x) if text.len() > 16 => units::format_number(x),
+        _ => text,
     }
 }
 
@@ -236,17 +247,27 @@ fn located(text: &str, e: &toml::de::Error, message: String) -> ConfigError {
     }
 }
 
-/// Parse TOML text into a table; a syntax error is located in the text.
+/// Parse TOML text into a table; a syntax error is located in the text and quotes the line it
+/// is on (so that the key or section is named), or the word the parser pointed at when the line
+/// is long.
 fn parse_table(text: &str) -> Result<toml::Table, ConfigError> {
     text.parse::<toml::Table>().map_err(|e| {
-        // What the parser pointed at, when it is a word on one line (`duplicate key: rotor`).
-        let at = e
-            .span()
-            .and_then(|s| text.get(s))
-            .filter(|t| !t.trim().is_empty() && t.len() <= 40 && !t.contains('\n'));
-        let message = match at {
-            Some(t) => format!("{}: `{}`", e.message(), t.trim()),
-            None => e.message().to_string(),
+        let one_line = |t: &&str| !t.trim().is_empty() && !t.contains('\n');
+        let line = e.span().and_then(|s| {
+            let start = text[..s.start.min(text.len())]
+                .rfind('\n')
+                .map_or(0, |i| i + 1);
+            let end = text[start..].find('\n').map_or(text.len(), |i| start + i);
+            text.get(start..end)
+        });
+        let word = e.span().and_then(|s| text.get(s));
+        let message = match (
+            line.filter(|t| one_line(t) && t.len() <= 80),
+            word.filter(|t| one_line(t) && t.len() <= 40),
+        ) {
+            (Some(l), _) => format!("{} in `{}`", e.message().trim_end(), l.trim()),
+            (None, Some(w)) => format!("{}: `{}`", e.message(), w.trim()),
+            (None, None) => e.message().to_string(),
         };
         located(text, &e, message)
     })

@@ -144,9 +144,12 @@ fn a_unit_that_does_not_fit_the_field_is_refused() {
 fn toml_syntax_errors_are_one_line_with_their_place() {
     // Before: toml's five-line message with an ASCII-art pointer at the text.
     let e = err(&BASE.replace("[blade]", "[blade"));
-    assert_eq!(e, "line 8, column 7: unclosed table, expected `]`");
+    assert_eq!(
+        e,
+        "line 8, column 7: unclosed table, expected `]` in `[blade`"
+    );
     let e = err(&BASE.replace("chord = 0.5", "chord = 0.5\nblades = 3"));
-    assert_eq!(e, "line 7, column 1: duplicate key: `blades`");
+    assert_eq!(e, "line 7, column 1: duplicate key in `blades = 3`");
     let e = err(&BASE.replace("speed = 27.0", "speed = "));
     assert!(e.starts_with("line 7, column 9: "), "{e}");
     assert!(!e.contains('\n'), "{e}");

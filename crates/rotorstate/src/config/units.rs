@@ -20,6 +20,10 @@ pub trait QuantityKind {
     const SI_UNIT: &'static str;
     /// Examples of accepted strings, for error messages.
     const EXAMPLES: &'static str;
+    /// The largest magnitude accepted, in the SI unit: far beyond any rotor yet physically
+    /// sensible, so that a slip of the exponent (`1e300`, `"5 parsecs"`) is refused where it is
+    /// read instead of overflowing a computation later. [`f64::MAX`] for no limit.
+    const LIMIT: f64;
     /// Parse `"<number> <unit>"` into the SI value, or `None` when the unit does not fit.
     fn parse(text: &str) -> Option<f64>;
 }
@@ -55,7 +59,7 @@ fn normalise(text: &str) -> String {
 }
 
 macro_rules! uom_kind {
-    ($(#[$doc:meta])* $name:ident, $uom:ty, $label:expr, $si:expr, $examples:expr) => {
+    ($(#[$doc:meta])* $name:ident, $uom:ty, $label:expr, $si:expr, $examples:expr, $limit:expr) => {
         $(#[$doc])*
         #[derive(Debug, Clone, Copy, PartialEq)]
         pub enum $name {}
@@ -63,6 +67,7 @@ macro_rules! uom_kind {
             const NAME: &'static str = $label;
             const SI_UNIT: &'static str = $si;
             const EXAMPLES: &'static str = $examples;
+            const LIMIT: f64 = $limit;
             fn parse(text: &str) -> Option<f64> {
                 normalise(text).parse::<$uom>().ok().map(|v| v.value)
             }
@@ -72,25 +77,25 @@ macro_rules! uom_kind {
 
 uom_kind!(
     /// Length, stored in m.
-    LengthKind, q::Length, "length", "m", "\"0.6 m\", \"2 ft\", \"5.7 in\"");
+    LengthKind, q::Length, "length", "m", "\"0.6 m\", \"2 ft\", \"5.7 in\"", 1e3);
 uom_kind!(
     /// Mass, stored in kg.
-    MassKind, q::Mass, "mass", "kg", "\"0.048 kg\", \"48 g\", \"0.1 lb\"");
+    MassKind, q::Mass, "mass", "kg", "\"0.048 kg\", \"48 g\", \"0.1 lb\"", 1e6);
 uom_kind!(
     /// Plane angle, stored in rad.
-    AngleKind, q::Angle, "angle", "rad", "\"0.14 rad\", \"8 deg\"");
+    AngleKind, q::Angle, "angle", "rad", "\"0.14 rad\", \"8 deg\"", 1e4);
 uom_kind!(
     /// Mass per unit length, stored in kg/m.
-    MassPerLengthKind, q::LinearMassDensity, "mass per length", "kg/m", "\"12 kg/m\", \"0.1 lb/ft\"");
+    MassPerLengthKind, q::LinearMassDensity, "mass per length", "kg/m", "\"12 kg/m\", \"0.1 lb/ft\"", 1e6);
 uom_kind!(
     /// Mass density, stored in kg/m³.
-    DensityKind, q::MassDensity, "density", "kg/m³", "\"1.225 kg/m^3\"");
+    DensityKind, q::MassDensity, "density", "kg/m³", "\"1.225 kg/m^3\"", 1e5);
 uom_kind!(
     /// Time, stored in s.
-    TimeKind, q::Time, "time", "s", "\"20 s\", \"500 ms\", \"2 min\"");
+    TimeKind, q::Time, "time", "s", "\"20 s\", \"500 ms\", \"2 min\"", 1e9);
 uom_kind!(
     /// Moment of inertia, stored in kg·m².
-    InertiaKind, q::MomentOfInertia, "moment of inertia", "kg·m²", "\"0.006 kg · m²\"");
+    InertiaKind, q::MomentOfInertia, "moment of inertia", "kg·m²", "\"0.006 kg · m²\"", 1e12);
 
 /// Rotational speed or circular frequency, stored in rad/s. Accepts angular velocities
 /// (`"27 rad/s"`, `"480 rpm"`) and frequencies in cycles (`"4.05 Hz"` = 2π·4.05 rad/s).
@@ -100,6 +105,7 @@ impl QuantityKind for RateKind {
     const NAME: &'static str = "rotational speed or frequency";
     const SI_UNIT: &'static str = "rad/s";
     const EXAMPLES: &'static str = "\"27 rad/s\", \"480 rpm\", \"4.05 Hz\"";
+    const LIMIT: f64 = 1e7;
     fn parse(text: &str) -> Option<f64> {
         let text = normalise(text);
         if let Ok(w) = text.parse::<q::AngularVelocity>() {
@@ -119,6 +125,7 @@ impl QuantityKind for FlexuralStiffnessKind {
     const NAME: &'static str = "flexural stiffness";
     const SI_UNIT: &'static str = "N·m²";
     const EXAMPLES: &'static str = "\"1e5 N m^2\", \"300 lbf in^2\"";
+    const LIMIT: f64 = 1e14;
     fn parse(text: &str) -> Option<f64> {
         let text = normalise(text);
         let (number, unit) = text.split_once(' ')?;
@@ -143,6 +150,7 @@ impl QuantityKind for Dimensionless {
     const NAME: &'static str = "dimensionless number";
     const SI_UNIT: &'static str = "";
     const EXAMPLES: &'static str = "0.3";
+    const LIMIT: f64 = f64::MAX;
     fn parse(text: &str) -> Option<f64> {
         text.trim().parse().ok()
     }
@@ -166,33 +174,56 @@ impl<K: QuantityKind> Quantity<K> {
             kind: PhantomData,
         }
     }
-    /// Parse a string with a unit (or a bare number, taken as SI).
+    /// Parse a string with a unit (or a bare number, taken as SI). A value beyond the kind's
+    /// [`QuantityKind::LIMIT`] is refused.
     pub fn parse(text: &str) -> Result<Self, String> {
-        if let Ok(v) = text.trim().parse::<f64>() {
-            return Ok(Quantity {
+        let q = if let Ok(v) = text.trim().parse::<f64>() {
+            Quantity {
                 si: v,
                 written: text.trim().to_string(),
                 kind: PhantomData,
-            });
-        }
-        match K::parse(text) {
-            Some(v) => Ok(Quantity {
-                si: v,
-                written: format!("\"{}\"", text.trim()),
-                kind: PhantomData,
-            }),
-            None => Err(format!(
-                "\"{}\" is not a {}: expected a number in {} or a string such as {}",
-                text.trim(),
-                K::NAME,
-                if K::SI_UNIT.is_empty() {
-                    "SI"
-                } else {
-                    K::SI_UNIT
+            }
+        } else {
+            match K::parse(text) {
+                Some(v) => Quantity {
+                    si: v,
+                    written: format!("\"{}\"", text.trim()),
+                    kind: PhantomData,
                 },
-                K::EXAMPLES
-            )),
+                None => {
+                    return Err(format!(
+                        "\"{}\" is not a {}: expected a number in {} or a string such as {}",
+                        text.trim(),
+                        K::NAME,
+                        if K::SI_UNIT.is_empty() {
+                            "SI"
+                        } else {
+                            K::SI_UNIT
+                        },
+                        K::EXAMPLES
+                    ))
+                }
+            }
+        };
+        q.within_limit()
+    }
+    /// The quantity, or an error naming it when it is finite but beyond the kind's
+    /// [`QuantityKind::LIMIT`] (non-finite values are left to the field's own check).
+    fn within_limit(self) -> Result<Self, String> {
+        if !(self.si.is_finite() && self.si.abs() > K::LIMIT) {
+            return Ok(self);
         }
+        let si = format_si::<K>(self.si);
+        let value = if self.written == si {
+            si
+        } else {
+            format!("{} = {si}", self.written)
+        };
+        Err(format!(
+            "{value} is out of range: a {} must be finite and at most {} in magnitude (a physically sensible limit, far beyond any rotor)",
+            K::NAME,
+            format_si::<K>(K::LIMIT)
+        ))
     }
     /// The value in SI units.
     pub fn value(&self) -> f64 {
@@ -206,9 +237,21 @@ impl<K: QuantityKind> Quantity<K> {
 
 fn format_si<K: QuantityKind>(value: f64) -> String {
     if K::SI_UNIT.is_empty() {
-        format!("{value}")
+        format_number(value)
     } else {
-        format!("{value} {}", K::SI_UNIT)
+        format!("{} {}", format_number(value), K::SI_UNIT)
+    }
+}
+
+/// A number for a message, as short as Rust writes it: `{}` in the everyday range
+/// `1e-4 ≤ |x| < 1e6` (and for 0, ±inf, NaN), `{:e}` outside it, so that a huge or tiny value
+/// never prints as hundreds of digits (`1e300`, not `1000…0`).
+pub fn format_number(x: f64) -> String {
+    let a = x.abs();
+    if !x.is_finite() || a == 0.0 || (1e-4..1e6).contains(&a) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
     }
 }
 
@@ -227,11 +270,13 @@ impl<'de, K: QuantityKind> Deserialize<'de> for Quantity<K> {
                 write!(f, "a {} as a number in SI or a string with a unit", K::NAME)
             }
             fn visit_f64<E: de::Error>(self, v: f64) -> Result<Self::Value, E> {
-                Ok(Quantity {
+                Quantity {
                     si: v,
                     written: format_si::<K>(v),
                     kind: PhantomData,
-                })
+                }
+                .within_limit()
+                .map_err(E::custom)
             }
             fn visit_i64<E: de::Error>(self, v: i64) -> Result<Self::Value, E> {
                 self.visit_f64(v as f64)
