@@ -53,6 +53,18 @@ pub enum TableError {
         /// The columns present.
         available: String,
     },
+    /// Two columns of the header share a name (a column asked for by name would be ambiguous).
+    #[error("{path}: columns {first} and {second} are both named \"{column}\"; column names must be unique")]
+    DuplicateColumn {
+        /// The file.
+        path: String,
+        /// The name they share.
+        column: String,
+        /// Its first column, 1-based.
+        first: usize,
+        /// The column that repeats it, 1-based.
+        second: usize,
+    },
 }
 
 /// A table of numbers read from CSV, by column.
@@ -119,6 +131,16 @@ pub fn read_table_from(reader: impl std::io::Read, source: &str) -> Result<Table
         .iter()
         .map(str::to_string)
         .collect();
+    for (j, name) in names.iter().enumerate() {
+        if let Some(i) = names[..j].iter().position(|n| n == name) {
+            return Err(TableError::DuplicateColumn {
+                path: source.to_string(),
+                column: name.clone(),
+                first: i + 1,
+                second: j + 1,
+            });
+        }
+    }
     let mut columns = vec![Vec::new(); names.len()];
     for record in rdr.records() {
         let record = record.map_err(|error| TableError::Csv {
@@ -187,6 +209,11 @@ mod tests {
         assert_eq!(
             t.column("q").unwrap_err().to_string(),
             "s.csv: no column \"q\"; the columns are xi, eta"
+        );
+        let e = read_table_from("t,u,u\n0,1,2\n".as_bytes(), "d.csv").unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "d.csv: columns 2 and 3 are both named \"u\"; column names must be unique"
         );
     }
 }

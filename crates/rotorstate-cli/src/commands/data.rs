@@ -76,4 +76,3 @@ pub fn sample_time(table: &Table) -> Result<f64> {
     }
     Ok(ts)
 }
-

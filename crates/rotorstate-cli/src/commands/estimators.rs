@@ -358,6 +358,32 @@ pub struct PlaceArgs {
     json: bool,
 }
 
+/// A placement error with the option its value came from (`k` modes, from `--modes` or `--count`).
+fn placement_error(e: PlacementError, a: &PlaceArgs, k: usize) -> anyhow::Error {
+    let list = |v: &[f64]| v.iter().map(f64::to_string).collect::<Vec<_>>().join(",");
+    let modes = match a.modes {
+        Some(m) => format!("--modes = {m}"),
+        None => format!("--count = {} (the modes default to {k})", a.count),
+    };
+    let option = match &e {
+        PlacementError::Spacing(_) | PlacementError::SpacingWiderThanBounds { .. } => {
+            format!("--min-spacing = {}", a.min_spacing)
+        }
+        PlacementError::CandidateOffBlade { .. } => {
+            format!("--candidates = {}", list(&a.candidates))
+        }
+        PlacementError::Bounds { .. } => format!("--bounds = {}", list(&a.bounds)),
+        PlacementError::FixedOffBlade { .. } | PlacementError::TooManyFixed { .. } => {
+            format!("--fixed = {}", list(&a.fixed))
+        }
+        PlacementError::Count(c) if c.field == "grid" => format!("--grid = {}", a.grid),
+        PlacementError::Count(c) if c.field == "modes" => modes,
+        PlacementError::Modes { .. } | PlacementError::TooFewSensors { .. } => modes,
+        _ => return anyhow::Error::new(e).context("placing sensors"),
+    };
+    anyhow::Error::new(e).context(format!("placing sensors with {option}"))
+}
+
 /// Evaluations above which `place` shows a progress bar (when stderr is a terminal).
 const PROGRESS_EVALUATIONS: u64 = 200_000;
 
@@ -368,7 +394,10 @@ pub fn place_sensors(a: PlaceArgs) -> Result<()> {
     let modes = setup
         .blade
         .modes_at(omega)
-        .context("computing blade modes")?;
+        .with_context(|| match &a.speed.omega {
+            Some(t) => format!("computing blade modes at --omega = {t}"),
+            None => "computing blade modes".into(),
+        })?;
     let arr = arrangement(&a.method)?;
     rotorstate::numerics::check_count("--count", a.count, 1, usize::MAX)?;
     if a.objective == "spillover" {
@@ -405,7 +434,7 @@ pub fn place_sensors(a: PlaceArgs) -> Result<()> {
     };
     spec.grid = a.grid;
     spec.max_evaluations = a.max_evaluations;
-    let needed = evaluations_needed(&modes, &spec).context("placing sensors")?;
+    let needed = evaluations_needed(&modes, &spec).map_err(|e| placement_error(e, &a, k))?;
     let bar = if needed >= PROGRESS_EVALUATIONS && std::io::stderr().is_terminal() {
         let b = ProgressBar::new(needed);
         b.set_style(
@@ -424,7 +453,7 @@ pub fn place_sensors(a: PlaceArgs) -> Result<()> {
             PlacementError::TooManyEvaluations { needed, limit, free, candidates } => anyhow::anyhow!(
                 "the search would evaluate the objective {needed} times ({free} free sensors among {candidates} candidates), more than --max-evaluations = {limit}: use a coarser --grid, a larger --min-spacing, --fixed sensors, or raise --max-evaluations"
             ),
-            e => anyhow::Error::new(e).context("placing sensors"),
+            e => placement_error(e, &a, k),
         })?;
     bar.finish_and_clear();
     if a.json {

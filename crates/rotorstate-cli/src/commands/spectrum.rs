@@ -124,7 +124,8 @@ pub fn run(args: Args) -> Result<()> {
         "unit²"
     };
     let y_name = args.y.clone().unwrap_or_default();
-    // The library names the channels by role (x, y; u, y for the FRF); name the columns.
+    // The library names the channels by role (x, y; u, y for the FRF); name the columns and file.
+    let file = args.input.input.display().to_string();
     let named = |e: SpectralError| -> anyhow::Error {
         let column = |role: &str| match role {
             "x" | "u" => args.x.clone(),
@@ -132,17 +133,20 @@ pub fn run(args: Args) -> Result<()> {
         };
         match e {
             SpectralError::ZeroPower { channel, role } => anyhow::anyhow!(
-                "{role} column {} has zero power (every segment is constant after detrending): H1, H2 and the coherence are undefined",
+                "{role} column {} of {file} has zero power (every segment is constant after detrending): H1, H2 and the coherence are undefined",
                 column(channel)
             ),
             SpectralError::OutOfRange { channel, max } => anyhow::anyhow!(
-                "the spectrum of column {} is outside the range of f64 (its largest |value| is {max:e}): express the data in another unit",
+                "the spectrum of column {} of {file} is outside the range of f64 (its largest |value| is {max:e}): express the data in another unit",
                 column(channel)
             ),
             SpectralError::NotFinite { channel, index, value } => anyhow::anyhow!(
-                "column {} row {} = {value} is not finite",
+                "column {} of {file} row {} = {value} is not finite",
                 column(channel),
                 index + 1
+            ),
+            SpectralError::TooFewSegments { segments, len, nperseg } => anyhow::anyhow!(
+                "the coherence needs at least 2 segments, but the {len} samples of {file} hold {segments} of --nperseg = {nperseg}: give a smaller --nperseg (a single segment's coherence is 1 whatever the data)"
             ),
             e => e.into(),
         }

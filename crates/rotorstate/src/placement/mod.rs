@@ -104,6 +104,24 @@ pub enum PlacementError {
     /// A spacing that is negative or not finite.
     #[error("minimum spacing = {0} R must be finite and ≥ 0")]
     Spacing(f64),
+    /// A spacing wider than the span between the bounds.
+    #[error("minimum spacing = {spacing} R is wider than the span bounds [{low}, {high}] R")]
+    SpacingWiderThanBounds {
+        /// Spacing, `x/R`.
+        spacing: f64,
+        /// Lower bound, `x/R`.
+        low: f64,
+        /// Upper bound, `x/R`.
+        high: f64,
+    },
+    /// A candidate station off the blade (or not a number).
+    #[error("candidate station {station} R is off the blade (root at {root:.4} R, tip at 1 R)")]
+    CandidateOffBlade {
+        /// Station, `x/R`.
+        station: f64,
+        /// Root `e/R`.
+        root: f64,
+    },
     /// More fixed sensors than sensors in all.
     #[error("{fixed} fixed sensors but only {sensors} sensors in all: the fixed ones are counted in the total")]
     TooManyFixed {
@@ -181,7 +199,7 @@ pub struct PlacementSpec {
     pub fixed: Vec<f64>,
     /// Candidate stations (radius fractions); `None`: `grid` points uniform in the bounds.
     pub candidates: Option<Vec<f64>>,
-    /// Grid size without explicit candidates.
+    /// Grid size without explicit candidates, points (2 to [`MAX_GRID`]; the bounds included).
     pub grid: usize,
     /// Runners-up kept (besides the best).
     pub top: usize,
@@ -445,7 +463,8 @@ fn plan_search(blade: &BladeModes, spec: &PlacementSpec) -> Result<SearchPlan, P
     check_count("sensors", spec.sensors, 1, usize::MAX)?;
     check_count("modes", spec.modes, 1, usize::MAX)?;
     if spec.candidates.is_none() {
-        check_count("grid", spec.grid, 1, MAX_GRID)?;
+        // One point is the lower bound alone: no search. Two are the bounds.
+        check_count("grid", spec.grid, 2, MAX_GRID)?;
     }
     if let Objective::Spillover { harmonics, .. } = &spec.objective {
         check_harmonics("harmonics", *harmonics)?;
@@ -530,9 +549,21 @@ fn check_spec(blade: &BladeModes, spec: &PlacementSpec) -> Result<Vec<f64>, Plac
             root,
         });
     }
+    if spec.min_spacing > hi - lo {
+        return Err(PlacementError::SpacingWiderThanBounds {
+            spacing: spec.min_spacing,
+            low: lo,
+            high: hi,
+        });
+    }
     for &f in &spec.fixed {
         if !(f > root && f <= 1.0) {
             return Err(PlacementError::FixedOffBlade { station: f, root });
+        }
+    }
+    for &c in spec.candidates.iter().flatten() {
+        if !(c > root && c <= 1.0) {
+            return Err(PlacementError::CandidateOffBlade { station: c, root });
         }
     }
     let k = spec.modes;
@@ -588,14 +619,8 @@ fn check_spec(blade: &BladeModes, spec: &PlacementSpec) -> Result<Vec<f64>, Plac
             c.sort_by(f64::total_cmp);
             c
         }
-        None => (0..spec.grid.max(1))
-            .map(|i| {
-                if spec.grid <= 1 {
-                    lo
-                } else {
-                    lo + (hi - lo) * i as f64 / (spec.grid - 1) as f64
-                }
-            })
+        None => (0..spec.grid)
+            .map(|i| lo + (hi - lo) * i as f64 / (spec.grid - 1) as f64)
             .collect(),
     })
 }

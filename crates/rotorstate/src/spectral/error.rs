@@ -26,6 +26,16 @@ pub enum SpectralError {
         /// Segment length asked for.
         nperseg: usize,
     },
+    /// An average that needs two segments or more (the coherence) over a record holding fewer.
+    #[error("the coherence needs at least 2 segments, but {len} samples hold {segments} of nperseg = {nperseg} (a single segment's coherence is 1 whatever the data)")]
+    TooFewSegments {
+        /// Segments in the record.
+        segments: usize,
+        /// Samples in the record.
+        len: usize,
+        /// Segment length, samples.
+        nperseg: usize,
+    },
     /// Two channels that must have equal lengths do not.
     #[error("{first} has {len_first} samples but {second} has {len_second}")]
     LengthMismatch {

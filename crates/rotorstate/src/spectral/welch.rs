@@ -93,11 +93,12 @@ impl WelchSpec {
                 expected: "must be finite and positive".into(),
             });
         }
-        if self.nperseg == 0 {
+        // A segment of one sample has only the DC bin, and detrending empties it: no spectrum.
+        if self.nperseg < 2 {
             return Err(SpectralError::Field {
                 field: "nperseg",
-                value: "0".into(),
-                expected: "must be at least 1".into(),
+                value: self.nperseg.to_string(),
+                expected: "must be at least 2 (one sample has only the DC bin)".into(),
             });
         }
         if self.nperseg > MAX_NPERSEG {
@@ -367,9 +368,19 @@ impl WelchPlan {
     ///
     /// # Errors
     /// As [`WelchPlan::csd`], plus [`SpectralError::ZeroPower`] when `x` or `y` has no power
-    /// (the coherence is 0/0 at every bin).
+    /// (the coherence is 0/0 at every bin), and [`SpectralError::TooFewSegments`] when the record
+    /// holds a single segment (its coherence is 1 at every bin whatever the data).
     pub fn coherence(&mut self, x: &[f64], y: &[f64]) -> Result<Vec<f64>, SpectralError> {
-        Ok(self.cross_spectra_named("x", x, "y", y, true)?.coherence())
+        let s = self.cross_spectra_named("x", x, "y", y, true)?;
+        // One segment gives |G_xy|² = G_xx G_yy exactly: a coherence of 1 whatever the data.
+        if s.segments < 2 {
+            return Err(SpectralError::TooFewSegments {
+                segments: s.segments,
+                len: x.len(),
+                nperseg: self.spec.nperseg,
+            });
+        }
+        Ok(s.coherence())
     }
 
     /// `G_uu`, `G_yy` and `G_uy` in one pass (two FFTs per segment), for H1, H2 and coherence.
