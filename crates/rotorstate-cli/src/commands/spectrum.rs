@@ -133,11 +133,11 @@ pub fn run(args: Args) -> Result<()> {
         };
         match e {
             SpectralError::ZeroPower { channel, role } => anyhow::anyhow!(
-                "{role} column {} of {file} has zero power (every segment is constant after detrending): H1, H2 and the coherence are undefined",
+                "{role} column {} has zero power in {file} (every segment is constant after detrending): H1, H2 and the coherence are undefined",
                 column(channel)
             ),
             SpectralError::OutOfRange { channel, max } => anyhow::anyhow!(
-                "the spectrum of column {} of {file} is outside the range of f64 (its largest |value| is {max:e}): express the data in another unit",
+                "the spectrum of column {} is outside the range of f64 in {file} (its largest |value| is {max:e}): express the data in another unit",
                 column(channel)
             ),
             SpectralError::NotFinite { channel, index, value } => anyhow::anyhow!(
