@@ -420,7 +420,7 @@ fn estimate_blames_the_real_cause_and_refuses_short_records() {
             "--modes",
             "99",
         ],
-        &["--modes = 99 must be between 1 and the 4 modes"],
+        &["modes = 99, but the nominal blade has 4 modes"],
     );
     assert!(!line.contains("--use-sensors"), "{line}");
     refused(
