@@ -3,7 +3,7 @@
 rotorstate on the same configuration (crates/rotorstate/benches/bittanti-modal.toml: 5 blades x 4
 modes, hover, 1 kHz output).
 
-Same model (MODEL.md §5, crates/rotorstate/src/sim/model.rs): per blade and mode
+Same model (docs/model.md §5, crates/rotorstate/src/sim/model.rs): per blade and mode
 R M_j (q''_j + 2 zeta_j w_j q'_j + w_j^2 q_j) = Q_j, Q_j = int_{r0}^R eta_j L dr,
 L = 1/2 rho c a (U_T^2 theta - U_P U_T), U_T = Omega (r + mu R sin psi_k),
 U_P = lambda Omega R + R sum eta_i q'_i + mu Omega R^2 cos psi_k sum eta_i' q_i,

@@ -90,7 +90,7 @@ fn design_filter_json_meets_its_bound_and_places_poles_at_the_characteristic_fre
     for e in errors {
         assert!(e.get("harmonic").is_some() && e.get("complex_error").is_some());
     }
-    // K = 1: poles −α ± jΩ₁(x); for a nearly rigid flap Ω₁(x)² ≈ Ω² x/(x − e) (MODEL.md §2) with
+    // K = 1: poles −α ± jΩ₁(x); for a nearly rigid flap Ω₁(x)² ≈ Ω² x/(x − e) (docs/model.md §2) with
     // Ω = 27 rad/s, x = 0.8 m, e = 0.3 m.
     let poles = v["poles"].as_array().unwrap();
     assert_eq!(poles.len(), 2);
@@ -139,7 +139,7 @@ fn estimate_spillover_and_place_on_the_bittanti_lovera_rotor() {
     let errors = v["errors"].as_array().unwrap();
     assert_eq!(errors.len(), 5, "one row per blade");
     // The bound, derived: in periodic steady state the K = 1 filter's error at harmonic n is
-    // e_n = (F_d(e^{jnΩT}) D_1(jnΩ) − 1) q_{1,n} + F_d(e^{jnΩT}) D_S(jnΩ) q_{S,n} (MODEL.md §3.2:
+    // e_n = (F_d(e^{jnΩT}) D_1(jnΩ) − 1) q_{1,n} + F_d(e^{jnΩT}) D_S(jnΩ) q_{S,n} (docs/model.md §3.2:
     // approximation plus spillover), with the digital filter actually run and the true harmonics
     // q_{j,n} of all four modes read off the simulated record (second half, as the report's
     // window). Its rms is √(e_0² + ½ Σ_{n≥1} |e_n|²); harmonics above 4 carry < 1e-6 rad. The
@@ -235,7 +235,7 @@ fn bad_sensor_sets_are_refused_with_the_reason() {
     assert!(err.contains("--sensors[1] = 1.3 is off the blade"), "{err}");
 }
 
-/// MODEL.md §4: with spillover (N > K) the bias of the harmonic estimator on simulated data is
+/// docs/model.md §4: with spillover (N > K) the bias of the harmonic estimator on simulated data is
 /// T(jnΩ) q_S,n computed from the simulated spillover harmonics — through two commands that share
 /// no code path beyond the sensor model (estimate runs the streaming estimator on accelerations;
 /// spillover evaluates D_K⁻¹ D_S on the true modal harmonics).

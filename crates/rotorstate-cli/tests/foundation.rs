@@ -168,7 +168,7 @@ fn blade_design_numbers_follow_momentum_theory_in_hover() {
     let v = json(&["blade", "--preset", "bittanti-lovera", "--json"]);
     let ct = v["thrust_coefficient"].as_f64().unwrap();
     let lambda = v["inflow_ratio"].as_f64().unwrap();
-    // Hover momentum theory: λ = sqrt(C_T/2); ideal power C_P = C_T^{3/2}/√2 (MODEL.md §1.5).
+    // Hover momentum theory: λ = sqrt(C_T/2); ideal power C_P = C_T^{3/2}/√2 (docs/model.md §1.5).
     assert!(
         (lambda - (ct / 2.0).sqrt()).abs() < 1e-6 * lambda,
         "λ = {lambda}, C_T = {ct}"
@@ -184,7 +184,7 @@ fn blade_design_numbers_follow_momentum_theory_in_hover() {
         (ct - bemt).abs() < 0.05 * bemt,
         "C_T = {ct}, blade-element estimate {bemt}"
     );
-    // γ = ρ a c R⁴ / I_b by hand from the preset's numbers (MODEL.md §1.5, §9): uniform
+    // γ = ρ a c R⁴ / I_b by hand from the preset's numbers (docs/model.md §1.5, §9): uniform
     // m = 12 kg/m hinged at e = 0.3 m, I_b = m (R − e)³/3 = 1826.13 kg·m²; γ = 1.225 · 5.73 ·
     // 0.52 · 8⁴ / I_b = 8.1869.
     let ib = 12.0 * 7.7f64.powi(3) / 3.0;

@@ -1,5 +1,5 @@
 //! Output files written atomically, and the rules every writer of the project follows
-//! (ARCHITECTURE.md, "Errors"):
+//! (docs/architecture.md, "Errors"):
 //!
 //! - **Atomic.** Content goes to a hidden temporary file (or directory) beside the target and is
 //!   renamed into place only when complete, so a failure never leaves half a file and never

@@ -8,7 +8,7 @@
 //!   flap and edge damping, the two flap stiffness tuners, `AdjBlMs`, `AdjFlSt`, `AdjEdSt`),
 //!   the `DISTRIBUTED BLADE PROPERTIES` table (a header of column names, a line of units, then
 //!   `NBlInpSt` rows), and the `BLADE MODE SHAPES` lines: 5 coefficients each of `BldFl1Sh`,
-//!   `BldFl2Sh` and `BldEdgSh`, of `ξ², …, ξ⁶` over the span fraction `ξ` (BlFract, MODEL.md §0);
+//!   `BldFl2Sh` and `BldEdgSh`, of `ξ², …, ξ⁶` over the span fraction `ξ` (BlFract, docs/model.md §0);
 //! - labels with or without parentheses (`BldFlDmp(1)` in NREL's files, `BldFlDmp1` in the
 //!   IEA-15-240-RWT's): ElastoDyn reads these lines by position and ignores their labels, so a
 //!   label is matched here with case, parentheses and underscores ignored;

@@ -1,4 +1,4 @@
-//! Impact-test records from CSV and UFF 58, and averaged FRFs written as UFF 58 (MODEL.md §7).
+//! Impact-test records from CSV and UFF 58, and averaged FRFs written as UFF 58 (docs/model.md §7).
 //!
 //! **CSV (long format).** One row per sample, header with the columns
 //! `time_s`, `force_n` (hammer force, N), `response_mps2` (accelerometer, m/s²), and optionally

@@ -1,4 +1,4 @@
-//! Universal file format dataset 58, "function at nodal DOF" (MODEL.md §7: impact-test inputs),
+//! Universal file format dataset 58, "function at nodal DOF" (docs/model.md §7: impact-test inputs),
 //! ASCII and binary (58b), read and written.
 //!
 //! Layout (I-DEAS / SDRC universal file format, as pyuff writes it): a `    -1` delimiter, the

@@ -1,4 +1,4 @@
-//! Plots of model validation (MODEL.md §6.5): residual correlations with their 99% bands,
+//! Plots of model validation (docs/model.md §6.5): residual correlations with their 99% bands,
 //! simulated against measured output, pole-zero maps, model frequency response against a
 //! non-parametric estimate.
 

@@ -5,7 +5,7 @@
 //! It does no file I/O and prints nothing; files live in `rotorstate-io`, plots and reports in
 //! `rotorstate-report`, the command line in `rotorstate-cli`.
 //!
-//! ## Conventions (MODEL.md §0)
+//! ## Conventions (docs/model.md §0)
 //!
 //! - **Units**: SI everywhere inside the library (m, kg, s, rad, N). Configuration files may write
 //!   a quantity as a string with a unit (`"2 ft"`, `"4.05 Hz"`, `"8 deg"`); see [`config::units`].
@@ -21,10 +21,10 @@
 //!   Blades, modes and sensors are numbered from 1 in everything a user sees, from 0 in code.
 //! - **Sensors**: accelerometer stations are radii `x` in m inside the library; users give radius
 //!   fractions `x/R` (or span fractions in configuration files).
-//! - **Spectra** ([`spectral`], MODEL.md §7): scipy.signal's conventions — one-sided, `density`
+//! - **Spectra** ([`spectral`], docs/model.md §7): scipy.signal's conventions — one-sided, `density`
 //!   (unit²/Hz) or `spectrum` (unit²) scaling, `csd(x, y) = ⟨conj(X)·Y⟩`, so `H1 = G_uy/G_uu`
 //!   has phase `−ωτ` for a delay `τ`. Harmonics per revolution: `x(ψ) = a_0 + Σ Re(a_n e^{jnψ})`.
-//! - **Identification** ([`ident`], MODEL.md §6): polynomials in `q⁻¹` ([`lti`]); *prediction*
+//! - **Identification** ([`ident`], docs/model.md §6): polynomials in `q⁻¹` ([`lti`]); *prediction*
 //!   uses measured past outputs, *simulation* inputs only — the two fits are reported apart.
 //!
 //! ## Usage

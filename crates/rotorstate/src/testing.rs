@@ -8,12 +8,12 @@ use crate::blade::{BladeModes, Mode, ModeShape, ShapeCurve};
 mod zip_eq;
 pub(crate) use zip_eq::zip_eq;
 
-/// A `bittanti-lovera`-like articulated blade (R = 8 m, e = 0.3 m, Ω = 27 rad/s, MODEL.md §9)
+/// A `bittanti-lovera`-like articulated blade (R = 8 m, e = 0.3 m, Ω = 27 rad/s, docs/model.md §9)
 /// with the rigid flap and `n − 1` polynomial bending shapes in `ξ`: odd powers `ξ, ξ³, ξ⁵, …`
 /// made orthogonal to each other and to the rigid flap in `∫_0^1 f g dξ` (the uniform-mass
 /// inner product up to the small offset) by Gram–Schmidt with exact monomial integrals, and
 /// scaled to `η(R) = 1`. The first bending shape is `η_2 = −1.5 ξ + 2.5 ξ³` (node at
-/// `ξ = √0.6`). Frequencies are MODEL.md's 1.03, 2.70, 5.12, 8.51 /rev (they do not enter the
+/// `ξ = √0.6`). Frequencies are docs/model.md §9.1's 1.03, 2.70, 5.12, 8.51 /rev (they do not enter the
 /// accelerometer model).
 pub(crate) fn bl_blade(n: usize) -> BladeModes {
     let (r, e, omega) = (8.0, 0.3, 27.0);

@@ -1,4 +1,4 @@
-//! Blade modal model against independent references (MODEL.md §1): published rotating-beam
+//! Blade modal model against independent references (docs/model.md §1): published rotating-beam
 //! frequencies, the classic Southwell coefficients, analytic hinged and tip-mass cases, the
 //! dense eigen-solver oracle and the thesis's numbers.
 
@@ -98,7 +98,7 @@ fn uniform_cantilever_southwell_coefficients_are_the_classic_ones() {
         );
         assert_relative_eq!(mode.southwell, kj, max_relative = 1e-14);
     }
-    // Offset raises them (MODEL.md §1.3).
+    // Offset raises them (docs/model.md §1.3).
     let offset = uniform(RootCondition::Cantilever, 0.1, 1.1, 1.0, 1.0, 50, 2);
     let ko = FemModel::new(&offset).unwrap();
     assert!(ko.southwell_coefficients()[0] > k[0] + 0.05);
@@ -313,7 +313,7 @@ fn gauss_legendre(n: usize) -> Vec<(f64, f64)> {
 }
 
 /// Rotating flap frequencies (rad/s, ascending) of a uniform blade hinged at `e` by the
-/// Rayleigh–Ritz method — an independent reference for the FEM: the weak form of MODEL.md §1.2,
+/// Rayleigh–Ritz method — an independent reference for the FEM: the weak form of docs/model.md §1.2,
 /// `(K_EI + K_T(Ω)) c = ω² M c` with `T(r) = m Ω² (R² − r²)/2`, on the global polynomial basis
 /// `w_k = P_k(t) − P_k(−1)`, `k = 1..p`, `t = 2(r − e)/(R − e) − 1` (zero deflection at the hinge;
 /// the moment-free root and free tip are natural), integrals exact by Gauss quadrature.
@@ -353,10 +353,10 @@ fn ritz_hinged_uniform(e: f64, big_r: f64, m: f64, ei: f64, omega: f64, p: usize
 }
 
 /// `bittanti-lovera` preset (uniform m = 12 kg/m, EI = 1e5 N·m², hinged at e = 0.3 m, R = 8 m,
-/// Ω = 27 rad/s, MODEL.md §9): the FEM's rotating frequencies against the Rayleigh–Ritz solution
-/// of the same beam. (MODEL.md §9's "≈ 1.03, 2.70, 5.12, 8.51 /rev" were printed from this code,
+/// Ω = 27 rad/s, docs/model.md §9): the FEM's rotating frequencies against the Rayleigh–Ritz solution
+/// of the same beam. (docs/model.md §9's "≈ 1.03, 2.70, 5.12, 8.51 /rev" were printed from this code,
 /// so they are no reference; the rigid-flap Rayleigh quotient `ν² = 1 + (3/2) e/(R − e)` of
-/// MODEL.md §1.2 is, as an upper bound on the nearly rigid first mode.)
+/// docs/model.md §1.2 is, as an upper bound on the nearly rigid first mode.)
 #[test]
 fn bittanti_lovera_preset_frequencies_match_a_rayleigh_ritz_solution() {
     let setup = Config::preset("bittanti-lovera").unwrap().check().unwrap();

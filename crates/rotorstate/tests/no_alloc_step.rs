@@ -1,4 +1,4 @@
-//! `Estimator::step` allocates nothing (ARCHITECTURE.md, "Streaming estimators"): a counting
+//! `Estimator::step` allocates nothing (docs/architecture.md, "Streaming (and streaming estimators)"): a counting
 //! global allocator around many steps of every estimator, including bad samples, resets and
 //! completed revolutions. One test in this binary, so no other thread allocates meanwhile.
 

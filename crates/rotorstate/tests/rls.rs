@@ -1,5 +1,5 @@
 //! Recursive least squares (UDUᵀ and covariance forms) and the periodic-coefficient regression
-//! against batch least squares and MODEL.md §5's closed-form rigid-flap coefficients.
+//! against batch least squares and docs/model.md §5's closed-form rigid-flap coefficients.
 
 use approx::assert_relative_eq;
 use proptest::prelude::*;
@@ -167,7 +167,7 @@ fn udu_stays_positive_definite_over_ten_million_updates() {
     udu_versus_covariance(10_000_000);
 }
 
-/// MODEL.md §5 rigid flap (e = 0) in ψ: β'' + M_c(ψ)β' + M_k(ψ)β = M_θ(ψ)θ + C(ψ).
+/// docs/model.md §5 rigid flap (e = 0) in ψ: β'' + M_c(ψ)β' + M_k(ψ)β = M_θ(ψ)θ + C(ψ).
 struct Flap {
     gamma: f64,
     nu2: f64,

@@ -1,4 +1,4 @@
-//! `rotorstate blade`: the blade's modes, frequencies and design numbers (MODEL.md §1).
+//! `rotorstate blade`: the blade's modes, frequencies and design numbers (docs/model.md §1).
 
 use anyhow::{Context, Result};
 use rotorstate::blade::fit::{elastodyn_coefficients_of, elastodyn_lines};
@@ -38,7 +38,7 @@ pub fn run(args: Args) -> Result<()> {
         ..setup.clone()
     };
     let design = DesignNumbers::from_setup(&at_speed)?;
-    // Thrust from the steady periodic response of the configured flight condition (MODEL.md §5);
+    // Thrust from the steady periodic response of the configured flight condition (docs/model.md §5);
     // a condition without a solution (no collective, say) leaves the thrust numbers out.
     let flight = rotorstate::sim::Simulation::new(&at_speed).map(|sim| {
         let steady = sim.steady().clone();

@@ -1,4 +1,4 @@
-//! `rotorstate campbell`: blade frequencies over rotor speed (MODEL.md §1.3).
+//! `rotorstate campbell`: blade frequencies over rotor speed (docs/model.md §1.3).
 
 use std::path::PathBuf;
 

@@ -1,5 +1,5 @@
 //! `rotorstate daq decode | channels` and `rotorstate calibrate balance`: the lab data path
-//! (MODEL.md §8).
+//! (docs/model.md §8).
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -100,8 +100,12 @@ fn frame_format(spec: &str) -> Result<FrameFormat> {
     if spec == "prdl" {
         return Ok(FrameFormat::prdl());
     }
-    let text = std::fs::read_to_string(spec)
-        .with_context(|| format!("--format {spec}: not `prdl` and not a readable file"))?;
+    let text = rotorstate_io::input::read_input_text(
+        Path::new(spec),
+        rotorstate_io::input::TEXT_LIMIT,
+        "a frame format",
+    )
+    .with_context(|| format!("--format {spec}: not `prdl`, so a frame-format file"))?;
     let config: FrameFormatConfig = toml::from_str(&text)
         .map_err(|e| anyhow::anyhow!("{spec}: {}", e.to_string().trim_end()))?;
     config.check().with_context(|| spec.to_string())
@@ -391,7 +395,7 @@ fn check_scans_valid(
 const MAX_PENDING_VALUES: usize = 2 << 20;
 
 /// Rows of `daq channels` held back one revolution until the 1/rev pulse that closes it, then
-/// written with their azimuth (column 1) — MODEL.md §7.2, the policy of
+/// written with their azimuth (column 1) — docs/model.md §7.2, the policy of
 /// `spectral::azimuth_from_pulses`: pulse `i` is ψ = 2πi, linear in time between pulses, and
 /// before the first pulse and after the last ψ continues at the speed of the nearest
 /// revolution. A revolution longer than [`MAX_PENDING_VALUES`] allows is written extrapolated
@@ -564,8 +568,12 @@ fn channels(a: ChannelsArgs) -> Result<()> {
     let map = if a.map == "prdl" {
         ChannelMap::prdl()
     } else {
-        let text = std::fs::read_to_string(&a.map)
-            .with_context(|| format!("--map {}: not `prdl` and not a readable file", a.map))?;
+        let text = rotorstate_io::input::read_input_text(
+            Path::new(&a.map),
+            rotorstate_io::input::TEXT_LIMIT,
+            "a channel map",
+        )
+        .with_context(|| format!("--map {}: not `prdl`, so a channel-map file", a.map))?;
         ChannelMap::from_toml(&text).with_context(|| a.map.clone())?
     };
     let role = |role: ChannelRole| {

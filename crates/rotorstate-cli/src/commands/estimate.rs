@@ -1,5 +1,5 @@
 //! `rotorstate estimate`: modal positions and velocities from blade accelerations in a recorded or
-//! simulated file (MODEL.md §3), through the library's [`EstimatorSpec`] pipeline.
+//! simulated file (docs/model.md §3), through the library's [`EstimatorSpec`] pipeline.
 
 use std::path::PathBuf;
 

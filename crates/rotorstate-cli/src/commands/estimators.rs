@@ -1,5 +1,5 @@
 //! `rotorstate design-filter`, `spillover` and `place`: designing estimators and choosing sensor
-//! stations (MODEL.md §3.2, §4).
+//! stations (docs/model.md §3.2, §4).
 
 use std::path::PathBuf;
 

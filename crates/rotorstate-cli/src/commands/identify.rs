@@ -1,5 +1,5 @@
 //! `rotorstate identify`: ARX, Box–Jenkins, OE, ARMAX, PARX and the thesis's periodic flap and
-//! bending coefficients from recorded or estimated states (MODEL.md §6).
+//! bending coefficients from recorded or estimated states (docs/model.md §6).
 
 use anyhow::{bail, Context, Result};
 use clap::Subcommand;
@@ -254,7 +254,7 @@ fn poly(kind: &str, a: PolyArgs) -> Result<()> {
     report_model(kind, &model, &report, extra, &a)
 }
 
-/// The validation plots of MODEL.md §6.5, one SVG each.
+/// The validation plots of docs/model.md §6.5, one SVG each.
 fn write_validation_plots(
     dir: &std::path::Path,
     model: &PolyModel,
@@ -548,7 +548,7 @@ fn run_periodic(a: PeriodicArgs) -> Result<()> {
         }));
     }
     println!(
-        "Periodic coefficients of blade {k} (UDUᵀ recursive least squares, λ = {}, {} harmonics), MODEL.md §6.4:",
+        "Periodic coefficients of blade {k} (UDUᵀ recursive least squares, λ = {}, {} harmonics), docs/model.md §6.4:",
         a.forgetting, a.harmonics
     );
     println!("  q̈_j/Ω² = −M_k(ψ) q − M_c(ψ) q̇/Ω + M_θ(ψ) θ + C(ψ)");

@@ -1,5 +1,5 @@
 //! `rotorstate modal-test`: impact-test processing from hammer hits to `[[blade.shape]]`
-//! entries of a modal blade (MODEL.md §7, §1.4).
+//! entries of a modal blade (docs/model.md §7, §1.4).
 
 use std::path::PathBuf;
 

@@ -1,4 +1,4 @@
-//! `rotorstate sensors`: what accelerometers at given stations see (MODEL.md §2, §3.1).
+//! `rotorstate sensors`: what accelerometers at given stations see (docs/model.md §2, §3.1).
 
 use anyhow::{Context, Result};
 use rotorstate::sensor::{check_stations, SensorArray, StationConfig};

@@ -1,4 +1,4 @@
-//! `rotorstate simulate`: run the rotor simulator (MODEL.md §5) and write the time series.
+//! `rotorstate simulate`: run the rotor simulator (docs/model.md §5) and write the time series.
 
 use std::collections::BTreeMap;
 use std::io::IsTerminal;

@@ -1,5 +1,5 @@
 //! `rotorstate spectrum`: Welch PSD, CSD, FRF and coherence with scipy.signal's conventions
-//! (MODEL.md §7).
+//! (docs/model.md §7).
 
 use std::path::PathBuf;
 

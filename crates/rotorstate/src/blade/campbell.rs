@@ -1,5 +1,5 @@
 //! Campbell data: blade frequencies over a range of rotor speeds with modes tracked by their
-//! shapes (MODEL.md §1.3). Plotting lives in `rotorstate-report`; this gives the numbers.
+//! shapes (docs/model.md §1.3). Plotting lives in `rotorstate-report`; this gives the numbers.
 
 use super::fem::FemModel;
 use super::params::{Blade, Description};
@@ -130,7 +130,7 @@ pub fn track_by_mac(previous: &[Vec<f64>], current: &[Vec<f64>]) -> Vec<(usize, 
 /// candidate whose shape (the nodal deflections) has the highest MAC with its shape at the
 /// previous speed, so at a veering the curves are ordered by shape, not by frequency. At the
 /// first speed the modes are taken in frequency order. A modal blade uses the Southwell form
-/// `ω_j² = ω_NR,j² + K_j Ω²` (MODEL.md §1.3).
+/// `ω_j² = ω_NR,j² + K_j Ω²` (docs/model.md §1.3).
 ///
 /// # Errors
 /// [`BladeError::BadSpeed`] for a negative or non-finite speed (or none at all, reported as

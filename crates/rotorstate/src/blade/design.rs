@@ -1,29 +1,29 @@
-//! Rotor design quantities (MODEL.md §1.5): Lock number, solidity, thrust and hover power
+//! Rotor design quantities (docs/model.md §1.5): Lock number, solidity, thrust and hover power
 //! coefficients, blade frequency ratios.
 
 use super::BladeError;
 use crate::config::Setup;
 
-/// Lock number `γ = ρ a c R⁴ / I_b` (MODEL.md §1.5), dimensionless: air density `rho` kg/m³,
+/// Lock number `γ = ρ a c R⁴ / I_b` (docs/model.md §1.5), dimensionless: air density `rho` kg/m³,
 /// lift slope `a` 1/rad, chord `c` m, radius `R` m, flap inertia about the hinge `I_b` kg·m².
 pub fn lock_number(rho: f64, lift_slope: f64, chord: f64, radius: f64, flap_inertia: f64) -> f64 {
     rho * lift_slope * chord * radius.powi(4) / flap_inertia
 }
 
 /// Lock number of the thesis's uniform blade, `I_b = M R²/3`: `γ = 3 ρ a c R² / M`
-/// (MODEL.md §1.5), with blade mass `M` in kg.
+/// (docs/model.md §1.5), with blade mass `M` in kg.
 pub fn lock_number_uniform(rho: f64, lift_slope: f64, chord: f64, radius: f64, mass: f64) -> f64 {
     lock_number(rho, lift_slope, chord, radius, mass * radius * radius / 3.0)
 }
 
-/// Thrust coefficient `C_T = T / (ρ π R² (ΩR)²)` (MODEL.md §1.5): thrust `T` N, density kg/m³,
+/// Thrust coefficient `C_T = T / (ρ π R² (ΩR)²)` (docs/model.md §1.5): thrust `T` N, density kg/m³,
 /// radius m, rotor speed rad/s.
 pub fn thrust_coefficient(thrust: f64, rho: f64, radius: f64, omega: f64) -> f64 {
     thrust / (rho * std::f64::consts::PI * radius.powi(2) * (omega * radius).powi(2))
 }
 
 /// Hover power (= torque) coefficient of ideal momentum theory, `C_P = C_Q = C_T^{3/2}/√2`
-/// (MODEL.md §1.5); 0 for `C_T ≤ 0`.
+/// (docs/model.md §1.5); 0 for `C_T ≤ 0`.
 pub fn hover_power_coefficient(thrust_coefficient: f64) -> f64 {
     thrust_coefficient.max(0.0).powf(1.5) / std::f64::consts::SQRT_2
 }
@@ -120,7 +120,7 @@ mod tests {
     const THESIS_FIGURES: f64 = 5e-3;
 
     /// Thesis: Lock numbers 11.4 (35 g blade) and 8.3 (48 g) with R = 2 ft, c = 2 in, a = 5.73,
-    /// ρ = 1.225 and `I_b = M R²/3` (MODEL.md §1.5).
+    /// ρ = 1.225 and `I_b = M R²/3` (docs/model.md §1.5).
     #[test]
     fn thesis_lock_numbers() {
         let setup = Config::preset("prdl").unwrap().check().unwrap();
@@ -168,7 +168,7 @@ mod tests {
     fn bittanti_lovera_lock_number_and_thrust_numbers() {
         let setup = Config::preset("bittanti-lovera").unwrap().check().unwrap();
         let d = DesignNumbers::from_setup(&setup).unwrap();
-        // I_b = m (R − e)³/3 = 12 · 7.7³/3; γ = 1.225 · 5.73 · 0.52 · 8⁴ / I_b (MODEL.md §9: ≈ 8.2).
+        // I_b = m (R − e)³/3 = 12 · 7.7³/3; γ = 1.225 · 5.73 · 0.52 · 8⁴ / I_b (docs/model.md §9: ≈ 8.2).
         let ib = 12.0 * 7.7f64.powi(3) / 3.0;
         assert_relative_eq!(d.flap_inertia, ib, max_relative = 1e-10);
         assert_relative_eq!(

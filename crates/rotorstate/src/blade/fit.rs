@@ -1,7 +1,7 @@
 //! Mode-shape polynomial fitting with the thesis's F-test order selection, and OpenFAST
-//! ElastoDyn coefficient sets (MODEL.md §1.4).
+//! ElastoDyn coefficient sets (docs/model.md §1.4).
 //!
-//! Shapes are fitted as functions of the span fraction `ξ = (r − e)/(R − e)` (MODEL.md §0, the
+//! Shapes are fitted as functions of the span fraction `ξ = (r − e)/(R − e)` (docs/model.md §0, the
 //! convention of [`ModeShape`] polynomials and of ElastoDyn's `BlFract`), with powers from 2
 //! upward — no constant or linear term, as for a cantilever:
 //! `η(ξ) = Σ_{p=2..P} c_p ξ^p`. The least-squares problem is solved by Householder QR of the
@@ -80,7 +80,7 @@ pub struct FitStep {
     pub coefficients: usize,
     /// Residual sum of squares `V_n = Σ (η_i − η̂(ξ_i))²`.
     pub residual_sum_squares: f64,
-    /// `F = ((V_{n−1} − V_n)/V_n) · (N − n)/1` against the previous row (MODEL.md §1.4); `None`
+    /// `F = ((V_{n−1} − V_n)/V_n) · (N − n)/1` against the previous row (docs/model.md §1.4); `None`
     /// for the first row. Infinite when `V_n = 0` with `V_{n−1} > 0`.
     pub f_statistic: Option<f64>,
 }
@@ -210,7 +210,7 @@ pub fn least_squares_polynomial(
 }
 
 /// Fit `η(ξ)` with powers `first_power..=P`, raising `P` while the F-test of the thesis
-/// (MODEL.md §1.4) finds the extra coefficient significant:
+/// (docs/model.md §1.4) finds the extra coefficient significant:
 /// `F = ((V_n1 − V_n2)/V_n2) · (N − n2)/(n2 − n1)` with `n2 = n1 + 1`; the order stops at `n1`
 /// when `F < critical_f`. The highest order is `max_power`, and at most `N − 1` coefficients.
 ///
@@ -272,7 +272,7 @@ pub fn fit_shape(xi: &[f64], eta: &[f64], options: &FitOptions) -> Result<ShapeF
 
 /// OpenFAST ElastoDyn coefficients of a shape given at points: the least-squares fit over
 /// `x², …, x⁶` ([`ELASTODYN_POWERS`], `x = ξ`), rescaled to sum to 1 (ElastoDyn's
-/// normalisation `η(1) = 1`, MODEL.md §0).
+/// normalisation `η(1) = 1`, docs/model.md §0).
 ///
 /// # Errors
 /// [`BladeError::Fit`] for fewer than 5 points, bad data (as [`least_squares_polynomial`]), or
@@ -331,7 +331,7 @@ pub fn elastodyn_lines(name: &str, title: &str, coefficients: &[f64; 5]) -> Stri
 /// `powers` of `ξ` on `points` uniform stations from root to tip, rescaled to the original tip
 /// value (so the modal coordinate keeps its meaning: `η(R) = 1` for elastic modes,
 /// `(R − e)/R` for a flap mode). This is the paper's
-/// robustness case (§VIII, MODEL.md §1.4): a filter designed with approximate low-order shapes.
+/// robustness case (§VIII, docs/model.md §1.4): a filter designed with approximate low-order shapes.
 /// Frequencies, masses and damping are kept (only the shapes the estimator inverts change).
 ///
 /// # Errors

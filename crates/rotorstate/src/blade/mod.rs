@@ -1,4 +1,4 @@
-//! The blade modal model (MODEL.md §1): structural tables or user mode shapes, rotating modes by
+//! The blade modal model (docs/model.md §1): structural tables or user mode shapes, rotating modes by
 //! the FEM ([`fem`]), Southwell coefficients, Campbell data ([`campbell()`], [`CampbellData`]), shape fitting and
 //! ElastoDyn export ([`fit`]), design numbers ([`design`]).
 

@@ -1,5 +1,5 @@
 //! Blade modes at a rotor speed: frequencies, shapes, generalised masses, Southwell coefficients
-//! (MODEL.md §1.2–1.3).
+//! (docs/model.md §1.2–1.3).
 
 use super::params::{Blade, Description, FrequencySpec};
 use super::shape::ModeShape;
@@ -9,13 +9,13 @@ use crate::numerics::{gauss_legendre, integrate};
 /// One out-of-plane mode of a blade at a given rotor speed.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Mode {
-    /// Shape `η(r)`, dimensionless; `z = R η q` (MODEL.md §0).
+    /// Shape `η(r)`, dimensionless; `z = R η q` (docs/model.md §0).
     pub shape: ModeShape,
     /// Rotating natural frequency `ω_j` at [`BladeModes::rotor_speed`], rad/s.
     pub frequency: f64,
     /// Non-rotating natural frequency `ω_NR,j`, rad/s (0 for a rigid flap).
     pub nonrotating_frequency: f64,
-    /// Southwell coefficient `K_j` in `ω_j² = ω_NR,j² + K_j Ω²` (MODEL.md §1.3), dimensionless.
+    /// Southwell coefficient `K_j` in `ω_j² = ω_NR,j² + K_j Ω²` (docs/model.md §1.3), dimensionless.
     pub southwell: f64,
     /// Generalised mass `M_j = ∫_e^R m η_j² dr`, kg (η dimensionless).
     pub generalised_mass: f64,
@@ -68,7 +68,7 @@ impl BladeModes {
 
 impl Blade {
     /// The blade's modes at rotor speed `omega` (rad/s): computed by the FEM for a structural
-    /// blade (MODEL.md §1.2), from the given shapes and the Southwell form for a modal blade
+    /// blade (docs/model.md §1.2), from the given shapes and the Southwell form for a modal blade
     /// (§1.3).
     pub fn modes_at(&self, omega: f64) -> Result<BladeModes, BladeError> {
         if !omega.is_finite() || omega < 0.0 {
@@ -122,7 +122,7 @@ impl Blade {
     }
 
     /// Centrifugal tension per unit `Ω²` at radius `r`: `T(r)/Ω² = ∫_r^R m(ρ) ρ dρ + m_tip R`,
-    /// kg·m (MODEL.md §1.2).
+    /// kg·m (docs/model.md §1.2).
     pub fn tension_per_speed_squared(&self, r: f64) -> f64 {
         let rule = gauss_legendre(4);
         let panels = 32;
@@ -141,7 +141,7 @@ impl Blade {
     }
 
     /// Southwell coefficient of a shape as the Rayleigh quotient
-    /// `K = ∫ (T/Ω²) η'² dr / (∫ m η² dr + m_tip η(R)²)` (MODEL.md §1.3), dimensionless.
+    /// `K = ∫ (T/Ω²) η'² dr / (∫ m η² dr + m_tip η(R)²)` (docs/model.md §1.3), dimensionless.
     pub fn rayleigh_southwell(&self, shape: &ModeShape) -> f64 {
         let rule = gauss_legendre(6);
         let num = integrate(self.root_radius(), self.radius(), 48, &rule, |r| {

@@ -1,4 +1,4 @@
-//! The `[blade]` configuration section and the checked [`Blade`] (MODEL.md §1.1).
+//! The `[blade]` configuration section and the checked [`Blade`] (docs/model.md §1.1).
 
 use serde::Deserialize;
 
@@ -89,7 +89,7 @@ pub struct ShapeConfig {
     pub rotating_frequency: Option<Rate>,
     /// Rotor speed at which `rotating_frequency` holds.
     pub at_speed: Option<Rate>,
-    /// Southwell coefficient `K` (MODEL.md §1.3); the Rayleigh quotient of the shape when omitted.
+    /// Southwell coefficient `K` (docs/model.md §1.3); the Rayleigh quotient of the shape when omitted.
     pub southwell: Option<f64>,
 }
 
@@ -117,7 +117,7 @@ pub struct BladeConfig {
     pub elements: Option<usize>,
     /// Flap inertia about the root used for the Lock number, kg·m² (default `∫ m (r − e)² dr`).
     pub flap_inertia: Option<Inertia>,
-    /// User mode shapes: a modal blade (MODEL.md §1.1). Without them the blade is structural.
+    /// User mode shapes: a modal blade (docs/model.md §1.1). Without them the blade is structural.
     pub shape: Option<Vec<ShapeConfig>>,
 }
 
@@ -149,7 +149,7 @@ pub struct ModalSpec {
 /// Structural (FEM) or modal description.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Description {
-    /// Modes computed from `m(r)`, `EI(r)` by the FEM (MODEL.md §1.2).
+    /// Modes computed from `m(r)`, `EI(r)` by the FEM (docs/model.md §1.2).
     Structural,
     /// Modes given by the user.
     Modal(Vec<ModalSpec>),

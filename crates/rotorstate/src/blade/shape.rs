@@ -1,5 +1,5 @@
 //! Mode shapes `η(r)`: polynomials in the span fraction `ξ` or piecewise cubic Hermite curves
-//! (FEM results and tables). MODEL.md §0 and §1.4.
+//! (FEM results and tables). docs/model.md §0 and §1.4.
 
 /// How a mode shape is described, as a function of the span fraction `ξ = (r − e)/(R − e)`.
 #[derive(Debug, Clone, PartialEq)]
@@ -43,7 +43,7 @@ impl ModeShape {
         }
     }
 
-    /// The rigid flap `η = (r − e)/R` (MODEL.md §0), whose coordinate is the flap angle in rad.
+    /// The rigid flap `η = (r − e)/R` (docs/model.md §0), whose coordinate is the flap angle in rad.
     pub fn rigid_flap(root: f64, radius: f64) -> Self {
         let length = radius - root;
         ModeShape::new(

@@ -1,9 +1,9 @@
-//! Configuration files (ARCHITECTURE.md, "Configuration → checked parameters").
+//! Configuration files (docs/architecture.md, "Configuration → checked parameters").
 //!
 //! A TOML document with sections `[rotor]`, `[air]`, `[blade]`, `[sensors]` and `[flight]` is
 //! parsed into [`Config`] (unknown keys are refused), optionally modified by `key=value`
 //! overrides, and checked into a [`Setup`] of parameters in SI. Every error names the field, the
-//! value and what was expected. Two configurations are embedded ([`PRESETS`], MODEL.md §9).
+//! value and what was expected. Two configurations are embedded ([`PRESETS`], docs/model.md §9).
 
 pub mod units;
 
@@ -83,7 +83,7 @@ fn short_number(text: String) -> String {
     }
 }
 
-/// The embedded configurations: name, one-line description, TOML text (MODEL.md §9).
+/// The embedded configurations: name, one-line description, TOML text (docs/model.md §9).
 pub const PRESETS: &[(&str, &str, &str)] = &[
     (
         "bittanti-lovera",
@@ -147,7 +147,7 @@ pub struct Setup {
     pub sensors: Vec<f64>,
     /// Flight condition.
     pub flight: FlightParams,
-    /// What a simulation run needs besides (MODEL.md §5).
+    /// What a simulation run needs besides (docs/model.md §5).
     pub simulation: SimulationSpec,
 }
 

@@ -1,4 +1,4 @@
-//! Six-component sting-balance calibration (thesis §4.1, MODEL.md §8).
+//! Six-component sting-balance calibration (thesis §4.1, docs/model.md §8).
 //!
 //! The balance gives six bridge voltages `x` for the six loads `y = [X L M Z Y N]` (forces X, Z,
 //! Y in N; moments L, M, N in N·m — or whatever units the calibration loads were given in):

@@ -1,4 +1,4 @@
-//! Channel maps (MODEL.md §8): what each tagged channel is, and how its volts become
+//! Channel maps (docs/model.md §8): what each tagged channel is, and how its volts become
 //! engineering units. TOML, one `[[channel]]` table per channel, unknown keys refused:
 //!
 //! ```toml
@@ -227,7 +227,7 @@ impl ChannelMap {
         ChannelMapConfig::from_toml(text)?.check()
     }
 
-    /// The PRDL map of the thesis (MODEL.md §8): 2 = 1/rev, 3 = ramp, 7–9 = blade pitch,
+    /// The PRDL map of the thesis (docs/model.md §8): 2 = 1/rev, 3 = ramp, 7–9 = blade pitch,
     /// 10–15 = blade accelerometers (1 at the root … 6 at the tip; 2 and 5 lead-lag),
     /// 16 = carriage tachometer, 17 = carriage position pulses. All in volts.
     pub fn prdl() -> Self {

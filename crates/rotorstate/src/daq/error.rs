@@ -1,4 +1,4 @@
-//! Errors of the lab data path (MODEL.md §8).
+//! Errors of the lab data path (docs/model.md §8).
 
 use thiserror::Error;
 

@@ -1,4 +1,4 @@
-//! PCM frame formats (MODEL.md §8): word length, words per frame, the frame synchronisation
+//! PCM frame formats (docs/model.md §8): word length, words per frame, the frame synchronisation
 //! pattern and the bit order of the words, checked once into a [`FrameFormat`].
 //!
 //! A PCM minor frame is `words_per_frame` words of `word_bits` bits each, sent as one serial bit
@@ -186,7 +186,7 @@ impl FrameFormat {
         })
     }
 
-    /// The PRDL format (thesis §2.2, MODEL.md §8): 46 words of 10 bits, MSB first, of which 2
+    /// The PRDL format (thesis §2.2, docs/model.md §8): 46 words of 10 bits, MSB first, of which 2
     /// synchronisation words ([`PRDL_SYNC`]) and 44 data words; 460 bits per frame.
     pub fn prdl() -> FrameFormat {
         FrameFormat::new(10, 46, &PRDL_SYNC, BitOrder::MsbFirst).expect("the PRDL preset is valid")

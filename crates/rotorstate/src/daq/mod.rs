@@ -1,4 +1,4 @@
-//! The lab data path (MODEL.md §8, thesis ch. 2 and §4.1): PCM frame synchronisation,
+//! The lab data path (docs/model.md §8, thesis ch. 2 and §4.1): PCM frame synchronisation,
 //! the buffer card's tagged words and channel extraction, the channel map, and the sting-balance
 //! calibration. No file I/O: everything works on byte slices, word slices and iterators;
 //! `rotorstate-io` reads the files.

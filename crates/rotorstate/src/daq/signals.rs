@@ -1,4 +1,4 @@
-//! Housekeeping signals of the PRDL recording (thesis §3.2.5, §4.1, MODEL.md §8): the ramp that
+//! Housekeeping signals of the PRDL recording (thesis §3.2.5, §4.1, docs/model.md §8): the ramp that
 //! reveals lost telemetry (channel 3) and the carriage position pulses every 10 ft (channel 17).
 //! Azimuth and rotor speed from the 1/rev pulse (channel 2) belong to `spectral`.
 

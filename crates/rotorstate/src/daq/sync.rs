@@ -1,4 +1,4 @@
-//! Bit-stream frame synchroniser (MODEL.md §8): the SEARCH / CHECK / LOCK decommutator.
+//! Bit-stream frame synchroniser (docs/model.md §8): the SEARCH / CHECK / LOCK decommutator.
 //!
 //! - **SEARCH** slides over the stream one bit at a time and compares the last
 //!   [`FrameFormat::pattern_bits`] bits with the frame-sync pattern; a window differing in at most

@@ -1,5 +1,5 @@
 //! Synthetic PCM recordings of any size with damage at known places, and their ground truth
-//! (MODEL.md §8): the test bench of the frame synchroniser at recording scale.
+//! (docs/model.md §8): the test bench of the frame synchroniser at recording scale.
 //!
 //! Frame `k` carries data words that are a hash of `(seed, k, word)` ([`SyntheticRecording::word`]),
 //! so a decoded frame is checked without keeping the recording. Every `damage_spacing` frames

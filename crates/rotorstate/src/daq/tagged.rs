@@ -1,4 +1,4 @@
-//! The PRDL buffer card's tagged words (thesis §2.2–2.3, MODEL.md §8).
+//! The PRDL buffer card's tagged words (thesis §2.2–2.3, docs/model.md §8).
 //!
 //! The buffer card behind the PAD-400 decommutator prefixes a 6-bit channel identifier to every
 //! 10-bit PCM word: a 16-bit word `id << 10 | code`. It can skip frames (frame-clock divide: only
@@ -310,7 +310,7 @@ pub struct DemuxCounts {
 /// therefore **filled with the marker, never shifted**: slot `i` of every scan is always
 /// channel `i`. State across chunks: the partial scan only (O(channels)).
 ///
-/// The buffer card's order (MODEL.md §8): each scan has one word per enabled channel,
+/// The buffer card's order (docs/model.md §8): each scan has one word per enabled channel,
 /// ascending. A word of a channel earlier than expected starts a new scan (the rest of the
 /// current one is missing); a later one means the words in between are missing; a word of a
 /// channel not enabled is set aside as unexpected.

@@ -1,4 +1,4 @@
-//! The harmonic estimator (MODEL.md §3.3, the paper's "direct FFT" of Table 1): in periodic
+//! The harmonic estimator (docs/model.md §3.3, the paper's "direct FFT" of Table 1): in periodic
 //! steady state, harmonics `n = 0..H` of every sensor over each whole revolution, then
 //! - inverse arrangement (K or more sensors): `q_n = D_K(jnΩ)⁺ a_n` (the inverse with K sensors,
 //!   least squares with more);

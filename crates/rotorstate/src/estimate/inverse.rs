@@ -1,4 +1,4 @@
-//! The inverse-model filter of Bittanti & Lovera (MODEL.md §3.2): K sensors estimate K modes
+//! The inverse-model filter of Bittanti & Lovera (docs/model.md §3.2): K sensors estimate K modes
 //! through a stable approximant of `D_K(s)⁻¹`.
 //!
 //! **Design.** With `D_K(s) = A2 s² + A0` (`A2 = [R η_j(x_i)]`, `A0 = [R x_i Ω² η_j'(x_i)]`),

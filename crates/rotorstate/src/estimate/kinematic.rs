@@ -1,4 +1,4 @@
-//! McKillip's kinematic observer (MODEL.md §3.1; thesis §3.3.1): two or more sensors per mode.
+//! McKillip's kinematic observer (docs/model.md §3.1; thesis §3.3.1): two or more sensors per mode.
 //!
 //! Per sample the "measured" modal positions and accelerations are
 //! `[q_1, q̈_1, …, q_K, q̈_K]_m = M⁺ a`, with `M` the modal sensitivity matrix
@@ -54,7 +54,7 @@ impl ObserverGains {
         ObserverGains::PerRev(vec![(3.0, 4.0), (30.0, 10.0)])
     }
     /// Steady-state Kalman gains of the double integrator, `l1 = √2 (Q/Rv)^{1/4}`,
-    /// `l2 = (Q/Rv)^{1/2}` (MODEL.md §3.1), in time `t`.
+    /// `l2 = (Q/Rv)^{1/2}` (docs/model.md §3.1), in time `t`.
     pub fn kalman(q: f64, rv: f64) -> (f64, f64) {
         let r = q / rv;
         (std::f64::consts::SQRT_2 * r.powf(0.25), r.sqrt())
@@ -292,7 +292,7 @@ pub struct KinematicReport {
     pub gains: Vec<(f64, f64)>,
     /// `(l1, l2)` per mode per rev.
     pub gains_per_rev: Vec<(f64, f64)>,
-    /// Condition number of the non-dimensional sensitivity matrix (MODEL.md §3.1).
+    /// Condition number of the non-dimensional sensitivity matrix (docs/model.md §3.1).
     pub condition_number: f64,
     /// Condition number of the SI sensitivity matrix (depends on the unit of time).
     pub condition_number_dimensional: f64,

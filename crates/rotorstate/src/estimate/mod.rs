@@ -1,4 +1,4 @@
-//! State estimators (MODEL.md §3): the inverse-model filter, the kinematic observer and the
+//! State estimators (docs/model.md §3): the inverse-model filter, the kinematic observer and the
 //! harmonic estimator, all behind one streaming [`Estimator`] trait with a documented bad-sample
 //! policy, plus batch helpers and the robustness evaluation (paper §VIII).
 

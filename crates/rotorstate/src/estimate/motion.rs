@@ -8,7 +8,7 @@ use crate::sensor::SensorArray;
 /// Modal coordinates periodic in the azimuth `ψ = Ω t + ψ0`:
 /// `q_j(ψ) = Re Σ_{n=0..H} c_{j,n} e^{jnψ}` — so `c_{j,n} = q^c_{j,n} − j q^s_{j,n}` for
 /// `q_j = Σ_n (q^c cos nψ + q^s sin nψ)`, the harmonic convention of the whole crate
-/// (MODEL.md §3.3; `a_n = D(jnΩ) q_n`).
+/// (docs/model.md §3.3; `a_n = D(jnΩ) q_n`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct PeriodicMotion {
     /// Rotor speed `Ω`, rad/s.

@@ -1,4 +1,4 @@
-//! The streaming estimator interface (ARCHITECTURE.md, "Streaming estimators"), the bad-sample
+//! The streaming estimator interface (docs/architecture.md, "Streaming (and streaming estimators)"), the bad-sample
 //! policy shared by every estimator, and the batch helper built on streaming.
 //!
 //! # Bad-sample policy
@@ -76,7 +76,7 @@ impl Default for BadSamplePolicy {
     }
 }
 
-/// Counts kept while streaming (diagnostics come back with results, ARCHITECTURE.md).
+/// Counts kept while streaming (diagnostics come back with results, docs/architecture.md).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
 pub struct StreamDiagnostics {
     /// Samples stepped (calls to `step`).

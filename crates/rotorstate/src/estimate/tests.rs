@@ -1,5 +1,5 @@
 //! Tests of the estimators against analytic truth (periodic modal motion with accelerations from
-//! the true sensor array, MODEL.md §2), published numbers and closed forms.
+//! the true sensor array, docs/model.md §2), published numbers and closed forms.
 
 use approx::assert_relative_eq;
 use num_complex::Complex64;
@@ -75,7 +75,7 @@ fn motion(n_modes: usize, h: usize) -> PeriodicMotion {
 
 #[test]
 fn inverse_filter_k1_is_the_papers_closed_form() {
-    // MODEL.md §3.2, K = 1: F = 1/(R η(x)((s+α)² + Ω_1(x)²)), Ω_1² = Ω² x/(x − e); poles
+    // docs/model.md §3.2, K = 1: F = 1/(R η(x)((s+α)² + Ω_1(x)²)), Ω_1² = Ω² x/(x − e); poles
     // −α ± jΩ_1; ε(α, n) = (|D(jnΩ,α)| − |D(jnΩ,0)|)/|D(jnΩ,α)|.
     let blade = bl_blade(1);
     let (x, e, r, w) = (0.8, 0.3, 8.0, 27.0);
@@ -639,14 +639,14 @@ fn harmonic_estimator_bias_is_the_spillover_matrix_times_the_spillover_harmonics
 }
 
 /// `x η_j'(x) − η_j(x)`: the 1/rev accelerometer response of mode `j` at radius `x` over
-/// `R Ω²` (MODEL.md §2 at `s = jΩ`: `R η (−Ω² + Ω_j(x)²) = R Ω² (x η' − η)`), dimensionless.
+/// `R Ω²` (docs/model.md §2 at `s = jΩ`: `R η (−Ω² + Ω_j(x)²) = R Ω² (x η' − η)`), dimensionless.
 fn one_per_rev_gain(shape: &crate::blade::ModeShape, x: f64) -> f64 {
     x * shape.slope(x) - shape.value(x)
 }
 
 #[test]
 fn table_1_one_sensor_bias_on_a_simulated_rotor_is_the_closed_form_spillover() {
-    // MODEL.md §3.3, paper Table 1: first-harmonic flapping from one sensor (K = 1, harmonic
+    // docs/model.md §3.3, paper Table 1: first-harmonic flapping from one sensor (K = 1, harmonic
     // inversion of the 1/rev acceleration) at 10% R and 90% R. The paper prints true
     // 0.6951 − 0.0234i, root 0.6904 + 0.0379i, tip 0.6717 − 2.3106i, but not its rotor nor its
     // bending amplitudes, so the table's numbers cannot be reproduced; what can be checked
@@ -654,7 +654,7 @@ fn table_1_one_sensor_bias_on_a_simulated_rotor_is_the_closed_form_spillover() {
     // shape of the paper's numbers.
     //
     // (1) With K = 1 the estimate is β̂₁ = a₁ / D₁(jΩ) and a₁ = Σ_j D_j(jΩ) q_{j,1}, so the bias is
-    // Σ_{s≥2} [g_s(x)/g_1(x)] q_{s,1} with g_j(x) = x η_j'(x) − η_j(x) (hand-derived from MODEL.md
+    // Σ_{s≥2} [g_s(x)/g_1(x)] q_{s,1} with g_j(x) = x η_j'(x) − η_j(x) (hand-derived from docs/model.md
     // §2; for a rigid flap g_1 = e/R: the 1/rev flapping is seen through the hinge offset only).
     // The simulator (strip aerodynamics, all 4 modes coupled, μ = 0.2, periodic start) supplies the
     // true harmonics q_{j,1} of every mode and the accelerometer signals; the harmonic estimator

@@ -1,4 +1,4 @@
-//! ARX by streaming QR least squares, with order search (MODEL.md §6.1).
+//! ARX by streaming QR least squares, with order search (docs/model.md §6.1).
 
 use super::model::{aic, fit_percent, fpe, parameter_names, FitReport, PolyModel};
 use super::qr::{QrAccumulator, CONDITION_LIMIT};

@@ -1,4 +1,4 @@
-//! Input/output data for identification (MODEL.md §6).
+//! Input/output data for identification (docs/model.md §6).
 
 use super::IdentError;
 

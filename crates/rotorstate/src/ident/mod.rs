@@ -1,4 +1,4 @@
-//! System identification (MODEL.md §6): ARX by streaming QR, prediction-error models
+//! System identification (docs/model.md §6): ARX by streaming QR, prediction-error models
 //! (Box–Jenkins, output error, ARMAX), periodic ARX, recursive UDUᵀ least squares with the
 //! periodic-coefficient regression of the flap and bending equations, and validation.
 //!

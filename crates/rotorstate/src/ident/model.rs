@@ -1,4 +1,4 @@
-//! The general single-output polynomial model and its fit report (MODEL.md §6.1–6.2).
+//! The general single-output polynomial model and its fit report (docs/model.md §6.1–6.2).
 
 use super::IdentError;
 use crate::lti::{filter, poly_eval_backward, poly_mul, poly_roots};
@@ -194,7 +194,7 @@ impl PolyModel {
     }
 }
 
-/// What every estimated model reports (MODEL.md §6.1).
+/// What every estimated model reports (docs/model.md §6.1).
 #[derive(Debug, Clone, PartialEq)]
 pub struct FitReport {
     /// Loss `V = (1/N) Σ ε²` over the `N` samples used (output unit²).

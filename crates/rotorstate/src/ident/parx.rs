@@ -1,4 +1,4 @@
-//! Periodic ARX (MODEL.md §6.3): ARX whose coefficients are periodic in azimuth, either one set
+//! Periodic ARX (docs/model.md §6.3): ARX whose coefficients are periodic in azimuth, either one set
 //! per phase of an integer number `P` of samples per revolution, or each coefficient a Fourier
 //! series in `ψ`. Both by streaming QR least squares; FPE for order and harmonic-count
 //! selection; resampling to whole samples per revolution from the azimuth.

@@ -1,5 +1,5 @@
 //! Prediction-error models — Box–Jenkins, output error, ARMAX — by Levenberg–Marquardt on
-//! the one-step prediction errors (MODEL.md §6.2).
+//! the one-step prediction errors (docs/model.md §6.2).
 //!
 //! Model `A y = (B/F) u + (C/D) e` (single input, single output). The errors
 //! `ε = (D/C)(A y − (B/F) u)` are minimised in `V = (1/N)Σε²` (maximum likelihood for Gaussian

@@ -1,5 +1,5 @@
 //! The thesis's periodic-coefficient regression of the flap and bending equations by recursive
-//! UDUᵀ least squares (MODEL.md §6.4).
+//! UDUᵀ least squares (docs/model.md §6.4).
 //!
 //! For mode `j`, with `q̇/Ω` and `q̈/Ω²` the derivatives in azimuth (`( )' = d/dψ`):
 //!

@@ -1,5 +1,5 @@
 //! Streaming least squares: the upper-triangular factor `R` of `[Φ | y]`, updated row by row
-//! with Givens rotations, so memory is `O(d²)` whatever the record length (MODEL.md §6.1).
+//! with Givens rotations, so memory is `O(d²)` whatever the record length (docs/model.md §6.1).
 
 use super::IdentError;
 use nalgebra::{DMatrix, DVector};

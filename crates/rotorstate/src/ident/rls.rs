@@ -1,5 +1,5 @@
 //! Recursive weighted least squares with forgetting: Bierman's UDUᵀ form and, for comparison,
-//! the textbook covariance form (MODEL.md §6.4).
+//! the textbook covariance form (docs/model.md §6.4).
 //!
 //! Both minimise `Σ_s λ^{t−s} w_s (y_s − φ_sᵀθ)²` from the prior `θ = 0`, `P = p0·I`:
 //! `K = Pφ/(λ/w + φᵀPφ)`, `θ ← θ + K(y − φᵀθ)`, `P ← [P − Pφφᵀ P/(λ/w + φᵀPφ)]/λ`.

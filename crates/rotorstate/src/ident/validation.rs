@@ -1,4 +1,4 @@
-//! Model validation as numbers (MODEL.md §6.5): residual whiteness, residual–input
+//! Model validation as numbers (docs/model.md §6.5): residual whiteness, residual–input
 //! independence with 99% bands, simulation fit, poles and zeros.
 
 use super::model::{fit_percent, PolyModel};

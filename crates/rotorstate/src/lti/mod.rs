@@ -1,4 +1,4 @@
-//! Linear time-invariant systems (MODEL.md §3.2, §6): polynomials in the backward shift `q⁻¹`
+//! Linear time-invariant systems (docs/model.md §3.2, §6): polynomials in the backward shift `q⁻¹`
 //! with their roots, stability reflection and direct-form filtering (`poly`); continuous and
 //! discrete state space, discretisation (exact zero- and first-order hold by the matrix
 //! exponential, bilinear with pre-warping), second-order sections with a streaming

@@ -92,7 +92,7 @@ pub fn poly_eval_backward(p: &[f64], w: Complex64) -> Complex64 {
 }
 
 /// Reflect the roots of `p` that lie outside the unit circle to `1/r̄` and rebuild the
-/// polynomial with the same leading coefficient `p_0` (MATLAB's `fstab`; MODEL.md §6.2).
+/// polynomial with the same leading coefficient `p_0` (MATLAB's `fstab`; docs/model.md §6.2).
 ///
 /// `|P(e^{jω})|` changes only by a constant factor (`Π|r_i|` over the reflected roots), so a
 /// noise spectrum keeps its shape. Returns the polynomial and how many roots were reflected.

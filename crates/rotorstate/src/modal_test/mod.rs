@@ -1,7 +1,7 @@
-//! Impact-test processing and mode-shape extraction (MODEL.md §7, thesis §3.3.2; fits by §1.4).
+//! Impact-test processing and mode-shape extraction (docs/model.md §7, thesis §3.3.2; fits by §1.4).
 //!
 //! **Test layout: roving hammer, fixed accelerometer.** Each record is one hammer hit at an
-//! impact station `ξ` (span fraction, MODEL.md §0) with the force `F(t)` in N and the response
+//! impact station `ξ` (span fraction, docs/model.md §0) with the force `F(t)` in N and the response
 //! `y(t)` of one accelerometer that stays at the same place for the whole test, in m/s². By
 //! reciprocity the same processing serves a roving accelerometer with a fixed hammer point; the
 //! station is then the accelerometer's. Either way the FRF at station `i` is proportional to

@@ -1,5 +1,5 @@
 //! Impact-test processing: per-hit checks, windows, averaged FRFs, peaks, shapes and fits
-//! (MODEL.md §7 and §1.4). See the module documentation for the method.
+//! (docs/model.md §7 and §1.4). See the module documentation for the method.
 
 use num_complex::Complex64;
 
@@ -10,7 +10,7 @@ use crate::spectral::{CrossSpectra, Detrend, Scaling, WelchSpec, Window};
 /// One hammer hit: force and response sampled together at an impact station.
 #[derive(Debug, Clone, PartialEq)]
 pub struct HitRecord {
-    /// Impact station, span fraction `ξ` in `[0, 1]` (MODEL.md §0).
+    /// Impact station, span fraction `ξ` in `[0, 1]` (docs/model.md §0).
     pub station: f64,
     /// The user's label of the hit (for reports only).
     pub label: usize,
@@ -43,7 +43,7 @@ pub struct ImpactOptions {
     pub min_frequency: f64,
     /// Highest frequency searched for peaks, Hz (default: no limit but the force band).
     pub max_frequency: Option<f64>,
-    /// Options of the polynomial shape fit (F-test, MODEL.md §1.4).
+    /// Options of the polynomial shape fit (F-test, docs/model.md §1.4).
     pub fit: FitOptions,
 }
 
@@ -133,7 +133,7 @@ pub struct TestMode {
     pub shape: Vec<f64>,
     /// Phase of `H1` at each station at the resonance, degrees.
     pub phase_deg: Vec<f64>,
-    /// Polynomial fit of the shape with the F-test (MODEL.md §1.4).
+    /// Polynomial fit of the shape with the F-test (docs/model.md §1.4).
     pub fit: ShapeFit,
 }
 
@@ -338,7 +338,7 @@ fn overload(x: &[f64], full_scale: Option<f64>) -> usize {
     }
 }
 
-/// Process an impact test (MODEL.md §7): check every hit, window, average the FRFs per
+/// Process an impact test (docs/model.md §7): check every hit, window, average the FRFs per
 /// station over the usable hits, find `options.modes` natural frequencies, extract and fit the
 /// mode shapes. See the [module documentation](super) for the method.
 ///
@@ -631,7 +631,7 @@ fn half_power(f: &[f64], sum: &[f64], j: usize, peak: f64) -> Option<(f64, f64)>
     Some((lo?, hi?))
 }
 
-/// The modes as `[[blade.shape]]` entries of a modal blade configuration (MODEL.md §1.1 and
+/// The modes as `[[blade.shape]]` entries of a modal blade configuration (docs/model.md §1.1 and
 /// §1.4): `coefficients`, `first_power` and `nonrotating_frequency` as a string in Hz. The
 /// Southwell coefficient is left to the Rayleigh quotient of the shape (add `southwell = …` to
 /// override).

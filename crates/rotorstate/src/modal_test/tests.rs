@@ -1,4 +1,4 @@
-//! Impact tests on synthetic hits of a known 2-mode cantilever beam (MODEL.md §7).
+//! Impact tests on synthetic hits of a known 2-mode cantilever beam (docs/model.md §7).
 
 use super::*;
 use crate::blade::FitOptions;
@@ -173,7 +173,7 @@ fn beam_test(shape: fn(usize, f64) -> f64) -> Vec<HitRecord> {
     hits
 }
 
-/// The thesis's F-test (§3.4, MODEL.md §1.4) recomputed independently of `fit_shape`: least
+/// The thesis's F-test (§3.4, docs/model.md §1.4) recomputed independently of `fit_shape`: least
 /// squares on powers `ξ², …, ξ^p` by SVD, `V_n` the residual sum of squares with `n`
 /// coefficients, `F = ((V_{n−1} − V_n)/V_n)(N − n)/1`; the order rises while `F ≥ 4.7`. (The
 /// thesis writes `n_i = order + 1`, the parameter count of a full polynomial; its fits have no

@@ -1,4 +1,4 @@
-//! Sensor placement (MODEL.md §4): objectives, constraints and an exhaustive, parallel search
+//! Sensor placement (docs/model.md §4): objectives, constraints and an exhaustive, parallel search
 //! over candidate stations with continuous refinement.
 //!
 //! **Objectives** (all minimised), for a placement `x = (x_1..x_m)`:
@@ -8,7 +8,7 @@
 //!   worst phases: `‖T q̄‖² → Σ_j (Σ_s |T_js|)²` (the squared worst-case gains of
 //!   [`crate::spillover::SpilloverReport`]).
 //! - [`Objective::Condition`]: the condition number of the non-dimensional sensitivity matrix
-//!   `M` (MODEL.md §3.1; needs `2K` sensors).
+//!   `M` (docs/model.md §3.1; needs `2K` sensors).
 //! - [`Objective::EffectiveIndependence`] (Kammer 1991): EfI removes, from a candidate set, the
 //!   sensors that contribute least to the determinant of the Fisher information `ΦᵀΦ`; as an
 //!   objective for a placement we minimise `−ln det(ΦᵀΦ)`. `Φ` is the non-dimensional

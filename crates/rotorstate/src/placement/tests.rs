@@ -49,7 +49,7 @@ fn one_sensor_profile_matches_the_spillover_report_and_the_best_is_its_minimum()
         .runners_up
         .windows(2)
         .all(|w| w[0].objective <= w[1].objective));
-    // MODEL.md §2: at 1/rev the rigid flap is seen only through e Ω² β, so outboard sensors
+    // docs/model.md §2: at 1/rev the rigid flap is seen only through e Ω² β, so outboard sensors
     // suffer most from spillover: the best single sensor is inboard.
     assert!(rep.best.stations[0] < 0.5, "{:?}", rep.best);
     assert!(rep.evaluations >= 30 + 30);

@@ -1,16 +1,16 @@
 //! Quasi-steady strip aerodynamics on a flexible blade with spanwise integrals precomputed, so
-//! that a generalised force costs O(N) per mode (MODEL.md §5).
+//! that a generalised force costs O(N) per mode (docs/model.md §5).
 //!
 //! Lift per unit span, positive up (the direction of positive `z`):
 //! `L = ½ρca (U_T² θ − U_P U_T)`, with
 //! `U_T = Ω (r + μR sin ψ_k)`,
 //! `U_P = λΩR + ż + μΩR cos ψ_k ∂z/∂r = λΩR + R Σ_j η_j q̇_j + μΩR² cos ψ_k Σ_j η_j' q_j`
-//! (positive down through the disc; note the factor `R` from `z = R Σ η_j q_j`, which MODEL.md §5
-//! leaves out of `U_P`), and `θ = θ_p + θ_tw r/R` with `θ_p` the pitch at the rotation axis.
+//! (positive down through the disc; note the factor `R` from `z = R Σ η_j q_j`, docs/model.md §5
+//! and §12), and `θ = θ_p + θ_tw r/R` with `θ_p` the pitch at the rotation axis.
 //!
 //! **Reverse flow**: the quasi-steady formula is kept everywhere on `[r0, R]`, also where
 //! `U_T < 0` on the retreating side (`r < −μR sin ψ_k`); this is what the closed-form flap
-//! equation of MODEL.md §5 assumes. No stall, no compressibility, no tip loss.
+//! equation of docs/model.md §5 assumes. No stall, no compressibility, no tip loss.
 //!
 //! Expanding `L` in powers of `r` and of the state, a weighted span integral `∫_{r0}^R w L dr`
 //! becomes `½ρcaΩ² [Σ_n c_n A_n − Σ_j (d_j (B¹_j + μRs B⁰_j) + f_j (C¹_j + μRs C⁰_j))]` with

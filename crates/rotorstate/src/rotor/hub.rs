@@ -1,9 +1,9 @@
-//! Hub loads in the fixed frame from the root loads of each blade (MODEL.md §5).
+//! Hub loads in the fixed frame from the root loads of each blade (docs/model.md §5).
 //!
 //! Blade `k` transmits the vertical root shear `S_k = ∫_e^R (L − m z̈) dr` (N, positive up) and
 //! the out-of-plane moment about the rotation axis `M_k = ∫_e^R r (L − m z̈) dr` (N·m); the fixed
 //! frame sees `F_z = Σ_k S_k`, in which only multiples of `b`/rev survive for identical blades,
-//! and the hub moments `M_x = Σ_k M_k sin ψ_k`, `M_y = Σ_k M_k cos ψ_k` (MODEL.md §5's
+//! and the hub moments `M_x = Σ_k M_k sin ψ_k`, `M_y = Σ_k M_k cos ψ_k` (docs/model.md §5's
 //! definition: `M_x` is positive when the blades at `ψ = 90°` (advancing side) lift more, `M_y`
 //! positive when the blade over the tail (`ψ = 0`) lifts more). Centrifugal forces are in the
 //! plane of rotation and do not enter.

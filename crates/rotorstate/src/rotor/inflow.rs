@@ -1,4 +1,4 @@
-//! Uniform inflow from momentum theory (MODEL.md §5): hover `λ = sqrt(C_T/2)`, forward flight
+//! Uniform inflow from momentum theory (docs/model.md §5): hover `λ = sqrt(C_T/2)`, forward flight
 //! Glauert `λ = μ tan α + C_T / (2 sqrt(μ² + λ²))`, `α` the shaft tilt positive forward.
 
 use super::RotorError;

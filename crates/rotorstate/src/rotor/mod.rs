@@ -1,5 +1,5 @@
 //! Rotor geometry, air and flight condition, strip aerodynamics, inflow, pitch inputs, the
-//! swashplate and multiblade transforms and hub loads (MODEL.md §5).
+//! swashplate and multiblade transforms and hub loads (docs/model.md §5).
 
 pub mod aero;
 mod error;

@@ -168,7 +168,7 @@ impl RotorParams {
             ..self.clone()
         }
     }
-    /// Solidity `σ = b c / (π R)` (MODEL.md §1.5).
+    /// Solidity `σ = b c / (π R)` (docs/model.md §1.5).
     pub fn solidity(&self) -> f64 {
         self.blades as f64 * self.chord / (std::f64::consts::PI * self.radius)
     }

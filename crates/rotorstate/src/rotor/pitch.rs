@@ -1,5 +1,5 @@
 //! Blade pitch: pilot controls through the swashplate plus individual and higher-harmonic inputs
-//! `θ_k^ind(t)` (MODEL.md §5), configured by `[[pitch]]` entries.
+//! `θ_k^ind(t)` (docs/model.md §5), configured by `[[pitch]]` entries.
 //!
 //! The pitch of blade `k` at the rotation axis (twist excluded) is
 //! `θ_k = u_0 + u_1c cos ψ_k + u_1s sin ψ_k + Σ θ_k^ind`, where `(u_0, u_1c, u_1s)` are the pilot

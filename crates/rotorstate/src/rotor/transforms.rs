@@ -1,4 +1,4 @@
-//! Multiblade (Coleman) coordinates and swashplate mixing (MODEL.md §5).
+//! Multiblade (Coleman) coordinates and swashplate mixing (docs/model.md §5).
 //!
 //! **Sign convention** (rotorstate's): blade `k = 1..b` sits at `ψ_k = ψ + 2π(k−1)/b`, `ψ`
 //! measured from downwind in the direction of rotation; a rotating-frame quantity is expanded as
@@ -73,7 +73,7 @@ pub fn swashplate_to_blades(controls: [f64; 3], psi: f64, out: &mut [f64]) {
 }
 
 /// Blade pitch (rad) to swashplate `(θ_0, θ_1c, θ_1s)`: `θ_0 = (1/b)Σθ_k`,
-/// `θ_1c = (2/b)Σθ_k cos ψ_k`, `θ_1s = (2/b)Σθ_k sin ψ_k` (MODEL.md §5). The inverse of
+/// `θ_1c = (2/b)Σθ_k cos ψ_k`, `θ_1s = (2/b)Σθ_k sin ψ_k` (docs/model.md §5). The inverse of
 /// [`swashplate_to_blades`] exactly for `b = 3` (three blades, three actuators); for `b > 3` it
 /// is the projection on the swashplate modes (blade pitch outside them is lost).
 ///

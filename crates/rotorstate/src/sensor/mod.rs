@@ -1,4 +1,4 @@
-//! The blade-mounted accelerometer (MODEL.md §2): measurement model, characteristic parameters,
+//! The blade-mounted accelerometer (docs/model.md §2): measurement model, characteristic parameters,
 //! modal sensitivity matrix and the sensor polynomial matrix `D(s)`.
 
 mod error;

@@ -1,4 +1,4 @@
-//! What a blade-mounted accelerometer measures (MODEL.md §2) and the matrices built from it:
+//! What a blade-mounted accelerometer measures (docs/model.md §2) and the matrices built from it:
 //! the modal sensitivity matrix of the kinematic observer (§3.1) and the sensor polynomial
 //! matrix `D(s)` of the inverse-model filter (§3.2).
 
@@ -11,7 +11,7 @@ use crate::blade::BladeModes;
 /// Accelerometers at stations `x_i` on a blade whose modes are known at one rotor speed.
 ///
 /// With `z = R Σ_j η_j q_j`, the sensor normal to the blade at radius `x` reads
-/// `a(x, t) = R Σ_j [η_j(x) q̈_j + x Ω² η_j'(x) q_j]` (MODEL.md §2): an inertial part and the
+/// `a(x, t) = R Σ_j [η_j(x) q̈_j + x Ω² η_j'(x) q_j]` (docs/model.md §2): an inertial part and the
 /// centrifugal acceleration along the tilted sensitive axis. Both coefficient matrices are
 /// computed once here:
 /// `inertial[i, j] = R η_j(x_i)` (m) and `centrifugal[i, j] = R x_i Ω² η_j'(x_i)` (m/s²), so that
@@ -111,7 +111,7 @@ impl SensorArray {
         }
     }
 
-    /// Characteristic parameter `Ω_j(x_i)² = x_i Ω² η_j'(x_i) / η_j(x_i)`, rad²/s² (MODEL.md §2):
+    /// Characteristic parameter `Ω_j(x_i)² = x_i Ω² η_j'(x_i) / η_j(x_i)`, rad²/s² (docs/model.md §2):
     /// in the Laplace domain sensor `i` sees mode `j` through `R η_j(x_i) (s² + Ω_j(x_i)²)`.
     /// Negative when `η` and `η'` have opposite signs; infinite at a node of the mode.
     pub fn characteristic_parameter_squared(&self, i: usize, j: usize) -> f64 {
@@ -126,7 +126,7 @@ impl SensorArray {
         w2.signum() * w2.abs().sqrt()
     }
 
-    /// The modal sensitivity matrix `M` of the kinematic observer (MODEL.md §3.1) for the first
+    /// The modal sensitivity matrix `M` of the kinematic observer (docs/model.md §3.1) for the first
     /// `modes` modes: columns `[q_1, q̈_1, …, q_K, q̈_K]`, row `i` holding `R x_i Ω² η_j'(x_i)` (m/s²)
     /// and `R η_j(x_i)` (m), so that `a = M [q_1, q̈_1, …]ᵀ` in SI.
     ///
@@ -150,7 +150,7 @@ impl SensorArray {
     }
 
     /// The non-dimensional sensitivity matrix: accelerations over `Ω²R`, time `ψ = Ωt`, rows
-    /// `[r̄ dη_j/dr̄, η_j]` with `r̄ = x/R` (MODEL.md §3.1). This is the form whose condition number
+    /// `[r̄ dη_j/dr̄, η_j]` with `r̄ = x/R` (docs/model.md §3.1). This is the form whose condition number
     /// rotorstate reports, since the dimensional one depends on the units of time.
     ///
     /// # Panics
@@ -186,7 +186,7 @@ impl SensorArray {
 
     /// The sensor polynomial matrix `D(s)` for the modes `modes` (a range of mode indices from 0):
     /// `[D(s)]_{ij} = R η_j(x_i) (s² + Ω_j(x_i)²) = inertial[i,j] s² + centrifugal[i,j]`, with `s`
-    /// in rad/s (MODEL.md §3.2). Rows are the sensors.
+    /// in rad/s (docs/model.md §3.2). Rows are the sensors.
     pub fn polynomial_matrix(
         &self,
         s: Complex64,

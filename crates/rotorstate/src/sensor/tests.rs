@@ -23,7 +23,7 @@ fn rigid(radius: f64, e: f64, omega: f64) -> BladeModes {
 
 #[test]
 fn rigid_flap_acceleration_and_characteristic_parameter() {
-    // MODEL.md §2: a = (x − e) β̈ + x Ω² β; Ω_1(x)² = Ω² x/(x − e).
+    // docs/model.md §2: a = (x − e) β̈ + x Ω² β; Ω_1(x)² = Ω² x/(x − e).
     let (r, e, w) = (8.0, 0.3, 27.0);
     let s = SensorArray::new(&rigid(r, e, w), &[0.8, 7.2]).unwrap();
     let mut a = [0.0; 2];
@@ -77,7 +77,7 @@ fn acceleration_matches_finite_differences_of_the_deflection() {
 #[test]
 fn thesis_printed_sensitivity_matrix_is_reproduced_in_its_own_units() {
     // Thesis §5.1 prints M at Ω = 4.05 Hz for the PRDL shapes at ξ = 0.171, 0.409, 0.646, 0.854.
-    // Its entries are Ω_Hz² [ξ dη/dξ, η] per mode (MODEL.md §3.1 notes the units are mixed).
+    // Its entries are Ω_Hz² [ξ dη/dξ, η] per mode (docs/model.md §3.1 notes the units are mixed).
     let printed = [
         [0.743, 0.273, -7.294, -4.330],
         [6.011, 2.526, -11.312, -18.057],

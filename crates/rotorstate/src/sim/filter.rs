@@ -1,5 +1,5 @@
 //! Digital Butterworth low-pass filters as cascaded second-order sections (the anti-alias filter
-//! of the measurement chain, MODEL.md §2).
+//! of the measurement chain, docs/model.md §2).
 //!
 //! Design: the analog Butterworth prototype of order `n` (poles `e^{iπ(2k+n−1)/(2n)}`), scaled to
 //! the pre-warped cut-off `W = tan(π f_c/f_s)` and mapped by the bilinear transform, so the

@@ -1,4 +1,4 @@
-//! The measurement chain of every accelerometer channel (MODEL.md §2), in this order:
+//! The measurement chain of every accelerometer channel (docs/model.md §2), in this order:
 //!
 //! 1. the true acceleration `a = R Σ_j [η_j(x) q̈_j + xΩ² η_j'(x) q_j]` from all N modes at the
 //!    *true* station (nominal station plus `measurement.station_error`), by

@@ -1,4 +1,4 @@
-//! Time-domain rotor simulation (MODEL.md §5) with the measurement chain of §2.
+//! Time-domain rotor simulation (docs/model.md §5) with the measurement chain of §2.
 //!
 //! `b` blades × `N` modes with structural damping and quasi-steady strip aerodynamics
 //! ([`crate::rotor::aero`]), uniform inflow (given, or momentum theory iterated with the periodic

@@ -1,12 +1,12 @@
 //! The rotor model in OpenFAST's modular form: immutable [`Model`] parameters, a continuous state
 //! (a flat slice, see [`Model::state_len`]), an [`Input`], an [`Output`] and scratch [`Misc`];
-//! [`Model::derivative`] and [`Model::calc_output`] (MODEL.md §5).
+//! [`Model::derivative`] and [`Model::calc_output`] (docs/model.md §5).
 //!
 //! **Equations.** Blade `k`, modes `j = 1..N` with shapes `η_j` (dimensionless), `z = R Σ η_j q_j`:
 //! `R M_j (q̈_j + 2ζ_j ω_j q̇_j + ω_j² q_j) = Q_j`, `M_j = ∫_e^R m η_j² dr + m_tip η_j(R)²`,
-//! `Q_j = ∫_{r0}^R η_j L dr` (see [`crate::rotor::aero`] for `L`). MODEL.md §5 writes `Q_j/M_j`,
-//! dropping the factor `R` that `z = R Σ η_j q_j` puts on the inertia (for the rigid flap
-//! `Q/(R M) = M_aero/I_b`, which is right).
+//! `Q_j = ∫_{r0}^R η_j L dr` (see [`crate::rotor::aero`] for `L`). The factor `R` that
+//! `z = R Σ η_j q_j` puts on the inertia is easy to drop (the source restatement did, see
+//! docs/model.md §12); for the rigid flap `Q/(R M) = M_aero/I_b`, which is right.
 //!
 //! **Mode coupling.** The modes are taken as the blade's normal modes: the mass matrix is
 //! diagonal and each mode keeps its own frequency `ω_j` (stiffness `R M_j ω_j²`, with the

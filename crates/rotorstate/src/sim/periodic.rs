@@ -1,5 +1,5 @@
 //! The steady periodic response to the pilot controls, the inflow iterated with its thrust, and
-//! trim to a thrust coefficient with zero 1/rev flapping (MODEL.md §5).
+//! trim to a thrust coefficient with zero 1/rev flapping (docs/model.md §5).
 //!
 //! With uniform inflow held constant, every blade is a linear time-periodic system forced by the
 //! pitch and the inflow. Its periodic response is found exactly (to the integrator's accuracy) by

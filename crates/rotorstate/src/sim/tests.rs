@@ -1,6 +1,6 @@
 #![allow(clippy::needless_range_loop)]
 //! Checks of the simulator against independent references: the closed-form rigid-flap results
-//! of MODEL.md §5, a reference integrator of the closed-form forward-flight flap equation,
+//! of docs/model.md §5, a reference integrator of the closed-form forward-flight flap equation,
 //! analytic free vibration, and the symmetry of identical blades.
 
 use approx::assert_relative_eq;
@@ -10,7 +10,7 @@ use crate::config::{Config, Setup};
 use crate::rotor::to_multiblade;
 use crate::testing::zip_eq;
 
-/// A rigid-flap rotor: e = r0 = 0, uniform blade, no twist (MODEL.md §5's check case).
+/// A rigid-flap rotor: e = r0 = 0, uniform blade, no twist (docs/model.md §5's check case).
 /// γ = ρacR⁴/I_b with I_b = mR³/3: 1.2 · 5.7 · 0.47 · 625 / 250 = 8.0370.
 fn rigid_rotor(extra: &str) -> Setup {
     let text = format!(
@@ -140,7 +140,7 @@ fn hover_flap_response_to_collective_matches_the_transfer_function() {
     }
 }
 
-/// The closed-form rigid-flap equation of MODEL.md §5 in ψ, integrated by a small RK4 of its own.
+/// The closed-form rigid-flap equation of docs/model.md §5 in ψ, integrated by a small RK4 of its own.
 fn closed_form_flap(
     gamma: f64,
     nu2: f64,

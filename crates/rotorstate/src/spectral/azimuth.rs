@@ -1,5 +1,5 @@
 //! Azimuth from 1/rev pulses, resampling to uniform azimuth and harmonics per revolution
-//! (MODEL.md §7, §0 for `ψ = Ωt`).
+//! (docs/model.md §7, §0 for `ψ = Ωt`).
 
 use super::{first_non_finite, SpectralError};
 use num_complex::Complex64;

@@ -1,4 +1,4 @@
-//! Spectra, FRFs and azimuth-synchronous harmonics (MODEL.md §7).
+//! Spectra, FRFs and azimuth-synchronous harmonics (docs/model.md §7).
 //!
 //! Conventions follow `scipy.signal`: Welch averaging of windowed, detrended segments, one-sided
 //! spectra with the factor 2 on every bin but DC (and Nyquist for an even segment length),

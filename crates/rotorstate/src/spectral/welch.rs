@@ -1,4 +1,4 @@
-//! Welch averaged periodograms: PSD, CSD, FRF estimates and coherence (MODEL.md §7).
+//! Welch averaged periodograms: PSD, CSD, FRF estimates and coherence (docs/model.md §7).
 
 use super::{first_non_finite, SpectralError, Window};
 use num_complex::Complex64;
@@ -547,7 +547,7 @@ mod tests {
     #[test]
     fn psd_of_values_near_the_top_of_the_f64_range_is_exact() {
         // Spectrum scaling, boxcar, a sinusoid of amplitude A on bin k0: P(k0) = A²/2 exactly
-        // (MODEL.md §7). With A = 1e154 the unscaled FFT bins (~N A/2 = 3.2e155) square to
+        // (docs/model.md §7). With A = 1e154 the unscaled FFT bins (~N A/2 = 3.2e155) square to
         // 1e311: inf before the data were scaled, A²/2 = 5e307 now.
         let (n, k0, a) = (64, 5, 1e154);
         let mut plan = boxcar_spectrum(n).plan().unwrap();

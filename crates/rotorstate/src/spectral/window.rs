@@ -1,4 +1,4 @@
-//! Window functions (MODEL.md §7).
+//! Window functions (docs/model.md §7).
 
 use std::f64::consts::PI;
 

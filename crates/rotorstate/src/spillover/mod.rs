@@ -1,4 +1,4 @@
-//! Spillover transfer matrices and bias at the harmonics (MODEL.md §4).
+//! Spillover transfer matrices and bias at the harmonics (docs/model.md §4).
 //!
 //! With `a = D_K(s) q_K + D_S(s) q_S` (estimated modes `1..K`, spillover modes `K+1..N`, both
 //! from the *true* sensor array), an estimator that inverts the sensor model is biased at
@@ -82,7 +82,7 @@ pub fn spillover_polynomial(array: &SensorArray, k: usize, n: usize) -> DMatrix<
     array.polynomial_matrix(Complex64::new(0.0, w), k..array.mode_count())
 }
 
-/// Inverse arrangement: `T(jnΩ) = D_K(jnΩ)⁺ D_S(jnΩ)` (K × (N − K)), MODEL.md §4.
+/// Inverse arrangement: `T(jnΩ) = D_K(jnΩ)⁺ D_S(jnΩ)` (K × (N − K)), docs/model.md §4.
 pub fn inverse_spillover_matrix(
     array: &SensorArray,
     k: usize,
@@ -107,7 +107,7 @@ pub fn inverse_spillover_matrix(
     Ok(p * spillover_polynomial(array, k, n))
 }
 
-/// Kinematic arrangement: `M⁺ D_S(jnΩ)` (2K × (N − K), rows `[q_1, q̈_1, …]`), MODEL.md §4.
+/// Kinematic arrangement: `M⁺ D_S(jnΩ)` (2K × (N − K), rows `[q_1, q̈_1, …]`), docs/model.md §4.
 pub fn kinematic_measured_spillover(
     array: &SensorArray,
     k: usize,
@@ -207,7 +207,7 @@ pub struct SpilloverReport {
     pub spillover_modes: usize,
     /// Per harmonic.
     pub harmonics: Vec<HarmonicSpillover>,
-    /// `J = Σ_n ‖b_n‖²` with the amplitudes (or `Σ_n Σ_j gain²` without), MODEL.md §4.
+    /// `J = Σ_n ‖b_n‖²` with the amplitudes (or `Σ_n Σ_j gain²` without), docs/model.md §4.
     pub objective: f64,
 }
 

@@ -89,7 +89,7 @@ fn kinematic_observer_bias_follows_the_observer_spillover_matrix() {
 
 #[test]
 fn rigid_flap_spillover_at_one_per_rev_is_the_closed_form() {
-    // K = 1 rigid flap: D_1(jΩ) = R Ω² e/R·… = e Ω² (MODEL.md §2), D_s(jΩ) = RΩ²(x η_s' − η_s),
+    // K = 1 rigid flap: D_1(jΩ) = R Ω² e/R·… = e Ω² (docs/model.md §2), D_s(jΩ) = RΩ²(x η_s' − η_s),
     // so T_s(jΩ) = R (x η_s'(x) − η_s(x)) / e.
     let blade = bl_blade(3);
     let x = 6.0;

@@ -29,7 +29,7 @@ pub const ROOT_STATION: f64 = 0.1;
 pub const TIP_STATION: f64 = 0.9;
 /// Highest harmonic used by the estimators' error reports and the harmonic fits.
 pub const HARMONICS: usize = 4;
-/// Error bound `E` of the inverse filter's design rule (MODEL.md §3.2), magnitude metric.
+/// Error bound `E` of the inverse filter's design rule (docs/model.md §3.2), magnitude metric.
 pub const ALPHA_ERROR_BOUND: f64 = 0.05;
 /// Simulation output rate of §VI and Table 1, Hz.
 pub const FAST_RATE: f64 = 1000.0;
@@ -121,7 +121,7 @@ pub struct Table1 {
     pub verdict: String,
 }
 
-/// The sensor-location rationale (MODEL.md §4).
+/// The sensor-location rationale (docs/model.md §4).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct PlacementSection {
     /// The objective minimised.

@@ -36,7 +36,7 @@ pub struct SensorSet {
     pub name: String,
     /// Stations, `x/R`.
     pub stations: Vec<f64>,
-    /// Condition number of the non-dimensional `M` (MODEL.md §3.1).
+    /// Condition number of the non-dimensional `M` (docs/model.md §3.1).
     pub condition_number: f64,
     /// Condition number of the SI `M` (depends on the unit of time).
     pub condition_number_dimensional: f64,
@@ -74,7 +74,7 @@ pub struct PrdlStudy {
     pub sensor_sets: Vec<SensorSet>,
     /// The objective of the recommended placement.
     pub placement_objective: String,
-    /// A note on the thesis's printed matrix (MODEL.md §3.1).
+    /// A note on the thesis's printed matrix (docs/model.md §3.1).
     pub printed_matrix_note: String,
     /// Observer gains per mode, per rev.
     pub gains_per_rev: Vec<(f64, f64)>,
@@ -240,7 +240,7 @@ pub fn prdl(
     let from_obs = fit(cut(&q), cut(&qd), cut(&qdd), &theta_recorded)?;
     progress(Stage::Periodic, 0.9);
 
-    // Expected hover values from the simulator's strip theory (MODEL.md §5), per mode j:
+    // Expected hover values from the simulator's strip theory (docs/model.md §5), per mode j:
     // M_k = ν_j², M_c = ½ρca B¹_jj / M_j + 2ζ_j ν_j, M_θ = ½ρca A²_j / (R M_j).
     let span = SpanIntegrals::new(&modes, setup.rotor.root_cutout());
     let half_rca = 0.5 * setup.air_density * setup.rotor.chord() * setup.rotor.lift_slope();
@@ -332,11 +332,11 @@ pub fn prdl(
             "condition number of the non-dimensional sensitivity matrix (K = 2, 4 sensors, kinematic arrangement), J = {:.3}",
             rep.best.objective
         ),
-        printed_matrix_note: "The thesis's printed matrix (§5.1) equals Ω²[r η', η] with Ω in Hz, i.e. it mixes units (MODEL.md §3.1; sensor/tests.rs checks it). The condition numbers above use the consistent non-dimensional form [r̄ dη/dr̄, η] (accelerations over Ω²R, time ψ) and the SI form.".into(),
+        printed_matrix_note: "The thesis's printed matrix (§5.1) equals Ω²[r η', η] with Ω in Hz, i.e. it mixes units (docs/model.md §3.1; sensor/tests.rs checks it). The condition numbers above use the consistent non-dimensional form [r̄ dη/dr̄, η] (accelerations over Ω²R, time ψ) and the SI form.".into(),
         gains_per_rev: obs.report().gains_per_rev.clone(),
         observer_rms_error,
         coefficients,
-        expectation_note: "MODEL.md §6.4 gives M_k = ν², M_c = M_θ = γ/8 for a rigid flap. For the hingeless blade the same strip theory the simulator integrates gives, per mode j, M_k = ν_j² (rotating frequency ratio), M_c = ½ρca B¹_jj/M_j + 2ζ_jν_j and M_θ = ½ρca A²_j/(R M_j), with B¹_jj = ∫ η_j² r dr and A²_j = ∫ η_j r² dr over the aerodynamic span and M_j the generalised mass (both reduce to γ/8 for a rigid flap with e = 0). Computed with rotor::SpanIntegrals; hover, the regression's constant terms.".into(),
+        expectation_note: "docs/model.md §6.4 gives M_k = ν², M_c = M_θ = γ/8 for a rigid flap. For the hingeless blade the same strip theory the simulator integrates gives, per mode j, M_k = ν_j² (rotating frequency ratio), M_c = ½ρca B¹_jj/M_j + 2ζ_jν_j and M_θ = ½ρca A²_j/(R M_j), with B¹_jj = ∫ η_j² r dr and A²_j = ∫ η_j r² dr over the aerodynamic span and M_j the generalised mass (both reduce to γ/8 for a rigid flap with e = 0). Computed with rotor::SpanIntegrals; hover, the regression's constant terms.".into(),
         duration_s: duration,
         series,
     })

@@ -1,5 +1,5 @@
 //! Symmetric banded matrices and the lowest eigenpairs of `K φ = λ M φ` by Sturm-sequence
-//! bisection and shift-invert inverse iteration (MODEL.md §1.2).
+//! bisection and shift-invert inverse iteration (docs/model.md §1.2).
 //!
 //! The Hermite-cubic beam matrices couple the four degrees of freedom of an element, so with the
 //! ordering `[w_0, w'_0, w_1, w'_1, …]` they have half-bandwidth [`BANDWIDTH`] = 3. Everything

@@ -1,4 +1,4 @@
-//! Rotating modes of a structural blade by Hermite-cubic finite elements (MODEL.md §1.2):
+//! Rotating modes of a structural blade by Hermite-cubic finite elements (docs/model.md §1.2):
 //! the assembled model ([`FemModel`], built once, solved at many speeds) and the banded
 //! generalised eigen-solver with its dense oracle ([`band`]).
 

@@ -1,4 +1,4 @@
-//! Assembly of the Hermite-cubic Euler–Bernoulli flap model and its modes (MODEL.md §1.2).
+//! Assembly of the Hermite-cubic Euler–Bernoulli flap model and its modes (docs/model.md §1.2).
 
 use super::band::{lowest_eigenpairs, EigenPairs, SymBand};
 use crate::blade::params::{Blade, Description, RootCondition};
@@ -25,7 +25,7 @@ const GAUSS_POINTS: usize = 5;
 /// so that `K(Ω) = K_EI + Ω² K_T1` and `K(Ω) φ = ω² M φ`. The root condition removes `w` at `e`
 /// (hinged) or `w` and `w'` (cantilever). The non-rotating modes are solved at construction
 /// and give the non-rotating frequencies and the Southwell coefficients (Rayleigh quotient
-/// `K_j = φ_jᵀ K_T1 φ_j / φ_jᵀ M φ_j` of the non-rotating shape, MODEL.md §1.3).
+/// `K_j = φ_jᵀ K_T1 φ_j / φ_jᵀ M φ_j` of the non-rotating shape, docs/model.md §1.3).
 #[derive(Debug, Clone)]
 pub struct FemModel {
     radius: f64,
@@ -222,7 +222,7 @@ impl FemModel {
         &self.nonrotating
     }
 
-    /// Southwell coefficients `K_j` of the non-rotating shapes (MODEL.md §1.3).
+    /// Southwell coefficients `K_j` of the non-rotating shapes (docs/model.md §1.3).
     pub fn southwell_coefficients(&self) -> &[f64] {
         &self.southwell
     }
@@ -242,7 +242,7 @@ impl FemModel {
 
     /// The shape `η(ξ)` of an eigenvector (free degrees of freedom), normalised to `η(R) = 1`,
     /// or `η(R) = (R − e)/R` when `flap` (a hinged blade's first mode, so `q_1 ≈ β`,
-    /// MODEL.md §0). Returns the shape and the factor `s` with `η = φ / s` (values; slopes
+    /// docs/model.md §0). Returns the shape and the factor `s` with `η = φ / s` (values; slopes
     /// `dη/dξ = (R − e) dφ/dr / s`).
     ///
     /// A mode whose tip hardly moves (`|φ(R)|` below 1e-8 of its largest deflection, which a
@@ -279,7 +279,7 @@ impl FemModel {
     }
 
     /// The blade's modes at rotor speed `omega` (rad/s): rotating frequencies, shapes
-    /// normalised as MODEL.md §0, non-rotating frequencies and Southwell coefficients (from the
+    /// normalised as docs/model.md §0, non-rotating frequencies and Southwell coefficients (from the
     /// construction), generalised masses `M_j = ∫ m η_j² dr + m_tip η_j(R)² = φᵀMφ / s²` (kg,
     /// exact for the element shapes) and damping ratios.
     ///
