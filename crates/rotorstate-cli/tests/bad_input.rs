@@ -2188,9 +2188,9 @@ fn tiny_and_short_records() -> Vec<Case> {
         case("calibrate-one-case", "calibrate balance c.csv", vec![text("c.csv", &fixtures::read_text("cal.csv").lines().take(12).map(|l| l.to_string() + "\n").collect::<String>())], err(&["c.csv"])),
         case("daq-decode-4-bytes", "daq decode t.pcm", vec![bytes("t.pcm", fixtures::head("run.pcm", 4))], err(&["t.pcm"])),
         case("daq-channels-4-words", "daq channels t.tag", vec![bytes("t.tag", fixtures::head("run.tag", 4 * 13 * 2))], err(&["t.tag"])),
-        // A record of 1.5 revolutions: estimates, spillover amplitudes and periodic coefficients
-        // need 2 (numerics::MIN_REVOLUTIONS), so an error naming the revolutions; PARX gives a
-        // result with a warning; telemetry mostly lost gives a result with a warning.
+        // A record of 1.5 revolutions: estimates and periodic coefficients need 2
+        // (numerics::MIN_REVOLUTIONS), so an error naming the revolutions; spillover amplitudes
+        // and PARX give a result with a warning; telemetry mostly lost, a result with a warning.
         case(
             "estimate-few-revolutions",
             "estimate --method inverse --input short.csv --out e.csv",
@@ -2201,7 +2201,7 @@ fn tiny_and_short_records() -> Vec<Case> {
             "spillover-amplitudes-few-revolutions",
             "spillover --amplitudes-from short.csv",
             rows_of("sim.csv", "short.csv", fixtures::SHORT_ROWS),
-            err(&["revolutions"]),
+            warn(&["revolution"]),
         ),
         case(
             "identify-periodic-few-revolutions",

@@ -77,7 +77,7 @@ fn bad_input_fails_with_one_clear_line() {
     assert_eq!(code, 1);
     assert_eq!(
         err.trim(),
-        "error: preset prdl: rotor.radius: \"3 Hz\" is not a length: expected a number in m or a string such as \"0.6 m\", \"2 ft\", \"5.7 in\""
+        "error: preset prdl: --set rotor.radius=\"3 Hz\": \"3 Hz\" is not a length: expected a number in m or a string such as \"0.6 m\", \"2 ft\", \"5.7 in\""
     );
     let (code, _, err) = rotorstate(&[
         "blade",

@@ -240,7 +240,7 @@ fn modal_test_refuses_more_modes_than_resonances() {
         ],
         &[
             "resonance(s) in the averaged FRF magnitude",
-            "but 50 mode(s) asked for",
+            "modes = 50 asked for",
         ],
     );
     assert!(line.contains("local maxima"), "{line}");

@@ -481,6 +481,12 @@ fn asking_for_more_modes_than_resonances_is_an_error_not_noise_peaks() {
         .and_then(|n| n.parse().ok())
         .unwrap();
     assert!(maxima >= 50, "{err}");
-    let resonances: usize = err.split(' ').next().unwrap().parse().unwrap();
+    // "modes = 50 asked for, but N resonance(s) …"
+    let resonances: usize = err
+        .split("but ")
+        .nth(1)
+        .and_then(|t| t.split(' ').next())
+        .and_then(|n| n.parse().ok())
+        .unwrap();
     assert!((2..50).contains(&resonances), "{err}");
 }
