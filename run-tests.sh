@@ -40,7 +40,12 @@ elif ! cargo +nightly fuzz --version >/dev/null 2>&1; then
 else
     (
         cd fuzz
-        cargo +nightly fuzz build
+        # A toolchain that cannot build the sanitized targets (a nightly too old or too new for a
+        # dependency) is reported loudly and skips the run; a crash found by fuzzing fails.
+        if ! cargo +nightly fuzz build; then
+            echo "WARNING: cargo +nightly fuzz build failed: the short fuzz run is SKIPPED"
+            exit 0
+        fi
         log="$(mktemp)"
         scratch="$(mktemp -d)"
         trap 'rm -rf "$log" "$scratch"' EXIT

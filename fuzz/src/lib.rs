@@ -69,10 +69,12 @@ pub fn tagged_words(data: &[u8]) {
     }
     let mask = ChannelMask::from_bits(u64::from_le_bytes(m));
     if let Ok(d) = demultiplex(&words, &mask) {
-        let used: usize = d.codes.iter().map(Vec::len).sum();
-        assert_eq!(used + d.unexpected.len(), words.len());
+        // One code per scan and channel, a lost word marked in place (MISSING_CODE).
+        let marked = |c: &Vec<u16>| c.iter().filter(|&&x| x == rotorstate::daq::MISSING_CODE).count();
+        assert_eq!(d.codes.len(), d.missing.len());
         for (codes, missing) in d.codes.iter().zip(&d.missing) {
-            assert_eq!(codes.len() + missing, d.scans);
+            assert_eq!(codes.len(), d.scans);
+            assert_eq!(marked(codes), *missing);
         }
     }
     let ch = data.first().map_or(0, |b| b & 63);
