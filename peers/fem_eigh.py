@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Side-by-side timing of the blade FEM eigen-solve: rotorstate's banded Sturm/inverse-iteration
-solver against scipy.linalg.eigh on the same matrices (BENCHMARKS-blade.md).
+solver against scipy.linalg.eigh on the same matrices (BENCHMARKS.md).
 
     python3 -m venv .venv-peers && .venv-peers/bin/pip install numpy scipy
     .venv-peers/bin/python peers/fem_eigh.py

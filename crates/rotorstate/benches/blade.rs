@@ -1,4 +1,4 @@
-//! Blade FEM benchmarks (BENCHMARKS-blade.md): modes of the `bittanti-lovera` blade (uniform,
+//! Blade FEM benchmarks (BENCHMARKS.md): modes of the `bittanti-lovera` blade (uniform,
 //! hinged) with 50, 100 and 200 elements, 6 modes, and a 100-point Campbell sweep.
 //!
 //! `cargo bench -p rotorstate --bench blade -- --warm-up-time 1 --measurement-time 3`

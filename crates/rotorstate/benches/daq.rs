@@ -1,4 +1,4 @@
-//! Telemetry decoding throughput in MB/s of raw stream (BENCHMARKS-daq.md), beside a
+//! Telemetry decoding throughput in MB/s of raw stream (BENCHMARKS.md), beside a
 //! memory-bandwidth reference over the same buffer: a copy and a sum of u64 words.
 //!
 //! `cargo bench -p rotorstate --bench daq`

@@ -1,4 +1,4 @@
-//! Estimator benchmarks (BENCHMARKS-est.md): streaming cost per sample for K = 1, 2, 4; batch
+//! Estimator benchmarks (BENCHMARKS.md): streaming cost per sample for K = 1, 2, 4; batch
 //! throughput of second-order sections on 8 channels × 1,000,000 samples (compare with
 //! `peers/sosfilt_bench.py`); placement evaluations per second and 4 sensors among 100 stations.
 //! Everything is designed and allocated outside the timed loops.

@@ -25,7 +25,7 @@ pub enum Format {
 /// Arguments of `rotorstate modal-test`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// Hammer force and response records (see README-modal.md for the layouts).
+    /// Hammer force and response records (see README.md, "Impact testing", for the layouts).
     #[arg(long)]
     input: PathBuf,
     /// Input format (default: from the extension, `.uff`/`.unv` → uff, else csv).
