@@ -373,11 +373,9 @@ impl TimeSeriesWriter {
                     ColumnType::Float => {
                         floats.clear();
                         floats.extend(values.iter().map(|&v| v as f32));
-                        if let Some(row) = values
-                            .iter()
-                            .zip(floats.iter())
-                            .position(|(&v, &f)| f64::from(f) != v && !v.is_nan())
-                        {
+                        if let Some(row) = values.iter().zip(floats.iter()).position(|(&v, &f)| {
+                            f64::from(f).to_bits() != v.to_bits() && !v.is_nan()
+                        }) {
                             return Err(inexact(row, "a FLOAT (f32)"));
                         }
                         col.typed::<FloatType>()
@@ -387,11 +385,9 @@ impl TimeSeriesWriter {
                     ColumnType::Int64 => {
                         ints.clear();
                         ints.extend(values.iter().map(|&v| v as i64));
-                        if let Some(row) = values
-                            .iter()
-                            .zip(ints.iter())
-                            .position(|(&v, &n)| n as f64 != v || n.unsigned_abs() > 1 << 53)
-                        {
+                        if let Some(row) = values.iter().zip(ints.iter()).position(|(&v, &n)| {
+                            (n as f64).to_bits() != v.to_bits() || n.unsigned_abs() > 1 << 53
+                        }) {
                             return Err(inexact(row, "an integer within ±2^53"));
                         }
                         col.typed::<Int64Type>()
