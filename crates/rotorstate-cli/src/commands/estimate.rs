@@ -35,6 +35,15 @@ pub enum MetricArg {
     Complex,
 }
 
+impl From<MetricArg> for ErrorMetric {
+    fn from(metric: MetricArg) -> ErrorMetric {
+        match metric {
+            MetricArg::Magnitude => ErrorMetric::Magnitude,
+            MetricArg::Complex => ErrorMetric::Complex,
+        }
+    }
+}
+
 /// Arguments of `rotorstate estimate`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
@@ -134,10 +143,7 @@ impl Args {
                     Some(a) => anyhow::bail!("--alpha = {a} /rev must be a finite number > 0"),
                     None => AlphaSpec::ErrorBound {
                         bound: self.error_bound,
-                        metric: match self.metric {
-                            MetricArg::Magnitude => ErrorMetric::Magnitude,
-                            MetricArg::Complex => ErrorMetric::Complex,
-                        },
+                        metric: self.metric.into(),
                     },
                 },
             },

@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 
 use anyhow::{bail, Context, Result};
-use rotorstate::estimate::{AlphaSpec, ErrorMetric, InverseFilterSpec};
+use rotorstate::estimate::{AlphaSpec, InverseFilterSpec};
 use std::io::IsTerminal;
 
 use indicatif::{ProgressBar, ProgressStyle};
@@ -12,10 +12,13 @@ use rotorstate::placement::{
     evaluations_needed, place_with_progress, Objective, PlacementError, PlacementSpec,
 };
 use rotorstate::sensor::{check_stations, SensorArray, StationConfig};
-use rotorstate::spillover::{spillover_report, SpilloverArrangement};
+use rotorstate::spillover::{
+    amplitudes_from_record, gain_along_span, spillover_report, SpilloverArrangement, SpilloverError,
+};
 use rotorstate_report::{LineChart, Series};
 use serde_json::json;
 
+use super::estimate::MetricArg;
 use super::number::num;
 use crate::common::{finite, positive_at_most, print_json, write_text, ConfigArgs, SpeedArg};
 
@@ -53,8 +56,8 @@ pub struct DesignArgs {
     #[arg(long, default_value_t = 0.05, conflicts_with = "alpha")]
     error_bound: f64,
     /// The error the bound applies to: magnitude (the paper's ε) or complex (|F D_K − I|).
-    #[arg(long, default_value = "magnitude")]
-    metric: String,
+    #[arg(long, value_enum, default_value = "magnitude")]
+    metric: MetricArg,
     /// A given degree of stability α instead, in per rev (α/Ω).
     #[arg(long)]
     alpha: Option<f64>,
@@ -83,11 +86,6 @@ pub fn design_filter(a: DesignArgs) -> Result<()> {
         .with_context(|| format!("computing blade modes at {}", a.speed.source(omega)))?;
     rotorstate::numerics::check_harmonics("--harmonics", a.harmonics)?;
     let x = stations(&a.sensors, "--sensors", &setup)?;
-    let metric = match a.metric.as_str() {
-        "magnitude" => ErrorMetric::Magnitude,
-        "complex" => ErrorMetric::Complex,
-        m => bail!("--metric = {m}: expected magnitude or complex"),
-    };
     let rate = positive_at_most(a.rate, "--rate", "Hz", rotorstate::sim::params::MAX_RATE)?;
     let alpha = match a.alpha {
         Some(per_rev) => AlphaSpec::Given(
@@ -95,7 +93,7 @@ pub fn design_filter(a: DesignArgs) -> Result<()> {
         ),
         None => AlphaSpec::ErrorBound {
             bound: a.error_bound,
-            metric,
+            metric: a.metric.into(),
         },
     };
     let filter = InverseFilterSpec::new(a.modes, x, alpha, a.harmonics, rate)
@@ -172,8 +170,8 @@ pub struct SpilloverArgs {
     #[arg(long, value_delimiter = ',')]
     sensors: Vec<String>,
     /// inverse (T = D_K⁻¹ D_S, K sensors) or kinematic (T = [M⁺ D_S], 2K sensors).
-    #[arg(long, default_value = "inverse")]
-    method: String,
+    #[arg(long, value_enum, default_value = "inverse")]
+    method: ArrangementArg,
     /// Harmonics 1..H.
     #[arg(long, default_value_t = 8)]
     harmonics: usize,
@@ -192,11 +190,28 @@ pub struct SpilloverArgs {
     json: bool,
 }
 
-fn arrangement(method: &str) -> Result<SpilloverArrangement> {
-    match method {
-        "inverse" => Ok(SpilloverArrangement::Inverse),
-        "kinematic" => Ok(SpilloverArrangement::Kinematic),
-        m => bail!("--method = {m}: expected inverse or kinematic"),
+/// Which estimator's sensor model (`--method` of `spillover` and `place`).
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ArrangementArg {
+    /// The inverse-model filter or harmonic estimator: K sensors, `T = D_K⁻¹ D_S`.
+    Inverse,
+    /// The kinematic observer: 2K sensors, `T = [M⁺ D_S]_q`.
+    Kinematic,
+}
+
+impl ArrangementArg {
+    fn arrangement(self) -> SpilloverArrangement {
+        match self {
+            ArrangementArg::Inverse => SpilloverArrangement::Inverse,
+            ArrangementArg::Kinematic => SpilloverArrangement::Kinematic,
+        }
+    }
+
+    fn name(self) -> &'static str {
+        match self {
+            ArrangementArg::Inverse => "inverse",
+            ArrangementArg::Kinematic => "kinematic",
+        }
     }
 }
 
@@ -214,15 +229,13 @@ pub fn spillover(a: SpilloverArgs) -> Result<()> {
         .with_context(|| format!("computing blade modes at {}", a.speed.source(omega)))?;
     rotorstate::numerics::check_harmonics("--harmonics", a.harmonics)?;
     let x = stations(&a.sensors, "--sensors", &setup)?;
-    let arr = arrangement(&a.method)?;
+    let arr = a.method.arrangement();
     let array = SensorArray::new(&modes, &x)?;
     let amplitudes = match &a.amplitudes_from {
         Some(path) => Some(spillover_amplitudes(
             path,
-            a.blade,
-            a.modes,
+            &a,
             modes.count(),
-            a.harmonics,
             setup.rotor.blades(),
         )?),
         None => None,
@@ -230,41 +243,21 @@ pub fn spillover(a: SpilloverArgs) -> Result<()> {
     let report = spillover_report(&array, a.modes, arr, a.harmonics, amplitudes.as_deref())
         .context("spillover analysis")?;
     if let Some(path) = &a.svg {
-        // The bias gain of one sensor estimating the flap mode, swept along the span.
-        let (r, e) = (setup.rotor.radius(), setup.rotor.hinge_offset());
-        let n = 120;
-        let mut per_harmonic: Vec<Vec<(f64, f64)>> = vec![Vec::new(); a.harmonics.min(4)];
-        for i in 0..n {
-            let frac = (e / r) + (1.0 - e / r) * (i as f64 + 0.5) / n as f64;
-            let one = SensorArray::new(&modes, &[frac * r])?;
-            if let Ok(rep) = spillover_report(
-                &one,
-                1,
-                SpilloverArrangement::Inverse,
-                a.harmonics.min(4),
-                None,
-            ) {
-                for (h, hs) in rep.harmonics.iter().enumerate() {
-                    let g = hs.gain.first().copied().unwrap_or(f64::NAN);
-                    if g.is_finite() && g > 0.0 {
-                        per_harmonic[h].push((frac, g.log10()));
-                    }
-                }
-            }
-        }
+        let per_harmonic = gain_along_span(&modes, a.harmonics.min(4), 120)?;
         let mut chart = LineChart::new(
             "Spillover bias gain of a single accelerometer estimating flapping",
             "sensor station x/R",
             "log10 worst-case bias gain (rad per unit spillover coordinate)",
         );
         for (h, pts) in per_harmonic.into_iter().enumerate() {
+            let pts = pts.into_iter().map(|(x, g)| (x, g.log10())).collect();
             chart = chart.with(Series::line(format!("{}/rev", h + 1), pts));
         }
         write_text(path, &chart.to_svg()?)?;
     }
     if a.json {
         return print_json(&json!({
-            "arrangement": a.method,
+            "arrangement": a.method.name(),
             "stations": report.stations,
             "modes": report.modes,
             "spillover_modes": report.spillover_modes,
@@ -284,7 +277,7 @@ pub fn spillover(a: SpilloverArgs) -> Result<()> {
         "Spillover into {} estimated mode(s) from {} spillover mode(s), {} arrangement, sensors at [{}] R",
         report.modes,
         report.spillover_modes,
-        a.method,
+        a.method.name(),
         st.join(", ")
     );
     println!("Worst-case bias gain per harmonic: the largest |T(jnΩ) q_S| for unit spillover amplitudes, per estimated mode.");
@@ -333,12 +326,12 @@ pub struct PlaceArgs {
     /// Modes K to estimate (default: the sensors for the inverse filter, half for the kinematic observer).
     #[arg(long)]
     modes: Option<usize>,
-    /// spillover, condition or efi (effective independence).
-    #[arg(long, default_value = "spillover")]
-    objective: String,
+    /// What the placement minimises.
+    #[arg(long, value_enum, default_value = "spillover")]
+    objective: ObjectiveArg,
     /// inverse or kinematic sensor model.
-    #[arg(long, default_value = "inverse")]
-    method: String,
+    #[arg(long, value_enum, default_value = "inverse")]
+    method: ArrangementArg,
     /// Span bounds as radius fractions low,high.
     #[arg(long, value_delimiter = ',', default_value = "0.1,0.95")]
     bounds: Vec<f64>,
@@ -363,6 +356,27 @@ pub struct PlaceArgs {
     /// Print JSON instead of tables.
     #[arg(long)]
     json: bool,
+}
+
+/// The objective of `place`.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ObjectiveArg {
+    /// The spillover bias `Σ_n ‖T(jnΩ)‖²` over harmonics 1..H.
+    Spillover,
+    /// The condition number of the sensor matrix.
+    Condition,
+    /// Effective independence (largest det of the Fisher information).
+    Efi,
+}
+
+impl ObjectiveArg {
+    fn name(self) -> &'static str {
+        match self {
+            ObjectiveArg::Spillover => "spillover",
+            ObjectiveArg::Condition => "condition",
+            ObjectiveArg::Efi => "efi",
+        }
+    }
 }
 
 /// A placement error with the option its value came from (`k` modes, from `--modes` or `--count`).
@@ -405,24 +419,23 @@ pub fn place_sensors(a: PlaceArgs) -> Result<()> {
             Some(t) => format!("computing blade modes at --omega = {t}"),
             None => "computing blade modes".into(),
         })?;
-    let arr = arrangement(&a.method)?;
+    let arr = a.method.arrangement();
     rotorstate::numerics::check_count("--count", a.count, 1, usize::MAX)?;
-    if a.objective == "spillover" {
+    if a.objective == ObjectiveArg::Spillover {
         rotorstate::numerics::check_harmonics("--harmonics", a.harmonics)?;
     }
     let k = a.modes.unwrap_or(match arr {
         SpilloverArrangement::Inverse => a.count,
         SpilloverArrangement::Kinematic => a.count / 2,
     });
-    let objective = match a.objective.as_str() {
-        "spillover" => Objective::Spillover {
+    let objective = match a.objective {
+        ObjectiveArg::Spillover => Objective::Spillover {
             harmonics: a.harmonics,
             weights: Vec::new(),
             amplitudes: None,
         },
-        "condition" => Objective::Condition,
-        "efi" => Objective::EffectiveIndependence,
-        o => bail!("--objective = {o}: expected spillover, condition or efi"),
+        ObjectiveArg::Condition => Objective::Condition,
+        ObjectiveArg::Efi => Objective::EffectiveIndependence,
     };
     if a.bounds.len() != 2 {
         bail!(
@@ -465,7 +478,7 @@ pub fn place_sensors(a: PlaceArgs) -> Result<()> {
     bar.finish_and_clear();
     if a.json {
         return print_json(&json!({
-            "objective": a.objective,
+            "objective": a.objective.name(),
             "modes": k,
             "best": { "stations": report.best.stations, "objective": finite(report.best.objective) },
             "best_candidate": { "stations": report.best_candidate.stations, "objective": finite(report.best_candidate.objective) },
@@ -483,7 +496,11 @@ pub fn place_sensors(a: PlaceArgs) -> Result<()> {
     };
     println!(
         "{} sensors for {k} mode(s), {} arrangement, objective {} ({} candidates, {} evaluations)",
-        a.count, a.method, a.objective, report.candidates, report.evaluations
+        a.count,
+        a.method.name(),
+        a.objective.name(),
+        report.candidates,
+        report.evaluations
     );
     println!(
         "best (refined):     [{}] R   objective {}",
@@ -514,50 +531,37 @@ pub fn place_sensors(a: PlaceArgs) -> Result<()> {
     Ok(())
 }
 
-/// Harmonics `q̄_{S,n}` (n = 1..h) of the spillover modes `K+1..N` of blade `blade` in a
-/// simulated file, fitted over the whole revolutions of the second half of the record
-/// (`x(ψ) = Re Σ x_n e^{jnψ}`).
+/// Spillover amplitudes of `--blade` from `--amplitudes-from` (the library's fit), with the
+/// warning of a short record.
 fn spillover_amplitudes(
     path: &std::path::Path,
-    blade: usize,
-    k: usize,
+    a: &SpilloverArgs,
     n_modes: usize,
-    h: usize,
     blades: usize,
 ) -> Result<Vec<Vec<num_complex::Complex64>>> {
-    let data = rotorstate_io::timeseries::read_time_series(path)?;
-    if blade == 0 || blade > blades {
-        bail!("--blade = {blade} must be between 1 and {blades}");
+    if a.blade == 0 || a.blade > blades {
+        bail!("--blade = {} must be between 1 and {blades}", a.blade);
     }
-    let azimuth = data
-        .column("azimuth_rad")
-        .with_context(|| format!("{}: no azimuth_rad column", path.display()))?;
-    rotorstate::numerics::check_harmonics("--harmonics", h)?;
-    // Whole revolutions of the second half (after the start-up transient); a record of one to
-    // two revolutions is fitted whole, with a warning, and a shorter one refused.
-    let window = match rotorstate::numerics::check_revolutions(azimuth, "--amplitudes-from") {
-        Ok(_) => rotorstate::spectral::steady_revolutions(azimuth),
-        Err(short) if short.revolutions >= 1.0 => {
-            eprintln!(
-                "warning: {}: the azimuth spans only {:.4} revolutions (fewer than {}): the spillover amplitudes are fitted over the whole record, start-up transient included, and are rough",
-                path.display(),
-                short.revolutions,
-                short.min
-            );
-            0..azimuth.len()
-        }
-        Err(short) => return Err(short).with_context(|| path.display().to_string()),
-    };
-    let offset = 2.0 * std::f64::consts::PI * (blade - 1) as f64 / blades as f64;
-    let psi: Vec<f64> = azimuth[window.clone()].iter().map(|p| p + offset).collect();
-    (k + 1..=n_modes)
-        .map(|j| {
-            let name = format!("b{blade}_q{j}");
-            let q = data.column(&name).with_context(|| {
-                format!("{}: no column {name}; the nominal blade has {n_modes} modes, the file must hold them all", path.display())
-            })?;
-            let harmonics = rotorstate::estimate::fit_harmonics(&q[window.clone()], &psi, h);
-            Ok(harmonics[1..=h].to_vec())
-        })
-        .collect()
+    let record = rotorstate_io::record::read_record(path)?;
+    let measured = amplitudes_from_record(&record, a.blade, blades, a.modes, n_modes, a.harmonics)
+        .map_err(|e| match e {
+            SpilloverError::Short(mut short) => {
+                short.what = "--amplitudes-from".into();
+                anyhow::Error::new(short).context(path.display().to_string())
+            }
+            e @ SpilloverError::Record(_) => anyhow::Error::new(e).context(format!(
+                "{} (the nominal blade has {n_modes} modes, the file must hold them all)",
+                path.display()
+            )),
+            e => anyhow::Error::new(e).context(path.display().to_string()),
+        })?;
+    if measured.whole_record {
+        eprintln!(
+            "warning: {}: the azimuth spans only {:.4} revolutions (fewer than {}): the spillover amplitudes are fitted over the whole record, start-up transient included, and are rough",
+            path.display(),
+            measured.revolutions,
+            rotorstate::numerics::MIN_REVOLUTIONS
+        );
+    }
+    Ok(measured.amplitudes)
 }

@@ -21,7 +21,7 @@ pub const META_SEED: &str = "rotorstate.seed";
 pub const META_VERSION: &str = "rotorstate.version";
 
 /// Why a record could not be built or used.
-#[derive(Debug, Error, PartialEq)]
+#[derive(Debug, Error, Clone, PartialEq)]
 #[non_exhaustive]
 pub enum RecordError {
     /// Columns of different lengths.

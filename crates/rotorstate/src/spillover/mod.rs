@@ -23,6 +23,9 @@ use thiserror::Error;
 use crate::estimate::{ComplexValue, InverseFilter, KinematicObserver};
 use crate::sensor::{SensorArray, SensorError};
 
+mod measured;
+pub use measured::{amplitudes_from_record, gain_along_span, MeasuredAmplitudes};
+
 /// Why a spillover matrix cannot be computed.
 #[derive(Debug, Error, Clone, PartialEq)]
 #[non_exhaustive]
@@ -40,9 +43,15 @@ pub enum SpilloverError {
         /// Condition number (may be infinite).
         condition_number: f64,
     },
-    /// A count (harmonics, modes) outside its range.
+    /// A count (harmonics, modes, blade) outside its range.
     #[error(transparent)]
     Count(#[from] crate::numerics::CountError),
+    /// A record without a column the amplitudes need.
+    #[error(transparent)]
+    Record(#[from] crate::record::RecordError),
+    /// A record too short to fit the amplitudes' harmonics.
+    #[error(transparent)]
+    Short(#[from] crate::numerics::ShortRecord),
     /// Amplitudes that do not fit the spillover modes and harmonics.
     #[error(
         "spillover amplitudes: need {modes} spillover modes × {harmonics} harmonics, got {given}"
