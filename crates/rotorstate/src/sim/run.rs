@@ -371,16 +371,25 @@ impl Simulation {
     pub fn columns(&self) -> Vec<String> {
         let nm = self.model.modes();
         let s = self.sensors.as_ref().map(|a| a.sensor_count()).unwrap_or(0);
-        let mut c = vec!["time_s".to_string(), "azimuth_rad".to_string()];
-        for k in 1..=self.model.blades() {
-            c.push(format!("b{k}_pitch_rad"));
-            c.extend((1..=nm).map(|j| format!("b{k}_q{j}")));
-            c.extend((1..=nm).map(|j| format!("b{k}_qd{j}")));
-            c.extend((1..=nm).map(|j| format!("b{k}_qdd{j}")));
-            c.extend((1..=s).map(|i| format!("b{k}_acc{i}_mps2")));
+        use crate::record::{Column, Derivative};
+        let mut c = vec![Column::Time, Column::Azimuth];
+        for blade in 1..=self.model.blades() {
+            c.push(Column::Pitch { blade });
+            for derivative in [
+                Derivative::Position,
+                Derivative::Velocity,
+                Derivative::Acceleration,
+            ] {
+                c.extend((1..=nm).map(|mode| Column::Modal {
+                    blade,
+                    mode,
+                    derivative,
+                }));
+            }
+            c.extend((1..=s).map(|sensor| Column::Acceleration { blade, sensor }));
         }
-        c.extend(["hub_fz_n", "hub_mx_nm", "hub_my_nm"].map(String::from));
-        c
+        c.extend([Column::HubThrust, Column::HubRoll, Column::HubPitch]);
+        c.iter().map(Column::name).collect()
     }
 
     /// Run, streaming every output row to `sink`; `progress` is called now and then with the
