@@ -31,10 +31,9 @@ pub fn hub_loads(shear: &[f64], moment: &[f64], psi: f64) -> HubLoads {
         moment.len(),
         "one shear and one moment per blade"
     );
-    let bf = shear.len() as f64;
     let mut h = HubLoads::default();
     for (k, (s, m)) in shear.iter().zip(moment).enumerate() {
-        let (sn, cs) = (psi + std::f64::consts::TAU * k as f64 / bf).sin_cos();
+        let (sn, cs) = (crate::record::blade_azimuth(psi, k + 1, shear.len())).sin_cos();
         h.fz += s;
         h.mx += m * sn;
         h.my += m * cs;

@@ -480,7 +480,7 @@ impl PitchSchedule {
             controls,
             inputs,
             offsets: (0..blades)
-                .map(|k| (std::f64::consts::TAU * k as f64 / blades as f64).sin_cos())
+                .map(|k| crate::record::blade_azimuth(0.0, k + 1, blades).sin_cos())
                 .collect(),
         }
     }
@@ -599,7 +599,6 @@ impl PitchSchedule {
         assert_eq!(out.len(), self.blades, "one pitch per blade");
         let mut u = self.controls;
         out.iter_mut().for_each(|o| *o = 0.0);
-        let bf = self.blades as f64;
         for input in &self.inputs {
             let tau = t - input.start;
             if tau < 0.0 {
@@ -612,7 +611,7 @@ impl PitchSchedule {
                 PitchTarget::Blades(list) => {
                     let per_blade = matches!(&input.signal, PitchSignal::File { data: Some(d), .. } if d.columns.len() > 1);
                     for &k in list {
-                        let psi_k = psi + std::f64::consts::TAU * k as f64 / bf;
+                        let psi_k = crate::record::blade_azimuth(psi, k + 1, self.blades);
                         let col = if per_blade { k } else { 0 };
                         out[k] += input.signal.value(tau, psi_k, col);
                     }

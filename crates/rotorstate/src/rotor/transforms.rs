@@ -23,7 +23,7 @@ pub fn to_multiblade(blades: &[f64], psi: f64, out: &mut [f64]) {
     let bf = b as f64;
     out.iter_mut().for_each(|o| *o = 0.0);
     for (k, &v) in blades.iter().enumerate() {
-        let psi_k = psi + std::f64::consts::TAU * k as f64 / bf;
+        let psi_k = crate::record::blade_azimuth(psi, k + 1, b);
         out[0] += v / bf;
         for n in 1..=(b - 1) / 2 {
             let (s, c) = (n as f64 * psi_k).sin_cos();
@@ -46,9 +46,8 @@ pub fn to_multiblade(blades: &[f64], psi: f64, out: &mut [f64]) {
 pub fn from_multiblade(coordinates: &[f64], psi: f64, out: &mut [f64]) {
     let b = coordinates.len();
     assert_eq!(out.len(), b, "one blade per multiblade coordinate");
-    let bf = b as f64;
     for (k, o) in out.iter_mut().enumerate() {
-        let psi_k = psi + std::f64::consts::TAU * k as f64 / bf;
+        let psi_k = crate::record::blade_azimuth(psi, k + 1, b);
         let mut v = coordinates[0];
         for n in 1..=(b - 1) / 2 {
             let (s, c) = (n as f64 * psi_k).sin_cos();
@@ -65,9 +64,9 @@ pub fn from_multiblade(coordinates: &[f64], psi: f64, out: &mut [f64]) {
 /// Swashplate pitch `(θ_0, θ_1c, θ_1s)` (rad) to blade pitch `θ_k = θ_0 + θ_1c cos ψ_k +
 /// θ_1s sin ψ_k` at reference azimuth `psi` (rad), for `out.len()` blades.
 pub fn swashplate_to_blades(controls: [f64; 3], psi: f64, out: &mut [f64]) {
-    let bf = out.len() as f64;
+    let blades = out.len();
     for (k, o) in out.iter_mut().enumerate() {
-        let (s, c) = (psi + std::f64::consts::TAU * k as f64 / bf).sin_cos();
+        let (s, c) = (crate::record::blade_azimuth(psi, k + 1, blades)).sin_cos();
         *o = controls[0] + controls[1] * c + controls[2] * s;
     }
 }
@@ -85,7 +84,7 @@ pub fn blades_to_swashplate(pitch: &[f64], psi: f64) -> [f64; 3] {
     let bf = pitch.len() as f64;
     let mut out = [0.0; 3];
     for (k, &th) in pitch.iter().enumerate() {
-        let (s, c) = (psi + std::f64::consts::TAU * k as f64 / bf).sin_cos();
+        let (s, c) = (crate::record::blade_azimuth(psi, k + 1, pitch.len())).sin_cos();
         out[0] += th / bf;
         out[1] += 2.0 * th * c / bf;
         out[2] += 2.0 * th * s / bf;

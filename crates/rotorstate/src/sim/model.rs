@@ -194,7 +194,7 @@ impl Model {
             fastest_rate,
             blade_modes: modes.clone(),
             offsets: (0..blades)
-                .map(|k| (std::f64::consts::TAU * k as f64 / blades as f64).sin_cos())
+                .map(|k| crate::record::blade_azimuth(0.0, k + 1, blades).sin_cos())
                 .collect(),
         }
     }
@@ -246,7 +246,7 @@ impl Model {
     /// Azimuth of blade `k` (from 0) at time `t`: `ψ_k = ψ + 2πk/b`, rad.
     #[inline]
     pub fn blade_azimuth(&self, k: usize, t: f64) -> f64 {
-        self.azimuth(t) + std::f64::consts::TAU * k as f64 / self.blades as f64
+        crate::record::blade_azimuth(self.azimuth(t), k + 1, self.blades)
     }
     /// `R ∫ m η_j dr + m_tip R η_j(R)`: root shear per unit `q̈_j`, kg·m.
     pub fn shear_mass(&self) -> &[f64] {
