@@ -630,11 +630,7 @@ fn channels(a: ChannelsArgs) -> Result<()> {
     if pulse.is_some() {
         columns.push("azimuth_rad".into());
     }
-    columns.extend(
-        mapped
-            .iter()
-            .map(|(c, _)| format!("{}_{}", c.name, c.unit.replace('/', "p"))),
-    );
+    columns.extend(mapped.iter().map(|(c, _)| c.column_name()));
     let mut writer = match &a.out {
         Some(out) => {
             let mut meta = BTreeMap::new();

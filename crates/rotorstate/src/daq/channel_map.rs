@@ -10,7 +10,14 @@
 //! gain = 98.1                # engineering units per volt …
 //! offset = 0.0               # … value = gain·V + offset
 //! # or: polynomial = [c0, c1, c2]  # value = c0 + c1·V + c2·V²
+//! blade = 1                  # optional: the blade (from 1) this channel is on …
+//! sensor = 1                 # … and, for an accelerometer, its sensor station (from 1)
 //! ```
+//!
+//! A channel that names its blade (and, for an accelerometer, its sensor) is written under the
+//! project's column name — `b{k}_acc{i}_mps2` (unit `m/s^2`) or `b{k}_pitch_rad` (unit `rad`) —
+//! so a recording reaches `rotorstate estimate` and `identify` with no renaming
+//! ([`Channel::column_name`]); any other channel is written as `{name}_{unit}`.
 //!
 //! The PRDL map of the thesis is embedded ([`ChannelMap::prdl`]).
 
@@ -19,6 +26,7 @@ use serde::Deserialize;
 use super::error::DaqError;
 use super::tagged::{code_to_volts, ChannelMask, Demux, MAX_CHANNEL};
 use crate::config::ConfigError;
+use crate::record::Column;
 
 fn field(name: String, value: impl std::fmt::Display, expected: impl Into<String>) -> ConfigError {
     crate::config::field(&name, value, expected)
@@ -46,6 +54,22 @@ pub enum ChannelRole {
     Other,
 }
 
+impl ChannelRole {
+    /// The role as written in a channel map (`blade-acceleration`).
+    pub fn name(self) -> &'static str {
+        match self {
+            ChannelRole::OnePerRev => "one-per-rev",
+            ChannelRole::Ramp => "ramp",
+            ChannelRole::BladePitch => "blade-pitch",
+            ChannelRole::BladeAcceleration => "blade-acceleration",
+            ChannelRole::CarriageTachometer => "carriage-tachometer",
+            ChannelRole::CarriagePosition => "carriage-position",
+            ChannelRole::Balance => "balance",
+            ChannelRole::Other => "other",
+        }
+    }
+}
+
 /// One channel as written.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -69,6 +93,13 @@ pub struct ChannelConfig {
     /// Calibration polynomial in volts, constant first (instead of gain and offset).
     #[serde(default)]
     pub polynomial: Option<Vec<f64>>,
+    /// The blade (from 1) a `blade-acceleration` or `blade-pitch` channel is on.
+    #[serde(default)]
+    pub blade: Option<i64>,
+    /// The sensor station (from 1, in the configuration's `[sensors] stations` order) of a
+    /// `blade-acceleration` channel.
+    #[serde(default)]
+    pub sensor: Option<i64>,
 }
 
 /// A channel map as written.
@@ -93,9 +124,22 @@ pub struct Channel {
     pub unit: String,
     /// Calibration polynomial in volts, constant first: `value = Σ c_k V^k`.
     pub polynomial: Vec<f64>,
+    /// The project's column this channel is (a blade's accelerometer or pitch), when the map
+    /// says which blade and sensor it is.
+    pub column: Option<Column>,
 }
 
 impl Channel {
+    /// The column name of the channel's engineering values: the project's name when the map
+    /// places it on a blade ([`Channel::column`]), else `{name}_{unit}` with `/` written `p`
+    /// (`accel_1_V`, `speed_mps`).
+    pub fn column_name(&self) -> String {
+        match self.column {
+            Some(column) => column.name(),
+            None => format!("{}_{}", self.name, self.unit.replace('/', "p")),
+        }
+    }
+
     /// Engineering value of a voltage.
     pub fn from_volts(&self, volts: f64) -> f64 {
         self.polynomial
@@ -209,16 +253,93 @@ impl ChannelMapConfig {
                     vec![o, g]
                 }
             };
+            let unit = c.unit.clone().unwrap_or_else(|| "V".into());
+            let column = placement(c, &unit, &f)?;
+            if let Some(j) = channels
+                .iter()
+                .position(|o| column.is_some() && o.column == column)
+            {
+                return Err(field(
+                    f("blade"),
+                    c.blade.unwrap_or(0),
+                    format!(
+                        "with sensor {} is already channel[{}] (id {})",
+                        c.sensor.unwrap_or(0),
+                        j + 1,
+                        channels[j].id
+                    ),
+                ));
+            }
             channels.push(Channel {
                 id,
                 name: name.to_string(),
                 role: c.role,
-                unit: c.unit.clone().unwrap_or_else(|| "V".into()),
+                unit,
                 polynomial,
+                column,
             });
         }
         Ok(ChannelMap { channels })
     }
+}
+
+/// The column of a channel that names its blade: `blade` with `sensor` on a
+/// `blade-acceleration` channel in m/s², `blade` alone on a `blade-pitch` channel in rad.
+fn placement(
+    c: &ChannelConfig,
+    unit: &str,
+    f: &dyn Fn(&str) -> String,
+) -> Result<Option<Column>, ConfigError> {
+    let Some(blade) = c.blade else {
+        if let Some(sensor) = c.sensor {
+            return Err(field(
+                f("sensor"),
+                sensor,
+                "needs the blade the sensor is on (blade = k)",
+            ));
+        }
+        return Ok(None);
+    };
+    if !(1..=i64::from(MAX_CHANNEL)).contains(&blade) {
+        return Err(field(f("blade"), blade, "must be a blade number from 1"));
+    }
+    let blade = blade as usize;
+    let (column, wanted) = match (c.role, c.sensor) {
+        (Some(ChannelRole::BladeAcceleration), Some(sensor)) => {
+            if !(1..=i64::from(MAX_CHANNEL)).contains(&sensor) {
+                return Err(field(f("sensor"), sensor, "must be a sensor number from 1"));
+            }
+            let sensor = sensor as usize;
+            (Column::Acceleration { blade, sensor }, "m/s^2")
+        }
+        (Some(ChannelRole::BladeAcceleration), None) => {
+            return Err(field(
+                f("sensor"),
+                "(none)",
+                "is needed on a blade-acceleration channel that names its blade: the sensor station from 1",
+            ))
+        }
+        (Some(ChannelRole::BladePitch), None) => (Column::Pitch { blade }, "rad"),
+        (Some(ChannelRole::BladePitch), Some(sensor)) => {
+            return Err(field(f("sensor"), sensor, "is for accelerometers: a blade-pitch channel names only its blade"))
+        }
+        (role, _) => {
+            let role = role.map_or("none", ChannelRole::name);
+            return Err(field(
+                f("blade"),
+                blade,
+                format!("is for blade-acceleration and blade-pitch channels, not role {role}"),
+            ));
+        }
+    };
+    if unit != wanted {
+        return Err(field(
+            f("unit"),
+            format!("\"{unit}\""),
+            format!("must be \"{wanted}\" on a channel written as {}: calibrate the volts to {wanted} with gain and offset", column.name()),
+        ));
+    }
+    Ok(Some(column))
 }
 
 impl ChannelMap {
@@ -284,5 +405,65 @@ impl ChannelMap {
                 Ok((c, codes.iter().map(|&k| c.from_code(k)).collect()))
             })
             .collect()
+    }
+}
+
+#[cfg(test)]
+mod placement_tests {
+    use super::*;
+
+    fn map(extra: &str) -> Result<ChannelMap, ConfigError> {
+        ChannelMap::from_toml(&format!("[[channel]]\nid = 10\nname = \"accel\"\n{extra}"))
+    }
+
+    #[test]
+    fn a_channel_on_a_blade_is_written_under_the_estimators_column_name() {
+        let m = map(
+            "role = \"blade-acceleration\"\nunit = \"m/s^2\"\ngain = 98.1\nblade = 2\nsensor = 3\n",
+        )
+        .unwrap();
+        assert_eq!(m.channels()[0].column_name(), "b2_acc3_mps2");
+        let m = map("role = \"blade-pitch\"\nunit = \"rad\"\ngain = 0.01\nblade = 1\n").unwrap();
+        assert_eq!(m.channels()[0].column_name(), "b1_pitch_rad");
+        let m = map("unit = \"m/s\"\n").unwrap();
+        assert_eq!(m.channels()[0].column_name(), "accel_mps");
+    }
+
+    #[test]
+    fn a_placement_that_cannot_be_honoured_is_refused_naming_the_key() {
+        let cases = [
+            (
+                "role = \"blade-acceleration\"\nblade = 1\nsensor = 1\n",
+                "channel[1].unit",
+            ),
+            (
+                "role = \"blade-acceleration\"\nunit = \"m/s^2\"\nblade = 1\n",
+                "channel[1].sensor",
+            ),
+            (
+                "role = \"blade-acceleration\"\nunit = \"m/s^2\"\nsensor = 1\n",
+                "channel[1].sensor",
+            ),
+            ("role = \"ramp\"\nblade = 1\n", "channel[1].blade"),
+            (
+                "role = \"blade-pitch\"\nunit = \"rad\"\nblade = 0\n",
+                "channel[1].blade",
+            ),
+            (
+                "role = \"blade-pitch\"\nunit = \"rad\"\nblade = 1\nsensor = 2\n",
+                "channel[1].sensor",
+            ),
+        ];
+        for (text, key) in cases {
+            let e = map(text).unwrap_err().to_string();
+            assert!(e.contains(key), "{text}: {e}");
+        }
+        let twice = "[[channel]]\nid = 10\nname = \"a\"\nrole = \"blade-pitch\"\nunit = \"rad\"\nblade = 1\n\
+                     [[channel]]\nid = 11\nname = \"b\"\nrole = \"blade-pitch\"\nunit = \"rad\"\nblade = 1\n";
+        let e = ChannelMap::from_toml(twice).unwrap_err().to_string();
+        assert!(
+            e.contains("channel[2].blade") && e.contains("channel[1]"),
+            "{e}"
+        );
     }
 }
