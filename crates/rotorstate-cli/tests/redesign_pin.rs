@@ -1,0 +1,123 @@
+//! REGRESSION PIN of the #12 redesign: the redesign must keep every result, so `study` metrics
+//! and the simulator's Parquet output are compared with those of the commit before it.
+//!
+//! The references in `tests/data/redesign/` were written by `peers/make_redesign_pins.py` from
+//! the binary of the commit named in `tests/data/redesign/COMMIT`; the Parquet columns were
+//! hashed there by pyarrow (an independent reader), here by the project's own reader. This is a
+//! pin, not a correctness check: it says "unchanged", and the physics is tested elsewhere. A
+//! deliberate change of results must regenerate the references in the same commit and say why.
+
+use std::path::Path;
+use std::process::Command;
+
+use parquet::basic::{Repetition, Type as PhysicalType};
+use parquet::file::reader::{FileReader, SerializedFileReader};
+use serde_json::Value;
+use sha2::{Digest, Sha256};
+
+const PRESETS: [&str; 2] = ["bittanti-lovera", "prdl"];
+
+fn reference(name: &str) -> Value {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/redesign").join(name);
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    serde_json::from_str(&text).unwrap()
+}
+
+fn run(args: &[&str], out: &Path) {
+    let result = Command::new(env!("CARGO_BIN_EXE_rotorstate"))
+        .args(args)
+        .arg(out)
+        .output()
+        .unwrap();
+    assert!(result.status.success(), "{args:?}: {}", String::from_utf8_lossy(&result.stderr));
+}
+
+/// Names of the JSON paths where two values differ (at most 20), for a readable failure.
+fn differences(path: &str, a: &Value, b: &Value, found: &mut Vec<String>) {
+    if found.len() >= 20 {
+        return;
+    }
+    match (a, b) {
+        (Value::Object(x), Value::Object(y)) => {
+            for key in x.keys().chain(y.keys().filter(|k| !x.contains_key(*k))) {
+                match (x.get(key), y.get(key)) {
+                    (Some(p), Some(q)) => differences(&format!("{path}.{key}"), p, q, found),
+                    _ => found.push(format!("{path}.{key}: present in one only")),
+                }
+            }
+        }
+        (Value::Array(x), Value::Array(y)) if x.len() == y.len() => {
+            for (i, (p, q)) in x.iter().zip(y).enumerate() {
+                differences(&format!("{path}[{i}]"), p, q, found);
+            }
+        }
+        _ if a != b => found.push(format!("{path}: pinned {a}, now {b}")),
+        _ => {}
+    }
+}
+
+#[test]
+fn regression_pin_study_metrics_equal_those_before_the_redesign() {
+    let tmp = tempfile::tempdir().unwrap();
+    for preset in PRESETS {
+        let dir = tmp.path().join(preset);
+        run(&["study", "--preset", preset, "--quick", "--out"], &dir);
+        let mut now: Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("metrics.json")).unwrap())
+                .unwrap();
+        let mut pinned = reference(&format!("{preset}.quick.metrics.json"));
+        // The wall-clock time of the run is a measurement of the machine, not a result.
+        for v in [&mut now, &mut pinned] {
+            assert!(v["wall_s"].as_f64().is_some_and(|t| t > 0.0), "{preset}: wall_s");
+            v.as_object_mut().unwrap().remove("wall_s");
+        }
+        let mut found = Vec::new();
+        differences("metrics", &pinned, &now, &mut found);
+        assert!(found.is_empty(), "{preset}: {}", found.join("\n"));
+    }
+}
+
+#[test]
+fn regression_pin_simulated_parquet_equals_that_before_the_redesign() {
+    let tmp = tempfile::tempdir().unwrap();
+    for preset in PRESETS {
+        let file = tmp.path().join(format!("{preset}.parquet"));
+        run(&["simulate", "--preset", preset, "--duration", "60s", "--out"], &file);
+        let pinned = reference(&format!("{preset}.60s.columns.json"));
+        let columns = pinned["columns"].as_array().unwrap();
+
+        let reader = SerializedFileReader::new(std::fs::File::open(&file).unwrap()).unwrap();
+        let schema = reader.metadata().file_metadata().schema_descr_ptr();
+        assert_eq!(schema.num_columns(), columns.len(), "{preset}: column count");
+        for (i, column) in columns.iter().enumerate() {
+            let descr = schema.column(i);
+            assert_eq!(descr.name(), column["name"].as_str().unwrap(), "{preset}: column {i}");
+            assert_eq!(descr.physical_type(), PhysicalType::DOUBLE, "{}", descr.name());
+            let required = descr.self_type().get_basic_info().repetition() == Repetition::REQUIRED;
+            assert_eq!(required, !column["nullable"].as_bool().unwrap(), "{}", descr.name());
+        }
+
+        let record = rotorstate_io::record::read_record(&file).unwrap();
+        let names: Vec<&str> = record.names().collect();
+        assert_eq!(names.len(), columns.len(), "{preset}: record columns");
+        for (name, column) in names.iter().zip(columns) {
+            assert_eq!(*name, column["name"].as_str().unwrap());
+            let values = record.column(name).unwrap();
+            assert_eq!(values.len() as u64, column["rows"].as_u64().unwrap(), "{name}: rows");
+            let mut hash = Sha256::new();
+            for v in values {
+                hash.update(v.to_le_bytes());
+            }
+            let digest: String = hash.finalize().iter().map(|b| format!("{b:02x}")).collect();
+            assert_eq!(digest, column["sha256"].as_str().unwrap(), "{preset}: column {name}");
+        }
+
+        let sidecar: Value = serde_json::from_str(
+            &std::fs::read_to_string(tmp.path().join(format!("{preset}.parquet.json"))).unwrap(),
+        )
+        .unwrap();
+        let mut found = Vec::new();
+        differences("sidecar", &pinned["sidecar"], &sidecar, &mut found);
+        assert!(found.is_empty(), "{preset}: {}", found.join("\n"));
+    }
+}
