@@ -1,15 +1,42 @@
 //! The study report: one self-contained HTML page (inline CSS and SVG, no scripts, no network)
-//! from a [`BittantiLoveraStudy`] or a [`PrdlStudy`].
+//! from a [`Study`], one renderer per section (`study/*.rs`), and the words of the verdicts,
+//! which [`metrics_json`] also writes into `metrics.json`.
+//!
+//! Numbers in the tables are printed from the same values `metrics.json` holds, rounded to
+//! nearest at the shown place: `{:.4e}` ([`e`]) for errors, covariances and objectives, fixed
+//! decimals for coefficients and stations (the renderers name the count).
 
-use rotorstate::study::{BittantiLoveraStudy, IdentRow, PrdlStudy, TimeSeries};
+mod identification;
+mod metrics;
+mod placement;
+mod prdl;
+mod robustness;
+mod summary;
+mod table1;
+mod transients;
+
+#[cfg(test)]
+mod tests;
+
+use rotorstate::study::{BittantiLoveraStudy, PrdlStudy, Study, StudyRecord};
 
 use crate::plot::{LineChart, PlotError, Series};
+
+pub use identification::words as identification_words;
+pub use metrics::{metrics_json, MetricsError};
+pub use placement::words as placement_words;
+pub use prdl::{coefficients_words, observer_words, sensors_words};
+pub use robustness::words as robustness_words;
+pub use summary::summary;
+pub use table1::words as table1_words;
+pub use transients::words as transients_words;
 
 const CSS: &str = "body{font-family:Georgia,serif;max-width:1100px;margin:2em auto;padding:0 1em;color:#222;background:#fff}\
 h1{font-size:1.8em;border-bottom:2px solid #1f77b4}h2{margin-top:2em;color:#1f4e79;border-bottom:1px solid #ccc}\
 table{border-collapse:collapse;margin:1em 0;font-family:Menlo,monospace;font-size:.85em}\
 td,th{border:1px solid #bbb;padding:.25em .6em;text-align:right}th{background:#eef3f8}\
 td:first-child,th:first-child{text-align:left}.verdict{background:#f3f8ee;border-left:4px solid #2ca02c;padding:.5em 1em;margin:1em 0}\
+.verdict.not{background:#fbeeee;border-left-color:#d62728}\
 pre{background:#f6f6f6;padding:1em;font-size:.8em;overflow:auto;max-height:30em}.figs{display:flex;flex-wrap:wrap;gap:8px}\
 .figs svg{border:1px solid #eee}";
 
@@ -19,6 +46,7 @@ fn esc(s: &str) -> String {
         .replace('>', "&gt;")
 }
 
+/// `{:.4e}`, or `—` for a value that is not finite.
 fn e(v: f64) -> String {
     if v.is_finite() {
         format!("{v:.4e}")
@@ -27,8 +55,14 @@ fn e(v: f64) -> String {
     }
 }
 
+/// `{:.4}`.
 fn f4(v: f64) -> String {
     format!("{v:.4}")
+}
+
+/// Values joined by `sep`, each printed by `fmt`.
+fn join(values: &[f64], sep: &str, fmt: impl Fn(f64) -> String) -> String {
+    values.iter().map(|v| fmt(*v)).collect::<Vec<_>>().join(sep)
 }
 
 fn table(head: &[&str], rows: &[Vec<String>]) -> String {
@@ -47,8 +81,13 @@ fn table(head: &[&str], rows: &[Vec<String>]) -> String {
     s + "</table>"
 }
 
-fn verdict(v: &str) -> String {
-    format!("<p class=\"verdict\"><b>Verdict.</b> {}</p>", esc(v))
+/// A verdict paragraph; red when the finding is not reproduced.
+fn verdict(words: &str, reproduced: bool) -> String {
+    format!(
+        "<p class=\"verdict{}\"><b>Verdict.</b> {}</p>",
+        if reproduced { "" } else { " not" },
+        esc(words)
+    )
 }
 
 fn pairs(x: &[f64], y: &[f64], step: usize) -> Vec<(f64, f64)> {
@@ -59,21 +98,58 @@ fn pairs(x: &[f64], y: &[f64], step: usize) -> Vec<(f64, f64)> {
         .collect()
 }
 
+/// Nominal height of one legend entry and the legend's padding, px (12 px labels).
+const LEGEND_ENTRY_PX: f64 = 20.0;
+/// See [`LEGEND_ENTRY_PX`].
+const LEGEND_PAD_PX: f64 = 14.0;
+/// Nominal height of a chart's caption, x-axis label area and margins, px (`LineChart::to_svg`).
+const CHART_FRAME_PX: f64 = 100.0;
+
+/// Set the chart's y range so the data stay below the legend (drawn in the upper left): the
+/// data span plus 5% below, and above it the fraction of the plot the legend's entries take.
+fn leave_room_for_legend(chart: &mut LineChart) {
+    let entries = chart.series.iter().filter(|s| !s.label.is_empty()).count();
+    let (lo, hi) = chart
+        .series
+        .iter()
+        .flat_map(|s| s.points.iter().map(|p| p.1))
+        .filter(|y| y.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), y| {
+            (lo.min(y), hi.max(y))
+        });
+    if entries == 0 || lo > hi {
+        return;
+    }
+    let span = if hi > lo { hi - lo } else { lo.abs().max(1.0) };
+    let plot_px = (chart.size.1 as f64 - CHART_FRAME_PX).max(1.0);
+    let legend = ((entries as f64 * LEGEND_ENTRY_PX + LEGEND_PAD_PX) / plot_px).min(0.6);
+    let bottom = lo - 0.05 * span;
+    let data_top = hi + 0.03 * span;
+    chart.y_range = Some((bottom, bottom + (data_top - bottom) / (1.0 - legend)));
+}
+
+/// A chart of record columns against `time_s`, samples `range` (at most 1500 points drawn).
 fn series_chart(
-    ts: &TimeSeries,
+    record: &StudyRecord,
+    range: std::ops::Range<usize>,
     title: &str,
     y_label: &str,
     cols: &[(&str, &str)],
 ) -> Result<String, PlotError> {
-    let t = ts.column("time_s").unwrap_or(&[]);
-    let step = (t.len() / 1500).max(1);
+    let t = record.column("time_s").unwrap_or(&[]);
+    let range = range.start.min(t.len())..range.end.min(t.len());
+    let step = (range.len() / 1500).max(1);
     let mut c = LineChart::new(title, "time (s)", y_label);
     c.size = (540, 320);
     for (col, label) in cols {
-        if let Some(v) = ts.column(col) {
-            c = c.with(Series::line(*label, pairs(t, v, step)));
+        if let Some(v) = record.column(col) {
+            c = c.with(Series::line(
+                *label,
+                pairs(&t[range.clone()], &v[range.clone()], step),
+            ));
         }
     }
+    leave_room_for_legend(&mut c);
     c.to_svg()
 }
 
@@ -84,58 +160,29 @@ fn page(title: &str, body: &str) -> String {
     )
 }
 
-fn ident_rows(rows: &[&IdentRow]) -> Vec<Vec<String>> {
-    rows.iter()
-        .map(|r| {
-            let coef = |v: &[f64], n: usize| -> Vec<String> {
-                (0..n)
-                    .map(|i| v.get(i).map(|x| f4(*x)).unwrap_or_default())
-                    .collect()
-            };
-            let mut row = vec![
-                r.case.clone(),
-                r.model.clone(),
-                r.snr_db
-                    .map(|s| format!("{s} dB"))
-                    .unwrap_or("noise-free".into()),
-            ];
-            if r.a.is_empty() {
-                row.extend(coef(&r.f, 4));
-            } else {
-                row.extend(coef(&r.a, 4));
-            }
-            row.extend(coef(&r.b, 2));
-            row.push(e(r.fpe));
-            row.push(e(r.error_covariance));
-            row.push(e(r.error_covariance_noise_free_estimate));
-            row.push(
-                r.fit_simulation_percent
-                    .map(|f| format!("{f:.1}"))
-                    .unwrap_or_default(),
-            );
-            row
-        })
-        .collect()
+fn footer(config_toml: &str, files: &[String]) -> String {
+    let mut b = String::from("<h2>Configuration (merged TOML)</h2>");
+    b += &format!("<pre>{}</pre>", esc(config_toml));
+    b += "<h2>Files</h2><ul>";
+    for f in files {
+        b += &format!("<li><code>{}</code></li>", esc(f));
+    }
+    b + "</ul>"
 }
 
-const IDENT_HEAD: [&str; 13] = [
-    "case",
-    "model",
-    "SNR",
-    "a1 / f1",
-    "a2 / f2",
-    "a3 / f3",
-    "a4 / f4",
-    "b1",
-    "b2",
-    "FPE (rad²)",
-    "Cov[ŷ−y] (rad²)",
-    "Cov[ŷ−y₀] (rad²)",
-    "sim. fit (%)",
-];
-
-/// The bittanti-lovera report; `config_toml` is the merged configuration, `files` the data files
+/// The report of either study; `config_toml` is the merged configuration, `files` the data files
 /// written beside it.
+///
+/// # Errors
+/// [`PlotError`] when a figure cannot be drawn.
+pub fn html(study: &Study, config_toml: &str, files: &[String]) -> Result<String, PlotError> {
+    match study {
+        Study::BittantiLovera(s) => bittanti_lovera_html(s, config_toml, files),
+        Study::Prdl(s) => prdl_html(s, config_toml, files),
+    }
+}
+
+/// The bittanti-lovera report, section by section.
 ///
 /// # Errors
 /// [`PlotError`] when a figure cannot be drawn.
@@ -149,277 +196,20 @@ pub fn bittanti_lovera_html(
     b += &format!(
         "<p>A {}-mode articulated blade (frequencies {} /rev at Ω = {:.2} rad/s) simulated with quasi-steady strip aerodynamics; accelerometers on blade 1; estimators, spillover, placement and identification from the <code>rotorstate</code> library. Records: §VI {} s, Table 1 {} s, identification {} s{}.</p>",
         s.frequencies_per_rev.len(),
-        s.frequencies_per_rev.iter().map(|f| format!("{f:.2}")).collect::<Vec<_>>().join(", "),
+        join(&s.frequencies_per_rev, ", ", |f| format!("{f:.2}")),
         s.rotor_speed,
         s.options.transient_s,
         s.options.steady_s,
         s.options.ident_s,
         if s.options.quick { " (quick run)" } else { "" }
     );
-    // §VI
-    let t = &s.transients;
-    b += &format!(
-        "<h2>§VI Estimators from non-zero initial conditions (forward flight, μ = {})</h2>",
-        t.advance_ratio
-    );
-    b += "<div class=\"figs\">";
-    for r in &t.runs {
-        if let Some(ts) = s
-            .series
-            .iter()
-            .find(|x| x.name == format!("transient_{}", r.key))
-        {
-            b += &series_chart(
-                ts,
-                &r.label,
-                "flapping q1 (rad)",
-                &[("q1_true", "true"), ("q1_estimated", "estimated")],
-            )?;
-        }
-    }
-    b += "</div>";
-    let rows: Vec<Vec<String>> = t
-        .runs
-        .iter()
-        .map(|r| {
-            vec![
-                r.label.clone(),
-                r.stations
-                    .iter()
-                    .map(|x| format!("{x:.2}"))
-                    .collect::<Vec<_>>()
-                    .join(", "),
-                r.alpha_per_rev.map(f4).unwrap_or("—".into()),
-                r.rms_error
-                    .iter()
-                    .map(|v| e(*v))
-                    .collect::<Vec<_>>()
-                    .join(" / "),
-                r.rms_error_steady
-                    .iter()
-                    .map(|v| e(*v))
-                    .collect::<Vec<_>>()
-                    .join(" / "),
-                e(r.harmonics.get(1).map(|h| h.error).unwrap_or(f64::NAN)),
-            ]
-        })
-        .collect();
-    b += &table(
-        &[
-            "estimator",
-            "stations (x/R)",
-            "α (/rev)",
-            "RMS error, whole record (q1 / q2)",
-            "RMS error, steady (q1 / q2)",
-            "|β̂1 − β1| 1/rev (rad)",
-        ],
-        &rows,
-    );
-    let mut hc = LineChart::new(
-        "Steady-state flapping harmonics, |estimate − truth|",
-        "harmonic n (/rev)",
-        "log10 |error| (rad)",
-    );
-    hc.size = (540, 320);
-    for r in &t.runs {
-        hc = hc.with(Series::line(
-            r.label.clone(),
-            r.harmonics
-                .iter()
-                .map(|h| (h.harmonic as f64, h.error.max(1e-16).log10()))
-                .collect(),
-        ));
-    }
-    b += &hc.to_svg()?;
-    b += &verdict(&t.verdict);
-    // Table 1
-    let t1 = &s.table1;
-    b += &format!("<h2>Table 1 — first-harmonic flapping from one sensor (harmonic estimator, K = 1, N = 4, μ = {})</h2>", t1.advance_ratio);
-    let c = |v: &rotorstate::estimate::ComplexValue| format!("{:.5} {:+.5}i", v.re, v.im);
-    b += &table(
-        &["", "β1 (rad)", "|error| (rad)", "paper"],
-        &[
-            vec!["true".into(), c(&t1.truth), "".into(), c(&t1.paper[0])],
-            vec![
-                "sensor at 10% R".into(),
-                c(&t1.root),
-                e(t1.root_error),
-                c(&t1.paper[1]),
-            ],
-            vec![
-                "sensor at 90% R".into(),
-                c(&t1.tip),
-                e(t1.tip_error),
-                c(&t1.paper[2]),
-            ],
-        ],
-    );
-    b += &verdict(&t1.verdict);
-    // Placement
-    let p = &s.placement;
-    b += "<h2>Sensor-location rationale</h2>";
-    b += &format!("<p>Objective: {}.</p>", esc(&p.objective));
-    let mut pc = LineChart::new(
-        "Spillover objective of one sensor along the span (K = 1)",
-        "sensor station x/R",
-        "log10 J",
-    );
-    pc.size = (720, 340);
-    pc = pc.with(Series::line(
-        "J(x)",
-        p.profile_k1
-            .iter()
-            .map(|(x, j)| (*x, j.max(1e-300).log10()))
-            .collect(),
-    ));
-    b += &pc.to_svg()?;
-    let mut prow = vec![
-        vec![
-            "K = 1 best".into(),
-            p.best_k1
-                .stations
-                .iter()
-                .map(|x| f4(*x))
-                .collect::<Vec<_>>()
-                .join(", "),
-            e(p.best_k1.objective),
-        ],
-        vec!["K = 1 at 10% R".into(), "0.1".into(), e(p.objective_root)],
-        vec!["K = 1 at 90% R".into(), "0.9".into(), e(p.objective_tip)],
-        vec![
-            "K = 2 best".into(),
-            p.best_k2
-                .stations
-                .iter()
-                .map(|x| f4(*x))
-                .collect::<Vec<_>>()
-                .join(", "),
-            e(p.best_k2.objective),
-        ],
-    ];
-    for (i, r) in p.runners_up_k2.iter().take(3).enumerate() {
-        prow.push(vec![
-            format!("K = 2 runner-up {}", i + 1),
-            r.stations
-                .iter()
-                .map(|x| f4(*x))
-                .collect::<Vec<_>>()
-                .join(", "),
-            e(r.objective),
-        ]);
-    }
-    b += &table(&["placement", "stations (x/R)", "J"], &prow);
-    b += &verdict(&p.verdict);
-    // §VII
-    let id = &s.identification;
-    b += "<h2>§VII Identification of flapping dynamics from estimated flapping (Tables 2–3)</h2>";
-    b += &format!(
-        "<p>Hover; multiharmonic collective perturbation (components at {} Hz, {:.2}° each, Schroeder phases); accelerations recorded at 1000 Hz, {}-Hz anti-alias filter, resampled to {} Hz; flapping estimated by the K = 2 inverse filter at {} R (α = {:.4}/rev); ARX(4,2) by least squares, Box–Jenkins(2,2,4,4) by prediction error. ŷ: the model's output simulated from the pitch. Cov[ŷ−y]: against the true flapping y recorded through the same anti-alias filter and resampler (the paper's column). Cov[ŷ−y₀]: against y₀, the flapping the same filter estimates from the same run's noise-free accelerations — the error the noise makes the identification commit. The filter's own error on noise-free data, Cov[y₀−y] = {}, is under every row of the first column: its complex error at 1/rev is {:.0}% under the paper's magnitude-only design rule.</p>",
-        id.input_frequencies_hz.iter().map(|f| format!("{f:.2}")).collect::<Vec<_>>().join(", "),
-        id.input_amplitude_rad.to_degrees(),
-        id.anti_alias_hz,
-        id.sample_rate_hz,
-        id.stations.iter().map(|x| format!("{x:.2}")).collect::<Vec<_>>().join(", "),
-        id.alpha_per_rev,
-        e(id.estimator_error_covariance),
-        100.0 * id.first_harmonic_filter_error
-    );
-    b += &table(
-        &IDENT_HEAD,
-        &ident_rows(&id.rows.iter().collect::<Vec<_>>()),
-    );
-    b += "<div class=\"figs\">";
-    const TRUE_VS_ESTIMATED: [(&str, &str); 2] = [
-        ("q1_true_rad", "true"),
-        ("q1_estimated_rad", "estimated (K = 2)"),
-    ];
-    const MODELS: [(&str, &str); 3] = [
-        ("q1_noise_free_estimate_rad", "noise-free estimate y₀"),
-        ("arx_simulated_rad", "ARX(4,2)"),
-        ("bj_simulated_rad", "BJ(2,2,4,4)"),
-    ];
-    for (name, title, cols) in [
-        (
-            "identification_A",
-            "Case A (noise-free): flapping",
-            &TRUE_VS_ESTIMATED[..],
-        ),
-        (
-            "identification_C",
-            "Case C (10 dB): flapping",
-            &TRUE_VS_ESTIMATED[..],
-        ),
-        (
-            "identification_C",
-            "Case C (10 dB): the models' simulated flapping",
-            &MODELS[..],
-        ),
-    ] {
-        if let Some(ts) = s.series.iter().find(|x| x.name == name) {
-            // The first two seconds (350 samples at 175 Hz).
-            let n = ts.column("time_s").map_or(0, |t| t.len().min(350));
-            let short = TimeSeries {
-                name: ts.name.clone(),
-                columns: ts.columns.clone(),
-                values: ts.values.iter().map(|v| v[..n].to_vec()).collect(),
-            };
-            b += &series_chart(&short, title, "flapping, mean removed (rad)", cols)?;
-        }
-    }
-    b += "</div>";
-    b += &verdict(&id.verdict);
-    // §VIII
-    let rb = &s.robustness;
-    b += "<h2>§VIII Robustness: filter designed with approximate shapes or wrong stations (Table 4)</h2>";
-    let rows: Vec<&IdentRow> = rb.rows.iter().map(|r| &r.arx).collect();
-    // Noise-free cases: the column against the noise-free estimate is the model's own misfit.
-    let noise_col = IDENT_HEAD
-        .iter()
-        .position(|h| h.starts_with("Cov[ŷ−y₀]"))
-        .expect("column");
-    let mut head = IDENT_HEAD.to_vec();
-    head[0] = "condition";
-    head.remove(noise_col);
-    let mut tr = ident_rows(&rows);
-    for (row, r) in tr.iter_mut().zip(&rb.rows) {
-        row[0] = r.condition.clone();
-        row.remove(noise_col);
-    }
-    b += &table(&head, &tr);
-    if let Some(m) = &rb.monte_carlo {
-        b += &format!("<p>Monte Carlo: {} runs (seed {}), SNR {} dB, station error σ = {} R, approximate shapes in {:.0}% of runs.</p>", m.runs, m.seed, m.snr_db, m.station_error_std, 100.0 * m.approximate_shape_fraction);
-        b += &table(
-            &["quantity", "5%", "50%", "95%"],
-            &[
-                vec![
-                    "Cov[ŷ−y] (rad²)".into(),
-                    e(m.error_covariance.p5),
-                    e(m.error_covariance.p50),
-                    e(m.error_covariance.p95),
-                ],
-                vec!["FPE (rad²)".into(), e(m.fpe.p5), e(m.fpe.p50), e(m.fpe.p95)],
-                vec![
-                    "flap RMS error (rad)".into(),
-                    e(m.flap_rms_error.p5),
-                    e(m.flap_rms_error.p50),
-                    e(m.flap_rms_error.p95),
-                ],
-            ],
-        );
-    }
-    b += &verdict(&rb.verdict);
+    b += &transients::html(&s.transients, &s.records)?;
+    b += &table1::html(&s.table1);
+    b += &placement::html(&s.placement)?;
+    b += &identification::html(&s.identification, &s.records)?;
+    b += &robustness::html(&s.robustness);
     b += &footer(config_toml, files);
     Ok(page("rotorstate study — bittanti-lovera", &b))
-}
-
-fn footer(config_toml: &str, files: &[String]) -> String {
-    let mut b = String::from("<h2>Configuration (merged TOML)</h2>");
-    b += &format!("<pre>{}</pre>", esc(config_toml));
-    b += "<h2>Files</h2><ul>";
-    for f in files {
-        b += &format!("<li><code>{}</code></li>", esc(f));
-    }
-    b + "</ul>"
 }
 
 /// The prdl report.
@@ -427,105 +217,7 @@ fn footer(config_toml: &str, files: &[String]) -> String {
 /// # Errors
 /// [`PlotError`] when a figure cannot be drawn.
 pub fn prdl_html(s: &PrdlStudy, config_toml: &str, files: &[String]) -> Result<String, PlotError> {
-    let mut b = String::new();
-    b += "<h1>rotorstate study — PRDL model rotor (thesis chapter 5)</h1>";
-    b += &format!(
-        "<p>3-bladed hingeless Froude-scaled rotor, Ω = {:.2} rad/s, frequency ratios {} /rev; hover with a multisine collective, {} s at 1000 Hz through the 25 Hz pre-filter.</p>",
-        s.rotor_speed,
-        s.frequencies_per_rev.iter().map(|f| format!("{f:.3}")).collect::<Vec<_>>().join(", "),
-        s.duration_s
-    );
-    b += "<h2>Four accelerometers</h2>";
-    b += &table(
-        &[
-            "set",
-            "stations (x/R)",
-            "cond (non-dimensional)",
-            "cond (SI)",
-            "observer RMS error q1 (noisy)",
-            "observer RMS error q2 (noisy)",
-        ],
-        &s.sensor_sets
-            .iter()
-            .map(|x| {
-                vec![
-                    x.name.clone(),
-                    x.stations
-                        .iter()
-                        .map(|v| format!("{v:.3}"))
-                        .collect::<Vec<_>>()
-                        .join(", "),
-                    format!("{:.2}", x.condition_number),
-                    e(x.condition_number_dimensional),
-                    x.observer_rms_error
-                        .first()
-                        .map(|v| e(*v))
-                        .unwrap_or_default(),
-                    x.observer_rms_error
-                        .get(1)
-                        .map(|v| e(*v))
-                        .unwrap_or_default(),
-                ]
-            })
-            .collect::<Vec<_>>(),
-    );
-    b += &format!(
-        "<p>Observer errors: the kinematic observer designed for each set, on the same run with accelerometer noise at {} dB, against the true modal coordinates seen through the same pre-filter (modal units).</p><p>{}</p><p>Placement objective: {}.</p>",
-        rotorstate::study::SENSOR_COMPARISON_SNR_DB,
-        esc(&s.printed_matrix_note),
-        esc(&s.placement_objective)
-    );
-    b += &verdict(&s.verdicts[0]);
-    b += "<h2>Kinematic observer, thesis gains</h2>";
-    b += &format!(
-        "<p>Gains per rev: {}.</p>",
-        s.gains_per_rev
-            .iter()
-            .map(|(a, c)| format!("({a}, {c})"))
-            .collect::<Vec<_>>()
-            .join(", ")
-    );
-    if let Some(ts) = s.series.first() {
-        b += "<div class=\"figs\">";
-        b += &series_chart(
-            ts,
-            "Flap mode q1",
-            "q1 (modal coordinate)",
-            &[("q1_true", "true"), ("q1_estimated", "observer")],
-        )?;
-        b += &series_chart(
-            ts,
-            "First bending q2",
-            "q2 (tip deflection / R)",
-            &[("q2_true", "true"), ("q2_estimated", "observer")],
-        )?;
-        b += "</div>";
-    }
-    b += &verdict(&s.verdicts[1]);
-    b += "<h2>UDU' periodic coefficients (constant terms, hover)</h2>";
-    b += &table(
-        &[
-            "mode",
-            "coefficient",
-            "expected",
-            "from true states",
-            "from observer",
-        ],
-        &s.coefficients
-            .iter()
-            .map(|c| {
-                vec![
-                    c.mode.to_string(),
-                    c.coefficient.clone(),
-                    f4(c.expected),
-                    f4(c.from_true_states),
-                    f4(c.from_observer),
-                ]
-            })
-            .collect::<Vec<_>>(),
-    );
-    b += &format!("<p>{}</p>", esc(&s.expectation_note));
-    b += &verdict(&s.verdicts[2]);
+    let mut b = prdl::html(s)?;
     b += &footer(config_toml, files);
     Ok(page("rotorstate study — prdl", &b))
 }

@@ -4,13 +4,14 @@
 
 use std::collections::BTreeMap;
 use std::io::IsTerminal;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
-use rotorstate::study::{bittanti_lovera, prdl, Stage, StudyOptions, TimeSeries};
-use rotorstate_io::timeseries::TimeSeriesWriter;
+use rotorstate::record::{META_CONFIG, META_SEED, META_SOURCE, META_VERSION};
+use rotorstate::study::{self, Stage, StudyKind, StudyOptions};
+use rotorstate_io::record::write_record;
 
 use crate::common::{write_text, ConfigArgs};
 
@@ -71,27 +72,13 @@ impl Bars {
     }
 }
 
-fn write_parquet(dir: &Path, ts: &TimeSeries, meta: &BTreeMap<String, String>) -> Result<String> {
-    let name = format!("{}.parquet", ts.name);
-    let path = dir.join(&name);
-    let mut w = TimeSeriesWriter::create(&path, &ts.columns, meta.clone())?;
-    let n = ts.values.first().map_or(0, |v| v.len());
-    let mut row = vec![0.0; ts.columns.len()];
-    for k in 0..n {
-        for (r, c) in row.iter_mut().zip(&ts.values) {
-            *r = c[k];
-        }
-        w.write(&row)?;
-    }
-    w.finish()?;
-    Ok(name)
-}
-
 /// Largest `--monte-carlo` run count: a study of more runs would take days and its per-run
 /// results would not fit in memory.
 pub const MAX_MONTE_CARLO: usize = 10_000;
 
-/// Run the subcommand.
+/// Run the subcommand: check the arguments and the configuration, run the study
+/// ([`rotorstate::study::run`]), write its records, `metrics.json`, `config.toml` and
+/// `report.html` into a pending directory and move it into place.
 pub fn run(args: Args) -> Result<()> {
     if args.monte_carlo > MAX_MONTE_CARLO {
         anyhow::bail!(
@@ -104,18 +91,7 @@ pub fn run(args: Args) -> Result<()> {
     let (source, merged) = cfg.merged_text(default)?;
     // Check everything before any work or any directory is created.
     let setup = cfg.setup(default)?;
-    let kind = if setup.blade.root() == rotorstate::blade::RootCondition::Cantilever
-        && cfg.preset.as_deref() != Some("bittanti-lovera")
-    {
-        "prdl"
-    } else {
-        "bittanti-lovera"
-    };
-    let kind = match cfg.preset.as_deref() {
-        Some("prdl") => "prdl",
-        Some(_) => "bittanti-lovera",
-        None => kind,
-    };
+    let kind = StudyKind::for_setup(&setup, cfg.preset.as_deref());
     let mut options = if args.quick {
         StudyOptions::quick()
     } else {
@@ -135,126 +111,46 @@ pub fn run(args: Args) -> Result<()> {
         current: None,
         visible: std::io::stderr().is_terminal(),
     };
-    let mut progress = |s: Stage, f: f64| bars.update(s, f);
-    enum Done {
-        Bl(Box<rotorstate::study::BittantiLoveraStudy>),
-        Prdl(Box<rotorstate::study::PrdlStudy>),
-    }
-    let done = if kind == "prdl" {
-        Done::Prdl(Box::new(
-            prdl(&setup, &options, &mut progress).with_context(|| format!("study of {source}"))?,
-        ))
-    } else {
-        Done::Bl(Box::new(
-            bittanti_lovera(&setup, &options, &mut progress)
-                .with_context(|| format!("study of {source}"))?,
-        ))
-    };
+    let study = study::run(kind, &setup, &options, &mut |s, f| bars.update(s, f))
+        .with_context(|| format!("study of {source}"))?;
     bars.finish();
     let wall = started.elapsed().as_secs_f64();
 
-    let mut meta = BTreeMap::new();
-    meta.insert(
-        "rotorstate.version".to_string(),
-        env!("CARGO_PKG_VERSION").to_string(),
-    );
-    meta.insert("rotorstate.source".to_string(), source.clone());
-    meta.insert("rotorstate.config".to_string(), merged.clone());
-    meta.insert("rotorstate.seed".to_string(), args.seed.to_string());
-    let series = match &done {
-        Done::Bl(s) => &s.series,
-        Done::Prdl(s) => &s.series,
-    };
     let mut files = Vec::new();
-    for ts in series {
-        files.push(write_parquet(pending.path(), ts, &meta)?);
+    for r in study.records() {
+        let name = format!("{}.parquet", r.name);
+        let mut record = r.record.clone();
+        record.metadata = BTreeMap::from([
+            (
+                META_VERSION.to_string(),
+                env!("CARGO_PKG_VERSION").to_string(),
+            ),
+            (META_SOURCE.to_string(), source.clone()),
+            (META_CONFIG.to_string(), merged.clone()),
+            (META_SEED.to_string(), args.seed.to_string()),
+        ]);
+        write_record(&pending.path().join(&name), &record)?;
+        files.push(name);
     }
     files.push("metrics.json".into());
     files.push("config.toml".into());
-    let metrics = match &done {
-        Done::Bl(s) => {
-            serde_json::json!({"study": "bittanti-lovera", "source": source, "wall_s": wall, "results": s})
-        }
-        Done::Prdl(s) => {
-            serde_json::json!({"study": "prdl", "source": source, "wall_s": wall, "results": s})
-        }
-    };
+    let metrics = rotorstate_report::study::metrics_json(&study, &source, wall)?;
     write_text(
         &pending.path().join("metrics.json"),
         &serde_json::to_string_pretty(&metrics)?,
     )?;
     write_text(&pending.path().join("config.toml"), &merged)?;
-    let html = match &done {
-        Done::Bl(s) => rotorstate_report::study::bittanti_lovera_html(s, &merged, &files)?,
-        Done::Prdl(s) => rotorstate_report::study::prdl_html(s, &merged, &files)?,
-    };
+    let html = rotorstate_report::study::html(&study, &merged, &files)?;
     write_text(&pending.path().join("report.html"), &html)?;
     pending.commit()?;
 
     println!(
-        "study {kind} of {source} in {wall:.1} s{}",
+        "study {} of {source} in {wall:.1} s{}",
+        kind.name(),
         if args.quick { " (quick)" } else { "" }
     );
-    match &done {
-        Done::Bl(s) => {
-            println!(
-                "  Table 1: |β1 error| 10% R {:.3e} rad, 90% R {:.3e} rad ({:.0}x)",
-                s.table1.root_error,
-                s.table1.tip_error,
-                s.table1.tip_error / s.table1.root_error
-            );
-            for r in &s.transients.runs {
-                println!(
-                    "  §VI {:<58} steady RMS q1 {:.3e}",
-                    r.label, r.rms_error_steady[0]
-                );
-            }
-            println!(
-                "  placement: K = 1 best {:.3} R, K = 2 best {:?} R",
-                s.placement.best_k1.stations[0],
-                s.placement
-                    .best_k2
-                    .stations
-                    .iter()
-                    .map(|x| (x * 1000.0).round() / 1000.0)
-                    .collect::<Vec<_>>()
-            );
-            for r in &s.identification.rows {
-                println!(
-                    "  §VII {:<5} {:<12} FPE {:.3e}  Cov[ŷ−y] {:.3e}  Cov[ŷ−y₀] {:.3e}",
-                    r.case,
-                    r.model,
-                    r.fpe,
-                    r.error_covariance,
-                    r.error_covariance_noise_free_estimate
-                );
-            }
-            println!(
-                "  §VII estimator floor Cov[y₀−y] {:.3e}",
-                s.identification.estimator_error_covariance
-            );
-            for r in &s.robustness.rows {
-                println!(
-                    "  §VIII {:<44} Cov[ŷ−y] {:.3e}",
-                    r.condition, r.arx.error_covariance
-                );
-            }
-            if let Some(m) = &s.robustness.monte_carlo {
-                println!(
-                    "  §VIII Monte Carlo, {} runs (seed {}): Cov[ŷ−y] {:.3e} / {:.3e} / {:.3e} (5 / 50 / 95 %)",
-                    m.runs,
-                    m.seed,
-                    m.error_covariance.p5,
-                    m.error_covariance.p50,
-                    m.error_covariance.p95
-                );
-            }
-        }
-        Done::Prdl(s) => {
-            for v in &s.verdicts {
-                println!("  {v}");
-            }
-        }
+    for line in rotorstate_report::study::summary(&study) {
+        println!("{line}");
     }
     for f in std::iter::once(&"report.html".to_string()).chain(&files) {
         println!("wrote {}", out.join(f).display());

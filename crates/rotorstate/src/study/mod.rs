@@ -1,6 +1,7 @@
 //! End-to-end studies (issue 6): the experiments of Bittanti & Lovera and the thesis's chapter 5
 //! path, composed from the rest of the crate and returned as typed results — numbers, time series
-//! for plots and a one-line verdict per section. No I/O, no printing: progress goes through a
+//! for plots ([`StudyRecord`]s) and a typed verdict per section (`reproduced` with the figures
+//! behind it; the words are the report crate's). No I/O, no printing: progress goes through a
 //! callback `FnMut(Stage, f64)` (fraction of the stage done, 0..1) so a front end can draw bars.
 //!
 //! Every number comes from the library's own, separately tested code: the simulator
@@ -24,13 +25,21 @@ mod prdl;
 use serde::Serialize;
 use thiserror::Error;
 
+use crate::config::Setup;
+
 pub use bittanti::{
     bittanti_lovera, BittantiLoveraStudy, EstimatorRun, HarmonicComparison, IdentRow,
-    Identification, MonteCarlo, Percentiles, PlacementSection, Robustness, RobustnessRow, Table1,
-    Transients,
+    Identification, IdentificationVerdict, MonteCarlo, Percentiles, PlacementSection,
+    PlacementVerdict, Robustness, RobustnessRow, RobustnessVerdict, Table1, Table1Verdict,
+    Transients, TransientsVerdict,
 };
-pub use common::TimeSeries;
-pub use prdl::{prdl, CoefficientRow, PrdlStudy, SensorSet, SENSOR_COMPARISON_SNR_DB};
+pub use common::{
+    SignalStats, StudyRecord, ARX_SIMULATED, BJ_SIMULATED, ESTIMATED, IDENT_COLUMNS, TRUE,
+};
+pub use prdl::{
+    prdl, CoefficientRow, CoefficientsVerdict, ObserverVerdict, PrdlStudy, PrdlVerdict, SensorSet,
+    SensorsVerdict, COEFFICIENT_TOLERANCE, SENSOR_COMPARISON_SNR_DB,
+};
 
 /// Why a study could not run.
 #[derive(Debug, Error)]
@@ -140,6 +149,84 @@ impl StudyOptions {
             ..Self::default()
         }
     }
+}
+
+/// Which study a configuration runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum StudyKind {
+    /// Bittanti & Lovera §VI–VIII ([`bittanti_lovera`]).
+    BittantiLovera,
+    /// The thesis's chapter 5 on the PRDL rotor ([`prdl`]).
+    Prdl,
+}
+
+impl StudyKind {
+    /// The name in files and messages: `bittanti-lovera` or `prdl`.
+    pub fn name(self) -> &'static str {
+        match self {
+            StudyKind::BittantiLovera => "bittanti-lovera",
+            StudyKind::Prdl => "prdl",
+        }
+    }
+
+    /// The study of a configuration: by its preset's name when it has one (`prdl`, or
+    /// bittanti-lovera for any other), else prdl for a cantilever (hingeless) blade and
+    /// bittanti-lovera for a hinged one.
+    pub fn for_setup(setup: &Setup, preset: Option<&str>) -> StudyKind {
+        match preset {
+            Some("prdl") => StudyKind::Prdl,
+            Some(_) => StudyKind::BittantiLovera,
+            None if setup.blade.root() == crate::blade::RootCondition::Cantilever => {
+                StudyKind::Prdl
+            }
+            None => StudyKind::BittantiLovera,
+        }
+    }
+}
+
+/// A finished study of either kind.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Study {
+    /// [`bittanti_lovera`].
+    BittantiLovera(Box<BittantiLoveraStudy>),
+    /// [`prdl`].
+    Prdl(Box<PrdlStudy>),
+}
+
+impl Study {
+    /// Which study this is.
+    pub fn kind(&self) -> StudyKind {
+        match self {
+            Study::BittantiLovera(_) => StudyKind::BittantiLovera,
+            Study::Prdl(_) => StudyKind::Prdl,
+        }
+    }
+
+    /// The time series for plots and files, in the order they were made.
+    pub fn records(&self) -> &[StudyRecord] {
+        match self {
+            Study::BittantiLovera(s) => &s.records,
+            Study::Prdl(s) => &s.records,
+        }
+    }
+}
+
+/// Run the study `kind` of `setup`; `progress(stage, fraction)`.
+///
+/// # Errors
+/// [`StudyError`] as [`bittanti_lovera`] and [`prdl`].
+pub fn run(
+    kind: StudyKind,
+    setup: &Setup,
+    options: &StudyOptions,
+    progress: &mut dyn FnMut(Stage, f64),
+) -> Result<Study, StudyError> {
+    Ok(match kind {
+        StudyKind::BittantiLovera => {
+            Study::BittantiLovera(Box::new(bittanti_lovera(setup, options, progress)?))
+        }
+        StudyKind::Prdl => Study::Prdl(Box::new(prdl(setup, options, progress)?)),
+    })
 }
 
 #[cfg(test)]

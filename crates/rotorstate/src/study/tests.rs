@@ -49,7 +49,7 @@ fn quick_bittanti_lovera_study_reproduces_the_key_results() {
     );
     assert_eq!(s.robustness.rows.len(), 4);
     assert!(stages.contains(&Stage::Identification));
-    assert!(s.series.iter().any(|t| t.name == "transient_inverse_k2"));
+    assert!(s.records.iter().any(|t| t.name == "transient_inverse_k2"));
 }
 
 #[test]
