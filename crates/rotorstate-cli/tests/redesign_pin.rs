@@ -18,7 +18,9 @@ use sha2::{Digest, Sha256};
 const PRESETS: [&str; 2] = ["bittanti-lovera", "prdl"];
 
 fn reference(name: &str) -> Value {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/redesign").join(name);
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data/redesign")
+        .join(name);
     let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     serde_json::from_str(&text).unwrap()
 }
@@ -29,7 +31,11 @@ fn run(args: &[&str], out: &Path) {
         .arg(out)
         .output()
         .unwrap();
-    assert!(result.status.success(), "{args:?}: {}", String::from_utf8_lossy(&result.stderr));
+    assert!(
+        result.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&result.stderr)
+    );
 }
 
 /// Names of the JSON paths where two values differ (at most 20), for a readable failure.
@@ -68,7 +74,10 @@ fn regression_pin_study_metrics_equal_those_before_the_redesign() {
         let mut pinned = reference(&format!("{preset}.quick.metrics.json"));
         // The wall-clock time of the run is a measurement of the machine, not a result.
         for v in [&mut now, &mut pinned] {
-            assert!(v["wall_s"].as_f64().is_some_and(|t| t > 0.0), "{preset}: wall_s");
+            assert!(
+                v["wall_s"].as_f64().is_some_and(|t| t > 0.0),
+                "{preset}: wall_s"
+            );
             v.as_object_mut().unwrap().remove("wall_s");
         }
         let mut found = Vec::new();
@@ -82,19 +91,40 @@ fn regression_pin_simulated_parquet_equals_that_before_the_redesign() {
     let tmp = tempfile::tempdir().unwrap();
     for preset in PRESETS {
         let file = tmp.path().join(format!("{preset}.parquet"));
-        run(&["simulate", "--preset", preset, "--duration", "60s", "--out"], &file);
+        run(
+            &["simulate", "--preset", preset, "--duration", "60s", "--out"],
+            &file,
+        );
         let pinned = reference(&format!("{preset}.60s.columns.json"));
         let columns = pinned["columns"].as_array().unwrap();
 
         let reader = SerializedFileReader::new(std::fs::File::open(&file).unwrap()).unwrap();
         let schema = reader.metadata().file_metadata().schema_descr_ptr();
-        assert_eq!(schema.num_columns(), columns.len(), "{preset}: column count");
+        assert_eq!(
+            schema.num_columns(),
+            columns.len(),
+            "{preset}: column count"
+        );
         for (i, column) in columns.iter().enumerate() {
             let descr = schema.column(i);
-            assert_eq!(descr.name(), column["name"].as_str().unwrap(), "{preset}: column {i}");
-            assert_eq!(descr.physical_type(), PhysicalType::DOUBLE, "{}", descr.name());
+            assert_eq!(
+                descr.name(),
+                column["name"].as_str().unwrap(),
+                "{preset}: column {i}"
+            );
+            assert_eq!(
+                descr.physical_type(),
+                PhysicalType::DOUBLE,
+                "{}",
+                descr.name()
+            );
             let required = descr.self_type().get_basic_info().repetition() == Repetition::REQUIRED;
-            assert_eq!(required, !column["nullable"].as_bool().unwrap(), "{}", descr.name());
+            assert_eq!(
+                required,
+                !column["nullable"].as_bool().unwrap(),
+                "{}",
+                descr.name()
+            );
         }
 
         let record = rotorstate_io::record::read_record(&file).unwrap();
@@ -103,13 +133,21 @@ fn regression_pin_simulated_parquet_equals_that_before_the_redesign() {
         for (name, column) in names.iter().zip(columns) {
             assert_eq!(*name, column["name"].as_str().unwrap());
             let values = record.column(name).unwrap();
-            assert_eq!(values.len() as u64, column["rows"].as_u64().unwrap(), "{name}: rows");
+            assert_eq!(
+                values.len() as u64,
+                column["rows"].as_u64().unwrap(),
+                "{name}: rows"
+            );
             let mut hash = Sha256::new();
             for v in values {
                 hash.update(v.to_le_bytes());
             }
             let digest: String = hash.finalize().iter().map(|b| format!("{b:02x}")).collect();
-            assert_eq!(digest, column["sha256"].as_str().unwrap(), "{preset}: column {name}");
+            assert_eq!(
+                digest,
+                column["sha256"].as_str().unwrap(),
+                "{preset}: column {name}"
+            );
         }
 
         let sidecar: Value = serde_json::from_str(
