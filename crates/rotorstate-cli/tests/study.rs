@@ -41,6 +41,53 @@ fn quick_study_writes_report_metrics_and_parquet() {
 }
 
 #[test]
+fn quick_prdl_study_writes_its_report_metrics_and_record() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("prdl");
+    let out = bin()
+        .args(["study", "--preset", "prdl", "--quick", "--out"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("metrics.json")).unwrap()).unwrap();
+    assert_eq!(m["study"], "prdl");
+    let verdicts = m["results"]["verdicts"].as_array().unwrap();
+    assert_eq!(verdicts.len(), 3);
+    let html = std::fs::read_to_string(dir.join("report.html")).unwrap();
+    assert!(html.contains("<svg") && !html.contains("<script"));
+    // A readable window of the time histories, the whole-record statistics beside it.
+    assert!(
+        html.contains("last 3 revolutions"),
+        "no time-history window"
+    );
+    assert!(html.contains("RMS observer") && html.contains("peak true"));
+    // The printed summary is the verdicts' words.
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    for v in verdicts {
+        assert!(stdout.contains(v.as_str().unwrap()), "{v}");
+    }
+    let record = rotorstate_io::record::read_record(&dir.join("prdl_observer.parquet")).unwrap();
+    let names: Vec<&str> = record.names().collect();
+    assert_eq!(
+        names,
+        [
+            "time_s",
+            "q1_true",
+            "q1_estimated",
+            "q2_true",
+            "q2_estimated"
+        ]
+    );
+    assert_eq!(record.metadata["rotorstate.source"], "preset prdl");
+}
+
+#[test]
 fn bad_configuration_fails_before_any_work_and_creates_nothing() {
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path().join("report");
