@@ -48,6 +48,21 @@ fn quick_bittanti_lovera_study_reproduces_the_key_results() {
         e0("C")
     );
     assert_eq!(s.robustness.rows.len(), 4);
+    // Each section's typed verdict agrees with the paper's finding checked above.
+    assert!(s.table1.verdict.reproduced && s.table1.verdict.tip_to_root > 5.0);
+    assert!(s.transients.verdict.reproduced);
+    assert_eq!(s.transients.verdict.inverse_k2, flap("inverse_k2"));
+    assert!(s.placement.verdict.reproduced);
+    assert!(
+        s.identification.verdict.reproduced,
+        "{:?}",
+        s.identification.verdict
+    );
+    assert!(
+        s.robustness.verdict.reproduced,
+        "{:?}",
+        s.robustness.verdict
+    );
     assert!(stages.contains(&Stage::Identification));
     assert!(s.records.iter().any(|t| t.name == "transient_inverse_k2"));
 }
@@ -66,6 +81,9 @@ fn quick_prdl_study_recovers_the_flap_and_bending_coefficients_from_true_and_obs
             assert!((got - c.expected).abs() < 0.01 * c.expected.abs(), "{c:?}");
         }
     }
+    let v = &s.verdict;
+    assert!(v.sensors.reproduced && v.observer.reproduced && v.coefficients.reproduced);
+    assert!(v.coefficients.worst_from_observer < 0.01, "{v:?}");
     // With noise, the better-conditioned recommended stations estimate the flap better.
     let (thesis, rec) = (&s.sensor_sets[0], &s.sensor_sets[1]);
     assert!(
