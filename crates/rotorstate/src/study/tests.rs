@@ -51,7 +51,10 @@ fn quick_bittanti_lovera_study_reproduces_the_key_results() {
     // Each section's typed verdict agrees with the paper's finding checked above.
     assert!(s.table1.verdict.reproduced && s.table1.verdict.tip_to_root > 5.0);
     assert!(s.transients.verdict.reproduced);
-    assert_eq!(s.transients.verdict.inverse_k2, flap("inverse_k2"));
+    assert_eq!(
+        s.transients.verdict.inverse_k2.to_bits(),
+        flap("inverse_k2").to_bits()
+    );
     assert!(s.placement.verdict.reproduced);
     assert!(
         s.identification.verdict.reproduced,
