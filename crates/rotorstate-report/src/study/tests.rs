@@ -178,6 +178,35 @@ fn ident_rows(rows: &[Vec<String>], json: &[Value], with_noise_free: bool, at: &
     }
 }
 
+/// Placement rows: best K = 1, the paper's root and tip stations (those of the §VI K = 2 run,
+/// `stations_k2`), best K = 2, runners-up.
+fn check_placement(rows: &[Vec<String>], p: &Value, stations_k2: &Value) {
+    let mut expected = vec![
+        (
+            all(&p["best_k1"]["stations"]),
+            Fmt::Fixed(4),
+            &p["best_k1"]["objective"],
+        ),
+        (one(&stations_k2[0]), Fmt::Fixed(1), &p["objective_root"]),
+        (one(&stations_k2[1]), Fmt::Fixed(1), &p["objective_tip"]),
+        (
+            all(&p["best_k2"]["stations"]),
+            Fmt::Fixed(4),
+            &p["best_k2"]["objective"],
+        ),
+    ];
+    let runners = all(&p["runners_up_k2"]);
+    for ru in runners.iter().take(3) {
+        expected.push((all(&ru["stations"]), Fmt::Fixed(4), &ru["objective"]));
+    }
+    assert_eq!(rows.len(), expected.len(), "placement rows");
+    for (i, (row, (stations, fmt, objective))) in rows.iter().zip(&expected).enumerate() {
+        let at = format!("placement row {i}");
+        cell(&row[1], stations, ", ", *fmt, &at);
+        cell(&row[2], &one(objective), ",", Fmt::Sci(4), &at);
+    }
+}
+
 #[test]
 fn every_number_in_the_bittanti_lovera_report_tables_is_the_one_in_metrics_json() {
     let (_, m, page) = run("bittanti-lovera");
@@ -231,34 +260,7 @@ fn every_number_in_the_bittanti_lovera_report_tables_is_the_one_in_metrics_json(
         complex(&row[3], &t1["paper"][paper], "paper");
     }
 
-    // Placement: best K = 1, the paper's root and tip stations (those of the §VI runs), best
-    // K = 2, runners-up.
-    let p = &r["placement"];
-    let stations_k2 = &runs[3]["stations"];
-    let mut expected = vec![
-        (
-            all(&p["best_k1"]["stations"]),
-            Fmt::Fixed(4),
-            &p["best_k1"]["objective"],
-        ),
-        (one(&stations_k2[0]), Fmt::Fixed(1), &p["objective_root"]),
-        (one(&stations_k2[1]), Fmt::Fixed(1), &p["objective_tip"]),
-        (
-            all(&p["best_k2"]["stations"]),
-            Fmt::Fixed(4),
-            &p["best_k2"]["objective"],
-        ),
-    ];
-    let runners = all(&p["runners_up_k2"]);
-    for ru in runners.iter().take(3) {
-        expected.push((all(&ru["stations"]), Fmt::Fixed(4), &ru["objective"]));
-    }
-    assert_eq!(t[2].len(), expected.len(), "placement rows");
-    for (i, (row, (stations, fmt, objective))) in t[2].iter().zip(&expected).enumerate() {
-        let at = format!("placement row {i}");
-        cell(&row[1], stations, ", ", *fmt, &at);
-        cell(&row[2], &one(objective), ",", Fmt::Sci(4), &at);
-    }
+    check_placement(&t[2], &r["placement"], &runs[3]["stations"]);
 
     // §VII and §VIII.
     let id_rows = all(&r["identification"]["rows"]);
