@@ -23,6 +23,7 @@ mod balance;
 mod channel_map;
 mod error;
 mod format;
+mod recording;
 mod signals;
 mod sync;
 mod synthetic;
@@ -39,6 +40,9 @@ pub use error::DaqError;
 pub use format::{
     BitOrder, BitWriter, FrameFormat, FrameFormatConfig, MAX_SYNC_BITS, MAX_WORDS_PER_FRAME,
     MAX_WORD_BITS, PRDL_SYNC,
+};
+pub use recording::{
+    pcm_recording, synthesise_frames, tagged_recording, SynthesisReport, PULSE_CODES, RAMP_STEP,
 };
 pub use signals::{
     carriage_speed, ramp_jumps, CarriageSpeed, CarriageTracker, PulseDetector, RampCheck, RampJump,
