@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result};
 use clap::Args;
 use rotorstate::config::units::format_number;
-use rotorstate::config::{Config, Setup};
+use rotorstate::scenario::{Config, Setup};
 use rotorstate_io::config::{load, Source};
 
 /// `--preset NAME | --config FILE [--set key=value]...`

@@ -9,8 +9,8 @@ use num_complex::Complex64;
 /// sensor at `x_over_r`, predicted in the frequency domain from the simulated truth's harmonics
 /// `0..=h` (see the derivation at its use).
 fn predicted_rms_error(run: &std::path::Path, x_over_r: f64, h: usize) -> f64 {
-    use rotorstate::config::Config;
     use rotorstate::estimate::{fit_harmonics, AlphaSpec, ErrorMetric, InverseFilterSpec};
+    use rotorstate::scenario::Config;
     use rotorstate::sensor::SensorArray;
     let ts = rotorstate_io::timeseries::read_time_series(run).unwrap();
     let setup = Config::from_toml(ts.metadata.get("rotorstate.config").unwrap())

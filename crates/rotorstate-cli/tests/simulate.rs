@@ -80,7 +80,7 @@ fn simulate_writes_parquet_and_csv_that_read_back_with_their_configuration() {
         // The configuration and seed travel with the data.
         assert_eq!(t.metadata["rotorstate.seed"], "9");
         assert!(t.metadata["rotorstate.config"].contains("snr_db = 30"));
-        let cfg_back = rotorstate::config::Config::from_toml(&t.metadata["rotorstate.config"])
+        let cfg_back = rotorstate::scenario::Config::from_toml(&t.metadata["rotorstate.config"])
             .unwrap()
             .check()
             .unwrap();

@@ -2,7 +2,8 @@
 
 use std::path::Path;
 
-use rotorstate::config::{Config, ConfigError};
+use rotorstate::config::ConfigError;
+use rotorstate::scenario::Config;
 use thiserror::Error;
 
 /// A configuration that could not be loaded.
@@ -74,7 +75,7 @@ pub fn merged_text(
     let (name, text) = match source {
         Source::Preset(name) => (
             format!("preset {name}"),
-            rotorstate::config::preset_text(name)
+            rotorstate::scenario::preset_text(name)
                 .map_err(|error| LoadError::Config {
                     path: format!("preset {name}"),
                     error,
@@ -87,7 +88,7 @@ pub fn merged_text(
         ),
     };
     let merged =
-        rotorstate::config::merged_toml(&text, overrides).map_err(|error| LoadError::Config {
+        rotorstate::scenario::merged_toml(&text, overrides).map_err(|error| LoadError::Config {
             path: name.clone(),
             error,
         })?;

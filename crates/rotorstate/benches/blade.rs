@@ -7,7 +7,7 @@ use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use rotorstate::blade::{campbell, Blade, FemModel};
-use rotorstate::config::Config;
+use rotorstate::scenario::Config;
 
 fn blade(elements: usize, modes: usize) -> (Blade, f64) {
     let setup = Config::preset_with_overrides(

@@ -5,12 +5,12 @@
 use std::time::{Duration, Instant};
 
 use criterion::{criterion_group, BenchmarkId, Criterion};
-use rotorstate::config::Config;
+use rotorstate::scenario::Config;
 use rotorstate::sim::{Input, NullSink, SampleSink, Simulation};
 
 const CONFIG: &str = include_str!("bittanti-modal.toml");
 
-fn setup(overrides: &[String]) -> rotorstate::config::Setup {
+fn setup(overrides: &[String]) -> rotorstate::scenario::Setup {
     Config::from_toml_with_overrides(CONFIG, overrides)
         .expect("bench configuration")
         .check()

@@ -11,7 +11,7 @@ use std::fmt::Write as _;
 use std::time::Instant;
 
 use rotorstate::blade::FemModel;
-use rotorstate::config::Config;
+use rotorstate::scenario::Config;
 
 fn dense_text(m: &nalgebra::DMatrix<f64>) -> String {
     let mut s = String::new();

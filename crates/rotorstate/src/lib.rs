@@ -30,7 +30,7 @@
 //! ## Usage
 //!
 //! ```
-//! use rotorstate::config::Config;
+//! use rotorstate::scenario::Config;
 //!
 //! let setup = Config::preset("prdl").unwrap().check().unwrap();
 //! let modes = setup.blade.modes_at(setup.rotor.speed()).unwrap();
@@ -56,6 +56,7 @@ pub mod numerics;
 pub mod placement;
 pub mod record;
 pub mod rotor;
+pub mod scenario;
 pub mod sensor;
 pub mod sim;
 pub mod spectral;

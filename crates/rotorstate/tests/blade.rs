@@ -6,7 +6,7 @@ use approx::assert_relative_eq;
 use rotorstate::blade::fem::{dense_eigenpairs, FemModel};
 use rotorstate::blade::{Blade, BladeConfig, BladeError, Distribution, RootCondition};
 use rotorstate::config::units::Quantity;
-use rotorstate::config::Config;
+use rotorstate::scenario::Config;
 
 #[path = "../src/testing/zip_eq.rs"]
 mod zip_eq;

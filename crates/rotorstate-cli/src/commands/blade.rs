@@ -3,7 +3,7 @@
 use anyhow::{Context, Result};
 use rotorstate::blade::fit::{elastodyn_coefficients_of, elastodyn_lines};
 use rotorstate::blade::{Description, DesignNumbers, RootCondition};
-use rotorstate::config::Setup;
+use rotorstate::scenario::Setup;
 use serde_json::json;
 
 use super::number::num;

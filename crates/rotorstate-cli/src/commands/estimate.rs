@@ -4,11 +4,11 @@
 use std::path::PathBuf;
 
 use anyhow::{bail, Context, Result};
-use rotorstate::config::Config;
 use rotorstate::estimate::{
     AlphaSpec, Arrangement, ErrorMetric, EstimateRun, EstimatorSpec, Method, ObserverGains, Rotor,
 };
 use rotorstate::record::{Record, Series};
+use rotorstate::scenario::Config;
 use rotorstate_io::config::{load, Source};
 use rotorstate_io::record::{read_record, write_record};
 use serde_json::json;
@@ -121,7 +121,7 @@ impl Args {
                 )
             })?;
         let context = "the configuration embedded in the input";
-        let merged = rotorstate::config::merged_toml(text, &self.overrides).context(context)?;
+        let merged = rotorstate::scenario::merged_toml(text, &self.overrides).context(context)?;
         Ok((Config::from_toml(&merged).context(context)?, merged))
     }
 

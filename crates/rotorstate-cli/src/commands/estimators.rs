@@ -20,7 +20,7 @@ use super::number::num;
 use crate::common::{finite, positive_at_most, print_json, write_text, ConfigArgs, SpeedArg};
 
 /// Stations from `--sensors` (radius fractions or radii with a unit), or the configuration's.
-fn stations(arg: &[String], name: &str, setup: &rotorstate::config::Setup) -> Result<Vec<f64>> {
+fn stations(arg: &[String], name: &str, setup: &rotorstate::scenario::Setup) -> Result<Vec<f64>> {
     if arg.is_empty() {
         if setup.sensors.is_empty() {
             bail!("no sensor stations: give {name} or [sensors] stations in the configuration");

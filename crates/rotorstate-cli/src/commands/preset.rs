@@ -2,7 +2,7 @@
 
 use anyhow::Result;
 use clap::Subcommand;
-use rotorstate::config::{preset_text, PRESETS};
+use rotorstate::scenario::{preset_text, PRESETS};
 
 /// Arguments of `rotorstate preset`.
 #[derive(clap::Args, Debug)]

@@ -190,7 +190,7 @@ pub fn campbell(blade: &Blade, speeds: &[f64]) -> Result<CampbellData, BladeErro
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::config::Config;
+    use crate::scenario::Config;
     use approx::assert_relative_eq;
 
     #[test]

@@ -1,9 +1,6 @@
 //! Rotor design quantities (docs/model.md §1.5): Lock number, solidity, thrust and hover power
 //! coefficients, blade frequency ratios.
 
-use super::BladeError;
-use crate::config::Setup;
-
 /// Lock number `γ = ρ a c R⁴ / I_b` (docs/model.md §1.5), dimensionless: air density `rho` kg/m³,
 /// lift slope `a` 1/rad, chord `c` m, radius `R` m, flap inertia about the hinge `I_b` kg·m².
 pub fn lock_number(rho: f64, lift_slope: f64, chord: f64, radius: f64, flap_inertia: f64) -> f64 {
@@ -28,7 +25,9 @@ pub fn hover_power_coefficient(thrust_coefficient: f64) -> f64 {
     thrust_coefficient.max(0.0).powf(1.5) / std::f64::consts::SQRT_2
 }
 
-/// The design numbers of a configuration at its rotor speed.
+/// The design numbers of a configuration at its rotor speed, from
+/// `DesignNumbers::from_setup` (defined with the scenario, `crate::scenario`, because it reads
+/// the rotor as well as the blade).
 #[derive(Debug, Clone, PartialEq)]
 pub struct DesignNumbers {
     /// Lock number `γ = ρ a c R⁴ / I_b` with `I_b` = [`crate::blade::Blade::flap_inertia`].
@@ -63,36 +62,6 @@ pub struct ThrustNumbers {
 }
 
 impl DesignNumbers {
-    /// Design numbers of a checked configuration at `setup.rotor.speed()`; the frequency ratios
-    /// come from [`crate::blade::Blade::modes_at`].
-    ///
-    /// # Errors
-    /// As [`crate::blade::Blade::modes_at`].
-    pub fn from_setup(setup: &Setup) -> Result<DesignNumbers, BladeError> {
-        let rotor = &setup.rotor;
-        let omega = rotor.speed();
-        let modes = setup.blade.modes_at(omega)?;
-        let flap_inertia = setup.blade.flap_inertia();
-        Ok(DesignNumbers {
-            lock_number: lock_number(
-                setup.air_density,
-                rotor.lift_slope(),
-                rotor.chord(),
-                rotor.radius(),
-                flap_inertia,
-            ),
-            flap_inertia,
-            solidity: rotor.solidity(),
-            rotor_speed: omega,
-            tip_speed: omega * rotor.radius(),
-            frequency_ratios: (0..modes.count())
-                .map(|j| modes.frequency_ratio(j))
-                .collect(),
-            air_density: setup.air_density,
-            radius: rotor.radius(),
-        })
-    }
-
     /// `C_T`, `C_T/σ` and the ideal hover power for a thrust `T` (N).
     pub fn with_thrust(&self, thrust: f64) -> ThrustNumbers {
         let ct = thrust_coefficient(thrust, self.air_density, self.radius, self.rotor_speed);
@@ -113,7 +82,7 @@ impl DesignNumbers {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::config::Config;
+    use crate::scenario::Config;
     use approx::assert_relative_eq;
 
     /// The thesis prints three figures.

@@ -659,7 +659,7 @@ fn table_1_one_sensor_bias_on_a_simulated_rotor_is_the_closed_form_spillover() {
     // The simulator (strip aerodynamics, all 4 modes coupled, μ = 0.2, periodic start) supplies the
     // true harmonics q_{j,1} of every mode and the accelerometer signals; the harmonic estimator
     // runs on the time histories. Nothing here is fitted to the paper.
-    use crate::config::Config;
+    use crate::scenario::Config;
     use crate::sim::{MeasurementSpec, MemorySink, Simulation};
     use crate::spillover::inverse_spillover_matrix;
     let mut setup = Config::preset("bittanti-lovera").unwrap().check().unwrap();

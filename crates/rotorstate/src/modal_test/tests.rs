@@ -326,11 +326,11 @@ fn blade_shape_toml_is_a_modal_blade_configuration() {
     let result = process_impact_test(&hits, &options()).unwrap();
     let shapes = blade_shape_toml(&result);
     // Replace the prdl preset's shapes by ours.
-    let preset = crate::config::preset_text("prdl").unwrap();
+    let preset = crate::scenario::preset_text("prdl").unwrap();
     let start = preset.find("[[blade.shape]]").unwrap();
     let end = preset.find("[sensors]").unwrap();
     let text = format!("{}{}\n{}", &preset[..start], shapes, &preset[end..]);
-    let setup = crate::config::Config::from_toml(&text)
+    let setup = crate::scenario::Config::from_toml(&text)
         .unwrap()
         .check()
         .unwrap();

@@ -1,6 +1,6 @@
 use super::*;
 use crate::blade::{BladeModes, Mode, ModeShape};
-use crate::config::Config;
+use crate::scenario::Config;
 use approx::assert_relative_eq;
 use num_complex::Complex64;
 

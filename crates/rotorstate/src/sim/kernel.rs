@@ -869,7 +869,7 @@ fn avx_available() -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::config::Config;
+    use crate::scenario::Config;
     use crate::sim::model::Input;
     use crate::sim::{MemorySink, Simulation, Stepper};
 

@@ -331,7 +331,7 @@ mod tests {
 
     #[test]
     fn a_channel_recorded_through_the_chain_lines_up_with_the_simulated_accelerations() {
-        use crate::config::Config;
+        use crate::scenario::Config;
         // The same run twice: once measured at 175 Hz from a 1 kHz record through the 80 Hz
         // anti-alias filter, once raw at 1 kHz. The raw accelerations passed through
         // `record_through_chain` must equal the simulator's measured ones.

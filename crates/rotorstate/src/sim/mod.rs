@@ -14,7 +14,7 @@
 //! readable reference, and the steady-state search uses them.
 //!
 //! ```
-//! use rotorstate::config::Config;
+//! use rotorstate::scenario::Config;
 //! use rotorstate::sim::{MemorySink, Simulation};
 //!
 //! let setup = Config::preset_with_overrides("prdl", &["simulation.duration=0.2".into()])
@@ -46,7 +46,10 @@ pub use params::{
     SimulationSpec,
 };
 pub use periodic::{SteadyState, MAX_STEPS_PER_REV};
-pub use run::{MemorySink, NullSink, RunSummary, SampleSink, Simulation, BLOCK_ROWS, MAX_OMEGA_H};
+pub use run::{
+    MemorySink, NullSink, RunSummary, SampleSink, Simulation, SimulationInput, BLOCK_ROWS,
+    MAX_OMEGA_H,
+};
 
 #[cfg(test)]
 mod tests;

@@ -1,4 +1,5 @@
-//! The simulation driver: builds the model from a checked [`Setup`], finds the steady start,
+//! The simulation driver: builds the model from a [`SimulationInput`] (the checked parts of a
+//! scenario, `crate::scenario::Setup`), finds the steady start,
 //! integrates on the record grid and streams one row per output sample to a [`SampleSink`]
 //! (memory stays flat however long the run).
 //!
@@ -18,8 +19,8 @@ use super::model::{MassData, Model, Output};
 use super::params::SimulationSpec;
 use super::periodic::{steady_state, SteadyState};
 use super::SimError;
-use crate::config::Setup;
-use crate::rotor::{PitchSchedule, PitchSeries, PitchSignal};
+use crate::blade::Blade;
+use crate::rotor::{FlightParams, PitchSchedule, PitchSeries, PitchSignal, RotorParams};
 use crate::sensor::SensorArray;
 
 /// Largest `|s|·h` allowed for the fastest mode: RK4's relative phase error per cycle is then
@@ -31,6 +32,24 @@ pub const PROGRESS_EVERY: usize = 4096;
 /// [`SampleSink::write_rows`] call (128 rows of the 108-column bench layout are 110 kB, which
 /// stays in the L2 cache while a column-wise sink takes them apart).
 pub const BLOCK_ROWS: usize = 128;
+
+/// What a simulation is built from: the checked parameters of a scenario, borrowed
+/// (docs/model.md §5). A `&crate::scenario::Setup` converts into one.
+#[derive(Debug, Clone, Copy)]
+pub struct SimulationInput<'a> {
+    /// Rotor geometry and speed.
+    pub rotor: &'a RotorParams,
+    /// Air density `ρ`, kg/m³.
+    pub air_density: f64,
+    /// The blade.
+    pub blade: &'a Blade,
+    /// Accelerometer stations, radii `x` from the rotation axis, m (may be empty).
+    pub sensors: &'a [f64],
+    /// Flight condition.
+    pub flight: &'a FlightParams,
+    /// Run length, rates, integrator, initial condition, pitch inputs, measurement chain.
+    pub spec: &'a SimulationSpec,
+}
 
 /// Where rows go.
 pub trait SampleSink {
@@ -198,13 +217,15 @@ pub struct Simulation {
 }
 
 impl Simulation {
-    /// Build the simulation of a checked configuration: modes at the rotor speed, the model,
-    /// the steady start (inflow, trim, periodic response), the true sensors and the chain.
-    pub fn new(setup: &Setup) -> Result<Simulation, SimError> {
-        let spec = setup.simulation.clone();
-        let rotor = &setup.rotor;
+    /// Build the simulation of a checked configuration (a `&Setup`, or its parts): modes at
+    /// the rotor speed, the model, the steady start (inflow, trim, periodic response), the true
+    /// sensors and the chain.
+    pub fn new<'a>(input: impl Into<SimulationInput<'a>>) -> Result<Simulation, SimError> {
+        let setup: SimulationInput<'a> = input.into();
+        let spec = setup.spec.clone();
+        let rotor = setup.rotor;
         let modes = setup.blade.modes_at(rotor.speed())?;
-        let blade = &setup.blade;
+        let blade = setup.blade;
         let m_of = |r: f64| blade.mass_per_length(r);
         let model = Model::new(
             rotor.blades(),
@@ -243,7 +264,7 @@ impl Simulation {
         let h = dt / substeps as f64;
         let steady = steady_state(
             &model,
-            &setup.flight,
+            setup.flight,
             setup.air_density,
             spec.integrator,
             h.min(MAX_OMEGA_H / fastest.max(1e-12)),

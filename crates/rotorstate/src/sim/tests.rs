@@ -6,8 +6,8 @@
 use approx::assert_relative_eq;
 
 use super::*;
-use crate::config::{Config, Setup};
 use crate::rotor::to_multiblade;
+use crate::scenario::{Config, Setup};
 use crate::testing::zip_eq;
 
 /// A rigid-flap rotor: e = r0 = 0, uniform blade, no twist (docs/model.md §5's check case).

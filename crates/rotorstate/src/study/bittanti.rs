@@ -10,7 +10,6 @@ use serde::Serialize;
 use super::common::{detrend, rms_diff, simulate, unwrap, variance, Run, TimeSeries};
 use super::{Stage, StudyError, StudyOptions};
 use crate::blade::{approximate_modes, BladeModes};
-use crate::config::Setup;
 use crate::estimate::{
     estimate_batch, fit_harmonics, AlphaSpec, Arrangement, ComplexValue, ErrorMetric, Estimator,
     HarmonicEstimatorSpec, InverseFilter, InverseFilterSpec, KinematicObserverSpec, ObserverGains,
@@ -19,6 +18,7 @@ use crate::ident::{arx, pem, ArxOrders, FitReport, IoData, PemOptions, PemOrders
 use crate::placement::{place, Objective, Placement, PlacementSpec};
 use crate::rotor::pitch::schroeder_phases;
 use crate::rotor::{PitchInput, PitchSignal, PitchTarget};
+use crate::scenario::Setup;
 use crate::sim::measurement::record_through_chain;
 use crate::sim::MeasurementSpec;
 use crate::spillover::SpilloverArrangement;

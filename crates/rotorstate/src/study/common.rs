@@ -3,7 +3,7 @@
 use serde::Serialize;
 
 use super::StudyError;
-use crate::config::Setup;
+use crate::scenario::Setup;
 use crate::sim::{MemorySink, RunSummary, Simulation};
 
 /// A table of time series for plots and Parquet files: `columns[c]` names column `c` with its

@@ -9,7 +9,7 @@
 //! module only sets up runs and collects results.
 //!
 //! ```no_run
-//! use rotorstate::config::Config;
+//! use rotorstate::scenario::Config;
 //! use rotorstate::study::{bittanti_lovera, StudyOptions};
 //!
 //! let setup = Config::preset("bittanti-lovera").unwrap().check().unwrap();

@@ -7,7 +7,6 @@ use serde::Serialize;
 use super::common::{simulate, unwrap, Run};
 use super::{Stage, StudyError, StudyOptions};
 use crate::blade::BladeModes;
-use crate::config::Setup;
 use crate::estimate::{
     Estimator, KinematicObserver, KinematicObserverSpec, ModalEstimate, ObserverGains,
 };
@@ -15,6 +14,7 @@ use crate::ident::{fit_periodic, PeriodicSamples, PeriodicSpec};
 use crate::placement::{place, Objective, PlacementSpec};
 use crate::rotor::pitch::schroeder_phases;
 use crate::rotor::{PitchInput, PitchSignal, PitchTarget, SpanIntegrals};
+use crate::scenario::Setup;
 use crate::sensor::SensorArray;
 use crate::sim::measurement::record_through_chain;
 use crate::sim::MeasurementSpec;

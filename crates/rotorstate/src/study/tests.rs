@@ -1,7 +1,7 @@
 //! The quick study reproduces the paper's qualitative findings (issue 6, "Check against").
 
 use super::*;
-use crate::config::Config;
+use crate::scenario::Config;
 
 #[test]
 fn quick_bittanti_lovera_study_reproduces_the_key_results() {
