@@ -192,8 +192,9 @@ impl<K: QuantityKind> Quantity<K> {
                 },
                 None => {
                     return Err(format!(
-                        "\"{}\" is not a {}: expected a number in {} or a string such as {}",
+                        "\"{}\" is not {} {}: expected a number in {} or a string such as {}",
                         text.trim(),
+                        article(K::NAME),
                         K::NAME,
                         if K::SI_UNIT.is_empty() {
                             "SI"
@@ -220,7 +221,8 @@ impl<K: QuantityKind> Quantity<K> {
             format!("{} = {si}", self.written)
         };
         Err(format!(
-            "{value} is out of range: a {} must be finite and at most {} in magnitude (a physically sensible limit, far beyond any rotor)",
+            "{value} is out of range: {} {} must be finite and at most {} in magnitude (a physically sensible limit, far beyond any rotor)",
+            article(K::NAME),
             K::NAME,
             format_si::<K>(K::LIMIT)
         ))
@@ -232,6 +234,15 @@ impl<K: QuantityKind> Quantity<K> {
     /// What the user wrote, for messages (`8.0 m`, `"2 ft"`).
     pub fn written(&self) -> &str {
         &self.written
+    }
+}
+
+/// `a` or `an` before `name` in a message.
+fn article(name: &str) -> &'static str {
+    if name.starts_with(['a', 'e', 'i', 'o', 'u']) {
+        "an"
+    } else {
+        "a"
     }
 }
 

@@ -27,8 +27,7 @@ use num_complex::Complex64;
 use serde::Serialize;
 
 use super::stream::{
-    assert_step_shapes, Action, BadSamplePolicy, Estimator, ModalEstimate, SampleGuard,
-    StreamDiagnostics,
+    BadSamplePolicy, Estimator, Guarded, ModalEstimate, SampleGuard, StreamDiagnostics,
 };
 use super::EstimateError;
 use crate::blade::BladeModes;
@@ -438,21 +437,29 @@ impl Estimator for HarmonicEstimator {
     }
     #[track_caller]
     fn step(&mut self, accelerations: &[f64], azimuth: f64, out: &mut ModalEstimate) {
-        assert_step_shapes(accelerations, self.m, out, self.k);
-        let (action, flagged) = self.guard.check(accelerations, azimuth);
-        out.flagged = flagged;
-        let valid = match action {
-            Action::Run { valid } => {
-                let psi = self.azimuth(azimuth);
-                self.accumulate(psi);
-                valid
-            }
-            Action::Skip => false,
-            Action::Reset => {
-                self.clear();
-                false
-            }
-        };
+        self.guarded_step(accelerations, azimuth, out);
+    }
+    fn reset(&mut self) {
+        self.guarded_reset();
+    }
+    fn diagnostics(&self) -> &StreamDiagnostics {
+        &self.guard.diagnostics
+    }
+}
+
+impl Guarded for HarmonicEstimator {
+    fn guard_mut(&mut self) -> &mut SampleGuard {
+        &mut self.guard
+    }
+    fn advance(&mut self, azimuth: f64, _out: &mut ModalEstimate) {
+        let psi = self.azimuth(azimuth);
+        self.accumulate(psi);
+    }
+    fn clear_filter(&mut self) {
+        self.clear();
+    }
+    /// The running fit, extrapolated to the current azimuth, whatever the guard did.
+    fn finish(&mut self, out: &mut ModalEstimate, valid: bool) -> bool {
         if self.have {
             let h = self.h;
             let psi = self.psi_now();
@@ -470,14 +477,7 @@ impl Estimator for HarmonicEstimator {
                 out.velocity[j] = qd;
             }
         }
-        out.valid = valid && self.have;
-    }
-    fn reset(&mut self) {
-        self.clear();
-        self.guard.reset();
-    }
-    fn diagnostics(&self) -> &StreamDiagnostics {
-        &self.guard.diagnostics
+        valid && self.have
     }
 }
 

@@ -39,8 +39,7 @@ use num_complex::Complex64;
 use serde::Serialize;
 
 use super::stream::{
-    assert_step_shapes, Action, BadSamplePolicy, Estimator, ModalEstimate, SampleGuard,
-    StreamDiagnostics,
+    BadSamplePolicy, Estimator, Guarded, ModalEstimate, SampleGuard, StreamDiagnostics,
 };
 use super::EstimateError;
 use crate::blade::BladeModes;
@@ -767,26 +766,24 @@ impl Estimator for InverseFilter {
     }
     #[track_caller]
     fn step(&mut self, accelerations: &[f64], azimuth: f64, out: &mut ModalEstimate) {
-        assert_step_shapes(accelerations, self.k, out, self.k);
-        let (action, flagged) = self.guard.check(accelerations, azimuth);
-        out.flagged = flagged;
-        match action {
-            Action::Run { valid } => {
-                self.run(out);
-                out.valid = valid;
-            }
-            Action::Skip => out.valid = false,
-            Action::Reset => {
-                self.x.fill(0.0);
-                out.valid = false;
-            }
-        }
+        self.guarded_step(accelerations, azimuth, out);
     }
     fn reset(&mut self) {
-        self.x.fill(0.0);
-        self.guard.reset();
+        self.guarded_reset();
     }
     fn diagnostics(&self) -> &StreamDiagnostics {
         &self.guard.diagnostics
+    }
+}
+
+impl Guarded for InverseFilter {
+    fn guard_mut(&mut self) -> &mut SampleGuard {
+        &mut self.guard
+    }
+    fn advance(&mut self, _azimuth: f64, out: &mut ModalEstimate) {
+        self.run(out);
+    }
+    fn clear_filter(&mut self) {
+        self.x.fill(0.0);
     }
 }

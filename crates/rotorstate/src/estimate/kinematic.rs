@@ -23,8 +23,7 @@ use num_complex::Complex64;
 use serde::Serialize;
 
 use super::stream::{
-    assert_step_shapes, Action, BadSamplePolicy, Estimator, ModalEstimate, SampleGuard,
-    StreamDiagnostics,
+    BadSamplePolicy, Estimator, Guarded, ModalEstimate, SampleGuard, StreamDiagnostics,
 };
 use super::EstimateError;
 use crate::blade::BladeModes;
@@ -369,38 +368,36 @@ impl Estimator for KinematicObserver {
     }
     #[track_caller]
     fn step(&mut self, accelerations: &[f64], azimuth: f64, out: &mut ModalEstimate) {
-        assert_step_shapes(accelerations, self.n, out, self.k);
-        let (action, flagged) = self.guard.check(accelerations, azimuth);
-        out.flagged = flagged;
-        match action {
-            Action::Run { valid } => {
-                let n = self.n;
-                for (r, m) in self.measured.iter_mut().enumerate() {
-                    *m = crate::lti::dot(&self.pinv[r * n..(r + 1) * n], &self.guard.clean);
-                }
-                for j in 0..self.k {
-                    let c = &self.coeffs[j];
-                    let (u0, u1) = (self.measured[2 * j], self.measured[2 * j + 1]);
-                    let (x0, x1) = (self.x[2 * j], self.x[2 * j + 1]);
-                    out.position[j] = c[8] * x0 + c[9] * x1 + c[12] * u0 + c[13] * u1;
-                    out.velocity[j] = c[10] * x0 + c[11] * x1 + c[14] * u0 + c[15] * u1;
-                    self.x[2 * j] = c[0] * x0 + c[1] * x1 + c[4] * u0 + c[5] * u1;
-                    self.x[2 * j + 1] = c[2] * x0 + c[3] * x1 + c[6] * u0 + c[7] * u1;
-                }
-                out.valid = valid;
-            }
-            Action::Skip => out.valid = false,
-            Action::Reset => {
-                self.x.fill(0.0);
-                out.valid = false;
-            }
-        }
+        self.guarded_step(accelerations, azimuth, out);
     }
     fn reset(&mut self) {
-        self.x.fill(0.0);
-        self.guard.reset();
+        self.guarded_reset();
     }
     fn diagnostics(&self) -> &StreamDiagnostics {
         &self.guard.diagnostics
+    }
+}
+
+impl Guarded for KinematicObserver {
+    fn guard_mut(&mut self) -> &mut SampleGuard {
+        &mut self.guard
+    }
+    fn advance(&mut self, _azimuth: f64, out: &mut ModalEstimate) {
+        let n = self.n;
+        for (r, m) in self.measured.iter_mut().enumerate() {
+            *m = crate::lti::dot(&self.pinv[r * n..(r + 1) * n], &self.guard.clean);
+        }
+        for j in 0..self.k {
+            let c = &self.coeffs[j];
+            let (u0, u1) = (self.measured[2 * j], self.measured[2 * j + 1]);
+            let (x0, x1) = (self.x[2 * j], self.x[2 * j + 1]);
+            out.position[j] = c[8] * x0 + c[9] * x1 + c[12] * u0 + c[13] * u1;
+            out.velocity[j] = c[10] * x0 + c[11] * x1 + c[14] * u0 + c[15] * u1;
+            self.x[2 * j] = c[0] * x0 + c[1] * x1 + c[4] * u0 + c[5] * u1;
+            self.x[2 * j + 1] = c[2] * x0 + c[3] * x1 + c[6] * u0 + c[7] * u1;
+        }
+    }
+    fn clear_filter(&mut self) {
+        self.x.fill(0.0);
     }
 }

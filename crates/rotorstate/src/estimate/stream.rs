@@ -304,6 +304,56 @@ impl SampleGuard {
     }
 }
 
+/// An estimator's filter behind the shared [`SampleGuard`] (the bad-sample policy of the module
+/// documentation, docs/model.md §3.4): the estimator says what it does with a clean sample and
+/// on a reset, and [`Guarded::guarded_step`] applies the policy around it — one piece of code for
+/// the three estimators.
+pub(crate) trait Guarded: Estimator {
+    /// The estimator's guard.
+    fn guard_mut(&mut self) -> &mut SampleGuard;
+    /// Step the filter with the guard's clean sample ([`SampleGuard::clean`], m/s²) at
+    /// `azimuth` (rad), writing the estimate into `out`.
+    fn advance(&mut self, azimuth: f64, out: &mut ModalEstimate);
+    /// Forget the filter's state (not the guard's counts).
+    fn clear_filter(&mut self);
+    /// The estimate once the guard's action is done, `valid` as the guard judged the sample;
+    /// returns the validity of `out`. By default `out` is as the action left it; the harmonic
+    /// estimator writes its running fit whatever the action.
+    fn finish(&mut self, _out: &mut ModalEstimate, valid: bool) -> bool {
+        valid
+    }
+
+    /// [`Estimator::step`] behind the guard: check the shapes and the sample, then run the
+    /// filter on the clean values, skip, or reset it, as the policy says.
+    ///
+    /// # Panics
+    /// As [`Estimator::step`].
+    #[track_caller]
+    fn guarded_step(&mut self, accelerations: &[f64], azimuth: f64, out: &mut ModalEstimate) {
+        assert_step_shapes(accelerations, self.sensors(), out, self.modes());
+        let (action, flagged) = self.guard_mut().check(accelerations, azimuth);
+        out.flagged = flagged;
+        let valid = match action {
+            Action::Run { valid } => {
+                self.advance(azimuth, out);
+                valid
+            }
+            Action::Skip => false,
+            Action::Reset => {
+                self.clear_filter();
+                false
+            }
+        };
+        out.valid = self.finish(out, valid);
+    }
+
+    /// [`Estimator::reset`]: the filter's state and the guard's.
+    fn guarded_reset(&mut self) {
+        self.clear_filter();
+        self.guard_mut().reset();
+    }
+}
+
 /// The caller contract of [`Estimator::step`]: one acceleration per sensor and an estimate sized
 /// for the modes.
 ///

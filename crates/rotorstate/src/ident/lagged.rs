@@ -11,6 +11,7 @@
 
 use super::qr::{add_products, dot, reduce, QrAccumulator, LANES};
 use super::IdentError;
+use crate::numerics::simd::avx_dispatch;
 use std::collections::HashMap;
 
 /// A regressor column: `±signal(t − lag)`.
@@ -69,25 +70,11 @@ struct Span {
 /// signal stays in L1.
 const CHUNK: usize = 256;
 
-/// `sums[i]` = the dot product of `spans[i]`, all advanced together chunk by chunk so that each
-/// signal is read from memory once rather than once per span. Each sum is accumulated exactly
-/// as [`dot`] does (the same partial sums in the same order), so the results are identical.
-fn core_sums(x: &[&[f64]], spans: &mut [Span], sums: &mut [f64]) {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::arch::is_x86_feature_detected!("avx") {
-            // SAFETY: the CPU supports AVX (checked just above); nothing else is required.
-            unsafe { core_sums_avx(x, spans, sums) };
-            return;
-        }
-    }
-    core_sums_body(x, spans, sums);
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx")]
-unsafe fn core_sums_avx(x: &[&[f64]], spans: &mut [Span], sums: &mut [f64]) {
-    core_sums_body(x, spans, sums);
+avx_dispatch! {
+    /// `sums[i]` = the dot product of `spans[i]`, all advanced together chunk by chunk so that each
+    /// signal is read from memory once rather than once per span. Each sum is accumulated exactly
+    /// as [`dot`] does (the same partial sums in the same order), so the results are identical.
+    fn core_sums(x: &[&[f64]], spans: &mut [Span], sums: &mut [f64]) => core_sums_body
 }
 
 #[inline(always)]

@@ -28,6 +28,7 @@ use super::model::{aic, fit_percent, fpe, parameter_names, FitReport, PolyModel}
 use super::qr::{add_products, reduce, QrAccumulator, CONDITION_LIMIT, LANES};
 use super::{IdentError, IoData};
 use crate::lti::{filter, poly_mul, reflect_unstable_roots};
+use crate::numerics::simd::avx_dispatch;
 use nalgebra::{DMatrix, DVector};
 use std::collections::HashMap;
 
@@ -599,38 +600,17 @@ enum Known {
     Rows(QrAccumulator),
 }
 
-/// Add the products of the window rows `pad … pad+m−1` to the Gram accumulators: for each key,
-/// `Σ a(τ) b(τ−δ)` in [`LANES`] partial sums (the remainder of a short last chunk apart).
-fn accumulate(
-    sig: &[&[f64]; N_BUF],
-    keys: &[GramKey],
-    pad: usize,
-    m: usize,
-    acc: &mut [[f64; LANES]],
-    rem: &mut [f64],
-) {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::arch::is_x86_feature_detected!("avx") {
-            // SAFETY: the CPU supports AVX (checked just above); nothing else is required.
-            unsafe { accumulate_avx(sig, keys, pad, m, acc, rem) };
-            return;
-        }
-    }
-    accumulate_body(sig, keys, pad, m, acc, rem);
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx")]
-unsafe fn accumulate_avx(
-    sig: &[&[f64]; N_BUF],
-    keys: &[GramKey],
-    pad: usize,
-    m: usize,
-    acc: &mut [[f64; LANES]],
-    rem: &mut [f64],
-) {
-    accumulate_body(sig, keys, pad, m, acc, rem);
+avx_dispatch! {
+    /// Add the products of the window rows `pad … pad+m−1` to the Gram accumulators: for each
+    /// key, `Σ a(τ) b(τ−δ)` in [`LANES`] partial sums (the remainder of a short last chunk apart).
+    fn accumulate(
+        sig: &[&[f64]; N_BUF],
+        keys: &[GramKey],
+        pad: usize,
+        m: usize,
+        acc: &mut [[f64; LANES]],
+        rem: &mut [f64],
+    ) => accumulate_body
 }
 
 #[inline(always)]

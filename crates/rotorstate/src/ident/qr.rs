@@ -2,6 +2,7 @@
 //! with Givens rotations, so memory is `O(d²)` whatever the record length (docs/model.md §6.1).
 
 use super::IdentError;
+use crate::numerics::simd::avx_dispatch;
 use nalgebra::{DMatrix, DVector};
 
 /// Default limit on the condition number of the column-scaled `R` factor beyond which the
@@ -110,16 +111,7 @@ impl QrAccumulator {
             return;
         }
         let block = &mut block[..m * n];
-        #[cfg(target_arch = "x86_64")]
-        {
-            if std::arch::is_x86_feature_detected!("avx") {
-                // SAFETY: the CPU supports AVX (checked just above); nothing else is required.
-                unsafe { householder_block_avx(&mut self.r, n, block, m) };
-                self.rows += m;
-                return;
-            }
-        }
-        householder_block(&mut self.r, n, block, m);
+        householder(&mut self.r, n, block, m);
         self.rows += m;
     }
 
@@ -289,10 +281,9 @@ impl QrAccumulator {
     }
 }
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx")]
-unsafe fn householder_block_avx(r: &mut [f64], n: usize, block: &mut [f64], m: usize) {
-    householder_block(r, n, block, m);
+avx_dispatch! {
+    /// [`householder_block`], with AVX when the CPU has it.
+    fn householder(r: &mut [f64], n: usize, block: &mut [f64], m: usize) => householder_block
 }
 
 /// The body of [`QrAccumulator::add_block`] on the row-major `n × n` factor `r` (the same
@@ -341,26 +332,13 @@ pub(crate) fn reduce(s: &[f64; LANES]) -> f64 {
     (q[0] + q[2]) + (q[1] + q[3])
 }
 
-/// `Σ aᵢbᵢ` over the common length with [`LANES`] independent partial sums, so the compiler can
-/// keep several SIMD accumulators in flight instead of one serial chain of additions. Uses
-/// AVX when the CPU has it: the same operations in the same order (no FMA), so the result is
-/// the same bit for bit either way.
-#[inline]
-pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::arch::is_x86_feature_detected!("avx") {
-            // SAFETY: the CPU supports AVX (checked just above); nothing else is required.
-            return unsafe { dot_avx(a, b) };
-        }
-    }
-    dot_body(a, b)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx")]
-unsafe fn dot_avx(a: &[f64], b: &[f64]) -> f64 {
-    dot_body(a, b)
+avx_dispatch! {
+    /// `Σ aᵢbᵢ` over the common length with [`LANES`] independent partial sums, so the compiler
+    /// can keep several SIMD accumulators in flight instead of one serial chain of additions.
+    /// Uses AVX when the CPU has it: the same operations in the same order (no FMA), so the
+    /// result is the same bit for bit either way.
+    #[inline]
+    pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 => dot_body
 }
 
 #[inline(always)]

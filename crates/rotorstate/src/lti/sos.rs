@@ -8,6 +8,7 @@ use nalgebra::DMatrix;
 use num_complex::Complex64;
 
 use super::{DiscreteStateSpace, LtiError};
+use crate::numerics::simd::avx_dispatch;
 
 /// One biquad, normalised so that `a0 = 1`.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
@@ -232,23 +233,11 @@ impl Sos {
 const LANES: usize = 8;
 const BLOCK: usize = 128;
 
-fn filter_lanes(sections: &[Section], x: &[&[f64]], y: &mut [&mut [f64]], len: usize) {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::arch::is_x86_feature_detected!("avx") {
-            // SAFETY: the CPU supports AVX (checked just above); the function has no other
-            // requirement. Only wider vectors are used — no FMA — so the results are the same.
-            unsafe { filter_lanes_avx(sections, x, y, len) };
-            return;
-        }
-    }
-    filter_lanes_body(sections, x, y, len);
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx")]
-unsafe fn filter_lanes_avx(sections: &[Section], x: &[&[f64]], y: &mut [&mut [f64]], len: usize) {
-    filter_lanes_body(sections, x, y, len);
+avx_dispatch! {
+    /// [`filter_lanes_body`], with AVX when the CPU has it (only wider vectors, no FMA, so the
+    /// same results).
+    fn filter_lanes(sections: &[Section], x: &[&[f64]], y: &mut [&mut [f64]], len: usize)
+        => filter_lanes_body
 }
 
 #[inline(always)]

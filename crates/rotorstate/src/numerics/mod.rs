@@ -1,5 +1,8 @@
 //! Small numerical building blocks shared by the domain modules: Gauss–Legendre quadrature,
-//! piecewise-linear tables, a bounded SVD and the limits on counts a user may ask for.
+//! piecewise-linear tables, a bounded SVD, the limits on counts a user may ask for and the SIMD
+//! dispatch ([`simd`]).
+
+pub mod simd;
 
 use nalgebra::{ComplexField, DMatrix, Dyn, SVD};
 use thiserror::Error;

@@ -23,44 +23,152 @@
 use std::f64::consts::PI;
 use std::sync::Arc;
 
-use serde::Deserialize;
+use serde::{Deserialize, Deserializer};
 
 use super::RotorError;
 use crate::config::units::{Angle, Rate, Time};
 use crate::config::{field, ConfigError};
 
-/// One `[[pitch]]` entry as written.
-#[derive(Debug, Clone, PartialEq, Deserialize, Default)]
-#[serde(deny_unknown_fields)]
+/// One `[[pitch]]` entry as written (docs/model.md §5): where the input acts, when it starts and
+/// its signal. Each kind of signal has exactly the keys it uses and `blades` belongs to
+/// `target = "blades"` only, so a key of another kind, or a blade list on a swashplate input,
+/// is refused where the entry is read ([`PitchConfig::from_table`]).
+#[derive(Debug, Clone, PartialEq)]
 pub struct PitchConfig {
-    /// `harmonic`, `multisine`, `step`, `chirp`, `prbs` or `file`.
-    pub kind: Option<String>,
-    /// `collective` (default), `cyclic_cos`, `cyclic_sin` (swashplate) or `blades` (individual).
-    pub target: Option<String>,
-    /// Blades (from 1) for `target = "blades"`; all when omitted.
-    pub blades: Option<Vec<usize>>,
-    /// Amplitude `A` (rad, or `"0.5 deg"`); for `multisine` the amplitude of each component.
-    pub amplitude: Option<Angle>,
-    /// Start time, s (default 0).
+    /// `target` (with `blades`): where the input acts, `collective` by default.
+    pub target: TargetConfig,
+    /// `start`: start time, s (default 0).
     pub start: Option<Time>,
-    /// `harmonic`: harmonic number `n` per rev (may be fractional).
-    pub per_rev: Option<f64>,
-    /// `harmonic`: phase `φ`, rad.
+    /// `kind` and its keys.
+    pub signal: SignalConfig,
+}
+
+/// `target` of a `[[pitch]]` entry as written.
+#[derive(Debug, Clone, PartialEq, Default, Deserialize)]
+#[serde(rename_all = "snake_case")]
+enum TargetName {
+    /// Added to `θ_0` (the default).
+    #[default]
+    Collective,
+    /// Added to `θ_1c`.
+    CyclicCos,
+    /// Added to `θ_1s`.
+    CyclicSin,
+    /// Added to the pitch of individual blades.
+    Blades,
+}
+
+/// Where a `[[pitch]]` input acts, as written.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub enum TargetConfig {
+    /// `target = "collective"` (the default).
+    #[default]
+    Collective,
+    /// `target = "cyclic_cos"`.
+    CyclicCos,
+    /// `target = "cyclic_sin"`.
+    CyclicSin,
+    /// `target = "blades"` with `blades` (from 1; all blades when omitted).
+    Blades(Option<Vec<usize>>),
+}
+
+/// The `kind` of a `[[pitch]]` signal.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+enum SignalKind {
+    /// [`HarmonicConfig`].
+    Harmonic,
+    /// [`MultisineConfig`].
+    Multisine,
+    /// [`StepConfig`].
+    Step,
+    /// [`ChirpConfig`].
+    Chirp,
+    /// [`PrbsConfig`].
+    Prbs,
+    /// [`FileConfig`].
+    File,
+}
+
+/// A `[[pitch]]` signal as written: `kind` and the keys of that kind (docs/model.md §5).
+#[derive(Debug, Clone, PartialEq)]
+pub enum SignalConfig {
+    /// `kind = "harmonic"`.
+    Harmonic(HarmonicConfig),
+    /// `kind = "multisine"`.
+    Multisine(MultisineConfig),
+    /// `kind = "step"`.
+    Step(StepConfig),
+    /// `kind = "chirp"`.
+    Chirp(ChirpConfig),
+    /// `kind = "prbs"`.
+    Prbs(PrbsConfig),
+    /// `kind = "file"`.
+    File(FileConfig),
+}
+
+/// `kind = "harmonic"`: `A cos(n ψ_arg + φ)`.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HarmonicConfig {
+    /// Amplitude `A` (rad, or `"0.5 deg"`).
+    pub amplitude: Angle,
+    /// Harmonic number `n` per rev (may be fractional).
+    pub per_rev: f64,
+    /// Phase `φ` (default 0).
     pub phase: Option<Angle>,
-    /// `multisine`: component frequencies (`"1.5 Hz"`; a number is rad/s).
-    pub frequencies: Option<Vec<Rate>>,
-    /// `chirp`: start frequency.
-    pub from: Option<Rate>,
-    /// `chirp`: end frequency.
-    pub to: Option<Rate>,
-    /// `chirp`: sweep duration `T`, s.
-    pub duration: Option<Time>,
-    /// `prbs`: clock period, s.
-    pub period: Option<Time>,
-    /// `prbs`: seed (default `simulation.seed`).
+}
+
+/// `kind = "multisine"`: `A Σ cos(ω_m τ + φ_m)` with Schroeder's phases.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MultisineConfig {
+    /// Amplitude of each component.
+    pub amplitude: Angle,
+    /// Component frequencies (`"1.5 Hz"`; a number is rad/s).
+    pub frequencies: Vec<Rate>,
+}
+
+/// `kind = "step"`: `A` from `start`.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StepConfig {
+    /// Amplitude `A`.
+    pub amplitude: Angle,
+}
+
+/// `kind = "chirp"`: a linear sweep from `from` to `to` over `duration`.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ChirpConfig {
+    /// Amplitude `A`.
+    pub amplitude: Angle,
+    /// Start frequency.
+    pub from: Rate,
+    /// End frequency.
+    pub to: Rate,
+    /// Sweep duration `T`.
+    pub duration: Time,
+}
+
+/// `kind = "prbs"`: `±A`, a new pseudo-random sign every `period`.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PrbsConfig {
+    /// Amplitude `A`.
+    pub amplitude: Angle,
+    /// Clock period.
+    pub period: Time,
+    /// Seed (default `simulation.seed` plus the entry's number).
     pub seed: Option<u64>,
-    /// `file`: CSV file path.
-    pub path: Option<String>,
+}
+
+/// `kind = "file"`: a time series read from a CSV file (by `rotorstate-io`).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FileConfig {
+    /// CSV file path.
+    pub path: String,
 }
 
 /// Where a pitch input acts.
@@ -239,11 +347,80 @@ pub struct PitchInput {
     pub start: f64,
 }
 
-const KINDS: &str = "\"harmonic\", \"multisine\", \"step\", \"chirp\", \"prbs\" or \"file\"";
+impl<'de> Deserialize<'de> for PitchConfig {
+    /// Read through [`PitchConfig::from_table`], with the entry named `pitch` (the scenario
+    /// loader numbers the entries, `pitch[2]`).
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let table = toml::Table::deserialize(d)?;
+        PitchConfig::from_table("pitch", table).map_err(serde::de::Error::custom)
+    }
+}
 
 impl PitchConfig {
-    /// Check entry `index` (from 1) of `[[pitch]]` for a rotor of `blades` blades; `default_seed`
-    /// seeds a PRBS without its own seed.
+    /// Read the table of one `[[pitch]]` entry named `entry` (`pitch[2]`) in messages: `kind`,
+    /// `target` and `blades`, `start`, then the keys of the kind, each by serde. An error names
+    /// `entry.key`, the value and what was expected, in one line.
+    pub fn from_table(entry: &str, mut table: toml::Table) -> Result<PitchConfig, ConfigError> {
+        let key = |k: &str| format!("{entry}.{k}");
+        let kind: SignalKind = match table.remove("kind") {
+            None => return Err(field(&key("kind"), "(missing)", format!("must be {KINDS}"))),
+            Some(v) => v
+                .clone()
+                .try_into()
+                .map_err(|_| field(&key("kind"), &v, format!("must be {KINDS}")))?,
+        };
+        let start = match table.remove("start") {
+            None => None,
+            Some(v) => Some(Time::deserialize(v).map_err(|e| value_error(&key("start"), &e))?),
+        };
+        let blades = match table.remove("blades") {
+            None => None,
+            Some(v) => {
+                Some(Vec::<usize>::deserialize(v).map_err(|e| value_error(&key("blades"), &e))?)
+            }
+        };
+        let target = match table.remove("target") {
+            None => TargetName::Collective,
+            Some(v) => v.clone().try_into().map_err(|_| {
+                field(
+                    &key("target"),
+                    &v,
+                    "must be \"collective\", \"cyclic_cos\", \"cyclic_sin\" or \"blades\"",
+                )
+            })?,
+        };
+        let target = match (target, blades) {
+            (TargetName::Blades, blades) => TargetConfig::Blades(blades),
+            (_, Some(b)) => {
+                return Err(field(
+                    &key("blades"),
+                    format!("{b:?}"),
+                    "is only used with target = \"blades\"",
+                ))
+            }
+            (TargetName::Collective, None) => TargetConfig::Collective,
+            (TargetName::CyclicCos, None) => TargetConfig::CyclicCos,
+            (TargetName::CyclicSin, None) => TargetConfig::CyclicSin,
+        };
+        let rest = toml::Value::Table(table);
+        let signal = match kind {
+            SignalKind::Harmonic => SignalConfig::Harmonic(keys_of(entry, "harmonic", rest)?),
+            SignalKind::Multisine => SignalConfig::Multisine(keys_of(entry, "multisine", rest)?),
+            SignalKind::Step => SignalConfig::Step(keys_of(entry, "step", rest)?),
+            SignalKind::Chirp => SignalConfig::Chirp(keys_of(entry, "chirp", rest)?),
+            SignalKind::Prbs => SignalConfig::Prbs(keys_of(entry, "prbs", rest)?),
+            SignalKind::File => SignalConfig::File(keys_of(entry, "file", rest)?),
+        };
+        Ok(PitchConfig {
+            target,
+            start,
+            signal,
+        })
+    }
+
+    /// Check entry `index` (from 1) of `[[pitch]]` for a rotor of `blades` blades: the values
+    /// (the keys are settled by [`PitchConfig::from_table`]); `default_seed` seeds a PRBS
+    /// without its own seed.
     pub fn check(
         &self,
         index: usize,
@@ -251,215 +428,189 @@ impl PitchConfig {
         default_seed: u64,
     ) -> Result<PitchInput, ConfigError> {
         let name = |f: &str| format!("pitch[{index}].{f}");
-        let kind = self
-            .kind
-            .as_deref()
-            .ok_or_else(|| field(&name("kind"), "(missing)", format!("must be {KINDS}")))?;
-        // Which optional keys each kind uses; any other given key is an error.
-        let used: &[&str] = match kind {
-            "harmonic" => &["amplitude", "per_rev", "phase"],
-            "multisine" => &["amplitude", "frequencies"],
-            "step" => &["amplitude"],
-            "chirp" => &["amplitude", "from", "to", "duration"],
-            "prbs" => &["amplitude", "period", "seed"],
-            "file" => &["path"],
-            other => {
-                return Err(field(
-                    &name("kind"),
-                    format!("\"{other}\""),
-                    format!("must be {KINDS}"),
-                ))
+        let target = match &self.target {
+            TargetConfig::Collective => PitchTarget::Collective,
+            TargetConfig::CyclicCos => PitchTarget::CyclicCos,
+            TargetConfig::CyclicSin => PitchTarget::CyclicSin,
+            TargetConfig::Blades(None) => PitchTarget::Blades((0..blades).collect()),
+            TargetConfig::Blades(Some(list)) => {
+                if list.iter().any(|k| !(1..=blades).contains(k)) {
+                    return Err(field(
+                        &name("blades"),
+                        format!("{list:?}"),
+                        format!("must list blades between 1 and rotor.blades = {blades}"),
+                    ));
+                }
+                PitchTarget::Blades(list.iter().map(|k| k - 1).collect())
             }
         };
-        let given = [
-            ("amplitude", self.amplitude.is_some()),
-            ("per_rev", self.per_rev.is_some()),
-            ("phase", self.phase.is_some()),
-            ("frequencies", self.frequencies.is_some()),
-            ("from", self.from.is_some()),
-            ("to", self.to.is_some()),
-            ("duration", self.duration.is_some()),
-            ("period", self.period.is_some()),
-            ("seed", self.seed.is_some()),
-            ("path", self.path.is_some()),
-        ];
-        for (key, present) in given {
-            if present && !used.contains(&key) {
-                return Err(field(
-                    &name(key),
-                    "(given)",
-                    format!(
-                        "is not used by kind = \"{kind}\" (it uses {})",
-                        used.join(", ")
-                    ),
-                ));
-            }
-        }
-        let target = match self.target.as_deref().unwrap_or("collective") {
-            "collective" => PitchTarget::Collective,
-            "cyclic_cos" => PitchTarget::CyclicCos,
-            "cyclic_sin" => PitchTarget::CyclicSin,
-            "blades" => {
-                let list = match &self.blades {
-                    None => (0..blades).collect(),
-                    Some(v) => {
-                        let mut out = Vec::with_capacity(v.len());
-                        for &k in v {
-                            if !(1..=blades).contains(&k) {
-                                return Err(field(
-                                    &name("blades"),
-                                    format!("{v:?}"),
-                                    format!(
-                                        "must list blades between 1 and rotor.blades = {blades}"
-                                    ),
-                                ));
-                            }
-                            out.push(k - 1);
-                        }
-                        out
-                    }
-                };
-                PitchTarget::Blades(list)
-            }
-            other => {
-                return Err(field(
-                    &name("target"),
-                    format!("\"{other}\""),
-                    "must be \"collective\", \"cyclic_cos\", \"cyclic_sin\" or \"blades\"",
-                ))
-            }
-        };
-        if self.blades.is_some() && !matches!(target, PitchTarget::Blades(_)) {
-            return Err(field(
-                &name("blades"),
-                "(given)",
-                "is only used with target = \"blades\"",
-            ));
-        }
         let start = match &self.start {
             None => 0.0,
             Some(t) if t.value().is_finite() && t.value() >= 0.0 => t.value(),
             Some(t) => return Err(field(&name("start"), t.written(), "must be ≥ 0 s")),
         };
-        let amplitude = || -> Result<f64, ConfigError> {
-            match &self.amplitude {
-                None => Err(field(
-                    &name("amplitude"),
-                    "(missing)",
-                    "must be given (rad or \"0.5 deg\")",
-                )),
-                Some(a) if a.value().is_finite() && a.value().abs() <= PI / 4.0 => Ok(a.value()),
-                Some(a) => Err(field(
+        if matches!(self.signal, SignalConfig::File(_)) && start > 0.0 {
+            return Err(field(
+                &name("start"),
+                start,
+                "must be 0 for a file input (the file starts at t = 0)",
+            ));
+        }
+        let seed = default_seed.wrapping_add(index as u64);
+        Ok(PitchInput {
+            signal: self.signal.check(&name, seed)?,
+            target,
+            start,
+        })
+    }
+}
+
+impl SignalConfig {
+    /// The checked signal; `name` makes a key's full name, `default_seed` seeds a PRBS without
+    /// its own seed.
+    fn check(
+        &self,
+        name: &dyn Fn(&str) -> String,
+        default_seed: u64,
+    ) -> Result<PitchSignal, ConfigError> {
+        let amplitude = |a: &Angle| -> Result<f64, ConfigError> {
+            if a.value().is_finite() && a.value().abs() <= PI / 4.0 {
+                Ok(a.value())
+            } else {
+                Err(field(
                     &name("amplitude"),
                     a.written(),
                     "must be within ±45 deg",
-                )),
+                ))
             }
         };
-        let positive_rate = |q: &Option<Rate>, f: &str| -> Result<f64, ConfigError> {
-            match q {
-                None => Err(field(
-                    &name(f),
-                    "(missing)",
-                    "must be given (e.g. \"2 Hz\")",
-                )),
-                Some(w) if w.value().is_finite() && w.value() > 0.0 => Ok(w.value()),
-                Some(w) => Err(field(&name(f), w.written(), "must be > 0")),
+        let positive = |v: f64, written: &str, key: &str, expected: &str| {
+            if v.is_finite() && v > 0.0 {
+                Ok(v)
+            } else {
+                Err(field(&name(key), written, expected))
             }
         };
-        let positive_time = |q: &Option<Time>, f: &str| -> Result<f64, ConfigError> {
-            match q {
-                None => Err(field(
-                    &name(f),
-                    "(missing)",
-                    "must be given (e.g. \"0.05 s\")",
-                )),
-                Some(t) if t.value().is_finite() && t.value() > 0.0 => Ok(t.value()),
-                Some(t) => Err(field(&name(f), t.written(), "must be > 0 s")),
-            }
-        };
-        let signal = match kind {
-            "harmonic" => {
-                let per_rev = self
-                    .per_rev
-                    .ok_or_else(|| field(&name("per_rev"), "(missing)", "must be given"))?;
-                if !(0.0..=100.0).contains(&per_rev) {
-                    return Err(field(&name("per_rev"), per_rev, "must be in [0, 100]"));
+        Ok(match self {
+            SignalConfig::Harmonic(h) => {
+                if !(0.0..=100.0).contains(&h.per_rev) {
+                    return Err(field(&name("per_rev"), h.per_rev, "must be in [0, 100]"));
                 }
                 PitchSignal::Harmonic {
-                    amplitude: amplitude()?,
-                    per_rev,
-                    phase: self.phase.as_ref().map(|p| p.value()).unwrap_or(0.0),
+                    amplitude: amplitude(&h.amplitude)?,
+                    per_rev: h.per_rev,
+                    phase: h.phase.as_ref().map_or(0.0, |p| p.value()),
                 }
             }
-            "multisine" => {
-                let f = self.frequencies.as_ref().ok_or_else(|| {
-                    field(
-                        &name("frequencies"),
-                        "(missing)",
-                        "must list the component frequencies",
-                    )
-                })?;
-                if f.is_empty() {
+            SignalConfig::Multisine(m) => {
+                if m.frequencies.is_empty() {
                     return Err(field(
                         &name("frequencies"),
                         "[]",
                         "must list at least one frequency",
                     ));
                 }
-                let mut w = Vec::with_capacity(f.len());
-                for (i, q) in f.iter().enumerate() {
-                    if !(q.value().is_finite() && q.value() > 0.0) {
-                        return Err(field(
-                            &format!("pitch[{index}].frequencies[{}]", i + 1),
-                            q.written(),
-                            "must be > 0",
-                        ));
-                    }
-                    w.push(q.value());
-                }
+                let frequencies = m
+                    .frequencies
+                    .iter()
+                    .enumerate()
+                    .map(|(i, w)| {
+                        let key = format!("frequencies[{}]", i + 1);
+                        positive(w.value(), w.written(), &key, "must be > 0")
+                    })
+                    .collect::<Result<Vec<f64>, _>>()?;
                 PitchSignal::Multisine {
-                    amplitude: amplitude()?,
-                    phases: schroeder_phases(w.len()),
-                    frequencies: w,
+                    amplitude: amplitude(&m.amplitude)?,
+                    phases: schroeder_phases(frequencies.len()),
+                    frequencies,
                 }
             }
-            "step" => PitchSignal::Step {
-                amplitude: amplitude()?,
+            SignalConfig::Step(s) => PitchSignal::Step {
+                amplitude: amplitude(&s.amplitude)?,
             },
-            "chirp" => PitchSignal::Chirp {
-                amplitude: amplitude()?,
-                from: positive_rate(&self.from, "from")?,
-                to: positive_rate(&self.to, "to")?,
-                duration: positive_time(&self.duration, "duration")?,
+            SignalConfig::Chirp(c) => PitchSignal::Chirp {
+                amplitude: amplitude(&c.amplitude)?,
+                from: positive(c.from.value(), c.from.written(), "from", "must be > 0")?,
+                to: positive(c.to.value(), c.to.written(), "to", "must be > 0")?,
+                duration: positive(
+                    c.duration.value(),
+                    c.duration.written(),
+                    "duration",
+                    "must be > 0 s",
+                )?,
             },
-            "prbs" => PitchSignal::Prbs {
-                amplitude: amplitude()?,
-                period: positive_time(&self.period, "period")?,
-                seed: self.seed.unwrap_or(default_seed.wrapping_add(index as u64)),
+            SignalConfig::Prbs(p) => PitchSignal::Prbs {
+                amplitude: amplitude(&p.amplitude)?,
+                period: positive(
+                    p.period.value(),
+                    p.period.written(),
+                    "period",
+                    "must be > 0 s",
+                )?,
+                seed: p.seed.unwrap_or(default_seed),
             },
-            "file" => {
-                let path = self
-                    .path
-                    .clone()
-                    .ok_or_else(|| field(&name("path"), "(missing)", "must name a CSV file"))?;
-                if start > 0.0 {
-                    return Err(field(
-                        &name("start"),
-                        start,
-                        "must be 0 for a file input (the file starts at t = 0)",
-                    ));
-                }
-                PitchSignal::File { path, data: None }
-            }
-            _ => unreachable!("kind checked above"),
-        };
-        Ok(PitchInput {
-            signal,
-            target,
-            start,
+            SignalConfig::File(f) => PitchSignal::File {
+                path: f.path.clone(),
+                data: None,
+            },
         })
     }
+}
+
+const KINDS: &str = "\"harmonic\", \"multisine\", \"step\", \"chirp\", \"prbs\" or \"file\"";
+
+/// The keys of `kind` in `rest` (the entry without `kind`, `target`, `blades`, `start`), read by
+/// serde: a missing key, a key the kind does not use, or a value of the wrong type or unit, named
+/// as `entry.key`.
+fn keys_of<T: serde::de::DeserializeOwned>(
+    entry: &str,
+    kind: &str,
+    rest: toml::Value,
+) -> Result<T, ConfigError> {
+    T::deserialize(rest).map_err(|e| {
+        let message = e.message().trim_end().to_string();
+        let quoted: Vec<&str> = message.split('`').skip(1).step_by(2).collect();
+        if let Some(k) = message
+            .strip_prefix("missing field `")
+            .and_then(|m| m.split('`').next())
+        {
+            field(
+                &format!("{entry}.{k}"),
+                "(missing)",
+                format!("must be given for kind = \"{kind}\""),
+            )
+        } else if message.starts_with("unknown field `") {
+            field(
+                &format!("{entry}.{}", quoted[0]),
+                "(given)",
+                format!(
+                    "is not used by kind = \"{kind}\" (it uses {})",
+                    quoted[1..].join(", ")
+                ),
+            )
+        } else {
+            let k = type_error_key(&e).map_or(String::new(), |k| format!(".{k}"));
+            ConfigError::Parse(format!("{entry}{k}: {}", message.replace('\n', " ")))
+        }
+    })
+}
+
+/// A value of the wrong type or unit at `key`, in one line, as the other sections' type errors
+/// read (`key: what was expected`; the message quotes the value).
+fn value_error(key: &str, e: &toml::de::Error) -> ConfigError {
+    ConfigError::Parse(format!(
+        "{key}: {}",
+        e.message().trim_end().replace('\n', " ")
+    ))
+}
+
+/// The key (`amplitude`, `frequencies[2]`) a toml error about a value points at: the
+/// deserializer of a parsed table ends its text with "in `key`".
+fn type_error_key(e: &toml::de::Error) -> Option<String> {
+    let full = e.to_string();
+    full.trim_end()
+        .rsplit_once("\nin `")
+        .map(|(_, k)| k.trim_end_matches('`').to_string())
 }
 
 /// Pilot controls and pitch inputs: everything that sets blade pitch during a run.
@@ -639,8 +790,8 @@ mod tests {
     use approx::assert_relative_eq;
 
     fn input(text: &str) -> Result<PitchInput, ConfigError> {
-        let c: PitchConfig = toml::from_str(text).unwrap();
-        c.check(1, 3, 7)
+        let table: toml::Table = text.parse().unwrap();
+        PitchConfig::from_table("pitch[1]", table)?.check(1, 3, 7)
     }
 
     #[test]
@@ -723,6 +874,115 @@ mod tests {
                 .unwrap_err()
                 .to_string(),
             "pitch[1].blades = [4] must list blades between 1 and rotor.blades = 3"
+        );
+        let cases = [
+            (
+                "amplitude = 0.1",
+                "pitch[1].kind = (missing) must be \"harmonic\", \"multisine\", \"step\", \"chirp\", \"prbs\" or \"file\"",
+            ),
+            (
+                "kind = \"harmonic\"\namplitude = 0.1",
+                "pitch[1].per_rev = (missing) must be given for kind = \"harmonic\"",
+            ),
+            (
+                "kind = \"chirp\"\namplitude = 0.1\nfrom = \"1 Hz\"\nto = \"2 Hz\"\nduration = 2\nperiod = 0.1",
+                "pitch[1].period = (given) is not used by kind = \"chirp\" (it uses amplitude, from, to, duration)",
+            ),
+            (
+                "kind = \"step\"\namplitude = 0.1\nblades = [1]",
+                "pitch[1].blades = [1] is only used with target = \"blades\"",
+            ),
+            (
+                "kind = \"step\"\namplitude = 0.1\ntarget = \"hub\"",
+                "pitch[1].target = \"hub\" must be \"collective\", \"cyclic_cos\", \"cyclic_sin\" or \"blades\"",
+            ),
+            (
+                "kind = \"harmonic\"\namplitude = 0.1\nper_rev = \"two\"",
+                "pitch[1].per_rev: invalid type: string \"two\", expected f64",
+            ),
+            (
+                "kind = \"step\"\namplitude = \"3 m\"",
+                "pitch[1].amplitude: \"3 m\" is not an angle: expected a number in rad or a string such as \"0.14 rad\", \"8 deg\"",
+            ),
+            (
+                "kind = \"multisine\"\namplitude = 0.1\nfrequencies = [\"1 Hz\", -2.0]",
+                "pitch[1].frequencies[2] = -2 rad/s must be > 0",
+            ),
+            (
+                "kind = \"file\"\npath = \"p.csv\"\nstart = 1.0",
+                "pitch[1].start = 1 must be 0 for a file input (the file starts at t = 0)",
+            ),
+            (
+                "kind = \"step\"\namplitude = \"50 deg\"",
+                "pitch[1].amplitude = \"50 deg\" must be within ±45 deg",
+            ),
+        ];
+        for (text, want) in cases {
+            assert_eq!(input(text).unwrap_err().to_string(), want, "{text}");
+        }
+    }
+
+    /// Every kind read into the value it stands for, units converted by hand (1 Hz = 2π rad/s,
+    /// 1 deg = π/180 rad), defaults as documented in docs/model.md §5.
+    #[test]
+    fn each_kind_reads_the_values_written() {
+        let deg = PI / 180.0;
+        let tau = 2.0 * PI;
+        let harmonic = input("kind = \"harmonic\"\ntarget = \"blades\"\namplitude = \"0.5 deg\"\nper_rev = 2.5\nphase = \"90 deg\"\nstart = \"500 ms\"").unwrap();
+        assert_eq!(harmonic.target, PitchTarget::Blades(vec![0, 1, 2]));
+        assert_relative_eq!(harmonic.start, 0.5);
+        let PitchSignal::Harmonic {
+            amplitude,
+            per_rev,
+            phase,
+        } = harmonic.signal
+        else {
+            panic!("not a harmonic: {harmonic:?}")
+        };
+        assert_relative_eq!(amplitude, 0.5 * deg);
+        assert_relative_eq!(per_rev, 2.5);
+        assert_relative_eq!(phase, 90.0 * deg);
+        let chirp = input("kind = \"chirp\"\ntarget = \"cyclic_sin\"\namplitude = 0.01\nfrom = \"1 Hz\"\nto = 20.0\nduration = \"2 s\"").unwrap();
+        assert_eq!(chirp.target, PitchTarget::CyclicSin);
+        assert_eq!(
+            chirp.signal,
+            PitchSignal::Chirp {
+                amplitude: 0.01,
+                from: tau,
+                to: 20.0,
+                duration: 2.0
+            }
+        );
+        let prbs = input("kind = \"prbs\"\namplitude = 0.01\nperiod = 0.1").unwrap();
+        // Entry 1 with simulation seed 7: seed 7 + 1.
+        assert_eq!(
+            prbs.signal,
+            PitchSignal::Prbs {
+                amplitude: 0.01,
+                period: 0.1,
+                seed: 8
+            }
+        );
+        assert_eq!(prbs.target, PitchTarget::Collective);
+        let multi = input("kind = \"multisine\"\ntarget = \"cyclic_cos\"\namplitude = 0.01\nfrequencies = [\"1 Hz\", 3.0]").unwrap();
+        assert_eq!(multi.target, PitchTarget::CyclicCos);
+        assert_eq!(
+            multi.signal,
+            PitchSignal::Multisine {
+                amplitude: 0.01,
+                frequencies: vec![tau, 3.0],
+                phases: schroeder_phases(2)
+            }
+        );
+        let file = input("kind = \"file\"\ntarget = \"blades\"\nblades = [3, 1]\npath = \"p.csv\"")
+            .unwrap();
+        assert_eq!(file.target, PitchTarget::Blades(vec![2, 0]));
+        assert_eq!(
+            file.signal,
+            PitchSignal::File {
+                path: "p.csv".into(),
+                data: None
+            }
         );
     }
 

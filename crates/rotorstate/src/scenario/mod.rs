@@ -105,8 +105,17 @@ impl Config {
         for o in overrides {
             apply_override(&mut table, o)?;
         }
+        // `[[pitch]]` entries are read apart so that an error can name the entry (`pitch[2]`);
+        // anything else under `pitch` is left to serde's message.
+        let pitch = take_pitch_tables(&mut table);
         let value = toml::Value::Table(table);
-        Config::deserialize(value).map_err(|e| type_error(text, overrides, &e))
+        let mut config = Config::deserialize(value).map_err(|e| type_error(text, overrides, &e))?;
+        config.pitch = pitch
+            .into_iter()
+            .enumerate()
+            .map(|(i, entry)| PitchConfig::from_table(&format!("pitch[{}]", i + 1), entry))
+            .collect::<Result<_, _>>()?;
+        Ok(config)
     }
 
     /// An embedded configuration by name (see [`PRESETS`]).
@@ -201,6 +210,18 @@ pub fn merged_toml(text: &str, overrides: &[String]) -> Result<String, ConfigErr
         apply_override(&mut table, o)?;
     }
     toml::to_string(&table).map_err(|e| ConfigError::Parse(e.to_string()))
+}
+
+/// The entries of `pitch` when it is an array of tables, taken out of `table`; none otherwise.
+fn take_pitch_tables(table: &mut toml::Table) -> Vec<toml::Table> {
+    let entries: Option<Vec<toml::Table>> = table
+        .get("pitch")
+        .and_then(|v| v.as_array())
+        .and_then(|a| a.iter().map(|e| e.as_table().cloned()).collect());
+    if entries.is_some() {
+        table.remove("pitch");
+    }
+    entries.unwrap_or_default()
 }
 
 /// Line and column (from 1, the column in characters) of byte `offset` of `text`.

@@ -168,3 +168,50 @@ fn unknown_preset_names_the_ones_that_exist() {
         "no preset named \"nope\": the presets are bittanti-lovera, prdl"
     );
 }
+
+#[test]
+fn a_pitch_error_names_its_entry() {
+    let text = format!(
+        "{BASE}[[pitch]]\nkind = \"step\"\namplitude = 0.01\n[[pitch]]\nkind = \"step\"\namplitude = \"x\"\n"
+    );
+    assert_eq!(
+        Config::from_toml(&text).unwrap_err().to_string(),
+        "pitch[2].amplitude: \"x\" is not an angle: expected a number in rad or a string such as \"0.14 rad\", \"8 deg\""
+    );
+    let text = format!("{BASE}[[pitch]]\nkind = \"warp\"\n");
+    assert_eq!(
+        err(&text),
+        "pitch[1].kind = \"warp\" must be \"harmonic\", \"multisine\", \"step\", \"chirp\", \"prbs\" or \"file\""
+    );
+}
+
+#[test]
+fn integrator_and_start_are_read_as_their_choices() {
+    let setup = Config::from_toml(&format!(
+        "{BASE}[simulation]\nintegrator = \"heun\"\n[initial]\nfrom = \"rest\"\n"
+    ))
+    .unwrap()
+    .check()
+    .unwrap();
+    assert_eq!(setup.simulation.integrator, crate::sim::Integrator::Heun);
+    assert!(!setup.simulation.initial.periodic);
+    // The defaults: RK4 from the periodic response (docs/model.md §5).
+    let setup = Config::from_toml(BASE).unwrap().check().unwrap();
+    assert_eq!(setup.simulation.integrator, crate::sim::Integrator::Rk4);
+    assert!(setup.simulation.initial.periodic);
+    assert_eq!(
+        err(&format!("{BASE}[simulation]\nintegrator = \"rk5\"\n")),
+        "line 13, column 14: simulation.integrator: unknown variant `rk5`, expected `rk4` or `heun`"
+    );
+    assert_eq!(
+        err(&format!("{BASE}[initial]\nfrom = \"sleep\"\n")),
+        "line 13, column 8: initial.from: unknown variant `sleep`, expected `periodic` or `rest`"
+    );
+    let e = Config::from_toml_with_overrides(BASE, &["simulation.integrator=euler".into()])
+        .unwrap_err()
+        .to_string();
+    assert_eq!(
+        e,
+        "--set simulation.integrator=euler: unknown variant `euler`, expected `rk4` or `heun`"
+    );
+}

@@ -1,11 +1,13 @@
 //! Fixed-step explicit integrators with scratch allocated once (no allocation per step).
 
 /// The integration method.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+/// Written `simulation.integrator = "rk4"` (the default) or `"heun"` (docs/model.md §5).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Integrator {
     /// Classical fourth-order Runge–Kutta (global error O(h⁴); stable for `|λh| ≲ 2.8` on the
     /// imaginary axis).
+    #[default]
     Rk4,
     /// Heun's second-order method (explicit trapezoid; global error O(h²)).
     Heun,

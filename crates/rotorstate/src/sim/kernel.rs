@@ -30,6 +30,7 @@ use std::ops::{Add, Index, IndexMut, Mul, Sub};
 
 use super::integrator::Integrator;
 use super::model::{Model, Output};
+use crate::numerics::simd::{avx_dispatch, has_avx};
 use crate::rotor::aero::MAX_MODES;
 use crate::rotor::{HubLoads, PitchSchedule};
 use crate::sensor::SensorArray;
@@ -101,9 +102,9 @@ impl Simd for Lane {
 
 #[cfg(target_arch = "x86_64")]
 mod avx {
-    //! [`Simd`] on AVX registers. An [`Avx`] value is only ever made inside the kernel's
-    //! `#[target_feature(enable = "avx")]` functions, which run only when the CPU has AVX: that
-    //! is what makes the intrinsics below sound.
+    //! [`Simd`] on AVX registers. An [`Avx`] value is only ever made inside the AVX copies of
+    //! `step_lanes` and `output_lanes` (`avx_dispatch!`, `#[target_feature(enable = "avx")]`),
+    //! which run only when the CPU has AVX: that is what makes the intrinsics below sound.
 
     use std::arch::x86_64::*;
     use std::ops::{Add, Mul, Sub};
@@ -247,7 +248,8 @@ pub struct Kernel {
     modes: usize,
     sensors: usize,
     method: Integrator,
-    /// Use 256-bit vector instructions (the CPU has AVX).
+    /// Use 256-bit vector instructions when the CPU has AVX (tests switch it off to compare
+    /// the baseline path).
     avx: bool,
     /// `μ ≠ 0`: keep the forward-flight terms.
     forward: bool,
@@ -367,7 +369,7 @@ impl Kernel {
             modes: n,
             sensors: s,
             method,
-            avx: avx_available(),
+            avx: has_avx(),
             forward: mu != 0.0,
             azimuth0: model.azimuth0,
             omega: model.rotor_speed(),
@@ -486,19 +488,12 @@ impl Kernel {
             std::mem::swap(&mut self.k[0], &mut self.first);
             self.first_at = None;
         }
-        #[cfg(target_arch = "x86_64")]
-        if self.avx {
-            // SAFETY: `avx` is set only when the CPU supports AVX (`avx_available`); the function
-            // has no other requirement.
-            unsafe { self.step_avx(t, h, x, schedule, lambda, reuse_first) };
-            return;
-        }
-        with_dim!(self.modes, d => self.step_body::<Lane, _>(d, t, h, x, schedule, lambda, reuse_first));
+        step_lanes(self, t, h, x, schedule, lambda, reuse_first);
     }
 
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx")]
-    unsafe fn step_avx(
+    /// [`Kernel::step`] on lanes of vector type `S`, for the model's number of modes.
+    #[inline(always)]
+    fn step_with<S: Simd>(
         &mut self,
         t: f64,
         h: f64,
@@ -507,7 +502,7 @@ impl Kernel {
         lambda: f64,
         have_first: bool,
     ) {
-        with_dim!(self.modes, d => self.step_body::<avx::Avx, _>(d, t, h, x, schedule, lambda, have_first));
+        with_dim!(self.modes, d => self.step_body::<S, _>(d, t, h, x, schedule, lambda, have_first));
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -723,24 +718,16 @@ impl Kernel {
         raw: &mut [f64],
         keep: bool,
     ) {
-        #[cfg(target_arch = "x86_64")]
-        if self.avx {
-            // SAFETY: as in `step`.
-            unsafe { self.outputs_avx(t, x, schedule, lambda, out, raw, keep) };
-        } else {
-            with_dim!(self.modes, d => self.outputs_body::<Lane, _>(d, t, x, schedule, lambda, out, raw, keep));
-        }
-        #[cfg(not(target_arch = "x86_64"))]
-        with_dim!(self.modes, d => self.outputs_body::<Lane, _>(d, t, x, schedule, lambda, out, raw, keep));
+        output_lanes(self, t, x, schedule, lambda, out, raw, keep);
         if keep {
             self.first_at = Some(t.to_bits());
         }
     }
 
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx")]
+    /// [`Kernel::outputs`] on lanes of vector type `S`, for the model's number of modes.
     #[allow(clippy::too_many_arguments)]
-    unsafe fn outputs_avx(
+    #[inline(always)]
+    fn outputs_with<S: Simd>(
         &mut self,
         t: f64,
         x: &[Lane],
@@ -750,7 +737,7 @@ impl Kernel {
         raw: &mut [f64],
         keep: bool,
     ) {
-        with_dim!(self.modes, d => self.outputs_body::<avx::Avx, _>(d, t, x, schedule, lambda, out, raw, keep));
+        with_dim!(self.modes, d => self.outputs_body::<S, _>(d, t, x, schedule, lambda, out, raw, keep));
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -855,15 +842,34 @@ fn axpy<S: Simd>(y: &mut [Lane], x: &[Lane], a: f64, k: &[Lane]) {
     }
 }
 
-fn avx_available() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        std::arch::is_x86_feature_detected!("avx")
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        false
-    }
+avx_dispatch! {
+    /// [`Kernel::step_with`] on AVX registers when the CPU has AVX and `kernel.avx` is set, on
+    /// plain lanes otherwise (the same bits either way).
+    fn step_lanes(
+        kernel: &mut Kernel,
+        t: f64,
+        h: f64,
+        x: &mut [Lane],
+        schedule: &PitchSchedule,
+        lambda: f64,
+        have_first: bool,
+    ) => avx: Kernel::step_with::<avx::Avx>, plain: Kernel::step_with::<Lane>, if kernel.avx
+}
+
+avx_dispatch! {
+    /// [`Kernel::outputs_with`] on AVX registers when the CPU has AVX and `kernel.avx` is set,
+    /// on plain lanes otherwise (the same bits either way).
+    #[allow(clippy::too_many_arguments)]
+    fn output_lanes(
+        kernel: &mut Kernel,
+        t: f64,
+        x: &[Lane],
+        schedule: &PitchSchedule,
+        lambda: f64,
+        out: &mut Output,
+        raw: &mut [f64],
+        keep: bool,
+    ) => avx: Kernel::outputs_with::<avx::Avx>, plain: Kernel::outputs_with::<Lane>, if kernel.avx
 }
 
 #[cfg(test)]
@@ -906,7 +912,7 @@ mod tests {
         let model = sim.model();
         let lambda = sim.steady().inflow;
         let method = setup.simulation.integrator;
-        for avx in [false, avx_available()] {
+        for avx in [false, has_avx()] {
             let mut kernel = Kernel::new(model, sim.sensors(), method);
             kernel.avx = avx;
             compare(&sim, kernel, method, lambda);

@@ -42,8 +42,8 @@ pub use error::SimError;
 pub use integrator::{Integrator, Stepper};
 pub use model::{Input, Misc, Model, Output};
 pub use params::{
-    AdcSpec, InitialConfig, InitialSpec, MeasurementConfig, MeasurementSpec, SimulationConfig,
-    SimulationSpec,
+    AdcSpec, InitialConfig, InitialSpec, InitialStart, MeasurementConfig, MeasurementSpec,
+    SimulationConfig, SimulationSpec,
 };
 pub use periodic::{SteadyState, MAX_STEPS_PER_REV};
 pub use run::{

@@ -52,7 +52,7 @@ pub struct SimulationConfig {
     /// Output samples per second, Hz (default 1000).
     pub rate: Option<f64>,
     /// `"rk4"` (default) or `"heun"`.
-    pub integrator: Option<String>,
+    pub integrator: Option<Integrator>,
     /// Integration steps per record sample (default: the fewest that keep `ω h ≤ 0.3` for the
     /// fastest mode).
     pub substeps: Option<usize>,
@@ -65,13 +65,24 @@ pub struct SimulationConfig {
 #[serde(deny_unknown_fields)]
 pub struct InitialConfig {
     /// `"periodic"` (default: the steady periodic response to the pilot controls) or `"rest"`.
-    pub from: Option<String>,
+    pub from: Option<InitialStart>,
     /// Modal coordinates added to the start: a list per mode (every blade) or a list of lists.
     pub q: Option<toml::Value>,
     /// Modal rates added to the start (1/s), same forms.
     pub qd: Option<toml::Value>,
     /// Azimuth of the reference blade at `t = 0` (default 0).
     pub azimuth: Option<Angle>,
+}
+
+/// Where a run starts (`initial.from`, docs/model.md §5).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum InitialStart {
+    /// On the steady periodic response to the pilot controls (the default).
+    #[default]
+    Periodic,
+    /// At rest, `q = q̇ = 0`.
+    Rest,
 }
 
 /// The `[measurement]` section.
@@ -229,17 +240,7 @@ pub fn check_simulation(
         }
     };
     let rate = sample_rate(sim.rate, "simulation.rate", DEFAULT_RATE)?;
-    let integrator = match sim.integrator.as_deref().unwrap_or("rk4") {
-        "rk4" => Integrator::Rk4,
-        "heun" => Integrator::Heun,
-        other => {
-            return Err(field(
-                "simulation.integrator",
-                format!("\"{other}\""),
-                "must be \"rk4\" or \"heun\"",
-            ))
-        }
-    };
+    let integrator = sim.integrator.unwrap_or_default();
     if let Some(s) = sim.substeps {
         if !(1..=10_000).contains(&s) {
             return Err(field(
@@ -250,19 +251,8 @@ pub fn check_simulation(
         }
     }
     let seed = sim.seed.unwrap_or(0);
-    let periodic = match initial.from.as_deref().unwrap_or("periodic") {
-        "periodic" => true,
-        "rest" => false,
-        other => {
-            return Err(field(
-                "initial.from",
-                format!("\"{other}\""),
-                "must be \"periodic\" or \"rest\"",
-            ))
-        }
-    };
     let initial = InitialSpec {
-        periodic,
+        periodic: initial.from.unwrap_or_default() == InitialStart::Periodic,
         q: per_blade(&initial.q, "initial.q", blades, modes)?,
         qd: per_blade(&initial.qd, "initial.qd", blades, modes)?,
         azimuth: initial.azimuth.as_ref().map(|a| a.value()).unwrap_or(0.0),
