@@ -14,7 +14,7 @@
 //! readable reference, and the steady-state search uses them.
 //!
 //! ```
-//! use rotorstate::config::Config;
+//! use rotorstate::scenario::Config;
 //! use rotorstate::sim::{MemorySink, Simulation};
 //!
 //! let setup = Config::preset_with_overrides("prdl", &["simulation.duration=0.2".into()])
@@ -42,11 +42,14 @@ pub use error::SimError;
 pub use integrator::{Integrator, Stepper};
 pub use model::{Input, Misc, Model, Output};
 pub use params::{
-    AdcSpec, InitialConfig, InitialSpec, MeasurementConfig, MeasurementSpec, SimulationConfig,
-    SimulationSpec,
+    AdcSpec, InitialConfig, InitialSpec, InitialStart, MeasurementConfig, MeasurementSpec,
+    SimulationConfig, SimulationSpec,
 };
 pub use periodic::{SteadyState, MAX_STEPS_PER_REV};
-pub use run::{MemorySink, NullSink, RunSummary, SampleSink, Simulation, BLOCK_ROWS, MAX_OMEGA_H};
+pub use run::{
+    MemorySink, NullSink, RunSummary, SampleSink, Simulation, SimulationInput, BLOCK_ROWS,
+    MAX_OMEGA_H,
+};
 
 #[cfg(test)]
 mod tests;

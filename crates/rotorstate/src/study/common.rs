@@ -2,7 +2,7 @@
 //! own column names, RMS and the named records the studies return for plots and files.
 
 use super::StudyError;
-use crate::config::Setup;
+use crate::scenario::Setup;
 use crate::record::{Column, Derivative, Record, RecordError, Series};
 use crate::sim::{MemorySink, RunSummary, Simulation};
 
