@@ -1,5 +1,10 @@
-//! Line charts rendered to SVG with plotters.
+//! Line charts rendered to SVG with plotters: linear or logarithmic frequency axes, legends
+//! placed in the corner that covers the fewest data points (or above the data when every
+//! corner is covered), and figures of charts stacked on a common page (Bode magnitude over
+//! phase).
 
+use plotters::coord::ranged1d::ValueFormatter;
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use thiserror::Error;
 
@@ -85,6 +90,8 @@ pub struct LineChart {
     pub y_range: Option<(f64, f64)>,
     /// Size in pixels.
     pub size: (u32, u32),
+    /// Logarithmic x axis (frequency responses); points at `x ≤ 0` are not drawn.
+    pub x_log: bool,
 }
 
 const PALETTE: [RGBColor; 8] = [
@@ -113,7 +120,14 @@ impl LineChart {
             x_range: None,
             y_range: None,
             size: (720, 420),
+            x_log: false,
         }
+    }
+
+    /// The same chart with a logarithmic x axis.
+    pub fn log_x(mut self) -> Self {
+        self.x_log = true;
+        self
     }
 
     /// Add a line.
@@ -136,6 +150,11 @@ impl LineChart {
                 .collect()
         } else {
             data
+        };
+        let all: Vec<(f64, f64)> = if self.x_log {
+            all.into_iter().filter(|p| p.0 > 0.0).collect()
+        } else {
+            all
         };
         if all.is_empty() {
             return Err(PlotError::Data {
@@ -160,9 +179,14 @@ impl LineChart {
                 (lo, hi)
             }
         };
-        let x = self
-            .x_range
-            .unwrap_or_else(|| span(&mut all.iter().map(|p| p.0)));
+        let x = self.x_range.unwrap_or_else(|| {
+            let (lo, hi) = span(&mut all.iter().map(|p| p.0));
+            if self.x_log && lo <= 0.0 {
+                (hi / 2.0, hi * 2.0)
+            } else {
+                (lo, hi)
+            }
+        });
         let y = self.y_range.unwrap_or_else(|| {
             let (lo, hi) = span(&mut all.iter().map(|p| p.1));
             let m = 0.05 * (hi - lo);
@@ -174,105 +198,266 @@ impl LineChart {
     /// Render to an SVG document. The drawing is made at twice the nominal size and scaled down
     /// by the SVG `viewBox`, so lines are placed to half a pixel (plotters works in whole pixels).
     pub fn to_svg(&self) -> Result<String, PlotError> {
-        let [(x0, x1), (y0, y1)] = self.ranges()?;
-        let k = 2u32;
-        let font = |px: u32| ("sans-serif", (px * k) as f64);
+        stacked_svg(std::slice::from_ref(self))
+    }
+
+    /// The legend's corner and the y range that leaves it clear of the data: the corner whose
+    /// box (45 % of the width, a line per label) holds the fewest data points; when every
+    /// corner holds some, the upper left above the data, the y range raised to make room.
+    fn legend_layout(&self, [x, y]: [(f64, f64); 2]) -> (SeriesLabelPosition, (f64, f64)) {
+        let labels = self.series.iter().filter(|s| !s.label.is_empty()).count();
+        let height = (0.06 + 0.07 * labels as f64).min(0.9);
+        let fx = |v: f64| {
+            if self.x_log {
+                (v.max(f64::MIN_POSITIVE).ln() - x.0.ln()) / (x.1.ln() - x.0.ln())
+            } else {
+                (v - x.0) / (x.1 - x.0)
+            }
+        };
+        let fy = |v: f64| (v - y.0) / (y.1 - y.0);
+        // Points along every data line (segments sampled, so a sparse line still counts).
+        let mut pts: Vec<(f64, f64)> = Vec::new();
+        for s in self.series.iter().filter(|s| !s.reference) {
+            pts.extend(s.points.iter().map(|&(a, b)| (fx(a), fy(b))));
+            if !s.markers {
+                for w in s.points.windows(2) {
+                    let (a, b) = ((fx(w[0].0), fy(w[0].1)), (fx(w[1].0), fy(w[1].1)));
+                    pts.extend((1..8).map(|i| {
+                        let t = i as f64 / 8.0;
+                        (a.0 + t * (b.0 - a.0), a.1 + t * (b.1 - a.1))
+                    }));
+                }
+            }
+        }
+        let corners = [
+            (SeriesLabelPosition::UpperLeft, (0.0, 0.45), (1.0 - height, 1.0)),
+            (SeriesLabelPosition::UpperRight, (0.55, 1.0), (1.0 - height, 1.0)),
+            (SeriesLabelPosition::LowerLeft, (0.0, 0.45), (0.0, height)),
+            (SeriesLabelPosition::LowerRight, (0.55, 1.0), (0.0, height)),
+        ];
+        let count = |(x0, x1): (f64, f64), (y0, y1): (f64, f64)| {
+            pts.iter()
+                .filter(|p| p.0 >= x0 && p.0 <= x1 && p.1 >= y0 && p.1 <= y1)
+                .count()
+        };
+        let (best, n) = corners
+            .into_iter()
+            .map(|(pos, bx, by)| (pos, count(bx, by)))
+            .min_by_key(|c| c.1)
+            .expect("four corners");
+        if n == 0 || self.y_range.is_some() {
+            return (best, y);
+        }
+        let raised = y.0 + (y.1 - y.0) / (1.0 - height);
+        (SeriesLabelPosition::UpperLeft, (y.0, raised))
+    }
+
+    /// Draw the chart on `area`.
+    fn draw_on<DB: DrawingBackend>(
+        &self,
+        area: &DrawingArea<DB, plotters::coord::Shift>,
+        k: u32,
+    ) -> Result<(), PlotError> {
+        let ranges = self.ranges()?;
+        let has_legend = self.series.iter().any(|s| !s.label.is_empty());
+        let (legend, (y0, y1)) = if has_legend {
+            self.legend_layout(ranges)
+        } else {
+            (SeriesLabelPosition::UpperLeft, ranges[1])
+        };
+        let (x0, x1) = ranges[0];
         let draw_err = |e: &dyn std::fmt::Display| PlotError::Draw {
             title: self.title.clone(),
             reason: e.to_string(),
         };
-        let mut out = String::new();
-        {
-            let root = SVGBackend::with_string(&mut out, (self.size.0 * k, self.size.1 * k))
-                .into_drawing_area();
-            root.fill(&WHITE).map_err(|e| draw_err(&e))?;
-            let mut chart = ChartBuilder::on(&root)
-                .caption(&self.title, font(17))
-                .margin(12 * k)
-                .x_label_area_size(44 * k)
-                .y_label_area_size(68 * k)
+        let mut builder = ChartBuilder::on(area);
+        builder
+            .caption(&self.title, ("sans-serif", (17 * k) as f64))
+            .margin(12 * k)
+            .x_label_area_size(44 * k)
+            .y_label_area_size(68 * k);
+        let frame = Frame {
+            chart: self,
+            x: (x0, x1),
+            y: (y0, y1),
+            legend,
+            k,
+        };
+        if self.x_log {
+            let chart = builder
+                .build_cartesian_2d((x0..x1).log_scale(), y0..y1)
+                .map_err(|e| draw_err(&e))?;
+            frame.draw(chart)
+        } else {
+            let chart = builder
                 .build_cartesian_2d(x0..x1, y0..y1)
                 .map_err(|e| draw_err(&e))?;
+            frame.draw(chart)
+        }
+    }
+}
+
+/// Render charts one above the other on one SVG page (a Bode diagram: magnitude over phase).
+/// Drawn at twice the nominal size and scaled down by the `viewBox`.
+pub fn stacked_svg(charts: &[LineChart]) -> Result<String, PlotError> {
+    let first = charts.first().ok_or_else(|| PlotError::Data {
+        title: String::new(),
+        reason: "no charts to draw".into(),
+    })?;
+    let k = 2u32;
+    let w = charts.iter().map(|c| c.size.0).max().unwrap_or(first.size.0);
+    let h: u32 = charts.iter().map(|c| c.size.1).sum();
+    let draw_err = |e: &dyn std::fmt::Display| PlotError::Draw {
+        title: first.title.clone(),
+        reason: e.to_string(),
+    };
+    let mut out = String::new();
+    {
+        let root = SVGBackend::with_string(&mut out, (w * k, h * k)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| draw_err(&e))?;
+        let mut rest = root.clone();
+        for c in charts {
+            let (top, bottom) = rest.split_vertically(c.size.1 * k);
+            c.draw_on(&top, k)?;
+            rest = bottom;
+        }
+        root.present().map_err(|e| draw_err(&e))?;
+    }
+    // Show at the nominal size; the viewBox keeps the doubled drawing coordinates.
+    Ok(out.replacen(
+        &format!("width=\"{}\" height=\"{}\"", w * k, h * k),
+        &format!("width=\"{w}\" height=\"{h}\""),
+        1,
+    ))
+}
+
+/// A chart with its ranges and legend corner, ready to draw on a coordinate system.
+struct Frame<'a> {
+    chart: &'a LineChart,
+    x: (f64, f64),
+    y: (f64, f64),
+    legend: SeriesLabelPosition,
+    k: u32,
+}
+
+/// A tick label: 4 significant digits, no trailing zeros (`0.001`, `2.5`, `200`).
+fn tick(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return format!("{v}");
+    }
+    let decimals = (3 - v.abs().log10().floor() as i32).clamp(0, 12) as usize;
+    let s = format!("{v:.decimals$}");
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    }
+}
+
+impl Frame<'_> {
+    fn draw<'a, DB, X>(
+        &self,
+        mut chart: ChartContext<'a, DB, Cartesian2d<X, RangedCoordf64>>,
+    ) -> Result<(), PlotError>
+    where
+        DB: DrawingBackend + 'a,
+        X: Ranged<ValueType = f64> + ValueFormatter<f64>,
+    {
+        let c = self.chart;
+        let k = self.k;
+        let font = |px: u32| ("sans-serif", (px * k) as f64);
+        let draw_err = |e: &dyn std::fmt::Display| PlotError::Draw {
+            title: c.title.clone(),
+            reason: e.to_string(),
+        };
+        let ((x0, x1), (y0, y1)) = (self.x, self.y);
+        let log_ticks = |v: &f64| tick(*v);
+        let mut mesh = chart.configure_mesh();
+        mesh.x_desc(&c.x_label)
+            .y_desc(&c.y_label)
+            .light_line_style(RGBColor(240, 240, 240))
+            .bold_line_style(RGBColor(215, 215, 215))
+            .label_style(font(12))
+            .axis_desc_style(font(13));
+        if c.x_log {
+            mesh.x_label_formatter(&log_ticks);
+        }
+        mesh.draw().map_err(|e| draw_err(&e))?;
+        let x0 = if c.x_log { x0.max(f64::MIN_POSITIVE) } else { x0 };
+        let mut colour = 0;
+        let legend_len = 20 * k as i32;
+        for s in &c.series {
+            if s.markers {
+                let col = PALETTE[colour % PALETTE.len()];
+                colour += 1;
+                let inside: Vec<(f64, f64)> = s
+                    .points
+                    .iter()
+                    .copied()
+                    .filter(|&(x, y)| x >= x0 && x <= x1 && y >= y0 && y <= y1)
+                    .collect();
+                let radius = 4 * k as i32;
+                let anno = chart
+                    .draw_series(
+                        inside
+                            .into_iter()
+                            .map(|p| Circle::new(p, radius, col.stroke_width(2 * k))),
+                    )
+                    .map_err(|e| draw_err(&e))?;
+                if !s.label.is_empty() {
+                    anno.label(&s.label).legend(move |(x, y)| {
+                        Circle::new((x + legend_len / 2, y), radius, col.stroke_width(2 * k))
+                    });
+                }
+                continue;
+            }
+            let pieces = if c.x_log {
+                // Clip in log10(x), where the drawn segments are straight.
+                let logged: Vec<(f64, f64)> = s
+                    .points
+                    .iter()
+                    .map(|&(x, y)| (if x > 0.0 { x.log10() } else { f64::NAN }, y))
+                    .collect();
+                clip_polyline(&logged, (x0.log10(), x1.log10()), (y0, y1))
+                    .into_iter()
+                    .map(|p| p.into_iter().map(|(x, y)| (10f64.powf(x), y)).collect())
+                    .collect()
+            } else {
+                clip_polyline(&s.points, (x0, x1), (y0, y1))
+            };
+            let (style, dashed) = if s.reference {
+                (RGBColor(140, 140, 140).stroke_width(k), true)
+            } else {
+                let col = PALETTE[colour % PALETTE.len()];
+                colour += 1;
+                (col.stroke_width(2 * k), false)
+            };
+            for (n, piece) in pieces.into_iter().enumerate() {
+                let anno = if dashed {
+                    chart.draw_series(DashedLineSeries::new(piece, 7 * k, 5 * k, style))
+                } else {
+                    chart.draw_series(LineSeries::new(piece, style))
+                }
+                .map_err(|e| draw_err(&e))?;
+                if n == 0 && !s.label.is_empty() {
+                    anno.label(&s.label).legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + legend_len, y)], style)
+                    });
+                }
+            }
+        }
+        if c.series.iter().any(|s| !s.label.is_empty()) {
             chart
-                .configure_mesh()
-                .x_desc(&self.x_label)
-                .y_desc(&self.y_label)
-                .light_line_style(RGBColor(240, 240, 240))
-                .bold_line_style(RGBColor(215, 215, 215))
-                .label_style(font(12))
-                .axis_desc_style(font(13))
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.85))
+                .border_style(RGBColor(200, 200, 200))
+                .label_font(font(12))
+                .legend_area_size(26 * k)
+                .position(self.legend.clone())
                 .draw()
                 .map_err(|e| draw_err(&e))?;
-            let mut colour = 0;
-            let legend_len = 20 * k as i32;
-            for s in &self.series {
-                if s.markers {
-                    let c = PALETTE[colour % PALETTE.len()];
-                    colour += 1;
-                    let inside: Vec<(f64, f64)> = s
-                        .points
-                        .iter()
-                        .copied()
-                        .filter(|&(x, y)| x >= x0 && x <= x1 && y >= y0 && y <= y1)
-                        .collect();
-                    let radius = 4 * k as i32;
-                    let anno = chart
-                        .draw_series(
-                            inside
-                                .into_iter()
-                                .map(|p| Circle::new(p, radius, c.stroke_width(2 * k))),
-                        )
-                        .map_err(|e| draw_err(&e))?;
-                    if !s.label.is_empty() {
-                        anno.label(&s.label).legend(move |(x, y)| {
-                            Circle::new((x + legend_len / 2, y), radius, c.stroke_width(2 * k))
-                        });
-                    }
-                    continue;
-                }
-                let pieces = clip_polyline(&s.points, (x0, x1), (y0, y1));
-                let (style, dashed) = if s.reference {
-                    (RGBColor(140, 140, 140).stroke_width(k), true)
-                } else {
-                    let c = PALETTE[colour % PALETTE.len()];
-                    colour += 1;
-                    (c.stroke_width(2 * k), false)
-                };
-                for (n, piece) in pieces.into_iter().enumerate() {
-                    let anno = if dashed {
-                        chart.draw_series(DashedLineSeries::new(piece, 7 * k, 5 * k, style))
-                    } else {
-                        chart.draw_series(LineSeries::new(piece, style))
-                    }
-                    .map_err(|e| draw_err(&e))?;
-                    if n == 0 && !s.label.is_empty() {
-                        anno.label(&s.label).legend(move |(x, y)| {
-                            PathElement::new(vec![(x, y), (x + legend_len, y)], style)
-                        });
-                    }
-                }
-            }
-            if self.series.iter().any(|s| !s.label.is_empty()) {
-                chart
-                    .configure_series_labels()
-                    .background_style(WHITE.mix(0.85))
-                    .border_style(RGBColor(200, 200, 200))
-                    .label_font(font(12))
-                    .legend_area_size(26 * k)
-                    .position(SeriesLabelPosition::UpperLeft)
-                    .draw()
-                    .map_err(|e| draw_err(&e))?;
-            }
-            root.present().map_err(|e| draw_err(&e))?;
         }
-        // Show at the nominal size; the viewBox keeps the doubled drawing coordinates.
-        let (w, h) = self.size;
-        let out = out.replacen(
-            &format!("width=\"{}\" height=\"{}\"", w * k, h * k),
-            &format!("width=\"{w}\" height=\"{h}\""),
-            1,
-        );
-        Ok(out)
+        Ok(())
     }
 }
 

@@ -1,11 +1,18 @@
 //! Plots of model validation (docs/model.md §6.5): residual correlations with their 99% bands,
-//! simulated against measured output, pole-zero maps, model frequency response against a
-//! non-parametric estimate.
+//! simulated against measured output (a readable window of a few revolutions or seconds beside
+//! whole-record statistics), pole-zero maps, the model's frequency response as a Bode diagram
+//! (magnitude in dB and phase in degrees over a logarithmic frequency axis) against a
+//! non-parametric estimate. [`identification_plots`] draws them all from an
+//! [`IdentReport`].
+
+use std::ops::Range;
 
 use num_complex::Complex64;
-use rotorstate::ident::CorrelationTest;
+use rotorstate::ident::{AzimuthSource, CorrelationTest, FittedModel, IdentReport, RotorAzimuth};
+use rotorstate::record::Record;
+use rotorstate::spectral::{steady_revolutions, WelchSpec};
 
-use crate::plot::{LineChart, Series};
+use crate::plot::{stacked_svg, LineChart, PlotError, Series};
 
 /// A correlation `r(k)` over lag with the `±2.58/√N` band (99%) dashed.
 pub fn correlation_chart(test: &CorrelationTest, title: &str, y_label: &str) -> LineChart {
@@ -37,31 +44,6 @@ pub fn correlation_chart(test: &CorrelationTest, title: &str, y_label: &str) -> 
         "",
         vec![(lo, -test.band), (hi, -test.band)],
     ))
-}
-
-/// Measured output and the model's simulated output (inputs only) over time.
-pub fn simulation_chart(
-    time: &[f64],
-    measured: &[f64],
-    simulated: &[f64],
-    fit_percent: f64,
-    y_label: &str,
-) -> LineChart {
-    let stride = (time.len() / 4000).max(1);
-    let pick = |v: &[f64]| -> Vec<(f64, f64)> {
-        time.iter()
-            .zip(v)
-            .step_by(stride)
-            .map(|(&t, &y)| (t, y))
-            .collect()
-    };
-    LineChart::new(
-        format!("Simulation against data (fit {fit_percent:.1} %)"),
-        "time (s)",
-        y_label,
-    )
-    .with(Series::line("measured", pick(measured)))
-    .with(Series::line("simulated (input only)", pick(simulated)))
 }
 
 /// Poles (and zeros) in the z-plane with the unit circle.
@@ -96,26 +78,242 @@ pub fn pole_zero_chart(poles: &[Complex64], zeros: &[Complex64], title: &str) ->
     chart
 }
 
-/// Magnitude of the model's frequency response against a non-parametric estimate, in dB.
-pub fn frequency_response_chart(
-    frequencies_hz: &[f64],
-    model: &[Complex64],
-    estimate: &[Complex64],
-) -> LineChart {
-    let db = |h: &Complex64| 20.0 * h.norm().max(1e-300).log10();
-    let skip_dc = |v: &[Complex64]| -> Vec<(f64, f64)> {
-        frequencies_hz
-            .iter()
-            .zip(v)
-            .skip(1)
-            .map(|(&f, h)| (f, db(h)))
-            .collect()
-    };
-    LineChart::new(
-        "Frequency response: model against the H1 estimate",
+/// A frequency response as a Bode diagram's data.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Bode {
+    /// Frequencies, Hz.
+    pub frequencies_hz: Vec<f64>,
+    /// Magnitude `20 log10 |G|`, dB.
+    pub magnitude_db: Vec<f64>,
+    /// Phase `arg G`, degrees, unwrapped along frequency (no jumps of more than 180°), starting
+    /// in (−180°, 180°].
+    pub phase_deg: Vec<f64>,
+}
+
+impl Bode {
+    /// The Bode data of a response `g` at `frequencies_hz` (same length; the shorter wins).
+    pub fn of(frequencies_hz: &[f64], g: &[Complex64]) -> Bode {
+        let mut phase_deg: Vec<f64> = Vec::with_capacity(g.len());
+        for h in g {
+            let p = h.arg().to_degrees();
+            let p = match phase_deg.last() {
+                Some(&prev) => p + 360.0 * ((prev - p) / 360.0).round(),
+                None => p,
+            };
+            phase_deg.push(p);
+        }
+        let n = frequencies_hz.len().min(g.len());
+        Bode {
+            frequencies_hz: frequencies_hz[..n].to_vec(),
+            magnitude_db: g[..n]
+                .iter()
+                .map(|h| 20.0 * h.norm().max(1e-300).log10())
+                .collect(),
+            phase_deg: phase_deg[..n].to_vec(),
+        }
+    }
+
+    fn magnitude_points(&self) -> Vec<(f64, f64)> {
+        pairs(&self.frequencies_hz, &self.magnitude_db)
+    }
+
+    fn phase_points(&self) -> Vec<(f64, f64)> {
+        pairs(&self.frequencies_hz, &self.phase_deg)
+    }
+}
+
+fn pairs(x: &[f64], y: &[f64]) -> Vec<(f64, f64)> {
+    x.iter()
+        .zip(y)
+        .filter(|(f, _)| **f > 0.0)
+        .map(|(&a, &b)| (a, b))
+        .collect()
+}
+
+/// `n` frequencies spaced evenly in `log10 f` from `lo` to `hi` (Hz, `0 < lo < hi`).
+pub fn log_frequencies(lo: f64, hi: f64, n: usize) -> Vec<f64> {
+    let (a, b) = (lo.log10(), hi.log10());
+    (0..n)
+        .map(|i| 10f64.powf(a + (b - a) * i as f64 / (n.max(2) - 1) as f64))
+        .collect()
+}
+
+/// The Bode diagram of a model's response against an estimate: magnitude (dB) above phase
+/// (degrees), both over a logarithmic frequency axis (Hz).
+pub fn bode_charts(model: &Bode, estimate: Option<(&Bode, &str)>) -> [LineChart; 2] {
+    let mut mag = LineChart::new(
+        "Frequency response (Bode): model against the H1 estimate",
         "frequency (Hz)",
         "|G| (dB)",
     )
-    .with(Series::line("model", skip_dc(model)))
-    .with(Series::line("H1 = G_uy/G_uu (Welch)", skip_dc(estimate)))
+    .log_x()
+    .with(Series::line("model", model.magnitude_points()));
+    let mut phase = LineChart::new("Phase", "frequency (Hz)", "arg G (deg)")
+        .log_x()
+        .with(Series::line("model", model.phase_points()));
+    if let Some((e, label)) = estimate {
+        mag = mag.with(Series::line(label, e.magnitude_points()));
+        phase = phase.with(Series::line(label, e.phase_points()));
+    }
+    mag.size = (720, 360);
+    phase.size = (720, 300);
+    [mag, phase]
+}
+
+/// The samples of a readable window of a record of `n` samples every `ts` s: four whole
+/// revolutions from the first revolution after the middle ([`steady_revolutions`]) when the
+/// unwrapped azimuth `psi` is known; otherwise five seconds (at most 1000 samples, at least
+/// 50) from the middle of the record.
+pub fn readable_window(n: usize, ts: f64, psi: Option<&[f64]>) -> Range<usize> {
+    if let Some(psi) = psi.filter(|p| p.len() == n && n > 1) {
+        let steady = steady_revolutions(psi);
+        let start = steady.start.min(n - 1);
+        let end_psi = psi[start] + 4.0 * std::f64::consts::TAU;
+        let end = (start..n).find(|&i| psi[i] >= end_psi).unwrap_or(n);
+        if end > start + 1 {
+            return start..end;
+        }
+    }
+    let len = ((5.0 / ts).round() as usize).clamp(50, 1000).min(n);
+    let start = (n / 2).min(n - len);
+    start..start + len
+}
+
+/// Simulated against measured output: the samples `window` drawn as lines a reader can follow,
+/// above the whole record's statistics (rms of the output and of the simulation error per block
+/// of the record), with the window marked.
+pub fn simulation_charts(
+    time: &[f64],
+    measured: &[f64],
+    simulated: &[f64],
+    fit_percent: f64,
+    y_label: &str,
+    window: Range<usize>,
+) -> [LineChart; 2] {
+    let n = time.len().min(measured.len()).min(simulated.len());
+    let w = window.start.min(n)..window.end.min(n);
+    let pick = |v: &[f64]| -> Vec<(f64, f64)> {
+        time[w.clone()]
+            .iter()
+            .zip(&v[w.clone()])
+            .map(|(&t, &y)| (t, y))
+            .collect()
+    };
+    let rms = |v: &mut dyn Iterator<Item = f64>| {
+        let (s, c) = v.fold((0.0, 0usize), |(s, c), x| (s + x * x, c + 1));
+        (s / c.max(1) as f64).sqrt()
+    };
+    let error = |i: usize| measured[i] - simulated[i];
+    let (t0, t1) = (time[w.start.min(n.saturating_sub(1))], time[w.end.saturating_sub(1)]);
+    let window_chart = LineChart::new(
+        format!(
+            "Simulation against data (fit {fit_percent:.1} % over the record), {:.3} s to {:.3} s",
+            t0, t1
+        ),
+        "time (s)",
+        y_label,
+    )
+    .with(Series::line("measured", pick(measured)))
+    .with(Series::line("simulated (input only)", pick(simulated)));
+    let blocks = 200.min(n.max(1));
+    let block = n.div_ceil(blocks).max(1);
+    let mut out_rms = Vec::new();
+    let mut err_rms = Vec::new();
+    for b in (0..n).step_by(block) {
+        let e = (b + block).min(n);
+        let mid = 0.5 * (time[b] + time[e - 1]);
+        out_rms.push((mid, rms(&mut measured[b..e].iter().copied())));
+        err_rms.push((mid, rms(&mut (b..e).map(error))));
+    }
+    let total_out = rms(&mut measured[..n].iter().copied());
+    let total_err = rms(&mut (0..n).map(error));
+    let top = out_rms.iter().map(|p| p.1).fold(0.0, f64::max);
+    let mut stats = LineChart::new(
+        format!(
+            "Whole record ({:.1} s): rms of the output {total_out:.4}, of the simulation error {total_err:.4}",
+            time[n.saturating_sub(1)] - time[0]
+        ),
+        "time (s)",
+        format!("rms per block of {block} samples"),
+    )
+    .with(Series::line("output", out_rms))
+    .with(Series::line("measured − simulated", err_rms))
+    .with(Series::reference(
+        "window above",
+        vec![(t0, 0.0), (t0, top), (t1, top), (t1, 0.0)],
+    ));
+    stats.size = (720, 300);
+    [window_chart, stats]
+}
+
+/// Every validation plot of an identified model as `(file name, SVG text)`: residual
+/// autocorrelation and residual–input cross-correlations, simulation (window and whole-record
+/// statistics), poles and zeros, and the Bode diagram against the Welch H1 estimate — for
+/// the polynomial models; the simulation for PARX; nothing for the periodic coefficients.
+///
+/// # Errors
+/// [`PlotError::Data`] for data that cannot be drawn (a column absent, too short a record for
+/// a spectral estimate).
+pub fn identification_plots(
+    report: &IdentReport,
+    record: &Record,
+) -> Result<Vec<(String, String)>, PlotError> {
+    let data_err = |reason: String| PlotError::Data {
+        title: "identification plots".into(),
+        reason,
+    };
+    let mut out = Vec::new();
+    let Some(simulated) = &report.simulation else {
+        return Ok(out);
+    };
+    let y_name = &report.outputs[0];
+    let y = record.column(y_name).map_err(|e| data_err(e.to_string()))?;
+    let ts = report.sample_time_s;
+    let time: Vec<f64> = (0..y.len()).map(|k| k as f64 * ts).collect();
+    let psi = RotorAzimuth::from_record(record, &AzimuthSource::default(), ts).ok();
+    let window = readable_window(y.len(), ts, psi.as_ref().map(|p| p.unwrapped.as_slice()));
+    let fit = report
+        .figures
+        .fit_simulation_percent
+        .unwrap_or(report.figures.fit_one_step_percent);
+    out.push((
+        "simulation.svg".to_string(),
+        stacked_svg(&simulation_charts(&time, y, simulated, fit, y_name, window))?,
+    ));
+    let (FittedModel::Poly { model, .. }, Some(v)) = (&report.model, &report.validation) else {
+        return Ok(out);
+    };
+    out.push((
+        "residual_autocorrelation.svg".into(),
+        correlation_chart(&v.autocorrelation, "Residual autocorrelation", "r_εε(k)").to_svg()?,
+    ));
+    for (i, (t, u_name)) in v.cross_correlation.iter().zip(&report.inputs).enumerate() {
+        out.push((
+            format!("residual_input_correlation_{}.svg", i + 1),
+            correlation_chart(t, &format!("Residual–input cross-correlation, {u_name}"), "r_εu(k)")
+                .to_svg()?,
+        ));
+    }
+    out.push((
+        "poles_zeros.svg".into(),
+        pole_zero_chart(&v.poles[0], &v.zeros[0], "Poles and zeros of B/(A F), z-plane").to_svg()?,
+    ));
+    let u = record
+        .column(&report.inputs[0])
+        .map_err(|e| data_err(e.to_string()))?;
+    let nperseg = (y.len() / 8).clamp(16, 1024);
+    let spectra = WelchSpec::new(1.0 / ts, nperseg)
+        .plan()
+        .and_then(|mut plan| plan.cross_spectra(u, y))
+        .map_err(|e| data_err(e.to_string()))?;
+    let nyquist = 0.5 / ts;
+    let lo = spectra.frequencies.get(1).copied().unwrap_or(nyquist / 1000.0);
+    let f = log_frequencies(lo, nyquist, 400);
+    let model_bode = Bode::of(&f, &model.frequency_response(0, &f));
+    let h1 = Bode::of(&spectra.frequencies, &spectra.h1());
+    out.push((
+        "frequency_response.svg".into(),
+        stacked_svg(&bode_charts(&model_bode, Some((&h1, "H1 = G_uy/G_uu (Welch)"))))?,
+    ));
+    Ok(out)
 }

@@ -1,21 +1,20 @@
 //! `rotorstate identify`: ARX, Box–Jenkins, OE, ARMAX, PARX and the thesis's periodic flap and
-//! bending coefficients from recorded or estimated states (docs/model.md §6).
+//! bending coefficients from recorded or estimated states (docs/model.md §6). Arguments → one
+//! [`IdentSpec`] → [`Fit::fit`] on the input [`Record`] → the [`IdentReport`] printed.
 
 use anyhow::{bail, Context, Result};
 use clap::Subcommand;
-use num_complex::Complex64;
-use std::path::Path;
+use serde_json::{json, Value};
 
 use rotorstate::ident::{
-    arx, fit_percent, fit_periodic, parx, pem, validate, ArxOrders, FitReport, IoData, ParxForm,
-    PemOptions, PemOrders, PeriodicSamples, PeriodicSpec, PolyModel,
+    AzimuthSource, Family, Fit, FittedModel, FourierCoefficient, IdentModel, IdentReport,
+    IdentSpec, ParxForm, PemOptions, PeriodicBlade, PeriodicSpec, Pole, Signals,
 };
-use rotorstate::spectral::WelchSpec;
-use serde_json::json;
+use rotorstate::record::Record;
 
 use super::data::{Input, InputArgs};
 use super::number::num;
-use crate::common::{finite, print_json};
+use crate::common::{finite, parse_speed, print_json};
 
 /// Arguments of `rotorstate identify`.
 #[derive(clap::Args, Debug)]
@@ -59,8 +58,9 @@ struct PolyArgs {
     )]
     orders: Vec<i64>,
     /// Write validation plots (SVG) into this folder: residual autocorrelation and residual–input
-    /// cross-correlation with 99% bands, simulation against data, poles and zeros, frequency
-    /// response against the Welch H1 estimate.
+    /// cross-correlation with 99% bands, simulation against data (a window of a few revolutions
+    /// or seconds above whole-record statistics), poles and zeros, and the Bode diagram
+    /// (magnitude and phase over a logarithmic frequency axis) against the Welch H1 estimate.
     #[arg(long)]
     plots: Option<std::path::PathBuf>,
     /// bj, oe, armax: prediction errors left out of the criterion at the start of the record
@@ -68,6 +68,9 @@ struct PolyArgs {
     /// middle of a response).
     #[arg(long, default_value_t = 0)]
     transient_samples: usize,
+    /// Rotor speed (`8 Hz`, `480 rpm`, or rad/s), to give the poles per rev.
+    #[arg(long)]
+    rotor_speed: Option<String>,
     /// Print JSON instead of tables.
     #[arg(long)]
     json: bool,
@@ -80,6 +83,9 @@ struct ParxArgs {
     /// Azimuth column, rad.
     #[arg(long, default_value = "azimuth_rad")]
     azimuth: String,
+    /// Take the azimuth from this 1/rev pulse column instead (azimuth 0 at each pulse).
+    #[arg(long)]
+    pulses: Option<String>,
     /// Fourier form: each coefficient a Fourier series in ψ with this many harmonics.
     #[arg(long, conflicts_with = "per_phase")]
     harmonics: Option<usize>,
@@ -113,6 +119,9 @@ struct PeriodicArgs {
     /// Column suffix of the states, e.g. `_est` to use estimated states.
     #[arg(long, default_value = "")]
     suffix: String,
+    /// Take the azimuth from this 1/rev pulse column instead of `azimuth_rad`.
+    #[arg(long)]
+    pulses: Option<String>,
     /// Print JSON instead of tables.
     #[arg(long)]
     json: bool,
@@ -121,518 +130,385 @@ struct PeriodicArgs {
 /// Run the subcommand.
 pub fn run(args: Args) -> Result<()> {
     match args.kind {
-        Kind::Arx(a) => poly("arx", a),
-        Kind::Bj(a) => poly("bj", a),
-        Kind::Oe(a) => poly("oe", a),
-        Kind::Armax(a) => poly("armax", a),
-        Kind::Parx(a) => run_parx(a),
-        Kind::Periodic(a) => run_periodic(a),
+        Kind::Arx(a) => poly(Family::Arx, a),
+        Kind::Bj(a) => poly(Family::BoxJenkins, a),
+        Kind::Oe(a) => poly(Family::OutputError, a),
+        Kind::Armax(a) => poly(Family::Armax, a),
+        Kind::Parx(a) => parx(a),
+        Kind::Periodic(a) => periodic(a),
     }
 }
 
-/// The output column `y` and input columns `u` of `input` as identification data; an error about
-/// the data names the file `path`.
-fn io_data(input: &Input, path: &Path, y: &str, u: &[String]) -> Result<IoData> {
-    let yv = input.table.column(y)?.to_vec();
-    let uv = u
-        .iter()
-        .map(|c| Ok(input.table.column(c)?.to_vec()))
-        .collect::<Result<Vec<_>>>()?;
-    IoData::new(vec![yv], uv, input.ts, vec![y.to_string()], u.to_vec())
-        .with_context(|| path.display().to_string())
+/// The input file as a record and its sample time (s).
+fn load(args: &InputArgs) -> Result<(Record, f64)> {
+    let Input { table, ts } = args.load()?;
+    let record = Record::from_columns(table.names, table.columns)
+        .with_context(|| args.input.display().to_string())?;
+    Ok((record, ts))
 }
 
-fn orders_usize(orders: &[i64], names: &str) -> Result<Vec<usize>> {
-    let expected = names.split(',').count();
-    if orders.len() != expected {
-        bail!(
-            "--orders {} gives {} numbers; expected {expected}: {names}",
-            join(orders),
-            orders.len()
-        );
+fn signals(a: &PolyArgs) -> Signals {
+    Signals {
+        output: a.y.clone(),
+        inputs: a.u.clone(),
     }
-    orders
-        .iter()
-        .zip(names.split(','))
-        .map(|(&o, n)| {
-            if !(0..=1000).contains(&o) {
-                bail!("--orders: {n} = {o} must be between 0 and 1000");
-            }
-            Ok(o as usize)
-        })
-        .collect()
 }
 
-fn join(v: &[i64]) -> String {
-    v.iter()
-        .map(|o| o.to_string())
-        .collect::<Vec<_>>()
-        .join(",")
+fn azimuth(column: &str, pulses: &Option<String>) -> AzimuthSource {
+    match pulses {
+        Some(c) => AzimuthSource::Pulses {
+            column: c.clone(),
+            threshold: None,
+        },
+        None => AzimuthSource::Column(column.to_string()),
+    }
 }
 
-fn poly(kind: &str, a: PolyArgs) -> Result<()> {
-    let input = a.input.load()?;
-    let data = io_data(&input, &a.input.input, &a.y, &a.u)?;
-    let context = || {
+/// Fit `model` to the input file and print the report (and write the plots).
+fn fit_and_print(
+    model: IdentModel,
+    input: &InputArgs,
+    rotor_speed: Option<&str>,
+    plots: Option<&std::path::Path>,
+    json: bool,
+) -> Result<()> {
+    let rotor_speed_rad_s = rotor_speed
+        .map(|s| parse_speed(s, "--rotor-speed"))
+        .transpose()?;
+    let (record, ts) = load(input)?;
+    let spec = IdentSpec {
+        model,
+        sample_time_s: Some(ts),
+        rotor_speed_rad_s,
+    };
+    let report = spec.fit(&record).with_context(|| {
         format!(
-            "identifying a {} model of {} from {}",
-            kind.to_uppercase(),
-            a.y,
-            a.input.input.display()
+            "identifying {} from {}",
+            what(&spec.model),
+            input.input.display()
         )
-    };
-    let (model, report, extra) = match kind {
-        "arx" => {
-            let o = orders_usize(&a.orders, "na,nb,nk")?;
-            let m = data.n_inputs();
-            let orders =
-                ArxOrders::from_signed(o[0] as i64, &vec![o[1] as i64; m], &vec![o[2] as i64; m])?;
-            let fit = arx(&data, &orders).with_context(context)?;
-            (fit.model, fit.report, json!({}))
-        }
-        "bj" | "oe" | "armax" => {
-            if data.n_inputs() != 1 {
-                bail!(
-                    "{kind} models take one input; --u names {}",
-                    data.n_inputs()
-                );
-            }
-            let orders = match kind {
-                "bj" => {
-                    let o = orders_usize(&a.orders, "nb,nc,nd,nf,nk")?;
-                    PemOrders::bj(o[0], o[1], o[2], o[3], o[4])
-                }
-                "oe" => {
-                    let o = orders_usize(&a.orders, "nb,nf,nk")?;
-                    PemOrders::oe(o[0], o[1], o[2])
-                }
-                _ => {
-                    let o = orders_usize(&a.orders, "na,nb,nc,nk")?;
-                    PemOrders::armax(o[0], o[1], o[2], o[3])
-                }
-            };
-            let options = PemOptions {
-                transient_samples: a.transient_samples,
-                ..PemOptions::default()
-            };
-            let fit = pem(&data, orders, options).with_context(context)?;
-            let extra = json!({
-                "iterations": fit.iterations,
-                "convergence": format!("{:?}", fit.convergence),
-                "initial_loss": fit.initial_loss,
-                "reflected_roots": fit.reflected_roots,
-            });
-            (fit.model, fit.report, extra)
-        }
-        _ => unreachable!("model kinds are fixed by the subcommands"),
-    };
-    let validation = validate(&model, &data, 25).context("validating the model")?;
-    if let Some(dir) = &a.plots {
-        write_validation_plots(dir, &model, &data, &validation, &a.y)?;
+    })?;
+    for w in &report.warnings {
+        eprintln!("warning: {w}");
     }
-    let mut extra = extra;
-    if let Some(o) = extra.as_object_mut() {
-        let c = |v: &[Complex64]| {
-            v.iter()
-                .map(|z| json!({"re": z.re, "im": z.im}))
-                .collect::<Vec<_>>()
-        };
-        o.insert(
-            "validation".into(),
-            json!({
-                "autocorrelation_band": validation.autocorrelation.band,
-                "autocorrelation_outside": validation.autocorrelation.outside,
-                "lags": validation.autocorrelation.lags.len(),
-                "cross_correlation_outside": validation.cross_correlation.iter().map(|t| t.outside).collect::<Vec<_>>(),
-                "poles": validation.poles.iter().map(|p| c(p)).collect::<Vec<_>>(),
-                "zeros": validation.zeros.iter().map(|z| c(z)).collect::<Vec<_>>(),
-                "noise_poles": c(&validation.noise_poles),
-                "noise_zeros": c(&validation.noise_zeros),
-            }),
-        );
+    if let Some(dir) = plots {
+        write_plots(dir, &report, &record)?;
     }
-    report_model(kind, &model, &report, extra, &a)
-}
-
-/// The validation plots of docs/model.md §6.5, one SVG each.
-fn write_validation_plots(
-    dir: &std::path::Path,
-    model: &PolyModel,
-    data: &IoData,
-    v: &rotorstate::ident::Validation,
-    y_name: &str,
-) -> Result<()> {
-    use rotorstate_report::validation::{
-        correlation_chart, frequency_response_chart, pole_zero_chart, simulation_chart,
-    };
-    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    let svg = |name: &str, chart: rotorstate_report::LineChart| -> Result<()> {
-        crate::common::write_text(&dir.join(name), &chart.to_svg()?)
-    };
-    svg(
-        "residual_autocorrelation.svg",
-        correlation_chart(&v.autocorrelation, "Residual autocorrelation", "r_εε(k)"),
-    )?;
-    for (i, t) in v.cross_correlation.iter().enumerate() {
-        svg(
-            &format!("residual_input_correlation_{}.svg", i + 1),
-            correlation_chart(
-                t,
-                &format!("Residual–input cross-correlation, {}", data.u_names()[i]),
-                "r_εu(k)",
-            ),
-        )?;
+    if json {
+        return print_json(&report_json(&report));
     }
-    let y = data.y(0);
-    let u = data.inputs();
-    let ys = model.simulate(&u)?;
-    let time: Vec<f64> = (0..y.len()).map(|k| k as f64 * data.ts()).collect();
-    svg(
-        "simulation.svg",
-        simulation_chart(&time, y, &ys, v.fit_simulation_percent, y_name),
-    )?;
-    svg(
-        "poles_zeros.svg",
-        pole_zero_chart(
-            &v.poles[0],
-            &v.zeros[0],
-            "Poles and zeros of B/(A F), z-plane",
-        ),
-    )?;
-    let nperseg = (y.len() / 8).clamp(16, 1024);
-    let mut plan = WelchSpec::new(1.0 / data.ts(), nperseg).plan()?;
-    let s = plan.cross_spectra(u[0], y)?;
-    let model_response = model.frequency_response(0, &s.frequencies);
-    svg(
-        "frequency_response.svg",
-        frequency_response_chart(&s.frequencies, &model_response, &s.h1()),
-    )?;
-    Ok(())
-}
-
-fn report_model(
-    kind: &str,
-    model: &PolyModel,
-    report: &FitReport,
-    extra: serde_json::Value,
-    a: &PolyArgs,
-) -> Result<()> {
-    let std = report.std_errors();
-    if a.json {
-        let mut out = json!({
-            "model": kind,
-            "output": a.y,
-            "inputs": a.u,
-            "sample_time_s": model.ts,
-            "a": model.a,
-            "b": model.b,
-            "c": model.c,
-            "d": model.d,
-            "f": model.f,
-            "nk": model.nk,
-            "loss": report.loss,
-            "fpe": report.fpe,
-            "aic": report.aic,
-            "fit_percent": report.fit_simulation_percent.map(finite).unwrap_or(finite(report.fit_one_step_percent)),
-            "fit_one_step_percent": finite(report.fit_one_step_percent),
-            "fit_simulation_percent": report.fit_simulation_percent.map(finite),
-            "samples": report.n_samples,
-            "parameters": report.parameter_names.iter().enumerate().map(|(i, n)| json!({
-                "name": n, "std_error": finite(std[i]),
-            })).collect::<Vec<_>>(),
-            "condition_number": finite(report.condition_number),
-        });
-        if let (Some(o), Some(e)) = (out.as_object_mut(), extra.as_object()) {
-            o.extend(e.clone());
-        }
-        return print_json(&out);
-    }
-    println!(
-        "{} model of {} from {} ({} samples, Ts = {} s)",
-        kind.to_uppercase(),
-        a.y,
-        a.u.join(", "),
-        report.n_samples,
-        model.ts
-    );
-    println!();
-    let value_of = |name: &str| -> Option<f64> { parameter_value(model, name) };
-    println!("{:>10} {:>16} {:>14}", "parameter", "value", "std. error");
-    for (i, n) in report.parameter_names.iter().enumerate() {
-        match value_of(n) {
-            Some(v) => println!("{n:>10} {:>16} {:>14.3e}", num(v, 6), std[i]),
-            None => println!("{n:>10} {:>16} {:>14.3e}", "?", std[i]),
-        }
-    }
-    println!();
-    println!(
-        "loss V = {:.6e}   FPE = {:.6e}   AIC = {:.2}",
-        report.loss, report.fpe, report.aic
-    );
-    println!(
-        "fit, one-step prediction = {:.2} %",
-        report.fit_one_step_percent
-    );
-    if let Some(f) = report.fit_simulation_percent {
-        println!("fit, simulation (input only) = {f:.2} %");
-    }
-    if let Some(o) = extra.as_object() {
-        if let (Some(it), Some(c)) = (o.get("iterations"), o.get("convergence")) {
-            println!("iterations = {it}, stopped on {}", c.as_str().unwrap_or(""));
-        }
-        if let Some(v) = o.get("validation") {
-            println!(
-                "residual whiteness: {} of {} lags outside the 99% band ±{:.4}; residual–input: {} outside",
-                v["autocorrelation_outside"], v["lags"], v["autocorrelation_band"].as_f64().unwrap_or(f64::NAN), v["cross_correlation_outside"]
-            );
-        }
-    }
-    if let Some(dir) = &a.plots {
+    print_report(&report);
+    if let Some(dir) = plots {
         println!("validation plots written to {}", dir.display());
     }
     Ok(())
 }
 
-/// The value of a named parameter (`a1`, `b1_2`, `c1`, `d3`, `f1_2`) in a model.
-fn parameter_value(model: &PolyModel, name: &str) -> Option<f64> {
-    let (head, rest) = name.split_at(1);
-    let idx = |s: &str| s.parse::<usize>().ok();
-    match head {
-        "a" => model.a.get(idx(rest)?).copied(),
-        "c" => model.c.get(idx(rest)?).copied(),
-        "d" => model.d.get(idx(rest)?).copied(),
-        "b" | "f" => {
-            // `b2` for a single input, `b1_2` (input 1, coefficient 2) for several.
-            let (input, k) = rest.split_once('_').unwrap_or(("1", rest));
-            let (input, k) = (idx(input)?, idx(k)?);
-            if head == "b" {
-                model
-                    .b
-                    .get(input.checked_sub(1)?)?
-                    .get(k.checked_sub(1)?)
-                    .copied()
-            } else {
-                model.f.get(input.checked_sub(1)?)?.get(k).copied()
-            }
-        }
-        _ => None,
+/// `a BJ model of y`, `the periodic coefficients of blade 2`.
+fn what(model: &IdentModel) -> String {
+    match model {
+        IdentModel::Poly { spec, signals } => format!(
+            "a {} model of {}",
+            spec.family().label(),
+            signals.output
+        ),
+        IdentModel::Parx { signals, .. } => format!("a PARX model of {}", signals.output),
+        IdentModel::Periodic(p) => format!("the periodic coefficients of blade {}", p.blade),
     }
 }
 
-fn run_parx(a: ParxArgs) -> Result<()> {
-    let input = a.poly.input.load()?;
-    let data = io_data(&input, &a.poly.input.input, &a.poly.y, &a.poly.u)?;
-    let psi = input.table.column(&a.azimuth)?;
-    let o = orders_usize(&a.poly.orders, "na,nb,nk")?;
+fn poly(family: Family, a: PolyArgs) -> Result<()> {
+    let options = PemOptions {
+        transient_samples: a.transient_samples,
+        ..PemOptions::default()
+    };
+    let model = IdentModel::poly(family, &a.orders, signals(&a), options)?;
+    fit_and_print(
+        model,
+        &a.input,
+        a.rotor_speed.as_deref(),
+        a.plots.as_deref(),
+        a.json,
+    )
+}
+
+fn parx(a: ParxArgs) -> Result<()> {
     let form = match (a.harmonics, a.per_phase) {
         (Some(h), None) => ParxForm::Fourier { harmonics: h },
         (None, Some(n)) => ParxForm::PerPhase { period: n },
         _ => bail!("give --harmonics H (Fourier form) or --per-phase N (samples per revolution)"),
     };
-    let m = data.n_inputs();
-    let orders = ArxOrders::from_signed(o[0] as i64, &vec![o[1] as i64; m], &vec![o[2] as i64; m])?;
-    let fit = parx(&data, psi, &orders, form).with_context(|| {
-        format!(
-            "identifying a PARX model from {}",
-            a.poly.input.input.display()
-        )
-    })?;
-    let y = data.y(0);
-    let inputs = data.inputs();
-    let from = orders.max_lag();
-    let one_step = fit_percent(y, &fit.predict(y, &inputs, psi), from);
-    let simulation = fit_percent(y, &fit.simulate(&inputs, psi), from);
-    if a.poly.json {
-        return print_json(&json!({
-            "model": "parx",
-            "form": format!("{form:?}"),
-            "loss": fit.loss, "fpe": fit.fpe, "aic": fit.aic,
-            "fit_one_step_percent": finite(one_step),
-            "fit_simulation_percent": finite(simulation),
-            "fit_percent": finite(simulation),
-            "coefficients": fit.coefficients,
-            "samples": fit.n_samples,
-            "parameters": fit.n_params,
-            "condition_number": finite(fit.condition_number),
-        }));
+    let source = azimuth(&a.azimuth, &a.pulses);
+    let model = IdentModel::parx(&a.poly.orders, form, signals(&a.poly), source)?;
+    let p = &a.poly;
+    fit_and_print(
+        model,
+        &p.input,
+        p.rotor_speed.as_deref(),
+        p.plots.as_deref(),
+        p.json,
+    )
+}
+
+fn periodic(a: PeriodicArgs) -> Result<()> {
+    let model = IdentModel::Periodic(PeriodicBlade {
+        spec: PeriodicSpec {
+            n_modes: a.modes,
+            harmonics: a.harmonics,
+            coupled: a.coupled,
+            with_constant: true,
+            lambda: a.forgetting,
+            p0: 1e6,
+        },
+        blade: a.blade,
+        blades: a.blades,
+        suffix: a.suffix.clone(),
+        azimuth: azimuth("azimuth_rad", &a.pulses),
+    });
+    fit_and_print(model, &a.input, None, None, a.json)
+}
+
+fn write_plots(dir: &std::path::Path, report: &IdentReport, record: &Record) -> Result<()> {
+    let plots = rotorstate_report::validation::identification_plots(report, record)?;
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    for (name, svg) in plots {
+        crate::common::write_text(&dir.join(name), &svg)?;
     }
-    println!(
-        "PARX ({form:?}) model of {} from {}: {} parameters, {} samples",
-        a.poly.y,
-        a.poly.u.join(", "),
-        fit.n_params,
-        fit.n_samples
-    );
-    println!(
-        "loss V = {:.6e}   FPE = {:.6e}   AIC = {:.2}",
-        fit.loss, fit.fpe, fit.aic
-    );
-    println!("fit, one-step prediction = {one_step:.2} %");
-    println!("fit, simulation (input only) = {simulation:.2} %");
     Ok(())
 }
 
-fn run_periodic(a: PeriodicArgs) -> Result<()> {
-    let input = a.input.load()?;
-    let t = &input.table;
-    let blades = match a.blades {
-        Some(b) if b == 0 || b > MAX_BLADES => {
-            bail!("--blades = {b} must be between 1 and {MAX_BLADES}")
+fn complex(z: num_complex::Complex64) -> Value {
+    json!({"re": finite(z.re), "im": finite(z.im)})
+}
+
+fn pole_json(p: &Pole) -> Value {
+    json!({
+        "z": p.z.map(complex),
+        "s_rad_s": complex(p.s),
+        "frequency_hz": finite(p.frequency_hz),
+        "per_rev": p.per_rev.map(finite),
+        "damping_ratio": p.damping_ratio.map(finite),
+    })
+}
+
+fn series_json(c: &FourierCoefficient) -> Value {
+    json!({"constant": c.constant, "cos": c.cos, "sin": c.sin})
+}
+
+/// The report as JSON: the figures common to every family, then the family's own.
+fn report_json(r: &IdentReport) -> Value {
+    let f = &r.figures;
+    let mut out = json!({
+        "model": r.family.name(),
+        "output": r.outputs.first(),
+        "inputs": r.inputs,
+        "sample_time_s": r.sample_time_s,
+        "loss": finite(f.loss), "fpe": finite(f.fpe), "aic": finite(f.aic),
+        "fit_percent": finite(f.fit_simulation_percent.unwrap_or(f.fit_one_step_percent)),
+        "fit_one_step_percent": finite(f.fit_one_step_percent),
+        "fit_simulation_percent": f.fit_simulation_percent.map(finite),
+        "samples": f.samples,
+        "n_parameters": f.parameters,
+        "parameters": r.parameters.iter().map(|p| json!({
+            "name": p.name, "value": finite(p.value), "std_error": p.std_error.map(finite),
+        })).collect::<Vec<_>>(),
+        "condition_number": f.condition_number.map(finite),
+        "poles": r.poles.iter().map(pole_json).collect::<Vec<_>>(),
+        "largest_pole": finite(r.largest_pole),
+        "stable": r.stable,
+        "warnings": r.warnings,
+    });
+    let o = out.as_object_mut().expect("an object");
+    if let Some(rotor) = &r.rotor {
+        o.insert("rotor_speed_rad_s".into(), finite(rotor.speed_rad_s));
+        o.insert("revolutions".into(), finite(rotor.revolutions));
+    }
+    match &r.model {
+        FittedModel::Poly { model, search } => {
+            for (k, v) in [
+                ("a", json!(model.a)),
+                ("b", json!(model.b)),
+                ("c", json!(model.c)),
+                ("d", json!(model.d)),
+                ("f", json!(model.f)),
+                ("nk", json!(model.nk)),
+            ] {
+                o.insert(k.into(), v);
+            }
+            if let Some(s) = search {
+                o.insert("iterations".into(), json!(s.iterations));
+                o.insert("convergence".into(), json!(format!("{:?}", s.convergence)));
+                o.insert("initial_loss".into(), finite(s.initial_loss));
+                o.insert("reflected_roots".into(), json!(s.reflected_roots));
+            }
         }
-        Some(b) => b,
-        None => (1..=12)
-            .take_while(|k| t.column(&format!("b{k}_q1{}", a.suffix)).is_ok())
-            .count()
-            .max(1),
-    };
-    if a.blade == 0 || a.blade > blades {
-        bail!(
-            "--blade = {} must be between 1 and the {blades} blades",
-            a.blade
+        FittedModel::Parx(fit) => {
+            o.insert("form".into(), json!(format!("{:?}", fit.form)));
+            o.insert("coefficients".into(), json!(fit.coefficients));
+        }
+        FittedModel::Periodic { blade, fit } => {
+            o.insert("blade".into(), json!(blade));
+            let modes = fit.coefficients.iter().enumerate().map(|(j, m)| json!({
+                "mode": j + 1,
+                "stiffness": m.stiffness.iter().map(series_json).collect::<Vec<_>>(),
+                "damping": m.damping.iter().map(series_json).collect::<Vec<_>>(),
+                "pitch": series_json(&m.pitch),
+                "forcing": m.forcing.as_ref().map(series_json),
+            }));
+            o.insert("modes".into(), json!(modes.collect::<Vec<_>>()));
+        }
+    }
+    if let Some(v) = &r.validation {
+        let c = |v: &[num_complex::Complex64]| v.iter().map(|z| complex(*z)).collect::<Vec<_>>();
+        o.insert(
+            "validation".into(),
+            json!({
+                "autocorrelation_band": v.autocorrelation.band,
+                "autocorrelation_outside": v.autocorrelation.outside,
+                "lags": v.autocorrelation.lags.len(),
+                "cross_correlation_outside": v.cross_correlation.iter().map(|t| t.outside).collect::<Vec<_>>(),
+                "poles": v.poles.iter().map(|p| c(p)).collect::<Vec<_>>(),
+                "zeros": v.zeros.iter().map(|z| c(z)).collect::<Vec<_>>(),
+                "noise_poles": c(&v.noise_poles),
+                "noise_zeros": c(&v.noise_zeros),
+            }),
         );
     }
-    let k = a.blade;
-    let psi_ref = t.column("azimuth_rad")?;
-    let offset = 2.0 * std::f64::consts::PI * (k - 1) as f64 / blades as f64;
-    let psi: Vec<f64> = psi_ref.iter().map(|p| p + offset).collect();
-    // Rotor speed from the azimuth record: dψ/dt by central differences of the unwrapped azimuth.
-    let unwrapped = unwrap(psi_ref);
-    let n = unwrapped.len();
-    let omega: Vec<f64> = (0..n)
-        .map(|i| {
-            let (i0, i1) = (i.saturating_sub(1), (i + 1).min(n - 1));
-            (unwrapped[i1] - unwrapped[i0]) / ((i1 - i0) as f64 * input.ts)
-        })
-        .collect();
-    check_periodic_counts(&a, &input)?;
-    let col = |name: String| -> Result<&[f64]> { Ok(t.column(&name)?) };
-    let q: Vec<&[f64]> = (1..=a.modes)
-        .map(|j| col(format!("b{k}_q{j}{}", a.suffix)))
-        .collect::<Result<_>>()?;
-    let qd: Vec<&[f64]> = (1..=a.modes)
-        .map(|j| col(format!("b{k}_qd{j}{}", a.suffix)))
-        .collect::<Result<_>>()?;
-    let qdd: Vec<&[f64]> = (1..=a.modes)
-        .map(|j| col(format!("b{k}_qdd{j}{}", a.suffix)))
-        .collect::<Result<_>>()?;
-    let theta = col(format!("b{k}_pitch_rad"))?;
-    let spec = PeriodicSpec {
-        n_modes: a.modes,
-        harmonics: a.harmonics,
-        coupled: a.coupled,
-        with_constant: true,
-        lambda: a.forgetting,
-        p0: 1e6,
-    };
-    let samples = PeriodicSamples {
-        psi: &psi,
-        omega: &omega,
-        q: &q,
-        qdot: &qd,
-        qddot: &qdd,
-        theta,
-    };
-    let fit = fit_periodic(spec, samples).with_context(|| a.input.input.display().to_string())?;
-    let series = |c: &rotorstate::ident::FourierCoefficient| json!({"constant": c.constant, "cos": c.cos, "sin": c.sin});
-    if a.json {
-        return print_json(&json!({
-            "blade": k,
-            "rotor_speed_rad_s": omega.iter().sum::<f64>() / n as f64,
-            "modes": fit.coefficients.iter().enumerate().map(|(j, m)| json!({
-                "mode": j + 1,
-                "stiffness": m.stiffness.iter().map(series).collect::<Vec<_>>(),
-                "damping": m.damping.iter().map(series).collect::<Vec<_>>(),
-                "pitch": series(&m.pitch),
-                "forcing": m.forcing.as_ref().map(series),
-            })).collect::<Vec<_>>(),
-        }));
-    }
-    println!(
-        "Periodic coefficients of blade {k} (UDUᵀ recursive least squares, λ = {}, {} harmonics), docs/model.md §6.4:",
-        a.forgetting, a.harmonics
-    );
-    println!("  q̈_j/Ω² = −M_k(ψ) q − M_c(ψ) q̇/Ω + M_θ(ψ) θ + C(ψ)");
-    for (j, m) in fit.coefficients.iter().enumerate() {
-        println!();
-        print!("mode {} {:>14} {:>10}", j + 1, "coefficient", "constant");
-        for h in 1..=a.harmonics {
-            print!(" {:>10} {:>10}", format!("cos {h}ψ"), format!("sin {h}ψ"));
-        }
-        println!();
-        let mut rows: Vec<(String, &rotorstate::ident::FourierCoefficient)> = Vec::new();
-        for (i, c) in m.stiffness.iter().enumerate() {
-            rows.push((
-                if m.stiffness.len() > 1 {
-                    format!("M_k,{}", i + 1)
-                } else {
-                    "M_k".into()
-                },
-                c,
-            ));
-        }
-        for (i, c) in m.damping.iter().enumerate() {
-            rows.push((
-                if m.damping.len() > 1 {
-                    format!("M_c,{}", i + 1)
-                } else {
-                    "M_c".into()
-                },
-                c,
-            ));
-        }
-        rows.push(("M_θ".into(), &m.pitch));
-        if let Some(c) = &m.forcing {
-            rows.push(("C".into(), c));
-        }
-        for (name, c) in rows {
-            print!("       {name:>14} {:>10}", num(c.constant, 4));
-            for (cc, ss) in c.cos.iter().zip(&c.sin) {
-                print!(" {:>10} {:>10}", num(*cc, 4), num(*ss, 4));
+    out
+}
+
+/// The report as tables.
+fn print_report(r: &IdentReport) {
+    let f = &r.figures;
+    match &r.model {
+        FittedModel::Periodic { blade, fit } => print_periodic(*blade, fit, r),
+        FittedModel::Parx(fit) => println!(
+            "PARX ({:?}) model of {} from {}: {} parameters, {} samples",
+            fit.form,
+            r.outputs[0],
+            r.inputs.join(", "),
+            f.parameters,
+            f.samples
+        ),
+        FittedModel::Poly { .. } => {
+            println!(
+                "{} model of {} from {} ({} samples, Ts = {} s)",
+                r.family.label(),
+                r.outputs[0],
+                r.inputs.join(", "),
+                f.samples,
+                r.sample_time_s
+            );
+            println!();
+            println!("{:>10} {:>16} {:>14}", "parameter", "value", "std. error");
+            for p in &r.parameters {
+                let se = p.std_error.map_or("-".to_string(), |s| format!("{s:.3e}"));
+                println!("{:>10} {:>16} {se:>14}", p.name, num(p.value, 6));
             }
             println!();
         }
     }
-    Ok(())
-}
-
-/// Largest `--blades` of `identify periodic`.
-const MAX_BLADES: usize = 100;
-
-/// Refuse `--modes` of `identify periodic` beyond the modes whose state columns the file holds
-/// (the regression itself checks the ranges of `--modes` and `--harmonics`).
-fn check_periodic_counts(a: &PeriodicArgs, input: &Input) -> Result<()> {
-    let k = a.blade;
-    let has = |j: usize| {
-        ["q", "qd", "qdd"].iter().all(|s| {
-            input
-                .table
-                .column(&format!("b{k}_{s}{j}{}", a.suffix))
-                .is_ok()
-        })
+    println!(
+        "loss V = {:.6e}   FPE = {:.6e}   AIC = {:.2}",
+        f.loss, f.fpe, f.aic
+    );
+    let one_step = match r.family {
+        Family::Periodic => "fit of q̈/Ω² from the measured states",
+        _ => "fit, one-step prediction",
     };
-    let available = (1..=a.modes).take_while(|&j| has(j)).count();
-    if available < a.modes {
-        bail!(
-            "--modes = {} but {} holds the states (b{k}_q{{j}}{s}, b{k}_qd{{j}}{s}, b{k}_qdd{{j}}{s}) of {available} mode(s) of blade {k}",
-            a.modes,
-            a.input.input.display(),
-            s = a.suffix
+    println!("{one_step} = {:.2} %", f.fit_one_step_percent);
+    if let Some(s) = f.fit_simulation_percent {
+        println!("fit, simulation (input only) = {s:.2} %");
+    }
+    if let FittedModel::Poly {
+        search: Some(s), ..
+    } = &r.model
+    {
+        println!(
+            "iterations = {}, stopped on {:?}",
+            s.iterations, s.convergence
         );
     }
-    Ok(())
+    if let Some(v) = &r.validation {
+        let outside: Vec<usize> = v.cross_correlation.iter().map(|t| t.outside).collect();
+        println!(
+            "residual whiteness: {} of {} lags outside the 99% band ±{:.4}; residual–input: {outside:?} outside",
+            v.autocorrelation.outside,
+            v.autocorrelation.lags.len(),
+            v.autocorrelation.band
+        );
+    }
+    print_poles(r);
 }
 
-/// Unwrap an angle record (rad) so that it has no jumps of more than π.
-fn unwrap(psi: &[f64]) -> Vec<f64> {
-    let two_pi = 2.0 * std::f64::consts::PI;
-    let mut out = Vec::with_capacity(psi.len());
-    let mut shift = 0.0;
-    for (i, &p) in psi.iter().enumerate() {
-        if i > 0 {
-            let d = p - psi[i - 1];
-            shift -= two_pi * (d / two_pi).round();
-        }
-        out.push(p + shift);
+fn print_poles(r: &IdentReport) {
+    if let Some(rotor) = &r.rotor {
+        println!(
+            "rotor speed {:.4} rad/s ({:.4} Hz) over {:.2} revolutions",
+            rotor.speed_rad_s,
+            rotor.speed_rad_s / std::f64::consts::TAU,
+            rotor.revolutions
+        );
     }
-    out
+    if !r.poles.is_empty() {
+        println!();
+        println!(
+            "{:>22} {:>14} {:>10} {:>10}",
+            "pole", "frequency (Hz)", "per rev", "damping ζ"
+        );
+        for p in &r.poles {
+            let z = p.z.unwrap_or(p.s);
+            let (re, im) = (num(z.re, 5), num(z.im.abs(), 5));
+            let sign = if z.im < 0.0 { '-' } else { '+' };
+            let per_rev = p.per_rev.map_or("-".to_string(), |v| num(v, 3));
+            let zeta = p.damping_ratio.map_or("-".to_string(), |v| num(v, 4));
+            println!(
+                "{:>22} {:>14} {per_rev:>10} {zeta:>10}",
+                format!("{re} {sign} {im}i"),
+                num(p.frequency_hz, 4)
+            );
+        }
+    }
+    println!(
+        "{} (largest pole magnitude {:.4})",
+        if r.stable { "stable" } else { "UNSTABLE" },
+        r.largest_pole
+    );
+}
+
+fn print_periodic(k: usize, fit: &rotorstate::ident::PeriodicFit, r: &IdentReport) {
+    let harmonics = fit.coefficients[0].pitch.cos.len();
+    println!(
+        "Periodic coefficients of blade {k} (UDUᵀ recursive least squares, {} harmonics), docs/model.md §6.4:",
+        harmonics
+    );
+    println!("  q̈_j/Ω² = −M_k(ψ) q − M_c(ψ) q̇/Ω + M_θ(ψ) θ + C(ψ)");
+    for j in 0..fit.coefficients.len() {
+        println!();
+        print!("mode {} {:>14} {:>10}", j + 1, "coefficient", "constant");
+        for h in 1..=harmonics {
+            print!(" {:>10} {:>10}", format!("cos {h}ψ"), format!("sin {h}ψ"));
+        }
+        println!();
+        let prefix = format!("mode{}.", j + 1);
+        let mut rows: Vec<(&str, Vec<f64>)> = Vec::new();
+        for p in r.parameters.iter().filter(|p| p.name.starts_with(&prefix)) {
+            match p.name[prefix.len()..].strip_suffix("[c0]") {
+                Some(name) => rows.push((name, vec![p.value])),
+                None => {
+                    if let Some(row) = rows.last_mut() {
+                        row.1.push(p.value);
+                    }
+                }
+            }
+        }
+        for (name, values) in rows {
+            print!("       {name:>14}");
+            for v in values {
+                print!(" {:>10}", num(v, 4));
+            }
+            println!();
+        }
+    }
+    println!();
 }

@@ -90,6 +90,9 @@ pub enum IdentError {
     /// The record is too short for periodic coefficients.
     #[error(transparent)]
     ShortRecord(#[from] crate::numerics::ShortRecord),
+    /// A column asked for is not in the record (the message names it and the columns present).
+    #[error("{0}")]
+    Record(String),
     /// An LTI helper failed (roots, filtering).
     #[error(transparent)]
     Lti(#[from] crate::lti::LtiError),

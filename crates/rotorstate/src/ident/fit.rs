@@ -9,15 +9,17 @@ use num_complex::Complex64;
 use super::{arx, pem, ArxOrders, Convergence, FitReport, IdentError, IoData, PemOptions};
 use super::{PemOrders, PolyModel};
 
-/// A model fitted to data (linfa's `Fit`): checked parameters in, a fitted result out.
-pub trait Fit {
+/// A model fitted to data (linfa's `Fit`): checked parameters in, a fitted result out. `D` is
+/// the data: [`IoData`] for a [`ModelSpec`], a [`crate::record::Record`] for the whole
+/// pipeline of [`super::IdentSpec`].
+pub trait Fit<D: ?Sized = IoData> {
     /// What fitting returns.
     type Fitted;
     /// Fit to `data`.
-    fn fit(&self, data: &IoData) -> Result<Self::Fitted, IdentError>;
+    fn fit(&self, data: &D) -> Result<Self::Fitted, IdentError>;
 }
 
-/// The polynomial model families.
+/// The model families (docs/model.md §6).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Family {
     /// `A y = B u + e`, least squares.
@@ -28,26 +30,42 @@ pub enum Family {
     OutputError,
     /// `A y = B u + C e`, prediction error.
     Armax,
+    /// Periodic ARX, coefficients periodic in azimuth (docs/model.md §6.3).
+    Parx,
+    /// The periodic flap/bending coefficients (docs/model.md §6.4).
+    Periodic,
 }
 
 impl Family {
-    /// The orders a user gives, in order (the CLI's `--orders`, SIPPY's convention).
+    /// The orders a user gives, in order (the CLI's `--orders`, SIPPY's convention); none for
+    /// the periodic coefficients.
     pub fn order_names(self) -> &'static [&'static str] {
         match self {
-            Family::Arx => &["na", "nb", "nk"],
+            Family::Arx | Family::Parx => &["na", "nb", "nk"],
             Family::BoxJenkins => &["nb", "nc", "nd", "nf", "nk"],
             Family::OutputError => &["nb", "nf", "nk"],
             Family::Armax => &["na", "nb", "nc", "nk"],
+            Family::Periodic => &[],
         }
     }
 
-    /// The short name (`arx`, `bj`, `oe`, `armax`).
+    /// The short name (`arx`, `bj`, `oe`, `armax`, `parx`, `periodic`).
     pub fn name(self) -> &'static str {
         match self {
             Family::Arx => "arx",
             Family::BoxJenkins => "bj",
             Family::OutputError => "oe",
             Family::Armax => "armax",
+            Family::Parx => "parx",
+            Family::Periodic => "periodic",
+        }
+    }
+
+    /// The name in prose (`ARX`, `BJ`, …, `PARX`, `periodic-coefficient`).
+    pub fn label(self) -> String {
+        match self {
+            Family::Periodic => "periodic-coefficient".to_string(),
+            f => f.name().to_uppercase(),
         }
     }
 }
@@ -81,18 +99,36 @@ impl ModelSpec {
         inputs: usize,
         options: PemOptions,
     ) -> Result<ModelSpec, IdentError> {
+        if matches!(family, Family::Parx | Family::Periodic) {
+            return Err(IdentError::Field {
+                field: "family".into(),
+                value: family.name().into(),
+                expected: "is not a polynomial family (arx, bj, oe, armax); see IdentModel".into(),
+            });
+        }
         let names = family.order_names();
         if orders.len() != names.len() {
             return Err(IdentError::Field {
                 field: "orders".into(),
                 value: join(orders),
                 expected: format!(
-                    "gives {} number(s); the {} orders are {}",
+                    "gives {} number(s); expected {}: {}",
                     orders.len(),
-                    family.name(),
+                    names.len(),
                     names.join(",")
                 ),
             });
+        }
+        let mut o = [0usize; 5];
+        for ((slot, &value), name) in o.iter_mut().zip(orders).zip(names) {
+            if !(0..=MAX_USER_ORDER).contains(&value) {
+                return Err(IdentError::Field {
+                    field: format!("orders: {name}"),
+                    value: value.to_string(),
+                    expected: format!("must be between 0 and {MAX_USER_ORDER}"),
+                });
+            }
+            *slot = value as usize;
         }
         if family == Family::Arx {
             let o = ArxOrders::from_signed(
@@ -109,22 +145,11 @@ impl ModelSpec {
                 expected: format!("given, but {} models take one input", family.name()),
             });
         }
-        let mut o = [0usize; 5];
-        for ((slot, &value), name) in o.iter_mut().zip(orders).zip(names) {
-            if !(0..=MAX_USER_ORDER).contains(&value) {
-                return Err(IdentError::Field {
-                    field: (*name).into(),
-                    value: value.to_string(),
-                    expected: format!("must be between 0 and {MAX_USER_ORDER}"),
-                });
-            }
-            *slot = value as usize;
-        }
         let orders = match family {
             Family::BoxJenkins => PemOrders::bj(o[0], o[1], o[2], o[3], o[4]),
             Family::OutputError => PemOrders::oe(o[0], o[1], o[2]),
             Family::Armax => PemOrders::armax(o[0], o[1], o[2], o[3]),
-            Family::Arx => unreachable!("handled above"),
+            Family::Arx | Family::Parx | Family::Periodic => unreachable!("handled above"),
         };
         Ok(ModelSpec::PredictionError {
             family,
@@ -180,27 +205,27 @@ impl Identified {
         self.largest_pole < 1.0
     }
 
-    /// A warning a reader must see before using the model, if any.
-    pub fn warning(&self) -> Option<String> {
+    /// The warnings a reader must see before using the model (none for a stable model whose
+    /// search converged).
+    pub fn warnings(&self) -> Vec<String> {
+        let mut out = Vec::new();
         if !self.is_stable() {
-            return Some(format!(
-                "the identified {} model is unstable (a pole of magnitude {:.4} ≥ 1): its \
-                 simulation diverges and its simulation fit means nothing; try other orders, a \
-                 lower sample rate (resample) or more data",
-                self.family.name().to_uppercase(),
-                self.largest_pole
+            out.push(super::report::unstable_warning(
+                self.family,
+                self.largest_pole,
+                "a pole",
             ));
         }
         if let Some(s) = &self.search {
             if s.convergence == Convergence::MaxIterations {
-                return Some(format!(
+                out.push(format!(
                     "the {} search stopped at its iteration limit ({}) before converging",
-                    self.family.name().to_uppercase(),
+                    self.family.label(),
                     s.iterations
                 ));
             }
         }
-        None
+        out
     }
 }
 
@@ -268,10 +293,10 @@ mod tests {
             ModelSpec::from_orders(Family::Arx, &[1, 1, 1], 1, PemOptions::default()).unwrap();
         let stable = spec.fit(&first_order(0.5, 200)).unwrap();
         assert!((stable.largest_pole - 0.5).abs() < 1e-9);
-        assert!(stable.is_stable() && stable.warning().is_none());
+        assert!(stable.is_stable() && stable.warnings().is_empty());
         let unstable = spec.fit(&first_order(1.2, 60)).unwrap();
         assert!((unstable.largest_pole - 1.2).abs() < 1e-9);
-        let w = unstable.warning().unwrap();
+        let w = &unstable.warnings()[0];
         assert!(w.starts_with("the identified ARX model is unstable (a pole of magnitude 1.2000"));
     }
 
@@ -297,7 +322,7 @@ mod tests {
         let e = ModelSpec::from_orders(Family::Arx, &[4, 2], 1, o).unwrap_err();
         assert_eq!(
             e.to_string(),
-            "orders = 4,2 gives 2 number(s); the arx orders are na,nb,nk"
+            "orders = 4,2 gives 2 number(s); expected 3: na,nb,nk"
         );
         let e = ModelSpec::from_orders(Family::OutputError, &[2, 2, 1], 2, o).unwrap_err();
         assert_eq!(
@@ -305,6 +330,6 @@ mod tests {
             "inputs = 2 given, but oe models take one input"
         );
         let e = ModelSpec::from_orders(Family::Armax, &[2, 2, -1, 1], 1, o).unwrap_err();
-        assert_eq!(e.to_string(), "nc = -1 must be between 0 and 1000");
+        assert_eq!(e.to_string(), "orders: nc = -1 must be between 0 and 1000");
     }
 }

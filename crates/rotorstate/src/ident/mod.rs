@@ -8,6 +8,7 @@
 //! one-step *prediction* (uses measured past outputs) and *simulation* (inputs only).
 
 mod arx;
+mod azimuth;
 mod data;
 mod error;
 mod fit;
@@ -16,7 +17,9 @@ mod model;
 mod parx;
 mod pem;
 mod periodic;
+mod pipeline;
 pub mod qr;
+mod report;
 mod rls;
 mod validation;
 
@@ -24,6 +27,7 @@ pub use arx::{
     arx, arx_order_search, select_order, ArxAccumulator, ArxFit, ArxOrders, OrderCriterion,
     OrderRow, MAX_ORDER,
 };
+pub use azimuth::{AzimuthSource, RotorAzimuth};
 pub use data::{IoData, MAX_SUM_SQUARES};
 pub use error::IdentError;
 pub use fit::{Family, Fit, Identified, ModelSpec, SearchReport, MAX_USER_ORDER};
@@ -35,6 +39,12 @@ pub use pem::{armax, bj, oe, pem, Convergence, PemFit, PemOptions, PemOrders};
 pub use periodic::{
     fit_periodic, FourierCoefficient, ModeCoefficients, PeriodicFit, PeriodicRegression,
     PeriodicSamples, PeriodicSpec, MAX_PERIODIC_HARMONICS, MAX_PERIODIC_MODES,
+};
+pub use pipeline::{
+    IdentModel, IdentSpec, PeriodicBlade, Signals, MAX_BLADES, VALIDATION_LAGS,
+};
+pub use report::{
+    FitFigures, FittedModel, IdentReport, Parameter, Pole, RotorFigures,
 };
 pub use rls::{min_eigenvalue_sym, CovarianceRls, UduRls};
 pub use validation::{
