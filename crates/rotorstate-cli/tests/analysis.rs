@@ -257,6 +257,23 @@ fn validation_numbers_and_plots() {
     }
     let zeros = v["validation"]["zeros"][0].as_array().unwrap();
     assert!((zeros[0]["re"].as_f64().unwrap() + 0.5).abs() < 1e-8);
+    // The same poles in Hz and damping: s = ln z / Ts at Ts = 1/200 s, f = |s|/2π,
+    // ζ = −Re s/|s|, with |z| = √0.7 and arg z = atan(√(0.7 − 0.75²)/0.75).
+    let (r, theta) = (0.7f64.sqrt(), ((0.7f64 - 0.5625).sqrt() / 0.75).atan());
+    let (sre, sim) = (r.ln() * 200.0, theta * 200.0);
+    let wn = sre.hypot(sim);
+    for p in v["poles"].as_array().unwrap() {
+        let f = p["frequency_hz"].as_f64().unwrap();
+        let zeta = p["damping_ratio"].as_f64().unwrap();
+        assert!((f - wn / (2.0 * std::f64::consts::PI)).abs() < 1e-6, "{p}");
+        assert!((zeta + sre / wn).abs() < 1e-8, "{p}");
+    }
+    assert_eq!(v["stable"], serde_json::json!(true));
+    assert!((v["largest_pole"].as_f64().unwrap() - r).abs() < 1e-8);
+    let bode = std::fs::read_to_string(plots.join("frequency_response.svg")).unwrap();
+    assert!(bode.contains("|G| (dB)") && bode.contains("arg G (deg)"));
+    let sim = std::fs::read_to_string(plots.join("simulation.svg")).unwrap();
+    assert!(sim.contains("Whole record (20.0 s)"), "whole-record statistics");
     for (name, title) in [
         ("residual_autocorrelation.svg", "Residual autocorrelation"),
         (

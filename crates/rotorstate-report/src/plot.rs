@@ -582,3 +582,29 @@ mod tests {
         assert_eq!(e.to_string(), "plot \"t\": a point is not finite");
     }
 }
+
+#[cfg(test)]
+mod legend_tests {
+    use super::*;
+
+    #[test]
+    fn the_legend_goes_to_a_corner_the_data_leave_free() {
+        // A line rising from the lower left to the upper right: both of those corners are
+        // covered, the upper left is free.
+        let rising: Vec<(f64, f64)> = (0..=100).map(|i| (i as f64, i as f64)).collect();
+        let chart = LineChart::new("t", "x", "y").with(Series::line("a", rising));
+        let r = chart.ranges().unwrap();
+        let (pos, y) = chart.legend_layout(r);
+        assert!(matches!(pos, SeriesLabelPosition::UpperLeft));
+        assert_eq!(y, r[1]);
+        // A band filling the whole plot: the y range is raised to leave room above the data.
+        let band: Vec<(f64, f64)> = (0..=400)
+            .map(|i| (i as f64, if i % 2 == 0 { 0.0 } else { 1.0 }))
+            .collect();
+        let chart = LineChart::new("t", "x", "y").with(Series::line("a", band));
+        let r = chart.ranges().unwrap();
+        let (_, (lo, hi)) = chart.legend_layout(r);
+        assert_eq!(lo, r[1].0);
+        assert!(hi > r[1].1 + 0.1);
+    }
+}

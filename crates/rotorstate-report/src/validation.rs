@@ -317,3 +317,86 @@ pub fn identification_plots(
     ));
     Ok(out)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rotorstate::ident::PolyModel;
+    use std::f64::consts::PI;
+
+    /// `G(z) = 0.5 z⁻¹/(1 − 0.8 z⁻¹)` at Ts = 0.01 s: `|G| = 0.5/√(1 − 1.6 cos ωT + 0.64)`,
+    /// `arg G = −ωT − atan2(0.8 sin ωT, 1 − 0.8 cos ωT)` (continuous from 0 at DC to −180° at
+    /// Nyquist).
+    #[test]
+    fn bode_data_are_the_analytic_first_order_response_at_the_plotted_frequencies() {
+        let ts = 0.01;
+        let model = PolyModel {
+            a: vec![1.0, -0.8],
+            b: vec![vec![0.5]],
+            nk: vec![1],
+            c: vec![1.0],
+            d: vec![1.0],
+            f: vec![vec![1.0]],
+            ts,
+        };
+        let f = log_frequencies(0.05, 50.0, 200);
+        let bode = Bode::of(&f, &model.frequency_response(0, &f));
+        let [mag, phase] = bode_charts(&bode, None);
+        assert!(mag.x_log && phase.x_label == "frequency (Hz)");
+        let (m, p) = (&mag.series[0].points, &phase.series[0].points);
+        assert_eq!((m.len(), p.len()), (200, 200));
+        for (&(fm, db), &(fp, deg)) in m.iter().zip(p) {
+            assert_eq!(fm, fp);
+            let w = 2.0 * PI * fm * ts;
+            let want_db = 20.0 * (0.5 / (1.0 - 1.6 * w.cos() + 0.64).sqrt()).log10();
+            let want_deg = (-w - (0.8 * w.sin()).atan2(1.0 - 0.8 * w.cos())).to_degrees();
+            assert!((db - want_db).abs() < 1e-9, "{fm} Hz: {db} dB, want {want_db}");
+            assert!((deg - want_deg).abs() < 1e-9, "{fm} Hz: {deg}°, want {want_deg}");
+        }
+        // Log spacing: a constant ratio between neighbours, 0.05 Hz to Nyquist.
+        assert!((f[0] - 0.05).abs() < 1e-12 && (f[199] - 50.0).abs() < 1e-9);
+        assert!((f[1] / f[0] - f[199] / f[198]).abs() < 1e-9);
+        let svg = stacked_svg(&[mag, phase]).unwrap();
+        assert!(svg.contains("arg G (deg)") && svg.contains("|G| (dB)"));
+    }
+
+    /// A second-order resonance: the phase passes −180° without a jump of 360°.
+    #[test]
+    fn phase_is_unwrapped_through_minus_180_degrees() {
+        let ts = 0.001;
+        let r: f64 = 0.99;
+        let th = 2.0 * PI * 20.0 * ts;
+        let model = PolyModel {
+            a: vec![1.0, -2.0 * r * th.cos(), r * r],
+            b: vec![vec![1.0]],
+            nk: vec![2],
+            c: vec![1.0],
+            d: vec![1.0],
+            f: vec![vec![1.0]],
+            ts,
+        };
+        let f = log_frequencies(1.0, 400.0, 500);
+        let b = Bode::of(&f, &model.frequency_response(0, &f));
+        for w in b.phase_deg.windows(2) {
+            assert!((w[1] - w[0]).abs() < 90.0, "{w:?}");
+        }
+        assert!(b.phase_deg[499] < -180.0);
+    }
+
+    #[test]
+    fn the_window_is_four_revolutions_or_five_seconds() {
+        // 2 Hz rotor at 100 Hz for 60 s, ψ = 1 rad at t = 0: 200 samples (4 revolutions) from
+        // the first whole revolution after the middle, ψ = 61·2π at k = (61·2π − 1)/(0.04π),
+        // so sample 3043.
+        let psi: Vec<f64> = (0..6000)
+            .map(|k| 1.0 + 2.0 * PI * 2.0 * k as f64 * 0.01)
+            .collect();
+        let w = readable_window(6000, 0.01, Some(&psi));
+        assert_eq!(w.start, 3043, "{w:?}");
+        assert!((200..=201).contains(&w.len()), "{w:?}");
+        // No rotor: 5 s at 100 Hz from the middle.
+        assert_eq!(readable_window(6000, 0.01, None), 3000..3500);
+        // A short record is shown whole.
+        assert_eq!(readable_window(30, 0.01, None), 0..30);
+    }
+}

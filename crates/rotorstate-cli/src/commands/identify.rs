@@ -14,7 +14,7 @@ use rotorstate::record::Record;
 
 use super::data::{Input, InputArgs};
 use super::number::num;
-use crate::common::{finite, parse_speed, print_json};
+use crate::common::{finite, hz, parse_speed, print_json};
 
 /// Arguments of `rotorstate identify`.
 #[derive(clap::Args, Debug)]
@@ -68,7 +68,8 @@ struct PolyArgs {
     /// middle of a response).
     #[arg(long, default_value_t = 0)]
     transient_samples: usize,
-    /// Rotor speed (`8 Hz`, `480 rpm`, or rad/s), to give the poles per rev.
+    /// Rotor speed (`8 Hz`, `480 rpm`, or rad/s), to give the poles of a polynomial model per
+    /// rev (PARX takes the speed from the azimuth).
     #[arg(long)]
     rotor_speed: Option<String>,
     /// Print JSON instead of tables.
@@ -446,15 +447,20 @@ fn print_poles(r: &IdentReport) {
         println!(
             "rotor speed {:.4} rad/s ({:.4} Hz) over {:.2} revolutions",
             rotor.speed_rad_s,
-            rotor.speed_rad_s / std::f64::consts::TAU,
+            hz(rotor.speed_rad_s),
             rotor.revolutions
         );
     }
     if !r.poles.is_empty() {
         println!();
+        let plane = if r.poles[0].z.is_some() {
+            "pole z"
+        } else {
+            "pole s (rad/s)"
+        };
         println!(
-            "{:>22} {:>14} {:>10} {:>10}",
-            "pole", "frequency (Hz)", "per rev", "damping ζ"
+            "{plane:>22} {:>14} {:>10} {:>10}",
+            "frequency (Hz)", "per rev", "damping ζ"
         );
         for p in &r.poles {
             let z = p.z.unwrap_or(p.s);
