@@ -273,7 +273,10 @@ fn validation_numbers_and_plots() {
     let bode = std::fs::read_to_string(plots.join("frequency_response.svg")).unwrap();
     assert!(bode.contains("|G| (dB)") && bode.contains("arg G (deg)"));
     let sim = std::fs::read_to_string(plots.join("simulation.svg")).unwrap();
-    assert!(sim.contains("Whole record (20.0 s)"), "whole-record statistics");
+    assert!(
+        sim.contains("Whole record (20.0 s)"),
+        "whole-record statistics"
+    );
     for (name, title) in [
         ("residual_autocorrelation.svg", "Residual autocorrelation"),
         (

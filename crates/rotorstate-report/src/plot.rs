@@ -230,8 +230,16 @@ impl LineChart {
             }
         }
         let corners = [
-            (SeriesLabelPosition::UpperLeft, (0.0, 0.45), (1.0 - height, 1.0)),
-            (SeriesLabelPosition::UpperRight, (0.55, 1.0), (1.0 - height, 1.0)),
+            (
+                SeriesLabelPosition::UpperLeft,
+                (0.0, 0.45),
+                (1.0 - height, 1.0),
+            ),
+            (
+                SeriesLabelPosition::UpperRight,
+                (0.55, 1.0),
+                (1.0 - height, 1.0),
+            ),
             (SeriesLabelPosition::LowerLeft, (0.0, 0.45), (0.0, height)),
             (SeriesLabelPosition::LowerRight, (0.55, 1.0), (0.0, height)),
         ];
@@ -305,7 +313,11 @@ pub fn stacked_svg(charts: &[LineChart]) -> Result<String, PlotError> {
         reason: "no charts to draw".into(),
     })?;
     let k = 2u32;
-    let w = charts.iter().map(|c| c.size.0).max().unwrap_or(first.size.0);
+    let w = charts
+        .iter()
+        .map(|c| c.size.0)
+        .max()
+        .unwrap_or(first.size.0);
     let h: u32 = charts.iter().map(|c| c.size.1).sum();
     let draw_err = |e: &dyn std::fmt::Display| PlotError::Draw {
         title: first.title.clone(),
@@ -383,7 +395,11 @@ impl Frame<'_> {
             mesh.x_label_formatter(&log_ticks);
         }
         mesh.draw().map_err(|e| draw_err(&e))?;
-        let x0 = if c.x_log { x0.max(f64::MIN_POSITIVE) } else { x0 };
+        let x0 = if c.x_log {
+            x0.max(f64::MIN_POSITIVE)
+        } else {
+            x0
+        };
         let mut colour = 0;
         let legend_len = 20 * k as i32;
         for s in &c.series {

@@ -204,7 +204,10 @@ pub fn simulation_charts(
         (s / c.max(1) as f64).sqrt()
     };
     let error = |i: usize| measured[i] - simulated[i];
-    let (t0, t1) = (time[w.start.min(n.saturating_sub(1))], time[w.end.saturating_sub(1)]);
+    let (t0, t1) = (
+        time[w.start.min(n.saturating_sub(1))],
+        time[w.end.saturating_sub(1)],
+    );
     let window_chart = LineChart::new(
         format!(
             "Simulation against data (fit {fit_percent:.1} % over the record), {:.3} s to {:.3} s",
@@ -290,13 +293,22 @@ pub fn identification_plots(
     for (i, (t, u_name)) in v.cross_correlation.iter().zip(&report.inputs).enumerate() {
         out.push((
             format!("residual_input_correlation_{}.svg", i + 1),
-            correlation_chart(t, &format!("Residual–input cross-correlation, {u_name}"), "r_εu(k)")
-                .to_svg()?,
+            correlation_chart(
+                t,
+                &format!("Residual–input cross-correlation, {u_name}"),
+                "r_εu(k)",
+            )
+            .to_svg()?,
         ));
     }
     out.push((
         "poles_zeros.svg".into(),
-        pole_zero_chart(&v.poles[0], &v.zeros[0], "Poles and zeros of B/(A F), z-plane").to_svg()?,
+        pole_zero_chart(
+            &v.poles[0],
+            &v.zeros[0],
+            "Poles and zeros of B/(A F), z-plane",
+        )
+        .to_svg()?,
     ));
     let u = record
         .column(&report.inputs[0])
@@ -307,13 +319,20 @@ pub fn identification_plots(
         .and_then(|mut plan| plan.cross_spectra(u, y))
         .map_err(|e| data_err(e.to_string()))?;
     let nyquist = 0.5 / ts;
-    let lo = spectra.frequencies.get(1).copied().unwrap_or(nyquist / 1000.0);
+    let lo = spectra
+        .frequencies
+        .get(1)
+        .copied()
+        .unwrap_or(nyquist / 1000.0);
     let f = log_frequencies(lo, nyquist, 400);
     let model_bode = Bode::of(&f, &model.frequency_response(0, &f));
     let h1 = Bode::of(&spectra.frequencies, &spectra.h1());
     out.push((
         "frequency_response.svg".into(),
-        stacked_svg(&bode_charts(&model_bode, Some((&h1, "H1 = G_uy/G_uu (Welch)"))))?,
+        stacked_svg(&bode_charts(
+            &model_bode,
+            Some((&h1, "H1 = G_uy/G_uu (Welch)")),
+        ))?,
     ));
     Ok(out)
 }
@@ -350,8 +369,14 @@ mod tests {
             let w = 2.0 * PI * fm * ts;
             let want_db = 20.0 * (0.5 / (1.0 - 1.6 * w.cos() + 0.64).sqrt()).log10();
             let want_deg = (-w - (0.8 * w.sin()).atan2(1.0 - 0.8 * w.cos())).to_degrees();
-            assert!((db - want_db).abs() < 1e-9, "{fm} Hz: {db} dB, want {want_db}");
-            assert!((deg - want_deg).abs() < 1e-9, "{fm} Hz: {deg}°, want {want_deg}");
+            assert!(
+                (db - want_db).abs() < 1e-9,
+                "{fm} Hz: {db} dB, want {want_db}"
+            );
+            assert!(
+                (deg - want_deg).abs() < 1e-9,
+                "{fm} Hz: {deg}°, want {want_deg}"
+            );
         }
         // Log spacing: a constant ratio between neighbours, 0.05 Hz to Nyquist.
         assert!((f[0] - 0.05).abs() < 1e-12 && (f[199] - 50.0).abs() < 1e-9);

@@ -319,7 +319,8 @@ fn rigid_flap_in_hover_has_the_analytic_frequency_and_damping() {
     );
     assert!(r.stable && r.warnings.is_empty());
     assert_eq!(r.parameters[0].name, "mode1.M_k[c0]");
-    assert_relative_eq!(r.parameters[0].value, nu * nu, max_relative = 1e-6);
+    // Within the bias of the recursive estimate's prior P₀ = 10⁶ I (about 2e-6 here).
+    assert_relative_eq!(r.parameters[0].value, nu * nu, max_relative = 1e-5);
     assert!(r.parameters.iter().all(|p| p.std_error.is_none()));
     assert!(r.figures.fit_one_step_percent > 99.9);
 }

@@ -208,11 +208,9 @@ fn fit_and_print(
 /// `a BJ model of y`, `the periodic coefficients of blade 2`.
 fn what(model: &IdentModel) -> String {
     match model {
-        IdentModel::Poly { spec, signals } => format!(
-            "a {} model of {}",
-            spec.family().label(),
-            signals.output
-        ),
+        IdentModel::Poly { spec, signals } => {
+            format!("a {} model of {}", spec.family().label(), signals.output)
+        }
         IdentModel::Parx { signals, .. } => format!("a PARX model of {}", signals.output),
         IdentModel::Periodic(p) => format!("the periodic coefficients of blade {}", p.blade),
     }
@@ -349,13 +347,15 @@ fn report_json(r: &IdentReport) -> Value {
         }
         FittedModel::Periodic { blade, fit } => {
             o.insert("blade".into(), json!(blade));
-            let modes = fit.coefficients.iter().enumerate().map(|(j, m)| json!({
-                "mode": j + 1,
-                "stiffness": m.stiffness.iter().map(series_json).collect::<Vec<_>>(),
-                "damping": m.damping.iter().map(series_json).collect::<Vec<_>>(),
-                "pitch": series_json(&m.pitch),
-                "forcing": m.forcing.as_ref().map(series_json),
-            }));
+            let modes = fit.coefficients.iter().enumerate().map(|(j, m)| {
+                json!({
+                    "mode": j + 1,
+                    "stiffness": m.stiffness.iter().map(series_json).collect::<Vec<_>>(),
+                    "damping": m.damping.iter().map(series_json).collect::<Vec<_>>(),
+                    "pitch": series_json(&m.pitch),
+                    "forcing": m.forcing.as_ref().map(series_json),
+                })
+            });
             o.insert("modes".into(), json!(modes.collect::<Vec<_>>()));
         }
     }

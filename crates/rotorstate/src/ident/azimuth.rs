@@ -71,7 +71,10 @@ impl RotorAzimuth {
                 let u = unwrap(&psi);
                 (psi, u)
             }
-            AzimuthSource::Pulses { column: c, threshold } => {
+            AzimuthSource::Pulses {
+                column: c,
+                threshold,
+            } => {
                 let psi = azimuth_from_pulses(column(record, c)?, 1.0 / ts, *threshold)?;
                 (psi.clone(), psi)
             }

@@ -40,12 +40,8 @@ pub use periodic::{
     fit_periodic, FourierCoefficient, ModeCoefficients, PeriodicFit, PeriodicRegression,
     PeriodicSamples, PeriodicSpec, MAX_PERIODIC_HARMONICS, MAX_PERIODIC_MODES,
 };
-pub use pipeline::{
-    IdentModel, IdentSpec, PeriodicBlade, Signals, MAX_BLADES, VALIDATION_LAGS,
-};
-pub use report::{
-    FitFigures, FittedModel, IdentReport, Parameter, Pole, RotorFigures,
-};
+pub use pipeline::{IdentModel, IdentSpec, PeriodicBlade, Signals, MAX_BLADES, VALIDATION_LAGS};
+pub use report::{FitFigures, FittedModel, IdentReport, Parameter, Pole, RotorFigures};
 pub use rls::{min_eigenvalue_sym, CovarianceRls, UduRls};
 pub use validation::{
     residual_autocorrelation, residual_input_correlation, validate, CorrelationTest, Validation,

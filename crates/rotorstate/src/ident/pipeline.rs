@@ -304,7 +304,11 @@ fn parx_report(
             "a Floquet multiplier per sample",
         ),
         None => (
-            poles.iter().filter_map(|p| p.z).map(|z| z.norm()).fold(0.0, f64::max),
+            poles
+                .iter()
+                .filter_map(|p| p.z)
+                .map(|z| z.norm())
+                .fold(0.0, f64::max),
             "a pole of the azimuth-averaged model",
         ),
     };
@@ -417,11 +421,7 @@ fn check_modes(record: &Record, p: &PeriodicBlade) -> Result<(), IdentError> {
     Ok(())
 }
 
-fn periodic_report(
-    record: &Record,
-    ts: f64,
-    p: &PeriodicBlade,
-) -> Result<IdentReport, IdentError> {
+fn periodic_report(record: &Record, ts: f64, p: &PeriodicBlade) -> Result<IdentReport, IdentError> {
     let blades = blade_count(record, p)?;
     let rotor = RotorAzimuth::from_record(record, &p.azimuth, ts)?;
     check_modes(record, p)?;
@@ -570,8 +570,8 @@ fn periodic_figures(fit: &PeriodicFit, spec: &PeriodicSpec, s: &PeriodicSamples<
         };
         for t in 0..s.psi.len() {
             let (psi, w) = (s.psi[t], s.omega[t]);
-            let mut p = m.pitch.eval(psi) * s.theta[t]
-                + m.forcing.as_ref().map_or(0.0, |c| c.eval(psi));
+            let mut p =
+                m.pitch.eval(psi) * s.theta[t] + m.forcing.as_ref().map_or(0.0, |c| c.eval(psi));
             for (slot, &i) in modes.iter().enumerate() {
                 p -= m.stiffness[slot].eval(psi) * s.q[i][t];
                 p -= m.damping[slot].eval(psi) * s.qdot[i][t] / w;
@@ -581,14 +581,10 @@ fn periodic_figures(fit: &PeriodicFit, spec: &PeriodicSpec, s: &PeriodicSamples<
         }
     }
     let n = measured.len();
-    let d = fit
-        .coefficients
-        .first()
-        .map_or(0, |m| {
-            let nb = 2 * spec.harmonics + 1;
-            nb * (m.stiffness.len() + m.damping.len() + 1 + usize::from(m.forcing.is_some()))
-        })
-        * spec.n_modes;
+    let d = fit.coefficients.first().map_or(0, |m| {
+        let nb = 2 * spec.harmonics + 1;
+        nb * (m.stiffness.len() + m.damping.len() + 1 + usize::from(m.forcing.is_some()))
+    }) * spec.n_modes;
     let loss = measured
         .iter()
         .zip(&predicted)
