@@ -620,7 +620,7 @@ mod legend_tests {
         let chart = LineChart::new("t", "x", "y").with(Series::line("a", band));
         let r = chart.ranges().unwrap();
         let (_, (lo, hi)) = chart.legend_layout(r);
-        assert_eq!(lo, r[1].0);
+        assert_eq!(lo.to_bits(), r[1].0.to_bits());
         assert!(hi > r[1].1 + 0.1);
     }
 }

@@ -365,7 +365,7 @@ mod tests {
         let (m, p) = (&mag.series[0].points, &phase.series[0].points);
         assert_eq!((m.len(), p.len()), (200, 200));
         for (&(fm, db), &(fp, deg)) in m.iter().zip(p) {
-            assert_eq!(fm, fp);
+            assert_eq!(fm.to_bits(), fp.to_bits());
             let w = 2.0 * PI * fm * ts;
             let want_db = 20.0 * (0.5 / (1.0 - 1.6 * w.cos() + 0.64).sqrt()).log10();
             let want_deg = (-w - (0.8 * w.sin()).atan2(1.0 - 0.8 * w.cos())).to_degrees();
