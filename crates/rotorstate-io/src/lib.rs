@@ -8,6 +8,7 @@
 pub mod atomic;
 pub mod config;
 pub mod elastodyn;
+pub mod frames_parquet;
 pub mod impact;
 pub mod input;
 mod parquet_read;

@@ -545,29 +545,39 @@ impl TimeSeriesWriter {
             None => {}
         }
         self.tmp.commit().map_err(io)?;
-        let mut side: BTreeMap<String, serde_json::Value> = self
-            .metadata
-            .iter()
-            .map(|(k, v)| {
-                let v = serde_json::from_str(v)
-                    .unwrap_or_else(|_| serde_json::Value::String(v.clone()));
-                (k.clone(), v)
-            })
-            .collect();
-        side.insert("rows".into(), self.rows.into());
-        side.insert(
-            "data_file".into(),
-            self.path
-                .file_name()
-                .map(|f| f.to_string_lossy().to_string())
-                .unwrap_or_default()
-                .into(),
-        );
-        let json = serde_json::to_string_pretty(&side).map_err(|e| io(e.into()))?;
-        crate::write_atomically(&sidecar_path(&self.path), |w| w.write_all(json.as_bytes()))
-            .map_err(io)?;
-        Ok(())
+        write_sidecar(&self.path, &self.metadata, self.rows as u64)
     }
+}
+
+/// Write the sidecar `<file>.json` of a table at `path` (atomically): the key-value `metadata`
+/// (values that are JSON text stored as JSON, others as strings), `rows` and `data_file`.
+pub(crate) fn write_sidecar(
+    path: &Path,
+    metadata: &BTreeMap<String, String>,
+    rows: u64,
+) -> Result<(), TimeSeriesError> {
+    let io = |error| TimeSeriesError::Io {
+        path: path.display().to_string(),
+        error,
+    };
+    let mut side: BTreeMap<String, serde_json::Value> = metadata
+        .iter()
+        .map(|(k, v)| {
+            let v =
+                serde_json::from_str(v).unwrap_or_else(|_| serde_json::Value::String(v.clone()));
+            (k.clone(), v)
+        })
+        .collect();
+    side.insert("rows".into(), rows.into());
+    side.insert(
+        "data_file".into(),
+        path.file_name()
+            .map(|f| f.to_string_lossy().to_string())
+            .unwrap_or_default()
+            .into(),
+    );
+    let json = serde_json::to_string_pretty(&side).map_err(|e| io(e.into()))?;
+    crate::write_atomically(&sidecar_path(path), |w| w.write_all(json.as_bytes())).map_err(io)
 }
 
 /// Shortest round-trip text of each value (`f64`'s `Display` is exact and round-trips).

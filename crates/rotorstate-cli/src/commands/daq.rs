@@ -15,6 +15,7 @@ use rotorstate::daq::{
     PulseDetector, RampCheck, RampStats, ScanDemux, SyncSettings, SyncSummary, BALANCE_COMPONENTS,
     MISSING_CODE, POSITION_PULSE_SPACING,
 };
+use rotorstate_io::frames_parquet::FrameParquetWriter;
 use rotorstate_io::telemetry::{decode_pcm_file_with, for_each_tagged_chunk, open_regular};
 use rotorstate_io::timeseries::{ColumnType, TimeSeriesWriter};
 use serde_json::json;
@@ -58,7 +59,7 @@ struct DecodeArgs {
     #[arg(long, default_value_t = 1000.0)]
     frame_rate: f64,
     /// Output (.parquet or .csv): `time_s`, `frame`, and `ch{i}_v` per data word i (from 1), in V
-    /// (10-bit codes over −5..+5 V; Parquet: `DOUBLE`, `INT64` and exact `FLOAT` columns).
+    /// (10-bit codes over −5..+5 V; Parquet: the codes stored as dictionary indices of volts).
     #[arg(long)]
     out: Option<PathBuf>,
     /// Print the summary as JSON.
@@ -113,24 +114,101 @@ fn frame_format(spec: &str) -> Result<FrameFormat> {
 
 /// Frames decoded into rows of the output table (`time_s`, `frame`, the data words in volts),
 /// gathered per chunk of the raw file (1 MiB: about 18 000 PRDL frames, 6.7 MB of rows) and
-/// then handed to the writer.
+/// then handed to the writer: the CSV output (and a Parquet output of words wider than
+/// `FrameParquetWriter` stores as codes).
 struct RowSink {
     rows: Vec<f64>,
     frame_rate: f64,
-    /// Whether rows are wanted at all (an output file).
-    keep: bool,
+    writer: TimeSeriesWriter,
 }
 
 impl FrameSink for RowSink {
     fn frame(&mut self, frame: &Frame<'_>) {
-        if !self.keep {
-            return;
-        }
         let index = frame.index as f64;
         self.rows.push(index / self.frame_rate);
         self.rows.push(index);
         self.rows
             .extend(frame.data().iter().map(|&code| code_to_volts(code as u16)));
+    }
+}
+
+/// Where `daq decode` puts the frames: nowhere (summary only), rows for a `TimeSeriesWriter`,
+/// or the Parquet frame writer (codes bit-packed as they arrive, BENCHMARKS.md "daq decode
+/// at the speed of the raw stream").
+enum DecodeSink {
+    Summary,
+    Rows(RowSink),
+    Frames(FrameParquetWriter),
+}
+
+impl FrameSink for DecodeSink {
+    fn frame(&mut self, frame: &Frame<'_>) {
+        match self {
+            DecodeSink::Summary => {}
+            DecodeSink::Rows(s) => s.frame(frame),
+            DecodeSink::Frames(w) => w.frame(frame),
+        }
+    }
+}
+
+impl DecodeSink {
+    fn open(out: Option<&Path>, raw: &Path, format: &FrameFormat, frame_rate: f64) -> Result<Self> {
+        let Some(out) = out else {
+            return Ok(DecodeSink::Summary);
+        };
+        let data_words = format.data_words();
+        let mut meta = BTreeMap::new();
+        meta.insert("rotorstate.source".into(), raw.display().to_string());
+        let parquet =
+            rotorstate_io::timeseries::Format::of(out, rotorstate_io::timeseries::Role::Output)?
+                == rotorstate_io::timeseries::Format::Parquet;
+        if parquet && FrameParquetWriter::supports(format.word_bits()) {
+            return Ok(DecodeSink::Frames(FrameParquetWriter::create(
+                out,
+                data_words,
+                format.word_bits(),
+                frame_rate,
+                meta,
+            )?));
+        }
+        let mut columns = vec!["time_s".to_string(), "frame".to_string()];
+        columns.extend((1..=data_words).map(|i| format!("ch{i}_v")));
+        // Volts of codes are multiples of 10/1024 V, exact in `FLOAT` (the writer checks):
+        // half the bytes of `DOUBLE`, read back as the same `f64`.
+        let mut types = vec![ColumnType::Double, ColumnType::Int64];
+        types.resize(columns.len(), ColumnType::Float);
+        Ok(DecodeSink::Rows(RowSink {
+            rows: Vec::new(),
+            frame_rate,
+            writer: TimeSeriesWriter::create_typed(out, &columns, &types, meta)?,
+        }))
+    }
+
+    /// After each chunk of the raw file: the gathered rows to the writer, or the frame
+    /// writer's first error.
+    fn after_chunk(&mut self, width: usize) -> Result<()> {
+        match self {
+            DecodeSink::Summary => {}
+            DecodeSink::Rows(s) => {
+                // Blocks of 1024 rows (368 KB for the PRDL) stay in cache while the writer
+                // transposes them into its column-major row group.
+                for block in s.rows.chunks(1024 * width) {
+                    s.writer.write_rows(block, width)?;
+                }
+                s.rows.clear();
+            }
+            DecodeSink::Frames(w) => w.check()?,
+        }
+        Ok(())
+    }
+
+    fn finish(self, extra: BTreeMap<String, String>) -> Result<()> {
+        match self {
+            DecodeSink::Summary => {}
+            DecodeSink::Rows(s) => s.writer.finish_with(extra)?,
+            DecodeSink::Frames(w) => w.finish(extra)?,
+        }
+        Ok(())
     }
 }
 
@@ -228,46 +306,21 @@ fn decode(a: DecodeArgs) -> Result<()> {
     let data_words = format.data_words();
     let width = 2 + data_words;
     let (_, size) = open_regular(&a.raw)?;
-    let mut writer = match &a.out {
-        Some(out) => {
-            let mut columns = vec!["time_s".to_string(), "frame".to_string()];
-            columns.extend((1..=data_words).map(|i| format!("ch{i}_v")));
-            // Volts of 10-bit codes are multiples of 10/1024 V within ±5 V, exact in `FLOAT`
-            // (the writer checks): half the bytes of `DOUBLE`, read back as the same `f64`.
-            let mut types = vec![ColumnType::Double, ColumnType::Int64];
-            types.resize(columns.len(), ColumnType::Float);
-            let mut meta = BTreeMap::new();
-            meta.insert("rotorstate.source".into(), a.raw.display().to_string());
-            Some(TimeSeriesWriter::create_typed(out, &columns, &types, meta)?)
-        }
-        None => None,
-    };
+    let mut sink = DecodeSink::open(a.out.as_deref(), &a.raw, &format, a.frame_rate)?;
     let bar = byte_progress("decoding", size);
-    let mut sink = RowSink {
-        rows: Vec::new(),
-        frame_rate: a.frame_rate,
-        keep: writer.is_some(),
-    };
     let summary = decode_pcm_file_with(
         &a.raw,
         &format,
         settings,
         &mut sink,
-        |sink: &mut RowSink, done, _| -> Result<()> {
-            if let Some(w) = writer.as_mut() {
-                // Blocks of 1024 rows (368 KB for the PRDL) stay in cache while the writer
-                // transposes them into its column-major row group.
-                for block in sink.rows.chunks(1024 * width) {
-                    w.write_rows(block, width)?;
-                }
-            }
-            sink.rows.clear();
+        |sink: &mut DecodeSink, done, _| -> Result<()> {
+            sink.after_chunk(width)?;
             bar.set_position(done);
             Ok(())
         },
     )?;
     bar.finish_and_clear();
-    if let Some(w) = writer {
+    if !matches!(sink, DecodeSink::Summary) {
         let mut extra = BTreeMap::new();
         extra.insert(
             "rotorstate.daq.lost_frames".into(),
@@ -282,7 +335,7 @@ fn decode(a: DecodeArgs) -> Result<()> {
             "rotorstate.daq.summary".into(),
             serde_json::to_string(&report)?,
         );
-        w.finish_with(extra)?;
+        sink.finish(extra)?;
     }
     warn_if_mostly_lost(&summary, &a.raw);
     if a.json {
