@@ -373,6 +373,8 @@ impl TimeSeriesWriter {
                     ColumnType::Float => {
                         floats.clear();
                         floats.extend(values.iter().map(|&v| v as f32));
+                        // Exactness is the point: an exact comparison.
+                        #[allow(clippy::float_cmp)]
                         if let Some(row) = values
                             .iter()
                             .zip(floats.iter())
@@ -387,6 +389,7 @@ impl TimeSeriesWriter {
                     ColumnType::Int64 => {
                         ints.clear();
                         ints.extend(values.iter().map(|&v| v as i64));
+                        #[allow(clippy::float_cmp)]
                         if let Some(row) = values
                             .iter()
                             .zip(ints.iter())

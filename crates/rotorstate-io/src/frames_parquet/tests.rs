@@ -99,7 +99,7 @@ fn frames_read_back_as_the_row_writers_volts_and_the_generators_codes() {
     let frame = new.column("frame").unwrap();
     assert_eq!(frame.len(), kept.len());
     for (row, &k) in kept.iter().enumerate() {
-        assert_eq!(frame[row], k as f64);
+        assert_eq!(frame[row].to_bits(), (k as f64).to_bits());
         for i in 0..44 {
             let code = rec.word(k, i) ^ flips.get(&(k, i)).copied().unwrap_or(0);
             assert_eq!(
@@ -173,10 +173,13 @@ fn gaps_of_any_size_and_narrow_words_read_back_exactly() {
     let t = read_time_series(&path).unwrap();
     assert_eq!(t.rows(), expect.len());
     for (row, (k, codes)) in expect.iter().enumerate() {
-        assert_eq!(t.data[1][row], *k as f64, "row {row}");
+        assert_eq!(t.data[1][row].to_bits(), (*k as f64).to_bits(), "row {row}");
         assert_eq!(t.data[0][row].to_bits(), (*k as f64 / 250.0).to_bits());
         for (i, &c) in codes.iter().enumerate() {
-            assert_eq!(t.data[2 + i][row], -5.0 + f64::from(c) * 10.0 / 1024.0);
+            assert_eq!(
+                t.data[2 + i][row].to_bits(),
+                (-5.0 + f64::from(c) * 10.0 / 1024.0).to_bits()
+            );
         }
     }
 }
