@@ -273,19 +273,17 @@ impl FrameParquetWriter {
             t_max = t_max.max(t);
             self.scratch.extend_from_slice(&t.to_le_bytes());
         }
-        let page = data_page(Bytes::copy_from_slice(&self.scratch), rows, Encoding::PLAIN);
+        let whole = Bytes::from(std::mem::take(&mut self.scratch));
+        let page = data_page(whole.clone(), rows, Encoding::PLAIN);
         let stats = Statistics::new(Some(t_min), Some(t_max), None, Some(0), false);
         columns.push(
             write_chunk(out, &cols[0], None, page, Encoding::PLAIN, Some(stats)).map_err(pq)?,
         );
+        self.scratch = reclaim(whole, 0);
         // frame: DELTA_BINARY_PACKED.
-        self.scratch.clear();
         delta_binary_packed(&self.index, &mut self.scratch);
-        let page = data_page(
-            Bytes::copy_from_slice(&self.scratch),
-            rows,
-            Encoding::DELTA_BINARY_PACKED,
-        );
+        let whole = Bytes::from(std::mem::take(&mut self.scratch));
+        let page = data_page(whole.clone(), rows, Encoding::DELTA_BINARY_PACKED);
         let (f_min, f_max) = (self.index[0] as i64, self.index[rows - 1] as i64);
         let stats = Statistics::new(Some(f_min), Some(f_max), None, Some(0), false);
         columns.push(
@@ -299,6 +297,7 @@ impl FrameParquetWriter {
             )
             .map_err(pq)?,
         );
+        self.scratch = reclaim(whole, 0);
         // The data columns: the dictionary of volts, then the codes as its indices.
         let groups = rows.div_ceil(8);
         debug_assert_eq!(groups * self.bits, self.packed);
@@ -329,11 +328,7 @@ impl FrameParquetWriter {
                 )
                 .map_err(pq)?,
             );
-            // The page buffer back for the next row group, unless the page is still shared.
-            *page = match whole.try_into_mut() {
-                Ok(m) => m.into(),
-                Err(_) => vec![0; HEAD + self.group_capacity / 8 * self.bits + TAIL],
-            };
+            *page = reclaim(whole, HEAD + self.group_capacity / 8 * self.bits + TAIL);
         }
         let total: i64 = columns.iter().map(|c| c.uncompressed_size()).sum();
         let group = RowGroupMetaData::builder(self.schema.clone())
@@ -441,6 +436,14 @@ fn table_schema(data_words: usize) -> Result<Type, ParquetError> {
     Type::group_type_builder("rotorstate")
         .with_fields(fields.into_iter().map(Arc::new).collect())
         .build()
+}
+
+/// A buffer handed to the page writer back for reuse (its allocation, when no page holds it
+/// any more; a new one otherwise), `len` bytes long.
+fn reclaim(buf: Bytes, len: usize) -> Vec<u8> {
+    let mut v: Vec<u8> = buf.try_into_mut().map(Vec::from).unwrap_or_default();
+    v.resize(len, 0);
+    v
 }
 
 /// A version-1 data page of a required column (no levels), uncompressed.

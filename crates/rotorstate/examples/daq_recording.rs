@@ -6,24 +6,34 @@
 //! cargo run --release -p rotorstate --example daq_recording -- write /tmp/rec.pcm 2048 [spacing]
 //! cargo run --release -p rotorstate --example daq_recording -- core /tmp/rec.pcm
 //! cargo run --release -p rotorstate --example daq_recording -- copy /tmp/rec.pcm
+//! cargo run --release -p rotorstate --example daq_recording -- tagged /tmp/rec.tag 512
 //! ```
 //!
 //! `write` writes about that many MiB and its ground truth to `<file>.truth.json`; `core` reads
 //! the file in 4 MiB chunks through the frame synchroniser alone (a sink that sums one word)
 //! and checks the lost-frame count against the truth; `copy` reads it in 4 MiB chunks and
-//! copies each chunk once more (read plus memcpy: the floor of any decoder).
+//! copies each chunk once more (read plus memcpy: the floor of any decoder); `tagged` writes
+//! about that many MiB of buffer-card tagged words for `rotorstate daq channels`: PRDL
+//! channels 2, 3, 7–17 at 1000 Hz, channel 2 a 1/rev pulse at 4 Hz, channel 3 a ramp
+//! restarting at each pulse, data channel `c` of scan `k` the code `(3k + c) mod 1024`, and
+//! channel 12's word of scan 500 of every 100 000 lost (the generator of the CLI test
+//! `a_104_mb_tagged_file_goes_to_parquet_in_bounded_memory`).
 
 use std::fs::File;
-use std::io::{BufWriter, Read};
+use std::io::{BufWriter, Read, Write};
 use std::time::Instant;
 
-use rotorstate::daq::{Frame, FrameFormat, FrameSynchronizer, SyncSettings, SyntheticRecording};
+use rotorstate::daq::{
+    channel_of, words_to_le_bytes, BufferCard, ChannelMask, Frame, FrameFormat, FrameSynchronizer,
+    SyncSettings, SyntheticRecording,
+};
 
 const CHUNK: usize = 4 << 20;
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let usage = "usage: daq_recording write FILE MIB [SPACING] | core FILE | copy FILE";
+    let usage =
+        "usage: daq_recording write FILE MIB [SPACING] | core FILE | copy FILE | tagged FILE MIB";
     match args.first().map(String::as_str) {
         Some("write") if args.len() >= 3 => {
             let mib: u64 = args[2].parse().expect("MIB: a whole number");
@@ -32,6 +42,9 @@ fn main() {
         }
         Some("core") if args.len() == 2 => core(&args[1]),
         Some("copy") if args.len() == 2 => copy(&args[1]),
+        Some("tagged") if args.len() == 3 => {
+            tagged(&args[1], args[2].parse().expect("MIB: a whole number"))
+        }
         _ => {
             eprintln!("{usage}");
             std::process::exit(2);
@@ -127,4 +140,36 @@ fn copy(path: &str) {
         "copy: {bytes} bytes in {secs:.3} s = {:.0} MB/s",
         bytes as f64 / secs / 1e6
     );
+}
+
+fn tagged(path: &str, mib: u64) {
+    let card = BufferCard {
+        mask: ChannelMask::from_channels((2..=3).chain(7..=17)).expect("PRDL channels"),
+        divide: 1,
+        first_channel: 1,
+    };
+    // 13 words of 2 bytes a scan.
+    let scans = mib * (1 << 20) / 26;
+    let mut f = BufWriter::new(File::create(path).expect("create"));
+    let (mut words, mut frame, mut lost) = (Vec::new(), Vec::new(), 0u64);
+    for k in 0..scans {
+        let phase = (k % 250) as u32;
+        let mut data: Vec<u32> = (1..=44u32)
+            .map(|c| ((3 * k + u64::from(c)) % 1024) as u32)
+            .collect();
+        data[1] = if phase < 10 { 1000 } else { 0 };
+        data[2] = phase * 4;
+        frame.clear();
+        card.tag_frame(k, &data, &mut frame);
+        let lose = k % 100_000 == 500;
+        lost += u64::from(lose);
+        words.extend(frame.iter().filter(|&&w| !(lose && channel_of(w) == 12)));
+        if words.len() >= 1 << 20 {
+            f.write_all(&words_to_le_bytes(&words)).expect("write");
+            words.clear();
+        }
+    }
+    f.write_all(&words_to_le_bytes(&words)).expect("write");
+    f.flush().expect("flush");
+    println!("{{\"scans\": {scans}, \"missing_words\": {lost}, \"incomplete_scans\": {lost}}}");
 }
