@@ -75,7 +75,7 @@ pub struct FrameParquetWriter {
     bits: usize,
     /// Rows per row group (a multiple of 8).
     group_capacity: usize,
-    /// Codes of up to 8 frames, column-major (`staging[c·8 + k]`: column `c`, frame `k`).
+    /// Codes of up to 8 frames, row-major (`staging[k·data_words + c]`: frame `k`, column `c`).
     staging: Vec<u16>,
     staged: usize,
     /// Frame index of each row of the group.
@@ -221,7 +221,8 @@ impl FrameParquetWriter {
         }
     }
 
-    /// Bit-pack the 8 staged frames of every column into its page.
+    /// Bit-pack the 8 staged frames of every column into its page (column by column: 8
+    /// codes in `bits` bytes).
     fn pack_staged(&mut self) {
         let at = HEAD + self.packed;
         match self.bits {
@@ -249,9 +250,7 @@ impl FrameParquetWriter {
         if self.staged > 0 {
             // The last frames of the table: the group of 8 is padded with code 0, which the
             // page's value count leaves out.
-            for col in self.staging.chunks_exact_mut(8) {
-                col[self.staged..].fill(0);
-            }
+            self.staging[self.staged * self.data_words..].fill(0);
             self.pack_staged();
         }
         let p = self.path.display().to_string();
@@ -397,10 +396,10 @@ impl FrameParquetWriter {
         if self.error.is_some() {
             return;
         }
-        let k = self.staged;
-        debug_assert_eq!(codes.len(), self.data_words);
-        for (c, &code) in codes.iter().enumerate() {
-            self.staging[c * 8 + k] = code as u16;
+        let w = self.data_words;
+        let row = &mut self.staging[self.staged * w..(self.staged + 1) * w];
+        for (slot, &code) in row.iter_mut().zip(codes) {
+            *slot = code as u16;
         }
         self.index.push(index);
         self.rows += 1;
@@ -501,17 +500,32 @@ fn write_chunk(
     b.build()
 }
 
-/// Bit-pack frame `0..8` of every column of `staging` (`staging[c·8 + k]`) at `B` bits a
-/// value into `pages[c][at..at + B]`, least significant bit first (Parquet's bit-packed run,
-/// "RLE/bit-packing hybrid"). Writes 16 bytes (the `TAIL` room covers the last group).
+/// Bit-pack the 8 staged frames of every column (`staging[k·width + c]`: frame `k`, column
+/// `c`) at `B` bits a value into `pages[c][at..at + B]`, least significant bit first
+/// (Parquet's bit-packed run, "RLE/bit-packing hybrid"). Writes 16 bytes (the `TAIL` room
+/// covers the last group); the shifts are constants once `B` is.
 #[inline]
 fn pack_columns<const B: usize>(staging: &[u16], pages: &mut [Vec<u8>], at: usize) {
-    for (vals, page) in staging.chunks_exact(8).zip(pages.iter_mut()) {
-        let mut acc = 0u128;
-        for (i, &v) in vals.iter().enumerate() {
-            acc |= u128::from(v) << (B * i);
+    let width = pages.len();
+    assert!(B <= 16 && staging.len() == 8 * width);
+    let rows: [&[u16]; 8] = std::array::from_fn(|k| &staging[k * width..(k + 1) * width]);
+    for (c, page) in pages.iter_mut().enumerate() {
+        let (mut lo, mut hi) = (0u64, 0u64);
+        for (k, row) in rows.iter().enumerate() {
+            let v = u64::from(row[c]);
+            let s = B * k;
+            if s < 64 {
+                lo |= v << s;
+                if s + B > 64 {
+                    hi |= v >> (64 - s);
+                }
+            } else {
+                hi |= v << (s - 64);
+            }
         }
-        page[at..at + 16].copy_from_slice(&acc.to_le_bytes());
+        let dst = &mut page[at..at + 16];
+        dst[..8].copy_from_slice(&lo.to_le_bytes());
+        dst[8..].copy_from_slice(&hi.to_le_bytes());
     }
 }
 
