@@ -6,9 +6,10 @@ rotorstate's) and check it holds what it says:
 
 - the schema: `time_s` double, `frame` int64, `ch1_v ... chN_v` double;
 - the code scale stated in the key-value metadata (`rotorstate.daq.codes`: bits, volts per
-  code, offset): each data column read as a dictionary has exactly the volts of codes
-  0 .. 2^bits - 1 as its entries, in order (so the dictionary indices are the codes), and every
-  volt value read plainly equals `offset + code * volts_per_code` for an integer code in range;
+  code, offset): every volt value equals `offset + code * volts_per_code` exactly, for an
+  integer code in 0 .. 2^bits - 1; each data column chunk is dictionary-encoded (the stored
+  bytes are the codes; pyarrow reads doubles through the dictionary, it cannot hand out the
+  indices of a non-string column);
 - `time_s == frame / frame_rate_hz` (the rate from `rotorstate.daq.summary`), frames increasing;
 - with `--seed S` (a recording of `daq_recording write`, whose seed is 2026): every code equals
   the word `SyntheticRecording::word(frame, i)` the generator sent (SplitMix64 of
@@ -67,7 +68,6 @@ def main():
         fail(f"types {schema}")
     if any(schema.field(n).type != pa.float64() for n in data):
         fail("data columns are not double")
-    table_volts = off + np.arange(2**bits, dtype=np.float64) * vpc
 
     flips_allowed = None
     truth = meta.get("rotorstate.source", "") + ".truth.json"
@@ -77,10 +77,9 @@ def main():
     rows = 0
     last_frame = -1
     mask = np.uint64((1 << bits) - 1)
-    dict_file = pq.ParquetFile(args.file, read_dictionary=data)
     for g in range(f.num_row_groups):
         plain = f.read_row_group(g)
-        dicts = dict_file.read_row_group(g, columns=data)
+        rg = f.metadata.row_group(g)
         frame = plain.column("frame").to_numpy()
         time = plain.column("time_s").to_numpy()
         if len(frame) and (frame[0] <= last_frame or np.any(np.diff(frame) <= 0)):
@@ -88,13 +87,13 @@ def main():
         if not np.array_equal(time, frame / rate):
             fail(f"row group {g}: time_s is not frame / {rate}")
         for i, name in enumerate(data):
-            col = dicts.column(name)
+            chunk = rg.column(2 + i)
+            if not chunk.has_dictionary_page or "RLE_DICTIONARY" not in chunk.encodings:
+                fail(f"row group {g} {name}: not dictionary-encoded ({chunk.encodings})")
             volts = plain.column(name).to_numpy()
-            for chunk in col.chunks:
-                if not np.array_equal(chunk.dictionary.to_numpy(), table_volts):
-                    fail(f"row group {g} {name}: the dictionary is not the code table")
-            code = np.concatenate([c.indices.to_numpy() for c in col.chunks]).astype(np.int64)
-            if not np.array_equal(volts, off + code * vpc):
+            real = (volts - off) / vpc
+            code = np.rint(real).astype(np.int64)
+            if np.any(code < 0) or np.any(code >= 2**bits) or not np.array_equal(volts, off + code * vpc):
                 fail(f"row group {g} {name}: volts are not offset + code * volts_per_code")
             if args.seed is not None:
                 key = np.uint64(args.seed) ^ ((frame.astype(np.uint64) << np.uint64(14)) | np.uint64(i))
