@@ -386,7 +386,11 @@ impl FrameParquetWriter {
 
 impl FrameSink for FrameParquetWriter {
     fn frame(&mut self, frame: &Frame<'_>) {
-        self.push(frame.index, frame.data());
+        // The data words are the last `data_words` of the frame (`Frame::data` without the
+        // call: it is not inlined across crates, and this runs once a frame).
+        let words = frame.words;
+        let data = &words[words.len().saturating_sub(self.data_words)..];
+        self.push(frame.index, data);
     }
 }
 
@@ -397,6 +401,7 @@ impl FrameParquetWriter {
             return;
         }
         let w = self.data_words;
+        debug_assert_eq!(codes.len(), w, "a frame of the format given to create");
         let row = &mut self.staging[self.staged * w..(self.staged + 1) * w];
         for (slot, &code) in row.iter_mut().zip(codes) {
             *slot = code as u16;
