@@ -17,7 +17,7 @@ pub fn frame_sync(data: &[u8]) {
     };
     let settings = SyncSettings {
         max_sync_errors: u32::from(sel & 3),
-        check: u32::from((sel >> 2) & 3),
+        check: 1 + u32::from((sel >> 2) & 3),
         flywheel: u32::from((sel >> 4) & 3),
     };
     let chunk = 1 + usize::from(sel >> 6) * 37;

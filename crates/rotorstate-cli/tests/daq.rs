@@ -418,7 +418,6 @@ fn decode_refuses_empty_and_special_files_naming_them() {
 }
 
 #[test]
-#[ignore = "open: on random bytes the streaming channels path now reports the ramp check before the validity census (bad-input case daq-channels-random-bytes)"]
 fn channels_refuses_a_zero_rate_random_bytes_and_an_empty_file() {
     let dir = tempfile::tempdir().unwrap();
     let card = BufferCard {

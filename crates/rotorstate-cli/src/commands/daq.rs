@@ -12,8 +12,8 @@ use indicatif::{ProgressBar, ProgressStyle};
 use rotorstate::daq::{
     calibrate, channel_of, code_of, code_to_volts, CarriageTracker, ChannelMap, ChannelMask,
     ChannelRole, DemuxCounts, Frame, FrameFormat, FrameFormatConfig, FrameSink, LoadCase,
-    PulseDetector, RampCheck, RampStats, ScanDemux, SyncSettings, SyncSummary, BALANCE_COMPONENTS,
-    MISSING_CODE, POSITION_PULSE_SPACING,
+    PulseDetector, RampCheck, RampReport, RampStats, ScanDemux, SyncSettings, SyncSummary,
+    BALANCE_COMPONENTS, MISSING_CODE, POSITION_PULSE_SPACING,
 };
 use rotorstate_io::telemetry::{decode_pcm_file_with, for_each_tagged_chunk, open_regular};
 use rotorstate_io::timeseries::{ColumnType, TimeSeriesWriter};
@@ -342,23 +342,35 @@ fn warn_if_mostly_lost(summary: &SyncSummary, raw: &std::path::Path) {
     }
 }
 
-/// Parse `2,3,7-17` into a channel mask.
+/// Parse `--mask`, e.g. `2,3,7-17`, into a channel mask: one clear line naming the option, the
+/// value and what was expected for a part that is not a channel number (0 to 63) or an
+/// increasing range of them.
 fn parse_mask(text: &str) -> Result<ChannelMask> {
+    const EXPECTED: &str = "expected channel numbers 0 to 63 and increasing ranges, e.g. 2,3,7-17";
+    let channel = |s: &str| -> Result<u32> {
+        match s.trim().parse::<u32>() {
+            Ok(c) if c <= u32::from(rotorstate::daq::MAX_CHANNEL) => Ok(c),
+            _ => bail!(
+                "--mask = {text}: \"{}\" is not a channel number ({EXPECTED})",
+                s.trim()
+            ),
+        }
+    };
     let mut ids = Vec::new();
     for part in text.split(',').map(str::trim).filter(|p| !p.is_empty()) {
         match part.split_once('-') {
             Some((a, b)) => {
-                let (a, b): (u32, u32) = (a.trim().parse()?, b.trim().parse()?);
+                let (a, b) = (channel(a)?, channel(b)?);
                 if a > b {
-                    bail!("--mask {part}: the range must increase");
+                    bail!("--mask = {text}: the range {part} does not increase ({EXPECTED})");
                 }
                 ids.extend(a..=b);
             }
-            None => ids.push(
-                part.parse()
-                    .with_context(|| format!("--mask: \"{part}\" is not a channel number"))?,
-            ),
+            None => ids.push(channel(part)?),
         }
+    }
+    if ids.is_empty() {
+        bail!("--mask = \"{text}\" names no channel ({EXPECTED})");
     }
     Ok(ChannelMask::from_channels(ids)?)
 }
@@ -387,6 +399,20 @@ fn check_scans_valid(
     }
     if 100 * valid < 99 * words {
         eprintln!("warning: {}: {doubt}", file.display());
+    }
+    Ok(())
+}
+
+/// Refuse a record in which the ramp never resets: less than one revolution (one ramp cycle) was
+/// recorded, so the span of the ramp — what tells a reset from telemetry lost across it
+/// (docs/model.md §8) — is not known, and neither a lost-data verdict nor anything per
+/// revolution would mean anything.
+fn check_ramp_cycle(file: &Path, ramp: &RampReport, scans: u64) -> Result<()> {
+    if ramp.resets == 0 {
+        bail!(
+            "{}: the ramp channel never resets in the {scans} scans: less than one revolution recorded, too short to check for lost telemetry (a whole ramp cycle is needed)",
+            file.display()
+        );
     }
     Ok(())
 }
@@ -582,6 +608,8 @@ fn channels(a: ChannelsArgs) -> Result<()> {
             .find(|c| c.role == Some(role))
             .map(|c| c.id)
     };
+    // Options are checked before the file is read.
+    let given_mask = a.mask.as_deref().map(parse_mask).transpose()?;
     let first = first_pass(&a.file, role(ChannelRole::Ramp))?;
     if first.words == 0 {
         bail!(
@@ -589,8 +617,8 @@ fn channels(a: ChannelsArgs) -> Result<()> {
             a.file.display()
         );
     }
-    let mask = match &a.mask {
-        Some(m) => parse_mask(m)?,
+    let mask = match given_mask {
+        Some(m) => m,
         None => ChannelMask::from_channels((0..64u32).filter(|&c| first.counts[c as usize] > 0))?,
     };
     let mut demux = ScanDemux::new(&mask)?;
@@ -604,9 +632,13 @@ fn channels(a: ChannelsArgs) -> Result<()> {
         .collect();
     let fs = a.rate;
     let ramp_slot = role(ChannelRole::Ramp).and_then(slot);
-    let mut ramp = ramp_slot
-        .map(|_| first.ramp.tracker(RampCheck::default()))
-        .transpose()?;
+    // What the ramp's first pass estimated is judged only after the validity census: on data
+    // that is no tagged-word recording at all, "the ramp does not rise" would blame the ramp.
+    let (mut ramp, ramp_error) = match ramp_slot.map(|_| first.ramp.tracker(RampCheck::default())) {
+        Some(Ok(t)) => (Some(t), None),
+        Some(Err(e)) => (None, Some(e)),
+        None => (None, None),
+    };
     let pulse_id = role(ChannelRole::OnePerRev)
         .filter(|&c| first.hi[usize::from(c)] > first.lo[usize::from(c)]);
     let pulse_slot = pulse_id.and_then(slot);
@@ -684,11 +716,17 @@ fn channels(a: ChannelsArgs) -> Result<()> {
     demux.finish(&mut on_scan)?;
     let counts = demux.counts().clone();
     check_scans_valid(&a.file, &counts, demux.channels().len(), &mask)?;
+    if let Some(e) = ramp_error {
+        bail!("{}: {e}", a.file.display());
+    }
+    let ramp = ramp.map(|r| r.finish());
+    if let Some(r) = &ramp {
+        check_ramp_cycle(&a.file, r, counts.scans)?;
+    }
     let speed_hz = match azimuth {
         Some(az) => az.finish(&mut writer)?,
         None => None,
     };
-    let ramp = ramp.map(|r| r.finish());
     if let Some(w) = writer {
         w.finish()?;
     }

@@ -26,12 +26,15 @@
 //! shifts in 9 bits, against a largest tolerance of 4).
 //!
 //! **No good frame is lost after lock is regained.** The synchroniser keeps the bits since the
-//! last sync found on the grid. On losing lock it searches again from one bit after that sync,
-//! so a bit slip costs no frame whose sync and following sync are intact; on reaching LOCK it
-//! emits the frames it verified during CHECK, starting with the candidate.
+//! last *confirmed* sync (the following sync of the last delivered frame; the last sync found
+//! on the grid if LOCK coasted further than `max(check, flywheel) + 2` frames on unconfirmed
+//! ones). On losing lock it searches again from one bit after that sync, so a bit slip costs no
+//! frame whose sync and following sync are intact — also when data on the old grid matched
+//! the pattern by chance after the slip; on reaching LOCK it emits the frames it verified
+//! during CHECK, starting with the candidate.
 //!
 //! **Frame indices and lost frames.** The first frame found is index 0. A frame found after a
-//! loss of lock gets the index of the last sync found on the grid plus the number of frame
+//! loss of lock gets the index of that sync plus the number of frame
 //! periods between them, rounded (bit slips shift frames by a few bits, far less than half a
 //! frame). Every frame period from index 0 to the end of the stream that was not delivered is
 //! *lost*: counted, and each run of them reported as a [`LostSpan`] with its first index and
@@ -41,7 +44,7 @@
 //! **Streaming.** [`FrameSynchronizer::feed`] takes chunks of any size; frames go to a
 //! [`FrameSink`] (a closure, or [`FrameCollector`]) as soon as the bits of their following sync
 //! have arrived, as a borrowed slice of one scratch buffer: nothing is allocated per frame, and
-//! the synchroniser keeps at most `(max(check, flywheel) + 3)` frames of bits besides the chunk.
+//! the synchroniser keeps at most `(2·max(check, flywheel) + 5)` frames of bits besides the chunk.
 //!
 //! The raw stream is packed most significant bit first (see [`super::format`]).
 
@@ -55,7 +58,9 @@ pub struct SyncSettings {
     /// Bits of the sync pattern allowed to differ for a sync to count as found.
     pub max_sync_errors: u32,
     /// Consecutive good syncs, one frame period apart, that CHECK requires after a candidate
-    /// before declaring LOCK (0: lock on the candidate).
+    /// before declaring LOCK: 1 to [`MAX_CHECK_OR_FLYWHEEL`]. Not 0: a lone match of the
+    /// pattern (random data offers one every few thousand bits) would set the frame grid, and
+    /// the index of every frame found after it, unconfirmed.
     pub check: u32,
     /// Consecutive missed syncs LOCK tolerates before dropping back to SEARCH.
     pub flywheel: u32,
@@ -80,10 +85,12 @@ impl SyncSettings {
     /// Check the settings against a frame format.
     ///
     /// The allowed sync errors must stay below a quarter of the pattern length: beyond that,
-    /// random data matches the pattern too often to search with.
+    /// random data matches the pattern too often to search with (compared in `u64`: any `u32`
+    /// is refused, none overflows). `check` must be 1 to [`MAX_CHECK_OR_FLYWHEEL`], `flywheel`
+    /// at most that.
     pub fn check_for(&self, format: &FrameFormat) -> Result<(), ConfigError> {
         let l = format.pattern_bits();
-        if self.max_sync_errors * 4 >= l {
+        if u64::from(self.max_sync_errors) * 4 >= u64::from(l) {
             return Err(ConfigError::Field {
                 field: "sync.max_sync_errors".into(),
                 value: self.max_sync_errors.to_string(),
@@ -104,6 +111,15 @@ impl SyncSettings {
                     ),
                 });
             }
+        }
+        if self.check == 0 {
+            return Err(ConfigError::Field {
+                field: "sync.check".into(),
+                value: "0".into(),
+                expected: format!(
+                    "must be between 1 and {MAX_CHECK_OR_FLYWHEEL} frames: a candidate sync must be confirmed one frame later before the frame grid is taken from it"
+                ),
+            });
         }
         for (name, v) in [("sync.check", self.check), ("sync.flywheel", self.flywheel)] {
             if v > MAX_CHECK_OR_FLYWHEEL {
@@ -301,8 +317,12 @@ pub struct FrameSynchronizer {
     /// Index and bit position of the last delivered frame.
     last_good: Option<(u64, u64)>,
     /// Index and bit position of the last sync found on the grid in LOCK (the frame may not
-    /// have been delivered: its following sync may be missing). SEARCH resumes after it.
+    /// have been delivered: its following sync may be missing; after a slip, the match may be
+    /// data that resembles the pattern on the old grid).
     last_sync: Option<(u64, u64)>,
+    /// Index and bit position of the last *confirmed* sync: the following sync of the last
+    /// delivered frame (two syncs one frame period apart). See [`Self::resume_point`].
+    last_confirmed: Option<(u64, u64)>,
     /// One past the index of the last lost frame counted (to merge adjacent runs).
     lost_end: Option<u64>,
     scratch: Vec<u32>,
@@ -438,7 +458,7 @@ impl FrameSynchronizer {
     /// A synchroniser for `format`, in SEARCH.
     pub fn new(format: FrameFormat, settings: SyncSettings) -> Result<Self, ConfigError> {
         settings.check_for(&format)?;
-        let keep = (u64::from(settings.check.max(settings.flywheel)) + 3) * format.frame_bits();
+        let keep = (2 * u64::from(settings.check.max(settings.flywheel)) + 5) * format.frame_bits();
         Ok(FrameSynchronizer {
             scratch: vec![0; format.words_per_frame()],
             buf: Vec::with_capacity((keep / 8) as usize + (1 << 16)),
@@ -448,6 +468,7 @@ impl FrameSynchronizer {
             state: State::Search { pos: 0 },
             last_good: None,
             last_sync: None,
+            last_confirmed: None,
             lost_end: None,
             summary: SyncSummary::default(),
         })
@@ -518,7 +539,7 @@ impl FrameSynchronizer {
         let keep_from = match self.state {
             State::Search { pos } => pos,
             State::Check { candidate, .. } => candidate,
-            State::Lock { next_pos, .. } => match self.last_sync {
+            State::Lock { next_pos, .. } => match self.resume_point() {
                 Some((_, p)) => (p + 1).min(next_pos),
                 None => next_pos,
             },
@@ -625,11 +646,23 @@ impl FrameSynchronizer {
     }
 
     /// Lock on the candidate frame at `candidate`. Its index counts the frame periods from the
-    /// last sync found on the grid (lost frames are counted when the next frame is delivered).
+    /// last sync found on the grid, rounded (lost frames are counted when the next frame is
+    /// delivered).
+    ///
+    /// The rounding may give the index of that sync itself: after a slip that inserted bits
+    /// (a burst) in frame `k`, LOCK went on reading the old grid, where the sync of frame `k + 1`
+    /// was missed but a later old-grid position can match by chance (the tolerance allows a few
+    /// bits); that false sync is the last one found, the true sync of the same frame a few bits
+    /// after it. Forcing one more period there would index every later frame one too high. The
+    /// index stays above that of the last delivered frame (which precedes the last sync on the
+    /// grid), so indices always increase.
     fn acquire(&mut self, candidate: u64, locked_at_bit: u64) {
         let f = self.format.frame_bits();
-        let index = match self.last_sync {
-            Some((i0, p0)) => i0 + ((candidate.saturating_sub(p0) + f / 2) / f).max(1),
+        let above_delivered = self.last_good.map_or(0, |(i, _)| i + 1);
+        let index = match self.resume_point() {
+            Some((i0, p0)) => {
+                (i0 + (candidate.saturating_sub(p0) + f / 2) / f).max(above_delivered)
+            }
             None => {
                 self.summary.leading_bits = Some(candidate);
                 0
@@ -696,7 +729,7 @@ impl FrameSynchronizer {
         if dropped {
             self.summary.lock_losses += 1;
             let (_, p0) = self
-                .last_sync
+                .resume_point()
                 .expect("LOCK always starts with a sync on the grid");
             self.state = State::Search { pos: p0 + 1 };
             true
@@ -736,6 +769,25 @@ impl FrameSynchronizer {
         self.summary.frames += 1;
         self.summary.sync_bit_errors += u64::from(errors);
         self.last_good = Some((index, pos));
+        self.last_confirmed = Some((index + 1, pos + self.format.frame_bits()));
+    }
+
+    /// Where SEARCH resumes after a loss of lock (one bit after it) and what the index of the
+    /// next frame found is counted from: the last confirmed sync when it lies within
+    /// `max(check, flywheel) + 2` frame periods of the last sync found on the grid, else that
+    /// sync (so that the bits kept stay bounded when LOCK coasts on unconfirmed syncs).
+    ///
+    /// Not simply the last sync found: after a burst inserted in frame `k`, LOCK goes on reading
+    /// the old grid, where data can match the pattern within the tolerance by chance. Resuming
+    /// after such a false sync would skip the intact frames sent between it and the slip, and
+    /// counting from it would misplace the index of every later frame.
+    fn resume_point(&self) -> Option<(u64, u64)> {
+        let reach = u64::from(self.settings.check.max(self.settings.flywheel) + 2)
+            * self.format.frame_bits();
+        match (self.last_confirmed, self.last_sync) {
+            (Some(c), Some(s)) if c.1 + reach >= s.1 => Some(c),
+            (_, s) => s,
+        }
     }
 }
 

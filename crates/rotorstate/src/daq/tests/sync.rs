@@ -173,8 +173,14 @@ fn check_recovery(t: &Telemetry, format: &FrameFormat, settings: SyncSettings, c
         // off: what must hold is that every data bit is read from its own place.
         let p = got.bit_position[i] as usize;
         let l = format.pattern_bits() as usize;
+        // One exception, which no synchroniser can see: damage (a burst of noise inserted in
+        // the frame) that itself reads as a sync within tolerance exactly one frame period after
+        // the frame's start. Then the frame must be delivered at its own start.
+        let forged_following = t.sync_errors_at(p + fb, format) <= tol
+            && !(0..l).all(|j| t.origin.get(p + fb + j) == Some(&Some((k + 1, j))));
         assert!(
-            (l..fb).all(|j| t.origin.get(p + j) == Some(&Some((k, j)))),
+            (l..fb).all(|j| t.origin.get(p + j) == Some(&Some((k, j))))
+                || (forged_following && p == t.starts[k]),
             "frame {k} delivered across a slip (at bit {p}, sent at {})",
             t.starts[k]
         );
@@ -183,7 +189,7 @@ fn check_recovery(t: &Telemetry, format: &FrameFormat, settings: SyncSettings, c
             "frame {k} delivered without its following sync"
         );
         assert_eq!(got.frame(i), &t.words_at(p, format)[..], "frame {k} words");
-        if !t.touched[k] {
+        if !t.touched[k] && !forged_following {
             assert_eq!(got.frame(i), &t.frames[k][..], "frame {k} words");
         }
     }
@@ -317,7 +323,6 @@ proptest! {
     /// Damage at known places (inverted bits, destroyed syncs, slips, bursts, dropouts,
     /// garbage): see `check_recovery` for what is asserted against the damage bookkeeping.
     #[test]
-#[ignore = "open: failed once with frame 39 delivered across a slip (bit 18124, sent at 18584) and passed on the next run; under investigation (session 3 note)"]
     fn recovers_every_frame_outside_the_damage(
         seed in any::<u64>(),
         tol in 0u32..3,
@@ -414,6 +419,67 @@ fn a_bit_slip_loses_exactly_the_slipped_frame() {
     for (i, &k) in want.iter().enumerate() {
         assert_eq!(got.frame(i), &t.frames[k][..], "frame {k}");
     }
+}
+
+/// The defect behind a failure of `recovers_every_frame_outside_the_damage` (frame 39
+/// delivered at bit 18124, one frame period before where frame 39 was sent): after a burst
+/// inserted in frame 20, LOCK reads the old grid, where frame 21's data happens to hold the
+/// sync words exactly at frame 22's old place. Before, SEARCH resumed after that false sync
+/// (intact frame 21 skipped, lost) and counted from it with at least one period more, so that
+/// every later frame was indexed one too high. Now it resumes after the last confirmed sync:
+/// only the burst's frame 20 and the unconfirmed last frame are lost. The oracle is the
+/// stream's construction (frame `k` sent with index `k`) and `check_recovery`'s bookkeeping.
+#[test]
+fn data_matching_the_sync_on_the_old_grid_after_a_burst_costs_no_intact_frame() {
+    let format = FrameFormat::prdl();
+    let mut t = prdl_stream(40, 6);
+    let fb = format.frame_bits() as usize;
+    let l = format.pattern_bits() as usize;
+    // Frame 21's words 42 and 43 (bits 420..440) are the two sync words: legitimate data.
+    let s21 = t.starts[21];
+    for i in 0..l {
+        t.bits[s21 + 420 + i] = (format.pattern() >> (l - 1 - i)) & 1 == 1;
+    }
+    t.frames[21][42] = 0x3F9;
+    t.frames[21][43] = 0x2B2;
+    let old_grid_22 = t.starts[20] + 2 * fb;
+    // A burst of 40 noise bits inside frame 20's data shifts frame 21 by 40 bits: its bits
+    // 420..440 now lie where frame 22 was to start.
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    let noise: Vec<bool> = (0..40).map(|_| rng.random()).collect();
+    t.splice(t.starts[20] + 300, 0, &noise);
+    assert_eq!(t.sync_errors_at(old_grid_22, &format), 0);
+    let settings = SyncSettings::default();
+    let (got, s) = decode_all(&format, settings, &to_bytes(&t.bits)).unwrap();
+    let want: Vec<u64> = (0..39).filter(|&k| k != 20).collect();
+    assert_eq!(got.index, want);
+    for (i, &k) in want.iter().enumerate() {
+        assert_eq!(got.frame(i), &t.frames[k as usize][..], "frame {k}");
+    }
+    let lost: Vec<(u64, u64)> = s.lost.iter().map(|l| (l.first_index, l.count)).collect();
+    assert_eq!(lost, vec![(20, 1), (39, 1)]);
+    for chunk in [1, 13, 1000] {
+        check_recovery(&t, &format, settings, chunk);
+    }
+}
+
+/// `check = 0` would lock on a lone match of the pattern; a tolerance of `u32::MAX` is refused
+/// without overflowing (it used to panic: multiply overflow).
+#[test]
+fn check_zero_and_a_huge_tolerance_are_refused() {
+    let e =
+        |s: SyncSettings| field_err(FrameSynchronizer::new(FrameFormat::prdl(), s).unwrap_err());
+    assert_eq!(
+        e(SyncSettings { check: 0, ..SyncSettings::default() }),
+        "sync.check = 0 must be between 1 and 64 frames: a candidate sync must be confirmed one frame later before the frame grid is taken from it"
+    );
+    assert!(e(SyncSettings {
+        max_sync_errors: u32::MAX,
+        ..SyncSettings::default()
+    })
+    .starts_with(
+        "sync.max_sync_errors = 4294967295 must be below a quarter of the 20-bit sync pattern"
+    ));
 }
 
 /// A destroyed sync loses its own frame and the one before it, whose confirmation it was (a
