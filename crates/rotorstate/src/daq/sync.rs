@@ -656,16 +656,24 @@ impl FrameSynchronizer {
     /// after it. Forcing one more period there would index every later frame one too high. The
     /// index stays above that of the last delivered frame (which precedes the last sync on the
     /// grid), so indices always increase.
+    ///
+    /// A candidate that rounds to the frame period of the sync it is counted from (less than
+    /// half a frame after it) claims a slot whose sync was already found there: at most one of
+    /// the two is real, and the one counted from is the confirmed one. Such a candidate is noise
+    /// that matched the pattern one frame period before a true sync (a burst, or the data of a
+    /// slipped frame), or a sync cut by a slip: its frame is not delivered (it is lost), and
+    /// LOCK starts at the next sync, which CHECK verified (`check ≥ 1`).
     fn acquire(&mut self, candidate: u64, locked_at_bit: u64) {
         let f = self.format.frame_bits();
         let above_delivered = self.last_good.map_or(0, |(i, _)| i + 1);
-        let index = match self.resume_point() {
+        let (index, same_slot) = match self.resume_point() {
             Some((i0, p0)) => {
-                (i0 + (candidate.saturating_sub(p0) + f / 2) / f).max(above_delivered)
+                let periods = (candidate.saturating_sub(p0) + f / 2) / f;
+                ((i0 + periods).max(above_delivered), periods == 0)
             }
             None => {
                 self.summary.leading_bits = Some(candidate);
-                0
+                (0, false)
             }
         };
         self.summary.lock_count += 1;
@@ -676,9 +684,10 @@ impl FrameSynchronizer {
                 locked_at_bit,
             });
         }
+        let skip = u64::from(same_slot);
         self.state = State::Lock {
-            next_pos: candidate,
-            next_index: index,
+            next_pos: candidate + skip * f,
+            next_index: index + skip,
             misses: 0,
         };
     }

@@ -40,11 +40,34 @@ fn to_bytes(bits: &[bool]) -> Vec<u8> {
     w.into_bytes()
 }
 
+/// `n` random bits before the first frame, none of which passes for a sync (within the largest
+/// tolerance) a whole number of frame periods before it: CHECK would confirm such a false sync
+/// with the true ones after it, and no synchroniser can tell that noise frame from frame 0 —
+/// the oracle's "frame `k` is index `k`" would not hold (the case behind the proptest seed
+/// `10158928902931502012`: a noise frame at bit 232, 460 bits before frame 0).
+fn leading_noise(format: &FrameFormat, n: usize, rng: &mut ChaCha8Rng) -> Vec<bool> {
+    let mut bits: Vec<bool> = (0..n).map(|_| rng.random()).collect();
+    let (l, fb) = (format.pattern_bits() as usize, format.frame_bits() as usize);
+    let widest = (format.pattern_bits() - 1) / 4;
+    for m in 1..=n / fb {
+        let at = n - m * fb;
+        let errors = (0..l)
+            .filter(|&i| bits[at + i] != ((format.pattern() >> (l - 1 - i)) & 1 == 1))
+            .count() as u32;
+        if errors <= widest {
+            for b in &mut bits[at..at + l] {
+                *b = !*b;
+            }
+        }
+    }
+    bits
+}
+
 impl Telemetry {
     fn new(format: &FrameFormat, n: usize, leading: usize, rng: &mut ChaCha8Rng) -> Self {
         let mut w = BitWriter::new();
-        for _ in 0..leading {
-            w.push_bit(rng.random());
+        for b in leading_noise(format, leading, rng) {
+            w.push_bit(b);
         }
         let mut frames = Vec::new();
         let mut starts = Vec::new();
