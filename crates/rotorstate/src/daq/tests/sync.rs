@@ -486,6 +486,43 @@ fn data_matching_the_sync_on_the_old_grid_after_a_burst_costs_no_intact_frame() 
     }
 }
 
+/// The other half of that failure: after the same burst, the slipped frame 20's own data holds
+/// the sync words (its words 4 and 5), exactly one frame period before frame 21's true sync.
+/// CHECK confirms that false candidate with the true syncs after it; it lies in the slot of frame
+/// 20, whose sync was already found: its frame (20's bits off their grid) must not be delivered.
+/// Before, it was delivered as frame 20 — or, counted with one period more, as frame 21, and
+/// every later frame one too high (the recorded failure: "frame 39 delivered at bit 18124,
+/// sent at 18584").
+#[test]
+fn noise_matching_the_sync_one_period_before_a_true_one_is_not_a_frame() {
+    let format = FrameFormat::prdl();
+    let mut t = prdl_stream(40, 8);
+    let fb = format.frame_bits() as usize;
+    let l = format.pattern_bits() as usize;
+    let s20 = t.starts[20];
+    for i in 0..l {
+        t.bits[s20 + 40 + i] = (format.pattern() >> (l - 1 - i)) & 1 == 1;
+    }
+    t.frames[20][4] = 0x3F9;
+    t.frames[20][5] = 0x2B2;
+    let mut rng = ChaCha8Rng::seed_from_u64(9);
+    let noise: Vec<bool> = (0..40).map(|_| rng.random()).collect();
+    t.splice(s20 + 300, 0, &noise);
+    assert_eq!(t.sync_errors_at(t.starts[21] - fb, &format), 0);
+    let settings = SyncSettings::default();
+    let (got, s) = decode_all(&format, settings, &to_bytes(&t.bits)).unwrap();
+    let want: Vec<u64> = (0..39).filter(|&k| k != 20).collect();
+    assert_eq!(got.index, want);
+    for (i, &k) in want.iter().enumerate() {
+        assert_eq!(got.frame(i), &t.frames[k as usize][..], "frame {k}");
+    }
+    let lost: Vec<(u64, u64)> = s.lost.iter().map(|l| (l.first_index, l.count)).collect();
+    assert_eq!(lost, vec![(20, 1), (39, 1)]);
+    for chunk in [1, 13, 1000] {
+        check_recovery(&t, &format, settings, chunk);
+    }
+}
+
 /// `check = 0` would lock on a lone match of the pattern; a tolerance of `u32::MAX` is refused
 /// without overflowing (it used to panic: multiply overflow).
 #[test]
