@@ -225,6 +225,8 @@ fn decode(a: DecodeArgs) -> Result<()> {
         check: a.check,
         flywheel: a.flywheel,
     };
+    // The options are checked before the file is opened (the synchroniser checks them again).
+    settings.check_for(&format)?;
     let data_words = format.data_words();
     let width = 2 + data_words;
     let (_, size) = open_regular(&a.raw)?;
