@@ -6,7 +6,7 @@
 //! exponent `x`, `10^−d` for `d` decimals) gives the rounding unit, and the metrics.json value
 //! must lie within half a unit of it. The printed precision itself is checked too ([`Fmt`]).
 
-use rotorstate::config::Config;
+use rotorstate::scenario::Config;
 use rotorstate::study::{self, Study, StudyKind, StudyOptions, ESTIMATED, TRUE};
 use serde_json::Value;
 

@@ -25,7 +25,7 @@ mod prdl;
 use serde::Serialize;
 use thiserror::Error;
 
-use crate::config::Setup;
+use crate::scenario::Setup;
 
 pub use bittanti::{
     bittanti_lovera, BittantiLoveraStudy, EstimatorRun, HarmonicComparison, IdentRow,

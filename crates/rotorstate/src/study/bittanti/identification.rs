@@ -9,7 +9,7 @@ use super::{
     BJ_TRANSIENT_SAMPLES, FAST_RATE, HARMONICS, IDENT_RATE, ROOT_STATION, TIP_STATION,
 };
 use crate::blade::{approximate_modes, BladeModes};
-use crate::config::Setup;
+use crate::scenario::Setup;
 use crate::estimate::{estimate_batch, Estimator};
 use crate::ident::{arx, pem, ArxOrders, FitReport, IoData, PemOptions, PemOrders, PolyModel};
 use crate::record::Derivative;

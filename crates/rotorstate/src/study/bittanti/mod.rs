@@ -14,7 +14,7 @@ use serde::Serialize;
 use super::common::StudyRecord;
 use super::{Stage, StudyError, StudyOptions};
 use crate::blade::BladeModes;
-use crate::config::Setup;
+use crate::scenario::Setup;
 use crate::estimate::{AlphaSpec, ComplexValue, ErrorMetric, InverseFilter, InverseFilterSpec};
 use crate::sim::MeasurementSpec;
 

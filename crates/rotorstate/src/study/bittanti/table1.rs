@@ -6,7 +6,7 @@ use serde::Serialize;
 
 use super::{cv, run_setup, FAST_RATE, HARMONICS, ROOT_STATION, TIP_STATION};
 use crate::blade::BladeModes;
-use crate::config::Setup;
+use crate::scenario::Setup;
 use crate::estimate::{fit_harmonics, Arrangement, ComplexValue, HarmonicEstimatorSpec};
 use crate::record::Derivative;
 use crate::study::common::{simulate, unwrap, Run};

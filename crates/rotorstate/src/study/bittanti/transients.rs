@@ -7,7 +7,7 @@ use super::{
     cv, design_inverse, radii, run_setup, FAST_RATE, HARMONICS, ROOT_STATION, TIP_STATION,
 };
 use crate::blade::BladeModes;
-use crate::config::Setup;
+use crate::scenario::Setup;
 use crate::estimate::{
     estimate_batch, fit_harmonics, ComplexValue, Estimator, KinematicObserverSpec, ObserverGains,
 };
