@@ -2,8 +2,8 @@
 //! own column names, RMS and the named records the studies return for plots and files.
 
 use super::StudyError;
-use crate::scenario::Setup;
 use crate::record::{Column, Derivative, Record, RecordError, Series};
+use crate::scenario::Setup;
 use crate::sim::{MemorySink, RunSummary, Simulation};
 
 /// A study's time series: the file stem it is written under (`transient_inverse_k2`, …) and the

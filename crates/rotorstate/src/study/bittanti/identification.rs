@@ -9,12 +9,12 @@ use super::{
     BJ_TRANSIENT_SAMPLES, FAST_RATE, HARMONICS, IDENT_RATE, ROOT_STATION, TIP_STATION,
 };
 use crate::blade::{approximate_modes, BladeModes};
-use crate::scenario::Setup;
 use crate::estimate::{estimate_batch, Estimator};
 use crate::ident::{arx, pem, ArxOrders, FitReport, IoData, PemOptions, PemOrders, PolyModel};
 use crate::record::Derivative;
 use crate::rotor::pitch::schroeder_phases;
 use crate::rotor::{PitchInput, PitchSignal, PitchTarget};
+use crate::scenario::Setup;
 use crate::sim::measurement::record_through_chain;
 use crate::sim::MeasurementSpec;
 use crate::study::common::{

@@ -14,8 +14,8 @@ use serde::Serialize;
 use super::common::StudyRecord;
 use super::{Stage, StudyError, StudyOptions};
 use crate::blade::BladeModes;
-use crate::scenario::Setup;
 use crate::estimate::{AlphaSpec, ComplexValue, ErrorMetric, InverseFilter, InverseFilterSpec};
+use crate::scenario::Setup;
 use crate::sim::MeasurementSpec;
 
 pub use identification::{IdentRow, Identification, IdentificationVerdict};

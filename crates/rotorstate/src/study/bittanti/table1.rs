@@ -6,9 +6,9 @@ use serde::Serialize;
 
 use super::{cv, run_setup, FAST_RATE, HARMONICS, ROOT_STATION, TIP_STATION};
 use crate::blade::BladeModes;
-use crate::scenario::Setup;
 use crate::estimate::{fit_harmonics, Arrangement, ComplexValue, HarmonicEstimatorSpec};
 use crate::record::Derivative;
+use crate::scenario::Setup;
 use crate::study::common::{simulate, unwrap, Run};
 use crate::study::{Stage, StudyError, StudyOptions};
 

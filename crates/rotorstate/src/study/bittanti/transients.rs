@@ -7,11 +7,11 @@ use super::{
     cv, design_inverse, radii, run_setup, FAST_RATE, HARMONICS, ROOT_STATION, TIP_STATION,
 };
 use crate::blade::BladeModes;
-use crate::scenario::Setup;
 use crate::estimate::{
     estimate_batch, fit_harmonics, ComplexValue, Estimator, KinematicObserverSpec, ObserverGains,
 };
 use crate::record::Derivative;
+use crate::scenario::Setup;
 use crate::study::common::{
     rms_diff, simulate, study_record, unwrap, Run, StudyRecord, ESTIMATED, TRUE,
 };
