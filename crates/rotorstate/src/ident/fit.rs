@@ -210,11 +210,7 @@ impl Identified {
     pub fn warnings(&self) -> Vec<String> {
         let mut out = Vec::new();
         if !self.is_stable() {
-            out.push(super::report::unstable_warning(
-                self.family,
-                self.largest_pole,
-                "a pole",
-            ));
+            out.push(unstable_warning(self.family, self.largest_pole, "a pole"));
         }
         if let Some(s) = &self.search {
             if s.convergence == Convergence::MaxIterations {
@@ -332,4 +328,14 @@ mod tests {
         let e = ModelSpec::from_orders(Family::Armax, &[2, 2, -1, 1], 1, o).unwrap_err();
         assert_eq!(e.to_string(), "orders: nc = -1 must be between 0 and 1000");
     }
+}
+
+/// The sentence of an unstable model.
+pub(crate) fn unstable_warning(family: Family, largest_pole: f64, what: &str) -> String {
+    format!(
+        "the identified {} model is unstable ({what} of magnitude {largest_pole:.4} ≥ 1): its \
+         simulation diverges and its simulation fit means nothing; try other orders, a lower \
+         sample rate (resample) or more data",
+        family.label()
+    )
 }

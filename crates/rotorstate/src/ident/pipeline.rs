@@ -5,12 +5,12 @@
 //! [`crate::record::blade_azimuth`], the column names from [`crate::record::Column`].
 
 use super::azimuth::{column, AzimuthSource, RotorAzimuth};
-use super::fit::{Family, Fit, ModelSpec};
+use super::fit::{unstable_warning, Family, Fit, ModelSpec};
 use super::model::parameter_names;
 use super::report::{
     companion, eigenvalues, floquet_multipliers, largest, parameters_with_errors,
-    periodic_state_matrix, poly_values, samples_per_revolution, unstable_warning, FitFigures,
-    FittedModel, IdentReport, Parameter, Pole, RotorFigures,
+    periodic_state_matrix, poly_values, samples_per_revolution, FitFigures, FittedModel,
+    IdentReport, Parameter, Pole, RotorFigures,
 };
 use super::{
     fit_percent, fit_periodic, parx, validate, ArxOrders, FourierCoefficient, IdentError, IoData,

@@ -262,16 +262,6 @@ pub(crate) fn largest(roots: &[Complex64]) -> f64 {
     roots.iter().map(|r| r.norm()).fold(0.0, f64::max)
 }
 
-/// The sentence of an unstable model.
-pub(crate) fn unstable_warning(family: Family, largest_pole: f64, what: &str) -> String {
-    format!(
-        "the identified {} model is unstable ({what} of magnitude {largest_pole:.4} ≥ 1): its \
-         simulation diverges and its simulation fit means nothing; try other orders, a lower \
-         sample rate (resample) or more data",
-        family.label()
-    )
-}
-
 /// Samples per revolution at rotor speed `omega` (rad/s) and sample time `ts` (s), at least 1.
 pub(crate) fn samples_per_revolution(omega: f64, ts: f64) -> usize {
     ((2.0 * PI / (omega * ts)).round() as usize).max(1)
