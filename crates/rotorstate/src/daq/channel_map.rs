@@ -102,14 +102,49 @@ pub struct ChannelConfig {
     pub sensor: Option<i64>,
 }
 
-/// A channel map as written.
+/// A channel map as written. The map may be one file with the rotor's configuration (a *rig
+/// file*, read by `daq channels --map rig.toml` and by `estimate --config rig.toml`): the
+/// configuration's sections ([`RIG_SECTIONS`]) are then passed over here — the configuration
+/// reader checks them — and any other key is refused.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ChannelMapConfig {
     /// The channels.
     #[serde(default)]
     pub channel: Vec<ChannelConfig>,
+    #[serde(default)]
+    rotor: Option<toml::Value>,
+    #[serde(default)]
+    air: Option<toml::Value>,
+    #[serde(default)]
+    blade: Option<toml::Value>,
+    #[serde(default)]
+    sensors: Option<toml::Value>,
+    #[serde(default)]
+    flight: Option<toml::Value>,
+    #[serde(default)]
+    simulation: Option<toml::Value>,
+    #[serde(default)]
+    initial: Option<toml::Value>,
+    #[serde(default)]
+    pitch: Option<toml::Value>,
+    #[serde(default)]
+    measurement: Option<toml::Value>,
 }
+
+/// The configuration sections a channel map passes over when it shares a file with the rotor's
+/// configuration (docs/model.md §8.3, §10).
+pub const RIG_SECTIONS: [&str; 9] = [
+    "rotor",
+    "air",
+    "blade",
+    "sensors",
+    "flight",
+    "simulation",
+    "initial",
+    "pitch",
+    "measurement",
+];
 
 /// A checked channel.
 #[derive(Debug, Clone, PartialEq)]
@@ -414,6 +449,19 @@ mod placement_tests {
 
     fn map(extra: &str) -> Result<ChannelMap, ConfigError> {
         ChannelMap::from_toml(&format!("[[channel]]\nid = 10\nname = \"accel\"\n{extra}"))
+    }
+
+    #[test]
+    fn a_rig_file_holds_the_configuration_beside_the_map_and_other_keys_are_refused() {
+        let rig = "[rotor]\nblades = 4\n[sensors]\nstations = [0.5]\n[[pitch]]\nkind = \"step\"\n\
+                   [[channel]]\nid = 10\nname = \"acc\"\nrole = \"blade-acceleration\"\n\
+                   unit = \"m/s^2\"\nblade = 1\nsensor = 1\n";
+        let m = ChannelMap::from_toml(rig).unwrap();
+        assert_eq!(m.channels()[0].column_name(), "b1_acc1_mps2");
+        let e = ChannelMap::from_toml("[rotr]\nblades = 4\n[[channel]]\nid = 1\nname = \"a\"\n")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("rotr"), "{e}");
     }
 
     #[test]

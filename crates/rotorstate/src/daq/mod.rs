@@ -35,6 +35,7 @@ pub use balance::{
 };
 pub use channel_map::{
     Channel, ChannelConfig, ChannelMap, ChannelMapConfig, ChannelRole, PRDL_CHANNEL_MAP,
+    RIG_SECTIONS,
 };
 pub use error::DaqError;
 pub use format::{

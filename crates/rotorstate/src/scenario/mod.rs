@@ -69,6 +69,10 @@ pub struct Config {
     /// `[measurement]`: noise, anti-alias filter, resampling, ADC, sensor location error.
     #[serde(default)]
     pub measurement: MeasurementConfig,
+    /// `[[channel]]`: the rig's channel map when it shares the file (a *rig file*,
+    /// docs/model.md §8.3); read and checked by `daq channels --map`, not used by the model.
+    #[serde(default)]
+    pub channel: Vec<crate::daq::ChannelConfig>,
 }
 
 /// The checked parameters of a configuration, in SI.

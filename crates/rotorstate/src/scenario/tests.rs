@@ -215,3 +215,20 @@ fn integrator_and_start_are_read_as_their_choices() {
         "--set simulation.integrator=euler: unknown variant `euler`, expected `rk4` or `heun`"
     );
 }
+
+/// The channel map of a rig file passes over exactly the configuration's sections: serde's
+/// "expected one of" list for an unknown section is the list of `Config`'s fields.
+#[test]
+fn the_channel_maps_rig_sections_are_the_configurations_sections() {
+    let e = toml::from_str::<Config>("[zzz]\n").unwrap_err().to_string();
+    let listed = e.split("expected one of").nth(1).expect(&e);
+    let mut fields: Vec<&str> = listed.split('`').skip(1).step_by(2).collect();
+    fields.sort_unstable();
+    let mut expected: Vec<&str> = crate::daq::RIG_SECTIONS
+        .iter()
+        .copied()
+        .chain(["channel"])
+        .collect();
+    expected.sort_unstable();
+    assert_eq!(fields, expected);
+}
