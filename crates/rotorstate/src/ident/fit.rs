@@ -268,6 +268,16 @@ impl Fit for ModelSpec {
     }
 }
 
+/// The sentence of an unstable model.
+pub(crate) fn unstable_warning(family: Family, largest_pole: f64, what: &str) -> String {
+    format!(
+        "the identified {} model is unstable ({what} of magnitude {largest_pole:.4} ≥ 1): its \
+         simulation diverges and its simulation fit means nothing; try other orders, a lower \
+         sample rate (resample) or more data",
+        family.label()
+    )
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -328,14 +338,4 @@ mod tests {
         let e = ModelSpec::from_orders(Family::Armax, &[2, 2, -1, 1], 1, o).unwrap_err();
         assert_eq!(e.to_string(), "orders: nc = -1 must be between 0 and 1000");
     }
-}
-
-/// The sentence of an unstable model.
-pub(crate) fn unstable_warning(family: Family, largest_pole: f64, what: &str) -> String {
-    format!(
-        "the identified {} model is unstable ({what} of magnitude {largest_pole:.4} ≥ 1): its \
-         simulation diverges and its simulation fit means nothing; try other orders, a lower \
-         sample rate (resample) or more data",
-        family.label()
-    )
 }
