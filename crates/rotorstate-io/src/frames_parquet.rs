@@ -1,4 +1,5 @@
-//! Decoded PCM frames straight to Parquet at the speed of the raw stream (docs/model.md §8):
+//! Decoded PCM frames straight to Parquet at the speed of the raw stream (docs/model.md §8,
+//! the file layout and encodings in §11.1):
 //! the writer of `rotorstate daq decode --out x.parquet`.
 //!
 //! The table is the one [`crate::timeseries::TimeSeriesWriter`] would write from rows
@@ -553,7 +554,7 @@ fn rle_bitpacked_header(bits: u8, groups: usize) -> Vec<u8> {
 
 /// `DELTA_BINARY_PACKED` encoding of `values` (as `INT64`): blocks of 128 values in 4
 /// miniblocks of 32, each delta minus the block's smallest, bit-packed at the miniblock's
-/// width (Parquet format, Encodings.md).
+/// width (docs/model.md §11.1).
 fn delta_binary_packed(values: &[u64], out: &mut Vec<u8>) {
     const BLOCK: usize = 128;
     const MINI: usize = 32;
