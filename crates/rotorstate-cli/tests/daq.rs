@@ -481,20 +481,11 @@ fn channels_refuses_a_zero_rate_random_bytes_and_an_empty_file() {
 /// channel `c` of scan `k` the code `(3k + c) mod 1024`. Scans listed in `lose` (scan, channel)
 /// lose that word.
 fn prdl_tagged(scans: u64, lose: &[(u64, u8)]) -> Vec<u16> {
-    let card = BufferCard {
-        mask: ChannelMask::from_channels((2..=3).chain(7..=17)).unwrap(),
-        divide: 1,
-        first_channel: 1,
-    };
+    let card = rotorstate::daq::synthetic_tagged_card();
     let mut words = Vec::new();
     let mut frame = Vec::new();
     for k in 0..scans {
-        let phase = (k % 250) as u32;
-        let mut data: Vec<u32> = (1..=44u32)
-            .map(|c| ((3 * k + u64::from(c)) % 1024) as u32)
-            .collect();
-        data[1] = if phase < 10 { 1000 } else { 0 };
-        data[2] = phase * 4;
+        let data = rotorstate::daq::synthetic_tagged_scan(k);
         frame.clear();
         card.tag_frame(k, &data, &mut frame);
         words.extend(

@@ -24,8 +24,8 @@ use std::io::{BufWriter, Read, Write};
 use std::time::Instant;
 
 use rotorstate::daq::{
-    channel_of, words_to_le_bytes, BufferCard, ChannelMask, Frame, FrameFormat, FrameSynchronizer,
-    SyncSettings, SyntheticRecording,
+    channel_of, words_to_le_bytes, Frame, FrameFormat, FrameSynchronizer, SyncSettings,
+    SyntheticRecording,
 };
 
 const CHUNK: usize = 4 << 20;
@@ -143,22 +143,13 @@ fn copy(path: &str) {
 }
 
 fn tagged(path: &str, mib: u64) {
-    let card = BufferCard {
-        mask: ChannelMask::from_channels((2..=3).chain(7..=17)).expect("PRDL channels"),
-        divide: 1,
-        first_channel: 1,
-    };
+    let card = rotorstate::daq::synthetic_tagged_card();
     // 13 words of 2 bytes a scan.
     let scans = mib * (1 << 20) / 26;
     let mut f = BufWriter::new(File::create(path).expect("create"));
     let (mut words, mut frame, mut lost) = (Vec::new(), Vec::new(), 0u64);
     for k in 0..scans {
-        let phase = (k % 250) as u32;
-        let mut data: Vec<u32> = (1..=44u32)
-            .map(|c| ((3 * k + u64::from(c)) % 1024) as u32)
-            .collect();
-        data[1] = if phase < 10 { 1000 } else { 0 };
-        data[2] = phase * 4;
+        let data = rotorstate::daq::synthetic_tagged_scan(k);
         frame.clear();
         card.tag_frame(k, &data, &mut frame);
         let lose = k % 100_000 == 500;

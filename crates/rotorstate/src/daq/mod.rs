@@ -53,7 +53,9 @@ pub use sync::{
     decode_all, Frame, FrameCollector, FrameSink, FrameSynchronizer, LockEvent, LostSpan,
     SyncSettings, SyncState, SyncSummary, MAX_CHECK_OR_FLYWHEEL, MAX_RECORDED_EVENTS,
 };
-pub use synthetic::{RecordingTruth, SyntheticRecording};
+pub use synthetic::{
+    synthetic_tagged_card, synthetic_tagged_scan, RecordingTruth, SyntheticRecording,
+};
 pub use tagged::{
     census, channel_of, code_of, code_to_volts, demultiplex, getchn, tag, words_from_le_bytes,
     words_to_le_bytes, BufferCard, ChannelCensus, ChannelMask, ChannelRecord, Demux, DemuxCounts,

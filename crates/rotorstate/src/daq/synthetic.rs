@@ -274,3 +274,28 @@ impl SyntheticRecording {
         bits
     }
 }
+
+/// The buffer card of the synthetic tagged-word recording: PRDL channels 2, 3 and 7–17 enabled,
+/// every frame passed, data word 0 is channel 1.
+pub fn synthetic_tagged_card() -> super::tagged::BufferCard {
+    super::tagged::BufferCard {
+        mask: super::tagged::ChannelMask::from_channels((2..=3).chain(7..=17))
+            .expect("PRDL channels are 6-bit identifiers"),
+        divide: 1,
+        first_channel: 1,
+    }
+}
+
+/// The 44 data words of scan `k` of the synthetic tagged-word recording at 1000 Hz: channel 2 a
+/// 1/rev pulse at 4 Hz (code 1000 for the first 10 samples of every 250, else 0), channel 3 a
+/// ramp of 4 codes a sample restarting at every pulse, and channel `c` otherwise the code
+/// `(3k + c) mod 1024`.
+pub fn synthetic_tagged_scan(k: u64) -> Vec<u32> {
+    let phase = (k % 250) as u32;
+    let mut data: Vec<u32> = (1..=44u32)
+        .map(|c| ((3 * k + u64::from(c)) % 1024) as u32)
+        .collect();
+    data[1] = if phase < 10 { 1000 } else { 0 };
+    data[2] = phase * 4;
+    data
+}
