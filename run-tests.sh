@@ -50,13 +50,17 @@ else
         scratch="$(mktemp -d)"
         trap 'rm -rf "$log" "$scratch"' EXIT
         for t in "${fuzz_targets[@]}"; do
-            # Start from the committed seeds (if any) in a scratch directory: what the run adds
-            # to the corpus is not kept.
+            # Start from the committed seeds (if any) and the past findings
+            # (corpus/<target>_regressions, also replayed by the seeded-corpus test) in a scratch
+            # directory: what the run adds to the corpus is not kept. An input that takes over
+            # 10 s is a hang and fails the run, as a crash does.
             rm -rf "${scratch:?}"/*
-            if [[ -d "corpus/$t" ]]; then cp -a "corpus/$t/." "$scratch/"; fi
+            for seeds in "corpus/$t" "corpus/${t}_regressions"; do
+                if [[ -d "$seeds" ]]; then cp -a "$seeds/." "$scratch/"; fi
+            done
             echo "fuzz $t for ${fuzz_seconds} s"
             if ! cargo +nightly fuzz run "$t" "$scratch" -- \
-                -max_total_time="$fuzz_seconds" -max_len=8192 -print_final_stats=1 >"$log" 2>&1; then
+                -max_total_time="$fuzz_seconds" -max_len=8192 -timeout=10 -print_final_stats=1 >"$log" 2>&1; then
                 tail -n 40 "$log"
                 echo "fuzz target $t FAILED; the crashing input is under fuzz/artifacts/$t/"
                 exit 1

@@ -76,3 +76,17 @@ fn uff58_on_a_seeded_corpus() {
         rotorstate_fuzz::uff58(&mutate(&mut rng, s));
     }
 }
+
+/// Inputs a cargo-fuzz run once found to crash or hang, kept under `fuzz/corpus/*_regressions/`
+/// and replayed here on every test run.
+#[test]
+fn frame_sync_on_past_fuzz_findings() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("corpus/frame_sync_regressions");
+    let mut n = 0;
+    for entry in std::fs::read_dir(&dir).expect("regression corpus folder") {
+        let data = std::fs::read(entry.expect("folder entry").path()).expect("readable input");
+        rotorstate_fuzz::frame_sync(&data);
+        n += 1;
+    }
+    assert!(n > 0, "no regression inputs under {}", dir.display());
+}

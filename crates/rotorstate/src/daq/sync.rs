@@ -31,7 +31,9 @@
 //! ones). On losing lock it searches again from one bit after that sync, so a bit slip costs no
 //! frame whose sync and following sync are intact — also when data on the old grid matched
 //! the pattern by chance after the slip; on reaching LOCK it emits the frames it verified
-//! during CHECK, starting with the candidate.
+//! during CHECK, starting with the candidate. SEARCH never resumes before the candidate of the
+//! lock just lost, so every LOCK starts further into the stream than the one before it and any
+//! stream is decoded in time linear in its length.
 //!
 //! **Frame indices and lost frames.** The first frame found is index 0. A frame found after a
 //! loss of lock gets the index of that sync plus the number of frame
@@ -323,6 +325,9 @@ pub struct FrameSynchronizer {
     /// Index and bit position of the last *confirmed* sync: the following sync of the last
     /// delivered frame (two syncs one frame period apart). See [`Self::resume_point`].
     last_confirmed: Option<(u64, u64)>,
+    /// Bit position of the candidate the current (or last) LOCK started from: SEARCH after a
+    /// loss of lock resumes after it at the earliest, so every lock starts further on.
+    lock_candidate: Option<u64>,
     /// One past the index of the last lost frame counted (to merge adjacent runs).
     lost_end: Option<u64>,
     scratch: Vec<u32>,
@@ -469,6 +474,7 @@ impl FrameSynchronizer {
             last_good: None,
             last_sync: None,
             last_confirmed: None,
+            lock_candidate: None,
             lost_end: None,
             summary: SyncSummary::default(),
         })
@@ -685,6 +691,7 @@ impl FrameSynchronizer {
             });
         }
         let skip = u64::from(same_slot);
+        self.lock_candidate = Some(candidate);
         self.state = State::Lock {
             next_pos: candidate + skip * f,
             next_index: index + skip,
@@ -740,7 +747,15 @@ impl FrameSynchronizer {
             let (_, p0) = self
                 .resume_point()
                 .expect("LOCK always starts with a sync on the grid");
-            self.state = State::Search { pos: p0 + 1 };
+            // Not before the candidate of this lock: a LOCK that delivered nothing leaves the
+            // confirmed sync where it was, and searching from there again would find the same
+            // candidate and the same LOCK for ever (a fuzz finding:
+            // fuzz/corpus/frame_sync_regressions/). Positions between are no loss: the search
+            // that found this candidate had passed over them.
+            let after_candidate = self.lock_candidate.map_or(0, |c| c + 1);
+            self.state = State::Search {
+                pos: (p0 + 1).max(after_candidate),
+            };
             true
         } else {
             self.state = State::Lock {
