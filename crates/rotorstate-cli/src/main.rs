@@ -38,7 +38,7 @@ enum Command {
     /// The lab data path: decode PCM telemetry, extract tagged-word channels.
     Daq(commands::daq::Args),
     /// Calibrations: the sting balance.
-    Calibrate(commands::daq::CalibrateArgs),
+    Calibrate(commands::calibrate::CalibrateArgs),
     /// Import a blade from another tool's file (OpenFAST ElastoDyn) as configuration text.
     Import(commands::import::Args),
     /// List or print the embedded configurations.
@@ -144,7 +144,7 @@ fn main() {
         Command::Identify(a) => commands::identify::run(a),
         Command::Spectrum(a) => commands::spectrum::run(a),
         Command::Daq(a) => commands::daq::run(a),
-        Command::Calibrate(a) => commands::daq::calibrate_command(a),
+        Command::Calibrate(a) => commands::calibrate::calibrate_command(a),
         Command::Import(a) => commands::import::run(a),
         Command::Preset(a) => commands::preset::run(a),
         Command::ModalTest(a) => commands::modal_test::run(a),

@@ -1,5 +1,4 @@
-//! `rotorstate daq decode | channels` and `rotorstate calibrate balance`: the lab data path
-//! (docs/model.md §8).
+//! `rotorstate daq decode | channels`: the lab data path (docs/model.md §8).
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -10,17 +9,19 @@ use std::io::IsTerminal;
 
 use indicatif::{ProgressBar, ProgressStyle};
 use rotorstate::daq::{
-    calibrate, channel_of, code_of, code_to_volts, CarriageTracker, ChannelMap, ChannelMask,
-    ChannelRole, DemuxCounts, Frame, FrameFormat, FrameFormatConfig, FrameSink, LoadCase,
-    PulseDetector, RampCheck, RampReport, RampStats, ScanDemux, SyncSettings, SyncSummary,
-    BALANCE_COMPONENTS, MISSING_CODE, POSITION_PULSE_SPACING,
+    code_to_volts, ChannelMap, ChannelMask, ChannelsError, ChannelsReport, ChannelsRun,
+    ChannelsSink, ChannelsSpec, ChannelsWarning, Frame, FrameFeed, FrameFormat, FrameFormatConfig,
+    FrameSink, SyncSettings, SyncSummary,
 };
+use rotorstate::record::Record;
 use rotorstate_io::frames_parquet::FrameParquetWriter;
-use rotorstate_io::telemetry::{decode_pcm_file_with, for_each_tagged_chunk, open_regular};
+use rotorstate_io::telemetry::{
+    decode_pcm_file, decode_pcm_file_with, for_each_tagged_chunk, open_regular,
+};
 use rotorstate_io::timeseries::{ColumnType, TimeSeriesWriter};
 use serde_json::json;
 
-use crate::common::{print_json, write_text};
+use crate::common::print_json;
 
 /// Arguments of `rotorstate daq`.
 #[derive(clap::Args, Debug)]
@@ -33,8 +34,9 @@ pub struct Args {
 enum Action {
     /// Decode a raw PCM bit stream into frames: lost frames counted and located, words in volts.
     Decode(DecodeArgs),
-    /// Extract the channels of a buffer-card tagged-word file, with engineering units from a
-    /// channel map, lost-data check from the ramp, rotor speed from the 1/rev pulse.
+    /// Extract the channels of a buffer-card tagged-word file (or of a PCM file, `--format`),
+    /// with engineering units from a channel map, lost-data check from the ramp, rotor speed
+    /// from the 1/rev pulse.
     Channels(ChannelsArgs),
 }
 
@@ -69,19 +71,27 @@ struct DecodeArgs {
 
 #[derive(clap::Args, Debug)]
 struct ChannelsArgs {
-    /// The tagged-word file (16-bit little-endian words, channel id in the top 6 bits).
+    /// The recording: a tagged-word file (16-bit little-endian words, channel id in the top 6
+    /// bits), or a raw PCM bit stream with `--format prdl|FILE.toml`.
     file: PathBuf,
+    /// What the file is: `tagged` (the buffer card's tagged words), or the frame format of a
+    /// PCM bit stream — `prdl` or a TOML frame-format file as for `daq decode` — decoded with
+    /// the synchroniser's default settings; data word i is channel i + 1.
+    #[arg(long, default_value = "tagged")]
+    format: String,
     /// Channels the buffer card passed, e.g. 2,3,7-17 (default: every channel found).
     #[arg(long)]
     mask: Option<String>,
     /// Channel map: `prdl` or a TOML file (`[[channel]] id, name, unit, gain/offset or polynomial, role`).
     #[arg(long, default_value = "prdl")]
     map: String,
-    /// Sample rate of each channel, Hz (the frame rate over the frame-clock divide).
+    /// Sample rate of each channel, Hz (the frame rate over the frame-clock divide; of a PCM
+    /// file, the frame rate).
     #[arg(long, default_value_t = 1000.0)]
     rate: f64,
     /// Output (.parquet or .csv): `time_s`, `azimuth_rad` (from the 1/rev channel), and one
-    /// column per mapped channel `{name}_{unit}`.
+    /// column per mapped channel: `b{k}_acc{i}_mps2` / `b{k}_pitch_rad` for a channel the map
+    /// places on a blade, `{name}_{unit}` otherwise.
     #[arg(long)]
     out: Option<PathBuf>,
     /// Print the summary as JSON.
@@ -430,400 +440,213 @@ fn parse_mask(text: &str) -> Result<ChannelMask> {
     Ok(ChannelMask::from_channels(ids)?)
 }
 
-/// Refuse a record in which most words do not form complete scans of the enabled channels:
-/// random bytes, the wrong mask, or a recording mostly lost. Below half, nothing derived from it
-/// would mean anything (an error); below 99 %, a `warning:` line names the doubt.
-fn check_scans_valid(
-    file: &std::path::Path,
-    counts: &DemuxCounts,
-    channels: usize,
-    mask: &ChannelMask,
-) -> Result<()> {
-    let words = counts.words;
-    let valid = (counts.scans - counts.incomplete_scans) * channels as u64;
-    let share = 100.0 * valid as f64 / words.max(1) as f64;
-    let doubt = format!(
-        "only {share:.1} % of the {words} words form complete scans of the channels {mask} ({} of {} scans incomplete, {} words of other channels)",
-        counts.incomplete_scans, counts.scans, counts.unexpected
-    );
-    if 2 * valid < words {
-        bail!(
-            "{}: {doubt}: not a tagged-word recording of these channels, or mostly lost; give the right --mask or file",
-            file.display()
-        );
+/// The channel map named by `--map`: `prdl` or a channel-map (or rig) file.
+fn channel_map(spec: &str) -> Result<ChannelMap> {
+    if spec == "prdl" {
+        return Ok(ChannelMap::prdl());
     }
-    if 100 * valid < 99 * words {
-        eprintln!("warning: {}: {doubt}", file.display());
-    }
-    Ok(())
+    let text = rotorstate_io::input::read_input_text(
+        Path::new(spec),
+        rotorstate_io::input::TEXT_LIMIT,
+        "a channel map",
+    )
+    .with_context(|| format!("--map {spec}: not `prdl`, so a channel-map file"))?;
+    ChannelMap::from_toml(&text).with_context(|| spec.to_string())
 }
 
-/// Refuse a record in which the ramp never resets: less than one revolution (one ramp cycle) was
-/// recorded, so the span of the ramp — what tells a reset from telemetry lost across it
-/// (docs/model.md §8) — is not known, and neither a lost-data verdict nor anything per
-/// revolution would mean anything.
-fn check_ramp_cycle(file: &Path, ramp: &RampReport, scans: u64) -> Result<()> {
-    if ramp.resets == 0 {
-        bail!(
-            "{}: the ramp channel never resets in the {scans} scans: less than one revolution recorded, too short to check for lost telemetry (a whole ramp cycle is needed)",
-            file.display()
-        );
-    }
-    Ok(())
-}
-
-/// Most values of buffered rows awaiting their revolution's closing 1/rev pulse (16 MB).
-const MAX_PENDING_VALUES: usize = 2 << 20;
-
-/// Rows of `daq channels` held back one revolution until the 1/rev pulse that closes it, then
-/// written with their azimuth (column 1) — docs/model.md §7.2, the policy of
-/// `spectral::azimuth_from_pulses`: pulse `i` is ψ = 2πi, linear in time between pulses, and
-/// before the first pulse and after the last ψ continues at the speed of the nearest
-/// revolution. A revolution longer than [`MAX_PENDING_VALUES`] allows is written extrapolated
-/// from the last revolution (NaN before two pulses), with a warning.
-struct AzimuthRows {
-    fs: f64,
-    width: usize,
+/// Where `daq channels` puts the rows: each block of the library's run to the streaming table
+/// writer (the one place the CLI writes a channels Record), and the warnings to stderr.
+struct ChannelsOut {
+    file: PathBuf,
+    writer: Option<TimeSeriesWriter>,
     rows: Vec<f64>,
-    first_k: u64,
-    first_pulse: f64,
-    prev: f64,
-    pulses: u64,
-    speed_sum: f64,
-    last_speed: f64,
-    overflowed: bool,
 }
 
-impl AzimuthRows {
-    fn new(fs: f64, width: usize) -> Self {
-        AzimuthRows {
-            fs,
-            width,
+impl ChannelsOut {
+    fn create(a: &ChannelsArgs, run: &ChannelsRun) -> Result<Self> {
+        let writer = match &a.out {
+            Some(out) => {
+                let names: Vec<String> = run.header().names().map(str::to_string).collect();
+                let mut meta = BTreeMap::new();
+                meta.insert("rotorstate.source".into(), a.file.display().to_string());
+                Some(TimeSeriesWriter::create(out, &names, meta)?)
+            }
+            None => None,
+        };
+        Ok(ChannelsOut {
+            file: a.file.clone(),
+            writer,
             rows: Vec::new(),
-            first_k: 0,
-            first_pulse: f64::NAN,
-            prev: f64::NAN,
-            pulses: 0,
-            speed_sum: 0.0,
-            last_speed: f64::NAN,
-            overflowed: false,
+        })
+    }
+
+    /// The run's end: its checks (an error names the file), the file persisted.
+    fn finish(mut self, run: ChannelsRun) -> Result<ChannelsReport> {
+        let report = run.finish(&mut self).map_err(|e| match e {
+            ChannelsError::Data(e) => anyhow::anyhow!("{}: {e}", self.file.display()),
+            ChannelsError::Sink(e) => e,
+        })?;
+        if let Some(w) = self.writer {
+            w.finish()?;
         }
+        Ok(report)
     }
+}
 
-    /// Write the buffered rows with time ≤ `until` (all with `None`), azimuth from `psi(time)`.
-    fn flush(
-        &mut self,
-        until: Option<f64>,
-        psi: impl Fn(f64) -> f64,
-        w: &mut Option<TimeSeriesWriter>,
-    ) -> Result<()> {
-        let mut done = 0;
-        for row in self.rows.chunks_exact_mut(self.width) {
-            let time = (self.first_k + (done / self.width) as u64) as f64 / self.fs;
-            if until.is_some_and(|u| time > u) {
-                break;
-            }
-            row[1] = psi(time);
-            if let Some(w) = w {
-                w.write(row)?;
-            }
-            done += self.width;
-        }
-        self.rows.drain(..done);
-        self.first_k += (done / self.width) as u64;
-        Ok(())
-    }
+impl ChannelsSink for ChannelsOut {
+    type Error = anyhow::Error;
 
-    /// ψ after the last pulse (or NaN before two).
-    fn after_last(&self) -> impl Fn(f64) -> f64 {
-        let (t1, speed) = (self.prev, self.last_speed);
-        let psi1 = std::f64::consts::TAU * self.pulses.saturating_sub(1) as f64;
-        move |time| psi1 + (time - t1) * speed
-    }
-
-    fn row(&mut self, row: &[f64], w: &mut Option<TimeSeriesWriter>) -> Result<()> {
-        self.rows.extend_from_slice(row);
-        if self.rows.len() > MAX_PENDING_VALUES {
-            if !self.overflowed {
-                eprintln!(
-                    "warning: no 1/rev pulse for {} scans: azimuth extrapolated from the last revolution there (NaN before two pulses)",
-                    self.rows.len() / self.width
-                );
-                self.overflowed = true;
-            }
-            let psi = self.after_last();
-            self.flush(None, psi, w)?;
-        }
-        Ok(())
-    }
-
-    fn pulse(&mut self, t: f64, w: &mut Option<TimeSeriesWriter>) -> Result<()> {
-        const TAU: f64 = std::f64::consts::TAU;
-        self.pulses += 1;
-        if self.pulses == 1 {
-            (self.first_pulse, self.prev) = (t, t);
+    fn block(&mut self, block: Record) -> Result<()> {
+        let Some(w) = &mut self.writer else {
             return Ok(());
+        };
+        let series = block.series();
+        self.rows.clear();
+        for r in 0..block.rows() {
+            self.rows.extend(series.iter().map(|s| s.values[r]));
         }
-        let (t0, speed) = (self.prev, TAU / (t - self.prev));
-        let rev = (self.pulses - 2) as f64;
-        let first = self.first_pulse;
-        self.flush(
-            Some(t),
-            move |time| {
-                if time < t0 {
-                    (time - first) * speed // before the first pulse
-                } else {
-                    TAU * (rev + (time - t0) / (t - t0))
-                }
-            },
-            w,
-        )?;
-        self.speed_sum += speed;
-        (self.prev, self.last_speed) = (t, speed);
-        Ok(())
+        Ok(w.write_rows(&self.rows, series.len())?)
     }
 
-    /// Write the rest; the mean rotor speed (Hz) if two pulses were found.
-    fn finish(mut self, w: &mut Option<TimeSeriesWriter>) -> Result<Option<f64>> {
-        let psi = self.after_last();
-        self.flush(None, psi, w)?;
-        if self.pulses < 2 {
-            eprintln!(
-                "warning: {} 1/rev pulse(s) found: azimuth_rad is NaN (two are needed for a revolution)",
-                self.pulses
-            );
-            return Ok(None);
-        }
-        let revs = (self.pulses - 1) as f64;
-        Ok(Some(self.speed_sum / revs / std::f64::consts::TAU))
-    }
-}
-
-/// First pass over a tagged-word file: words, lowest and highest code of each channel, and the
-/// ramp statistics of channel `ramp`.
-struct FirstPass {
-    counts: [u64; 64],
-    lo: [u16; 64],
-    hi: [u16; 64],
-    ramp: RampStats,
-    words: u64,
-}
-
-fn first_pass(file: &Path, ramp: Option<u8>) -> Result<FirstPass> {
-    let mut f = FirstPass {
-        counts: [0; 64],
-        lo: [u16::MAX; 64],
-        hi: [0; 64],
-        ramp: RampStats::default(),
-        words: 0,
-    };
-    f.words = for_each_tagged_chunk(file, |words, _, _| {
-        for &w in words {
-            let (c, v) = (usize::from(channel_of(w)), code_of(w));
-            f.counts[c] += 1;
-            f.lo[c] = f.lo[c].min(v);
-            f.hi[c] = f.hi[c].max(v);
-            if Some(c as u8) == ramp {
-                f.ramp.push(v);
+    fn warning(&mut self, warning: &ChannelsWarning) {
+        match warning {
+            ChannelsWarning::FewCompleteScans(_) => {
+                eprintln!("warning: {}: {warning}", self.file.display())
             }
+            _ => eprintln!("warning: {warning}"),
         }
+    }
+}
+
+/// Both passes over a tagged-word file (1 MiB chunks).
+fn tagged_channels(a: &ChannelsArgs, spec: &ChannelsSpec) -> Result<ChannelsReport> {
+    let mut survey = spec.survey();
+    for_each_tagged_chunk(&a.file, |words, _, _| {
+        survey.push_words(words);
         Ok::<_, anyhow::Error>(())
     })?;
-    Ok(f)
+    if survey.words() == 0 {
+        bail!(
+            "{}: the file is empty: no tagged words found",
+            a.file.display()
+        );
+    }
+    let mask = spec.mask_for(&survey);
+    let mut run = spec
+        .tagged(&survey)
+        .with_context(|| format!("applying the channel map to the channels {mask}"))?;
+    let mut out = ChannelsOut::create(a, &run)?;
+    for_each_tagged_chunk(&a.file, |words, _, _| run.feed_words(words, &mut out))?;
+    out.finish(run)
 }
 
-/// `daq channels`: two streaming passes over the file (1 MiB chunks, O(channels) state): the
-/// first counts the words of each channel and finds what the checks estimate from the whole
-/// record (ramp step and span, pulse thresholds); the second demultiplexes and writes each row
-/// as its scan completes (one revolution behind when there is a 1/rev channel). A scan that
-/// lacks a word gets NaN in that channel's column (the explicit marker), never a shift.
+/// Both passes over a PCM file (decoded twice by the frame synchroniser, default settings).
+fn pcm_channels(
+    a: &ChannelsArgs,
+    spec: &ChannelsSpec,
+    format: &FrameFormat,
+) -> Result<(ChannelsReport, SyncSummary)> {
+    let settings = SyncSettings::default();
+    let mut survey = spec.survey();
+    decode_pcm_file(&a.file, format, settings, &mut survey)?;
+    let mut run = spec.frames(&survey, format).with_context(|| {
+        format!(
+            "applying the channel map to the {} data words of a frame",
+            format.data_words()
+        )
+    })?;
+    let mut out = ChannelsOut::create(a, &run)?;
+    let mut feed = FrameFeed::new(&mut run, &mut out);
+    let summary = decode_pcm_file_with(&a.file, format, settings, &mut feed, |f, _, _| f.check())?;
+    warn_if_mostly_lost(&summary, &a.file);
+    Ok((out.finish(run)?, summary))
+}
+
+/// `daq channels`: arguments → the library's channels pipeline (`rotorstate::daq::ChannelsSpec`,
+/// two streaming passes) → the summary. A scan that lacks a word gets NaN in that channel's
+/// column (the explicit marker), never a shift.
 fn channels(a: ChannelsArgs) -> Result<()> {
     let map_file = (a.map != "prdl").then(|| Path::new(&a.map));
-    crate::common::guard_outputs(&[Some(&a.file), map_file], &[a.out.as_deref()])?;
+    let format_file =
+        (!matches!(a.format.as_str(), "tagged" | "prdl")).then(|| Path::new(&a.format));
+    crate::common::guard_outputs(&[Some(&a.file), map_file, format_file], &[a.out.as_deref()])?;
     if !(a.rate > 0.0 && a.rate.is_finite()) {
         bail!(
             "--rate = {} must be > 0 Hz (the sample rate of each channel)",
             a.rate
         );
     }
-    let map = if a.map == "prdl" {
-        ChannelMap::prdl()
-    } else {
-        let text = rotorstate_io::input::read_input_text(
-            Path::new(&a.map),
-            rotorstate_io::input::TEXT_LIMIT,
-            "a channel map",
-        )
-        .with_context(|| format!("--map {}: not `prdl`, so a channel-map file", a.map))?;
-        ChannelMap::from_toml(&text).with_context(|| a.map.clone())?
-    };
-    let role = |role: ChannelRole| {
-        map.channels()
-            .iter()
-            .find(|c| c.role == Some(role))
-            .map(|c| c.id)
-    };
+    let mut spec = ChannelsSpec::new(channel_map(&a.map)?, a.rate);
     // Options are checked before the file is read.
-    let given_mask = a.mask.as_deref().map(parse_mask).transpose()?;
-    let first = first_pass(&a.file, role(ChannelRole::Ramp))?;
-    if first.words == 0 {
-        bail!(
-            "{}: the file is empty: no tagged words found",
-            a.file.display()
-        );
-    }
-    let mask = match given_mask {
-        Some(m) => m,
-        None => ChannelMask::from_channels((0..64u32).filter(|&c| first.counts[c as usize] > 0))?,
-    };
-    let mut demux = ScanDemux::new(&mask)?;
-    map.check_enabled(&mask)
-        .with_context(|| format!("applying the channel map to the channels {mask}"))?;
-    let slot = |id: u8| demux.channels().iter().position(|&c| c == id);
-    let mapped: Vec<(&rotorstate::daq::Channel, usize)> = map
-        .channels()
-        .iter()
-        .map(|c| (c, slot(c.id).expect("checked enabled")))
-        .collect();
-    let fs = a.rate;
-    let ramp_slot = role(ChannelRole::Ramp).and_then(slot);
-    // What the ramp's first pass estimated is judged only after the validity census: on data
-    // that is no tagged-word recording at all, "the ramp does not rise" would blame the ramp.
-    let (mut ramp, ramp_error) = match ramp_slot.map(|_| first.ramp.tracker(RampCheck::default())) {
-        Some(Ok(t)) => (Some(t), None),
-        Some(Err(e)) => (None, Some(e)),
-        None => (None, None),
-    };
-    let pulse_id = role(ChannelRole::OnePerRev)
-        .filter(|&c| first.hi[usize::from(c)] > first.lo[usize::from(c)]);
-    let pulse_slot = pulse_id.and_then(slot);
-    let mut pulse = pulse_id.map(|c| {
-        let (lo, hi) = (first.lo[usize::from(c)], first.hi[usize::from(c)]);
-        PulseDetector::new(0.5 * (code_to_volts(lo) + code_to_volts(hi)), fs)
-    });
-    let carriage_id = role(ChannelRole::CarriagePosition);
-    let carriage_slot = carriage_id.and_then(slot);
-    let mut carriage = carriage_id.and_then(|c| {
-        CarriageTracker::new(
-            first.lo[usize::from(c)],
-            first.hi[usize::from(c)],
-            fs,
-            POSITION_PULSE_SPACING,
-        )
-        .ok()
-    });
-    let (mut carriage_sum, mut carriage_n) = (0.0, 0usize);
-    let mut columns = vec!["time_s".to_string()];
-    if pulse.is_some() {
-        columns.push("azimuth_rad".into());
-    }
-    columns.extend(mapped.iter().map(|(c, _)| c.column_name()));
-    let mut writer = match &a.out {
-        Some(out) => {
-            let mut meta = BTreeMap::new();
-            meta.insert("rotorstate.source".into(), a.file.display().to_string());
-            Some(TimeSeriesWriter::create(out, &columns, meta)?)
+    spec.mask = a.mask.as_deref().map(parse_mask).transpose()?;
+    let (report, sync) = if a.format == "tagged" {
+        (tagged_channels(&a, &spec)?, None)
+    } else {
+        let format = frame_format(&a.format)?;
+        if spec.mask.is_some() {
+            bail!("--mask = {}: a PCM frame carries every channel; --mask is for tagged-word files (--format tagged)", a.mask.as_deref().unwrap_or_default());
         }
-        None => None,
+        let (report, summary) = pcm_channels(&a, &spec, &format)?;
+        (report, Some(summary))
     };
-    let mut azimuth = pulse.map(|_| AzimuthRows::new(fs, columns.len()));
-    let offset = 1 + usize::from(azimuth.is_some());
-    let mut row = vec![f64::NAN; columns.len()];
-    let mut k = 0u64;
-    let mut on_scan = |scan: &[u16]| -> Result<()> {
-        let present = |s: Option<usize>| s.map(|s| scan[s]).filter(|&c| c != MISSING_CODE);
-        if let (Some(r), Some(c)) = (&mut ramp, present(ramp_slot)) {
-            r.push(c);
-        }
-        if let (Some(t), Some(c)) = (&mut carriage, present(carriage_slot)) {
-            if let Some(s) = t.push(k, c) {
-                carriage_sum += s.speed;
-                carriage_n += 1;
-            }
-        }
-        let pulse_at = match (&mut pulse, present(pulse_slot)) {
-            (Some(p), Some(c)) => p.push(k, code_to_volts(c)),
-            _ => None,
-        };
-        row[0] = k as f64 / fs;
-        for (i, (c, s)) in mapped.iter().enumerate() {
-            row[offset + i] = c.from_code(scan[*s]);
-        }
-        k += 1;
-        match &mut azimuth {
-            Some(az) => {
-                if let Some(t) = pulse_at {
-                    az.pulse(t, &mut writer)?;
-                }
-                az.row(&row, &mut writer)
-            }
-            None => match &mut writer {
-                Some(w) => Ok(w.write(&row)?),
-                None => Ok(()),
-            },
-        }
-    };
-    for_each_tagged_chunk(&a.file, |words, _, _| demux.feed(words, &mut on_scan))?;
-    demux.finish(&mut on_scan)?;
-    let counts = demux.counts().clone();
-    check_scans_valid(&a.file, &counts, demux.channels().len(), &mask)?;
-    if let Some(e) = ramp_error {
-        bail!("{}: {e}", a.file.display());
-    }
-    let ramp = ramp.map(|r| r.finish());
-    if let Some(r) = &ramp {
-        check_ramp_cycle(&a.file, r, counts.scans)?;
-    }
-    let speed_hz = match azimuth {
-        Some(az) => az.finish(&mut writer)?,
-        None => None,
-    };
-    if let Some(w) = writer {
-        w.finish()?;
-    }
-    let carriage = (carriage_n > 0).then(|| (carriage_sum / carriage_n as f64, carriage_n));
-    let channels_found: Vec<serde_json::Value> = (0..64usize)
-        .filter(|&c| first.counts[c] > 0)
-        .map(|c| json!({"id": c, "words": first.counts[c], "enabled": mask.contains(c as u8)}))
-        .collect();
     if a.json {
-        return print_json(&json!({
-            "words": first.words,
-            "channels": channels_found,
-            "scans": counts.scans,
-            "incomplete_scans": counts.incomplete_scans,
-            "missing_words": counts.missing.iter().sum::<u64>(),
-            "unexpected_words": counts.unexpected,
-            "ramp_jumps": ramp.as_ref().map(|r| r.jump_count),
-            "ramp_lost_samples": ramp.as_ref().map(|r| r.lost_samples),
-            "rotor_speed_hz": speed_hz,
-            "carriage_speed_m_s": carriage.map(|c| c.0),
-            "mapped": mapped.iter().map(|(c, _)| json!({"id": c.id, "name": c.name, "unit": c.unit})).collect::<Vec<_>>(),
-        }));
+        return print_json(&channels_json(&report, sync.as_ref()));
+    }
+    print_channels(&a, &report, sync.as_ref());
+    Ok(())
+}
+
+/// The `--json` summary of `daq channels`.
+fn channels_json(r: &ChannelsReport, sync: Option<&SyncSummary>) -> serde_json::Value {
+    let mut v = json!({
+        "words": r.words,
+        "channels": r.channels.iter().map(|c| json!({"id": c.id, "words": c.words, "enabled": c.enabled})).collect::<Vec<_>>(),
+        "scans": r.counts.scans,
+        "incomplete_scans": r.counts.incomplete_scans,
+        "missing_words": r.counts.missing.iter().sum::<u64>(),
+        "unexpected_words": r.counts.unexpected,
+        "ramp_jumps": r.ramp.as_ref().map(|r| r.jump_count),
+        "ramp_lost_samples": r.ramp.as_ref().map(|r| r.lost_samples),
+        "rotor_speed_hz": r.rotor_speed_hz,
+        "carriage_speed_m_s": r.carriage.map(|c| c.speed),
+        "mapped": r.mapped.iter().map(|c| json!({"id": c.id, "name": c.name, "unit": c.unit})).collect::<Vec<_>>(),
+    });
+    if let Some(s) = sync {
+        v["frames"] = json!(s.frames);
+        v["lost_frames"] = json!(s.lost_frames);
+        v["lock_losses"] = json!(s.lock_losses);
+    }
+    v
+}
+
+/// The printed summary of `daq channels`.
+fn print_channels(a: &ChannelsArgs, r: &ChannelsReport, sync: Option<&SyncSummary>) {
+    if let Some(s) = sync {
+        println!(
+            "{}: {} frames decoded, {} frames lost in {} gap(s), {} loss(es) of lock",
+            a.file.display(),
+            s.frames,
+            s.lost_frames,
+            s.gaps,
+            s.lock_losses
+        );
     }
     println!(
-        "{}: {} words, channels enabled {mask}",
+        "{}: {} words, channels enabled {}",
         a.file.display(),
-        first.words
+        r.words,
+        r.enabled
     );
     println!("{:>8} {:>10} {:>9}", "channel", "words", "enabled");
-    for c in &channels_found {
-        println!(
-            "{:>8} {:>10} {:>9}",
-            c["id"],
-            c["words"],
-            if c["enabled"].as_bool() == Some(true) {
-                "yes"
-            } else {
-                "no"
-            }
-        );
+    for c in &r.channels {
+        let enabled = if c.enabled { "yes" } else { "no" };
+        println!("{:>8} {:>10} {:>9}", c.id, c.words, enabled);
     }
     println!(
         "{} scans ({} incomplete), {} unexpected words",
-        counts.scans, counts.incomplete_scans, counts.unexpected
+        r.counts.scans, r.counts.incomplete_scans, r.counts.unexpected
     );
-    match &ramp {
+    match &r.ramp {
         Some(r) if r.jumps.is_empty() => println!("ramp channel: no jumps — no telemetry lost"),
         Some(r) => println!(
             "ramp channel: {} jump(s) — telemetry lost there",
@@ -831,201 +654,25 @@ fn channels(a: ChannelsArgs) -> Result<()> {
         ),
         None => println!("no ramp channel in the map: lost data cannot be checked"),
     }
-    if let Some(s) = speed_hz {
+    if let Some(s) = r.rotor_speed_hz {
         println!(
             "rotor speed from the 1/rev pulse: {s:.4} Hz ({:.1} rpm)",
             s * 60.0
         );
     }
-    if let Some((speed, n)) = carriage {
-        println!("carriage speed from the 10 ft pulses: {speed:.3} m/s (mean of {n} intervals)");
+    if let Some(c) = r.carriage {
+        println!(
+            "carriage speed from the 10 ft pulses: {:.3} m/s (mean of {} intervals)",
+            c.speed, c.intervals
+        );
     }
-    println!(
-        "mapped channels: {}",
-        mapped
-            .iter()
-            .map(|(c, _)| format!("{} ({}, {})", c.id, c.name, c.unit))
-            .collect::<Vec<_>>()
-            .join(", ")
-    );
+    let mapped: Vec<String> = r
+        .mapped
+        .iter()
+        .map(|c| format!("{} ({}, {})", c.id, c.name, c.unit))
+        .collect();
+    println!("mapped channels: {}", mapped.join(", "));
     if let Some(out) = &a.out {
         println!("wrote {}", out.display());
     }
-    Ok(())
-}
-
-/// Arguments of `rotorstate calibrate`.
-#[derive(clap::Args, Debug)]
-pub struct CalibrateArgs {
-    #[command(subcommand)]
-    action: CalibrateAction,
-}
-
-#[derive(Subcommand, Debug)]
-enum CalibrateAction {
-    /// Sting-balance calibration `y = H x` by least squares from load cases.
-    Balance(BalanceArgs),
-}
-
-#[derive(clap::Args, Debug)]
-struct BalanceArgs {
-    /// CSV of the calibration: columns `case`, `zero` (1 for the zero reading of the case, 0 for
-    /// loaded samples), loads `X`, `L`, `M`, `Z`, `Y`, `N` and bridge voltages `v1` … `v6` (V).
-    cases: PathBuf,
-    /// Apply H to a run: CSV with `v1` … `v6` (and optionally `time_s`); zero voltages are the
-    /// first row unless `--zero-row` says otherwise.
-    #[arg(long)]
-    apply: Option<PathBuf>,
-    /// Row (from 1) of the run holding the zero reading.
-    #[arg(long, default_value_t = 1)]
-    zero_row: usize,
-    /// Write the run's loads (CSV) here.
-    #[arg(long)]
-    out: Option<PathBuf>,
-    /// Print JSON instead of tables.
-    #[arg(long)]
-    json: bool,
-}
-
-/// Run `rotorstate calibrate`.
-pub fn calibrate_command(args: CalibrateArgs) -> Result<()> {
-    let CalibrateAction::Balance(a) = args.action;
-    crate::common::guard_outputs(&[Some(&a.cases), a.apply.as_deref()], &[a.out.as_deref()])?;
-    let t = rotorstate_io::table::read_table(&a.cases)?;
-    let case = t.column("case")?;
-    let zero = t.column("zero")?;
-    let loads: Vec<&[f64]> = BALANCE_COMPONENTS
-        .iter()
-        .map(|c| t.column(c))
-        .collect::<Result<_, _>>()?;
-    let volts: Vec<&[f64]> = (1..=6)
-        .map(|i| t.column(&format!("v{i}")))
-        .collect::<Result<_, _>>()?;
-    let mut ids: Vec<i64> = case.iter().map(|&c| c as i64).collect();
-    ids.dedup();
-    let mut cases = Vec::new();
-    let mut seen = std::collections::BTreeSet::new();
-    for &id in &ids {
-        if !seen.insert(id) {
-            continue;
-        }
-        let rows: Vec<usize> = (0..t.rows()).filter(|&r| case[r] as i64 == id).collect();
-        let zero_rows: Vec<usize> = rows.iter().copied().filter(|&r| zero[r] > 0.5).collect();
-        let load_rows: Vec<usize> = rows.iter().copied().filter(|&r| zero[r] <= 0.5).collect();
-        if zero_rows.is_empty() {
-            bail!(
-                "{}: case {id} has no zero reading (a row with zero = 1)",
-                a.cases.display()
-            );
-        }
-        let mean = |cols: &[&[f64]], rs: &[usize]| -> [f64; 6] {
-            std::array::from_fn(|c| rs.iter().map(|&r| cols[c][r]).sum::<f64>() / rs.len() as f64)
-        };
-        cases.push(LoadCase {
-            zero_loads: mean(&loads, &zero_rows),
-            zero_voltages: mean(&volts, &zero_rows),
-            loads: load_rows
-                .iter()
-                .map(|&r| std::array::from_fn(|c| loads[c][r]))
-                .collect(),
-            voltages: load_rows
-                .iter()
-                .map(|&r| std::array::from_fn(|c| volts[c][r]))
-                .collect(),
-        });
-    }
-    let cal = calibrate(&cases).with_context(|| a.cases.display().to_string())?;
-    let mut run_loads = None;
-    if let Some(run) = &a.apply {
-        let r = rotorstate_io::table::read_table(run)?;
-        let v: Vec<&[f64]> = (1..=6)
-            .map(|i| r.column(&format!("v{i}")))
-            .collect::<Result<_, _>>()?;
-        if a.zero_row == 0 || a.zero_row > r.rows() {
-            bail!(
-                "--zero-row = {} must be between 1 and the run's {} rows",
-                a.zero_row,
-                r.rows()
-            );
-        }
-        let z: [f64; 6] = std::array::from_fn(|c| v[c][a.zero_row - 1]);
-        let samples: Vec<[f64; 6]> = (0..r.rows())
-            .map(|k| std::array::from_fn(|c| v[c][k]))
-            .collect();
-        let y = cal.apply_run(&samples, &z);
-        if let Some(out) = &a.out {
-            let mut text = String::from("X,L,M,Z,Y,N\n");
-            for row in &y {
-                text.push_str(
-                    &row.iter()
-                        .map(|v| v.to_string())
-                        .collect::<Vec<_>>()
-                        .join(","),
-                );
-                text.push('\n');
-            }
-            write_text(out, &text)?;
-        }
-        run_loads = Some(y);
-    }
-    let residuals = cal.residuals(&cases);
-    let rms: Vec<f64> = (0..6)
-        .map(|c| {
-            (residuals.iter().map(|r| r[c] * r[c]).sum::<f64>() / residuals.len().max(1) as f64)
-                .sqrt()
-        })
-        .collect();
-    if a.json {
-        return print_json(&json!({
-            "components": BALANCE_COMPONENTS,
-            "h": (0..6).map(|i| (0..6).map(|j| cal.h[(i, j)]).collect::<Vec<_>>()).collect::<Vec<_>>(),
-            "standard_errors": (0..6).map(|i| (0..6).map(|j| cal.standard_errors[(i, j)]).collect::<Vec<_>>()).collect::<Vec<_>>(),
-            "residual_std": cal.residual_std,
-            "residual_rms": rms,
-            "samples": cal.samples,
-            "condition_number": cal.condition_number,
-            "cases": cases.len(),
-            "run_samples": run_loads.as_ref().map(|y| y.len()),
-        }));
-    }
-    println!(
-        "Sting-balance calibration y = H x from {} load cases, {} samples (zero-differenced):",
-        cases.len(),
-        cal.samples
-    );
-    println!(
-        "{:>4} {}",
-        "",
-        (1..=6)
-            .map(|j| format!("{:>14}", format!("v{j}")))
-            .collect::<String>()
-    );
-    for (i, name) in BALANCE_COMPONENTS.iter().enumerate() {
-        println!(
-            "{name:>4} {}",
-            (0..6)
-                .map(|j| format!("{:>14.6e}", cal.h[(i, j)]))
-                .collect::<String>()
-        );
-    }
-    println!();
-    println!("{:>4} {:>16} {:>16}", "", "residual σ", "residual RMS");
-    for (i, name) in BALANCE_COMPONENTS.iter().enumerate() {
-        println!("{name:>4} {:>16.6e} {:>16.6e}", cal.residual_std[i], rms[i]);
-    }
-    println!(
-        "condition number of the voltages: {:.3e}",
-        cal.condition_number
-    );
-    if let Some(y) = &run_loads {
-        println!(
-            "applied to {} run samples{}",
-            y.len(),
-            a.out
-                .as_ref()
-                .map(|o| format!(", wrote {}", o.display()))
-                .unwrap_or_default()
-        );
-    }
-    Ok(())
 }

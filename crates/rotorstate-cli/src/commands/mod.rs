@@ -1,6 +1,7 @@
 //! One module per subcommand.
 
 pub mod blade;
+pub mod calibrate;
 pub mod campbell;
 pub mod daq;
 pub mod data;

@@ -171,7 +171,7 @@ impl Channel {
     pub fn column_name(&self) -> String {
         match self.column {
             Some(column) => column.name(),
-            None => format!("{}_{}", self.name, self.unit.replace('/', "p")),
+            None => crate::record::columns::mapped_channel(&self.name, &self.unit),
         }
     }
 

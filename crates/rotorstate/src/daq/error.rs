@@ -41,6 +41,21 @@ pub enum DaqError {
         /// What is wrong with it.
         reason: String,
     },
+    /// Tagged words of which most do not form complete scans of the enabled channels
+    /// (docs/model.md §8.2): random bytes, the wrong mask, or a recording mostly lost.
+    #[error("{census}: not a tagged-word recording of these channels, or mostly lost; give the right --mask or file")]
+    NotScans {
+        /// The census: the share of words in complete scans, scans incomplete, words of other
+        /// channels.
+        census: String,
+    },
+    /// A ramp channel that never resets: less than one revolution recorded, so the ramp's span
+    /// — what tells a reset from telemetry lost across it (docs/model.md §8.4) — is unknown.
+    #[error("the ramp channel never resets in the {scans} scans: less than one revolution recorded, too short to check for lost telemetry (a whole ramp cycle is needed)")]
+    RampCycle {
+        /// Scans in the record.
+        scans: u64,
+    },
     /// Calibration data that cannot give a calibration matrix.
     #[error("balance calibration: {0}")]
     Calibration(String),

@@ -1,6 +1,8 @@
 //! The lab data path (docs/model.md §8, thesis ch. 2 and §4.1): PCM frame synchronisation,
-//! the buffer card's tagged words and channel extraction, the channel map, and the sting-balance
-//! calibration. No file I/O: everything works on byte slices, word slices and iterators;
+//! the buffer card's tagged words and channel extraction, the channel map, the channels
+//! pipeline (tagged words or PCM frames → a Record in engineering units, [`ChannelsSpec`]),
+//! recordings synthesised from a Record, and the sting-balance calibration. No file I/O:
+//! everything works on byte slices, word slices and iterators;
 //! `rotorstate-io` reads the files.
 //!
 //! ```
@@ -19,8 +21,10 @@
 //! assert_eq!(frames.frame(3)[2], 3 * 44);
 //! ```
 
+mod azimuth_rows;
 mod balance;
 mod channel_map;
+mod channels;
 mod error;
 mod format;
 mod recording;
@@ -29,6 +33,7 @@ mod sync;
 mod synthetic;
 mod tagged;
 
+pub use azimuth_rows::MAX_PENDING_VALUES;
 pub use balance::{
     calibrate, calibrate_with_missing_channel, residuals, BalanceCalibration, LoadCase,
     PartialCalibration, BALANCE_COMPONENTS,
@@ -36,6 +41,11 @@ pub use balance::{
 pub use channel_map::{
     Channel, ChannelConfig, ChannelMap, ChannelMapConfig, ChannelRole, PRDL_CHANNEL_MAP,
     RIG_SECTIONS,
+};
+pub use channels::{
+    channels_of_pcm, channels_of_words, CarriageSummary, ChannelCount, ChannelsError,
+    ChannelsReport, ChannelsRun, ChannelsSink, ChannelsSpec, ChannelsWarning, FrameFeed,
+    RecordCollector, Survey, BLOCK_ROWS, PCM_FIRST_CHANNEL,
 };
 pub use error::DaqError;
 pub use format::{

@@ -1,3 +1,4 @@
 mod balance;
+mod channels;
 mod sync;
 mod tagged;

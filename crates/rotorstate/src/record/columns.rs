@@ -206,6 +206,12 @@ fn number(text: &str) -> Option<usize> {
     text.parse().ok().filter(|&n| n >= 1)
 }
 
+/// The column name of a mapped telemetry channel that is not one of the project's quantities
+/// (docs/model.md §8.3, §11): `{name}_{unit}` with `/` written `p` (`accel_1_V`, `speed_mps`).
+pub fn mapped_channel(name: &str, unit: &str) -> String {
+    format!("{name}_{}", unit.replace('/', "p"))
+}
+
 /// The azimuth of blade `blade` (from 1) of `blades` when the reference blade is at `psi`:
 /// `ψ_k = ψ + 2π(k − 1)/b`, rad, not wrapped (docs/model.md §0).
 pub fn blade_azimuth(psi: f64, blade: usize, blades: usize) -> f64 {
