@@ -1,0 +1,318 @@
+//! The lab chain end to end (issue #12): a simulated run written as the lab would have recorded
+//! it — tagged words of the buffer card, and a PCM bit stream — by `daq::recording`, then
+//! `daq channels rec --map rig.toml --out run.parquet` → `estimate --input run.parquet --config
+//! rig.toml` → `identify` on the estimate, as a user runs them. The references are the
+//! simulation's own truth columns and the frequency-domain prediction of the filter's error
+//! from them (docs/model.md §3.2), never the pipeline's output.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+
+use common::{json, rotorstate};
+use num_complex::Complex64;
+use rotorstate::daq::{BufferCard, ChannelMap, FrameFormat, VOLTS_PER_CODE};
+use rotorstate::record::Record;
+
+const RATE: &str = "500";
+/// Rotor speed of the bittanti-lovera preset, rad/s.
+const OMEGA: f64 = 27.0;
+
+/// The rotor configuration: the bittanti-lovera preset in hover with a 1..4/rev multisine on the
+/// collective (the paper's §VII identification input), 0.5° per component.
+fn configuration() -> String {
+    let (code, preset, err) = rotorstate(&["preset", "show", "bittanti-lovera"]);
+    assert_eq!(code, 0, "{err}");
+    let w: Vec<String> = (1..=4)
+        .map(|n| format!("{:.1}", OMEGA * n as f64))
+        .collect();
+    format!(
+        "{preset}\n[[pitch]]\nkind = \"multisine\"\ntarget = \"collective\"\namplitude = \"0.5 deg\"\nfrequencies = [{}]\n",
+        w.join(", ")
+    )
+}
+
+/// The channel map of the rig: 1/rev (2), ramp (3), blade 1's pitch (7, 0.01 rad/V about the
+/// 8° collective) and the 10 % R accelerometer of each of the five blades (10..14), its
+/// amplifier set as a lab engineer would: 0 V at the record's mean, full scale (4.9 V) at 1.25
+/// times its largest excursion. Returns the map's TOML and the accelerometers' gain, (m/s²)/V.
+fn channel_map(sim: &Record) -> (String, f64) {
+    let mut peak: f64 = 0.0;
+    let mut mean = 0.0;
+    for k in 1..=5 {
+        let a = sim.column(&format!("b{k}_acc1_mps2")).unwrap();
+        let m = a.iter().sum::<f64>() / a.len() as f64;
+        peak = a.iter().fold(peak, |p, x| p.max((x - m).abs()));
+        mean += m / 5.0;
+    }
+    let gain = 1.25 * peak / 4.9;
+    let mut text = String::from(
+        "[[channel]]\nid = 2\nname = \"one_per_rev\"\nrole = \"one-per-rev\"\n\n\
+         [[channel]]\nid = 3\nname = \"ramp\"\nrole = \"ramp\"\n\n\
+         [[channel]]\nid = 7\nname = \"pitch_1\"\nrole = \"blade-pitch\"\nunit = \"rad\"\n\
+         gain = 0.01\noffset = 0.14\nblade = 1\n",
+    );
+    for k in 1..=5 {
+        text.push_str(&format!(
+            "\n[[channel]]\nid = {}\nname = \"acc_{k}\"\nrole = \"blade-acceleration\"\nunit = \"m/s^2\"\n\
+             gain = {gain:?}\noffset = {mean:?}\nblade = {k}\nsensor = 1\n",
+            9 + k
+        ));
+    }
+    (text, gain)
+}
+
+/// The simulation (6 s at 500 Hz) and the rig file (configuration + channel map).
+struct Rig {
+    dir: tempfile::TempDir,
+    sim: Record,
+    rig: PathBuf,
+    map: ChannelMap,
+    gain: f64,
+}
+
+fn rig() -> Rig {
+    let dir = tempfile::tempdir().unwrap();
+    let config = dir.path().join("rotor.toml");
+    std::fs::write(&config, configuration()).unwrap();
+    let sim_path = dir.path().join("sim.parquet");
+    let (code, _, err) = rotorstate(&[
+        "simulate",
+        "--config",
+        config.to_str().unwrap(),
+        "--duration",
+        "6s",
+        "--rate",
+        RATE,
+        "--out",
+        sim_path.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let sim = rotorstate_io::record::read_record(&sim_path).unwrap();
+    let (map_text, gain) = channel_map(&sim);
+    let rig = dir.path().join("rig.toml");
+    std::fs::write(&rig, format!("{}\n{map_text}", configuration())).unwrap();
+    let map = ChannelMap::from_toml(&map_text).unwrap();
+    Rig {
+        dir,
+        sim,
+        rig,
+        map,
+        gain,
+    }
+}
+
+/// The steady-state rms error of blade 1's K = 1 inverse-filter estimate of the flap from the
+/// sensor at `x_over_r`, predicted in the frequency domain from the simulated truth's harmonics
+/// `0..=h` — the derivation of `estimators.rs`: in periodic steady state the error at harmonic
+/// n is `e_n = (F_d D_1 − 1) q_{1,n} + F_d D_S q_{S,n}` (approximation plus spillover, docs/model.md
+/// §3.2) with the digital filter actually run; rms `√(e_0² + ½ Σ |e_n|²)`. Also returns the ℓ1
+/// norm of the filter's impulse response from acceleration to q (s²/m), which bounds what the
+/// quantisation of the acceleration can add to any sample of the estimate.
+fn predicted_error(sim: &Record, x_over_r: f64, h: usize) -> (f64, f64) {
+    use rotorstate::estimate::{
+        estimate_batch, fit_harmonics, AlphaSpec, ErrorMetric, InverseFilterSpec,
+    };
+    use rotorstate::scenario::Config;
+    use rotorstate::sensor::SensorArray;
+    let setup = Config::from_toml(sim.metadata.get("rotorstate.config").unwrap())
+        .unwrap()
+        .check()
+        .unwrap();
+    let omega = setup.rotor.speed();
+    let modes = setup.blade.modes_at(omega).unwrap();
+    let x = x_over_r * setup.rotor.radius();
+    let array = SensorArray::new(&modes, &[x]).unwrap();
+    let fs = 1.0 / sim.sample_time().unwrap();
+    let spec = InverseFilterSpec::new(
+        1,
+        vec![x],
+        AlphaSpec::ErrorBound {
+            bound: 0.05,
+            metric: ErrorMetric::Magnitude,
+        },
+        8,
+        fs,
+    );
+    let mut filter = spec.design(&modes).unwrap();
+    let psi = sim.column("azimuth_rad").unwrap();
+    let half = psi.len() / 2;
+    let q: Vec<Vec<Complex64>> = (1..=modes.count())
+        .map(|j| {
+            fit_harmonics(
+                &sim.column(&format!("b1_q{j}")).unwrap()[half..],
+                &psi[half..],
+                h,
+            )
+        })
+        .collect();
+    let mut power = 0.0;
+    for n in 0..=h {
+        let w = n as f64 * omega;
+        let f = filter.discrete_response(w);
+        let d = array.polynomial_matrix(Complex64::new(0.0, w), 0..modes.count());
+        let mut e = -q[0][n];
+        for (j, qj) in q.iter().enumerate() {
+            e += f[(0, 0)] * d[(0, j)] * qj[n];
+        }
+        power += if n == 0 {
+            e.norm_sqr()
+        } else {
+            0.5 * e.norm_sqr()
+        };
+    }
+    // The impulse response over 10 s: the slowest pole decays as e^{−α t}, α ≈ 2.3 rad/s.
+    let n = (10.0 * fs) as usize;
+    let mut impulse = vec![0.0; n];
+    impulse[0] = 1.0;
+    let response = estimate_batch(&mut filter, &[&impulse], &vec![0.0; n]);
+    let l1: f64 = response.position[0].iter().map(|v| v.abs()).sum();
+    (power.sqrt(), l1)
+}
+
+/// Run `daq channels` on `recording` (extra arguments `more`), then `estimate` on its output;
+/// returns the channels summary and the estimate.
+fn channels_then_estimate(r: &Rig, recording: &Path, more: &[&str]) -> (serde_json::Value, Record) {
+    let run = r.dir.path().join("run.parquet");
+    let rec = recording.to_str().unwrap();
+    let map = r.rig.to_str().unwrap();
+    let out = run.to_str().unwrap();
+    let mut args = vec![
+        "daq", "channels", rec, "--map", map, "--rate", RATE, "--out", out,
+    ];
+    args.extend_from_slice(more);
+    args.push("--json");
+    let summary = json(&args);
+    let est = r.dir.path().join("est.parquet");
+    let (code, stdout, err) = rotorstate(&[
+        "estimate",
+        "--method",
+        "inverse",
+        "--modes",
+        "1",
+        "--input",
+        out,
+        "--config",
+        map,
+        "--out",
+        est.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(stdout.contains("no true states"), "{stdout}");
+    (summary, rotorstate_io::record::read_record(&est).unwrap())
+}
+
+/// Every blade's estimated flap against the simulation's truth over the whole revolutions of
+/// the second half: the rms error equals the predicted steady-state error to within 1 % (the
+/// filter's leftover start-up transient and the fit of non-whole revolutions, as in
+/// `estimators.rs`) plus what the 10-bit quantisation of the accelerations can add — at most
+/// half a code through the gain, ½·(10/1024 V)·gain, through the filter's ℓ1 norm.
+fn check_estimate(r: &Rig, est: &Record) {
+    let (predicted, l1) = predicted_error(&r.sim, 0.1, 8);
+    let quantisation = l1 * 0.5 * VOLTS_PER_CODE * r.gain;
+    let rows = est.rows();
+    let psi = &r.sim.column("azimuth_rad").unwrap()[..rows];
+    let window = rotorstate::spectral::steady_revolutions(psi);
+    eprintln!(
+        "predicted {predicted:.4e}, quantisation bound {quantisation:.4e}, window {window:?}"
+    );
+    for k in 1..=5 {
+        let truth = &r.sim.column(&format!("b{k}_q1")).unwrap()[window.clone()];
+        let got = &est.column(&format!("b{k}_q1_est")).unwrap()[window.clone()];
+        let rms = (truth
+            .iter()
+            .zip(got)
+            .map(|(t, g)| (t - g).powi(2))
+            .sum::<f64>()
+            / truth.len() as f64)
+            .sqrt();
+        eprintln!("blade {k}: rms error {rms:.4e}");
+        assert!(
+            (rms - predicted).abs() <= 0.01 * predicted + quantisation,
+            "blade {k}: rms error {rms:.4e} vs predicted {predicted:.4e} ± 1 % + {quantisation:.2e}"
+        );
+    }
+    // The 1/rev pulse's azimuth is the truth's up to whole turns (pulse 0 is the first passage
+    // of the reference blade through a multiple of 2π; the simulation's azimuth is wrapped to
+    // [0, 2π)), to the pulse timing: half a code over the 199-code rise of a sample.
+    let tau = std::f64::consts::TAU;
+    for (a, t) in est.column("azimuth_rad").unwrap().iter().zip(psi) {
+        let d = (a - t).rem_euclid(tau);
+        assert!(d.min(tau - d) < 1e-3, "{a} vs {t}");
+    }
+}
+
+/// `identify arx` runs on the chain's estimate as on the simulation's truth: the estimate file
+/// carries the pitch beside the estimated flap, every sample is used. Not checked: the poles.
+/// ARX(2,2,1) at 500 Hz is no model of this rotor — on the true flapping it gives an unstable
+/// pair (ζ ≈ −0.07 at 4.7 Hz), so agreement of the two fits would prove nothing; a pole check
+/// needs the paper's §VII set-up (resampling to 175 Hz, ARX(4,2)), which the chain does not
+/// yet resample to.
+fn check_identify(r: &Rig, est: &Record) {
+    let est_path = r.dir.path().join("est.parquet");
+    let sim_path = r.dir.path().join("sim.parquet");
+    let fit = |input: &Path, y: &str| -> serde_json::Value {
+        json(&[
+            "identify",
+            "arx",
+            "--input",
+            input.to_str().unwrap(),
+            "--y",
+            y,
+            "--u",
+            "b1_pitch_rad",
+            "--orders",
+            "2,2,1",
+            "--json",
+        ])
+    };
+    let chain = fit(&est_path, "b1_q1_est");
+    let truth = fit(&sim_path, "b1_q1");
+    eprintln!("ARX poles from the chain {}, from the truth {}", chain["poles"], truth["poles"]);
+    assert_eq!(chain["poles"].as_array().map(Vec::len), Some(2), "{chain}");
+    assert!(chain["samples"].as_u64().unwrap() + 2 >= est.rows() as u64, "{chain}");
+}
+
+#[test]
+fn a_tagged_word_recording_of_a_simulation_reaches_estimate_and_identify() {
+    let r = rig();
+    let card = BufferCard {
+        mask: r.map.mask(),
+        divide: 1,
+        first_channel: 1,
+    };
+    let (words, synthesis) = rotorstate::daq::tagged_recording(&r.sim, &r.map, &card, 44).unwrap();
+    assert!(synthesis.clipped.iter().all(|&c| c == 0), "{synthesis:?}");
+    let rec = r.dir.path().join("rec.tag");
+    std::fs::write(&rec, rotorstate::daq::words_to_le_bytes(&words)).unwrap();
+    let (summary, est) = channels_then_estimate(&r, &rec, &[]);
+    assert_eq!(summary["scans"], r.sim.rows(), "{summary}");
+    assert_eq!(summary["incomplete_scans"], 0);
+    assert_eq!(summary["ramp_jumps"], 0);
+    let speed = summary["rotor_speed_hz"].as_f64().unwrap();
+    assert!(
+        (speed * std::f64::consts::TAU - OMEGA).abs() < 1e-5 * OMEGA,
+        "{speed}"
+    );
+    assert_eq!(est.rows(), r.sim.rows());
+    check_estimate(&r, &est);
+    check_identify(&r, &est);
+}
+
+#[test]
+fn a_pcm_recording_of_a_simulation_reaches_estimate_and_identify() {
+    let r = rig();
+    let (bytes, synthesis) =
+        rotorstate::daq::pcm_recording(&r.sim, &r.map, &FrameFormat::prdl()).unwrap();
+    assert!(synthesis.clipped.iter().all(|&c| c == 0), "{synthesis:?}");
+    let rec = r.dir.path().join("rec.pcm");
+    std::fs::write(&rec, bytes).unwrap();
+    let (summary, est) = channels_then_estimate(&r, &rec, &["--format", "prdl"]);
+    // The last frame has no sync after it to confirm it (docs/model.md §8.1).
+    assert_eq!(summary["frames"], r.sim.rows() - 1, "{summary}");
+    assert_eq!(summary["lost_frames"], 1);
+    assert_eq!(summary["ramp_jumps"], 0);
+    assert_eq!(est.rows(), r.sim.rows() - 1);
+    check_estimate(&r, &est);
+    check_identify(&r, &est);
+}
