@@ -268,9 +268,15 @@ fn check_identify(r: &Rig, est: &Record) {
     };
     let chain = fit(&est_path, "b1_q1_est");
     let truth = fit(&sim_path, "b1_q1");
-    eprintln!("ARX poles from the chain {}, from the truth {}", chain["poles"], truth["poles"]);
+    eprintln!(
+        "ARX poles from the chain {}, from the truth {}",
+        chain["poles"], truth["poles"]
+    );
     assert_eq!(chain["poles"].as_array().map(Vec::len), Some(2), "{chain}");
-    assert!(chain["samples"].as_u64().unwrap() + 2 >= est.rows() as u64, "{chain}");
+    assert!(
+        chain["samples"].as_u64().unwrap() + 2 >= est.rows() as u64,
+        "{chain}"
+    );
 }
 
 #[test]

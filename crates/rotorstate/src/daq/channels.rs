@@ -296,7 +296,12 @@ impl ChannelsSpec {
         let demux = ScanDemux::new(&mask)?;
         self.map.check_enabled(&mask)?;
         let scans = Scans::new(self, survey, demux.channels())?;
-        Ok(ChannelsRun::new(Source::Tagged(demux), mask, survey, scans))
+        Ok(ChannelsRun::new(
+            Source::Tagged(Box::new(demux)),
+            mask,
+            survey,
+            scans,
+        ))
     }
 
     /// The second pass over decoded PCM frames of `format`, after `survey` saw them all.
@@ -337,7 +342,7 @@ impl ChannelsSpec {
 /// Where the scans come from.
 #[derive(Debug, Clone)]
 enum Source {
-    Tagged(ScanDemux),
+    Tagged(Box<ScanDemux>),
     Frames {
         /// Index of the next frame period.
         next: u64,
