@@ -49,7 +49,7 @@ fn decode_counts_a_dropout_exactly_and_recovers_the_rest() {
     assert_eq!(v["lost"][0]["first_frame"], 99);
     assert_eq!(v["lost"][0]["count"], 6);
     assert_eq!(v["lost"][1]["first_frame"], 199);
-    let t = rotorstate_io::table::read_table(&out).unwrap();
+    let t = rotorstate_io::record::read_csv(&out).unwrap();
     let frame = t.column("frame").unwrap();
     let ch3 = t.column("ch3_v").unwrap();
     for (row, &f) in frame.iter().enumerate() {
@@ -305,7 +305,7 @@ fn decoded_parquet_rows_are_exactly_the_frames_sent() {
     ]);
     assert_eq!(code, 0, "{err}");
     assert!(rss < MAX_RSS, "max RSS {rss} bytes");
-    let t = rotorstate_io::timeseries::read_time_series(&out).unwrap();
+    let t = rotorstate_io::record::read_record(&out).unwrap();
     let frame = t.column("frame").unwrap();
     let mut lost = vec![false; truth.frames_sent as usize];
     for &(first, count) in &truth.lost {
@@ -527,7 +527,7 @@ fn channels_rows_are_the_generated_values_with_lost_words_marked_not_shifted() {
         (v["rotor_speed_hz"].as_f64().unwrap() - 4.0).abs() < 1e-9,
         "{v}"
     );
-    let t = rotorstate_io::timeseries::read_time_series(&out).unwrap();
+    let t = rotorstate_io::record::read_record(&out).unwrap();
     let map = rotorstate::daq::ChannelMap::prdl();
     let az = t.column("azimuth_rad").unwrap();
     assert_eq!(az.len(), 3000);

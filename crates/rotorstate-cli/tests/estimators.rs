@@ -12,7 +12,7 @@ fn predicted_rms_error(run: &std::path::Path, x_over_r: f64, h: usize) -> f64 {
     use rotorstate::estimate::{fit_harmonics, AlphaSpec, ErrorMetric, InverseFilterSpec};
     use rotorstate::scenario::Config;
     use rotorstate::sensor::SensorArray;
-    let ts = rotorstate_io::timeseries::read_time_series(run).unwrap();
+    let ts = rotorstate_io::record::read_record(run).unwrap();
     let setup = Config::from_toml(ts.metadata.get("rotorstate.config").unwrap())
         .unwrap()
         .check()

@@ -7,7 +7,7 @@ mod common;
 
 use common::rotorstate;
 
-use rotorstate_io::timeseries::{read_time_series, sidecar_path};
+use rotorstate_io::record::{read_record, sidecar_path};
 
 const CONFIG: &str = r#"
 [rotor]
@@ -66,13 +66,13 @@ fn simulate_writes_parquet_and_csv_that_read_back_with_their_configuration() {
             stdout.contains(&format!("wrote {}", out.display())),
             "{stdout}"
         );
-        let t = read_time_series(&out).unwrap();
+        let t = read_record(&out).unwrap();
         assert_eq!(t.rows(), 201);
         assert_eq!(
-            &t.columns[..4],
+            &t.names().take(4).collect::<Vec<_>>()[..],
             ["time_s", "azimuth_rad", "b1_pitch_rad", "b1_q1"]
         );
-        assert!(t.column("b3_acc2_mps2").is_some() && t.column("hub_my_nm").is_some());
+        assert!(t.get("b3_acc2_mps2").is_some() && t.get("hub_my_nm").is_some());
         // Hover coning (γ/ν²)(θ0/8 − λ/6) from the periodic start, γ = 8.037, ν = 1.
         let beta0 = 8.037 * (8f64.to_radians() / 8.0 - 0.05 / 6.0);
         let q = t.column("b2_q1").unwrap();

@@ -2,7 +2,7 @@
 //! the file layout and encodings in §11.1):
 //! the writer of `rotorstate daq decode --out x.parquet`.
 //!
-//! The table is the one [`crate::timeseries::TimeSeriesWriter`] would write from rows
+//! The table is the one [`crate::record::RecordWriter`] would write from rows
 //! `time_s, frame, ch1_v … chN_v` (volts of the data words, `V = −5 + code · 10/1024`), and
 //! every reader reads the same `f64` values from it, bit for bit; only the storage differs:
 //!
@@ -43,7 +43,7 @@ use parquet::file::writer::{SerializedPageWriter, TrackedWrite};
 use parquet::schema::types::{SchemaDescPtr, SchemaDescriptor, Type};
 use rotorstate::daq::{code_to_volts, Frame, FrameSink, VOLTS_PER_CODE};
 
-use crate::timeseries::TimeSeriesError;
+use crate::record::RecordIoError;
 
 /// Encoded codes gathered per row group, in bytes (the memory the writer holds, with one
 /// `u64` frame index a row): 16 MiB is about 300 000 PRDL frames, 17 MB of raw stream.
@@ -91,7 +91,7 @@ pub struct FrameParquetWriter {
     scratch: Vec<u8>,
     row_groups: Vec<RowGroupMetaData>,
     rows: u64,
-    error: Option<TimeSeriesError>,
+    error: Option<RecordIoError>,
 }
 
 impl std::fmt::Debug for FrameParquetWriter {
@@ -118,7 +118,7 @@ impl FrameParquetWriter {
         bits: u32,
         frame_rate: f64,
         metadata: BTreeMap<String, String>,
-    ) -> Result<FrameParquetWriter, TimeSeriesError> {
+    ) -> Result<FrameParquetWriter, RecordIoError> {
         let rows = (FRAME_GROUP_BYTES * 8 / (bits.max(1) as usize * data_words.max(1))).max(1024);
         Self::with_group_rows(
             path,
@@ -138,10 +138,10 @@ impl FrameParquetWriter {
         frame_rate: f64,
         mut metadata: BTreeMap<String, String>,
         group_capacity: usize,
-    ) -> Result<FrameParquetWriter, TimeSeriesError> {
+    ) -> Result<FrameParquetWriter, RecordIoError> {
         debug_assert!(group_capacity % 8 == 0 && group_capacity > 0);
         let p = path.display().to_string();
-        let content = |reason: String| TimeSeriesError::Content {
+        let content = |reason: String| RecordIoError::Content {
             path: p.clone(),
             reason,
         };
@@ -155,11 +155,11 @@ impl FrameParquetWriter {
                 "{data_words} data words at {frame_rate} frames/s: need at least one word and a rate > 0"
             )));
         }
-        let io = |error| TimeSeriesError::Io {
+        let io = |error| RecordIoError::Io {
             path: p.clone(),
             error,
         };
-        let pq = |error| TimeSeriesError::Parquet {
+        let pq = |error| RecordIoError::Parquet {
             path: p.clone(),
             error,
         };
@@ -215,7 +215,7 @@ impl FrameParquetWriter {
     }
 
     /// The first write error, if any (frames after it were ignored).
-    pub fn check(&mut self) -> Result<(), TimeSeriesError> {
+    pub fn check(&mut self) -> Result<(), RecordIoError> {
         match self.error.take() {
             Some(e) => Err(e),
             None => Ok(()),
@@ -243,7 +243,7 @@ impl FrameParquetWriter {
     }
 
     /// Write the gathered rows as one row group.
-    fn flush_group(&mut self) -> Result<(), TimeSeriesError> {
+    fn flush_group(&mut self) -> Result<(), RecordIoError> {
         let rows = self.index.len();
         if rows == 0 {
             return Ok(());
@@ -255,7 +255,7 @@ impl FrameParquetWriter {
             self.pack_staged();
         }
         let p = self.path.display().to_string();
-        let pq = |error| TimeSeriesError::Parquet {
+        let pq = |error| RecordIoError::Parquet {
             path: p.clone(),
             error,
         };
@@ -347,16 +347,16 @@ impl FrameParquetWriter {
 
     /// Finish: write the last row group and the footer (the metadata plus `extra`, known only
     /// at the end), close, move the file into place and write the sidecar `<file>.json`.
-    pub fn finish(mut self, extra: BTreeMap<String, String>) -> Result<(), TimeSeriesError> {
+    pub fn finish(mut self, extra: BTreeMap<String, String>) -> Result<(), RecordIoError> {
         self.check()?;
         self.flush_group()?;
         self.metadata.extend(extra);
         let p = self.path.display().to_string();
-        let pq = |error| TimeSeriesError::Parquet {
+        let pq = |error| RecordIoError::Parquet {
             path: p.clone(),
             error,
         };
-        let io = |error| TimeSeriesError::Io {
+        let io = |error| RecordIoError::Io {
             path: p.clone(),
             error,
         };
@@ -381,7 +381,7 @@ impl FrameParquetWriter {
         out.flush().map_err(io)?;
         out.into_inner().map_err(pq)?.sync_all().map_err(io)?;
         self.tmp.commit().map_err(io)?;
-        crate::timeseries::write_sidecar(&self.path, &self.metadata, self.rows)
+        crate::record::write_sidecar(&self.path, &self.metadata, self.rows)
     }
 }
 

@@ -22,7 +22,8 @@ use std::fmt;
 use num_complex::Complex64;
 use rotorstate::modal_test::{HitRecord, ModalTestResult};
 
-use crate::table::Table;
+use rotorstate::record::Record;
+
 use crate::uff::{Abscissa, AxisSpec, Ordinate, Uff58};
 
 /// Records of an impact test and their sampling frequency.
@@ -73,21 +74,22 @@ fn sample_time(t: &[f64], what: &str) -> Result<f64, ImpactIoError> {
     Ok(dt)
 }
 
-/// Impact records from a long-format CSV table (see the module documentation).
+/// Impact records from a long-format CSV Record read from `source` (see the module
+/// documentation; `source` names the file in messages).
 ///
 /// # Errors
 /// A missing column (named with those present), a record of fewer than 2 rows, a non-uniform
 /// time step, or records with different sample times.
-pub fn impact_from_table(table: &Table) -> Result<ImpactRecords, ImpactIoError> {
-    let col = |n: &str| table.column(n).map_err(|e| err(e.to_string()));
+pub fn impact_from_record(record: &Record, source: &str) -> Result<ImpactRecords, ImpactIoError> {
+    let col = |n: &str| crate::record::column(record, source, n).map_err(|e| err(e.to_string()));
     let time = col("time_s")?;
     let force = col("force_n")?;
     let response = col("response_mps2")?;
-    let station = table.column("station_xi").ok();
-    let hit = table.column("hit").ok();
-    let rows = table.rows();
+    let station = record.get("station_xi");
+    let hit = record.get("hit");
+    let rows = record.rows();
     if rows == 0 {
-        return Err(err(format!("{}: no rows", table.source)));
+        return Err(err(format!("{source}: no rows")));
     }
     let key = |i: usize| (station.map_or(1.0, |s| s[i]), hit.map_or(0.0, |h| h[i]));
     let mut records = Vec::new();
@@ -106,7 +108,7 @@ pub fn impact_from_table(table: &Table) -> Result<ImpactRecords, ImpactIoError> 
         let (xi, h) = key(a);
         let what = format!(
             "{}: hit {} (ξ = {xi}, rows {}..{})",
-            table.source,
+            source,
             k + 1,
             a + 2,
             b + 1
@@ -132,7 +134,7 @@ pub fn impact_from_table(table: &Table) -> Result<ImpactRecords, ImpactIoError> 
             response: response[a..b].to_vec(),
         });
     }
-    let dt = sample.ok_or_else(|| err(format!("{}: no records", table.source)))?;
+    let dt = sample.ok_or_else(|| err(format!("{source}: no records")))?;
     Ok(ImpactRecords {
         sample_rate: 1.0 / dt,
         hits,
@@ -377,16 +379,16 @@ mod tests {
     #[test]
     fn csv_long_format() {
         let text = "time_s,force_n,response_mps2,station_xi,hit\n0,1,2,0.5,1\n0.01,0,3,0.5,1\n0,4,5,0.5,2\n0.01,0,6,0.5,2\n0,7,8,1,1\n0.01,0,9,1,1\n";
-        let t = crate::table::read_table_from(text.as_bytes(), "t.csv").unwrap();
-        let r = impact_from_table(&t).unwrap();
+        let t = crate::record::read_csv_from(text.as_bytes(), "t.csv").unwrap();
+        let r = impact_from_record(&t, "t.csv").unwrap();
         assert_eq!(r.hits.len(), 3);
         assert_eq!(r.hits[1].force, [4.0, 0.0]);
         assert_eq!((r.hits[2].station, r.hits[2].label), (1.0, 1));
         assert!((r.sample_rate - 100.0).abs() < 1e-9);
         let bad = "time_s,force_n,response_mps2\n0,1,2\n0.01,0,3\n0.03,0,3\n";
-        let t = crate::table::read_table_from(bad.as_bytes(), "b.csv").unwrap();
+        let t = crate::record::read_csv_from(bad.as_bytes(), "b.csv").unwrap();
         assert_eq!(
-            impact_from_table(&t).unwrap_err().to_string(),
+            impact_from_record(&t, "b.csv").unwrap_err().to_string(),
             "b.csv: hit 1 (ξ = 1, rows 2..4): time step 0.019999999999999997 s at row 3 differs from 0.01 s: samples must be uniform"
         );
     }

@@ -1,8 +1,9 @@
 //! File formats for rotorstate: configuration loading, atomic output files, raw telemetry and
-//! tagged-word files, UFF 58, OpenFAST ElastoDyn blade files, and (with the simulator)
-//! time-series tables in CSV and Parquet. The readers of tables, UFF files, configurations, pitch
-//! series and blade files open their files through [`input`]: special files are refused, and what
-//! is read is bounded by the file's real size (`telemetry` does not yet).
+//! tagged-word files, UFF 58, OpenFAST ElastoDyn blade files, and sampled data as
+//! [`rotorstate::record::Record`]s in CSV and Parquet ([`record`]: the readers and the one
+//! streaming Record writer). The readers of Records, UFF files, configurations, pitch series and
+//! blade files open their files through [`input`]: special files are refused, and what is read
+//! is bounded by the file's real size (`telemetry` does not yet).
 #![warn(missing_docs)]
 
 pub mod atomic;
@@ -11,11 +12,9 @@ pub mod elastodyn;
 pub mod frames_parquet;
 pub mod impact;
 pub mod input;
-mod parquet_read;
+pub mod pitch;
 pub mod record;
-pub mod table;
 pub mod telemetry;
-pub mod timeseries;
 pub mod uff;
 
 pub use atomic::write_atomically;

@@ -9,7 +9,8 @@ use std::path::{Path, PathBuf};
 use std::sync::mpsc;
 use std::time::Duration;
 
-use rotorstate_io::timeseries::{read_pitch_csv, read_time_series, TimeSeriesWriter};
+use rotorstate_io::pitch::read_pitch_csv;
+use rotorstate_io::record::{read_record, RecordWriter, Schema};
 use rotorstate_io::uff::read_uff58;
 
 /// Run `f` on its own thread; its result within one second, or a failed test.
@@ -27,7 +28,7 @@ fn all_readers(path: &Path) -> Vec<String> {
     let p = path.to_path_buf();
     let msg = |r: Result<(), String>| r.err().unwrap_or_else(|| "ok".into());
     vec![
-        msg(rotorstate_io::table::read_table(&p)
+        msg(rotorstate_io::record::read_csv(&p)
             .map(|_| ())
             .map_err(|e| e.to_string())),
         msg(read_pitch_csv(&p).map(|_| ()).map_err(|e| e.to_string())),
@@ -69,7 +70,7 @@ fn dev_zero_is_refused_by_every_reader_at_once() {
         }
         if name.ends_with(".csv") || name.ends_with(".parquet") {
             let p = dir.path().join(name);
-            let e = within_a_second(name, move || read_time_series(&p).unwrap_err().to_string());
+            let e = within_a_second(name, move || read_record(&p).unwrap_err().to_string());
             assert_eq!(
                 e,
                 format!("{shown} is a character device, not a regular file")
@@ -95,7 +96,7 @@ fn a_fifo_nobody_writes_is_refused_without_opening_it() {
             assert_eq!(e, &format!("{shown} is a FIFO, not a regular file"));
         }
         let e = within_a_second(name, move || {
-            read_time_series(&fifo).unwrap_err().to_string()
+            read_record(&fifo).unwrap_err().to_string()
         });
         assert_eq!(e, format!("{shown} is a FIFO, not a regular file"));
     }
@@ -121,7 +122,7 @@ fn a_missing_file_gives_its_reason_once() {
         assert!(e.contains(&p.display().to_string()), "{e}");
     }
     // Nor through the error chain (the CLI prints every cause after the message).
-    let e = read_time_series(&p).unwrap_err();
+    let e = read_record(&p).unwrap_err();
     let mut chain = e.to_string();
     let mut source = std::error::Error::source(&e);
     while let Some(s) = source {
@@ -137,7 +138,7 @@ fn a_missing_file_gives_its_reason_once() {
 
 #[test]
 fn an_unknown_extension_of_an_input_is_called_an_input() {
-    let e = read_time_series(Path::new("run.txt"))
+    let e = read_record(Path::new("run.txt"))
         .unwrap_err()
         .to_string();
     assert_eq!(
@@ -145,7 +146,11 @@ fn an_unknown_extension_of_an_input_is_called_an_input() {
         "run.txt: unknown input format; use a .csv or .parquet file name"
     );
     let dir = tempfile::tempdir().unwrap();
-    let e = TimeSeriesWriter::create(&dir.path().join("out.txt"), &[], Default::default())
+    let e = RecordWriter::create(
+        &dir.path().join("out.txt"),
+        &Schema::new(vec![]),
+        Default::default(),
+    )
         .unwrap_err()
         .to_string();
     assert!(e.ends_with("out.txt: unknown output format; use a .csv or .parquet file name"));
@@ -213,9 +218,9 @@ fn a_binary_uff_header_claiming_a_huge_byte_count_is_refused() {
 fn small_parquet(dir: &Path) -> PathBuf {
     let path = dir.join("run.parquet");
     let cols: Vec<String> = ["time_s", "a", "b"].iter().map(|s| s.to_string()).collect();
-    let mut w = TimeSeriesWriter::create(&path, &cols, Default::default()).unwrap();
+    let mut w = RecordWriter::create(&path, &Schema::new(cols), Default::default()).unwrap();
     for i in 0..10 {
-        w.write(&[i as f64 * 0.5, i as f64, -(i as f64)]).unwrap();
+        w.write_row(&[i as f64 * 0.5, i as f64, -(i as f64)]).unwrap();
     }
     w.finish().unwrap();
     path
@@ -271,9 +276,9 @@ fn the_forged_footer_is_a_parquet_file_the_crate_itself_opens() {
     // Same counts as the original: the rewritten file reads back as the original.
     let same = dir.path().join("same.parquet");
     with_footer_rows(&good, &same, 10);
-    let t = read_time_series(&same).unwrap();
+    let t = read_record(&same).unwrap();
     assert_eq!(t.rows(), 10);
-    assert_eq!(t.column("a").unwrap()[9].to_bits(), 9f64.to_bits());
+    assert_eq!(t.get("a").unwrap()[9].to_bits(), 9f64.to_bits());
 }
 
 #[test]
@@ -285,7 +290,7 @@ fn a_parquet_footer_claiming_2_to_the_40_rows_is_refused_before_allocating() {
     let size = std::fs::metadata(&bad).unwrap().len();
     let shown = bad.display().to_string();
     let e = within_a_second("parquet 2^40", move || {
-        read_time_series(&bad).unwrap_err().to_string()
+        read_record(&bad).unwrap_err().to_string()
     });
     assert_eq!(
         e,
@@ -305,7 +310,7 @@ fn a_parquet_footer_claiming_more_rows_than_its_pages_hold_is_refused() {
     with_footer_rows(&good, &bad, 1000);
     let shown = bad.display().to_string();
     let e = within_a_second("parquet 1000", move || {
-        read_time_series(&bad).unwrap_err().to_string()
+        read_record(&bad).unwrap_err().to_string()
     });
     assert_eq!(
         e,

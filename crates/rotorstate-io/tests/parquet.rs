@@ -6,7 +6,7 @@
 
 use std::path::PathBuf;
 
-use rotorstate_io::timeseries::read_time_series;
+use rotorstate_io::record::read_record;
 
 const ROWS: usize = 200;
 
@@ -37,12 +37,16 @@ fn expected(name: &str) -> Vec<f64> {
 #[test]
 fn every_standard_codec_and_nullable_columns_read_exactly() {
     for codec in ["snappy", "zstd", "gzip", "lz4", "none"] {
-        let t = read_time_series(&data(&format!("codec_{codec}.parquet")))
+        let t = read_record(&data(&format!("codec_{codec}.parquet")))
             .unwrap_or_else(|e| panic!("{codec}: {e}"));
-        assert_eq!(t.columns, ["time_s", "a", "f", "n", "m"], "{codec}");
+        assert_eq!(
+            t.names().collect::<Vec<_>>(),
+            ["time_s", "a", "f", "n", "m"],
+            "{codec}"
+        );
         assert_eq!(t.rows(), ROWS, "{codec}");
         for name in ["time_s", "a", "f", "n", "m"] {
-            let got = t.column(name).unwrap();
+            let got = t.get(name).unwrap();
             let want = expected(name);
             assert_eq!(got.len(), want.len(), "{codec} {name}");
             for (r, (x, y)) in got.iter().zip(&want).enumerate() {
@@ -57,7 +61,7 @@ fn every_standard_codec_and_nullable_columns_read_exactly() {
 #[test]
 fn a_null_is_refused_naming_its_column_and_row() {
     let p = data("null_in_row_71.parquet");
-    let e = read_time_series(&p).unwrap_err().to_string();
+    let e = read_record(&p).unwrap_err().to_string();
     assert_eq!(
         e,
         format!(
@@ -70,7 +74,7 @@ fn a_null_is_refused_naming_its_column_and_row() {
 #[test]
 fn a_timestamp_column_is_refused_not_read_as_numbers() {
     let p = data("timestamp.parquet");
-    let e = read_time_series(&p).unwrap_err().to_string();
+    let e = read_record(&p).unwrap_err().to_string();
     assert_eq!(
         e,
         format!(

@@ -17,7 +17,7 @@ use rotorstate::daq::{
 };
 use rotorstate_io::frames_parquet::FrameParquetWriter;
 use rotorstate_io::telemetry::{decode_pcm_file_with, for_each_tagged_chunk, open_regular};
-use rotorstate_io::timeseries::{ColumnType, TimeSeriesWriter};
+use rotorstate_io::record::{ColumnType, RecordWriter, Schema};
 use serde_json::json;
 
 use crate::common::{print_json, write_text};
@@ -119,7 +119,7 @@ fn frame_format(spec: &str) -> Result<FrameFormat> {
 struct RowSink {
     rows: Vec<f64>,
     frame_rate: f64,
-    writer: TimeSeriesWriter,
+    writer: RecordWriter,
 }
 
 impl FrameSink for RowSink {
@@ -132,7 +132,7 @@ impl FrameSink for RowSink {
     }
 }
 
-/// Where `daq decode` puts the frames: nowhere (summary only), rows for a `TimeSeriesWriter`,
+/// Where `daq decode` puts the frames: nowhere (summary only), rows for a `RecordWriter`,
 /// or the Parquet frame writer (codes bit-packed as they arrive, BENCHMARKS.md "daq decode
 /// at the speed of the raw stream").
 enum DecodeSink {
@@ -160,8 +160,8 @@ impl DecodeSink {
         let mut meta = BTreeMap::new();
         meta.insert("rotorstate.source".into(), raw.display().to_string());
         let parquet =
-            rotorstate_io::timeseries::Format::of(out, rotorstate_io::timeseries::Role::Output)?
-                == rotorstate_io::timeseries::Format::Parquet;
+            rotorstate_io::record::Format::of(out, rotorstate_io::record::Role::Output)?
+                == rotorstate_io::record::Format::Parquet;
         if parquet && FrameParquetWriter::supports(format.word_bits()) {
             return Ok(DecodeSink::Frames(FrameParquetWriter::create(
                 out,
@@ -180,7 +180,7 @@ impl DecodeSink {
         Ok(DecodeSink::Rows(RowSink {
             rows: Vec::new(),
             frame_rate,
-            writer: TimeSeriesWriter::create_typed(out, &columns, &types, meta)?,
+            writer: RecordWriter::create(out, &Schema::typed(columns, types), meta)?,
         }))
     }
 
@@ -515,7 +515,7 @@ impl AzimuthRows {
         &mut self,
         until: Option<f64>,
         psi: impl Fn(f64) -> f64,
-        w: &mut Option<TimeSeriesWriter>,
+        w: &mut Option<RecordWriter>,
     ) -> Result<()> {
         let mut done = 0;
         for row in self.rows.chunks_exact_mut(self.width) {
@@ -525,7 +525,7 @@ impl AzimuthRows {
             }
             row[1] = psi(time);
             if let Some(w) = w {
-                w.write(row)?;
+                w.write_row(row)?;
             }
             done += self.width;
         }
@@ -541,7 +541,7 @@ impl AzimuthRows {
         move |time| psi1 + (time - t1) * speed
     }
 
-    fn row(&mut self, row: &[f64], w: &mut Option<TimeSeriesWriter>) -> Result<()> {
+    fn row(&mut self, row: &[f64], w: &mut Option<RecordWriter>) -> Result<()> {
         self.rows.extend_from_slice(row);
         if self.rows.len() > MAX_PENDING_VALUES {
             if !self.overflowed {
@@ -557,7 +557,7 @@ impl AzimuthRows {
         Ok(())
     }
 
-    fn pulse(&mut self, t: f64, w: &mut Option<TimeSeriesWriter>) -> Result<()> {
+    fn pulse(&mut self, t: f64, w: &mut Option<RecordWriter>) -> Result<()> {
         const TAU: f64 = std::f64::consts::TAU;
         self.pulses += 1;
         if self.pulses == 1 {
@@ -584,7 +584,7 @@ impl AzimuthRows {
     }
 
     /// Write the rest; the mean rotor speed (Hz) if two pulses were found.
-    fn finish(mut self, w: &mut Option<TimeSeriesWriter>) -> Result<Option<f64>> {
+    fn finish(mut self, w: &mut Option<RecordWriter>) -> Result<Option<f64>> {
         let psi = self.after_last();
         self.flush(None, psi, w)?;
         if self.pulses < 2 {
@@ -722,7 +722,7 @@ fn channels(a: ChannelsArgs) -> Result<()> {
         Some(out) => {
             let mut meta = BTreeMap::new();
             meta.insert("rotorstate.source".into(), a.file.display().to_string());
-            Some(TimeSeriesWriter::create(out, &columns, meta)?)
+            Some(RecordWriter::create(out, &Schema::new(columns.clone()), meta)?)
         }
         None => None,
     };
@@ -758,7 +758,7 @@ fn channels(a: ChannelsArgs) -> Result<()> {
                 az.row(&row, &mut writer)
             }
             None => match &mut writer {
-                Some(w) => Ok(w.write(&row)?),
+                Some(w) => Ok(w.write_row(&row)?),
                 None => Ok(()),
             },
         }
@@ -891,15 +891,17 @@ struct BalanceArgs {
 pub fn calibrate_command(args: CalibrateArgs) -> Result<()> {
     let CalibrateAction::Balance(a) = args.action;
     crate::common::guard_outputs(&[Some(&a.cases), a.apply.as_deref()], &[a.out.as_deref()])?;
-    let t = rotorstate_io::table::read_table(&a.cases)?;
-    let case = t.column("case")?;
-    let zero = t.column("zero")?;
+    let t = rotorstate_io::record::read_csv(&a.cases)?;
+    let cases_file = a.cases.display().to_string();
+    let col = |n: &str| rotorstate_io::record::column(&t, &cases_file, n);
+    let case = col("case")?;
+    let zero = col("zero")?;
     let loads: Vec<&[f64]> = BALANCE_COMPONENTS
         .iter()
-        .map(|c| t.column(c))
+        .map(|c| col(c))
         .collect::<Result<_, _>>()?;
     let volts: Vec<&[f64]> = (1..=6)
-        .map(|i| t.column(&format!("v{i}")))
+        .map(|i| col(&format!("v{i}")))
         .collect::<Result<_, _>>()?;
     let mut ids: Vec<i64> = case.iter().map(|&c| c as i64).collect();
     ids.dedup();
@@ -937,9 +939,10 @@ pub fn calibrate_command(args: CalibrateArgs) -> Result<()> {
     let cal = calibrate(&cases).with_context(|| a.cases.display().to_string())?;
     let mut run_loads = None;
     if let Some(run) = &a.apply {
-        let r = rotorstate_io::table::read_table(run)?;
+        let r = rotorstate_io::record::read_csv(run)?;
+        let run_file = run.display().to_string();
         let v: Vec<&[f64]> = (1..=6)
-            .map(|i| r.column(&format!("v{i}")))
+            .map(|i| rotorstate_io::record::column(&r, &run_file, &format!("v{i}")))
             .collect::<Result<_, _>>()?;
         if a.zero_row == 0 || a.zero_row > r.rows() {
             bail!(

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 use rotorstate::blade::fit::elastodyn_coefficients;
 use rotorstate::blade::{fit_shape, FitOptions};
-use rotorstate_io::table::read_table;
+use rotorstate_io::record::{column, column_any, read_csv};
 use serde_json::json;
 
 use crate::common::{finite, print_json};
@@ -37,12 +37,13 @@ pub struct Args {
 
 /// Run the subcommand.
 pub fn run(args: Args) -> Result<()> {
-    let table = read_table(&args.data)?;
+    let table = read_csv(&args.data)?;
+    let source = args.data.display().to_string();
     let xi = match &args.xi_column {
-        Some(c) => table.column(c)?,
-        None => table.column_any(&["xi", "span_fraction"])?,
+        Some(c) => column(&table, &source, c)?,
+        None => column_any(&table, &source, &["xi", "span_fraction"])?,
     };
-    let eta = table.column(&args.eta_column)?;
+    let eta = column(&table, &source, &args.eta_column)?;
     let options = FitOptions {
         first_power: args.first_power,
         max_power: args.max_power,
@@ -50,7 +51,7 @@ pub fn run(args: Args) -> Result<()> {
     };
     let xi_name = match &args.xi_column {
         Some(c) => c.as_str(),
-        None if table.column("xi").is_ok() => "xi",
+        None if table.get("xi").is_some() => "xi",
         None => "span_fraction",
     };
     let fit = fit_shape(xi, eta, &options).with_context(|| {

@@ -142,9 +142,7 @@ pub fn run(args: Args) -> Result<()> {
 
 /// The input file as a record and its sample time (s).
 fn load(args: &InputArgs) -> Result<(Record, f64)> {
-    let Input { table, ts } = args.load()?;
-    let record = Record::from_columns(table.names, table.columns)
-        .with_context(|| args.input.display().to_string())?;
+    let Input { record, ts, .. } = args.load()?;
     Ok((record, ts))
 }
 

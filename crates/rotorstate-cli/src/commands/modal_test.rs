@@ -6,8 +6,8 @@ use std::path::PathBuf;
 use anyhow::{bail, Context, Result};
 use rotorstate::blade::FitOptions;
 use rotorstate::modal_test::{blade_shape_toml, process_impact_test, ImpactOptions};
-use rotorstate_io::impact::{frf_datasets, impact_from_table, impact_from_uff};
-use rotorstate_io::table::read_table;
+use rotorstate_io::impact::{frf_datasets, impact_from_record, impact_from_uff};
+use rotorstate_io::record::read_csv;
 use rotorstate_io::uff::write_uff58;
 use serde_json::json;
 
@@ -104,7 +104,10 @@ pub fn run(args: Args) -> Result<()> {
                 _ => Format::Csv,
             });
     let records = match format {
-        Format::Csv => impact_from_table(&read_table(&args.input)?)?,
+        Format::Csv => impact_from_record(
+            &read_csv(&args.input)?,
+            &args.input.display().to_string(),
+        )?,
         Format::Uff => {
             let sets = rotorstate_io::uff::read_uff58_file(&args.input)?;
             impact_from_uff(&sets).with_context(|| format!("reading {}", args.input.display()))?

@@ -8,7 +8,8 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use rotorstate::sim::Simulation;
-use rotorstate_io::timeseries::{read_pitch_csv, sidecar_path, TimeSeriesWriter};
+use rotorstate_io::pitch::read_pitch_csv;
+use rotorstate_io::record::{sidecar_path, RecordWriter, Schema};
 
 use crate::common::ConfigArgs;
 
@@ -109,7 +110,7 @@ pub fn run(args: Args) -> Result<()> {
         "rotorstate.units".to_string(),
         "SI; q in rad for a rigid flap, tip deflection over R for computed elastic modes, the shape's own scale for user shapes; qd 1/s, qdd 1/s^2".to_string(),
     );
-    let mut writer = TimeSeriesWriter::create(&args.out, &columns, meta)?;
+    let mut writer = RecordWriter::create(&args.out, &Schema::new(columns), meta)?;
     let samples = setup.simulation.samples();
     let bar = if samples >= PROGRESS_SAMPLES && std::io::stderr().is_terminal() {
         let b = ProgressBar::new(1000);

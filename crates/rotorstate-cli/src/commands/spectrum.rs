@@ -64,9 +64,9 @@ pub struct Args {
 pub fn run(args: Args) -> Result<()> {
     crate::common::guard_outputs(&[Some(&args.input.input)], &[args.out.as_deref()])?;
     let input = args.input.load()?;
-    let x = input.table.column(&args.x)?;
+    let x = input.column(&args.x)?;
     let y = match (&args.y, args.what) {
-        (Some(c), _) => Some(input.table.column(c)?),
+        (Some(c), _) => Some(input.column(c)?),
         (None, What::Psd) => None,
         (None, w) => bail!("spectrum {w:?} needs --y (the second channel)"),
     };

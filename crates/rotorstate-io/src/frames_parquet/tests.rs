@@ -6,7 +6,7 @@ use rotorstate::daq::{
 };
 
 use super::*;
-use crate::timeseries::{read_time_series, ColumnType, TimeSeriesWriter};
+use crate::record::{read_record, ColumnType, RecordWriter, Schema};
 
 /// A damaged synthetic PRDL recording of `frames` frames (slips, flips, dropouts, garbage
 /// every `spacing` frames): its bytes and generator.
@@ -33,7 +33,7 @@ fn decode(bytes: &[u8], sink: &mut dyn FrameSink) {
     sync.finish();
 }
 
-/// The codes-as-dictionary table reads back (through `read_time_series`, i.e. the parquet
+/// The codes-as-dictionary table reads back (through `read_record`, i.e. the parquet
 /// crate's own decoder) as exactly the `f64` values the row writer stores for the same frames
 /// (volts in exact `FLOAT`, `frame` in `INT64`), over several row groups and a last partial
 /// group of 8; and those volts are the volts of the codes the generator sent (a data flip
@@ -66,22 +66,23 @@ fn frames_read_back_as_the_row_writers_volts_and_the_generators_codes() {
     let mut types = vec![ColumnType::Double, ColumnType::Int64];
     types.resize(46, ColumnType::Float);
     let mut old =
-        TimeSeriesWriter::create_typed(&rows_path, &names, &types, BTreeMap::new()).unwrap();
+        RecordWriter::create(&rows_path, &Schema::typed(names, types), BTreeMap::new()).unwrap();
     old.write_rows(&rows, 46).unwrap();
     old.finish().unwrap();
 
-    let new = read_time_series(&codes_path).unwrap();
-    let old = read_time_series(&rows_path).unwrap();
-    assert_eq!(new.columns, old.columns);
+    let new = read_record(&codes_path).unwrap();
+    let old = read_record(&rows_path).unwrap();
+    assert!(new.names().eq(old.names()));
     assert_eq!(new.rows(), delivered);
-    for (c, (a, b)) in new.data.iter().zip(&old.data).enumerate() {
+    for (c, (a, b)) in new.series().iter().zip(old.series()).enumerate() {
+        let (a, b) = (&a.values, &b.values);
         assert_eq!(a.len(), b.len());
         for (r, (x, y)) in a.iter().zip(b).enumerate() {
             assert_eq!(
                 x.to_bits(),
                 y.to_bits(),
                 "column {} row {r}",
-                new.columns[c]
+                new.series()[c].name
             );
         }
     }
@@ -96,14 +97,14 @@ fn frames_read_back_as_the_row_writers_volts_and_the_generators_codes() {
         .collect();
     let flips: HashMap<(u64, usize), u32> =
         truth.flips.iter().map(|&(k, w, m)| ((k, w), m)).collect();
-    let frame = new.column("frame").unwrap();
+    let frame = new.get("frame").unwrap();
     assert_eq!(frame.len(), kept.len());
     for (row, &k) in kept.iter().enumerate() {
         assert_eq!(frame[row].to_bits(), (k as f64).to_bits());
         for i in 0..44 {
             let code = rec.word(k, i) ^ flips.get(&(k, i)).copied().unwrap_or(0);
             assert_eq!(
-                new.data[2 + i][row].to_bits(),
+                new.series()[2 + i].values[row].to_bits(),
                 (-5.0 + f64::from(code) * 10.0 / 1024.0).to_bits(),
                 "frame {k} word {i}"
             );
@@ -170,14 +171,14 @@ fn gaps_of_any_size_and_narrow_words_read_back_exactly() {
         expect.push((index, codes));
     }
     w.finish(BTreeMap::new()).unwrap();
-    let t = read_time_series(&path).unwrap();
+    let t = read_record(&path).unwrap();
     assert_eq!(t.rows(), expect.len());
     for (row, (k, codes)) in expect.iter().enumerate() {
-        assert_eq!(t.data[1][row].to_bits(), (*k as f64).to_bits(), "row {row}");
-        assert_eq!(t.data[0][row].to_bits(), (*k as f64 / 250.0).to_bits());
+        assert_eq!(t.series()[1].values[row].to_bits(), (*k as f64).to_bits(), "row {row}");
+        assert_eq!(t.series()[0].values[row].to_bits(), (*k as f64 / 250.0).to_bits());
         for (i, &c) in codes.iter().enumerate() {
             assert_eq!(
-                t.data[2 + i][row].to_bits(),
+                t.series()[2 + i].values[row].to_bits(),
                 (-5.0 + f64::from(c) * 10.0 / 1024.0).to_bits()
             );
         }

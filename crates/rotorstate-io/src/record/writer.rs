@@ -1,19 +1,17 @@
-//! Time-series tables in CSV and Parquet: the simulator's output, streamed row by row so memory
-//! stays flat, written atomically (a temporary file beside the target, renamed at the end), with
-//! the configuration and seed carried along (Parquet key-value metadata, and a sidecar
-//! `<file>.json` for both formats); and the readers the estimators use.
+//! The one streaming Record writer: CSV (the metadata in the sidecar `<file>.json`) or Parquet
+//! (the metadata in the footer, and a copy in the sidecar), by extension. Rows are gathered into
+//! row groups so memory stays flat whatever the record's length, and go to a temporary file
+//! beside the target ([`crate::atomic::PendingFile`]) that replaces it on
+//! [`RecordWriter::finish`] (docs/architecture.md, "The Record").
 //!
 //! Parquet files are written with one `REQUIRED DOUBLE` column per series, uncompressed, in row
-//! groups of [`ROW_GROUP_ROWS`] rows; [`TimeSeriesWriter::create_typed`] stores chosen columns
-//! narrower ([`ColumnType`]: `FLOAT`, `INT64`, values checked to be exact) in row groups of
-//! about [`TYPED_GROUP_BYTES`] of gathered values. Parquet files from other tools are read too: `DOUBLE`,
-//! `FLOAT`, `INT32` and `INT64` columns, `REQUIRED` or `OPTIONAL` (a null is refused with its
-//! column and row), uncompressed or compressed with snappy, zstd, gzip or lz4 (brotli and LZO
-//! are not built in); see `parquet_read` for the checks on the footer.
+//! groups of [`ROW_GROUP_ROWS`] rows; a [`Schema::typed`] stores chosen columns narrower
+//! ([`ColumnType`]: `FLOAT`, `INT64`, values checked to be exact) in row groups of about
+//! [`TYPED_GROUP_BYTES`] of gathered values.
 
 use std::collections::BTreeMap;
 use std::fs::File;
-use std::io::{BufRead, BufReader, BufWriter};
+use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -23,13 +21,14 @@ use parquet::file::metadata::KeyValue;
 use parquet::file::properties::{EnabledStatistics, WriterProperties};
 use parquet::file::writer::SerializedFileWriter;
 use parquet::schema::types::Type;
-use rotorstate::rotor::PitchSeries;
+use rotorstate::record::{Column, Record};
 use rotorstate::sim::SampleSink;
-use thiserror::Error;
+
+use super::format::{write_sidecar, Format, RecordIoError, Role};
 
 /// Rows per Parquet row group (memory held while writing: this times the columns times 8 bytes).
 pub const ROW_GROUP_ROWS: usize = 16_384;
-/// Values gathered per row group by a [`TimeSeriesWriter::create_typed`] table, in bytes (8 per
+/// Values gathered per row group by a [`Schema::typed`] Record, in bytes (8 per
 /// value while gathering): fewer, larger row groups keep the footer small (its metadata, about
 /// 600 bytes per column chunk, is held in memory until the end).
 pub const TYPED_GROUP_BYTES: usize = 24 << 20;
@@ -58,112 +57,71 @@ impl ColumnType {
     }
 }
 
-/// A time-series file that cannot be written or read.
-#[derive(Debug, Error)]
-#[non_exhaustive]
-pub enum TimeSeriesError {
-    /// File system error.
-    // The causes are fields named `error`, not `source`: they are printed in the message, and a
-    // chained source would print them a second time ("x.csv: No such file…: No such file…").
-    #[error("{path}: {error}")]
-    Io {
-        /// The file.
-        path: String,
-        /// Why.
-        error: std::io::Error,
-    },
-    /// Parquet encoding or decoding error.
-    #[error("{path}: {error}")]
-    Parquet {
-        /// The file.
-        path: String,
-        /// Why.
-        error: parquet::errors::ParquetError,
-    },
-    /// CSV error.
-    #[error("{path}: {error}")]
-    Csv {
-        /// The file.
-        path: String,
-        /// Why.
-        error: csv::Error,
-    },
-    /// The extension names no known format.
-    #[error("{path}: unknown {role} format; use a .csv or .parquet file name")]
-    Format {
-        /// The file.
-        path: String,
-        /// `input` or `output`.
-        role: Role,
-    },
-    /// The input file cannot be opened, or is not a regular file.
-    #[error(transparent)]
-    Input(#[from] crate::input::InputError),
-    /// A CSV table that is not a table of numbers.
-    #[error(transparent)]
-    Table(#[from] crate::table::TableError),
-    /// The content is not what was expected.
-    #[error("{path}: {reason}")]
-    Content {
-        /// The file.
-        path: String,
-        /// What is wrong.
-        reason: String,
-    },
+/// What a [`RecordWriter`] writes: the column names with their units and Parquet storage,
+/// and the rows per row group.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Schema {
+    names: Vec<String>,
+    units: Vec<String>,
+    types: Vec<ColumnType>,
+    group_rows: usize,
 }
 
-/// File format of a table.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Format {
-    /// Comma-separated text with a header row.
-    Csv,
-    /// Apache Parquet.
-    Parquet,
-}
-
-/// Whether a table is read or written (named in messages).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Role {
-    /// A file read.
-    Input,
-    /// A file written.
-    Output,
-}
-
-impl std::fmt::Display for Role {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(match self {
-            Role::Input => "input",
-            Role::Output => "output",
-        })
-    }
-}
-
-impl Format {
-    /// The format named by a path's extension (`.csv`, `.parquet`/`.pq`); `role` says in the
-    /// message whether the file was to be read or written.
-    pub fn of(path: &Path, role: Role) -> Result<Format, TimeSeriesError> {
-        match path
-            .extension()
-            .and_then(|e| e.to_str())
-            .map(|e| e.to_ascii_lowercase())
-            .as_deref()
-        {
-            Some("csv") => Ok(Format::Csv),
-            Some("parquet") | Some("pq") => Ok(Format::Parquet),
-            _ => Err(TimeSeriesError::Format {
-                path: path.display().to_string(),
-                role,
-            }),
+impl Schema {
+    /// Columns of these names, `DOUBLE`, in row groups of [`ROW_GROUP_ROWS`] rows; the units
+    /// are read from the names when they are the project's ([`Column::parse`], `""` otherwise).
+    pub fn new(names: Vec<String>) -> Schema {
+        let units = names
+            .iter()
+            .map(|n| Column::parse(n).map_or("", |c| c.unit()).to_string())
+            .collect();
+        let types = vec![ColumnType::Double; names.len()];
+        Schema {
+            names,
+            units,
+            types,
+            group_rows: ROW_GROUP_ROWS,
         }
     }
-}
 
-/// The sidecar metadata path of a table: `<file>.json`.
-pub fn sidecar_path(path: &Path) -> PathBuf {
-    let mut s = path.as_os_str().to_owned();
-    s.push(".json");
-    PathBuf::from(s)
+    /// The columns of a Record, with its units, `DOUBLE`.
+    pub fn of(record: &Record) -> Schema {
+        Schema {
+            names: record.names().map(str::to_string).collect(),
+            units: record.series().iter().map(|s| s.unit.clone()).collect(),
+            types: vec![ColumnType::Double; record.series().len()],
+            group_rows: ROW_GROUP_ROWS,
+        }
+    }
+
+    /// [`Self::new`] with the Parquet storage of each column (`types`, one per column; a
+    /// mismatch is refused by [`RecordWriter::create`]) and row groups of about
+    /// [`TYPED_GROUP_BYTES`] of gathered values (at least [`ROW_GROUP_ROWS`] rows): the schema
+    /// of large records of narrow values.
+    pub fn typed(names: Vec<String>, types: Vec<ColumnType>) -> Schema {
+        let group_rows =
+            (TYPED_GROUP_BYTES / (8 * names.len().max(1))).max(ROW_GROUP_ROWS) / 1024 * 1024;
+        Schema {
+            types,
+            group_rows,
+            ..Schema::new(names)
+        }
+    }
+
+    /// The column names in order.
+    pub fn names(&self) -> &[String] {
+        &self.names
+    }
+
+    /// The unit of each column (`""` when unknown).
+    pub fn units(&self) -> &[String] {
+        &self.units
+    }
+
+    /// The number of columns.
+    pub fn width(&self) -> usize {
+        self.names.len()
+    }
 }
 
 enum Inner {
@@ -189,9 +147,10 @@ enum Inner {
     },
 }
 
-/// A streaming table writer: rows go to a temporary file that replaces `path` on
-/// [`TimeSeriesWriter::finish`]; dropped unfinished, it leaves nothing behind.
-pub struct TimeSeriesWriter {
+/// The streaming Record writer: rows (one by one, in row-major blocks, or in column-major
+/// blocks) go to a temporary file that replaces `path` on [`RecordWriter::finish`]; dropped
+/// unfinished, it leaves nothing behind.
+pub struct RecordWriter {
     path: PathBuf,
     tmp: crate::atomic::PendingFile,
     inner: Option<Inner>,
@@ -200,46 +159,40 @@ pub struct TimeSeriesWriter {
     metadata: BTreeMap<String, String>,
 }
 
-impl std::fmt::Debug for TimeSeriesWriter {
+impl std::fmt::Debug for RecordWriter {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("TimeSeriesWriter")
+        f.debug_struct("RecordWriter")
             .field("path", &self.path)
             .field("rows", &self.rows)
             .finish()
     }
 }
 
-impl TimeSeriesWriter {
-    /// Start writing `columns` to `path` (format by extension), with key-value `metadata` (stored
-    /// in the Parquet footer and in the sidecar JSON); Parquet columns are `DOUBLE`, in row
-    /// groups of [`ROW_GROUP_ROWS`] rows.
+impl RecordWriter {
+    /// Start writing the columns of `schema` to `path` (format by extension), with key-value
+    /// `metadata` (stored in the Parquet footer and in the sidecar JSON).
     pub fn create(
         path: &Path,
-        columns: &[String],
+        schema: &Schema,
         metadata: BTreeMap<String, String>,
-    ) -> Result<TimeSeriesWriter, TimeSeriesError> {
-        let types = vec![ColumnType::Double; columns.len()];
-        Self::open(path, columns, &types, ROW_GROUP_ROWS, metadata)
-    }
-
-    /// [`Self::create`] with the Parquet storage of each column (`types`, one per column) and
-    /// row groups of about [`TYPED_GROUP_BYTES`] of gathered values (at least
-    /// [`ROW_GROUP_ROWS`] rows): the writer for large tables of narrow values.
-    pub fn create_typed(
-        path: &Path,
-        columns: &[String],
-        types: &[ColumnType],
-        metadata: BTreeMap<String, String>,
-    ) -> Result<TimeSeriesWriter, TimeSeriesError> {
-        if types.len() != columns.len() {
-            return Err(TimeSeriesError::Content {
+    ) -> Result<RecordWriter, RecordIoError> {
+        if schema.types.len() != schema.names.len() {
+            return Err(RecordIoError::Content {
                 path: path.display().to_string(),
-                reason: format!("{} column types for {} columns", types.len(), columns.len()),
+                reason: format!(
+                    "{} column types for {} columns",
+                    schema.types.len(),
+                    schema.names.len()
+                ),
             });
         }
-        let rows =
-            (TYPED_GROUP_BYTES / (8 * columns.len().max(1))).max(ROW_GROUP_ROWS) / 1024 * 1024;
-        Self::open(path, columns, types, rows, metadata)
+        Self::open(
+            path,
+            &schema.names,
+            &schema.types,
+            schema.group_rows,
+            metadata,
+        )
     }
 
     fn open(
@@ -248,10 +201,10 @@ impl TimeSeriesWriter {
         types: &[ColumnType],
         group_capacity: usize,
         metadata: BTreeMap<String, String>,
-    ) -> Result<TimeSeriesWriter, TimeSeriesError> {
+    ) -> Result<RecordWriter, RecordIoError> {
         let format = Format::of(path, Role::Output)?;
         let p = path.display().to_string();
-        let io = |error| TimeSeriesError::Io {
+        let io = |error| RecordIoError::Io {
             path: p.clone(),
             error,
         };
@@ -262,14 +215,14 @@ impl TimeSeriesWriter {
             Format::Csv => {
                 let mut w = csv::Writer::from_writer(out);
                 w.write_record(columns)
-                    .map_err(|error| TimeSeriesError::Csv {
+                    .map_err(|error| RecordIoError::Csv {
                         path: p.clone(),
                         error,
                     })?;
                 Inner::Csv(w)
             }
             Format::Parquet => {
-                let pq = |error| TimeSeriesError::Parquet {
+                let pq = |error| RecordIoError::Parquet {
                     path: p.clone(),
                     error,
                 };
@@ -313,7 +266,7 @@ impl TimeSeriesWriter {
                 }
             }
         };
-        Ok(TimeSeriesWriter {
+        Ok(RecordWriter {
             path: path.to_path_buf(),
             tmp,
             inner: Some(inner),
@@ -328,7 +281,7 @@ impl TimeSeriesWriter {
         self.rows
     }
 
-    fn flush_row_group(&mut self) -> Result<(), TimeSeriesError> {
+    fn flush_row_group(&mut self) -> Result<(), RecordIoError> {
         let p = self.path.display().to_string();
         let first_row = self.rows;
         if let Some(Inner::Parquet {
@@ -347,7 +300,7 @@ impl TimeSeriesWriter {
             if rows == 0 {
                 return Ok(());
             }
-            let pq = |error| TimeSeriesError::Parquet {
+            let pq = |error| RecordIoError::Parquet {
                 path: p.clone(),
                 error,
             };
@@ -355,7 +308,7 @@ impl TimeSeriesWriter {
             let mut i = 0;
             while let Some(mut col) = rg.next_column().map_err(pq)? {
                 let values = &group[i * *stride..i * *stride + rows];
-                let inexact = |row: usize, what: &str| TimeSeriesError::Content {
+                let inexact = |row: usize, what: &str| RecordIoError::Content {
                     path: p.clone(),
                     reason: format!(
                         "column {} row {}: {} is not exactly {what}",
@@ -404,10 +357,10 @@ impl TimeSeriesWriter {
         Ok(())
     }
 
-    /// Write one row.
-    pub fn write(&mut self, row: &[f64]) -> Result<(), TimeSeriesError> {
+    /// Write one row (the schema's columns in order).
+    pub fn write_row(&mut self, row: &[f64]) -> Result<(), RecordIoError> {
         if row.len() != self.columns {
-            return Err(TimeSeriesError::Content {
+            return Err(RecordIoError::Content {
                 path: self.path.display().to_string(),
                 reason: format!("a row of {} values for {} columns", row.len(), self.columns),
             });
@@ -417,7 +370,7 @@ impl TimeSeriesWriter {
             Some(Inner::Csv(w)) => {
                 let mut buf = ryu_free_record(row);
                 w.write_record(buf.drain(..))
-                    .map_err(|error| TimeSeriesError::Csv { path: p, error })?;
+                    .map_err(|error| RecordIoError::Csv { path: p, error })?;
                 false
             }
             Some(Inner::Parquet {
@@ -445,9 +398,9 @@ impl TimeSeriesWriter {
     /// Write `rows.len() / width` rows given row-major (`width` values each, the table's
     /// columns): Parquet copies such a block (those of [`rotorstate::sim::Simulation::run`])
     /// column by column into the row group being gathered; CSV writes the rows one by one.
-    pub fn write_rows(&mut self, rows: &[f64], width: usize) -> Result<(), TimeSeriesError> {
+    pub fn write_rows(&mut self, rows: &[f64], width: usize) -> Result<(), RecordIoError> {
         if width != self.columns || rows.len() % width.max(1) != 0 {
-            return Err(TimeSeriesError::Content {
+            return Err(RecordIoError::Content {
                 path: self.path.display().to_string(),
                 reason: format!(
                     "{} values in rows of {width} for {} columns",
@@ -458,7 +411,7 @@ impl TimeSeriesWriter {
         }
         if !matches!(self.inner, Some(Inner::Parquet { .. })) {
             for row in rows.chunks_exact(width) {
-                self.write(row)?;
+                self.write_row(row)?;
             }
             return Ok(());
         }
@@ -496,15 +449,69 @@ impl TimeSeriesWriter {
         Ok(())
     }
 
+    /// Write a block of rows given column by column (`columns[c]` the values of column `c`,
+    /// all of one length): Parquet copies each column's slice into the row group being gathered;
+    /// CSV writes the rows one by one.
+    pub fn write_columns(&mut self, columns: &[&[f64]]) -> Result<(), RecordIoError> {
+        let n = columns.first().map_or(0, |c| c.len());
+        if columns.len() != self.columns || columns.iter().any(|c| c.len() != n) {
+            return Err(RecordIoError::Content {
+                path: self.path.display().to_string(),
+                reason: format!(
+                    "a block of {} columns of unequal or wrong lengths for {} columns",
+                    columns.len(),
+                    self.columns
+                ),
+            });
+        }
+        if !matches!(self.inner, Some(Inner::Parquet { .. })) {
+            let mut row = vec![0.0; columns.len()];
+            for r in 0..n {
+                for (v, c) in row.iter_mut().zip(columns) {
+                    *v = c[r];
+                }
+                self.write_row(&row)?;
+            }
+            return Ok(());
+        }
+        let mut done = 0;
+        while done < n {
+            let full = match self.inner.as_mut() {
+                Some(Inner::Parquet {
+                    group,
+                    group_rows,
+                    group_capacity,
+                    stride,
+                    ..
+                }) => {
+                    let take = (*group_capacity - *group_rows).min(n - done);
+                    let r0 = *group_rows;
+                    for (g, c) in group.chunks_exact_mut(*stride).zip(columns) {
+                        g[r0..r0 + take].copy_from_slice(&c[done..done + take]);
+                    }
+                    *group_rows += take;
+                    self.rows += take;
+                    done += take;
+                    *group_rows >= *group_capacity
+                }
+                _ => unreachable!("checked above"),
+            };
+            if full {
+                self.flush_row_group()?;
+            }
+        }
+        Ok(())
+    }
+
     /// Finish: flush, close, move the file into place, write the sidecar `<file>.json` (the
     /// metadata plus `rows` and `data_file`, atomically too).
-    pub fn finish(self) -> Result<(), TimeSeriesError> {
+    pub fn finish(self) -> Result<(), RecordIoError> {
         self.finish_with(BTreeMap::new())
     }
 
     /// [`Self::finish`], adding metadata known only at the end (a run summary) to the Parquet
     /// footer and the sidecar.
-    pub fn finish_with(mut self, extra: BTreeMap<String, String>) -> Result<(), TimeSeriesError> {
+    pub fn finish_with(mut self, extra: BTreeMap<String, String>) -> Result<(), RecordIoError> {
         self.flush_row_group()?;
         if let Some(Inner::Parquet { writer, .. }) = &mut self.inner {
             for (k, v) in &extra {
@@ -513,7 +520,7 @@ impl TimeSeriesWriter {
         }
         self.metadata.extend(extra);
         let p = self.path.display().to_string();
-        let io = |error| TimeSeriesError::Io {
+        let io = |error| RecordIoError::Io {
             path: p.clone(),
             error,
         };
@@ -529,7 +536,7 @@ impl TimeSeriesWriter {
             Some(Inner::Parquet { writer, .. }) => {
                 let out = writer
                     .into_inner()
-                    .map_err(|error| TimeSeriesError::Parquet {
+                    .map_err(|error| RecordIoError::Parquet {
                         path: p.clone(),
                         error,
                     })?;
@@ -545,204 +552,37 @@ impl TimeSeriesWriter {
     }
 }
 
-/// Write the sidecar `<file>.json` of a table at `path` (atomically): the key-value `metadata`
-/// (values that are JSON text stored as JSON, others as strings), `rows` and `data_file`.
-pub(crate) fn write_sidecar(
-    path: &Path,
-    metadata: &BTreeMap<String, String>,
-    rows: u64,
-) -> Result<(), TimeSeriesError> {
-    let io = |error| TimeSeriesError::Io {
-        path: path.display().to_string(),
-        error,
-    };
-    let mut side: BTreeMap<String, serde_json::Value> = metadata
-        .iter()
-        .map(|(k, v)| {
-            let v =
-                serde_json::from_str(v).unwrap_or_else(|_| serde_json::Value::String(v.clone()));
-            (k.clone(), v)
-        })
-        .collect();
-    side.insert("rows".into(), rows.into());
-    side.insert(
-        "data_file".into(),
-        path.file_name()
-            .map(|f| f.to_string_lossy().to_string())
-            .unwrap_or_default()
-            .into(),
-    );
-    let json = serde_json::to_string_pretty(&side).map_err(|e| io(e.into()))?;
-    crate::write_atomically(&sidecar_path(path), |w| w.write_all(json.as_bytes())).map_err(io)
-}
-
 /// Shortest round-trip text of each value (`f64`'s `Display` is exact and round-trips).
 fn ryu_free_record(row: &[f64]) -> Vec<String> {
     row.iter().map(|v| format!("{v}")).collect()
 }
 
-impl SampleSink for TimeSeriesWriter {
+impl SampleSink for RecordWriter {
     fn write_row(&mut self, row: &[f64]) -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
-        self.write(row).map_err(|e| Box::new(e) as _)
+        RecordWriter::write_row(self, row).map_err(|e| Box::new(e) as _)
     }
     fn write_rows(
         &mut self,
         rows: &[f64],
         width: usize,
     ) -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
-        TimeSeriesWriter::write_rows(self, rows, width).map_err(|e| Box::new(e) as _)
+        RecordWriter::write_rows(self, rows, width).map_err(|e| Box::new(e) as _)
     }
-}
-
-/// A table read back: columns by name, values column-major, and its metadata.
-#[derive(Debug, Clone, PartialEq)]
-pub struct TimeSeries {
-    /// Column names.
-    pub columns: Vec<String>,
-    /// Values, one vector per column.
-    pub data: Vec<Vec<f64>>,
-    /// Key-value metadata (Parquet footer, or the sidecar JSON of a CSV file; empty if none).
-    pub metadata: BTreeMap<String, String>,
-}
-
-impl TimeSeries {
-    /// A column by name.
-    pub fn column(&self, name: &str) -> Option<&[f64]> {
-        self.columns
-            .iter()
-            .position(|c| c == name)
-            .map(|i| self.data[i].as_slice())
-    }
-    /// Number of rows.
-    pub fn rows(&self) -> usize {
-        self.data.first().map(|c| c.len()).unwrap_or(0)
-    }
-}
-
-/// Read a CSV or Parquet table of numbers (format by extension). Special files are refused and
-/// sizes claimed inside the file are checked against its real size before anything is
-/// allocated from them (Parquet: see `parquet_read`); a CSV table's sidecar `<file>.json`, when
-/// present, gives its metadata.
-pub fn read_time_series(path: &Path) -> Result<TimeSeries, TimeSeriesError> {
-    match Format::of(path, Role::Input)? {
-        Format::Csv => {
-            // One CSV reader for the whole crate: numbers checked, lines named in errors.
-            let table = crate::table::read_table(path)?;
-            Ok(TimeSeries {
-                columns: table.names,
-                data: table.columns,
-                metadata: read_sidecar(path)?,
-            })
-        }
-        Format::Parquet => crate::parquet_read::read_parquet(path),
-    }
-}
-
-/// The sidecar metadata of a table (empty when there is none): string values as they are,
-/// others as JSON text.
-fn read_sidecar(path: &Path) -> Result<BTreeMap<String, String>, TimeSeriesError> {
-    let side = sidecar_path(path);
-    let text = match crate::input::read_input_text(&side, crate::input::TEXT_LIMIT, "a sidecar") {
-        Ok(text) => text,
-        Err(crate::input::InputError::Io {
-            kind: std::io::ErrorKind::NotFound,
-            ..
-        }) => return Ok(BTreeMap::new()),
-        Err(e) => return Err(e.into()),
-    };
-    let map: BTreeMap<String, serde_json::Value> =
-        serde_json::from_str(&text).map_err(|e| TimeSeriesError::Content {
-            path: side.display().to_string(),
-            reason: format!("not the JSON object of a table's metadata: {e}"),
-        })?;
-    Ok(map
-        .into_iter()
-        .map(|(k, v)| {
-            let s = match v {
-                serde_json::Value::String(s) => s,
-                other => other.to_string(),
-            };
-            (k, s)
-        })
-        .collect())
-}
-
-/// Read an individual-pitch time series from a CSV file for a `[[pitch]] kind = "file"` input:
-/// a `time_s` column (uniformly spaced from 0) and either one `pitch_rad` column or
-/// `b1_pitch_rad`, `b2_pitch_rad`, … per blade. The rate is `1/Δt` of `time_s`.
-pub fn read_pitch_csv(path: &Path) -> Result<PitchSeries, TimeSeriesError> {
-    let p = path.display().to_string();
-    let bad = |reason: String| TimeSeriesError::Content {
-        path: p.clone(),
-        reason,
-    };
-    // A quick check that it is text with a header before the full read (a special file is
-    // refused, and no more than the file's size is read).
-    let (f, _) = crate::input::bounded_input(path)?;
-    let mut first = String::new();
-    // A header line is short: the first 64 KiB say whether this is one.
-    BufReader::new(std::io::Read::take(f, 64 << 10))
-        .read_line(&mut first)
-        .map_err(|error| TimeSeriesError::Io {
-            path: p.clone(),
-            error,
-        })?;
-    if !first.contains("time_s") {
-        return Err(bad(
-            "the first line must be a header with a time_s column".into()
-        ));
-    }
-    let table = read_time_series(path)?;
-    let time = table
-        .column("time_s")
-        .ok_or_else(|| bad("no time_s column".into()))?;
-    if time.len() < 2 {
-        return Err(bad(format!(
-            "{} rows; a pitch series needs at least 2",
-            time.len()
-        )));
-    }
-    let dt = time[1] - time[0];
-    if dt.is_nan() || dt <= 0.0 || time[0].abs() > 1e-9 * dt.max(1e-300) {
-        return Err(bad("time_s must start at 0 and increase".into()));
-    }
-    for (i, w) in time.windows(2).enumerate() {
-        if ((w[1] - w[0]) - dt).abs() > 1e-6 * dt {
-            return Err(bad(format!(
-                "time_s is not uniformly spaced: step {} is {} s, the first is {dt} s",
-                i + 1,
-                w[1] - w[0]
-            )));
-        }
-    }
-    let columns: Vec<Vec<f64>> = if let Some(c) = table.column("pitch_rad") {
-        vec![c.to_vec()]
-    } else {
-        let mut cols = Vec::new();
-        while let Some(c) = table.column(&format!("b{}_pitch_rad", cols.len() + 1)) {
-            cols.push(c.to_vec());
-        }
-        if cols.is_empty() {
-            return Err(bad("no pitch_rad or b1_pitch_rad column".into()));
-        }
-        cols
-    };
-    let rate = 1.0 / ((time[time.len() - 1] - time[0]) / (time.len() - 1) as f64);
-    Ok(PitchSeries { rate, columns })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::record::{read_record, sidecar_path};
 
     fn write(path: &Path, rows: usize) {
         let cols: Vec<String> = ["time_s", "a", "b"].iter().map(|s| s.to_string()).collect();
         let mut meta = BTreeMap::new();
         meta.insert("rotorstate.seed".to_string(), "7".to_string());
-        let mut w = TimeSeriesWriter::create(path, &cols, meta).unwrap();
+        let mut w = RecordWriter::create(path, &Schema::new(cols), meta).unwrap();
         for i in 0..rows {
             let t = i as f64 * 0.001;
-            w.write(&[t, (t * 3.0).sin(), 1.0 / 3.0 + i as f64])
+            w.write_row(&[t, (t * 3.0).sin(), 1.0 / 3.0 + i as f64])
                 .unwrap();
         }
         w.finish().unwrap();
@@ -755,17 +595,17 @@ mod tests {
             let path = dir.path().join(name);
             let rows = 2 * ROW_GROUP_ROWS + 17;
             write(&path, rows);
-            let t = read_time_series(&path).unwrap();
-            assert_eq!(t.columns, ["time_s", "a", "b"]);
+            let t = read_record(&path).unwrap();
+            assert_eq!(t.names().collect::<Vec<_>>(), ["time_s", "a", "b"]);
             assert_eq!(t.rows(), rows);
             for i in [0, 5, ROW_GROUP_ROWS, rows - 1] {
                 let ti = i as f64 * 0.001;
                 assert_eq!(
-                    t.column("a").unwrap()[i].to_bits(),
+                    t.get("a").unwrap()[i].to_bits(),
                     (ti * 3.0).sin().to_bits()
                 );
                 assert_eq!(
-                    t.column("b").unwrap()[i].to_bits(),
+                    t.get("b").unwrap()[i].to_bits(),
                     (1.0 / 3.0 + i as f64).to_bits()
                 );
             }
@@ -796,13 +636,13 @@ mod tests {
             .collect();
         for ext in ["csv", "parquet"] {
             let one = dir.path().join(format!("one.{ext}"));
-            let mut w = TimeSeriesWriter::create(&one, &cols, BTreeMap::new()).unwrap();
+            let mut w = RecordWriter::create(&one, &Schema::new(cols.clone()), BTreeMap::new()).unwrap();
             for row in data.chunks_exact(3) {
-                w.write(row).unwrap();
+                w.write_row(row).unwrap();
             }
             w.finish().unwrap();
             let blocks = dir.path().join(format!("blocks.{ext}"));
-            let mut w = TimeSeriesWriter::create(&blocks, &cols, BTreeMap::new()).unwrap();
+            let mut w = RecordWriter::create(&blocks, &Schema::new(cols.clone()), BTreeMap::new()).unwrap();
             // Blocks of 1000 rows straddle the row-group boundaries; then the rest.
             let (head, tail) = data.split_at(3 * 1000 * (rows / 1000));
             for block in head.chunks(3 * 1000) {
@@ -834,18 +674,22 @@ mod tests {
             .flat_map(|i| [i as f64 / 1000.0, i as f64, volts(i)])
             .collect();
         let typed = dir.path().join("typed.parquet");
-        let mut w = TimeSeriesWriter::create_typed(&typed, &cols, &types, BTreeMap::new()).unwrap();
+        let mut w = RecordWriter::create(
+            &typed,
+            &Schema::typed(cols.clone(), types.to_vec()),
+            BTreeMap::new(),
+        ).unwrap();
         w.write_rows(&data, 3).unwrap();
         w.finish().unwrap();
         let plain = dir.path().join("plain.parquet");
-        let mut w = TimeSeriesWriter::create(&plain, &cols, BTreeMap::new()).unwrap();
+        let mut w = RecordWriter::create(&plain, &Schema::new(cols.clone()), BTreeMap::new()).unwrap();
         w.write_rows(&data, 3).unwrap();
         w.finish().unwrap();
-        let t = read_time_series(&typed).unwrap();
+        let t = read_record(&typed).unwrap();
         assert_eq!(t.rows(), rows);
         for (i, row) in data.chunks_exact(3).enumerate() {
             for (c, v) in row.iter().enumerate() {
-                assert_eq!(t.data[c][i].to_bits(), v.to_bits(), "row {i} column {c}");
+                assert_eq!(t.series()[c].values[i].to_bits(), v.to_bits(), "row {i} column {c}");
             }
         }
         let (typed_len, plain_len) = (
@@ -870,15 +714,23 @@ mod tests {
         ] {
             let path = dir.path().join("bad.parquet");
             let mut w =
-                TimeSeriesWriter::create_typed(&path, &cols, &types, BTreeMap::new()).unwrap();
-            w.write(&[0.0, 0.0, 0.0]).unwrap();
-            w.write(&bad).unwrap();
+                RecordWriter::create(
+                &path,
+                &Schema::typed(cols.clone(), types.to_vec()),
+                BTreeMap::new(),
+            ).unwrap();
+            w.write_row(&[0.0, 0.0, 0.0]).unwrap();
+            w.write_row(&bad).unwrap();
             let e = w.finish().unwrap_err().to_string();
             assert!(e.contains(what), "{e}");
             assert!(!path.exists());
         }
         assert!(
-            TimeSeriesWriter::create_typed(&typed, &cols, &types[..2], BTreeMap::new()).is_err()
+            RecordWriter::create(
+                &typed,
+                &Schema::typed(cols.clone(), types[..2].to_vec()),
+                BTreeMap::new()
+            ).is_err()
         );
     }
 
@@ -888,36 +740,14 @@ mod tests {
         let path = dir.path().join("x.parquet");
         {
             let mut w =
-                TimeSeriesWriter::create(&path, &["t".to_string()], BTreeMap::new()).unwrap();
-            w.write(&[1.0]).unwrap();
+                RecordWriter::create(&path, &Schema::new(vec!["t".to_string()]), BTreeMap::new()).unwrap();
+            w.write_row(&[1.0]).unwrap();
         }
         assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
-        assert!(TimeSeriesWriter::create(&dir.path().join("x.txt"), &[], BTreeMap::new()).is_err());
-    }
-
-    #[test]
-    fn pitch_csv_gives_the_rate_and_columns() {
-        let dir = tempfile::tempdir().unwrap();
-        let path = dir.path().join("p.csv");
-        let mut text = String::from("time_s,b1_pitch_rad,b2_pitch_rad,b3_pitch_rad\n");
-        for i in 0..11 {
-            text.push_str(&format!(
-                "{},{},0.1,0.2\n",
-                i as f64 / 500.0,
-                i as f64 * 0.001
-            ));
-        }
-        std::fs::write(&path, text).unwrap();
-        let s = read_pitch_csv(&path).unwrap();
-        assert!((s.rate - 500.0).abs() < 1e-9);
-        assert_eq!(s.columns.len(), 3);
-        std::fs::write(&path, "time_s,pitch_rad\n0,0.1\n0.001,0.1\n0.003,0.1\n").unwrap();
-        assert_eq!(
-            read_pitch_csv(&path).unwrap_err().to_string(),
-            format!(
-                "{}: time_s is not uniformly spaced: step 2 is 0.002 s, the first is 0.001 s",
-                path.display()
-            )
-        );
+        assert!(RecordWriter::create(
+            &dir.path().join("x.txt"),
+            &Schema::new(vec![]),
+            BTreeMap::new()
+        ).is_err());
     }
 }

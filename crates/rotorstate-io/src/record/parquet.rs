@@ -1,4 +1,4 @@
-//! Reading a Parquet table of numbers without trusting its footer.
+//! Reading a Parquet file of numeric columns as a Record, without trusting its footer.
 //!
 //! The footer says how many rows each row group holds and where each column chunk lies; a
 //! damaged or hostile file can claim 10¹² rows in a file of a few hundred bytes. Nothing here is
@@ -22,7 +22,9 @@ use parquet::file::metadata::ParquetMetaData;
 use parquet::file::reader::{FileReader, SerializedFileReader};
 use parquet::schema::types::ColumnDescriptor;
 
-use crate::timeseries::{TimeSeries, TimeSeriesError};
+use rotorstate::record::Record;
+
+use super::format::RecordIoError;
 
 /// Records decoded per call (per column): the unit by which memory grows.
 pub const BATCH: usize = 1 << 16;
@@ -33,18 +35,19 @@ pub const MAX_EXPANSION: u64 = 1024;
 /// Decoded values allowed whatever the file size (2²⁷ values, 1 GiB of `f64`).
 pub const FREE_VALUES: u64 = 1 << 27;
 
-fn content(path: &str, reason: String) -> TimeSeriesError {
-    TimeSeriesError::Content {
+fn content(path: &str, reason: String) -> RecordIoError {
+    RecordIoError::Content {
         path: path.to_string(),
         reason,
     }
 }
 
-/// Read a Parquet file of numeric columns (see the module documentation).
-pub fn read_parquet(path: &std::path::Path) -> Result<TimeSeries, TimeSeriesError> {
+/// Read a Parquet file of numeric columns (see the module documentation) as a Record: the
+/// columns in file order, the footer's key-value metadata. Two columns of one name are refused.
+pub fn read_parquet(path: &std::path::Path) -> Result<Record, RecordIoError> {
     let p = path.display().to_string();
     let (file, file_len) = crate::input::open_input(path)?;
-    let reader = SerializedFileReader::new(file).map_err(|error| TimeSeriesError::Parquet {
+    let reader = SerializedFileReader::new(file).map_err(|error| RecordIoError::Parquet {
         path: p.clone(),
         error,
     })?;
@@ -67,7 +70,7 @@ pub fn read_parquet(path: &std::path::Path) -> Result<TimeSeries, TimeSeriesErro
     for (g, &rows) in group_rows.iter().enumerate() {
         let rg = reader
             .get_row_group(g)
-            .map_err(|error| TimeSeriesError::Parquet {
+            .map_err(|error| RecordIoError::Parquet {
                 path: p.clone(),
                 error,
             })?;
@@ -84,11 +87,9 @@ pub fn read_parquet(path: &std::path::Path) -> Result<TimeSeries, TimeSeriesErro
         }
         first_row += rows;
     }
-    Ok(TimeSeries {
-        columns,
-        data,
-        metadata: key_values(meta),
-    })
+    let mut record = Record::from_columns(columns, data).map_err(|e| content(&p, e.to_string()))?;
+    record.metadata = key_values(meta);
+    Ok(record)
 }
 
 fn key_values(meta: &ParquetMetaData) -> BTreeMap<String, String> {
