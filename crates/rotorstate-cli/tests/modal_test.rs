@@ -165,7 +165,8 @@ fn modal_test_uff_input_matches_csv() {
     let csv = dir.path().join("hits.csv");
     write_csv(&csv);
     let table = rotorstate_io::record::read_csv(&csv).unwrap();
-    let records = rotorstate_io::impact::impact_from_record(&table, &csv.display().to_string()).unwrap();
+    let records =
+        rotorstate_io::impact::impact_from_record(&table, &csv.display().to_string()).unwrap();
     let mut sets = Vec::new();
     for (k, h) in records.hits.iter().enumerate() {
         for (data, kind) in [(&h.force, 13), (&h.response, 12)] {

@@ -61,10 +61,12 @@ pub fn read_pitch_csv(path: &Path) -> Result<PitchSeries, RecordIoError> {
         vec![c.to_vec()]
     } else {
         let mut cols = Vec::new();
-        while let Some(c) = table.get(&Column::Pitch {
-            blade: cols.len() + 1,
-        }
-        .name()) {
+        while let Some(c) = table.get(
+            &Column::Pitch {
+                blade: cols.len() + 1,
+            }
+            .name(),
+        ) {
             cols.push(c.to_vec());
         }
         if cols.is_empty() {
@@ -75,7 +77,6 @@ pub fn read_pitch_csv(path: &Path) -> Result<PitchSeries, RecordIoError> {
     let rate = 1.0 / ((time[time.len() - 1] - time[0]) / (time.len() - 1) as f64);
     Ok(PitchSeries { rate, columns })
 }
-
 
 #[cfg(test)]
 mod tests {

@@ -95,9 +95,7 @@ fn a_fifo_nobody_writes_is_refused_without_opening_it() {
         for e in &errors {
             assert_eq!(e, &format!("{shown} is a FIFO, not a regular file"));
         }
-        let e = within_a_second(name, move || {
-            read_record(&fifo).unwrap_err().to_string()
-        });
+        let e = within_a_second(name, move || read_record(&fifo).unwrap_err().to_string());
         assert_eq!(e, format!("{shown} is a FIFO, not a regular file"));
     }
 }
@@ -138,9 +136,7 @@ fn a_missing_file_gives_its_reason_once() {
 
 #[test]
 fn an_unknown_extension_of_an_input_is_called_an_input() {
-    let e = read_record(Path::new("run.txt"))
-        .unwrap_err()
-        .to_string();
+    let e = read_record(Path::new("run.txt")).unwrap_err().to_string();
     assert_eq!(
         e,
         "run.txt: unknown input format; use a .csv or .parquet file name"
@@ -151,8 +147,8 @@ fn an_unknown_extension_of_an_input_is_called_an_input() {
         &Schema::new(vec![]),
         Default::default(),
     )
-        .unwrap_err()
-        .to_string();
+    .unwrap_err()
+    .to_string();
     assert!(e.ends_with("out.txt: unknown output format; use a .csv or .parquet file name"));
 }
 
@@ -220,7 +216,8 @@ fn small_parquet(dir: &Path) -> PathBuf {
     let cols: Vec<String> = ["time_s", "a", "b"].iter().map(|s| s.to_string()).collect();
     let mut w = RecordWriter::create(&path, &Schema::new(cols), Default::default()).unwrap();
     for i in 0..10 {
-        w.write_row(&[i as f64 * 0.5, i as f64, -(i as f64)]).unwrap();
+        w.write_row(&[i as f64 * 0.5, i as f64, -(i as f64)])
+            .unwrap();
     }
     w.finish().unwrap();
     path

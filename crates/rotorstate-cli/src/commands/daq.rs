@@ -16,8 +16,8 @@ use rotorstate::daq::{
     BALANCE_COMPONENTS, MISSING_CODE, POSITION_PULSE_SPACING,
 };
 use rotorstate_io::frames_parquet::FrameParquetWriter;
-use rotorstate_io::telemetry::{decode_pcm_file_with, for_each_tagged_chunk, open_regular};
 use rotorstate_io::record::{ColumnType, RecordWriter, Schema};
+use rotorstate_io::telemetry::{decode_pcm_file_with, for_each_tagged_chunk, open_regular};
 use serde_json::json;
 
 use crate::common::{print_json, write_text};
@@ -159,9 +159,8 @@ impl DecodeSink {
         let data_words = format.data_words();
         let mut meta = BTreeMap::new();
         meta.insert("rotorstate.source".into(), raw.display().to_string());
-        let parquet =
-            rotorstate_io::record::Format::of(out, rotorstate_io::record::Role::Output)?
-                == rotorstate_io::record::Format::Parquet;
+        let parquet = rotorstate_io::record::Format::of(out, rotorstate_io::record::Role::Output)?
+            == rotorstate_io::record::Format::Parquet;
         if parquet && FrameParquetWriter::supports(format.word_bits()) {
             return Ok(DecodeSink::Frames(FrameParquetWriter::create(
                 out,
@@ -722,7 +721,11 @@ fn channels(a: ChannelsArgs) -> Result<()> {
         Some(out) => {
             let mut meta = BTreeMap::new();
             meta.insert("rotorstate.source".into(), a.file.display().to_string());
-            Some(RecordWriter::create(out, &Schema::new(columns.clone()), meta)?)
+            Some(RecordWriter::create(
+                out,
+                &Schema::new(columns.clone()),
+                meta,
+            )?)
         }
         None => None,
     };

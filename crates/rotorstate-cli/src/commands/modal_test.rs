@@ -104,10 +104,9 @@ pub fn run(args: Args) -> Result<()> {
                 _ => Format::Csv,
             });
     let records = match format {
-        Format::Csv => impact_from_record(
-            &read_csv(&args.input)?,
-            &args.input.display().to_string(),
-        )?,
+        Format::Csv => {
+            impact_from_record(&read_csv(&args.input)?, &args.input.display().to_string())?
+        }
         Format::Uff => {
             let sets = rotorstate_io::uff::read_uff58_file(&args.input)?;
             impact_from_uff(&sets).with_context(|| format!("reading {}", args.input.display()))?

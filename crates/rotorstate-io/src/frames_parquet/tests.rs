@@ -174,8 +174,15 @@ fn gaps_of_any_size_and_narrow_words_read_back_exactly() {
     let t = read_record(&path).unwrap();
     assert_eq!(t.rows(), expect.len());
     for (row, (k, codes)) in expect.iter().enumerate() {
-        assert_eq!(t.series()[1].values[row].to_bits(), (*k as f64).to_bits(), "row {row}");
-        assert_eq!(t.series()[0].values[row].to_bits(), (*k as f64 / 250.0).to_bits());
+        assert_eq!(
+            t.series()[1].values[row].to_bits(),
+            (*k as f64).to_bits(),
+            "row {row}"
+        );
+        assert_eq!(
+            t.series()[0].values[row].to_bits(),
+            (*k as f64 / 250.0).to_bits()
+        );
         for (i, &c) in codes.iter().enumerate() {
             assert_eq!(
                 t.series()[2 + i].values[row].to_bits(),

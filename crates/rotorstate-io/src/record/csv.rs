@@ -109,7 +109,9 @@ mod tests {
             "s.csv: line 2 has 1 values but the header names 2 columns"
         );
         assert_eq!(
-            super::super::column(&t, "s.csv", "q").unwrap_err().to_string(),
+            super::super::column(&t, "s.csv", "q")
+                .unwrap_err()
+                .to_string(),
             "s.csv: no column \"q\"; the columns are xi, eta"
         );
         let e = read_csv_from("t,u,u\n0,1,2\n".as_bytes(), "d.csv").unwrap_err();

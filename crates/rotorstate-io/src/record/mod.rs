@@ -16,6 +16,7 @@
 
 mod csv;
 mod format;
+mod pages;
 mod parquet;
 mod writer;
 
@@ -24,8 +25,8 @@ use std::path::Path;
 use rotorstate::record::Record;
 
 pub use self::csv::{read_csv, read_csv_from};
-pub use self::format::{sidecar_path, Format, RecordIoError, Role};
 pub(crate) use self::format::write_sidecar;
+pub use self::format::{sidecar_path, Format, RecordIoError, Role};
 pub use self::writer::{ColumnType, RecordWriter, Schema, ROW_GROUP_ROWS, TYPED_GROUP_BYTES};
 
 /// Read a CSV or Parquet file (format by extension) as a Record: the columns in file order,
@@ -45,14 +46,22 @@ pub fn read_record(path: &Path) -> Result<Record, RecordIoError> {
 /// Write a Record atomically (format by extension), its metadata in the footer or sidecar.
 pub fn write_record(path: &Path, record: &Record) -> Result<(), RecordIoError> {
     let mut writer = RecordWriter::create(path, &Schema::of(record), record.metadata.clone())?;
-    let columns: Vec<&[f64]> = record.series().iter().map(|s| s.values.as_slice()).collect();
+    let columns: Vec<&[f64]> = record
+        .series()
+        .iter()
+        .map(|s| s.values.as_slice())
+        .collect();
     writer.write_columns(&columns)?;
     writer.finish()
 }
 
 /// A column of a Record read from `source`, or an error naming the file, the column and the
 /// columns present (`"run.csv: no column \"q\"; the columns are time_s, u"`).
-pub fn column<'a>(record: &'a Record, source: &str, name: &str) -> Result<&'a [f64], RecordIoError> {
+pub fn column<'a>(
+    record: &'a Record,
+    source: &str,
+    name: &str,
+) -> Result<&'a [f64], RecordIoError> {
     record.get(name).ok_or_else(|| RecordIoError::NoColumn {
         path: source.to_string(),
         column: name.to_string(),

@@ -377,9 +377,10 @@ fn double_statistics(bytes: &[u8]) -> Option<Statistics> {
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     for b in bytes.chunks_exact(8) {
         let v = f64::from_le_bytes(b.try_into().unwrap_or_default());
-        // `min`/`max` return the other operand for a NaN.
-        lo = lo.min(v);
-        hi = hi.max(v);
+        // A NaN compares false and is left out; written as a select, the loop becomes the
+        // processor's min/max instructions (`f64::min` keeps NaN rules that do not vectorise).
+        lo = if v < lo { v } else { lo };
+        hi = if v > hi { v } else { hi };
     }
     (lo <= hi).then(|| {
         let (lo, hi) = signed_zeros(lo, hi);

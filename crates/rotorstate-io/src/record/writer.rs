@@ -13,18 +13,14 @@ use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
 
-use parquet::basic::{Repetition, Type as PhysicalType};
-use parquet::data_type::{DoubleType, FloatType, Int64Type};
+use parquet::basic::Type as PhysicalType;
 use parquet::file::metadata::KeyValue;
-use parquet::file::properties::{EnabledStatistics, WriterProperties};
-use parquet::file::writer::SerializedFileWriter;
-use parquet::schema::types::Type;
 use rotorstate::record::{Column, Record};
 use rotorstate::sim::SampleSink;
 
 use super::format::{write_sidecar, Format, RecordIoError, Role};
+use super::pages::{PageError, ParquetPages};
 
 /// Rows per Parquet row group (memory held while writing: this times the columns times 8 bytes).
 pub const ROW_GROUP_ROWS: usize = 16_384;
@@ -48,7 +44,7 @@ pub enum ColumnType {
 }
 
 impl ColumnType {
-    fn physical(self) -> PhysicalType {
+    pub(crate) fn physical(self) -> PhysicalType {
         match self {
             ColumnType::Double => PhysicalType::DOUBLE,
             ColumnType::Float => PhysicalType::FLOAT,
@@ -125,26 +121,12 @@ impl Schema {
 }
 
 enum Inner {
-    Csv(csv::Writer<BufWriter<File>>),
-    Parquet {
-        writer: SerializedFileWriter<BufWriter<File>>,
-        /// The row group being gathered, column-major: column `c` at `[c·stride, c·stride + rows)`.
-        group: Vec<f64>,
-        /// Rows in `group`.
-        group_rows: usize,
-        /// Rows per row group.
-        group_capacity: usize,
-        /// Distance between two columns of `group`, in values: one cache line more than the
-        /// rows (a power-of-two distance would put every column in the same cache sets).
-        stride: usize,
-        /// Storage of each column.
-        types: Vec<ColumnType>,
-        /// Column names (for messages).
-        names: Vec<String>,
-        /// Reused buffers for the columns stored narrower, converted at each row group.
-        floats: Vec<f32>,
-        ints: Vec<i64>,
+    Csv {
+        writer: csv::Writer<BufWriter<File>>,
+        /// The text of one value, reused.
+        cell: String,
     },
+    Parquet(ParquetPages),
 }
 
 /// The streaming Record writer: rows (one by one, in row-major blocks, or in column-major
@@ -210,61 +192,27 @@ impl RecordWriter {
         };
         let tmp = crate::atomic::PendingFile::beside(path).map_err(io)?;
         let file = tmp.reopen().map_err(io)?;
-        let out = BufWriter::new(file);
         let inner = match format {
             Format::Csv => {
-                let mut w = csv::Writer::from_writer(out);
+                let mut w = csv::Writer::from_writer(BufWriter::new(file));
                 w.write_record(columns)
                     .map_err(|error| RecordIoError::Csv {
                         path: p.clone(),
                         error,
                     })?;
-                Inner::Csv(w)
-            }
-            Format::Parquet => {
-                let pq = |error| RecordIoError::Parquet {
-                    path: p.clone(),
-                    error,
-                };
-                let fields = columns
-                    .iter()
-                    .zip(types)
-                    .map(|(c, t)| {
-                        Type::primitive_type_builder(c, t.physical())
-                            .with_repetition(Repetition::REQUIRED)
-                            .build()
-                            .map(Arc::new)
-                    })
-                    .collect::<Result<Vec<_>, _>>()
-                    .map_err(pq)?;
-                let schema = Type::group_type_builder("rotorstate")
-                    .with_fields(fields)
-                    .build()
-                    .map_err(pq)?;
-                let kv = metadata
-                    .iter()
-                    .map(|(k, v)| KeyValue::new(k.clone(), v.clone()))
-                    .collect();
-                let props = WriterProperties::builder()
-                    .set_key_value_metadata(Some(kv))
-                    .set_dictionary_enabled(false)
-                    .set_statistics_enabled(EnabledStatistics::Chunk)
-                    .build();
-                let writer = SerializedFileWriter::new(out, Arc::new(schema), Arc::new(props))
-                    .map_err(pq)?;
-                let stride = group_capacity + 8;
-                Inner::Parquet {
-                    writer,
-                    group: vec![0.0; stride * columns.len()],
-                    group_rows: 0,
-                    group_capacity,
-                    stride,
-                    types: types.to_vec(),
-                    names: columns.to_vec(),
-                    floats: Vec::new(),
-                    ints: Vec::new(),
+                Inner::Csv {
+                    writer: w,
+                    cell: String::new(),
                 }
             }
+            Format::Parquet => Inner::Parquet(
+                ParquetPages::new(file, columns, types, group_capacity).map_err(|error| {
+                    RecordIoError::Parquet {
+                        path: p.clone(),
+                        error,
+                    }
+                })?,
+            ),
         };
         Ok(RecordWriter {
             path: path.to_path_buf(),
@@ -282,120 +230,35 @@ impl RecordWriter {
     }
 
     fn flush_row_group(&mut self) -> Result<(), RecordIoError> {
-        let p = self.path.display().to_string();
-        let first_row = self.rows;
-        if let Some(Inner::Parquet {
-            writer,
-            group,
-            group_rows,
-            stride,
-            types,
-            names,
-            floats,
-            ints,
-            ..
-        }) = &mut self.inner
-        {
-            let rows = *group_rows;
-            if rows == 0 {
-                return Ok(());
-            }
-            let pq = |error| RecordIoError::Parquet {
-                path: p.clone(),
-                error,
-            };
-            let mut rg = writer.next_row_group().map_err(pq)?;
-            let mut i = 0;
-            while let Some(mut col) = rg.next_column().map_err(pq)? {
-                let values = &group[i * *stride..i * *stride + rows];
-                let inexact = |row: usize, what: &str| RecordIoError::Content {
-                    path: p.clone(),
-                    reason: format!(
-                        "column {} row {}: {} is not exactly {what}",
-                        names[i],
-                        first_row - rows + row,
-                        values[row]
-                    ),
-                };
-                match types[i] {
-                    ColumnType::Double => {
-                        col.typed::<DoubleType>()
-                            .write_batch(values, None, None)
-                            .map_err(pq)?;
-                    }
-                    ColumnType::Float => {
-                        floats.clear();
-                        floats.extend(values.iter().map(|&v| v as f32));
-                        if let Some(row) = values.iter().zip(floats.iter()).position(|(&v, &f)| {
-                            f64::from(f).to_bits() != v.to_bits() && !v.is_nan()
-                        }) {
-                            return Err(inexact(row, "a FLOAT (f32)"));
-                        }
-                        col.typed::<FloatType>()
-                            .write_batch(floats, None, None)
-                            .map_err(pq)?;
-                    }
-                    ColumnType::Int64 => {
-                        ints.clear();
-                        ints.extend(values.iter().map(|&v| v as i64));
-                        if let Some(row) = values.iter().zip(ints.iter()).position(|(&v, &n)| {
-                            (n as f64).to_bits() != v.to_bits() || n.unsigned_abs() > 1 << 53
-                        }) {
-                            return Err(inexact(row, "an integer within ±2^53"));
-                        }
-                        col.typed::<Int64Type>()
-                            .write_batch(ints, None, None)
-                            .map_err(pq)?;
-                    }
-                }
-                col.close().map_err(pq)?;
-                i += 1;
-            }
-            rg.close().map_err(pq)?;
-            *group_rows = 0;
+        let Some(Inner::Parquet(pages)) = &mut self.inner else {
+            return Ok(());
+        };
+        let first_row = self.rows - pages.rows();
+        let result = pages.flush(first_row);
+        result.map_err(|e| self.page_error(e))
+    }
+
+    fn page_error(&self, e: PageError) -> RecordIoError {
+        let path = self.path.display().to_string();
+        match e {
+            PageError::Parquet(error) => RecordIoError::Parquet { path, error },
+            PageError::Inexact(reason) => RecordIoError::Content { path, reason },
         }
-        Ok(())
+    }
+
+    fn csv_error(&self, error: csv::Error) -> RecordIoError {
+        RecordIoError::Csv {
+            path: self.path.display().to_string(),
+            error,
+        }
     }
 
     /// Write one row (the schema's columns in order).
     pub fn write_row(&mut self, row: &[f64]) -> Result<(), RecordIoError> {
-        if row.len() != self.columns {
-            return Err(RecordIoError::Content {
-                path: self.path.display().to_string(),
-                reason: format!("a row of {} values for {} columns", row.len(), self.columns),
-            });
-        }
-        let p = self.path.display().to_string();
-        let full = match self.inner.as_mut() {
-            Some(Inner::Csv(w)) => {
-                let mut buf = ryu_free_record(row);
-                w.write_record(buf.drain(..))
-                    .map_err(|error| RecordIoError::Csv { path: p, error })?;
-                false
-            }
-            Some(Inner::Parquet {
-                group,
-                group_rows,
-                group_capacity,
-                stride,
-                ..
-            }) => {
-                for (c, v) in row.iter().enumerate() {
-                    group[c * *stride + *group_rows] = *v;
-                }
-                *group_rows += 1;
-                *group_rows >= *group_capacity
-            }
-            None => false,
-        };
-        self.rows += 1;
-        if full {
-            self.flush_row_group()?;
-        }
-        Ok(())
+        self.write_rows(row, row.len())
     }
 
-    /// Write `rows.len() / width` rows given row-major (`width` values each, the table's
+    /// Write `rows.len() / width` rows given row-major (`width` values each, the schema's
     /// columns): Parquet copies such a block (those of [`rotorstate::sim::Simulation::run`])
     /// column by column into the row group being gathered; CSV writes the rows one by one.
     pub fn write_rows(&mut self, rows: &[f64], width: usize) -> Result<(), RecordIoError> {
@@ -409,38 +272,27 @@ impl RecordWriter {
                 ),
             });
         }
-        if !matches!(self.inner, Some(Inner::Parquet { .. })) {
-            for row in rows.chunks_exact(width) {
-                self.write_row(row)?;
-            }
-            return Ok(());
-        }
         let mut rest = rows;
         while !rest.is_empty() {
-            let full = match self.inner.as_mut() {
-                Some(Inner::Parquet {
-                    group,
-                    group_rows,
-                    group_capacity,
-                    stride,
-                    ..
-                }) => {
-                    let take = (*group_capacity - *group_rows).min(rest.len() / width);
-                    let (now, later) = rest.split_at(take * width);
-                    // Column by column: the block is in cache, each column is written in
-                    // sequence.
-                    let r0 = *group_rows;
-                    for (c, col) in group.chunks_exact_mut(*stride).enumerate() {
-                        for (g, row) in col[r0..r0 + take].iter_mut().zip(now.chunks_exact(width)) {
-                            *g = row[c];
-                        }
+            let full = match &mut self.inner {
+                Some(Inner::Csv { writer, cell }) => {
+                    let (row, later) = rest.split_at(width);
+                    if let Err(e) = csv_row(writer, cell, row) {
+                        return Err(self.csv_error(e));
                     }
-                    *group_rows += take;
+                    self.rows += 1;
+                    rest = later;
+                    false
+                }
+                Some(Inner::Parquet(pages)) => {
+                    let take = pages.room().min(rest.len() / width);
+                    let (now, later) = rest.split_at(take * width);
+                    pages.gather_rows(now, width);
                     self.rows += take;
                     rest = later;
-                    *group_rows >= *group_capacity
+                    pages.room() == 0
                 }
-                _ => unreachable!("checked above"),
+                None => return Ok(()),
             };
             if full {
                 self.flush_row_group()?;
@@ -450,8 +302,8 @@ impl RecordWriter {
     }
 
     /// Write a block of rows given column by column (`columns[c]` the values of column `c`,
-    /// all of one length): Parquet copies each column's slice into the row group being gathered;
-    /// CSV writes the rows one by one.
+    /// all of one length): Parquet copies each column's slice into the row group being
+    /// gathered; CSV writes the rows one by one.
     pub fn write_columns(&mut self, columns: &[&[f64]]) -> Result<(), RecordIoError> {
         let n = columns.first().map_or(0, |c| c.len());
         if columns.len() != self.columns || columns.iter().any(|c| c.len() != n) {
@@ -464,37 +316,28 @@ impl RecordWriter {
                 ),
             });
         }
-        if !matches!(self.inner, Some(Inner::Parquet { .. })) {
-            let mut row = vec![0.0; columns.len()];
-            for r in 0..n {
-                for (v, c) in row.iter_mut().zip(columns) {
-                    *v = c[r];
-                }
-                self.write_row(&row)?;
-            }
-            return Ok(());
-        }
         let mut done = 0;
+        let mut row = Vec::new();
         while done < n {
-            let full = match self.inner.as_mut() {
-                Some(Inner::Parquet {
-                    group,
-                    group_rows,
-                    group_capacity,
-                    stride,
-                    ..
-                }) => {
-                    let take = (*group_capacity - *group_rows).min(n - done);
-                    let r0 = *group_rows;
-                    for (g, c) in group.chunks_exact_mut(*stride).zip(columns) {
-                        g[r0..r0 + take].copy_from_slice(&c[done..done + take]);
+            let full = match &mut self.inner {
+                Some(Inner::Csv { writer, cell }) => {
+                    row.clear();
+                    row.extend(columns.iter().map(|c| c[done]));
+                    if let Err(e) = csv_row(writer, cell, &row) {
+                        return Err(self.csv_error(e));
                     }
-                    *group_rows += take;
+                    done += 1;
+                    self.rows += 1;
+                    false
+                }
+                Some(Inner::Parquet(pages)) => {
+                    let take = pages.room().min(n - done);
+                    pages.gather_columns(columns, done, take);
                     self.rows += take;
                     done += take;
-                    *group_rows >= *group_capacity
+                    pages.room() == 0
                 }
-                _ => unreachable!("checked above"),
+                None => return Ok(()),
             };
             if full {
                 self.flush_row_group()?;
@@ -513,48 +356,51 @@ impl RecordWriter {
     /// footer and the sidecar.
     pub fn finish_with(mut self, extra: BTreeMap<String, String>) -> Result<(), RecordIoError> {
         self.flush_row_group()?;
-        if let Some(Inner::Parquet { writer, .. }) = &mut self.inner {
-            for (k, v) in &extra {
-                writer.append_key_value_metadata(KeyValue::new(k.clone(), v.clone()));
-            }
-        }
         self.metadata.extend(extra);
         let p = self.path.display().to_string();
         let io = |error| RecordIoError::Io {
             path: p.clone(),
             error,
         };
-        match self.inner.take() {
-            Some(Inner::Csv(mut w)) => {
-                w.flush().map_err(io)?;
-                let out = w.into_inner().map_err(|e| io(e.into_error()))?;
-                out.into_inner()
-                    .map_err(|e| io(e.into_error()))?
-                    .sync_all()
-                    .map_err(io)?;
+        let file = match self.inner.take() {
+            Some(Inner::Csv { writer, .. }) => {
+                let out = writer.into_inner().map_err(|e| io(e.into_error()))?;
+                out.into_inner().map_err(|e| io(e.into_error()))?
             }
-            Some(Inner::Parquet { writer, .. }) => {
-                let out = writer
-                    .into_inner()
-                    .map_err(|error| RecordIoError::Parquet {
-                        path: p.clone(),
-                        error,
-                    })?;
-                out.into_inner()
-                    .map_err(|e| io(e.into_error()))?
-                    .sync_all()
-                    .map_err(io)?;
+            Some(Inner::Parquet(pages)) => {
+                let kv = self
+                    .metadata
+                    .iter()
+                    .map(|(k, v)| KeyValue::new(k.clone(), v.clone()))
+                    .collect();
+                let first_row = self.rows - pages.rows();
+                pages
+                    .finish(first_row, self.rows, kv)
+                    .map_err(|e| self.page_error(e))?
             }
-            None => {}
-        }
+            None => return Ok(()),
+        };
+        file.sync_all().map_err(io)?;
         self.tmp.commit().map_err(io)?;
         write_sidecar(&self.path, &self.metadata, self.rows as u64)
     }
 }
 
-/// Shortest round-trip text of each value (`f64`'s `Display` is exact and round-trips).
-fn ryu_free_record(row: &[f64]) -> Vec<String> {
-    row.iter().map(|v| format!("{v}")).collect()
+/// One CSV row: each value's shortest round-trip text (`f64`'s `Display` is exact and
+/// round-trips), written through one reused `cell`.
+fn csv_row(
+    w: &mut csv::Writer<BufWriter<File>>,
+    cell: &mut String,
+    row: &[f64],
+) -> Result<(), csv::Error> {
+    use std::fmt::Write as _;
+    for v in row {
+        cell.clear();
+        // Writing to a String cannot fail.
+        let _ = write!(cell, "{v}");
+        w.write_field(cell.as_bytes())?;
+    }
+    w.write_record(None::<&[u8]>)
 }
 
 impl SampleSink for RecordWriter {
@@ -600,10 +446,7 @@ mod tests {
             assert_eq!(t.rows(), rows);
             for i in [0, 5, ROW_GROUP_ROWS, rows - 1] {
                 let ti = i as f64 * 0.001;
-                assert_eq!(
-                    t.get("a").unwrap()[i].to_bits(),
-                    (ti * 3.0).sin().to_bits()
-                );
+                assert_eq!(t.get("a").unwrap()[i].to_bits(), (ti * 3.0).sin().to_bits());
                 assert_eq!(
                     t.get("b").unwrap()[i].to_bits(),
                     (1.0 / 3.0 + i as f64).to_bits()
@@ -636,13 +479,15 @@ mod tests {
             .collect();
         for ext in ["csv", "parquet"] {
             let one = dir.path().join(format!("one.{ext}"));
-            let mut w = RecordWriter::create(&one, &Schema::new(cols.clone()), BTreeMap::new()).unwrap();
+            let mut w =
+                RecordWriter::create(&one, &Schema::new(cols.clone()), BTreeMap::new()).unwrap();
             for row in data.chunks_exact(3) {
                 w.write_row(row).unwrap();
             }
             w.finish().unwrap();
             let blocks = dir.path().join(format!("blocks.{ext}"));
-            let mut w = RecordWriter::create(&blocks, &Schema::new(cols.clone()), BTreeMap::new()).unwrap();
+            let mut w =
+                RecordWriter::create(&blocks, &Schema::new(cols.clone()), BTreeMap::new()).unwrap();
             // Blocks of 1000 rows straddle the row-group boundaries; then the rest.
             let (head, tail) = data.split_at(3 * 1000 * (rows / 1000));
             for block in head.chunks(3 * 1000) {
@@ -678,18 +523,24 @@ mod tests {
             &typed,
             &Schema::typed(cols.clone(), types.to_vec()),
             BTreeMap::new(),
-        ).unwrap();
+        )
+        .unwrap();
         w.write_rows(&data, 3).unwrap();
         w.finish().unwrap();
         let plain = dir.path().join("plain.parquet");
-        let mut w = RecordWriter::create(&plain, &Schema::new(cols.clone()), BTreeMap::new()).unwrap();
+        let mut w =
+            RecordWriter::create(&plain, &Schema::new(cols.clone()), BTreeMap::new()).unwrap();
         w.write_rows(&data, 3).unwrap();
         w.finish().unwrap();
         let t = read_record(&typed).unwrap();
         assert_eq!(t.rows(), rows);
         for (i, row) in data.chunks_exact(3).enumerate() {
             for (c, v) in row.iter().enumerate() {
-                assert_eq!(t.series()[c].values[i].to_bits(), v.to_bits(), "row {i} column {c}");
+                assert_eq!(
+                    t.series()[c].values[i].to_bits(),
+                    v.to_bits(),
+                    "row {i} column {c}"
+                );
             }
         }
         let (typed_len, plain_len) = (
@@ -713,25 +564,24 @@ mod tests {
             ),
         ] {
             let path = dir.path().join("bad.parquet");
-            let mut w =
-                RecordWriter::create(
+            let mut w = RecordWriter::create(
                 &path,
                 &Schema::typed(cols.clone(), types.to_vec()),
                 BTreeMap::new(),
-            ).unwrap();
+            )
+            .unwrap();
             w.write_row(&[0.0, 0.0, 0.0]).unwrap();
             w.write_row(&bad).unwrap();
             let e = w.finish().unwrap_err().to_string();
             assert!(e.contains(what), "{e}");
             assert!(!path.exists());
         }
-        assert!(
-            RecordWriter::create(
-                &typed,
-                &Schema::typed(cols.clone(), types[..2].to_vec()),
-                BTreeMap::new()
-            ).is_err()
-        );
+        assert!(RecordWriter::create(
+            &typed,
+            &Schema::typed(cols.clone(), types[..2].to_vec()),
+            BTreeMap::new()
+        )
+        .is_err());
     }
 
     #[test]
@@ -740,7 +590,8 @@ mod tests {
         let path = dir.path().join("x.parquet");
         {
             let mut w =
-                RecordWriter::create(&path, &Schema::new(vec!["t".to_string()]), BTreeMap::new()).unwrap();
+                RecordWriter::create(&path, &Schema::new(vec!["t".to_string()]), BTreeMap::new())
+                    .unwrap();
             w.write_row(&[1.0]).unwrap();
         }
         assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
@@ -748,6 +599,7 @@ mod tests {
             &dir.path().join("x.txt"),
             &Schema::new(vec![]),
             BTreeMap::new()
-        ).is_err());
+        )
+        .is_err());
     }
 }
