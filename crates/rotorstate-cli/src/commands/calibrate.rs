@@ -46,15 +46,17 @@ struct BalanceArgs {
 pub fn calibrate_command(args: CalibrateArgs) -> Result<()> {
     let CalibrateAction::Balance(a) = args.action;
     crate::common::guard_outputs(&[Some(&a.cases), a.apply.as_deref()], &[a.out.as_deref()])?;
-    let t = rotorstate_io::table::read_table(&a.cases)?;
-    let case = t.column("case")?;
-    let zero = t.column("zero")?;
+    let t = rotorstate_io::record::read_csv(&a.cases)?;
+    let cases_file = a.cases.display().to_string();
+    let col = |n: &str| rotorstate_io::record::column(&t, &cases_file, n);
+    let case = col("case")?;
+    let zero = col("zero")?;
     let loads: Vec<&[f64]> = BALANCE_COMPONENTS
         .iter()
-        .map(|c| t.column(c))
+        .map(|c| col(c))
         .collect::<Result<_, _>>()?;
     let volts: Vec<&[f64]> = (1..=6)
-        .map(|i| t.column(&format!("v{i}")))
+        .map(|i| col(&format!("v{i}")))
         .collect::<Result<_, _>>()?;
     let mut ids: Vec<i64> = case.iter().map(|&c| c as i64).collect();
     ids.dedup();
@@ -92,9 +94,10 @@ pub fn calibrate_command(args: CalibrateArgs) -> Result<()> {
     let cal = calibrate(&cases).with_context(|| a.cases.display().to_string())?;
     let mut run_loads = None;
     if let Some(run) = &a.apply {
-        let r = rotorstate_io::table::read_table(run)?;
+        let r = rotorstate_io::record::read_csv(run)?;
+        let run_file = run.display().to_string();
         let v: Vec<&[f64]> = (1..=6)
-            .map(|i| r.column(&format!("v{i}")))
+            .map(|i| rotorstate_io::record::column(&r, &run_file, &format!("v{i}")))
             .collect::<Result<_, _>>()?;
         if a.zero_row == 0 || a.zero_row > r.rows() {
             bail!(

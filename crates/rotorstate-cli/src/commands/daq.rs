@@ -15,10 +15,10 @@ use rotorstate::daq::{
 };
 use rotorstate::record::Record;
 use rotorstate_io::frames_parquet::FrameParquetWriter;
+use rotorstate_io::record::{ColumnType, RecordWriter, Schema};
 use rotorstate_io::telemetry::{
     decode_pcm_file, decode_pcm_file_with, for_each_tagged_chunk, open_regular,
 };
-use rotorstate_io::timeseries::{ColumnType, TimeSeriesWriter};
 use serde_json::json;
 
 use crate::common::print_json;
@@ -129,7 +129,7 @@ fn frame_format(spec: &str) -> Result<FrameFormat> {
 struct RowSink {
     rows: Vec<f64>,
     frame_rate: f64,
-    writer: TimeSeriesWriter,
+    writer: RecordWriter,
 }
 
 impl FrameSink for RowSink {
@@ -142,7 +142,7 @@ impl FrameSink for RowSink {
     }
 }
 
-/// Where `daq decode` puts the frames: nowhere (summary only), rows for a `TimeSeriesWriter`,
+/// Where `daq decode` puts the frames: nowhere (summary only), rows for a `RecordWriter`,
 /// or the Parquet frame writer (codes bit-packed as they arrive, BENCHMARKS.md "daq decode
 /// at the speed of the raw stream").
 enum DecodeSink {
@@ -170,8 +170,8 @@ impl DecodeSink {
         let mut meta = BTreeMap::new();
         meta.insert("rotorstate.source".into(), raw.display().to_string());
         let parquet =
-            rotorstate_io::timeseries::Format::of(out, rotorstate_io::timeseries::Role::Output)?
-                == rotorstate_io::timeseries::Format::Parquet;
+            rotorstate_io::record::Format::of(out, rotorstate_io::record::Role::Output)?
+                == rotorstate_io::record::Format::Parquet;
         if parquet && FrameParquetWriter::supports(format.word_bits()) {
             return Ok(DecodeSink::Frames(FrameParquetWriter::create(
                 out,
@@ -190,7 +190,7 @@ impl DecodeSink {
         Ok(DecodeSink::Rows(RowSink {
             rows: Vec::new(),
             frame_rate,
-            writer: TimeSeriesWriter::create_typed(out, &columns, &types, meta)?,
+            writer: RecordWriter::create(out, &Schema::typed(columns, types), meta)?,
         }))
     }
 
@@ -458,8 +458,7 @@ fn channel_map(spec: &str) -> Result<ChannelMap> {
 /// writer (the one place the CLI writes a channels Record), and the warnings to stderr.
 struct ChannelsOut {
     file: PathBuf,
-    writer: Option<TimeSeriesWriter>,
-    rows: Vec<f64>,
+    writer: Option<RecordWriter>,
 }
 
 impl ChannelsOut {
@@ -469,14 +468,13 @@ impl ChannelsOut {
                 let names: Vec<String> = run.header().names().map(str::to_string).collect();
                 let mut meta = BTreeMap::new();
                 meta.insert("rotorstate.source".into(), a.file.display().to_string());
-                Some(TimeSeriesWriter::create(out, &names, meta)?)
+                Some(RecordWriter::create(out, &Schema::new(names), meta)?)
             }
             None => None,
         };
         Ok(ChannelsOut {
             file: a.file.clone(),
             writer,
-            rows: Vec::new(),
         })
     }
 
@@ -500,12 +498,8 @@ impl ChannelsSink for ChannelsOut {
         let Some(w) = &mut self.writer else {
             return Ok(());
         };
-        let series = block.series();
-        self.rows.clear();
-        for r in 0..block.rows() {
-            self.rows.extend(series.iter().map(|s| s.values[r]));
-        }
-        Ok(w.write_rows(&self.rows, series.len())?)
+        let columns: Vec<&[f64]> = block.series().iter().map(|s| &s.values[..]).collect();
+        Ok(w.write_columns(&columns)?)
     }
 
     fn warning(&mut self, warning: &ChannelsWarning) {
