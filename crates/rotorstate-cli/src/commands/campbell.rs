@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use anyhow::{Context, Result};
-use rotorstate::blade::campbell;
+use rotorstate::blade::CampbellSpec;
 use rotorstate_report::campbell::campbell_chart;
 use serde_json::json;
 
@@ -43,24 +43,19 @@ pub fn run(args: Args) -> Result<()> {
         anyhow::bail!("--points = {} must be between 2 and 10000", args.points);
     }
     rotorstate::numerics::check_harmonics("--per-rev", args.per_rev as usize)?;
-    let speeds: Vec<f64> = (0..args.points)
-        .map(|i| top * i as f64 / (args.points - 1) as f64)
-        .collect();
-    let data = campbell(&setup.blade, &speeds).context("computing the Campbell diagram")?;
-    let mut crossings: Vec<(usize, u32, f64)> = Vec::new();
-    for j in 0..data.mode_count() {
-        for n in 1..=args.per_rev {
-            crossings.extend(
-                data.crossings(j, n as f64)
-                    .into_iter()
-                    .filter(|&s| s > 0.0)
-                    .map(|s| (j, n, s)),
-            );
-        }
-    }
+    let spec = CampbellSpec {
+        top,
+        points: args.points,
+        per_rev: args.per_rev,
+    };
+    let sweep = spec
+        .run(&setup.blade)
+        .context("computing the Campbell diagram")?;
+    let (data, crossings) = (&sweep.data, &sweep.crossings);
+    let speeds = &data.speeds;
     if let Some(path) = &args.svg {
         let svg = campbell_chart(
-            &data,
+            data,
             "Campbell diagram",
             args.per_rev,
             Some(setup.rotor.speed()),
@@ -75,8 +70,8 @@ pub fn run(args: Args) -> Result<()> {
                 "index": j + 1,
                 "frequency_hz": f.iter().map(|&w| hz(w)).collect::<Vec<_>>(),
             })).collect::<Vec<_>>(),
-            "crossings": crossings.iter().map(|&(j, n, s)| json!({
-                "mode": j + 1, "per_rev": n, "speed_hz": hz(s), "speed_rpm": s * 30.0 / std::f64::consts::PI,
+            "crossings": crossings.iter().map(|c| json!({
+                "mode": c.mode + 1, "per_rev": c.per_rev, "speed_hz": hz(c.speed), "speed_rpm": c.speed * 30.0 / std::f64::consts::PI,
             })).collect::<Vec<_>>(),
         }));
     }
@@ -108,12 +103,13 @@ pub fn run(args: Args) -> Result<()> {
         );
     } else {
         println!("Resonance crossings (mode frequency = n Ω):");
-        for (j, n, s) in &crossings {
+        for c in crossings {
             println!(
-                "  mode {} crosses {n}/rev at Ω = {:.3} Hz ({:.0} rpm)",
-                j + 1,
-                hz(*s),
-                s * 30.0 / std::f64::consts::PI
+                "  mode {} crosses {}/rev at Ω = {:.3} Hz ({:.0} rpm)",
+                c.mode + 1,
+                c.per_rev,
+                hz(c.speed),
+                c.speed * 30.0 / std::f64::consts::PI
             );
         }
     }

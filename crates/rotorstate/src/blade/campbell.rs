@@ -187,6 +187,71 @@ pub fn campbell(blade: &Blade, speeds: &[f64]) -> Result<CampbellData, BladeErro
     })
 }
 
+/// A Campbell sweep: `points` rotor speeds evenly spaced over `[0, top]` rad/s and the
+/// `n/rev` lines `n = 1..=per_rev` searched for crossings (docs/model.md §1.3).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CampbellSpec {
+    /// Highest rotor speed, rad/s.
+    pub top: f64,
+    /// Number of speeds from 0 to `top` (at least 2).
+    pub points: usize,
+    /// Highest `n/rev` line searched for crossings.
+    pub per_rev: u32,
+}
+
+/// A resonance crossing `ω_j(Ω) = n Ω` at a positive speed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Crossing {
+    /// Mode index, from 0.
+    pub mode: usize,
+    /// The `n` of the `n/rev` line.
+    pub per_rev: u32,
+    /// Rotor speed of the crossing, rad/s.
+    pub speed: f64,
+}
+
+/// The frequencies of a [`CampbellSpec`] sweep and its crossings, mode by mode and `n` by `n`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CampbellSweep {
+    /// The frequencies at the speeds.
+    pub data: CampbellData,
+    /// Crossings of the `1..=per_rev` lines at speeds above 0, ordered by mode then `n`.
+    pub crossings: Vec<Crossing>,
+}
+
+impl CampbellSpec {
+    /// The speeds `Ω_i = top · i/(points − 1)`, rad/s.
+    pub fn speeds(&self) -> Vec<f64> {
+        (0..self.points)
+            .map(|i| self.top * i as f64 / (self.points.max(2) - 1) as f64)
+            .collect()
+    }
+
+    /// Sweep `blade` over the speeds and find the crossings ([`CampbellData::crossings`]).
+    ///
+    /// # Errors
+    /// As [`campbell()`].
+    pub fn run(&self, blade: &Blade) -> Result<CampbellSweep, BladeError> {
+        let data = campbell(blade, &self.speeds())?;
+        let mut crossings = Vec::new();
+        for mode in 0..data.mode_count() {
+            for n in 1..=self.per_rev {
+                crossings.extend(
+                    data.crossings(mode, n as f64)
+                        .into_iter()
+                        .filter(|&s| s > 0.0)
+                        .map(|speed| Crossing {
+                            mode,
+                            per_rev: n,
+                            speed,
+                        }),
+                );
+            }
+        }
+        Ok(CampbellSweep { data, crossings })
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -259,5 +324,29 @@ mod tests {
             campbell(&prdl.blade, &[1.0, -2.0]),
             Err(BladeError::BadSpeed { value }) if value < 0.0
         ));
+    }
+    /// The sweep's crossing of the PRDL blade's mode 2 with 3/rev is the Southwell-form
+    /// `Ω = ω_NR/√(9 − K)` (docs/model.md §1.3), and it starts at 0 and ends at `top`.
+    #[test]
+    fn sweep_finds_the_analytic_southwell_crossing() {
+        let prdl = Config::preset("prdl").unwrap().check().unwrap();
+        let spec = CampbellSpec {
+            top: 150.0,
+            points: 301,
+            per_rev: 3,
+        };
+        let speeds = spec.speeds();
+        assert_eq!((speeds[0], speeds[300]), (0.0, 150.0));
+        let sweep = spec.run(&prdl.blade).unwrap();
+        let w_nr = 15.62 * 2.0 * std::f64::consts::PI;
+        let exact = w_nr / (9.0f64 - 8.13).sqrt();
+        let c: Vec<&Crossing> = sweep
+            .crossings
+            .iter()
+            .filter(|c| c.mode == 1 && c.per_rev == 3)
+            .collect();
+        assert_eq!(c.len(), 1);
+        assert_relative_eq!(c[0].speed, exact, max_relative = 1e-4);
+        assert!(sweep.crossings.iter().all(|c| c.speed > 0.0));
     }
 }

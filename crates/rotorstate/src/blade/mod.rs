@@ -11,7 +11,7 @@ mod modes;
 mod params;
 mod shape;
 
-pub use campbell::{campbell, CampbellData};
+pub use campbell::{campbell, CampbellData, CampbellSpec, CampbellSweep, Crossing};
 pub use design::{DesignNumbers, ThrustNumbers};
 pub use error::BladeError;
 pub use fem::FemModel;
