@@ -1,9 +1,9 @@
 //! `rotorstate blade`: the blade's modes, frequencies and design numbers (docs/model.md §1).
 
 use anyhow::{Context, Result};
-use rotorstate::blade::fit::{elastodyn_coefficients_of, elastodyn_lines};
-use rotorstate::blade::{Description, DesignNumbers, RootCondition};
-use rotorstate::scenario::Setup;
+use rotorstate::blade::fit::elastodyn_lines;
+use rotorstate::blade::{Description, RootCondition};
+use rotorstate::scenario::blade_summary;
 use serde_json::json;
 
 use super::number::num;
@@ -28,33 +28,18 @@ pub struct Args {
 pub fn run(args: Args) -> Result<()> {
     let setup = args.config.setup("prdl")?;
     let omega = args.speed.or(setup.rotor.speed())?;
-    let blade = &setup.blade;
-    let modes = blade
-        .modes_at(omega)
+    let summary = blade_summary(&setup, omega)
         .with_context(|| format!("computing blade modes at {}", args.speed.source(omega)))?;
-    let rotor = setup.rotor.with_speed(omega);
-    let at_speed = Setup {
-        rotor: rotor.clone(),
-        ..setup.clone()
-    };
-    let design = DesignNumbers::from_setup(&at_speed)?;
+    let blade = &setup.blade;
+    let (modes, design, elastodyn) = (&summary.modes, &summary.design, &summary.elastodyn);
+    let rotor = &summary.setup.rotor;
     // Thrust from the steady periodic response of the configured flight condition (docs/model.md §5);
     // a condition without a solution (no collective, say) leaves the thrust numbers out.
-    let flight = rotorstate::sim::Simulation::new(&at_speed).map(|sim| {
-        let steady = sim.steady().clone();
-        let thrust = steady.thrust_coefficient
-            * setup.air_density
-            * std::f64::consts::PI
-            * rotor.radius().powi(2)
-            * design.tip_speed.powi(2);
-        (steady, thrust, design.with_thrust(thrust))
-    });
+    let flight = summary
+        .flight
+        .as_ref()
+        .map(|f| (&f.steady, f.thrust, f.numbers));
     let lock = design.lock_number;
-    let elastodyn: Vec<Option<[f64; 5]>> = modes
-        .modes
-        .iter()
-        .map(|m| elastodyn_coefficients_of(&m.shape, 41).ok())
-        .collect();
     let kind = match blade.description() {
         Description::Structural => format!("structural, {} finite elements", blade.elements()),
         Description::Modal(_) => "modal (user shapes)".to_string(),

@@ -20,6 +20,9 @@ use crate::sensor::SensorConfig;
 use crate::sim::params::{check_simulation, InitialConfig, MeasurementConfig, SimulationConfig};
 use crate::sim::{SimulationInput, SimulationSpec};
 
+pub mod summary;
+pub use summary::{blade_summary, BladeSummary, FlightNumbers};
+
 /// The embedded configurations: name, one-line description, TOML text (docs/model.md §9).
 pub const PRESETS: &[(&str, &str, &str)] = &[
     (
