@@ -48,34 +48,20 @@ pub fn run(args: Args) -> Result<()> {
     let array = SensorArray::new(&modes, &stations)?;
     let k = args
         .modes
-        .unwrap_or_else(|| (stations.len() / 2).clamp(1, modes.count()));
+        .unwrap_or_else(|| array.default_kinematic_modes());
     if k == 0 || k > modes.count() {
         anyhow::bail!(
             "--modes = {k} must be between 1 and the blade's {} modes",
             modes.count()
         );
     }
-    let m = array.sensitivity_matrix_nondimensional(k);
-    let cond = array.condition_number(k);
-    let cond_dim = array.condition_number_dimensional(k);
-    let char_freq: Vec<Vec<f64>> = (0..stations.len())
-        .map(|i| {
-            (0..modes.count())
-                .map(|j| array.characteristic_frequency_per_rev(i, j))
-                .collect()
-        })
-        .collect();
+    let report = array.sensitivity_report(k);
+    let (cond, cond_dim) = (report.condition_number, report.condition_number_dimensional);
+    let (char_freq, rows) = (&report.characteristic_frequency_per_rev, &report.matrix);
     let columns: Vec<String> = (1..=k)
         .flat_map(|j| [format!("r̄ dη{j}/dr̄ (q{j})"), format!("η{j} (q{j}'')")])
         .collect();
-    let rows: Vec<Vec<f64>> = (0..m.nrows())
-        .map(|i| m.row(i).iter().copied().collect())
-        .collect();
     if args.json {
-        let dim = array.sensitivity_matrix(k);
-        let dim_rows: Vec<Vec<f64>> = (0..dim.nrows())
-            .map(|i| dim.row(i).iter().copied().collect())
-            .collect();
         let mut out = json!({
             "rotor_speed_rad_s": omega,
             "modes": k,
@@ -89,7 +75,7 @@ pub fn run(args: Args) -> Result<()> {
             "note": "non-dimensional: accelerations over Ω²R, time ψ = Ωt, rows [r̄ dη_j/dr̄, η_j]; characteristic frequency Ω_j(x)/Ω, negative when Ω_j(x)² < 0",
         });
         if args.dimensional {
-            out["sensitivity_matrix_dimensional"] = json!(dim_rows);
+            out["sensitivity_matrix_dimensional"] = json!(report.matrix_dimensional);
             out["condition_number_dimensional"] = finite(cond_dim);
         }
         print_json(&out)?;

@@ -6,7 +6,7 @@ mod model;
 mod params;
 
 pub use error::SensorError;
-pub use model::{condition_number, SensorArray};
+pub use model::{condition_number, SensitivityReport, SensorArray};
 pub use params::{check_stations, SensorConfig, StationConfig};
 
 #[cfg(test)]

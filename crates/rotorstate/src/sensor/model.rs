@@ -226,6 +226,41 @@ impl SensorArray {
         Ok(())
     }
 
+    /// The kinematic observer's default number of modes: as many as the sensors can separate
+    /// (two sensors per mode, docs/model.md §3.1), at least 1 and at most the blade's modes.
+    pub fn default_kinematic_modes(&self) -> usize {
+        (self.sensor_count() / 2).clamp(1, self.mode_count().max(1))
+    }
+
+    /// The sensitivity matrices of the first `modes` modes (both forms, as rows), their
+    /// condition numbers, and the characteristic frequency of every sensor and mode
+    /// (docs/model.md §2, §3.1).
+    ///
+    /// # Panics
+    /// If `modes` exceeds the modes of the model.
+    #[track_caller]
+    pub fn sensitivity_report(&self, modes: usize) -> SensitivityReport {
+        let rows = |m: DMatrix<f64>| -> Vec<Vec<f64>> {
+            (0..m.nrows())
+                .map(|i| m.row(i).iter().copied().collect())
+                .collect()
+        };
+        SensitivityReport {
+            modes,
+            characteristic_frequency_per_rev: (0..self.sensor_count())
+                .map(|i| {
+                    (0..self.mode_count())
+                        .map(|j| self.characteristic_frequency_per_rev(i, j))
+                        .collect()
+                })
+                .collect(),
+            matrix: rows(self.sensitivity_matrix_nondimensional(modes)),
+            matrix_dimensional: rows(self.sensitivity_matrix(modes)),
+            condition_number: self.condition_number(modes),
+            condition_number_dimensional: self.condition_number_dimensional(modes),
+        }
+    }
+
     /// Stations as radius fractions, `[0.100, 0.900] R`.
     pub fn stations_text(&self) -> String {
         let s: Vec<String> = self
@@ -235,6 +270,25 @@ impl SensorArray {
             .collect();
         format!("[{}] R", s.join(", "))
     }
+}
+
+/// What a sensor set sees of the first `modes` modes, from [`SensorArray::sensitivity_report`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct SensitivityReport {
+    /// Modes K in the matrices.
+    pub modes: usize,
+    /// `[i][j]`: `Ω_j(x_i)/Ω` of sensor `i` and mode `j` (every mode of the blade), with the
+    /// sign of `Ω_j(x_i)²` ([`SensorArray::characteristic_frequency_per_rev`]).
+    pub characteristic_frequency_per_rev: Vec<Vec<f64>>,
+    /// The non-dimensional sensitivity matrix by rows, columns `[r̄ dη_j/dr̄, η_j]` per mode
+    /// ([`SensorArray::sensitivity_matrix_nondimensional`]).
+    pub matrix: Vec<Vec<f64>>,
+    /// The dimensional (SI) matrix by rows, m/s² and m ([`SensorArray::sensitivity_matrix`]).
+    pub matrix_dimensional: Vec<Vec<f64>>,
+    /// Condition number of the non-dimensional matrix (infinite when singular or wide).
+    pub condition_number: f64,
+    /// Condition number of the dimensional matrix (depends on the unit of time).
+    pub condition_number_dimensional: f64,
 }
 
 /// 2-norm condition number `σ_max/σ_min` by SVD; infinite when rank-deficient or wide.

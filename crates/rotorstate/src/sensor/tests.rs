@@ -165,3 +165,34 @@ fn too_few_sensors_and_stations_off_the_blade_are_refused() {
         SensorError::NoSensors
     );
 }
+
+/// A rigid flap about a hinge at `e` seen at `x`: `η = (x − e)/R`, `η' = 1/R`, so
+/// `Ω_1(x)²/Ω² = x/(x − e)`, the dimensional matrix row is `[R x Ω² η', R η] = [x Ω², x − e]`
+/// and the non-dimensional one `[x/R, (x − e)/R]` (docs/model.md §2, §3.1); two sensors separate
+/// one mode by default.
+#[test]
+fn sensitivity_report_of_a_rigid_flap_is_analytic() {
+    let (radius, e, omega) = (2.0, 0.2, 10.0);
+    let modes = rigid(radius, e, omega);
+    let x = [0.5, 1.8];
+    let array = SensorArray::new(&modes, &x).unwrap();
+    assert_eq!(array.default_kinematic_modes(), 1);
+    let r = array.sensitivity_report(1);
+    assert_eq!(r.modes, 1);
+    for (i, &xi) in x.iter().enumerate() {
+        assert_relative_eq!(
+            r.characteristic_frequency_per_rev[i][0],
+            (xi / (xi - e)).sqrt(),
+            max_relative = 1e-12
+        );
+        assert_relative_eq!(
+            r.matrix_dimensional[i][0],
+            xi * omega * omega,
+            max_relative = 1e-12
+        );
+        assert_relative_eq!(r.matrix_dimensional[i][1], xi - e, max_relative = 1e-12);
+        assert_relative_eq!(r.matrix[i][0], xi / radius, max_relative = 1e-12);
+        assert_relative_eq!(r.matrix[i][1], (xi - e) / radius, max_relative = 1e-12);
+    }
+    assert!(r.condition_number.is_finite() && r.condition_number_dimensional.is_finite());
+}
