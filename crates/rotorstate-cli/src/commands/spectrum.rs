@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use anyhow::{bail, Result};
 use clap::ValueEnum;
-use rotorstate::spectral::{Detrend, Scaling, SpectralError, WelchSpec, Window};
+use rotorstate::spectral::{peaks, Detrend, Quantity, Scaling, SpectralError, WelchSpec, Window};
 use serde_json::json;
 
 use super::data::InputArgs;
@@ -151,36 +151,18 @@ pub fn run(args: Args) -> Result<()> {
             e => e.into(),
         }
     };
-    let mut columns: Vec<(String, Vec<f64>)> = Vec::new();
-    match args.what {
-        What::Psd => columns.push(("psd".into(), plan.psd(x).map_err(named)?)),
-        What::Csd => {
-            let g = plan.csd(x, y.unwrap_or_default()).map_err(named)?;
-            columns.push(("csd_re".into(), g.iter().map(|c| c.re).collect()));
-            columns.push(("csd_im".into(), g.iter().map(|c| c.im).collect()));
-        }
-        What::Coherence => columns.push((
-            "coherence".into(),
-            plan.coherence(x, y.unwrap_or_default()).map_err(named)?,
-        )),
-        What::Frf => {
-            let s = plan
-                .cross_spectra(x, y.unwrap_or_default())
-                .map_err(named)?;
-            let (h1, h2, c) = (s.h1(), s.h2(), s.coherence());
-            columns.push(("h1_magnitude".into(), h1.iter().map(|h| h.norm()).collect()));
-            columns.push((
-                "h1_phase_deg".into(),
-                h1.iter().map(|h| h.arg().to_degrees()).collect(),
-            ));
-            columns.push(("h2_magnitude".into(), h2.iter().map(|h| h.norm()).collect()));
-            columns.push((
-                "h2_phase_deg".into(),
-                h2.iter().map(|h| h.arg().to_degrees()).collect(),
-            ));
-            columns.push(("coherence".into(), c));
-        }
-    }
+    let quantity = match args.what {
+        What::Psd => Quantity::Psd,
+        What::Csd => Quantity::Csd,
+        What::Frf => Quantity::Frf,
+        What::Coherence => Quantity::Coherence,
+    };
+    let columns: Vec<(&str, Vec<f64>)> = plan
+        .quantity(quantity, x, y)
+        .map_err(named)?
+        .into_iter()
+        .map(|c| (c.name, c.values))
+        .collect();
     if let Some(path) = &args.out {
         let mut text = String::from("frequency_hz");
         for (n, _) in &columns {
@@ -205,7 +187,7 @@ pub fn run(args: Args) -> Result<()> {
             "frequency_hz": f,
         });
         for (n, v) in &columns {
-            out[n.as_str()] = json!(v);
+            out[*n] = json!(v);
         }
         return print_json(&out);
     }
@@ -224,11 +206,7 @@ pub fn run(args: Args) -> Result<()> {
         args.window
     );
     if matches!(args.what, What::Psd) {
-        // The strongest peaks: local maxima, largest first.
-        let mut peaks: Vec<usize> = (1..first.len().saturating_sub(1))
-            .filter(|&i| first[i] > first[i - 1] && first[i] >= first[i + 1])
-            .collect();
-        peaks.sort_by(|&a, &b| first[b].total_cmp(&first[a]));
+        let peaks = peaks(first);
         println!("strongest peaks ({unit}):");
         for &i in peaks.iter().take(8) {
             println!("  {:>10.4} Hz   {:.4e}", f[i], first[i]);

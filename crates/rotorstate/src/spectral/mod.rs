@@ -8,6 +8,7 @@
 
 mod azimuth;
 mod error;
+mod quantity;
 mod welch;
 mod window;
 
@@ -16,6 +17,7 @@ pub use azimuth::{
     steady_revolutions, AzimuthResampled, AzimuthTrack, SampledAzimuth,
 };
 pub use error::SpectralError;
+pub use quantity::{peaks, Quantity, SpectrumColumn};
 pub use welch::{CrossSpectra, Detrend, Scaling, WelchPlan, WelchSpec};
 pub use window::Window;
 
