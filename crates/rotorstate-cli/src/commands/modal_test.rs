@@ -5,7 +5,9 @@ use std::path::PathBuf;
 
 use anyhow::{bail, Context, Result};
 use rotorstate::blade::FitOptions;
-use rotorstate::modal_test::{blade_shape_toml, process_impact_test, ImpactOptions};
+use rotorstate::modal_test::{
+    blade_shape_toml, default_exp_window, process_impact_test, ImpactOptions,
+};
 use rotorstate_io::impact::{frf_datasets, impact_from_table, impact_from_uff};
 use rotorstate_io::table::read_table;
 use rotorstate_io::uff::write_uff58;
@@ -114,10 +116,7 @@ pub fn run(args: Args) -> Result<()> {
         force_window: seconds(&args.force_window, "--force-window")?,
         exp_window: match &args.exp_window {
             Some(t) => seconds(t, "--exp-window")?,
-            None => {
-                let n = records.hits.first().map_or(0, |h| h.force.len());
-                (n as f64 / records.sample_rate / 4.0).max(f64::MIN_POSITIVE)
-            }
+            None => default_exp_window(&records.hits, records.sample_rate),
         },
         modes: args.modes,
         double_hit_fraction: args.double_hit_fraction,

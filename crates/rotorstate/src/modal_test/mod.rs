@@ -40,6 +40,6 @@ mod tests;
 
 pub use error::ModalTestError;
 pub use model::{
-    blade_shape_toml, process_impact_test, HitCheck, HitRecord, ImpactOptions, ModalTestResult,
-    StationFrf, TestMode,
+    blade_shape_toml, default_exp_window, process_impact_test, HitCheck, HitRecord, ImpactOptions,
+    ModalTestResult, StationFrf, TestMode,
 };

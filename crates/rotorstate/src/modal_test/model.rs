@@ -67,6 +67,15 @@ impl ImpactOptions {
     }
 }
 
+/// The default exponential-window time constant of a test: a quarter of the record length
+/// `τ = N/(4 fs)` of the first hit (the window ends at `e⁻⁴`), s; the smallest positive number
+/// for no hits, so that the options stay valid and the empty test is refused by
+/// [`process_impact_test`] itself.
+pub fn default_exp_window(hits: &[HitRecord], sample_rate: f64) -> f64 {
+    let n = hits.first().map_or(0, |h| h.force.len());
+    (n as f64 / sample_rate / 4.0).max(f64::MIN_POSITIVE)
+}
+
 /// The checks of one hit.
 #[derive(Debug, Clone, PartialEq)]
 pub struct HitCheck {

@@ -490,3 +490,17 @@ fn asking_for_more_modes_than_resonances_is_an_error_not_noise_peaks() {
         .unwrap();
     assert!((2..50).contains(&resonances), "{err}");
 }
+
+/// 2000 samples at 1 kHz are 2 s: τ = 0.5 s, a quarter of the record; no hits give the
+/// smallest positive τ.
+#[test]
+fn default_exp_window_is_a_quarter_of_the_record() {
+    let hit = HitRecord {
+        station: 1.0,
+        label: 1,
+        force: vec![0.0; 2000],
+        response: vec![0.0; 2000],
+    };
+    approx::assert_relative_eq!(default_exp_window(&[hit], 1000.0), 0.5);
+    assert_eq!(default_exp_window(&[], 1000.0), f64::MIN_POSITIVE);
+}
