@@ -168,17 +168,7 @@ pub fn run(args: Args) -> Result<()> {
     for (j, p) in summary.peak_q.iter().enumerate() {
         println!("  peak |q{}| {:.6}", j + 1, p);
     }
-    if !summary.achieved_snr_db.is_empty() {
-        let lo = summary
-            .achieved_snr_db
-            .iter()
-            .cloned()
-            .fold(f64::INFINITY, f64::min);
-        let hi = summary
-            .achieved_snr_db
-            .iter()
-            .cloned()
-            .fold(f64::NEG_INFINITY, f64::max);
+    if let Some((lo, hi)) = summary.achieved_snr_range_db() {
         println!(
             "  noise: SNR achieved {lo:.2} to {hi:.2} dB (seed {})",
             summary.seed

@@ -188,6 +188,26 @@ pub struct RunSummary {
     pub seed: u64,
 }
 
+impl RunSummary {
+    /// The lowest and highest SNR achieved over the channels, dB; `None` without noise.
+    pub fn achieved_snr_range_db(&self) -> Option<(f64, f64)> {
+        if self.achieved_snr_db.is_empty() {
+            return None;
+        }
+        let lo = self
+            .achieved_snr_db
+            .iter()
+            .copied()
+            .fold(f64::INFINITY, f64::min);
+        let hi = self
+            .achieved_snr_db
+            .iter()
+            .copied()
+            .fold(f64::NEG_INFINITY, f64::max);
+        Some((lo, hi))
+    }
+}
+
 /// A simulation ready to run.
 #[derive(Debug, Clone)]
 pub struct Simulation {

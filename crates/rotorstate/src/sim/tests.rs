@@ -638,3 +638,40 @@ fn a_very_slow_rotor_is_refused_at_once_with_the_lowest_speed_named() {
         .to_string()
         .contains("too slow for the steady periodic response"));
 }
+
+/// The SNR range of a run is the extremes of the per-channel SNRs, near the 20 dB asked for
+/// (the test above measures them from the data to 0.2 dB over 20 s; 5 s here); a run without
+/// noise has none.
+#[test]
+fn achieved_snr_range_brackets_the_channels() {
+    let noisy = Config::preset_with_overrides(
+        "prdl",
+        &[
+            "simulation.duration=5".into(),
+            "measurement.snr_db=20".into(),
+        ],
+    )
+    .unwrap()
+    .check()
+    .unwrap();
+    let summary = Simulation::new(&noisy)
+        .unwrap()
+        .run(&mut NullSink, &mut |_| {})
+        .unwrap();
+    let (lo, hi) = summary.achieved_snr_range_db().unwrap();
+    assert!(lo <= hi && (lo - 20.0).abs() < 0.5 && (hi - 20.0).abs() < 0.5);
+    assert!(summary
+        .achieved_snr_db
+        .iter()
+        .all(|s| (lo..=hi).contains(s)));
+    assert!(summary.achieved_snr_db.contains(&lo) && summary.achieved_snr_db.contains(&hi));
+    let clean = Config::preset_with_overrides("prdl", &["simulation.duration=1".into()])
+        .unwrap()
+        .check()
+        .unwrap();
+    let summary = Simulation::new(&clean)
+        .unwrap()
+        .run(&mut NullSink, &mut |_| {})
+        .unwrap();
+    assert_eq!(summary.achieved_snr_range_db(), None);
+}
