@@ -15,7 +15,7 @@ use rotorstate::sensor::{check_stations, SensorArray, StationConfig};
 use rotorstate::spillover::{
     amplitudes_from_record, gain_along_span, spillover_report, SpilloverArrangement, SpilloverError,
 };
-use rotorstate_report::{LineChart, Series};
+use rotorstate_report::spillover::gain_along_span_chart;
 use serde_json::json;
 
 use super::estimate::MetricArg;
@@ -244,15 +244,7 @@ pub fn spillover(a: SpilloverArgs) -> Result<()> {
         .context("spillover analysis")?;
     if let Some(path) = &a.svg {
         let per_harmonic = gain_along_span(&modes, a.harmonics.min(4), 120)?;
-        let mut chart = LineChart::new(
-            "Spillover bias gain of a single accelerometer estimating flapping",
-            "sensor station x/R",
-            "log10 worst-case bias gain (rad per unit spillover coordinate)",
-        );
-        for (h, pts) in per_harmonic.into_iter().enumerate() {
-            let pts = pts.into_iter().map(|(x, g)| (x, g.log10())).collect();
-            chart = chart.with(Series::line(format!("{}/rev", h + 1), pts));
-        }
+        let chart = gain_along_span_chart(per_harmonic);
         write_text(path, &chart.to_svg()?)?;
     }
     if a.json {
