@@ -169,9 +169,8 @@ impl DecodeSink {
         let data_words = format.data_words();
         let mut meta = BTreeMap::new();
         meta.insert("rotorstate.source".into(), raw.display().to_string());
-        let parquet =
-            rotorstate_io::record::Format::of(out, rotorstate_io::record::Role::Output)?
-                == rotorstate_io::record::Format::Parquet;
+        let parquet = rotorstate_io::record::Format::of(out, rotorstate_io::record::Role::Output)?
+            == rotorstate_io::record::Format::Parquet;
         if parquet && FrameParquetWriter::supports(format.word_bits()) {
             return Ok(DecodeSink::Frames(FrameParquetWriter::create(
                 out,
