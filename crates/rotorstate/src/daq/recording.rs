@@ -11,7 +11,8 @@
 //! - the `one-per-rev` channel carries a pulse at each passage of the reference blade through
 //!   ψ = 0, shaped so that a threshold halfway up, interpolated linearly between samples, crosses
 //!   at the passage ([`PULSE_CODES`]);
-//! - the `ramp` channel rises [`RAMP_STEP`] codes a sample and restarts at each 1/rev pulse;
+//! - the `ramp` channel rises [`RAMP_STEP`] codes a sample and restarts at each 1/rev pulse
+//!   (before the first pulse it stands where the revolution in progress puts it);
 //! - a channel named like a record column with its unit (`{name}_{unit}`) carries that column;
 //! - any other channel, and unmapped data words, read 0 V (code 512).
 
@@ -103,6 +104,16 @@ fn passages(azimuth: &[f64]) -> Vec<Option<f64>> {
     out
 }
 
+/// Samples since the last passage through ψ = 0 at the first row of `azimuth` (rad), from its
+/// first step: `⌊(ψ₀ mod 2π)/Δψ⌋`, the count the ramp would have reached (`None` for fewer than
+/// two samples or a step that is not a forward one under half a revolution).
+fn samples_into_revolution(azimuth: &[f64]) -> Option<i64> {
+    let (&a0, &a1) = (azimuth.first()?, azimuth.get(1)?);
+    let step = (a1 - a0).rem_euclid(TAU);
+    (step > 0.0 && step < std::f64::consts::PI && a0.is_finite())
+        .then(|| (a0.rem_euclid(TAU) / step).floor() as i64)
+}
+
 /// The data words of every frame of `record` through `map`, one frame per row, handed to
 /// `each(frame, data)` in order (`data.len() == data_words`; data word `i` is channel
 /// `first_channel + i`).
@@ -142,8 +153,19 @@ pub fn synthesise_frames(
         pulses: pulse.iter().flatten().count(),
     };
     let mut data = vec![ZERO_CODE as u32; data_words];
-    // Samples since the last pulse (`None` before the first); the ramp counts from the start.
+    // Samples since the last pulse (`None` before the first). Before the first pulse the ramp
+    // stands where the revolution in progress puts it, as a recording started mid-revolution
+    // finds it (else the shortened first revolution would read as lost samples).
     let mut since_pulse: Option<i64> = None;
+    let ramp_start = if sources.iter().any(|(_, s)| matches!(s, Source::Ramp)) {
+        record
+            .quantity(Column::Azimuth)
+            .ok()
+            .and_then(samples_into_revolution)
+            .unwrap_or(0)
+    } else {
+        0
+    };
     for row in 0..record.rows() {
         if pulse[row].is_some() {
             since_pulse = Some(0);
@@ -161,7 +183,7 @@ pub fn synthesise_frames(
                 }
                 Source::Pulse => ZERO_CODE + pulse_code(pulse[row], next, since_pulse),
                 Source::Ramp => {
-                    let n = since_pulse.unwrap_or(row as i64);
+                    let n = since_pulse.unwrap_or(ramp_start + row as i64);
                     ZERO_CODE - 256 + (n * RAMP_STEP).rem_euclid(768)
                 }
                 Source::Zero => ZERO_CODE,
