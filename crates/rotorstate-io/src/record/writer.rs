@@ -122,7 +122,7 @@ impl Schema {
 
 enum Inner {
     Csv {
-        writer: csv::Writer<BufWriter<File>>,
+        writer: Box<csv::Writer<BufWriter<File>>>,
         /// The text of one value, reused.
         cell: String,
     },
@@ -201,7 +201,7 @@ impl RecordWriter {
                         error,
                     })?;
                 Inner::Csv {
-                    writer: w,
+                    writer: Box::new(w),
                     cell: String::new(),
                 }
             }
@@ -364,7 +364,7 @@ impl RecordWriter {
         };
         let file = match self.inner.take() {
             Some(Inner::Csv { writer, .. }) => {
-                let out = writer.into_inner().map_err(|e| io(e.into_error()))?;
+                let out = (*writer).into_inner().map_err(|e| io(e.into_error()))?;
                 out.into_inner().map_err(|e| io(e.into_error()))?
             }
             Some(Inner::Parquet(pages)) => {
