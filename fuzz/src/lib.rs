@@ -60,7 +60,7 @@ pub fn frame_sync(data: &[u8]) {
 pub fn tagged_words(data: &[u8]) {
     let even = &data[..data.len() & !1];
     let words = words_from_le_bytes(even).expect("even length");
-    assert!(words_from_le_bytes(data).is_ok() == (data.len() % 2 == 0));
+    assert!(words_from_le_bytes(data).is_ok() == data.len().is_multiple_of(2));
     let c = census(&words);
     assert_eq!(c.counts.iter().sum::<u64>(), words.len() as u64);
     let mut m = [0u8; 8];
@@ -70,7 +70,11 @@ pub fn tagged_words(data: &[u8]) {
     let mask = ChannelMask::from_bits(u64::from_le_bytes(m));
     if let Ok(d) = demultiplex(&words, &mask) {
         // One code per scan and channel, a lost word marked in place (MISSING_CODE).
-        let marked = |c: &Vec<u16>| c.iter().filter(|&&x| x == rotorstate::daq::MISSING_CODE).count();
+        let marked = |c: &Vec<u16>| {
+            c.iter()
+                .filter(|&&x| x == rotorstate::daq::MISSING_CODE)
+                .count()
+        };
         assert_eq!(d.codes.len(), d.missing.len());
         for (codes, missing) in d.codes.iter().zip(&d.missing) {
             assert_eq!(codes.len(), d.scans);

@@ -81,7 +81,8 @@ fn uff58_on_a_seeded_corpus() {
 /// and replayed here on every test run.
 #[test]
 fn frame_sync_on_past_fuzz_findings() {
-    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("corpus/frame_sync_regressions");
+    let dir =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("corpus/frame_sync_regressions");
     let mut n = 0;
     for entry in std::fs::read_dir(&dir).expect("regression corpus folder") {
         let data = std::fs::read(entry.expect("folder entry").path()).expect("readable input");

@@ -502,5 +502,8 @@ fn default_exp_window_is_a_quarter_of_the_record() {
         response: vec![0.0; 2000],
     };
     approx::assert_relative_eq!(default_exp_window(&[hit], 1000.0), 0.5);
-    assert_eq!(default_exp_window(&[], 1000.0), f64::MIN_POSITIVE);
+    assert_eq!(
+        default_exp_window(&[], 1000.0).to_bits(),
+        f64::MIN_POSITIVE.to_bits()
+    );
 }
