@@ -105,7 +105,7 @@ fn truncated_tables_and_bad_numbers_are_refused_with_line_numbers() {
     );
 }
 
-// ---- Real files (tests/data/elastodyn/README.md says where each comes from) ----------------
+// ---- Real files (tests/data/README.md, "Real ElastoDyn blade files", says where each comes from)
 
 fn real(name: &str) -> ElastoDynBlade {
     let path = format!("{}/tests/data/elastodyn/{name}", env!("CARGO_MANIFEST_DIR"));
