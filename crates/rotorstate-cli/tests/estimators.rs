@@ -1,64 +1,17 @@
 //! The estimator subcommands: design-filter, estimate, spillover, place.
 
 mod common;
+#[path = "common/prediction.rs"]
+mod prediction;
 
 use common::{json, rotorstate};
-use num_complex::Complex64;
 
 /// The steady-state rms error of blade 1's K = 1 inverse-filter estimate of the flap from one
 /// sensor at `x_over_r`, predicted in the frequency domain from the simulated truth's harmonics
-/// `0..=h` (see the derivation at its use).
+/// `0..=h` (see the derivation at its use and in `common/prediction.rs`).
 fn predicted_rms_error(run: &std::path::Path, x_over_r: f64, h: usize) -> f64 {
-    use rotorstate::estimate::{fit_harmonics, AlphaSpec, ErrorMetric, InverseFilterSpec};
-    use rotorstate::scenario::Config;
-    use rotorstate::sensor::SensorArray;
-    let ts = rotorstate_io::record::read_record(run).unwrap();
-    let setup = Config::from_toml(ts.metadata.get("rotorstate.config").unwrap())
-        .unwrap()
-        .check()
-        .unwrap();
-    let omega = setup.rotor.speed();
-    let modes = setup.blade.modes_at(omega).unwrap();
-    let x = x_over_r * setup.rotor.radius();
-    let array = SensorArray::new(&modes, &[x]).unwrap();
-    let t = ts.column("time_s").unwrap();
-    let fs = 1.0 / (t[1] - t[0]);
-    let filter = InverseFilterSpec::new(
-        1,
-        vec![x],
-        AlphaSpec::ErrorBound {
-            bound: 0.05,
-            metric: ErrorMetric::Magnitude,
-        },
-        8,
-        fs,
-    )
-    .design(&modes)
-    .unwrap();
-    let psi = ts.column("azimuth_rad").unwrap();
-    let half = psi.len() / 2;
-    let q: Vec<Vec<Complex64>> = (1..=modes.count())
-        .map(|j| {
-            let c = ts.column(&format!("b1_q{j}")).unwrap();
-            fit_harmonics(&c[half..], &psi[half..], h)
-        })
-        .collect();
-    let mut power = 0.0;
-    for n in 0..=h {
-        let w = n as f64 * omega;
-        let f = filter.discrete_response(w);
-        let d = array.polynomial_matrix(Complex64::new(0.0, w), 0..modes.count());
-        let mut e = -q[0][n];
-        for (j, qj) in q.iter().enumerate() {
-            e += f[(0, 0)] * d[(0, j)] * qj[n];
-        }
-        power += if n == 0 {
-            e.norm_sqr()
-        } else {
-            0.5 * e.norm_sqr()
-        };
-    }
-    power.sqrt()
+    let sim = rotorstate_io::record::read_record(run).unwrap();
+    prediction::predicted_error(&sim, x_over_r, h).0
 }
 
 #[test]
