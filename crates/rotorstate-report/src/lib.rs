@@ -6,6 +6,7 @@
 
 pub mod campbell;
 pub mod plot;
+pub mod render;
 pub mod spillover;
 pub mod study;
 pub mod validation;
