@@ -18,8 +18,10 @@
 //!   time); none for the data columns.
 //! - Row groups of about [`FRAME_GROUP_BYTES`] of encoded codes, so that the footer (about
 //!   600 bytes a column chunk, held until the end) stays small, and memory is the one row
-//!   group being gathered: the codes are bit-packed as the frames arrive (8 frames at a time,
-//!   column by column) into one reused page buffer per column; no row of `f64` is ever built.
+//!   group being gathered: the codes are bit-packed as the frames arrive (one 64-bit word
+//!   a column filled code by code, all columns at the same bit position; eight full words
+//!   make a cache line, stored to the column's reused page buffer without reading it first);
+//!   no row of `f64` is ever built.
 //!
 //! The file's key-value metadata states the scale (`rotorstate.daq.codes`: bits, volts per
 //! code, offset), for a reader that wants the codes rather than the volts.
@@ -56,8 +58,8 @@ pub const VOLTS_OFFSET: f64 = -5.0;
 
 /// Room kept before each data page's codes for its header (bit width and run header).
 const HEAD: usize = 8;
-/// Room after the codes for the 16-byte store of the last group of 8.
-const TAIL: usize = 16;
+/// Room after the codes for the last 64-bit word stored.
+const TAIL: usize = 8;
 
 /// A [`FrameSink`] that writes every frame it is given as a row of a Parquet table (see the
 /// module documentation), to a temporary file that replaces `path` on
@@ -76,14 +78,21 @@ pub struct FrameParquetWriter {
     bits: usize,
     /// Rows per row group (a multiple of 8).
     group_capacity: usize,
-    /// Codes of up to 8 frames, row-major (`staging[k·data_words + c]`: frame `k`, column `c`).
-    staging: Vec<u16>,
-    staged: usize,
+    /// The 64-bit word each data column is filling (least significant bit first), its codes
+    /// from bit 0 to bit `fill`.
+    words: Vec<u64>,
+    /// Bits filled in every column's word (the same for all: each frame adds one code to each).
+    fill: u32,
+    /// The cache line of full words each data column is filling (in L1), `in_line` of them.
+    lines: Vec<[u64; 8]>,
+    in_line: usize,
+    /// Where each page's codes begin: after `HEAD` bytes of room, at a 64-byte boundary.
+    starts: Vec<usize>,
     /// Frame index of each row of the group.
     index: Vec<u64>,
-    /// One data page per data column: `HEAD` bytes of room, the packed codes, `TAIL` bytes.
+    /// One data page per data column: `HEAD` bytes of room, the packed codes, `TAIL` bytes (room for the last word).
     pages: Vec<Vec<u8>>,
-    /// Bytes of packed codes in each page (after `HEAD`).
+    /// Bytes of whole cache lines stored in each page (after its start).
     packed: usize,
     /// The dictionary page: `PLAIN` volts of every code (shared by every column chunk).
     dictionary: Bytes,
@@ -91,6 +100,8 @@ pub struct FrameParquetWriter {
     scratch: Vec<u8>,
     row_groups: Vec<RowGroupMetaData>,
     rows: u64,
+    /// The least index the next frame may have (one after the last frame's).
+    next_index: u64,
     error: Option<RecordIoError>,
 }
 
@@ -170,7 +181,7 @@ impl FrameParquetWriter {
         let mut out = TrackedWrite::new(tmp.reopen().map_err(io)?);
         out.write_all(b"PAR1").map_err(io)?;
         let bits = bits as usize;
-        let page_bytes = HEAD + group_capacity / 8 * bits + TAIL;
+        let page_bytes = page_bytes(group_capacity, bits);
         let dictionary: Vec<u8> = (0..1u32 << bits)
             .flat_map(|k| code_to_volts(k as u16).to_le_bytes())
             .collect();
@@ -186,6 +197,8 @@ impl FrameParquetWriter {
             })
             .to_string(),
         );
+        let pages: Vec<Vec<u8>> = (0..data_words).map(|_| vec![0; page_bytes]).collect();
+        let starts = pages.iter().map(|p| code_start(p)).collect();
         Ok(FrameParquetWriter {
             path: path.to_path_buf(),
             tmp,
@@ -196,15 +209,19 @@ impl FrameParquetWriter {
             data_words,
             bits,
             group_capacity,
-            staging: vec![0; 8 * data_words],
-            staged: 0,
+            words: vec![0; data_words],
+            fill: 0,
+            lines: vec![[0; 8]; data_words],
+            in_line: 0,
+            starts,
             index: Vec::with_capacity(group_capacity),
-            pages: vec![vec![0; page_bytes]; data_words],
+            pages,
             packed: 0,
             dictionary: Bytes::from(dictionary),
             scratch: Vec::new(),
             row_groups: Vec::new(),
             rows: 0,
+            next_index: 0,
             error: None,
         })
     }
@@ -222,38 +239,30 @@ impl FrameParquetWriter {
         }
     }
 
-    /// Bit-pack the 8 staged frames of every column into its page (column by column: 8
-    /// codes in `bits` bytes).
-    fn pack_staged(&mut self) {
-        let at = HEAD + self.packed;
-        match self.bits {
-            10 => pack_columns::<10>(&self.staging, &mut self.pages, at),
-            9 => pack_columns::<9>(&self.staging, &mut self.pages, at),
-            8 => pack_columns::<8>(&self.staging, &mut self.pages, at),
-            7 => pack_columns::<7>(&self.staging, &mut self.pages, at),
-            6 => pack_columns::<6>(&self.staging, &mut self.pages, at),
-            5 => pack_columns::<5>(&self.staging, &mut self.pages, at),
-            4 => pack_columns::<4>(&self.staging, &mut self.pages, at),
-            3 => pack_columns::<3>(&self.staging, &mut self.pages, at),
-            2 => pack_columns::<2>(&self.staging, &mut self.pages, at),
-            _ => pack_columns::<1>(&self.staging, &mut self.pages, at),
-        }
-        self.packed += self.bits;
-        self.staged = 0;
-    }
-
     /// Write the gathered rows as one row group.
     fn flush_group(&mut self) -> Result<(), RecordIoError> {
         let rows = self.index.len();
         if rows == 0 {
             return Ok(());
         }
-        if self.staged > 0 {
-            // The last frames of the table: the group of 8 is padded with code 0, which the
-            // page's value count leaves out.
-            self.staging[self.staged * self.data_words..].fill(0);
-            self.pack_staged();
+        // The bit-packed run is in groups of 8 codes (`bits` bytes): the words being filled
+        // are stored, and the last group padded with code 0 (which the page's value count
+        // leaves out; the stored words are zero past `fill`, the bytes after them are zeroed).
+        let groups = rows.div_ceil(8);
+        let run = groups * self.bits;
+        fence_line_stores();
+        let pages = self.pages.iter_mut().zip(&self.starts);
+        for ((page, &start), (line, word)) in pages.zip(self.lines.iter().zip(&mut self.words)) {
+            let mut at = start + self.packed;
+            for w in line[..self.in_line].iter().chain([&*word]) {
+                page[at..at + 8].copy_from_slice(&w.to_le_bytes());
+                at += 8;
+            }
+            page[at.min(start + run)..start + run].fill(0);
+            *word = 0;
         }
+        self.fill = 0;
+        self.in_line = 0;
         let p = self.path.display().to_string();
         let pq = |error| RecordIoError::Parquet {
             path: p.clone(),
@@ -266,13 +275,16 @@ impl FrameParquetWriter {
         // time_s: PLAIN doubles, frame / rate.
         self.scratch.clear();
         let rate = self.frame_rate;
-        let (mut t_min, mut t_max) = (f64::INFINITY, f64::NEG_INFINITY);
-        for &k in &self.index {
-            let t = k as f64 / rate;
-            t_min = t_min.min(t);
-            t_max = t_max.max(t);
-            self.scratch.extend_from_slice(&t.to_le_bytes());
+        self.scratch.resize(rows * 8, 0);
+        for (t, &k) in self.scratch.chunks_exact_mut(8).zip(&self.index) {
+            t.copy_from_slice(&(k as f64 / rate).to_le_bytes());
         }
+        // Frame indices increase and the rate is positive: the first and last times are the
+        // least and the greatest.
+        let (t_min, t_max) = (
+            self.index[0] as f64 / rate,
+            self.index[rows - 1] as f64 / rate,
+        );
         let whole = Bytes::from(std::mem::take(&mut self.scratch));
         let page = data_page(whole.clone(), rows, Encoding::PLAIN);
         let stats = Statistics::new(Some(t_min), Some(t_max), None, Some(0), false);
@@ -299,14 +311,13 @@ impl FrameParquetWriter {
         );
         self.scratch = reclaim(whole, 0);
         // The data columns: the dictionary of volts, then the codes as its indices.
-        let groups = rows.div_ceil(8);
-        debug_assert_eq!(groups * self.bits, self.packed);
-        for (c, page) in self.pages.iter_mut().enumerate() {
+        debug_assert!(run >= self.packed);
+        for (c, (page, &start)) in self.pages.iter_mut().zip(&self.starts).enumerate() {
             let head = rle_bitpacked_header(self.bits as u8, groups);
-            let first = HEAD - head.len();
-            page[first..HEAD].copy_from_slice(&head);
+            let first = start - head.len();
+            page[first..start].copy_from_slice(&head);
             let whole = Bytes::from(std::mem::take(page));
-            let body = whole.slice(first..HEAD + self.packed);
+            let body = whole.slice(first..start + run);
             let data = data_page(body, rows, Encoding::RLE_DICTIONARY);
             let dict = CompressedPage::new(
                 Page::DictionaryPage {
@@ -328,7 +339,7 @@ impl FrameParquetWriter {
                 )
                 .map_err(pq)?,
             );
-            *page = reclaim(whole, HEAD + self.group_capacity / 8 * self.bits + TAIL);
+            *page = reclaim(whole, page_bytes(self.group_capacity, self.bits));
         }
         let total: i64 = columns.iter().map(|c| c.uncompressed_size()).sum();
         let group = RowGroupMetaData::builder(self.schema.clone())
@@ -342,6 +353,7 @@ impl FrameParquetWriter {
         self.row_groups.push(group);
         self.index.clear();
         self.packed = 0;
+        self.starts = self.pages.iter().map(|p| code_start(p)).collect();
         Ok(())
     }
 
@@ -401,24 +413,139 @@ impl FrameParquetWriter {
         if self.error.is_some() {
             return;
         }
-        let w = self.data_words;
-        debug_assert_eq!(codes.len(), w, "a frame of the format given to create");
-        let row = &mut self.staging[self.staged * w..(self.staged + 1) * w];
-        for (slot, &code) in row.iter_mut().zip(codes) {
-            *slot = code as u16;
+        if codes.len() != self.data_words || index < self.next_index {
+            // Not a frame of the synchroniser this writer was made for (its frames have the
+            // format's word count and increasing indices, which the `frame` column's
+            // statistics rely on).
+            self.error = Some(RecordIoError::Content {
+                path: self.path.display().to_string(),
+                reason: format!(
+                    "frame {index} with {} data words after frame {} of {}: frames must have \
+                     the format's word count and increasing indices",
+                    codes.len(),
+                    self.next_index as i128 - 1,
+                    self.data_words
+                ),
+            });
+            return;
         }
+        self.next_index = index + 1;
+        pack_frame(self, codes);
         self.index.push(index);
         self.rows += 1;
-        self.staged += 1;
-        if self.staged == 8 {
-            self.pack_staged();
-        }
         if self.index.len() == self.group_capacity {
             if let Err(e) = self.flush_group() {
                 self.error = Some(e);
             }
         }
     }
+}
+
+rotorstate::avx_dispatch! {
+    /// Add one frame's codes to the columns' words ([`FrameParquetWriter::pack`] at the
+    /// writer's word size), compiled with AVX2 when the CPU has it: four columns a vector
+    /// instead of the baseline's two. The same integer operations either way.
+    fn pack_frame(w: &mut FrameParquetWriter, codes: &[u32]) => with "avx2": pack_frame_body
+}
+
+/// The body of [`pack_frame`]: [`FrameParquetWriter::pack`] for the writer's word size.
+#[inline(always)]
+fn pack_frame_body(w: &mut FrameParquetWriter, codes: &[u32]) {
+    match w.bits {
+        10 => w.pack::<10>(codes),
+        9 => w.pack::<9>(codes),
+        8 => w.pack::<8>(codes),
+        7 => w.pack::<7>(codes),
+        6 => w.pack::<6>(codes),
+        5 => w.pack::<5>(codes),
+        4 => w.pack::<4>(codes),
+        3 => w.pack::<3>(codes),
+        2 => w.pack::<2>(codes),
+        _ => w.pack::<1>(codes),
+    }
+}
+
+impl FrameParquetWriter {
+    /// Add one frame's codes (`B` bits each, masked to `B`) to the words the columns are
+    /// filling, all at bit `fill`, least significant bit first (Parquet's bit-packed run,
+    /// "RLE/bit-packing hybrid": code `n` of a column at bits `n·B … n·B + B − 1`). A word
+    /// that fills is stored to its page, and the bits of a code that did not fit begin the
+    /// next one. The shift is the same for every column, so the loop is one vector operation.
+    #[inline(always)]
+    fn pack<const B: u32>(&mut self, codes: &[u32]) {
+        let mask = (1u64 << B) - 1;
+        let off = self.fill;
+        for (word, &code) in self.words.iter_mut().zip(codes) {
+            *word |= (u64::from(code) & mask) << off;
+        }
+        if off + B < 64 {
+            self.fill = off + B;
+            return;
+        }
+        let k = self.in_line;
+        for ((line, word), &code) in self.lines.iter_mut().zip(&mut self.words).zip(codes) {
+            line[k] = *word;
+            // The high bits of a code cut by the word's end (none when it ended exactly).
+            *word = (u64::from(code) & mask) >> (64 - off);
+        }
+        self.fill = off + B - 64;
+        self.in_line = k + 1;
+        if self.in_line == 8 {
+            let at = self.packed;
+            for ((page, line), &start) in self.pages.iter_mut().zip(&self.lines).zip(&self.starts) {
+                store_line(&mut page[start + at..start + at + 64], line);
+            }
+            self.packed += 64;
+            self.in_line = 0;
+        }
+    }
+}
+
+/// Bytes of a page buffer for `rows` codes of `bits` bits: the room for the header, up to 63
+/// bytes to reach a 64-byte boundary, the codes, and the last word stored.
+fn page_bytes(rows: usize, bits: usize) -> usize {
+    HEAD + 63 + rows.div_ceil(8) * bits + TAIL
+}
+
+/// Where the codes of `page` begin: the first 64-byte boundary at least `HEAD` bytes in.
+fn code_start(page: &[u8]) -> usize {
+    let at = page.as_ptr() as usize + HEAD;
+    HEAD + (64 - at % 64) % 64
+}
+
+/// Store one cache line of packed codes (eight words, little-endian) to `dst` (64 bytes at a
+/// 64-byte boundary) with non-temporal stores on x86-64: the line is written whole, so it is
+/// not read from memory first, and it does not evict the cache the synchroniser works in (the
+/// pages, 16 MiB, go to the file next). Other targets, or a `dst` not so aligned, copy.
+#[inline(always)]
+fn store_line(dst: &mut [u8], line: &[u64; 8]) {
+    assert_eq!(dst.len(), 64);
+    #[cfg(target_arch = "x86_64")]
+    if (dst.as_ptr() as usize) % 16 == 0 {
+        use std::arch::x86_64::{__m128i, _mm_loadu_si128, _mm_stream_si128};
+        let d = dst.as_mut_ptr().cast::<__m128i>();
+        let s = line.as_ptr().cast::<__m128i>();
+        for i in 0..4 {
+            // SAFETY: `dst` is 64 bytes (asserted) at a 16-byte boundary (checked), so each
+            // of the four 16-byte stores is aligned and in bounds; `line` is 64 bytes and
+            // read unaligned. SSE2 is in the x86-64 baseline.
+            unsafe { _mm_stream_si128(d.add(i), _mm_loadu_si128(s.add(i))) };
+        }
+        return;
+    }
+    for (d, w) in dst.chunks_exact_mut(8).zip(line) {
+        d.copy_from_slice(&w.to_le_bytes());
+    }
+}
+
+/// Make the non-temporal stores of [`store_line`] visible to every later read of the pages
+/// (they are weakly ordered until a store fence).
+fn fence_line_stores() {
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: `sfence` has no operands and no preconditions; SSE is in the x86-64 baseline.
+    unsafe {
+        std::arch::x86_64::_mm_sfence()
+    };
 }
 
 /// The schema: `time_s` (`DOUBLE`), `frame` (`INT64`), `ch1_v … ch{n}_v` (`DOUBLE`), required.
@@ -504,35 +631,6 @@ fn write_chunk(
         b = b.set_statistics(s);
     }
     b.build()
-}
-
-/// Bit-pack the 8 staged frames of every column (`staging[k·width + c]`: frame `k`, column
-/// `c`) at `B` bits a value into `pages[c][at..at + B]`, least significant bit first
-/// (Parquet's bit-packed run, "RLE/bit-packing hybrid"). Writes 16 bytes (the `TAIL` room
-/// covers the last group); the shifts are constants once `B` is.
-#[inline]
-fn pack_columns<const B: usize>(staging: &[u16], pages: &mut [Vec<u8>], at: usize) {
-    let width = pages.len();
-    assert!(B <= 16 && staging.len() == 8 * width);
-    let rows: [&[u16]; 8] = std::array::from_fn(|k| &staging[k * width..(k + 1) * width]);
-    for (c, page) in pages.iter_mut().enumerate() {
-        let (mut lo, mut hi) = (0u64, 0u64);
-        for (k, row) in rows.iter().enumerate() {
-            let v = u64::from(row[c]);
-            let s = B * k;
-            if s < 64 {
-                lo |= v << s;
-                if s + B > 64 {
-                    hi |= v >> (64 - s);
-                }
-            } else {
-                hi |= v << (s - 64);
-            }
-        }
-        let dst = &mut page[at..at + 16];
-        dst[..8].copy_from_slice(&lo.to_le_bytes());
-        dst[8..].copy_from_slice(&hi.to_le_bytes());
-    }
 }
 
 /// ULEB128 varint.

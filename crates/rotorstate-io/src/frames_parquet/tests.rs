@@ -218,4 +218,25 @@ fn bad_shapes_are_refused_and_an_unfinished_writer_leaves_nothing() {
         w.push(0, &[1, 2]);
     }
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
+    // A frame of another word count, or an index that does not increase, is an error (the
+    // `frame` column's statistics are its first and last index), and the file is not made.
+    for (second, codes, what) in [
+        (
+            1u64,
+            &[1u32, 2, 3][..],
+            "frame 1 with 3 data words after frame 0 of 2",
+        ),
+        (
+            0,
+            &[1, 2][..],
+            "frame 0 with 2 data words after frame 0 of 2",
+        ),
+    ] {
+        let mut w = FrameParquetWriter::create(&path, 2, 10, 1000.0, BTreeMap::new()).unwrap();
+        w.push(0, &[1, 2]);
+        w.push(second, codes);
+        let e = w.finish(BTreeMap::new()).unwrap_err().to_string();
+        assert!(e.contains(what), "{e}");
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
+    }
 }

@@ -1,6 +1,7 @@
-//! The one SIMD dispatch of the crate: a function whose body is compiled twice, for the
-//! baseline target and with AVX enabled, and that runs the AVX copy when the CPU has it
-//! (docs/architecture.md, "SIMD").
+//! The one SIMD dispatch of the project: a function whose body is compiled twice, for the
+//! baseline target and with AVX (or another x86-64 feature) enabled, and that runs that copy
+//! when the CPU has it (docs/architecture.md, "SIMD"). Exported as [`crate::avx_dispatch!`]
+//! for the other crates of the workspace (the Parquet frame writer of `rotorstate-io`).
 //!
 //! Both copies perform the same floating-point operations in the same order — AVX only widens
 //! the vectors, and no FMA is enabled — so their results are identical bit for bit; the
@@ -35,7 +36,34 @@ pub fn has_avx() -> bool {
 /// an AVX vector type, which may only be used inside the AVX copy) and a further condition (a
 /// switch to force the baseline path in tests), read after the CPU check:
 /// `=> avx: body::<Avx>, plain: body::<Lane>, if condition`.
+///
+/// The third form enables another feature (integer work that needs AVX2, say) for one body:
+/// `=> with "avx2": body`.
+#[macro_export]
 macro_rules! avx_dispatch {
+    (
+        $(#[$meta:meta])*
+        $vis:vis fn $name:ident($($arg:ident: $ty:ty),* $(,)?) $(-> $ret:ty)?
+        => with $feature:tt: $body:path
+    ) => {
+        $(#[$meta])*
+        $vis fn $name($($arg: $ty),*) $(-> $ret)? {
+            #[cfg(target_arch = "x86_64")]
+            {
+                #[target_feature(enable = $feature)]
+                #[allow(clippy::too_many_arguments)]
+                unsafe fn with_feature($($arg: $ty),*) $(-> $ret)? {
+                    $body($($arg),*)
+                }
+                if std::arch::is_x86_feature_detected!($feature) {
+                    // SAFETY: the CPU has the feature (checked just above), the only
+                    // requirement of a `#[target_feature(enable = ...)]` function.
+                    return unsafe { with_feature($($arg),*) };
+                }
+            }
+            $body($($arg),*)
+        }
+    };
     (
         $(#[$meta:meta])*
         $vis:vis fn $name:ident($($arg:ident: $ty:ty),* $(,)?) $(-> $ret:ty)?
@@ -64,10 +92,10 @@ macro_rules! avx_dispatch {
         $vis:vis fn $name:ident($($arg:ident: $ty:ty),* $(,)?) $(-> $ret:ty)?
         => $body:path
     ) => {
-        $crate::numerics::simd::avx_dispatch! {
+        $crate::avx_dispatch! {
             $(#[$meta])*
             $vis fn $name($($arg: $ty),*) $(-> $ret)? => avx: $body, plain: $body, if true
         }
     };
 }
-pub(crate) use avx_dispatch;
+pub use crate::avx_dispatch;
