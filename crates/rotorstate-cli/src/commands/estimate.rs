@@ -5,13 +5,14 @@ use std::path::PathBuf;
 
 use anyhow::{bail, Context, Result};
 use rotorstate::estimate::{
-    AlphaSpec, Arrangement, ErrorMetric, EstimateRun, EstimatorSpec, Method, ObserverGains, Rotor,
+    record_azimuth, AlphaSpec, Arrangement, ErrorMetric, EstimatorSpec, Method, ObserverGains,
+    Rotor,
 };
-use rotorstate::record::{Record, Series};
+use rotorstate::record::{Record, META_CONFIG, META_VERSION};
 use rotorstate::scenario::Config;
 use rotorstate_io::config::{load, Source};
 use rotorstate_io::record::{read_record, write_record};
-use serde_json::json;
+use rotorstate_report::render::estimate::EstimateSummary;
 
 use crate::common::print_json;
 
@@ -120,15 +121,12 @@ impl Args {
             let (_, merged) = rotorstate_io::config::merged_text(source.clone(), &self.overrides)?;
             return Ok((load(source, &self.overrides)?, merged));
         }
-        let text = input
-            .metadata
-            .get(rotorstate::record::META_CONFIG)
-            .with_context(|| {
-                format!(
-                    "{} carries no configuration; give --preset or --config for the nominal blade",
-                    self.input.display()
-                )
-            })?;
+        let text = input.metadata.get(META_CONFIG).with_context(|| {
+            format!(
+                "{} carries no configuration; give --preset or --config for the nominal blade",
+                self.input.display()
+            )
+        })?;
         let context = "the configuration embedded in the input";
         let merged = rotorstate::scenario::merged_toml(text, &self.overrides).context(context)?;
         Ok((Config::from_toml(&merged).context(context)?, merged))
@@ -192,18 +190,8 @@ pub fn run(a: Args) -> Result<()> {
         .blade
         .modes_at(omega)
         .context("computing the nominal blade modes")?;
-    let azimuth: Vec<f64> = match &a.pulses {
-        Some(c) => rotorstate::spectral::azimuth_from_pulses(
-            input.column(c).with_context(|| name.clone())?,
-            fs,
-            a.pulse_threshold,
-        )
-        .with_context(|| format!("{name}: azimuth from the 1/rev pulses of {c}"))?,
-        None => input
-            .column("azimuth_rad")
-            .with_context(|| name.clone())?
-            .to_vec(),
-    };
+    let azimuth = record_azimuth(&input, a.pulses.as_deref(), a.pulse_threshold, fs)
+        .with_context(|| name.clone())?;
     let spec = a.spec(omega)?;
     let rotor = Rotor {
         modes: &modes,
@@ -215,120 +203,38 @@ pub fn run(a: Args) -> Result<()> {
         .run(rotor, &input, &azimuth, fs)
         .with_context(|| format!("estimating from {name}"))?;
     keep_columns(&mut run.record, &input, &a.keep)?;
-    let fractions: Vec<f64> = run.stations.iter().map(|x| x / rotor.radius).collect();
-    let design = json!({
-        "method": spec.method.name(),
-        "modes": spec.modes,
-        "sensors": run.sensors,
-        "stations_radius_fraction": fractions,
-        "harmonics": spec.harmonics,
-        "alpha_rad_s": run.alpha,
-        "alpha_per_rev": run.alpha.map(|x| x / omega),
-        "error_bound": matches!(spec.method, Method::Inverse { alpha: AlphaSpec::ErrorBound { .. } }).then_some(a.error_bound),
-        "metric": format!("{:?}", a.metric).to_lowercase(),
-        "sample_rate_hz": fs,
-    });
+    let summary = EstimateSummary {
+        spec: &spec,
+        radius_m: rotor.radius,
+        rotor_speed_rad_s: omega,
+        sample_rate_hz: fs,
+        metric: a.metric.into(),
+        out: &a.out,
+    };
+    let design = summary.design_json(&run).to_string();
     let meta = &mut run.record.metadata;
-    meta.insert(
-        rotorstate::record::META_VERSION.into(),
-        env!("CARGO_PKG_VERSION").into(),
-    );
-    meta.insert(rotorstate::record::META_CONFIG.into(), config_text);
-    meta.insert("rotorstate.estimate".into(), design.to_string());
-    meta.insert("rotorstate.estimate.input".into(), name.clone());
+    meta.insert(META_VERSION.into(), env!("CARGO_PKG_VERSION").into());
+    meta.insert(META_CONFIG.into(), config_text);
+    meta.insert("rotorstate.estimate".into(), design);
+    meta.insert("rotorstate.estimate.input".into(), name);
     write_record(&a.out, &run.record)?;
-    report(&a, &run, &design, fs)
+    for w in summary.warnings(&run) {
+        eprintln!("warning: {w}");
+    }
+    if a.json {
+        return print_json(&summary.json(&run));
+    }
+    print!("{}", summary.text(&run));
+    Ok(())
 }
 
 /// Copy the input's columns the output lacks: those named in `keep` (all when empty, none
 /// for `none`).
 fn keep_columns(out: &mut Record, input: &Record, keep: &[String]) -> Result<()> {
-    if keep.len() == 1 && keep[0] == "none" {
-        return Ok(());
-    }
-    let names: Vec<String> = if keep.is_empty() {
-        input.names().map(str::to_string).collect()
-    } else {
-        keep.to_vec()
+    let names: Vec<String> = match keep {
+        [n] if n == "none" => return Ok(()),
+        [] => input.names().map(str::to_string).collect(),
+        _ => keep.to_vec(),
     };
-    for n in names {
-        if out.get(&n).is_some() {
-            continue;
-        }
-        let values = input.column(&n).context("--keep")?.to_vec();
-        out.push(Series::new(n, values))?;
-    }
-    Ok(())
-}
-
-/// Print what was estimated and, when the input holds the truth, the errors.
-fn report(a: &Args, run: &EstimateRun, design: &serde_json::Value, fs: f64) -> Result<()> {
-    for (blade, d) in run.diagnostics.iter().enumerate() {
-        if d.flagged_samples > 0 || d.resets > 0 {
-            eprintln!(
-                "warning: blade {}: {} samples flagged, {} estimator resets (bad-sample policy); \
-                 see the b{}_valid column",
-                blade + 1,
-                d.flagged_samples,
-                d.resets,
-                blade + 1
-            );
-        }
-    }
-    if a.json {
-        return print_json(&json!({
-            "method": design["method"],
-            "modes": design["modes"],
-            "stations_radius_fraction": design["stations_radius_fraction"],
-            "alpha_per_rev": design["alpha_per_rev"],
-            "errors": run.errors,
-            "out": a.out,
-        }));
-    }
-    let st: Vec<String> = run
-        .stations
-        .iter()
-        .zip(
-            design["stations_radius_fraction"]
-                .as_array()
-                .into_iter()
-                .flatten(),
-        )
-        .map(|(_, f)| format!("{:.3}", f.as_f64().unwrap_or(f64::NAN)))
-        .collect();
-    println!(
-        "{} estimator, K = {}, sensors at [{}] R, {} blades, {} samples at {} Hz",
-        design["method"].as_str().unwrap_or(""),
-        design["modes"],
-        st.join(", "),
-        run.diagnostics.len(),
-        run.record.rows(),
-        fs
-    );
-    if run.errors.is_empty() {
-        println!("(the input holds no true states, so no errors are reported)");
-    } else {
-        let shown = run.errors[0].harmonic_errors.len().min(4);
-        println!("Errors against the true states over whole revolutions of the second half:");
-        let mut head = format!(
-            "{:>5} {:>5} {:>13} {:>13}",
-            "blade", "mode", "RMS error", "RMS truth"
-        );
-        for n in 1..=shown {
-            head.push_str(&format!(" {:>11}", format!("|e| {n}/rev")));
-        }
-        println!("{head}");
-        for e in &run.errors {
-            let mut line = format!(
-                "{:>5} {:>5} {:>13.4e} {:>13.4e}",
-                e.blade, e.mode, e.rms_error, e.rms_truth
-            );
-            for h in &e.harmonic_errors[..shown] {
-                line.push_str(&format!(" {:>11.3e}", h.abs));
-            }
-            println!("{line}");
-        }
-    }
-    println!("wrote {}", a.out.display());
-    Ok(())
+    Ok(out.copy_missing_from(input, &names).context("--keep")?)
 }

@@ -4,6 +4,7 @@
 use std::path::PathBuf;
 
 use anyhow::{bail, Context, Result};
+use rotorstate::blade::BladeModes;
 use rotorstate::estimate::{AlphaSpec, InverseFilterSpec};
 use std::io::IsTerminal;
 
@@ -11,32 +12,40 @@ use indicatif::{ProgressBar, ProgressStyle};
 use rotorstate::placement::{
     evaluations_needed, place_with_progress, Objective, PlacementError, PlacementSpec,
 };
-use rotorstate::sensor::{check_stations, SensorArray, StationConfig};
+use rotorstate::scenario::Setup;
+use rotorstate::sensor::{stations_or_configured, SensorArray};
 use rotorstate::spillover::{
     amplitudes_from_record, gain_along_span, spillover_report, SpilloverArrangement, SpilloverError,
 };
+use rotorstate_report::render;
+use rotorstate_report::render::spillover::AmplitudeSource;
 use rotorstate_report::spillover::gain_along_span_chart;
-use serde_json::json;
 
 use super::estimate::MetricArg;
-use super::number::num;
-use crate::common::{finite, positive_at_most, print_json, write_text, ConfigArgs, SpeedArg};
+use crate::common::{positive_at_most, print_json, write_text, ConfigArgs, SpeedArg};
 
 /// Stations from `--sensors` (radius fractions or radii with a unit), or the configuration's.
-fn stations(arg: &[String], name: &str, setup: &rotorstate::scenario::Setup) -> Result<Vec<f64>> {
-    if arg.is_empty() {
-        if setup.sensors.is_empty() {
-            bail!("no sensor stations: give {name} or [sensors] stations in the configuration");
-        }
-        return Ok(setup.sensors.clone());
-    }
-    let parsed: Vec<StationConfig> = arg.iter().map(|s| StationConfig::parse(s)).collect();
-    Ok(check_stations(
-        &parsed,
-        name,
-        setup.rotor.radius(),
-        setup.rotor.hinge_offset(),
+fn stations(arg: &[String], setup: &Setup) -> Result<Vec<f64>> {
+    let (r, e) = (setup.rotor.radius(), setup.rotor.hinge_offset());
+    Ok(stations_or_configured(
+        arg,
+        "--sensors",
+        &setup.sensors,
+        r,
+        e,
     )?)
+}
+
+/// The configuration (default `bittanti-lovera`), the rotor speed (rad/s) and the blade's modes
+/// at that speed.
+fn nominal(config: &ConfigArgs, speed: &SpeedArg) -> Result<(Setup, f64, BladeModes)> {
+    let setup = config.setup("bittanti-lovera")?;
+    let omega = speed.or(setup.rotor.speed())?;
+    let modes = setup
+        .blade
+        .modes_at(omega)
+        .with_context(|| format!("computing blade modes at {}", speed.source(omega)))?;
+    Ok((setup, omega, modes))
 }
 
 /// Arguments of `rotorstate design-filter`.
@@ -78,14 +87,9 @@ const MAX_ALPHA_PER_REV: f64 = 1e3;
 
 /// Run `rotorstate design-filter`.
 pub fn design_filter(a: DesignArgs) -> Result<()> {
-    let setup = a.config.setup("bittanti-lovera")?;
-    let omega = a.speed.or(setup.rotor.speed())?;
-    let modes = setup
-        .blade
-        .modes_at(omega)
-        .with_context(|| format!("computing blade modes at {}", a.speed.source(omega)))?;
+    let (setup, omega, modes) = nominal(&a.config, &a.speed)?;
     rotorstate::numerics::check_harmonics("--harmonics", a.harmonics)?;
-    let x = stations(&a.sensors, "--sensors", &setup)?;
+    let x = stations(&a.sensors, &setup)?;
     let rate = positive_at_most(a.rate, "--rate", "Hz", rotorstate::sim::params::MAX_RATE)?;
     let alpha = match a.alpha {
         Some(per_rev) => AlphaSpec::Given(
@@ -103,56 +107,7 @@ pub fn design_filter(a: DesignArgs) -> Result<()> {
     if a.json {
         return print_json(r);
     }
-    let stations: Vec<String> = r.stations.iter().map(|s| format!("{s:.3}")).collect();
-    println!(
-        "Inverse-model filter, K = {} mode(s) from sensor(s) at [{}] R, Ω = {:.3} rad/s, fs = {} Hz",
-        r.modes,
-        stations.join(", "),
-        r.rotor_speed,
-        r.sample_rate
-    );
-    println!(
-        "α = {:.4} rad/s = {:.4}/rev{}",
-        r.alpha,
-        r.alpha_per_rev,
-        r.error_bound
-            .map(|e| format!(
-                "  (largest α with error ≤ {e} at harmonics 1..{})",
-                a.harmonics
-            ))
-            .unwrap_or_default()
-    );
-    println!();
-    println!(
-        "{:>26} {:>26}",
-        "roots of det D_K(s) (rad/s)", "filter poles (rad/s)"
-    );
-    for (d, p) in r.det_roots.iter().zip(&r.poles) {
-        println!(
-            "{:>12.4} {:>+12.4}j {:>12.4} {:>+12.4}j",
-            d.re, d.im, p.re, p.im
-        );
-    }
-    println!();
-    println!(
-        "{:>8} {:>16} {:>16} {:>20}",
-        "harmonic", "magnitude ε", "|F D_K − I|", "digital |F D_K − I|"
-    );
-    for e in &r.errors {
-        println!(
-            "{:>8} {:>16} {:>16} {:>20}",
-            e.harmonic,
-            num(e.magnitude_error, 5),
-            num(e.complex_error, 5),
-            num(e.discrete_complex_error, 5)
-        );
-    }
-    println!();
-    println!(
-        "Digital realisation: {:?}, {} cascades of second-order sections (see --json for the coefficients).",
-        r.discretisation,
-        r.sections.len()
-    );
+    print!("{}", render::design_filter::text(r, a.harmonics));
     Ok(())
 }
 
@@ -206,13 +161,6 @@ impl ArrangementArg {
             ArrangementArg::Kinematic => SpilloverArrangement::Kinematic,
         }
     }
-
-    fn name(self) -> &'static str {
-        match self {
-            ArrangementArg::Inverse => "inverse",
-            ArrangementArg::Kinematic => "kinematic",
-        }
-    }
 }
 
 /// Run `rotorstate spillover`.
@@ -221,25 +169,14 @@ pub fn spillover(a: SpilloverArgs) -> Result<()> {
         &[a.config.file(), a.amplitudes_from.as_deref()],
         &[a.svg.as_deref()],
     )?;
-    let setup = a.config.setup("bittanti-lovera")?;
-    let omega = a.speed.or(setup.rotor.speed())?;
-    let modes = setup
-        .blade
-        .modes_at(omega)
-        .with_context(|| format!("computing blade modes at {}", a.speed.source(omega)))?;
+    let (setup, _, modes) = nominal(&a.config, &a.speed)?;
     rotorstate::numerics::check_harmonics("--harmonics", a.harmonics)?;
-    let x = stations(&a.sensors, "--sensors", &setup)?;
+    let x = stations(&a.sensors, &setup)?;
     let arr = a.method.arrangement();
     let array = SensorArray::new(&modes, &x)?;
-    let amplitudes = match &a.amplitudes_from {
-        Some(path) => Some(spillover_amplitudes(
-            path,
-            &a,
-            modes.count(),
-            setup.rotor.blades(),
-        )?),
-        None => None,
-    };
+    let amplitudes = (a.amplitudes_from.as_deref())
+        .map(|path| spillover_amplitudes(path, &a, modes.count(), setup.rotor.blades()))
+        .transpose()?;
     let report = spillover_report(&array, a.modes, arr, a.harmonics, amplitudes.as_deref())
         .context("spillover analysis")?;
     if let Some(path) = &a.svg {
@@ -248,57 +185,14 @@ pub fn spillover(a: SpilloverArgs) -> Result<()> {
         write_text(path, &chart.to_svg()?)?;
     }
     if a.json {
-        return print_json(&json!({
-            "arrangement": a.method.name(),
-            "stations": report.stations,
-            "modes": report.modes,
-            "spillover_modes": report.spillover_modes,
-            "objective": finite(report.objective),
-            "gain": report.harmonics.iter().map(|h| json!({
-                "harmonic": h.harmonic,
-                "gain": h.gain.iter().map(|&g| finite(g)).collect::<Vec<_>>(),
-            })).collect::<Vec<_>>(),
-            "bias": report.harmonics.iter().filter_map(|h| h.bias.as_ref().map(|b| json!({
-                "harmonic": h.harmonic,
-                "bias": b.iter().map(|c| json!({"re": c.re, "im": c.im})).collect::<Vec<_>>(),
-            }))).collect::<Vec<_>>(),
-        }));
+        return print_json(&render::spillover::json(&report));
     }
-    let st: Vec<String> = report.stations.iter().map(|s| format!("{s:.3}")).collect();
-    println!(
-        "Spillover into {} estimated mode(s) from {} spillover mode(s), {} arrangement, sensors at [{}] R",
-        report.modes,
-        report.spillover_modes,
-        a.method.name(),
-        st.join(", ")
-    );
-    println!("Worst-case bias gain per harmonic: the largest |T(jnΩ) q_S| for unit spillover amplitudes, per estimated mode.");
-    print!("{:>8}", "harmonic");
-    for j in 1..=report.modes {
-        print!(" {:>14}", format!("mode {j}"));
-    }
-    println!();
-    for h in &report.harmonics {
-        print!("{:>8}", h.harmonic);
-        for g in &h.gain {
-            print!(" {:>14}", num(*g, 5));
-        }
-        println!();
-    }
-    println!("objective Σ_n ‖T(jnΩ)‖² = {}", num(report.objective, 5));
-    if let Some(path) = &a.amplitudes_from {
-        println!();
-        println!("Bias T(jnΩ) q_S,n of the estimated modes for the spillover harmonics of blade {} in {}:", a.blade, path.display());
-        for h in &report.harmonics {
-            if let Some(b) = &h.bias {
-                let v: Vec<String> = b
-                    .iter()
-                    .map(|c| format!("{:+.4e}{:+.4e}j", c.re, c.im))
-                    .collect();
-                println!("  {}/rev: {}", h.harmonic, v.join(", "));
-            }
-        }
-    }
+    let source = a.amplitudes_from.as_ref().map(|p| p.display().to_string());
+    let amplitudes = source.as_deref().map(|source| AmplitudeSource {
+        blade: a.blade,
+        source,
+    });
+    print!("{}", render::spillover::text(&report, amplitudes));
     if let Some(path) = &a.svg {
         println!("Wrote {}", path.display());
     }
@@ -361,16 +255,6 @@ pub enum ObjectiveArg {
     Efi,
 }
 
-impl ObjectiveArg {
-    fn name(self) -> &'static str {
-        match self {
-            ObjectiveArg::Spillover => "spillover",
-            ObjectiveArg::Condition => "condition",
-            ObjectiveArg::Efi => "efi",
-        }
-    }
-}
-
 /// A placement error with the option its value came from (`k` modes, from `--modes` or `--count`).
 fn placement_error(e: PlacementError, a: &PlaceArgs, k: usize) -> anyhow::Error {
     let list = |v: &[f64]| v.iter().map(f64::to_string).collect::<Vec<_>>().join(",");
@@ -416,10 +300,7 @@ pub fn place_sensors(a: PlaceArgs) -> Result<()> {
     if a.objective == ObjectiveArg::Spillover {
         rotorstate::numerics::check_harmonics("--harmonics", a.harmonics)?;
     }
-    let k = a.modes.unwrap_or(match arr {
-        SpilloverArrangement::Inverse => a.count,
-        SpilloverArrangement::Kinematic => a.count / 2,
-    });
+    let k = a.modes.unwrap_or(arr.modes_for(a.count));
     let objective = match a.objective {
         ObjectiveArg::Spillover => Objective::Spillover {
             harmonics: a.harmonics,
@@ -435,17 +316,15 @@ pub fn place_sensors(a: PlaceArgs) -> Result<()> {
             a.bounds
         );
     }
-    let mut spec = PlacementSpec::new(a.count, k, arr, objective);
-    spec.bounds = (a.bounds[0], a.bounds[1]);
-    spec.min_spacing = a.min_spacing;
-    spec.fixed = a.fixed.clone();
-    spec.candidates = if a.candidates.is_empty() {
-        None
-    } else {
-        Some(a.candidates.clone())
+    let spec = PlacementSpec {
+        bounds: (a.bounds[0], a.bounds[1]),
+        min_spacing: a.min_spacing,
+        fixed: a.fixed.clone(),
+        candidates: (!a.candidates.is_empty()).then(|| a.candidates.clone()),
+        grid: a.grid,
+        max_evaluations: a.max_evaluations,
+        ..PlacementSpec::new(a.count, k, arr, objective)
     };
-    spec.grid = a.grid;
-    spec.max_evaluations = a.max_evaluations;
     let needed = evaluations_needed(&modes, &spec).map_err(|e| placement_error(e, &a, k))?;
     let bar = if needed >= PROGRESS_EVALUATIONS && std::io::stderr().is_terminal() {
         let b = ProgressBar::new(needed);
@@ -469,57 +348,9 @@ pub fn place_sensors(a: PlaceArgs) -> Result<()> {
         })?;
     bar.finish_and_clear();
     if a.json {
-        return print_json(&json!({
-            "objective": a.objective.name(),
-            "modes": k,
-            "best": { "stations": report.best.stations, "objective": finite(report.best.objective) },
-            "best_candidate": { "stations": report.best_candidate.stations, "objective": finite(report.best_candidate.objective) },
-            "runners_up": report.runners_up.iter().map(|p| json!({"stations": p.stations, "objective": finite(p.objective)})).collect::<Vec<_>>(),
-            "profile": report.profile.as_ref().map(|p| p.iter().map(|&(x, v)| json!({"station": x, "objective": finite(v)})).collect::<Vec<_>>()),
-            "evaluations": report.evaluations,
-            "candidates": report.candidates,
-        }));
+        return print_json(&render::place::json(&spec, &report));
     }
-    let fmt = |s: &[f64]| {
-        s.iter()
-            .map(|x| format!("{x:.4}"))
-            .collect::<Vec<_>>()
-            .join(", ")
-    };
-    println!(
-        "{} sensors for {k} mode(s), {} arrangement, objective {} ({} candidates, {} evaluations)",
-        a.count,
-        a.method.name(),
-        a.objective.name(),
-        report.candidates,
-        report.evaluations
-    );
-    println!(
-        "best (refined):     [{}] R   objective {}",
-        fmt(&report.best.stations),
-        num(report.best.objective, 6)
-    );
-    println!(
-        "best candidate:     [{}] R   objective {}",
-        fmt(&report.best_candidate.stations),
-        num(report.best_candidate.objective, 6)
-    );
-    for (i, p) in report.runners_up.iter().enumerate() {
-        println!(
-            "runner-up {:>2}:       [{}] R   objective {}",
-            i + 1,
-            fmt(&p.stations),
-            num(p.objective, 6)
-        );
-    }
-    if let Some(profile) = &report.profile {
-        println!();
-        println!("objective along the span (one sensor):");
-        let step = (profile.len() / 10).max(1);
-        for (x, v) in profile.iter().step_by(step) {
-            println!("  x/R = {x:.3}   {}", num(*v, 6));
-        }
-    }
+    print!("{}", render::place::text(&spec, &report));
     Ok(())
 }
 

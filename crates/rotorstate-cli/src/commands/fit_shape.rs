@@ -6,9 +6,9 @@ use anyhow::{Context, Result};
 use rotorstate::blade::fit::elastodyn_coefficients;
 use rotorstate::blade::{fit_shape, FitOptions};
 use rotorstate_io::record::{column, column_any, read_csv};
-use serde_json::json;
+use rotorstate_report::render::fit_shape as render;
 
-use crate::common::{finite, print_json};
+use crate::common::print_json;
 
 /// Arguments of `rotorstate fit-shape`.
 #[derive(clap::Args, Debug)]
@@ -63,73 +63,8 @@ pub fn run(args: Args) -> Result<()> {
     })?;
     let elastodyn = elastodyn_coefficients(xi, eta).ok();
     if args.json {
-        return print_json(&json!({
-            "points": fit.points,
-            "order": fit.order,
-            "powers": fit.powers,
-            "coefficients": fit.coefficients,
-            "critical_f": args.critical_f,
-            "table": fit.table.iter().map(|s| json!({
-                "order": s.order,
-                "coefficients": s.coefficients,
-                "residual_sum_squares": s.residual_sum_squares,
-                "f_statistic": s.f_statistic.map(finite),
-            })).collect::<Vec<_>>(),
-            "elastodyn_coefficients": elastodyn,
-        }));
+        return print_json(&render::json(&fit, &options, elastodyn));
     }
-    println!(
-        "{} points from {}; powers of ξ from {}",
-        fit.points,
-        args.data.display(),
-        args.first_power
-    );
-    println!();
-    println!(
-        "{:>6} {:>13} {:>22} {:>12}",
-        "order", "coefficients", "residual sum of squares", "F"
-    );
-    for s in &fit.table {
-        let f = match s.f_statistic {
-            None => "—".to_string(),
-            Some(f) if f.is_infinite() => "inf".to_string(),
-            Some(f) => format!("{f:.3}"),
-        };
-        let mark = if s.order == fit.order {
-            "  ← selected"
-        } else {
-            ""
-        };
-        println!(
-            "{:>6} {:>13} {:>22.6e} {:>12}{mark}",
-            s.order, s.coefficients, s.residual_sum_squares, f
-        );
-    }
-    println!();
-    println!(
-        "Selected order {} (the next order's F fell below {} or the highest order was reached):",
-        fit.order, args.critical_f
-    );
-    let terms: Vec<String> = fit
-        .powers
-        .iter()
-        .zip(&fit.coefficients)
-        .map(|(p, c)| format!("{c:+.5} ξ^{p}"))
-        .collect();
-    println!("  η(ξ) = {}", terms.join(" "));
-    println!();
-    println!("As a modal-blade mode (paste into [blade], add its frequency):");
-    println!("  [[blade.shape]]");
-    println!("  first_power = {}", fit.powers[0]);
-    let c: Vec<String> = fit.coefficients.iter().map(|c| format!("{c:.6}")).collect();
-    println!("  coefficients = [{}]", c.join(", "));
-    if let Some(e) = elastodyn {
-        println!();
-        println!("OpenFAST ElastoDyn coefficients (x² … x⁶, rescaled to sum to 1):");
-        print!(
-            "{}",
-            rotorstate::blade::fit::elastodyn_lines("BldFl1Sh", "Flap mode 1", &e)
-        );
-    }
+    print!("{}", render::text(&fit, &options, elastodyn, &source));
     Ok(())
 }

@@ -4,17 +4,16 @@
 
 use anyhow::{bail, Context, Result};
 use clap::Subcommand;
-use serde_json::{json, Value};
 
 use rotorstate::ident::{
-    AzimuthSource, Family, Fit, FittedModel, FourierCoefficient, IdentModel, IdentReport,
-    IdentSpec, ParxForm, PemOptions, PeriodicBlade, PeriodicSpec, Pole, Signals,
+    AzimuthSource, Family, Fit, IdentModel, IdentReport, IdentSpec, ParxForm, PemOptions,
+    PeriodicBlade, PeriodicSpec, Signals,
 };
 use rotorstate::record::Record;
+use rotorstate_report::render::identify as render;
 
 use super::data::{Input, InputArgs};
-use super::number::num;
-use crate::common::{finite, hz, parse_speed, print_json};
+use crate::common::{parse_speed, print_json};
 
 /// Arguments of `rotorstate identify`.
 #[derive(clap::Args, Debug)]
@@ -130,20 +129,15 @@ struct PeriodicArgs {
 
 /// Run the subcommand.
 pub fn run(args: Args) -> Result<()> {
-    match args.kind {
-        Kind::Arx(a) => poly(Family::Arx, a),
-        Kind::Bj(a) => poly(Family::BoxJenkins, a),
-        Kind::Oe(a) => poly(Family::OutputError, a),
-        Kind::Armax(a) => poly(Family::Armax, a),
-        Kind::Parx(a) => parx(a),
-        Kind::Periodic(a) => periodic(a),
-    }
-}
-
-/// The input file as a record and its sample time (s).
-fn load(args: &InputArgs) -> Result<(Record, f64)> {
-    let Input { record, ts, .. } = args.load()?;
-    Ok((record, ts))
+    let (model, a) = match &args.kind {
+        Kind::Arx(a) => (poly(Family::Arx, a)?, a),
+        Kind::Bj(a) => (poly(Family::BoxJenkins, a)?, a),
+        Kind::Oe(a) => (poly(Family::OutputError, a)?, a),
+        Kind::Armax(a) => (poly(Family::Armax, a)?, a),
+        Kind::Parx(a) => (parx(a)?, &a.poly),
+        Kind::Periodic(a) => return fit_and_print(periodic(a), &a.input, None, a.json),
+    };
+    fit_and_print(model, &a.input, Some(a), a.json)
 }
 
 fn signals(a: &PolyArgs) -> Signals {
@@ -163,29 +157,27 @@ fn azimuth(column: &str, pulses: &Option<String>) -> AzimuthSource {
     }
 }
 
-/// Fit `model` to the input file and print the report (and write the plots).
+/// Fit `model` to the input file and print the report (and write the plots a polynomial or
+/// PARX model's `poly` arguments ask for).
 fn fit_and_print(
     model: IdentModel,
     input: &InputArgs,
-    rotor_speed: Option<&str>,
-    plots: Option<&std::path::Path>,
+    poly: Option<&PolyArgs>,
     json: bool,
 ) -> Result<()> {
-    let rotor_speed_rad_s = rotor_speed
+    let rotor_speed_rad_s = (poly.and_then(|p| p.rotor_speed.as_deref()))
         .map(|s| parse_speed(s, "--rotor-speed"))
         .transpose()?;
-    let (record, ts) = load(input)?;
+    let plots = poly.and_then(|p| p.plots.as_deref());
+    let Input { record, ts, .. } = input.load()?;
     let spec = IdentSpec {
         model,
         sample_time_s: Some(ts),
         rotor_speed_rad_s,
     };
     let report = spec.fit(&record).with_context(|| {
-        format!(
-            "identifying {} from {}",
-            what(&spec.model),
-            input.input.display()
-        )
+        let what = render::what(&spec.model);
+        format!("identifying {what} from {}", input.input.display())
     })?;
     for w in &report.warnings {
         eprintln!("warning: {w}");
@@ -194,61 +186,40 @@ fn fit_and_print(
         write_plots(dir, &report, &record)?;
     }
     if json {
-        return print_json(&report_json(&report));
+        return print_json(&render::json(&report));
     }
-    print_report(&report);
+    print!("{}", render::text(&report));
     if let Some(dir) = plots {
         println!("validation plots written to {}", dir.display());
     }
     Ok(())
 }
 
-/// `a BJ model of y`, `the periodic coefficients of blade 2`.
-fn what(model: &IdentModel) -> String {
-    match model {
-        IdentModel::Poly { spec, signals } => {
-            format!("a {} model of {}", spec.family().label(), signals.output)
-        }
-        IdentModel::Parx { signals, .. } => format!("a PARX model of {}", signals.output),
-        IdentModel::Periodic(p) => format!("the periodic coefficients of blade {}", p.blade),
-    }
-}
-
-fn poly(family: Family, a: PolyArgs) -> Result<()> {
+fn poly(family: Family, a: &PolyArgs) -> Result<IdentModel> {
     let options = PemOptions {
         transient_samples: a.transient_samples,
         ..PemOptions::default()
     };
-    let model = IdentModel::poly(family, &a.orders, signals(&a), options)?;
-    fit_and_print(
-        model,
-        &a.input,
-        a.rotor_speed.as_deref(),
-        a.plots.as_deref(),
-        a.json,
-    )
+    Ok(IdentModel::poly(family, &a.orders, signals(a), options)?)
 }
 
-fn parx(a: ParxArgs) -> Result<()> {
+fn parx(a: &ParxArgs) -> Result<IdentModel> {
     let form = match (a.harmonics, a.per_phase) {
         (Some(h), None) => ParxForm::Fourier { harmonics: h },
         (None, Some(n)) => ParxForm::PerPhase { period: n },
         _ => bail!("give --harmonics H (Fourier form) or --per-phase N (samples per revolution)"),
     };
     let source = azimuth(&a.azimuth, &a.pulses);
-    let model = IdentModel::parx(&a.poly.orders, form, signals(&a.poly), source)?;
-    let p = &a.poly;
-    fit_and_print(
-        model,
-        &p.input,
-        p.rotor_speed.as_deref(),
-        p.plots.as_deref(),
-        p.json,
-    )
+    Ok(IdentModel::parx(
+        &a.poly.orders,
+        form,
+        signals(&a.poly),
+        source,
+    )?)
 }
 
-fn periodic(a: PeriodicArgs) -> Result<()> {
-    let model = IdentModel::Periodic(PeriodicBlade {
+fn periodic(a: &PeriodicArgs) -> IdentModel {
+    IdentModel::Periodic(PeriodicBlade {
         spec: PeriodicSpec {
             n_modes: a.modes,
             harmonics: a.harmonics,
@@ -261,8 +232,7 @@ fn periodic(a: PeriodicArgs) -> Result<()> {
         blades: a.blades,
         suffix: a.suffix.clone(),
         azimuth: azimuth("azimuth_rad", &a.pulses),
-    });
-    fit_and_print(model, &a.input, None, None, a.json)
+    })
 }
 
 fn write_plots(dir: &std::path::Path, report: &IdentReport, record: &Record) -> Result<()> {
@@ -272,247 +242,4 @@ fn write_plots(dir: &std::path::Path, report: &IdentReport, record: &Record) -> 
         crate::common::write_text(&dir.join(name), &svg)?;
     }
     Ok(())
-}
-
-fn complex(z: num_complex::Complex64) -> Value {
-    json!({"re": finite(z.re), "im": finite(z.im)})
-}
-
-fn pole_json(p: &Pole) -> Value {
-    json!({
-        "z": p.z.map(complex),
-        "s_rad_s": complex(p.s),
-        "frequency_hz": finite(p.frequency_hz),
-        "per_rev": p.per_rev.map(finite),
-        "damping_ratio": p.damping_ratio.map(finite),
-    })
-}
-
-fn series_json(c: &FourierCoefficient) -> Value {
-    json!({"constant": c.constant, "cos": c.cos, "sin": c.sin})
-}
-
-/// The report as JSON: the figures common to every family, then the family's own.
-fn report_json(r: &IdentReport) -> Value {
-    let f = &r.figures;
-    let mut out = json!({
-        "model": r.family.name(),
-        "output": r.outputs.first(),
-        "inputs": r.inputs,
-        "sample_time_s": r.sample_time_s,
-        "loss": finite(f.loss), "fpe": finite(f.fpe), "aic": finite(f.aic),
-        "fit_percent": finite(f.fit_simulation_percent.unwrap_or(f.fit_one_step_percent)),
-        "fit_one_step_percent": finite(f.fit_one_step_percent),
-        "fit_simulation_percent": f.fit_simulation_percent.map(finite),
-        "samples": f.samples,
-        "n_parameters": f.parameters,
-        "parameters": r.parameters.iter().map(|p| json!({
-            "name": p.name, "value": finite(p.value), "std_error": p.std_error.map(finite),
-        })).collect::<Vec<_>>(),
-        "condition_number": f.condition_number.map(finite),
-        "poles": r.poles.iter().map(pole_json).collect::<Vec<_>>(),
-        "largest_pole": finite(r.largest_pole),
-        "stable": r.stable,
-        "warnings": r.warnings,
-    });
-    let o = out.as_object_mut().expect("an object");
-    if let Some(rotor) = &r.rotor {
-        o.insert("rotor_speed_rad_s".into(), finite(rotor.speed_rad_s));
-        o.insert("revolutions".into(), finite(rotor.revolutions));
-    }
-    match &r.model {
-        FittedModel::Poly { model, search } => {
-            for (k, v) in [
-                ("a", json!(model.a)),
-                ("b", json!(model.b)),
-                ("c", json!(model.c)),
-                ("d", json!(model.d)),
-                ("f", json!(model.f)),
-                ("nk", json!(model.nk)),
-            ] {
-                o.insert(k.into(), v);
-            }
-            if let Some(s) = search {
-                o.insert("iterations".into(), json!(s.iterations));
-                o.insert("convergence".into(), json!(format!("{:?}", s.convergence)));
-                o.insert("initial_loss".into(), finite(s.initial_loss));
-                o.insert("reflected_roots".into(), json!(s.reflected_roots));
-            }
-        }
-        FittedModel::Parx(fit) => {
-            o.insert("form".into(), json!(format!("{:?}", fit.form)));
-            o.insert("coefficients".into(), json!(fit.coefficients));
-        }
-        FittedModel::Periodic { blade, fit } => {
-            o.insert("blade".into(), json!(blade));
-            let modes = fit.coefficients.iter().enumerate().map(|(j, m)| {
-                json!({
-                    "mode": j + 1,
-                    "stiffness": m.stiffness.iter().map(series_json).collect::<Vec<_>>(),
-                    "damping": m.damping.iter().map(series_json).collect::<Vec<_>>(),
-                    "pitch": series_json(&m.pitch),
-                    "forcing": m.forcing.as_ref().map(series_json),
-                })
-            });
-            o.insert("modes".into(), json!(modes.collect::<Vec<_>>()));
-        }
-    }
-    if let Some(v) = &r.validation {
-        let c = |v: &[num_complex::Complex64]| v.iter().map(|z| complex(*z)).collect::<Vec<_>>();
-        o.insert(
-            "validation".into(),
-            json!({
-                "autocorrelation_band": v.autocorrelation.band,
-                "autocorrelation_outside": v.autocorrelation.outside,
-                "lags": v.autocorrelation.lags.len(),
-                "cross_correlation_outside": v.cross_correlation.iter().map(|t| t.outside).collect::<Vec<_>>(),
-                "poles": v.poles.iter().map(|p| c(p)).collect::<Vec<_>>(),
-                "zeros": v.zeros.iter().map(|z| c(z)).collect::<Vec<_>>(),
-                "noise_poles": c(&v.noise_poles),
-                "noise_zeros": c(&v.noise_zeros),
-            }),
-        );
-    }
-    out
-}
-
-/// The report as tables.
-fn print_report(r: &IdentReport) {
-    let f = &r.figures;
-    match &r.model {
-        FittedModel::Periodic { blade, fit } => print_periodic(*blade, fit, r),
-        FittedModel::Parx(fit) => println!(
-            "PARX ({:?}) model of {} from {}: {} parameters, {} samples",
-            fit.form,
-            r.outputs[0],
-            r.inputs.join(", "),
-            f.parameters,
-            f.samples
-        ),
-        FittedModel::Poly { .. } => {
-            println!(
-                "{} model of {} from {} ({} samples, Ts = {} s)",
-                r.family.label(),
-                r.outputs[0],
-                r.inputs.join(", "),
-                f.samples,
-                r.sample_time_s
-            );
-            println!();
-            println!("{:>10} {:>16} {:>14}", "parameter", "value", "std. error");
-            for p in &r.parameters {
-                let se = p.std_error.map_or("-".to_string(), |s| format!("{s:.3e}"));
-                println!("{:>10} {:>16} {se:>14}", p.name, num(p.value, 6));
-            }
-            println!();
-        }
-    }
-    println!(
-        "loss V = {:.6e}   FPE = {:.6e}   AIC = {:.2}",
-        f.loss, f.fpe, f.aic
-    );
-    let one_step = match r.family {
-        Family::Periodic => "fit of q̈/Ω² from the measured states",
-        _ => "fit, one-step prediction",
-    };
-    println!("{one_step} = {:.2} %", f.fit_one_step_percent);
-    if let Some(s) = f.fit_simulation_percent {
-        println!("fit, simulation (input only) = {s:.2} %");
-    }
-    if let FittedModel::Poly {
-        search: Some(s), ..
-    } = &r.model
-    {
-        println!(
-            "iterations = {}, stopped on {:?}",
-            s.iterations, s.convergence
-        );
-    }
-    if let Some(v) = &r.validation {
-        let outside: Vec<usize> = v.cross_correlation.iter().map(|t| t.outside).collect();
-        println!(
-            "residual whiteness: {} of {} lags outside the 99% band ±{:.4}; residual–input: {outside:?} outside",
-            v.autocorrelation.outside,
-            v.autocorrelation.lags.len(),
-            v.autocorrelation.band
-        );
-    }
-    print_poles(r);
-}
-
-fn print_poles(r: &IdentReport) {
-    if let Some(rotor) = &r.rotor {
-        println!(
-            "rotor speed {:.4} rad/s ({:.4} Hz) over {:.2} revolutions",
-            rotor.speed_rad_s,
-            hz(rotor.speed_rad_s),
-            rotor.revolutions
-        );
-    }
-    if !r.poles.is_empty() {
-        println!();
-        let plane = if r.poles[0].z.is_some() {
-            "pole z"
-        } else {
-            "pole s (rad/s)"
-        };
-        println!(
-            "{plane:>22} {:>14} {:>10} {:>10}",
-            "frequency (Hz)", "per rev", "damping ζ"
-        );
-        for p in &r.poles {
-            let z = p.z.unwrap_or(p.s);
-            let (re, im) = (num(z.re, 5), num(z.im.abs(), 5));
-            let sign = if z.im < 0.0 { '-' } else { '+' };
-            let per_rev = p.per_rev.map_or("-".to_string(), |v| num(v, 3));
-            let zeta = p.damping_ratio.map_or("-".to_string(), |v| num(v, 4));
-            println!(
-                "{:>22} {:>14} {per_rev:>10} {zeta:>10}",
-                format!("{re} {sign} {im}i"),
-                num(p.frequency_hz, 4)
-            );
-        }
-    }
-    println!(
-        "{} (largest pole magnitude {:.4})",
-        if r.stable { "stable" } else { "UNSTABLE" },
-        r.largest_pole
-    );
-}
-
-fn print_periodic(k: usize, fit: &rotorstate::ident::PeriodicFit, r: &IdentReport) {
-    let harmonics = fit.coefficients[0].pitch.cos.len();
-    println!(
-        "Periodic coefficients of blade {k} (UDUᵀ recursive least squares, {} harmonics), docs/model.md §6.4:",
-        harmonics
-    );
-    println!("  q̈_j/Ω² = −M_k(ψ) q − M_c(ψ) q̇/Ω + M_θ(ψ) θ + C(ψ)");
-    for j in 0..fit.coefficients.len() {
-        println!();
-        print!("mode {} {:>14} {:>10}", j + 1, "coefficient", "constant");
-        for h in 1..=harmonics {
-            print!(" {:>10} {:>10}", format!("cos {h}ψ"), format!("sin {h}ψ"));
-        }
-        println!();
-        let prefix = format!("mode{}.", j + 1);
-        let mut rows: Vec<(&str, Vec<f64>)> = Vec::new();
-        for p in r.parameters.iter().filter(|p| p.name.starts_with(&prefix)) {
-            match p.name[prefix.len()..].strip_suffix("[c0]") {
-                Some(name) => rows.push((name, vec![p.value])),
-                None => {
-                    if let Some(row) = rows.last_mut() {
-                        row.1.push(p.value);
-                    }
-                }
-            }
-        }
-        for (name, values) in rows {
-            print!("       {name:>14}");
-            for v in values {
-                print!(" {:>10}", num(v, 4));
-            }
-            println!();
-        }
-    }
-    println!();
 }

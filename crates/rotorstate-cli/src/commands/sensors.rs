@@ -2,10 +2,9 @@
 
 use anyhow::{Context, Result};
 use rotorstate::sensor::{check_stations, SensorArray, StationConfig};
-use serde_json::json;
+use rotorstate_report::render::sensors::SensorsSummary;
 
-use super::number::num;
-use crate::common::{finite, hz, print_json, ConfigArgs, SpeedArg};
+use crate::common::{print_json, ConfigArgs, SpeedArg};
 
 /// Arguments of `rotorstate sensors`.
 #[derive(clap::Args, Debug)]
@@ -55,86 +54,20 @@ pub fn run(args: Args) -> Result<()> {
             modes.count()
         );
     }
-    let report = array.sensitivity_report(k);
-    let (cond, cond_dim) = (report.condition_number, report.condition_number_dimensional);
-    let (char_freq, rows) = (&report.characteristic_frequency_per_rev, &report.matrix);
-    let columns: Vec<String> = (1..=k)
-        .flat_map(|j| [format!("r̄ dη{j}/dr̄ (q{j})"), format!("η{j} (q{j}'')")])
-        .collect();
+    let summary = SensorsSummary {
+        report: &array.sensitivity_report(k),
+        stations_m: &stations,
+        rotor_speed_rad_s: omega,
+        radius_m: r,
+        hinge_offset_m: e,
+        blade_modes: modes.count(),
+        dimensional: args.dimensional,
+    };
     if args.json {
-        let mut out = json!({
-            "rotor_speed_rad_s": omega,
-            "modes": k,
-            "stations": stations.iter().enumerate().map(|(i, &x)| json!({
-                "index": i + 1, "radius_fraction": x / r, "radius_m": x, "span_fraction": (x - e) / (r - e)
-            })).collect::<Vec<_>>(),
-            "sensitivity_matrix_columns": columns,
-            "sensitivity_matrix": rows,
-            "condition_number": finite(cond),
-            "characteristic_frequency_per_rev": char_freq,
-            "note": "non-dimensional: accelerations over Ω²R, time ψ = Ωt, rows [r̄ dη_j/dr̄, η_j]; characteristic frequency Ω_j(x)/Ω, negative when Ω_j(x)² < 0",
-        });
-        if args.dimensional {
-            out["sensitivity_matrix_dimensional"] = json!(report.matrix_dimensional);
-            out["condition_number_dimensional"] = finite(cond_dim);
-        }
-        print_json(&out)?;
-        array.check_kinematic(k)?;
-        return Ok(());
-    }
-    println!(
-        "{} sensors, {} modes in the matrix, Ω = {:.4} rad/s ({:.3} Hz); blade root e = {:.4} R",
-        stations.len(),
-        k,
-        omega,
-        hz(omega),
-        e / r
-    );
-    println!();
-    print!("{:>6} {:>9} {:>9} {:>9}", "sensor", "x/R", "x (m)", "ξ");
-    for j in 1..=modes.count() {
-        print!(" {:>12}", format!("Ω{j}(x)/Ω"));
-    }
-    println!();
-    for (i, &x) in stations.iter().enumerate() {
-        print!(
-            "{:>6} {:>9.4} {:>9.4} {:>9.4}",
-            i + 1,
-            x / r,
-            x,
-            (x - e) / (r - e)
-        );
-        for f in &char_freq[i] {
-            print!(" {:>12}", num(*f, 4));
-        }
-        println!();
-    }
-    println!();
-    println!("Modal sensitivity matrix, non-dimensional (a/(Ω²R) = M [q1, q1'', …]ᵀ, ' = d/dψ):");
-    print!("{:>6}", "sensor");
-    for c in &columns {
-        print!(" {:>16}", c);
-    }
-    println!();
-    for (i, row) in rows.iter().enumerate() {
-        print!("{:>6}", i + 1);
-        for v in row {
-            print!(" {:>16}", num(*v, 5));
-        }
-        println!();
-    }
-    println!();
-    if cond.is_finite() {
-        println!("Condition number (non-dimensional): {}", num(cond, 4));
+        print_json(&summary.json())?;
     } else {
-        println!("Condition number (non-dimensional): inf — the matrix is singular or has fewer rows than columns");
+        print!("{}", summary.text());
     }
-    if args.dimensional {
-        println!("Condition number (dimensional, SI, time in s): {cond_dim:.4e}  (depends on the unit of time)");
-    }
-    println!(
-        "Ω_j(x)/Ω is the characteristic frequency of sensor i for mode j (negative: Ω_j(x)² < 0)."
-    );
     // A set that cannot separate the modes is an error (exit status 1), after the table that shows why.
     array.check_kinematic(k)?;
     Ok(())

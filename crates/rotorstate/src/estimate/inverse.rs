@@ -70,7 +70,8 @@ pub enum ErrorMetric {
 }
 
 impl ErrorMetric {
-    fn name(self) -> &'static str {
+    /// The name used on the command line and in metadata: `magnitude` or `complex`.
+    pub fn name(self) -> &'static str {
         match self {
             ErrorMetric::Magnitude => "magnitude",
             ErrorMetric::Complex => "complex",

@@ -140,6 +140,39 @@ pub enum PipelineError {
     /// A column is missing or the record is malformed.
     #[error(transparent)]
     Record(#[from] RecordError),
+    /// The azimuth could not be tracked from a 1/rev pulse channel.
+    #[error("azimuth from the 1/rev pulses of {column}: {source}")]
+    Pulses {
+        /// The pulse channel.
+        column: String,
+        /// Why (non-finite samples, fewer than two pulses).
+        source: crate::spectral::SpectralError,
+    },
+}
+
+/// The reference blade's azimuth ψ (rad) at each sample of `record`: its `azimuth_rad` column,
+/// or with `pulses` the track of that 1/rev pulse channel sampled at `fs` Hz, crossing
+/// `threshold` (default halfway between its extremes) at ψ = 0
+/// ([`crate::spectral::azimuth_from_pulses`], docs/model.md §7.2).
+///
+/// # Errors
+/// [`PipelineError::Record`] for a missing column, [`PipelineError::Pulses`] when the pulses
+/// give no azimuth.
+pub fn record_azimuth(
+    record: &Record,
+    pulses: Option<&str>,
+    threshold: Option<f64>,
+    fs: f64,
+) -> Result<Vec<f64>, PipelineError> {
+    let Some(c) = pulses else {
+        return Ok(record.column(&Column::Azimuth.name())?.to_vec());
+    };
+    crate::spectral::azimuth_from_pulses(record.column(c)?, fs, threshold).map_err(|source| {
+        PipelineError::Pulses {
+            column: c.to_string(),
+            source,
+        }
+    })
 }
 
 /// The error of one blade's mode against the true state, over the steady window.
@@ -426,6 +459,33 @@ mod tests {
     /// 2π(k − 1)/3 in azimuth, accelerations from the true sensor array: the harmonic estimator
     /// reproduces each blade's true q over the steady window (its library test holds 1e-6 on
     /// exact periodic motion), which it can do only if every blade gets its own azimuth.
+    #[test]
+    fn azimuth_from_the_column_or_from_pulses() {
+        // One pulse per 10 samples at 100 Hz: 10 rev/s, so ψ advances 2π/10 per sample from 0
+        // at each pulse (the rule of docs/model.md §7.2 applied by hand).
+        let n = 40;
+        let pulses: Vec<f64> = (0..n)
+            .map(|k| if k % 10 == 0 { 1.0 } else { 0.0 })
+            .collect();
+        let column: Vec<f64> = (0..n).map(|k| 0.1 * k as f64).collect();
+        let mut record = Record::default();
+        record.push(Series::new("pulse", pulses)).unwrap();
+        record
+            .push(Series::new(Column::Azimuth.name(), column.clone()))
+            .unwrap();
+        assert_eq!(record_azimuth(&record, None, None, 100.0).unwrap(), column);
+        let psi = record_azimuth(&record, Some("pulse"), None, 100.0).unwrap();
+        let step = 2.0 * std::f64::consts::PI / 10.0;
+        for k in 10..30 {
+            assert!(
+                (psi[k + 1] - psi[k] - step).abs() < 1e-9,
+                "sample {k}: {psi:?}"
+            );
+        }
+        let missing = record_azimuth(&record, Some("nope"), None, 100.0).unwrap_err();
+        assert!(matches!(missing, PipelineError::Record(_)), "{missing}");
+    }
+
     #[test]
     fn every_blade_is_estimated_with_its_own_azimuth() {
         let modes = bl_blade(1);

@@ -147,6 +147,24 @@ impl Record {
         Ok(())
     }
 
+    /// Copy the columns `names` of `other` that this record lacks, in that order (a name it
+    /// already holds is skipped).
+    ///
+    /// # Errors
+    /// [`RecordError`] for a name `other` lacks or a column of another length.
+    pub fn copy_missing_from(
+        &mut self,
+        other: &Record,
+        names: &[String],
+    ) -> Result<(), RecordError> {
+        for n in names {
+            if self.get(n).is_none() {
+                self.push(Series::new(n.clone(), other.column(n)?.to_vec()))?;
+            }
+        }
+        Ok(())
+    }
+
     /// Number of samples (rows).
     pub fn rows(&self) -> usize {
         self.series.first().map_or(0, |s| s.values.len())
@@ -234,6 +252,23 @@ pub fn uniform_step(t: &[f64]) -> Result<f64, RecordError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Only the missing columns are copied, in the order named; a name the source lacks is an
+    /// error (hand-built records).
+    #[test]
+    fn copy_missing_from_skips_present_columns() {
+        let mut out = Record::default();
+        out.push(Series::new("a", vec![1.0, 2.0])).unwrap();
+        let mut src = Record::default();
+        src.push(Series::new("b", vec![3.0, 4.0])).unwrap();
+        src.push(Series::new("a", vec![9.0, 9.0])).unwrap();
+        out.copy_missing_from(&src, &["a".into(), "b".into()])
+            .unwrap();
+        assert_eq!(out.names().collect::<Vec<_>>(), ["a", "b"]);
+        assert_eq!(out.get("a"), Some(&[1.0, 2.0][..]));
+        assert_eq!(out.get("b"), Some(&[3.0, 4.0][..]));
+        assert!(out.copy_missing_from(&src, &["c".into()]).is_err());
+    }
 
     #[test]
     fn columns_of_unequal_length_or_one_name_are_refused() {

@@ -7,7 +7,7 @@ mod params;
 
 pub use error::SensorError;
 pub use model::{condition_number, SensitivityReport, SensorArray};
-pub use params::{check_stations, SensorConfig, StationConfig};
+pub use params::{check_stations, stations_or_configured, SensorConfig, StationConfig};
 
 #[cfg(test)]
 mod tests;

@@ -73,6 +73,33 @@ pub fn check_stations(
         .collect()
 }
 
+/// The stations a command names in `given` (radius fractions `x/R` or radii with a unit, read
+/// by [`StationConfig::parse`] and checked by [`check_stations`] against `radius` `R` and root
+/// `e`, m), or the configuration's `configured` radii (m) when it names none; radii in m
+/// (docs/model.md §2).
+///
+/// # Errors
+/// As [`check_stations`], with `field` (the option, `--sensors`) naming the station; and
+/// [`ConfigError::Parse`] when neither `given` nor `configured` holds a station.
+pub fn stations_or_configured(
+    given: &[String],
+    field: &str,
+    configured: &[f64],
+    radius: f64,
+    root: f64,
+) -> Result<Vec<f64>, ConfigError> {
+    if !given.is_empty() {
+        let parsed: Vec<StationConfig> = given.iter().map(|s| StationConfig::parse(s)).collect();
+        return check_stations(&parsed, field, radius, root);
+    }
+    if configured.is_empty() {
+        return Err(ConfigError::Parse(format!(
+            "no sensor stations: give {field} or [sensors] stations in the configuration"
+        )));
+    }
+    Ok(configured.to_vec())
+}
+
 impl SensorConfig {
     /// Checked stations (radii in m), or an empty list when none are configured.
     pub fn check(&self, radius: f64, root: f64) -> Result<Vec<f64>, ConfigError> {

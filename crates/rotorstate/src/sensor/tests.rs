@@ -196,3 +196,28 @@ fn sensitivity_report_of_a_rigid_flap_is_analytic() {
     }
     assert!(r.condition_number.is_finite() && r.condition_number_dimensional.is_finite());
 }
+
+/// Named stations win over the configured ones and are converted by hand-computed figures
+/// (0.5 R of R = 2 m is 1 m; "1.5 m" is 1.5 m); none named gives the configuration's; neither
+/// is a one-line error naming the option.
+#[test]
+fn stations_named_or_configured() {
+    let named = stations_or_configured(
+        &["0.5".into(), "1.5 m".into()],
+        "--sensors",
+        &[1.8],
+        2.0,
+        0.1,
+    )
+    .unwrap();
+    assert_eq!(named, vec![1.0, 1.5]);
+    let configured = stations_or_configured(&[], "--sensors", &[1.8], 2.0, 0.1).unwrap();
+    assert_eq!(configured, vec![1.8]);
+    let e = stations_or_configured(&[], "--sensors", &[], 2.0, 0.1).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "no sensor stations: give --sensors or [sensors] stations in the configuration"
+    );
+    let off = stations_or_configured(&["0.01".into()], "--sensors", &[], 2.0, 0.1).unwrap_err();
+    assert!(off.to_string().starts_with("--sensors[1] = 0.01"), "{off}");
+}

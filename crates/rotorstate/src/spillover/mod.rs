@@ -75,6 +75,25 @@ pub enum SpilloverArrangement {
     Kinematic,
 }
 
+impl SpilloverArrangement {
+    /// The name used on the command line and in reports: `inverse` or `kinematic`.
+    pub fn name(self) -> &'static str {
+        match self {
+            SpilloverArrangement::Inverse => "inverse",
+            SpilloverArrangement::Kinematic => "kinematic",
+        }
+    }
+
+    /// The modes K that `sensors` accelerometers estimate: one sensor per mode for the inverse
+    /// filter (docs/model.md §3.2), two for the kinematic observer (§3.1).
+    pub fn modes_for(self, sensors: usize) -> usize {
+        match self {
+            SpilloverArrangement::Inverse => sensors,
+            SpilloverArrangement::Kinematic => sensors / 2,
+        }
+    }
+}
+
 fn pinv_c(m: &DMatrix<Complex64>) -> Option<(DMatrix<Complex64>, f64)> {
     let svd = crate::numerics::bounded_svd(m, true, true)?;
     let sv = &svd.singular_values;
