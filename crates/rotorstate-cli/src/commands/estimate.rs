@@ -236,5 +236,5 @@ fn keep_columns(out: &mut Record, input: &Record, keep: &[String]) -> Result<()>
         [] => input.names().map(str::to_string).collect(),
         _ => keep.to_vec(),
     };
-    Ok(out.copy_missing_from(input, &names).context("--keep")?)
+    out.copy_missing_from(input, &names).context("--keep")
 }
