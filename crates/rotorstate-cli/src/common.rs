@@ -1,9 +1,11 @@
 //! What every subcommand shares: configuration arguments, JSON output, error printing.
 
+use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
 use rotorstate::config::units::format_number;
 use rotorstate::scenario::{Config, Setup};
 use rotorstate_io::config::{load, Source};
@@ -28,40 +30,34 @@ impl ConfigArgs {
         self.config.as_deref()
     }
 
+    /// Where the configuration comes from: the file, else the preset (`default_preset` when
+    /// none is named).
+    fn source<'a>(&'a self, default_preset: &'a str) -> Source<'a> {
+        match (&self.config, &self.preset) {
+            (Some(path), _) => Source::File(path),
+            (None, name) => Source::Preset(name.as_deref().unwrap_or(default_preset)),
+        }
+    }
+
     /// The configuration as written (with overrides), defaulting to `default_preset`.
     pub fn load(&self, default_preset: &str) -> Result<Config> {
-        let source = match (&self.preset, &self.config) {
-            (_, Some(path)) => Source::File(path),
-            (Some(name), None) => Source::Preset(name),
-            (None, None) => Source::Preset(default_preset),
-        };
-        Ok(load(source, &self.overrides)?)
+        Ok(load(self.source(default_preset), &self.overrides)?)
     }
 
     /// Where the configuration comes from (`preset NAME` or the file) and its TOML text after the
     /// overrides — what travels with simulated data and reports.
     pub fn merged_text(&self, default_preset: &str) -> Result<(String, String)> {
-        let source = match (&self.config, &self.preset) {
-            (Some(path), _) => Source::File(path),
-            (None, name) => Source::Preset(name.as_deref().unwrap_or(default_preset)),
-        };
+        let source = self.source(default_preset);
         Ok(rotorstate_io::config::merged_text(source, &self.overrides)?)
     }
 
     /// The checked configuration.
     pub fn setup(&self, default_preset: &str) -> Result<Setup> {
-        let config = self.load(default_preset)?;
-        let name = self
-            .config
-            .as_ref()
-            .map(|p| p.display().to_string())
-            .unwrap_or_else(|| {
-                format!(
-                    "preset {}",
-                    self.preset.as_deref().unwrap_or(default_preset)
-                )
-            });
-        config.check().with_context(|| name)
+        let name = match self.source(default_preset) {
+            Source::File(path) => path.display().to_string(),
+            Source::Preset(name) => format!("preset {name}"),
+        };
+        self.load(default_preset)?.check().with_context(|| name)
     }
 }
 
@@ -95,29 +91,15 @@ impl SpeedArg {
 }
 
 /// Print a value as pretty JSON on stdout.
-#[allow(dead_code)] // for the subcommands that print JSON (none on this branch yet)
 pub fn print_json<T: serde::Serialize>(value: &T) -> Result<()> {
     println!("{}", serde_json::to_string_pretty(value)?);
     Ok(())
 }
 
-/// Print an error and its causes on one line to stderr. A cause whose text the line already
-/// holds (an I/O error quoted by the message that wraps it) is not repeated.
+/// Print an error and its causes on one line to stderr
+/// ([`rotorstate_report::render::one_line`]).
 pub fn report_error(e: &anyhow::Error) {
-    eprintln!("error: {}", one_line(e));
-}
-
-/// The message and its causes, joined by `: `, without repeats, on one line.
-pub fn one_line(e: &anyhow::Error) -> String {
-    let mut line = e.to_string();
-    for cause in e.chain().skip(1) {
-        let text = cause.to_string();
-        if !line.contains(&text) {
-            line.push_str(": ");
-            line.push_str(&text);
-        }
-    }
-    line.split_whitespace().collect::<Vec<_>>().join(" ")
+    eprintln!("error: {}", rotorstate_report::render::one_line(e.as_ref()));
 }
 
 /// Refuse, before any work, a run whose output files would overwrite one of its input files or
@@ -152,19 +134,34 @@ pub fn positive_at_most(value: f64, option: &str, unit: &str, max: f64) -> Resul
     Ok(value)
 }
 
+/// A progress bar of `len` steps drawn by the indicatif `template`, or a hidden one when
+/// `visible` is false or stderr is not a terminal.
+pub fn progress_bar(template: &str, len: u64, visible: bool) -> ProgressBar {
+    if !visible || !std::io::stderr().is_terminal() {
+        return ProgressBar::hidden();
+    }
+    let b = ProgressBar::new(len);
+    let style = ProgressStyle::with_template(template).expect("static template");
+    b.set_style(style.progress_chars("=> "));
+    b
+}
+
+/// A progress bar over the bytes of a file, shown only when the file is large enough for the
+/// wait to be felt (64 MiB).
+pub fn byte_progress(what: &str, total: u64) -> ProgressBar {
+    let template = format!(
+        "{{spinner}} {what} [{{bar:40}}] {{bytes}}/{{total_bytes}} {{bytes_per_sec}} eta {{eta}}"
+    );
+    progress_bar(&template, total, total >= 64 << 20)
+}
+
 /// Hz from rad/s.
 pub fn hz(omega: f64) -> f64 {
     omega / (2.0 * std::f64::consts::PI)
 }
 
-/// A number for JSON: `null` when not finite (JSON has no infinity).
-pub fn finite(v: f64) -> serde_json::Value {
-    if v.is_finite() {
-        serde_json::json!(v)
-    } else {
-        serde_json::Value::Null
-    }
-}
+/// A number for JSON: `null` when not finite ([`rotorstate_report::render::finite`]).
+pub use rotorstate_report::render::finite;
 
 /// Write a text file atomically (temporary name, then rename).
 pub fn write_text(path: &std::path::Path, text: &str) -> Result<()> {

@@ -51,24 +51,8 @@ enum Command {
     Study(commands::study::Args),
 }
 
-/// On SIGINT, SIGTERM or SIGHUP: delete this run's temporary files, then die by the signal (so
-/// the shell sees the usual status), leaving no `.rotorstate-*` file behind.
-fn clean_up_on_signals() {
-    use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
-    let Ok(mut signals) = signal_hook::iterator::Signals::new([SIGINT, SIGTERM, SIGHUP]) else {
-        return;
-    };
-    std::thread::spawn(move || {
-        if let Some(signal) = signals.forever().next() {
-            rotorstate_io::atomic::remove_pending_for_exit();
-            let _ = signal_hook::low_level::emulate_default_handler(signal);
-            std::process::exit(128 + signal);
-        }
-    });
-}
-
-/// A closed pipe on stdout or stderr (`rotorstate … --json | head`) ends the run quietly, as it
-/// does for grep: temporaries deleted, death by SIGPIPE. Any other panic is a bug: one line.
+/// A closed pipe on stdout or stderr (`rotorstate … --json | head`) ends the run quietly
+/// ([`rotorstate_io::atomic::exit_if_broken_pipe`]). Any other panic is a bug: one line.
 fn quiet_on_broken_pipe() {
     std::panic::set_hook(Box::new(|info| {
         let payload = info.payload();
@@ -77,11 +61,7 @@ fn quiet_on_broken_pipe() {
             .map(String::as_str)
             .or_else(|| payload.downcast_ref::<&str>().copied())
             .unwrap_or("panic");
-        if text.contains("Broken pipe") {
-            rotorstate_io::atomic::remove_pending_for_exit();
-            let _ = signal_hook::low_level::emulate_default_handler(signal_hook::consts::SIGPIPE);
-            std::process::exit(141);
-        }
+        rotorstate_io::atomic::exit_if_broken_pipe(text);
         let at = info
             .location()
             .map(|l| format!(" at {}:{}", l.file(), l.line()))
@@ -102,19 +82,7 @@ fn usage_error(e: clap::Error) -> ! {
     ) {
         e.exit();
     }
-    let text = e.render().to_string();
-    // The message runs until the usage block; its continuation lines (the missing arguments)
-    // join the first.
-    let message: Vec<&str> = text
-        .lines()
-        .take_while(|l| !l.starts_with("Usage:"))
-        .map(str::trim)
-        .filter(|l| {
-            !l.is_empty() && !l.starts_with("tip:") && !l.starts_with("For more information")
-        })
-        .collect();
-    let joined = message.join(" ");
-    let line = joined.trim_start_matches("error: ");
+    let line = rotorstate_report::render::usage_line(&e.render().to_string());
     let hint = match e.kind() {
         ErrorKind::InvalidSubcommand
         | ErrorKind::UnknownArgument
@@ -126,7 +94,7 @@ fn usage_error(e: clap::Error) -> ! {
 }
 
 fn main() {
-    clean_up_on_signals();
+    rotorstate_io::atomic::clean_up_on_signals();
     quiet_on_broken_pipe();
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,

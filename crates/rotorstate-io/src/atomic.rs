@@ -40,6 +40,34 @@ pub fn remove_pending() -> usize {
     remove_pending_where(|_| true)
 }
 
+/// On SIGINT, SIGTERM or SIGHUP (from a thread started here): [`remove_pending_for_exit`],
+/// then die by the signal, so that the shell sees the usual status and no `.rotorstate-*`
+/// file is left behind. Does nothing if the handlers cannot be installed.
+pub fn clean_up_on_signals() {
+    use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
+    let Ok(mut signals) = signal_hook::iterator::Signals::new([SIGINT, SIGTERM, SIGHUP]) else {
+        return;
+    };
+    std::thread::spawn(move || {
+        if let Some(signal) = signals.forever().next() {
+            remove_pending_for_exit();
+            let _ = signal_hook::low_level::emulate_default_handler(signal);
+            std::process::exit(128 + signal);
+        }
+    });
+}
+
+/// For a panic hook: when `panic_message` is a closed pipe on stdout or stderr (`rotorstate …
+/// | head`), end the run quietly as grep does: [`remove_pending_for_exit`], death by SIGPIPE
+/// (status 141). Returns for any other message.
+pub fn exit_if_broken_pipe(panic_message: &str) {
+    if panic_message.contains("Broken pipe") {
+        remove_pending_for_exit();
+        let _ = signal_hook::low_level::emulate_default_handler(signal_hook::consts::SIGPIPE);
+        std::process::exit(141);
+    }
+}
+
 /// [`remove_pending`], then hold the register locked for good, so that no new temporary can be
 /// started (a writer that tries blocks until the process ends). For a handler that ends the
 /// process next.

@@ -18,6 +18,7 @@
 //! (m/s²)/N) and the coherence (function type 6, real), with the same node convention.
 
 use std::fmt;
+use std::path::Path;
 
 use num_complex::Complex64;
 use rotorstate::modal_test::{HitRecord, ModalTestResult};
@@ -46,6 +47,64 @@ impl fmt::Display for ImpactIoError {
 }
 
 impl std::error::Error for ImpactIoError {}
+
+/// Why an impact-test file cannot be read, or the FRFs written.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ImpactFileError {
+    /// The CSV could not be read.
+    #[error(transparent)]
+    Record(#[from] crate::record::RecordIoError),
+    /// The UFF file could not be read.
+    #[error(transparent)]
+    Uff(#[from] crate::uff::UffError),
+    /// The CSV's records are not an impact test (the message names the file).
+    #[error(transparent)]
+    Csv(#[from] ImpactIoError),
+    /// The UFF file's datasets are not an impact test.
+    #[error("reading {path}")]
+    UffContent {
+        /// The file.
+        path: String,
+        /// Why.
+        #[source]
+        error: ImpactIoError,
+    },
+    /// The FRF file could not be written.
+    #[error("writing {path}")]
+    Write {
+        /// The file.
+        path: String,
+        /// Why.
+        #[source]
+        error: std::io::Error,
+    },
+}
+
+/// The impact records of `path`: UFF 58 time records when `uff` is true (by default, when the
+/// extension is `.uff` or `.unv`), else the long-format CSV of the module docs.
+pub fn read_impact_file(path: &Path, uff: Option<bool>) -> Result<ImpactRecords, ImpactFileError> {
+    let ext = path.extension().and_then(|e| e.to_str());
+    let name = path.display().to_string();
+    if uff.unwrap_or(matches!(ext, Some("uff" | "unv"))) {
+        let sets = crate::uff::read_uff58_file(path)?;
+        return impact_from_uff(&sets)
+            .map_err(|error| ImpactFileError::UffContent { path: name, error });
+    }
+    Ok(impact_from_record(&crate::record::read_csv(path)?, &name)?)
+}
+
+/// Write the averaged FRFs of `result` ([`frf_datasets`]) to `path` as ASCII UFF 58,
+/// atomically.
+pub fn write_frf_file(path: &Path, result: &ModalTestResult) -> Result<(), ImpactFileError> {
+    let mut bytes = Vec::new();
+    let write = |error| ImpactFileError::Write {
+        path: path.display().to_string(),
+        error,
+    };
+    crate::uff::write_uff58(&mut bytes, &frf_datasets(result), false).map_err(write)?;
+    crate::write_atomically::<std::io::Error>(path, |w| w.write_all(&bytes)).map_err(write)
+}
 
 fn err(s: impl Into<String>) -> ImpactIoError {
     ImpactIoError(s.into())

@@ -7,13 +7,16 @@
 #![warn(missing_docs)]
 
 pub mod atomic;
+pub mod balance;
 pub mod config;
+pub mod decode;
 pub mod elastodyn;
 pub mod frames_parquet;
 pub mod impact;
 pub mod input;
 pub mod pitch;
 pub mod record;
+pub mod simulate;
 pub mod telemetry;
 pub mod uff;
 

@@ -46,34 +46,14 @@ impl InputArgs {
         let ts = match self.rate {
             Some(r) if r > 0.0 && r.is_finite() => 1.0 / r,
             Some(r) => bail!("--rate = {r} Hz must be > 0"),
-            None => sample_time(&record, &source)?,
+            None if record.get("time_s").is_none() => {
+                bail!("{source}: no time_s column; give the sample rate with --rate")
+            }
+            // The library's check of a uniformly spaced `time_s` column (relative spread 1e-6).
+            None => record
+                .sample_time()
+                .map_err(|e| anyhow::anyhow!("{source}: {e}; resample first or give --rate"))?,
         };
         Ok(Input { record, source, ts })
     }
-}
-
-/// The sample time from a uniformly spaced `time_s` column.
-pub fn sample_time(record: &Record, source: &str) -> Result<f64> {
-    let t = record.get("time_s").ok_or_else(|| {
-        anyhow::anyhow!("{source}: no time_s column; give the sample rate with --rate")
-    })?;
-    if t.len() < 2 {
-        bail!("{}: fewer than 2 samples", source);
-    }
-    let ts = (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64;
-    if !(ts > 0.0) {
-        bail!("{}: time_s does not increase", source);
-    }
-    if let Some(i) =
-        (1..t.len()).find(|&i| ((t[i] - t[i - 1]) - ts).abs() > 1e-6 * ts.max(1e-12) + 1e-9)
-    {
-        bail!(
-            "{}: time_s is not uniformly sampled (step {} s at row {} against a mean of {} s); resample first or give --rate",
-            source,
-            t[i] - t[i - 1],
-            i + 1,
-            ts
-        );
-    }
-    Ok(ts)
 }

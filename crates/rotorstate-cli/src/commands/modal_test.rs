@@ -8,12 +8,10 @@ use rotorstate::blade::FitOptions;
 use rotorstate::modal_test::{
     blade_shape_toml, default_exp_window, process_impact_test, ImpactOptions,
 };
-use rotorstate_io::impact::{frf_datasets, impact_from_record, impact_from_uff};
-use rotorstate_io::record::read_csv;
-use rotorstate_io::uff::write_uff58;
-use serde_json::json;
+use rotorstate_io::impact::{read_impact_file, write_frf_file};
+use rotorstate_report::render::modal_test::{self as render, ImpactTest};
 
-use crate::common::{finite, print_json, write_text};
+use crate::common::{print_json, write_text};
 
 /// Input format of `--input`.
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
@@ -99,21 +97,8 @@ pub fn run(args: Args) -> Result<()> {
         &[Some(&args.input)],
         &[args.out.as_deref(), args.frf_out.as_deref()],
     )?;
-    let format =
-        args.format
-            .unwrap_or_else(|| match args.input.extension().and_then(|e| e.to_str()) {
-                Some("uff" | "unv") => Format::Uff,
-                _ => Format::Csv,
-            });
-    let records = match format {
-        Format::Csv => {
-            impact_from_record(&read_csv(&args.input)?, &args.input.display().to_string())?
-        }
-        Format::Uff => {
-            let sets = rotorstate_io::uff::read_uff58_file(&args.input)?;
-            impact_from_uff(&sets).with_context(|| format!("reading {}", args.input.display()))?
-        }
-    };
+    let uff = args.format.map(|f| f == Format::Uff);
+    let records = read_impact_file(&args.input, uff)?;
     let options = ImpactOptions {
         force_window: seconds(&args.force_window, "--force-window")?,
         exp_window: match &args.exp_window {
@@ -140,103 +125,21 @@ pub fn run(args: Args) -> Result<()> {
         written.push(path.display().to_string());
     }
     if let Some(path) = &args.frf_out {
-        let mut bytes = Vec::new();
-        write_uff58(&mut bytes, &frf_datasets(&result), false)?;
-        rotorstate_io::write_atomically::<std::io::Error>(path, |w| w.write_all(&bytes))
-            .with_context(|| format!("writing {}", path.display()))?;
+        write_frf_file(path, &result)?;
         written.push(path.display().to_string());
     }
-    let xi = result.station_xi();
-    let flagged: Vec<_> = result
-        .hits
-        .iter()
-        .filter_map(|h| h.reason().map(|r| (h, r)))
-        .collect();
+    let (file, sample_rate) = (args.input.display().to_string(), records.sample_rate);
+    let exp_window = options.exp_window;
+    let t = ImpactTest {
+        result: &result,
+        file: &file,
+        sample_rate,
+        exp_window,
+        written: &written,
+    };
     if args.json {
-        return print_json(&json!({
-            "sample_rate_hz": records.sample_rate,
-            "hits": result.hits.len(),
-            "hits_used": result.hits.iter().filter(|h| h.used()).count(),
-            "flagged": flagged.iter().map(|(h, r)| json!({
-                "hit": h.hit, "label": h.label, "station_xi": h.station, "reason": r,
-                "double_hit_s": h.double_hit, "overload": h.overload,
-            })).collect::<Vec<_>>(),
-            "stations_xi": xi,
-            "hits_per_station": result.stations.iter().map(|s| s.hits_used).collect::<Vec<_>>(),
-            "force_band_hz": result.force_band,
-            "exp_window_s": options.exp_window,
-            "modes": result.modes.iter().map(|m| json!({
-                "frequency_hz": m.frequency,
-                "damping_ratio": m.damping_ratio.map(finite),
-                "shape": m.shape,
-                "phase_deg": m.phase_deg,
-                "fit_order": m.fit.order,
-                "fit_first_power": m.fit.powers.first(),
-                "fit_coefficients": m.fit.coefficients,
-                "fit_table": m.fit.table.iter().map(|s| json!({
-                    "order": s.order,
-                    "residual_sum_squares": s.residual_sum_squares,
-                    "f_statistic": s.f_statistic.map(finite),
-                })).collect::<Vec<_>>(),
-            })).collect::<Vec<_>>(),
-            "files_written": written,
-        }));
+        return print_json(&render::json(&t));
     }
-    println!(
-        "{} hits at {} stations from {} ({:.1} Hz sampling); {} used, {} flagged",
-        result.hits.len(),
-        xi.len(),
-        args.input.display(),
-        records.sample_rate,
-        result.hits.iter().filter(|h| h.used()).count(),
-        flagged.len()
-    );
-    for (h, r) in &flagged {
-        println!(
-            "  hit {} (ξ = {}, label {}): {r}",
-            h.hit, h.station, h.label
-        );
-    }
-    println!(
-        "Exponential window τ = {} s; peaks searched up to {:.2} Hz (force spectrum −20 dB).",
-        options.exp_window, result.force_band
-    );
-    println!();
-    println!(
-        "{:>5} {:>14} {:>10} {:>10}",
-        "mode", "frequency Hz", "damping", "F order"
-    );
-    for (r, m) in result.modes.iter().enumerate() {
-        let z = m
-            .damping_ratio
-            .map_or("—".to_string(), |z| format!("{z:.4}"));
-        println!(
-            "{:>5} {:>14.4} {:>10} {:>10}",
-            r + 1,
-            m.frequency,
-            z,
-            m.fit.order
-        );
-    }
-    println!();
-    print!("{:>8}", "ξ");
-    for r in 0..result.modes.len() {
-        print!(" {:>10}", format!("η{}", r + 1));
-    }
-    println!();
-    for (i, x) in xi.iter().enumerate() {
-        print!("{x:>8.4}");
-        for m in &result.modes {
-            print!(" {:>10.4}", m.shape[i]);
-        }
-        println!();
-    }
-    println!();
-    if written.is_empty() {
-        println!("As modal-blade modes (paste into a configuration):");
-        print!("{}", blade_shape_toml(&result));
-    } else {
-        println!("Wrote {}", written.join(", "));
-    }
+    print!("{}", render::text(&t));
     Ok(())
 }

@@ -3,10 +3,10 @@
 
 use std::path::PathBuf;
 
-use anyhow::{bail, Result};
+use anyhow::{anyhow, bail, Result};
 use clap::ValueEnum;
-use rotorstate::spectral::{peaks, Detrend, Quantity, Scaling, SpectralError, WelchSpec, Window};
-use serde_json::json;
+use rotorstate::spectral::{Detrend, Quantity, Scaling, SpectralError, WelchSpec, Window};
+use rotorstate_report::render::spectrum::{self as render, named_error, Spectrum};
 
 use super::data::InputArgs;
 use crate::common::{print_json, write_text};
@@ -60,6 +60,13 @@ pub struct Args {
     json: bool,
 }
 
+/// The choice named `value` of `option`, or an error listing the two choices.
+fn pick<T: Copy>(option: &str, value: &str, choices: [(&str, T); 2]) -> Result<T> {
+    let [(a, _), (b, _)] = choices;
+    let found = choices.iter().find(|c| c.0 == value).map(|c| c.1);
+    found.ok_or_else(|| anyhow!("{option} = {value}: expected {a} or {b}"))
+}
+
 /// Run the subcommand.
 pub fn run(args: Args) -> Result<()> {
     crate::common::guard_outputs(&[Some(&args.input.input)], &[args.out.as_deref()])?;
@@ -70,150 +77,70 @@ pub fn run(args: Args) -> Result<()> {
         (None, What::Psd) => None,
         (None, w) => bail!("spectrum {w:?} needs --y (the second channel)"),
     };
+    let window = [("hann", Window::Hann), ("boxcar", Window::Boxcar)];
+    let detrend = [("constant", Detrend::Constant), ("none", Detrend::None)];
+    let scaling = [
+        ("density", Scaling::Density),
+        ("spectrum", Scaling::Spectrum),
+    ];
     let spec = WelchSpec {
         fs: 1.0 / input.ts,
         nperseg: args.nperseg,
         noverlap: args.overlap,
-        window: match args.window.as_str() {
-            "hann" => Window::Hann,
-            "boxcar" => Window::Boxcar,
-            w => bail!("--window = {w}: expected hann or boxcar"),
-        },
-        detrend: match args.detrend.as_str() {
-            "constant" => Detrend::Constant,
-            "none" => Detrend::None,
-            d => bail!("--detrend = {d}: expected constant or none"),
-        },
-        scaling: match args.scaling.as_str() {
-            "density" => Scaling::Density,
-            "spectrum" => Scaling::Spectrum,
-            s => bail!("--scaling = {s}: expected density or spectrum"),
-        },
+        window: pick("--window", &args.window, window)?,
+        detrend: pick("--detrend", &args.detrend, detrend)?,
+        scaling: pick("--scaling", &args.scaling, scaling)?,
     };
-    if let Some(y) = y {
-        if y.len() != x.len() {
-            bail!(
-                "--x {} has {} samples but --y {} has {}",
-                args.x,
-                x.len(),
-                args.y.as_deref().unwrap_or_default(),
-                y.len()
-            );
-        }
+    let y_name = args.y.as_deref().unwrap_or_default();
+    if let Some(y) = y.filter(|y| y.len() != x.len()) {
+        let (xn, yn) = (x.len(), y.len());
+        bail!("--x {} has {xn} samples but --y {y_name} has {yn}", args.x);
     }
-    if let Some(o) = args.overlap {
-        if o >= args.nperseg {
-            bail!(
-                "--overlap = {o} must be smaller than --nperseg = {}",
-                args.nperseg
-            );
-        }
+    if let Some(o) = args.overlap.filter(|&o| o >= args.nperseg) {
+        bail!(
+            "--overlap = {o} must be smaller than --nperseg = {}",
+            args.nperseg
+        );
     }
+    let file = args.input.input.display().to_string();
     // Sizes are checked against the record before anything is allocated.
     let mut plan = spec.plan_for(x.len()).map_err(|e| match e {
-        SpectralError::SegmentLongerThanData { len, nperseg, .. } => anyhow::anyhow!(
-            "--nperseg = {nperseg} is longer than the record of {len} samples in {}",
-            args.input.input.display()
-        ),
+        SpectralError::SegmentLongerThanData { len, nperseg, .. } => {
+            anyhow!("--nperseg = {nperseg} is longer than the record of {len} samples in {file}")
+        }
         e => e.into(),
     })?;
-    let f = plan.frequencies();
-    let unit = if spec.scaling == Scaling::Density {
-        "unit²/Hz"
-    } else {
-        "unit²"
-    };
-    let y_name = args.y.clone().unwrap_or_default();
-    // The library names the channels by role (x, y; u, y for the FRF); name the columns and file.
-    let file = args.input.input.display().to_string();
-    let named = |e: SpectralError| -> anyhow::Error {
-        let column = |role: &str| match role {
-            "x" | "u" => args.x.clone(),
-            _ => y_name.clone(),
-        };
-        match e {
-            SpectralError::ZeroPower { channel, role } => anyhow::anyhow!(
-                "{role} column {} has zero power in {file} (every segment is constant after detrending): H1, H2 and the coherence are undefined",
-                column(channel)
-            ),
-            SpectralError::OutOfRange { channel, max } => anyhow::anyhow!(
-                "the spectrum of column {} is outside the range of f64 in {file} (its largest |value| is {max:e}): express the data in another unit",
-                column(channel)
-            ),
-            SpectralError::NotFinite { channel, index, value } => anyhow::anyhow!(
-                "column {} of {file} row {} = {value} is not finite",
-                column(channel),
-                index + 1
-            ),
-            SpectralError::TooFewSegments { segments, len, nperseg } => anyhow::anyhow!(
-                "the coherence needs at least 2 segments, but the {len} samples of {file} hold {segments} of --nperseg = {nperseg}: give a smaller --nperseg (a single segment's coherence is 1 whatever the data)"
-            ),
-            e => e.into(),
-        }
-    };
     let quantity = match args.what {
         What::Psd => Quantity::Psd,
         What::Csd => Quantity::Csd,
         What::Frf => Quantity::Frf,
         What::Coherence => Quantity::Coherence,
     };
-    let columns: Vec<(&str, Vec<f64>)> = plan
-        .quantity(quantity, x, y)
-        .map_err(named)?
-        .into_iter()
-        .map(|c| (c.name, c.values))
-        .collect();
+    // The library names the channels by role (x, y; u, y for the FRF); name the columns and file.
+    let columns = plan.quantity(quantity, x, y).map_err(|e| {
+        named_error(e, &args.x, y_name, &file).map_or_else(anyhow::Error::from, |m| anyhow!(m))
+    })?;
+    let (f, segments) = (plan.frequencies(), plan.segments(x.len()));
+    let (x, y, window) = (&args.x[..], args.y.as_deref(), &args.window[..]);
+    let (what, file, spec) = (quantity, &file[..], &spec);
+    let s = Spectrum {
+        what,
+        x,
+        y,
+        file,
+        spec,
+        segments,
+        window,
+        f: &f,
+        columns: &columns,
+    };
     if let Some(path) = &args.out {
-        let mut text = String::from("frequency_hz");
-        for (n, _) in &columns {
-            text.push(',');
-            text.push_str(n);
-        }
-        text.push('\n');
-        for (i, fi) in f.iter().enumerate() {
-            text.push_str(&format!("{fi}"));
-            for (_, v) in &columns {
-                text.push_str(&format!(",{}", v[i]));
-            }
-            text.push('\n');
-        }
-        write_text(path, &text)?;
+        write_text(path, &render::csv(&s))?;
     }
     if args.json {
-        let mut out = json!({
-            "what": format!("{:?}", args.what).to_lowercase(),
-            "sample_rate_hz": spec.fs,
-            "nperseg": spec.nperseg,
-            "frequency_hz": f,
-        });
-        for (n, v) in &columns {
-            out[*n] = json!(v);
-        }
-        return print_json(&out);
+        return print_json(&render::json(&s));
     }
-    let first = &columns[0].1;
-    println!(
-        "{:?} of {}{} from {}: {} bins, Δf = {:.4} Hz, fs = {} Hz, {} segments of {} samples ({} window)",
-        args.what,
-        args.x,
-        args.y.as_ref().map(|y| format!(" and {y}")).unwrap_or_default(),
-        args.input.input.display(),
-        f.len(),
-        spec.fs / spec.nperseg as f64,
-        spec.fs,
-        plan.segments(x.len()),
-        spec.nperseg,
-        args.window
-    );
-    if matches!(args.what, What::Psd) {
-        let peaks = peaks(first);
-        println!("strongest peaks ({unit}):");
-        for &i in peaks.iter().take(8) {
-            println!("  {:>10.4} Hz   {:.4e}", f[i], first[i]);
-        }
-    }
-    if let Some(path) = &args.out {
-        println!("Wrote {}", path.display());
-    }
+    let out = args.out.as_ref().map(|o| o.display().to_string());
+    print!("{}", render::text(&s, out.as_deref()));
     Ok(())
 }

@@ -2,18 +2,15 @@
 //! time series as Parquet files beside them. Written into a temporary directory next to `DIR`
 //! and renamed into place at the end, so a failure leaves no partial report.
 
-use std::collections::BTreeMap;
-use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{Context, Result};
-use indicatif::{ProgressBar, ProgressStyle};
-use rotorstate::record::{META_CONFIG, META_SEED, META_SOURCE, META_VERSION};
+use indicatif::ProgressBar;
 use rotorstate::study::{self, Stage, StudyKind, StudyOptions};
-use rotorstate_io::record::write_record;
+use rotorstate_io::simulate::{write_study_records, Provenance};
 
-use crate::common::{write_text, ConfigArgs};
+use crate::common::{progress_bar, write_text, ConfigArgs};
 
 /// Arguments of `rotorstate study`.
 #[derive(clap::Args, Debug)]
@@ -36,29 +33,19 @@ pub struct Args {
     quick: bool,
 }
 
+/// One progress bar per stage of the study, each finished as the next begins.
+#[derive(Default)]
 struct Bars {
     current: Option<(Stage, ProgressBar)>,
-    visible: bool,
 }
 
 impl Bars {
     fn update(&mut self, stage: Stage, f: f64) {
         if self.current.as_ref().map(|c| c.0) != Some(stage) {
-            if let Some((_, b)) = self.current.take() {
-                b.finish();
-            }
-            let b = if self.visible {
-                let b = ProgressBar::new(1000);
-                b.set_style(
-                    ProgressStyle::with_template("{msg:28} [{bar:40}] {percent:>3}% {elapsed}")
-                        .expect("static template")
-                        .progress_chars("=> "),
-                );
-                b.set_message(stage.label());
-                b
-            } else {
-                ProgressBar::hidden()
-            };
+            self.finish();
+            let template = "{msg:28} [{bar:40}] {percent:>3}% {elapsed}";
+            let b = progress_bar(template, 1000, true);
+            b.set_message(stage.label());
             self.current = Some((stage, b));
         }
         if let Some((_, b)) = &self.current {
@@ -107,31 +94,18 @@ pub fn run(args: Args) -> Result<()> {
     }
     let pending = rotorstate_io::atomic::PendingDir::beside(out)?;
     let started = Instant::now();
-    let mut bars = Bars {
-        current: None,
-        visible: std::io::stderr().is_terminal(),
-    };
+    let mut bars = Bars::default();
     let study = study::run(kind, &setup, &options, &mut |s, f| bars.update(s, f))
         .with_context(|| format!("study of {source}"))?;
     bars.finish();
     let wall = started.elapsed().as_secs_f64();
 
-    let mut files = Vec::new();
-    for r in study.records() {
-        let name = format!("{}.parquet", r.name);
-        let mut record = r.record.clone();
-        record.metadata = BTreeMap::from([
-            (
-                META_VERSION.to_string(),
-                env!("CARGO_PKG_VERSION").to_string(),
-            ),
-            (META_SOURCE.to_string(), source.clone()),
-            (META_CONFIG.to_string(), merged.clone()),
-            (META_SEED.to_string(), args.seed.to_string()),
-        ]);
-        write_record(&pending.path().join(&name), &record)?;
-        files.push(name);
-    }
+    let p = Provenance {
+        source: &source,
+        config: &merged,
+        seed: args.seed,
+    };
+    let mut files = write_study_records(pending.path(), study.records(), &p)?;
     files.push("metrics.json".into());
     files.push("config.toml".into());
     let metrics = rotorstate_report::study::metrics_json(&study, &source, wall)?;

@@ -2,3 +2,119 @@
 //! the shape `--json` promises) and as the text a person reads in a terminal. One module per
 //! command; the CLI parses arguments, makes one library call and prints what these return, so
 //! a Python binding or the live service can print the same words.
+
+pub mod calibrate;
+pub mod daq;
+pub mod modal_test;
+pub mod simulate;
+pub mod spectrum;
+
+/// An error and its causes (`source()` chain) on one line, joined by `: `; a cause whose text
+/// the line already holds (an I/O error quoted by the message that wraps it) is not repeated,
+/// and runs of white space (line breaks of a quoted parser message) become one space.
+pub fn one_line(e: &(dyn std::error::Error + 'static)) -> String {
+    let mut line = e.to_string();
+    let mut cause = e.source();
+    while let Some(c) = cause {
+        let text = c.to_string();
+        if !line.contains(&text) {
+            line.push_str(": ");
+            line.push_str(&text);
+        }
+        cause = c.source();
+    }
+    line.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
+/// The one line of a command-line parser's error message (`error: …`, continuation lines
+/// joined), without its usage block, tips and the `error: ` prefix.
+pub fn usage_line(rendered: &str) -> String {
+    let message: Vec<&str> = rendered
+        .lines()
+        .take_while(|l| !l.starts_with("Usage:"))
+        .map(str::trim)
+        .filter(|l| {
+            !l.is_empty() && !l.starts_with("tip:") && !l.starts_with("For more information")
+        })
+        .collect();
+    message.join(" ").trim_start_matches("error: ").to_string()
+}
+
+/// A number for JSON: `null` when not finite (JSON has no infinity).
+pub fn finite(v: f64) -> serde_json::Value {
+    if v.is_finite() {
+        serde_json::json!(v)
+    } else {
+        serde_json::Value::Null
+    }
+}
+
+/// `x` with `decimals` digits: fixed-point when `1e-4 ≤ |x| < 1e6` (or `x = 0`), `{:e}` style
+/// otherwise (so a huge or tiny value never prints as hundreds of digits); `inf`, `-inf` and
+/// `NaN` as Rust writes them.
+pub fn num(x: f64, decimals: usize) -> String {
+    let a = x.abs();
+    if !x.is_finite() || a == 0.0 || (1e-4..1e6).contains(&a) {
+        format!("{x:.decimals$}")
+    } else {
+        format!("{x:.decimals$e}")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{finite, num, one_line};
+
+    /// An error wrapping another, which wraps a third already quoted by the first.
+    #[test]
+    fn an_error_chain_is_one_line_without_repeats() {
+        #[derive(Debug)]
+        struct E(&'static str, Option<Box<E>>);
+        impl std::fmt::Display for E {
+            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str(self.0)
+            }
+        }
+        impl std::error::Error for E {
+            fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+                self.1.as_deref().map(|e| e as _)
+            }
+        }
+        let e = E(
+            "reading a.csv: no such file",
+            Some(Box::new(E(
+                "line\n 2",
+                Some(Box::new(E("no such file", None))),
+            ))),
+        );
+        assert_eq!(one_line(&e), "reading a.csv: no such file: line 2");
+    }
+
+    /// Values typed by hand with the digits Rust's formatter gives.
+    #[test]
+    fn everyday_values_are_fixed_point_and_extremes_scientific() {
+        assert_eq!(num(1.38, 4), "1.3800");
+        assert_eq!(num(0.0, 3), "0.000");
+        assert_eq!(num(-12345.678, 2), "-12345.68");
+        assert_eq!(num(1e6, 2), "1.00e6");
+        assert_eq!(num(2.5e300, 3), "2.500e300");
+        assert_eq!(num(-3e-5, 2), "-3.00e-5");
+        assert_eq!(num(f64::INFINITY, 2), "inf");
+        assert_eq!(num(f64::NAN, 2), "NaN");
+    }
+
+    /// A message as clap renders it, typed by hand.
+    #[test]
+    fn a_usage_error_is_its_first_lines_without_usage_or_tips() {
+        let text = "error: the following required arguments were not provided:\n  --out <OUT>\n\nUsage: rotorstate simulate --out <OUT>\n\nFor more information, try '--help'.\n";
+        let want = "the following required arguments were not provided: --out <OUT>";
+        assert_eq!(super::usage_line(text), want);
+    }
+
+    /// JSON has no infinity or NaN: they become null.
+    #[test]
+    fn non_finite_numbers_are_null_in_json() {
+        assert_eq!(finite(1.5), serde_json::json!(1.5));
+        assert!(finite(f64::NAN).is_null() && finite(f64::NEG_INFINITY).is_null());
+    }
+}

@@ -266,6 +266,18 @@ pub fn format_number(x: f64) -> String {
     }
 }
 
+/// A number as a TOML float literal (for a `--set key=value` override): Rust's round-trip
+/// `{:?}` (`20.0`, `1e-7`), and `nan`, `inf`, `-inf` as TOML spells them.
+pub fn toml_float(v: f64) -> String {
+    if v.is_nan() {
+        "nan".into()
+    } else if v.is_infinite() {
+        if v > 0.0 { "inf" } else { "-inf" }.into()
+    } else {
+        format!("{v:?}")
+    }
+}
+
 impl<K> fmt::Debug for Quantity<K> {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(f, "{}", self.written)
@@ -333,6 +345,18 @@ mod tests {
     use super::*;
     use approx::assert_relative_eq;
     use std::f64::consts::PI;
+
+    /// TOML literals typed by hand; each parses back to the same value (NaN aside).
+    #[test]
+    fn toml_floats_are_toml_literals_that_read_back() {
+        assert_eq!(toml_float(20.0), "20.0");
+        assert_eq!(toml_float(f64::NAN), "nan");
+        assert_eq!(toml_float(f64::NEG_INFINITY), "-inf");
+        for v in [20.0, -1e-7, 3.25e300, f64::INFINITY] {
+            let t: toml::Value = toml::from_str(&format!("x = {}", toml_float(v))).unwrap();
+            assert_eq!(t["x"].as_float(), Some(v));
+        }
+    }
 
     #[test]
     fn parses_units_engineers_write() {

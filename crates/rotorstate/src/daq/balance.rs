@@ -50,6 +50,45 @@ pub struct LoadCase {
     pub voltages: Vec<[f64; 6]>,
 }
 
+/// The load cases of a calibration table (docs/model.md §8.5): rows numbered by `case`
+/// (gathered in the order cases first appear), `zero` > 0.5 marking the rows of the case's
+/// zero reading (their mean is `y₀`, `x₀`), the other rows its loaded samples; `loads` are the
+/// columns of [`BALANCE_COMPONENTS`], `volts` the bridge voltages `v1` … `v6`, V.
+/// A case without a zero reading is refused.
+pub fn load_cases(
+    case: &[f64],
+    zero: &[f64],
+    loads: [&[f64]; 6],
+    volts: [&[f64]; 6],
+) -> Result<Vec<LoadCase>, DaqError> {
+    let mut ids: Vec<i64> = Vec::new();
+    for &c in case {
+        if !ids.contains(&(c as i64)) {
+            ids.push(c as i64);
+        }
+    }
+    let row = |cols: &[&[f64]; 6], r: usize| -> [f64; 6] { std::array::from_fn(|c| cols[c][r]) };
+    let mean = |cols: &[&[f64]; 6], rs: &[usize]| -> [f64; 6] {
+        std::array::from_fn(|c| rs.iter().map(|&r| cols[c][r]).sum::<f64>() / rs.len() as f64)
+    };
+    ids.into_iter()
+        .map(|id| {
+            let rows = (0..case.len()).filter(|&r| case[r] as i64 == id);
+            let (zero_rows, load_rows): (Vec<usize>, Vec<usize>) =
+                rows.partition(|&r| zero[r] > 0.5);
+            if zero_rows.is_empty() {
+                return Err(DaqError::NoZeroReading { case: id });
+            }
+            Ok(LoadCase {
+                zero_loads: mean(&loads, &zero_rows),
+                zero_voltages: mean(&volts, &zero_rows),
+                loads: load_rows.iter().map(|&r| row(&loads, r)).collect(),
+                voltages: load_rows.iter().map(|&r| row(&volts, r)).collect(),
+            })
+        })
+        .collect()
+}
+
 /// A calibration matrix with its diagnostics.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BalanceCalibration {
@@ -204,6 +243,14 @@ impl BalanceCalibration {
     /// Residuals `y_d − H x_d` of every sample of the cases, per component.
     pub fn residuals(&self, cases: &[LoadCase]) -> Vec<[f64; 6]> {
         residuals(&self.h, cases)
+    }
+
+    /// Root mean square of the residuals of each component over every sample of the cases,
+    /// `√(Σ r_i² / n)` in load units (0 when there is no sample).
+    pub fn residual_rms(&self, cases: &[LoadCase]) -> [f64; 6] {
+        let r = self.residuals(cases);
+        let n = r.len().max(1) as f64;
+        std::array::from_fn(|c| (r.iter().map(|r| r[c] * r[c]).sum::<f64>() / n).sqrt())
     }
 }
 

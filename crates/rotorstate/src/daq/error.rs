@@ -56,6 +56,12 @@ pub enum DaqError {
         /// Scans in the record.
         scans: u64,
     },
+    /// A load case of a calibration table without its zero reading.
+    #[error("case {case} has no zero reading (a row with zero = 1)")]
+    NoZeroReading {
+        /// The case number.
+        case: i64,
+    },
     /// Calibration data that cannot give a calibration matrix.
     #[error("balance calibration: {0}")]
     Calibration(String),

@@ -74,6 +74,14 @@ pub struct FrameFormat {
 }
 
 impl FrameFormatConfig {
+    /// Parse a frame-format TOML text (`word_bits`, `words_per_frame`, `sync = [...]`,
+    /// `bit_order`) and check it (docs/model.md §8.1).
+    pub fn from_toml(text: &str) -> Result<FrameFormat, ConfigError> {
+        let config: FrameFormatConfig = toml::from_str(text)
+            .map_err(|e| ConfigError::Parse(e.to_string().trim_end().to_string()))?;
+        config.check()
+    }
+
     /// Check every field; see [`FrameFormat::new`] for the rules.
     pub fn check(&self) -> Result<FrameFormat, ConfigError> {
         FrameFormat::new(

@@ -28,6 +28,7 @@ mod channels;
 mod error;
 mod format;
 mod recording;
+mod report;
 mod signals;
 mod sync;
 mod synthetic;
@@ -35,7 +36,7 @@ mod tagged;
 
 pub use azimuth_rows::MAX_PENDING_VALUES;
 pub use balance::{
-    calibrate, calibrate_with_missing_channel, residuals, BalanceCalibration, LoadCase,
+    calibrate, calibrate_with_missing_channel, load_cases, residuals, BalanceCalibration, LoadCase,
     PartialCalibration, BALANCE_COMPONENTS,
 };
 pub use channel_map::{
@@ -55,6 +56,7 @@ pub use format::{
 pub use recording::{
     pcm_recording, synthesise_frames, tagged_recording, SynthesisReport, PULSE_CODES, RAMP_STEP,
 };
+pub use report::{mostly_lost, DecodeReport, LostSpanReport};
 pub use signals::{
     carriage_speed, ramp_jumps, CarriageSpeed, CarriageTracker, PulseDetector, RampCheck, RampJump,
     RampReport, RampStats, RampTracker, MAX_LISTED_JUMPS, POSITION_PULSE_SPACING,
@@ -69,8 +71,8 @@ pub use synthetic::{
 pub use tagged::{
     census, channel_of, code_of, code_to_volts, demultiplex, getchn, tag, words_from_le_bytes,
     words_to_le_bytes, BufferCard, ChannelCensus, ChannelMask, ChannelRecord, Demux, DemuxCounts,
-    RecordStatus, ScanDemux, UnexpectedWord, CHANNEL_BITS, MAX_CHANNEL, MISSING_CODE, VALUE_BITS,
-    VOLTS_PER_CODE,
+    MaskError, RecordStatus, ScanDemux, UnexpectedWord, CHANNEL_BITS, MAX_CHANNEL, MISSING_CODE,
+    VALUE_BITS, VOLTS_PER_CODE,
 };
 
 #[cfg(test)]

@@ -123,6 +123,88 @@ impl ChannelMask {
     }
 }
 
+/// A channel list that is not one (see [`ChannelMask::parse`]); the message quotes the list.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum MaskError {
+    /// A part is not a channel number 0 to 63.
+    NotChannel {
+        /// The whole list.
+        text: String,
+        /// The part.
+        part: String,
+    },
+    /// A range `a-b` with `a > b`.
+    Decreasing {
+        /// The whole list.
+        text: String,
+        /// The range.
+        part: String,
+    },
+    /// The list names no channel.
+    Empty {
+        /// The whole list.
+        text: String,
+    },
+}
+
+/// What a channel list holds, for the messages of [`MaskError`].
+const MASK_EXPECTED: &str = "expected channel numbers 0 to 63 and increasing ranges, e.g. 2,3,7-17";
+
+impl fmt::Display for MaskError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            MaskError::NotChannel { text, part } => write!(
+                f,
+                "{text}: \"{part}\" is not a channel number ({MASK_EXPECTED})"
+            ),
+            MaskError::Decreasing { text, part } => write!(
+                f,
+                "{text}: the range {part} does not increase ({MASK_EXPECTED})"
+            ),
+            MaskError::Empty { text } => {
+                write!(f, "\"{text}\" names no channel ({MASK_EXPECTED})")
+            }
+        }
+    }
+}
+
+impl std::error::Error for MaskError {}
+
+impl ChannelMask {
+    /// The mask of a channel list as the buffer card's switches are written (docs/model.md
+    /// §8.2): numbers 0 to 63 and increasing ranges separated by commas, e.g. `2,3,7-17`.
+    pub fn parse(text: &str) -> Result<ChannelMask, MaskError> {
+        let channel = |s: &str| -> Result<u32, MaskError> {
+            match s.trim().parse::<u32>() {
+                Ok(c) if c <= u32::from(MAX_CHANNEL) => Ok(c),
+                _ => Err(MaskError::NotChannel {
+                    text: text.to_string(),
+                    part: s.trim().to_string(),
+                }),
+            }
+        };
+        let mut m = ChannelMask::none();
+        for part in text.split(',').map(str::trim).filter(|p| !p.is_empty()) {
+            let (a, b) = match part.split_once('-') {
+                Some((a, b)) => (channel(a)?, channel(b)?),
+                None => (channel(part)?, channel(part)?),
+            };
+            if a > b {
+                let (text, part) = (text.to_string(), part.to_string());
+                return Err(MaskError::Decreasing { text, part });
+            }
+            // Channels are at most 63 here.
+            (a..=b).for_each(|c| m.insert(c as u8));
+        }
+        if m.is_empty() {
+            return Err(MaskError::Empty {
+                text: text.to_string(),
+            });
+        }
+        Ok(m)
+    }
+}
+
 impl fmt::Display for ChannelMask {
     /// Ranges: `2, 3, 7-17`; `none` when empty.
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {

@@ -212,6 +212,21 @@ pub fn mapped_channel(name: &str, unit: &str) -> String {
     format!("{name}_{}", unit.replace('/', "p"))
 }
 
+/// The columns of a decoded PCM frame table (docs/model.md §8.1, §11): `time_s` (frame index
+/// over the frame rate, s), `frame` (the frame index) and `ch{i}_v` for data words
+/// `i = 1..=data_words` (V).
+pub fn decoded_frame_columns(data_words: usize) -> Vec<String> {
+    let mut names = vec![Column::Time.name(), "frame".to_string()];
+    names.extend((1..=data_words).map(|index| Column::Word { index }.name()));
+    names
+}
+
+/// The bridge voltage column `v{i}` (V, `i = 1..=6`) of a sting-balance calibration or run
+/// file (docs/model.md §8.5).
+pub fn balance_voltage(i: usize) -> String {
+    format!("v{i}")
+}
+
 /// The azimuth of blade `blade` (from 1) of `blades` when the reference blade is at `psi`:
 /// `ψ_k = ψ + 2π(k − 1)/b`, rad, not wrapped (docs/model.md §0).
 pub fn blade_azimuth(psi: f64, blade: usize, blades: usize) -> f64 {
@@ -221,6 +236,16 @@ pub fn blade_azimuth(psi: f64, blade: usize, blades: usize) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The decoded-frame and balance columns, typed out by hand (docs/model.md §8.1, §8.5).
+    #[test]
+    fn decoded_frame_and_balance_columns_are_spelled_as_documented() {
+        assert_eq!(
+            decoded_frame_columns(2),
+            ["time_s", "frame", "ch1_v", "ch2_v"]
+        );
+        assert_eq!(balance_voltage(6), "v6");
+    }
 
     /// The spellings documented in docs/model.md §11, typed out by hand.
     const DOCUMENTED: &[(&str, Column, &str)] = &[

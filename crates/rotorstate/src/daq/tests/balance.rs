@@ -229,3 +229,43 @@ fn unusable_calibration_data_is_refused() {
         "balance calibration: missing channel 6 does not exist: channels are 0..=5 (X L M Z Y N)"
     );
 }
+
+/// A table typed by hand: case 2 listed first, then case 1 interleaved; each case's zero
+/// reading is the mean of its zero rows, the other rows are its samples; a case with no zero
+/// row is refused with its number.
+#[test]
+fn load_cases_gather_rows_by_case_in_order_of_appearance() {
+    let case = [2.0, 2.0, 1.0, 2.0, 1.0];
+    let zero = [1.0, 0.0, 1.0, 1.0, 0.0];
+    let x = [0.0, 10.0, 0.0, 2.0, 20.0];
+    let v = [1.0, 3.0, 0.5, 2.0, 4.5];
+    let none = [0.0; 5];
+    let loads = [&x[..], &none, &none, &none, &none, &none];
+    let volts = [&v[..], &none, &none, &none, &none, &none];
+    let cases = load_cases(&case, &zero, loads, volts).unwrap();
+    assert_eq!(cases.len(), 2);
+    assert_eq!(cases[0].zero_loads[0], 1.0); // (0 + 2) / 2
+    assert_eq!(cases[0].zero_voltages[0], 1.5); // (1 + 2) / 2
+    assert_eq!(cases[0].loads, vec![[10.0, 0.0, 0.0, 0.0, 0.0, 0.0]]);
+    assert_eq!(cases[1].voltages, vec![[4.5, 0.0, 0.0, 0.0, 0.0, 0.0]]);
+    let zero = [1.0, 0.0, 0.0, 1.0, 0.0];
+    let e = load_cases(&case, &zero, loads, volts).unwrap_err();
+    assert_eq!(e, DaqError::NoZeroReading { case: 1 });
+}
+
+/// The RMS of residuals of a calibration from exact data is zero; with one case perturbed by a
+/// known load offset `d` on one sample of `n`, the RMS of that component is `d/√n` once H is
+/// held fixed (residuals computed against the exact H).
+#[test]
+fn residual_rms_is_the_root_mean_square_of_the_residuals() {
+    let h = true_h();
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    let mut cs = cases(&h, 0.0, 0, &mut rng);
+    let cal = calibrate(&cs).unwrap();
+    assert!(cal.residual_rms(&cs).iter().all(|&r| r < 1e-9));
+    let exact = BalanceCalibration { h, ..cal };
+    let n: usize = cs.iter().map(|c| c.loads.len()).sum();
+    cs[0].loads[0][2] += 3.0;
+    let rms = exact.residual_rms(&cs);
+    assert_relative_eq!(rms[2], 3.0 / (n as f64).sqrt(), max_relative = 1e-9);
+}

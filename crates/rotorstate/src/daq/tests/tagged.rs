@@ -374,3 +374,23 @@ fn scans_stream_across_chunks_with_lost_words_marked_in_place() {
         assert_eq!(c.words, words.len() as u64);
     }
 }
+
+/// Channel lists typed by hand (docs/model.md §8.2): ranges expand, a repeat is harmless,
+/// and each malformed list names its bad part.
+#[test]
+fn channel_lists_parse_to_masks_and_bad_parts_are_named() {
+    let m = ChannelMask::parse("2, 3,7-9,3").unwrap();
+    assert_eq!(m.channels().collect::<Vec<_>>(), [2, 3, 7, 8, 9]);
+    assert_eq!(ChannelMask::parse("0,63").unwrap().bits(), 1 | (1u64 << 63));
+    let e = ChannelMask::parse("2,x").unwrap_err().to_string();
+    assert!(
+        e.starts_with("2,x: \"x\" is not a channel number (expected"),
+        "{e}"
+    );
+    let e = ChannelMask::parse("64").unwrap_err().to_string();
+    assert!(e.contains("\"64\" is not a channel number"), "{e}");
+    let e = ChannelMask::parse("9-3").unwrap_err().to_string();
+    assert!(e.starts_with("9-3: the range 9-3 does not increase"), "{e}");
+    let e = ChannelMask::parse(" , ").unwrap_err().to_string();
+    assert!(e.starts_with("\" , \" names no channel"), "{e}");
+}

@@ -1,0 +1,414 @@
+//! The lab data path as file pipelines (docs/model.md §8): a raw PCM file decoded to a table of
+//! frames ([`decode_file`], `rotorstate daq decode`), and a tagged-word or PCM file to a table
+//! of calibrated channels ([`channels_file`], `rotorstate daq channels`). Both stream: memory
+//! is one chunk of the raw file and one block of rows, whatever the file size.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use rotorstate::config::ConfigError;
+use rotorstate::daq::{
+    code_to_volts, mostly_lost, ChannelMap, ChannelMask, ChannelsError, ChannelsReport,
+    ChannelsRun, ChannelsSink, ChannelsSpec, ChannelsWarning, DaqError, DecodeReport, Frame,
+    FrameFeed, FrameFormat, FrameFormatConfig, FrameSink, SyncSettings, SyncSummary,
+};
+use rotorstate::record::columns::decoded_frame_columns;
+use rotorstate::record::Record;
+use thiserror::Error;
+
+use crate::frames_parquet::FrameParquetWriter;
+use crate::input::{read_input_text, InputError, TEXT_LIMIT};
+use crate::record::{ColumnType, Format, RecordIoError, RecordWriter, Role, Schema};
+use crate::telemetry::{
+    decode_pcm_file, decode_pcm_file_with, for_each_tagged_chunk, TelemetryError,
+};
+
+/// Why a decoding or channel extraction stopped.
+#[derive(Debug, Error)]
+#[non_exhaustive]
+pub enum DecodeError {
+    /// The input file could not be read or decoded.
+    #[error(transparent)]
+    Telemetry(#[from] TelemetryError),
+    /// The output file could not be written.
+    #[error(transparent)]
+    Output(#[from] RecordIoError),
+    /// The summary could not be serialised into the output's metadata.
+    #[error(transparent)]
+    Json(#[from] serde_json::Error),
+    /// A tagged-word file without a word.
+    #[error("{path}: the file is empty: no tagged words found")]
+    Empty {
+        /// The file.
+        path: String,
+    },
+    /// The channel map does not fit the channels found (tagged) or the frame (PCM).
+    #[error("applying the channel map to the {what}")]
+    Map {
+        /// `channels 2, 3, 7-17` or `44 data words of a frame`.
+        what: String,
+        /// Why.
+        #[source]
+        error: DaqError,
+    },
+    /// The recording cannot give a result (too few complete scans, a ramp that never resets).
+    #[error("{path}: {error}")]
+    Data {
+        /// The file.
+        path: String,
+        /// Why.
+        error: DaqError,
+    },
+}
+
+/// A frame format or channel map named on the command line that could not be had.
+#[derive(Debug, Error)]
+#[non_exhaustive]
+pub enum SpecError {
+    /// Not `prdl`, so a file; it could not be read.
+    #[error("{option} {spec}: not `prdl`, so a {what}")]
+    Read {
+        /// The option that named it (`--format`, `--map`).
+        option: String,
+        /// What was given.
+        spec: String,
+        /// `frame-format file`, `channel-map file`.
+        what: &'static str,
+        /// Why.
+        #[source]
+        error: InputError,
+    },
+    /// The file's content is not a valid frame format or channel map.
+    #[error("{spec}")]
+    Invalid {
+        /// The file.
+        spec: String,
+        /// Why.
+        #[source]
+        error: ConfigError,
+    },
+}
+
+/// The text of the file `spec` (given by `option`; `kind` of content, `what` file), or `None`
+/// for the embedded `prdl`.
+fn spec_text(
+    option: &str,
+    spec: &str,
+    kind: &'static str,
+    what: &'static str,
+) -> Result<Option<String>, SpecError> {
+    if spec == "prdl" {
+        return Ok(None);
+    }
+    read_input_text(Path::new(spec), TEXT_LIMIT, kind)
+        .map(Some)
+        .map_err(|error| SpecError::Read {
+            option: option.to_string(),
+            spec: spec.to_string(),
+            what,
+            error,
+        })
+}
+
+/// The frame format `spec` given by `option`: `prdl` ([`FrameFormat::prdl`]) or a TOML
+/// frame-format file ([`FrameFormatConfig::from_toml`], docs/model.md §8.1).
+pub fn load_frame_format(option: &str, spec: &str) -> Result<FrameFormat, SpecError> {
+    let Some(text) = spec_text(option, spec, "a frame format", "frame-format file")? else {
+        return Ok(FrameFormat::prdl());
+    };
+    FrameFormatConfig::from_toml(&text).map_err(|error| SpecError::Invalid {
+        spec: spec.to_string(),
+        error,
+    })
+}
+
+/// The channel map `spec` given by `option`: `prdl` ([`ChannelMap::prdl`]) or a channel-map
+/// (or rig) TOML file (docs/model.md §8.3).
+pub fn load_channel_map(option: &str, spec: &str) -> Result<ChannelMap, SpecError> {
+    let Some(text) = spec_text(option, spec, "a channel map", "channel-map file")? else {
+        return Ok(ChannelMap::prdl());
+    };
+    ChannelMap::from_toml(&text).map_err(|error| SpecError::Invalid {
+        spec: spec.to_string(),
+        error,
+    })
+}
+
+/// What [`decode_file`] decodes: the raw file, its frame format and synchroniser settings,
+/// the frame rate (frames/s) and the output table (`.parquet` or `.csv`; none: summary only).
+#[derive(Debug, Clone)]
+pub struct DecodeSpec<'a> {
+    /// The raw PCM bit stream.
+    pub raw: &'a Path,
+    /// The frame format (docs/model.md §8.1).
+    pub format: FrameFormat,
+    /// Sync tolerance, lock check and flywheel.
+    pub settings: SyncSettings,
+    /// Frames per second: `time_s = frame / frame_rate`.
+    pub frame_rate: f64,
+    /// The output table, if any.
+    pub out: Option<&'a Path>,
+}
+
+/// Most lost spans listed in the output file's metadata (all are counted in `gaps`).
+pub const METADATA_SPANS: usize = 10_000;
+
+/// Frames decoded into rows (`time_s`, `frame`, the data words in volts), gathered per chunk
+/// of the raw file (1 MiB: about 18 000 PRDL frames) and then handed to the writer: the CSV
+/// output, and a Parquet output of words wider than `FrameParquetWriter` stores as codes.
+struct RowSink {
+    rows: Vec<f64>,
+    frame_rate: f64,
+    writer: RecordWriter,
+}
+
+impl FrameSink for RowSink {
+    fn frame(&mut self, frame: &Frame<'_>) {
+        let index = frame.index as f64;
+        self.rows.push(index / self.frame_rate);
+        self.rows.push(index);
+        self.rows
+            .extend(frame.data().iter().map(|&code| code_to_volts(code as u16)));
+    }
+}
+
+/// Where the frames go: nowhere (summary only), rows for a `RecordWriter`, or the Parquet
+/// frame writer (codes bit-packed as they arrive, docs/model.md §11.1).
+enum DecodeSink {
+    Summary,
+    Rows(RowSink),
+    Frames(FrameParquetWriter),
+}
+
+impl FrameSink for DecodeSink {
+    fn frame(&mut self, frame: &Frame<'_>) {
+        match self {
+            DecodeSink::Summary => {}
+            DecodeSink::Rows(s) => s.frame(frame),
+            DecodeSink::Frames(w) => w.frame(frame),
+        }
+    }
+}
+
+impl DecodeSink {
+    fn open(spec: &DecodeSpec<'_>) -> Result<Self, RecordIoError> {
+        let Some(out) = spec.out else {
+            return Ok(DecodeSink::Summary);
+        };
+        let format = &spec.format;
+        let mut meta = BTreeMap::new();
+        meta.insert("rotorstate.source".into(), spec.raw.display().to_string());
+        let parquet = Format::of(out, Role::Output)? == Format::Parquet;
+        if parquet && FrameParquetWriter::supports(format.word_bits()) {
+            let (words, bits) = (format.data_words(), format.word_bits());
+            let w = FrameParquetWriter::create(out, words, bits, spec.frame_rate, meta)?;
+            return Ok(DecodeSink::Frames(w));
+        }
+        let columns = decoded_frame_columns(format.data_words());
+        // Volts of codes are multiples of 10/1024 V, exact in `FLOAT` (the writer checks):
+        // half the bytes of `DOUBLE`, read back as the same `f64`.
+        let mut types = vec![ColumnType::Double, ColumnType::Int64];
+        types.resize(columns.len(), ColumnType::Float);
+        Ok(DecodeSink::Rows(RowSink {
+            rows: Vec::new(),
+            frame_rate: spec.frame_rate,
+            writer: RecordWriter::create(out, &Schema::typed(columns, types), meta)?,
+        }))
+    }
+
+    /// After each chunk of the raw file: the gathered rows to the writer, or the frame
+    /// writer's first error.
+    fn after_chunk(&mut self, width: usize) -> Result<(), RecordIoError> {
+        match self {
+            DecodeSink::Summary => {}
+            DecodeSink::Rows(s) => {
+                // Blocks of 1024 rows (368 KB for the PRDL) stay in cache while the writer
+                // transposes them into its column-major row group.
+                for block in s.rows.chunks(1024 * width) {
+                    s.writer.write_rows(block, width)?;
+                }
+                s.rows.clear();
+            }
+            DecodeSink::Frames(w) => w.check()?,
+        }
+        Ok(())
+    }
+
+    fn finish(self, extra: BTreeMap<String, String>) -> Result<(), RecordIoError> {
+        match self {
+            DecodeSink::Summary => Ok(()),
+            DecodeSink::Rows(s) => s.writer.finish_with(extra),
+            DecodeSink::Frames(w) => w.finish(extra),
+        }
+    }
+}
+
+/// Decode a raw PCM file (docs/model.md §8.1) into the table `spec.out` (`time_s`, `frame`,
+/// `ch{i}_v` in V), with the summary in its metadata (`rotorstate.daq.lost_frames`,
+/// `rotorstate.daq.summary`, at most [`METADATA_SPANS`] spans listed). `progress(done, total)`
+/// is called with the bytes read after each chunk. Returns the whole summary.
+pub fn decode_file(
+    spec: &DecodeSpec<'_>,
+    mut progress: impl FnMut(u64, u64),
+) -> Result<DecodeReport, DecodeError> {
+    let data_words = spec.format.data_words();
+    let width = 2 + data_words;
+    let mut sink = DecodeSink::open(spec)?;
+    let summary = decode_pcm_file_with(
+        spec.raw,
+        &spec.format,
+        spec.settings,
+        &mut sink,
+        |sink: &mut DecodeSink, done, total| -> Result<(), DecodeError> {
+            sink.after_chunk(width)?;
+            progress(done, total);
+            Ok(())
+        },
+    )?;
+    let report = DecodeReport::new(&summary, spec.frame_rate, data_words);
+    if !matches!(sink, DecodeSink::Summary) {
+        let mut extra = BTreeMap::new();
+        extra.insert(
+            "rotorstate.daq.lost_frames".into(),
+            summary.lost_frames.to_string(),
+        );
+        // The writer parses metadata back into a JSON tree for the sidecar (about 600 bytes a
+        // span): list at most METADATA_SPANS there.
+        let mut listed = report.clone();
+        listed.lost.truncate(METADATA_SPANS);
+        listed.lost_listed = listed.lost.len();
+        extra.insert(
+            "rotorstate.daq.summary".into(),
+            serde_json::to_string(&listed)?,
+        );
+        sink.finish(extra)?;
+    }
+    Ok(report)
+}
+
+/// A doubt raised while extracting channels, for the caller to show as it arises.
+#[derive(Debug, Clone, Copy)]
+pub enum ChannelsNote<'a> {
+    /// The channels pipeline's warning (docs/model.md §8.2).
+    Channels(&'a ChannelsWarning),
+    /// Most frame periods of the PCM file were lost (its synchroniser summary).
+    MostlyLost(&'a SyncSummary),
+}
+
+/// Each block of the library's channels run to the streaming table writer, the warnings to
+/// the caller's `note`.
+struct ChannelsOut<'a, N: FnMut(ChannelsNote<'_>)> {
+    file: &'a Path,
+    writer: Option<RecordWriter>,
+    note: &'a mut N,
+}
+
+impl<'a, N: FnMut(ChannelsNote<'_>)> ChannelsOut<'a, N> {
+    fn create(
+        file: &'a Path,
+        out: Option<&Path>,
+        run: &ChannelsRun,
+        note: &'a mut N,
+    ) -> Result<Self, RecordIoError> {
+        let writer = match out {
+            Some(out) => {
+                let names: Vec<String> = run.header().names().map(str::to_string).collect();
+                let mut meta = BTreeMap::new();
+                meta.insert("rotorstate.source".into(), file.display().to_string());
+                Some(RecordWriter::create(out, &Schema::new(names), meta)?)
+            }
+            None => None,
+        };
+        Ok(ChannelsOut { file, writer, note })
+    }
+
+    /// The run's end: its checks (an error names the file), the file persisted.
+    fn finish(mut self, run: ChannelsRun) -> Result<ChannelsReport, DecodeError> {
+        let report = run.finish(&mut self).map_err(|e| match e {
+            ChannelsError::Data(error) => DecodeError::Data {
+                path: self.file.display().to_string(),
+                error,
+            },
+            ChannelsError::Sink(e) => e,
+        })?;
+        if let Some(w) = self.writer {
+            w.finish()?;
+        }
+        Ok(report)
+    }
+}
+
+impl<N: FnMut(ChannelsNote<'_>)> ChannelsSink for ChannelsOut<'_, N> {
+    type Error = DecodeError;
+
+    fn block(&mut self, block: Record) -> Result<(), DecodeError> {
+        let Some(w) = &mut self.writer else {
+            return Ok(());
+        };
+        let columns: Vec<&[f64]> = block.series().iter().map(|s| &s.values[..]).collect();
+        Ok(w.write_columns(&columns)?)
+    }
+
+    fn warning(&mut self, warning: &ChannelsWarning) {
+        (self.note)(ChannelsNote::Channels(warning));
+    }
+}
+
+/// Extract the channels of `file` (docs/model.md §8.2, §8.3) in two streaming passes: a
+/// tagged-word file when `format` is `None`, else a PCM bit stream of that frame format
+/// (decoded twice with the synchroniser's default settings; data word i is channel i + 1).
+/// Rows go to the table `out` (if any); warnings to `note` as they arise. Returns the report
+/// and, of a PCM file, the synchroniser's summary.
+pub fn channels_file(
+    spec: &ChannelsSpec,
+    file: &Path,
+    format: Option<&FrameFormat>,
+    out: Option<&Path>,
+    mut note: impl FnMut(ChannelsNote<'_>),
+) -> Result<(ChannelsReport, Option<SyncSummary>), DecodeError> {
+    let Some(format) = format else {
+        return Ok((tagged_channels(spec, file, out, &mut note)?, None));
+    };
+    let settings = SyncSettings::default();
+    let mut survey = spec.survey();
+    decode_pcm_file(file, format, settings, &mut survey)?;
+    let mut run = spec
+        .frames(&survey, format)
+        .map_err(|error| DecodeError::Map {
+            what: format!("{} data words of a frame", format.data_words()),
+            error,
+        })?;
+    let mut out = ChannelsOut::create(file, out, &run, &mut note)?;
+    let mut feed = FrameFeed::new(&mut run, &mut out);
+    let summary = decode_pcm_file_with(file, format, settings, &mut feed, |f, _, _| f.check())?;
+    if mostly_lost(summary.frames, summary.lost_frames) {
+        (out.note)(ChannelsNote::MostlyLost(&summary));
+    }
+    Ok((out.finish(run)?, Some(summary)))
+}
+
+/// Both passes over a tagged-word file (1 MiB chunks).
+fn tagged_channels<N: FnMut(ChannelsNote<'_>)>(
+    spec: &ChannelsSpec,
+    file: &Path,
+    out: Option<&Path>,
+    note: &mut N,
+) -> Result<ChannelsReport, DecodeError> {
+    let mut survey = spec.survey();
+    for_each_tagged_chunk(file, |words, _, _| {
+        survey.push_words(words);
+        Ok::<_, DecodeError>(())
+    })?;
+    if survey.words() == 0 {
+        let path = file.display().to_string();
+        return Err(DecodeError::Empty { path });
+    }
+    let mask: ChannelMask = spec.mask_for(&survey);
+    let mut run = spec.tagged(&survey).map_err(|error| DecodeError::Map {
+        what: format!("channels {mask}"),
+        error,
+    })?;
+    let mut out = ChannelsOut::create(file, out, &run, note)?;
+    for_each_tagged_chunk(file, |words, _, _| run.feed_words(words, &mut out))?;
+    out.finish(run)
+}

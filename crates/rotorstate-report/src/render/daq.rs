@@ -1,0 +1,159 @@
+//! `rotorstate daq decode | channels` (docs/model.md §8.1–§8.4): the decoding summary as text,
+//! the channels report as JSON and text, and the warnings of both.
+
+use std::fmt::Write;
+
+use rotorstate::daq::{ChannelsReport, ChannelsWarning, DecodeReport, SyncSummary};
+use serde_json::{json, Value};
+
+/// Lost spans printed in the text summary of `daq decode` (all are in `--json`).
+pub const PRINTED_SPANS: usize = 20;
+
+/// The text summary of `daq decode` of `raw` (lost spans with their time, s, and first bit);
+/// `out` is the table written, if any.
+pub fn decode_text(raw: &str, r: &DecodeReport, out: Option<&str>) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "{raw}: {} bits, {} frames decoded, {} frames lost in {} gap(s), {} loss(es) of lock, {} sync bit errors",
+        r.bits, r.frames, r.lost_frames, r.gaps, r.lock_losses, r.sync_bit_errors
+    );
+    for l in r.lost.iter().take(PRINTED_SPANS) {
+        let _ = writeln!(
+            s,
+            "  lost frames {}..{} (t = {:.4} s, from bit {})",
+            l.first_frame,
+            l.first_frame + l.count - 1,
+            l.time_s,
+            l.bit_position
+        );
+    }
+    if r.gaps > PRINTED_SPANS as u64 {
+        let listed = if out.is_some() {
+            " (listed in the output's rotorstate.daq.summary metadata)"
+        } else {
+            ""
+        };
+        let _ = writeln!(
+            s,
+            "  … and {} more gaps{listed}",
+            r.gaps - PRINTED_SPANS as u64
+        );
+    }
+    let _ = writeln!(
+        s,
+        "{} data channels per frame at {} frames/s",
+        r.data_words_per_frame, r.frame_rate_hz
+    );
+    if let Some(out) = out {
+        let _ = writeln!(s, "wrote {out}");
+    }
+    s
+}
+
+/// The `warning:` line for a decoded stream of `path` whose frame periods were mostly lost
+/// ([`rotorstate::daq::mostly_lost`]).
+pub fn mostly_lost_warning(path: &str, frames: u64, lost_frames: u64) -> String {
+    let periods = frames + lost_frames;
+    format!(
+        "warning: {path}: {lost_frames} of {periods} frame periods ({:.1} %) were lost: the recording is mostly damaged",
+        100.0 * lost_frames as f64 / periods.max(1) as f64
+    )
+}
+
+/// The `warning:` line for a doubt of the channels pipeline on `path`.
+pub fn channels_warning(path: &str, warning: &ChannelsWarning) -> String {
+    match warning {
+        ChannelsWarning::FewCompleteScans(_) => format!("warning: {path}: {warning}"),
+        _ => format!("warning: {warning}"),
+    }
+}
+
+/// The `--json` summary of `daq channels`: words per channel, scans, the ramp check, rotor
+/// speed (Hz), carriage speed (m/s), the mapped channels; of a PCM file also its frames.
+pub fn channels_json(r: &ChannelsReport, sync: Option<&SyncSummary>) -> Value {
+    let mut v = json!({
+        "words": r.words,
+        "channels": r.channels.iter().map(|c| json!({"id": c.id, "words": c.words, "enabled": c.enabled})).collect::<Vec<_>>(),
+        "scans": r.counts.scans,
+        "incomplete_scans": r.counts.incomplete_scans,
+        "missing_words": r.counts.missing.iter().sum::<u64>(),
+        "unexpected_words": r.counts.unexpected,
+        "ramp_jumps": r.ramp.as_ref().map(|r| r.jump_count),
+        "ramp_lost_samples": r.ramp.as_ref().map(|r| r.lost_samples),
+        "rotor_speed_hz": r.rotor_speed_hz,
+        "carriage_speed_m_s": r.carriage.map(|c| c.speed),
+        "mapped": r.mapped.iter().map(|c| json!({"id": c.id, "name": c.name, "unit": c.unit})).collect::<Vec<_>>(),
+    });
+    if let Some(s) = sync {
+        v["frames"] = json!(s.frames);
+        v["lost_frames"] = json!(s.lost_frames);
+        v["lock_losses"] = json!(s.lock_losses);
+    }
+    v
+}
+
+/// The text summary of `daq channels` of `file`; `out` is the table written, if any.
+pub fn channels_text(
+    file: &str,
+    r: &ChannelsReport,
+    sync: Option<&SyncSummary>,
+    out: Option<&str>,
+) -> String {
+    let mut s = String::new();
+    if let Some(y) = sync {
+        let _ = writeln!(
+            s,
+            "{file}: {} frames decoded, {} frames lost in {} gap(s), {} loss(es) of lock",
+            y.frames, y.lost_frames, y.gaps, y.lock_losses
+        );
+    }
+    let _ = writeln!(
+        s,
+        "{file}: {} words, channels enabled {}",
+        r.words, r.enabled
+    );
+    let _ = writeln!(s, "{:>8} {:>10} {:>9}", "channel", "words", "enabled");
+    for c in &r.channels {
+        let enabled = if c.enabled { "yes" } else { "no" };
+        let _ = writeln!(s, "{:>8} {:>10} {:>9}", c.id, c.words, enabled);
+    }
+    let _ = writeln!(
+        s,
+        "{} scans ({} incomplete), {} unexpected words",
+        r.counts.scans, r.counts.incomplete_scans, r.counts.unexpected
+    );
+    let _ = match &r.ramp {
+        Some(r) if r.jumps.is_empty() => writeln!(s, "ramp channel: no jumps — no telemetry lost"),
+        Some(r) => writeln!(
+            s,
+            "ramp channel: {} jump(s) — telemetry lost there",
+            r.jump_count
+        ),
+        None => writeln!(s, "no ramp channel in the map: lost data cannot be checked"),
+    };
+    if let Some(f) = r.rotor_speed_hz {
+        let rpm = f * 60.0;
+        let _ = writeln!(
+            s,
+            "rotor speed from the 1/rev pulse: {f:.4} Hz ({rpm:.1} rpm)"
+        );
+    }
+    if let Some(c) = r.carriage {
+        let _ = writeln!(
+            s,
+            "carriage speed from the 10 ft pulses: {:.3} m/s (mean of {} intervals)",
+            c.speed, c.intervals
+        );
+    }
+    let mapped: Vec<String> = r
+        .mapped
+        .iter()
+        .map(|c| format!("{} ({}, {})", c.id, c.name, c.unit))
+        .collect();
+    let _ = writeln!(s, "mapped channels: {}", mapped.join(", "));
+    if let Some(out) = out {
+        let _ = writeln!(s, "wrote {out}");
+    }
+    s
+}
