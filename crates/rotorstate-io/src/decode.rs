@@ -412,3 +412,46 @@ fn tagged_channels<N: FnMut(ChannelsNote<'_>)>(
     for_each_tagged_chunk(file, |words, _, _| run.feed_words(words, &mut out))?;
     out.finish(run)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rotorstate::daq::BitWriter;
+    use rotorstate::record::Column;
+
+    /// 30 PRDL frames whose word i of frame k is the code (7k + i) mod 1024, decoded to CSV:
+    /// every row holds `frame / rate` and the volts of its codes (`−5 + code · 10/1024` V, the
+    /// scale of docs/model.md §8.1); the last frame, with no sync after it, is counted lost.
+    #[test]
+    fn a_decoded_csv_holds_the_volts_of_the_encoded_codes() {
+        let format = FrameFormat::prdl();
+        let mut w = BitWriter::new();
+        let code = |k: u64, i: usize| ((7 * k + i as u64) % 1024) as u32;
+        for k in 0..30u64 {
+            let data: Vec<u32> = (0..44).map(|i| code(k, i)).collect();
+            format.encode_frame(&format.frame_with_data(&data), &mut w);
+        }
+        let dir = tempfile::tempdir().unwrap();
+        let (raw, out) = (dir.path().join("r.pcm"), dir.path().join("f.csv"));
+        std::fs::write(&raw, w.into_bytes()).unwrap();
+        let spec = DecodeSpec {
+            raw: &raw,
+            format,
+            settings: SyncSettings::default(),
+            frame_rate: 500.0,
+            out: Some(&out),
+        };
+        let report = decode_file(&spec, |_, _| {}).unwrap();
+        assert_eq!((report.frames, report.lost_frames), (29, 1));
+        assert_eq!(report.lost[0].time_s, 29.0 / 500.0);
+        let t = crate::record::read_csv(&out).unwrap();
+        let (frame, time) = (t.column("frame").unwrap(), t.column("time_s").unwrap());
+        for (row, &f) in frame.iter().enumerate() {
+            assert_eq!(time[row], f / 500.0);
+            for i in [0usize, 43] {
+                let v = t.column(&Column::Word { index: i + 1 }.name()).unwrap()[row];
+                assert_eq!(v, -5.0 + code(f as u64, i) as f64 * 10.0 / 1024.0);
+            }
+        }
+    }
+}

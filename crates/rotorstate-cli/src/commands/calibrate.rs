@@ -75,7 +75,6 @@ pub fn calibrate_command(args: CalibrateArgs) -> Result<()> {
     if a.json {
         return print_json(&json(&c));
     }
-    let out = a.out.as_ref().map(|o| o.display().to_string());
-    print!("{}", text(&c, out.as_deref()));
+    print!("{}", text(&c, a.out.as_deref()));
     Ok(())
 }

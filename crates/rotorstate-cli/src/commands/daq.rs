@@ -99,10 +99,7 @@ pub fn run(args: Args) -> Result<()> {
 
 /// A `warning:` line when most frame periods of a decoded stream were lost.
 fn warn_if_mostly_lost(frames: u64, lost: u64, raw: &Path) {
-    if rotorstate::daq::mostly_lost(frames, lost) {
-        let path = raw.display().to_string();
-        eprintln!("{}", render::mostly_lost_warning(&path, frames, lost));
-    }
+    render::mostly_lost_warning(raw, frames, lost).map_or((), |w| eprintln!("{w}"));
 }
 
 /// `daq decode`: arguments → [`rotorstate_io::decode::decode_file`] → the summary.
@@ -136,11 +133,7 @@ fn decode(a: DecodeArgs) -> Result<()> {
     if a.json {
         return print_json(&report);
     }
-    let out = a.out.as_ref().map(|o| o.display().to_string());
-    print!(
-        "{}",
-        render::decode_text(&a.raw.display().to_string(), &report, out.as_deref())
-    );
+    print!("{}", render::decode_text(&a.raw, &report, a.out.as_deref()));
     Ok(())
 }
 
@@ -168,19 +161,18 @@ fn channels(a: ChannelsArgs) -> Result<()> {
     if let (Some(_), Some(m)) = (&format, &a.mask) {
         bail!("--mask = {m}: a PCM frame carries every channel; --mask is for tagged-word files (--format tagged)");
     }
-    let file = a.file.display().to_string();
     let note = |n: ChannelsNote<'_>| match n {
-        ChannelsNote::Channels(w) => eprintln!("{}", render::channels_warning(&file, w)),
+        ChannelsNote::Channels(w) => eprintln!("{}", render::channels_warning(&a.file, w)),
         ChannelsNote::MostlyLost(s) => warn_if_mostly_lost(s.frames, s.lost_frames, &a.file),
     };
     let (report, sync) = channels_file(&spec, &a.file, format.as_ref(), a.out.as_deref(), note)?;
     if a.json {
         return print_json(&render::channels_json(&report, sync.as_ref()));
     }
-    let out = a.out.as_ref().map(|o| o.display().to_string());
+    let (file, out) = (&a.file, a.out.as_deref());
     print!(
         "{}",
-        render::channels_text(&file, &report, sync.as_ref(), out.as_deref())
+        render::channels_text(file, &report, sync.as_ref(), out)
     );
     Ok(())
 }

@@ -128,11 +128,11 @@ pub fn run(args: Args) -> Result<()> {
         write_frf_file(path, &result)?;
         written.push(path.display().to_string());
     }
-    let (file, sample_rate) = (args.input.display().to_string(), records.sample_rate);
+    let (file, sample_rate) = (&args.input, records.sample_rate);
     let exp_window = options.exp_window;
     let t = ImpactTest {
         result: &result,
-        file: &file,
+        file,
         sample_rate,
         exp_window,
         written: &written,

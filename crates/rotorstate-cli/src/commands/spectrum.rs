@@ -122,7 +122,7 @@ pub fn run(args: Args) -> Result<()> {
     })?;
     let (f, segments) = (plan.frequencies(), plan.segments(x.len()));
     let (x, y, window) = (&args.x[..], args.y.as_deref(), &args.window[..]);
-    let (what, file, spec) = (quantity, &file[..], &spec);
+    let (what, file, spec) = (quantity, &args.input.input, &spec);
     let s = Spectrum {
         what,
         x,
@@ -140,7 +140,6 @@ pub fn run(args: Args) -> Result<()> {
     if args.json {
         return print_json(&render::json(&s));
     }
-    let out = args.out.as_ref().map(|o| o.display().to_string());
-    print!("{}", render::text(&s, out.as_deref()));
+    print!("{}", render::text(&s, args.out.as_deref()));
     Ok(())
 }

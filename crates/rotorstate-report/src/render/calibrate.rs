@@ -2,6 +2,7 @@
 //! volt), its standard errors and residuals as JSON and text, and a run's loads as CSV.
 
 use std::fmt::Write;
+use std::path::Path;
 
 use rotorstate::daq::{BalanceCalibration, BALANCE_COMPONENTS};
 use rotorstate::record::columns::balance_voltage;
@@ -42,7 +43,7 @@ pub fn json(c: &Calibrated<'_>) -> Value {
 }
 
 /// The tables printed; `out` is the loads file written, if any.
-pub fn text(c: &Calibrated<'_>, out: Option<&str>) -> String {
+pub fn text(c: &Calibrated<'_>, out: Option<&Path>) -> String {
     let (cal, mut s) = (c.cal, String::new());
     let _ = writeln!(
         s,
@@ -71,7 +72,8 @@ pub fn text(c: &Calibrated<'_>, out: Option<&str>) -> String {
         cal.condition_number
     );
     if let Some(n) = c.run_samples {
-        let wrote = out.map(|o| format!(", wrote {o}")).unwrap_or_default();
+        let wrote = out.map(|o| format!(", wrote {}", o.display()));
+        let wrote = wrote.unwrap_or_default();
         let _ = writeln!(s, "applied to {n} run samples{wrote}");
     }
     s

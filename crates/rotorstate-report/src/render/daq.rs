@@ -2,6 +2,7 @@
 //! the channels report as JSON and text, and the warnings of both.
 
 use std::fmt::Write;
+use std::path::Path;
 
 use rotorstate::daq::{ChannelsReport, ChannelsWarning, DecodeReport, SyncSummary};
 use serde_json::{json, Value};
@@ -11,7 +12,8 @@ pub const PRINTED_SPANS: usize = 20;
 
 /// The text summary of `daq decode` of `raw` (lost spans with their time, s, and first bit);
 /// `out` is the table written, if any.
-pub fn decode_text(raw: &str, r: &DecodeReport, out: Option<&str>) -> String {
+pub fn decode_text(raw: &Path, r: &DecodeReport, out: Option<&Path>) -> String {
+    let (raw, out) = (raw.display(), out.map(Path::display));
     let mut s = String::new();
     let _ = writeln!(
         s,
@@ -52,19 +54,20 @@ pub fn decode_text(raw: &str, r: &DecodeReport, out: Option<&str>) -> String {
 }
 
 /// The `warning:` line for a decoded stream of `path` whose frame periods were mostly lost
-/// ([`rotorstate::daq::mostly_lost`]).
-pub fn mostly_lost_warning(path: &str, frames: u64, lost_frames: u64) -> String {
+/// ([`rotorstate::daq::mostly_lost`]), if they were.
+pub fn mostly_lost_warning(path: &Path, frames: u64, lost_frames: u64) -> Option<String> {
     let periods = frames + lost_frames;
-    format!(
-        "warning: {path}: {lost_frames} of {periods} frame periods ({:.1} %) were lost: the recording is mostly damaged",
-        100.0 * lost_frames as f64 / periods.max(1) as f64
-    )
+    rotorstate::daq::mostly_lost(frames, lost_frames).then(|| format!(
+        "warning: {}: {lost_frames} of {periods} frame periods ({:.1} %) were lost: the recording is mostly damaged",
+        path.display(),
+        100.0 * lost_frames as f64 / periods as f64
+    ))
 }
 
 /// The `warning:` line for a doubt of the channels pipeline on `path`.
-pub fn channels_warning(path: &str, warning: &ChannelsWarning) -> String {
+pub fn channels_warning(path: &Path, warning: &ChannelsWarning) -> String {
     match warning {
-        ChannelsWarning::FewCompleteScans(_) => format!("warning: {path}: {warning}"),
+        ChannelsWarning::FewCompleteScans(_) => format!("warning: {}: {warning}", path.display()),
         _ => format!("warning: {warning}"),
     }
 }
@@ -95,11 +98,12 @@ pub fn channels_json(r: &ChannelsReport, sync: Option<&SyncSummary>) -> Value {
 
 /// The text summary of `daq channels` of `file`; `out` is the table written, if any.
 pub fn channels_text(
-    file: &str,
+    file: &Path,
     r: &ChannelsReport,
     sync: Option<&SyncSummary>,
-    out: Option<&str>,
+    out: Option<&Path>,
 ) -> String {
+    let (file, out) = (file.display(), out.map(Path::display));
     let mut s = String::new();
     if let Some(y) = sync {
         let _ = writeln!(

@@ -14,7 +14,7 @@ pub struct ImpactTest<'a> {
     /// The result.
     pub result: &'a ModalTestResult,
     /// The input file, for the summary.
-    pub file: &'a str,
+    pub file: &'a std::path::Path,
     /// Sample rate of the records, Hz.
     pub sample_rate: f64,
     /// Exponential window time constant used, s.
@@ -75,7 +75,7 @@ pub fn text(t: &ImpactTest<'_>) -> String {
         "{} hits at {} stations from {} ({:.1} Hz sampling); {} used, {} flagged",
         r.hits.len(),
         xi.len(),
-        t.file,
+        t.file.display(),
         t.sample_rate,
         r.hits.iter().filter(|h| h.used()).count(),
         flagged.len()

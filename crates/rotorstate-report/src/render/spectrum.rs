@@ -2,6 +2,7 @@
 //! summary with its strongest peaks, and the library's errors worded with the column names.
 
 use std::fmt::Write;
+use std::path::Path;
 
 use rotorstate::spectral::{peaks, Quantity, Scaling, SpectralError, SpectrumColumn, WelchSpec};
 use serde_json::{json, Value};
@@ -16,7 +17,7 @@ pub struct Spectrum<'a> {
     /// The second (output) column's name, if any.
     pub y: Option<&'a str>,
     /// The input file, for the summary.
-    pub file: &'a str,
+    pub file: &'a Path,
     /// The estimate's settings: sample rate `fs` (Hz), segment length `nperseg`, scaling.
     pub spec: &'a WelchSpec,
     /// Segments averaged.
@@ -69,7 +70,7 @@ pub fn json(s: &Spectrum<'_>) -> Value {
 
 /// The text summary (bins, Δf = fs/nperseg Hz, segments) and, of a PSD, its 8 strongest peaks;
 /// `out` is the CSV written, if any.
-pub fn text(s: &Spectrum<'_>, out: Option<&str>) -> String {
+pub fn text(s: &Spectrum<'_>, out: Option<&Path>) -> String {
     let mut t = String::new();
     let _ = writeln!(
         t,
@@ -77,7 +78,7 @@ pub fn text(s: &Spectrum<'_>, out: Option<&str>) -> String {
         s.what,
         s.x,
         s.y.map(|y| format!(" and {y}")).unwrap_or_default(),
-        s.file,
+        s.file.display(),
         s.f.len(),
         s.spec.fs / s.spec.nperseg as f64,
         s.spec.fs,
@@ -97,7 +98,7 @@ pub fn text(s: &Spectrum<'_>, out: Option<&str>) -> String {
         }
     }
     if let Some(out) = out {
-        let _ = writeln!(t, "Wrote {out}");
+        let _ = writeln!(t, "Wrote {}", out.display());
     }
     t
 }
