@@ -76,7 +76,7 @@ pub enum SpecError {
         what: &'static str,
         /// Why.
         #[source]
-        error: InputError,
+        error: Box<InputError>,
     },
     /// The file's content is not a valid frame format or channel map.
     #[error("{spec}")]
@@ -106,7 +106,7 @@ fn spec_text(
             option: option.to_string(),
             spec: spec.to_string(),
             what,
-            error,
+            error: Box::new(error),
         })
 }
 
@@ -443,14 +443,15 @@ mod tests {
         };
         let report = decode_file(&spec, |_, _| {}).unwrap();
         assert_eq!((report.frames, report.lost_frames), (29, 1));
-        assert_eq!(report.lost[0].time_s, 29.0 / 500.0);
+        assert_eq!(report.lost[0].time_s.to_bits(), (29.0f64 / 500.0).to_bits());
         let t = crate::record::read_csv(&out).unwrap();
         let (frame, time) = (t.column("frame").unwrap(), t.column("time_s").unwrap());
         for (row, &f) in frame.iter().enumerate() {
-            assert_eq!(time[row], f / 500.0);
+            assert_eq!(time[row].to_bits(), (f / 500.0).to_bits());
             for i in [0usize, 43] {
                 let v = t.column(&Column::Word { index: i + 1 }.name()).unwrap()[row];
-                assert_eq!(v, -5.0 + code(f as u64, i) as f64 * 10.0 / 1024.0);
+                let volts = -5.0 + code(f as u64, i) as f64 * 10.0 / 1024.0;
+                assert_eq!(v.to_bits(), volts.to_bits());
             }
         }
     }

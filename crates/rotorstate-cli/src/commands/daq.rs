@@ -99,7 +99,9 @@ pub fn run(args: Args) -> Result<()> {
 
 /// A `warning:` line when most frame periods of a decoded stream were lost.
 fn warn_if_mostly_lost(frames: u64, lost: u64, raw: &Path) {
-    render::mostly_lost_warning(raw, frames, lost).map_or((), |w| eprintln!("{w}"));
+    if let Some(w) = render::mostly_lost_warning(raw, frames, lost) {
+        eprintln!("{w}");
+    }
 }
 
 /// `daq decode`: arguments → [`rotorstate_io::decode::decode_file`] → the summary.

@@ -107,7 +107,7 @@ mod tests {
             ..SyncSummary::default()
         };
         let r = DecodeReport::new(&s, 1000.0, 44);
-        assert_eq!(r.lost[0].time_s, 0.01);
+        assert_eq!(r.lost[0].time_s.to_bits(), 0.01f64.to_bits());
         assert_eq!((r.lost_listed, r.data_words_per_frame), (1, 44));
         assert!(mostly_lost(s.frames, s.lost_frames));
         s.frames = 3;

@@ -244,8 +244,8 @@ fn load_cases_gather_rows_by_case_in_order_of_appearance() {
     let volts = [&v[..], &none, &none, &none, &none, &none];
     let cases = load_cases(&case, &zero, loads, volts).unwrap();
     assert_eq!(cases.len(), 2);
-    assert_eq!(cases[0].zero_loads[0], 1.0); // (0 + 2) / 2
-    assert_eq!(cases[0].zero_voltages[0], 1.5); // (1 + 2) / 2
+    assert_eq!(cases[0].zero_loads[0].to_bits(), 1f64.to_bits()); // (0 + 2) / 2
+    assert_eq!(cases[0].zero_voltages[0].to_bits(), 1.5f64.to_bits()); // (1 + 2) / 2
     assert_eq!(cases[0].loads, vec![[10.0, 0.0, 0.0, 0.0, 0.0, 0.0]]);
     assert_eq!(cases[1].voltages, vec![[4.5, 0.0, 0.0, 0.0, 0.0, 0.0]]);
     let zero = [1.0, 0.0, 0.0, 1.0, 0.0];
