@@ -56,6 +56,10 @@ const ORDER: &[&str] = &[
 /// Modules compiled only for tests; any module's test code may use them.
 const TEST_ONLY: &[&str] = &["testing"];
 
+/// Items at the crate root that a module defines: a `#[macro_export]` macro lives at
+/// `crate::name` but belongs to the module that defines it (and ranks with it).
+const ROOT_ITEMS: &[(&str, &str)] = &[("avx_dispatch", "numerics")];
+
 fn src_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("src")
 }
@@ -260,6 +264,10 @@ fn no_module_imports_one_later_in_the_data_flow() {
         };
         checked += 1;
         for m in used {
+            let m = ROOT_ITEMS
+                .iter()
+                .find(|(item, _)| *item == m)
+                .map_or(m, |(_, module)| module.to_string());
             if m == *own || TEST_ONLY.contains(&m.as_str()) {
                 continue;
             }
