@@ -558,9 +558,10 @@ fn table_schema(data_words: usize) -> Result<Type, ParquetError> {
             .with_repetition(Repetition::REQUIRED)
             .build()?,
     ];
-    for i in 1..=data_words {
+    // The names of `record::columns` (`ch{i}_v`), after `time_s` and `frame`.
+    for name in &rotorstate::record::columns::decoded_frame_columns(data_words)[2..] {
         fields.push(
-            Type::primitive_type_builder(&format!("ch{i}_v"), PhysicalType::DOUBLE)
+            Type::primitive_type_builder(name, PhysicalType::DOUBLE)
                 .with_repetition(Repetition::REQUIRED)
                 .build()?,
         );
