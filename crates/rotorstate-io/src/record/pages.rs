@@ -18,7 +18,7 @@ use std::sync::Arc;
 use std::thread::JoinHandle;
 
 use bytes::Bytes;
-use parquet::basic::{Encoding, Repetition};
+use parquet::basic::{Encoding, Repetition, Type as PhysicalType};
 use parquet::column::page::{CompressedPage, Page, PageWriter};
 use parquet::errors::ParquetError;
 use parquet::file::metadata::{
@@ -29,7 +29,29 @@ use parquet::file::statistics::Statistics;
 use parquet::file::writer::{SerializedPageWriter, TrackedWrite};
 use parquet::schema::types::{ColumnDescPtr, SchemaDescPtr, SchemaDescriptor, Type};
 
-use super::writer::ColumnType;
+/// How a column is stored in a Parquet file (a CSV file writes every value as text). Values
+/// are given as `f64`; a narrower type is written only when it holds each value exactly,
+/// otherwise the write is refused naming the column and row.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ColumnType {
+    /// `DOUBLE` (8 bytes a value).
+    Double,
+    /// `FLOAT` (4 bytes a value): for values that are exactly `f32`, such as the volts of a
+    /// 10-bit code (multiples of 10/1024 V within ±5 V).
+    Float,
+    /// `INT64` (8 bytes a value, integers up to ±2⁵³, which read back exactly as `f64`).
+    Int64,
+}
+
+impl ColumnType {
+    pub(crate) fn physical(self) -> PhysicalType {
+        match self {
+            ColumnType::Double => PhysicalType::DOUBLE,
+            ColumnType::Float => PhysicalType::FLOAT,
+            ColumnType::Int64 => PhysicalType::INT64,
+        }
+    }
+}
 
 /// Bytes between the ends of two columns' room in the row-group buffer (one cache line).
 const PAD: usize = 64;

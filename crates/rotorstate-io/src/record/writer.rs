@@ -14,13 +14,12 @@ use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 
-use parquet::basic::Type as PhysicalType;
 use parquet::file::metadata::KeyValue;
 use rotorstate::record::{Column, Record};
 use rotorstate::sim::SampleSink;
 
 use super::format::{write_sidecar, Format, RecordIoError, Role};
-use super::pages::{PageError, ParquetPages};
+use super::pages::{ColumnType, PageError, ParquetPages};
 
 /// Rows per Parquet row group (memory held while writing: this times the columns times 8 bytes).
 pub const ROW_GROUP_ROWS: usize = 16_384;
@@ -28,30 +27,6 @@ pub const ROW_GROUP_ROWS: usize = 16_384;
 /// value while gathering): fewer, larger row groups keep the footer small (its metadata, about
 /// 600 bytes per column chunk, is held in memory until the end).
 pub const TYPED_GROUP_BYTES: usize = 24 << 20;
-
-/// How a column is stored in a Parquet file (a CSV file writes every value as text). Values
-/// are given as `f64`; a narrower type is written only when it holds each value exactly,
-/// otherwise the write is refused naming the column and row.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum ColumnType {
-    /// `DOUBLE` (8 bytes a value).
-    Double,
-    /// `FLOAT` (4 bytes a value): for values that are exactly `f32`, such as the volts of a
-    /// 10-bit code (multiples of 10/1024 V within ±5 V).
-    Float,
-    /// `INT64` (8 bytes a value, integers up to ±2⁵³, which read back exactly as `f64`).
-    Int64,
-}
-
-impl ColumnType {
-    pub(crate) fn physical(self) -> PhysicalType {
-        match self {
-            ColumnType::Double => PhysicalType::DOUBLE,
-            ColumnType::Float => PhysicalType::FLOAT,
-            ColumnType::Int64 => PhysicalType::INT64,
-        }
-    }
-}
 
 /// What a [`RecordWriter`] writes: the column names with their units and Parquet storage,
 /// and the rows per row group.
