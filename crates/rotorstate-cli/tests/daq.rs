@@ -606,3 +606,27 @@ fn a_104_mb_tagged_file_goes_to_parquet_in_bounded_memory() {
     assert_eq!(v["incomplete_scans"], 40);
     assert!(out.exists());
 }
+
+/// A refused synchroniser option is named as the user typed it, with the limit the module
+/// documents (docs/model.md §8.1): `--check` 1 to 64 frames, `--flywheel` at most 64, and
+/// `--max-sync-errors` below a quarter of the PRDL's 20-bit pattern (at most 4).
+#[test]
+fn a_refused_sync_option_is_named_as_the_option() {
+    let dir = tempfile::tempdir().unwrap();
+    let raw = dir.path().join("run.pcm");
+    std::fs::write(&raw, [0u8; 64]).unwrap();
+    for (option, value, message) in [
+        ("--check", "0", "error: --check = 0 must be between 1 and 64 frames"),
+        ("--flywheel", "65", "error: --flywheel = 65 must be at most 64 frames"),
+        (
+            "--max-sync-errors",
+            "5",
+            "error: --max-sync-errors = 5 must be below a quarter of the 20-bit sync pattern (at most 4)",
+        ),
+    ] {
+        let (code, _, err) = rotorstate(&["daq", "decode", raw.to_str().unwrap(), option, value]);
+        assert_eq!(code, 1, "{err}");
+        assert!(err.starts_with(message), "{err}");
+        assert_eq!(err.lines().count(), 1, "{err}");
+    }
+}
