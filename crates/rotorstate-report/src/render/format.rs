@@ -4,10 +4,9 @@
 use serde_json::Value;
 
 /// `x` with `decimals` digits: fixed-point when `1e-4 ≤ |x| < 1e6` (or `x = 0`), `{:e}` style
-/// otherwise; `inf`, `-inf` and `NaN` as Rust writes them.
+/// otherwise (the rule of [`rotorstate::config::units::writes_plainly`]); `inf`, `-inf` and `NaN` as Rust writes them.
 pub fn num(x: f64, decimals: usize) -> String {
-    let a = x.abs();
-    if !x.is_finite() || a == 0.0 || (1e-4..1e6).contains(&a) {
+    if rotorstate::config::units::writes_plainly(x) {
         format!("{x:.decimals$}")
     } else {
         format!("{x:.decimals$e}")

@@ -254,12 +254,19 @@ fn format_si<K: QuantityKind>(value: f64) -> String {
     }
 }
 
+/// Whether `x` is written in plain positional notation rather than with an exponent: in the
+/// everyday range `1e-4 ≤ |x| < 1e6`, or 0, ±inf, NaN (the rule of [`format_number`] and of
+/// every table of numbers the tool prints).
+pub fn writes_plainly(x: f64) -> bool {
+    let a = x.abs();
+    !x.is_finite() || a == 0.0 || (1e-4..1e6).contains(&a)
+}
+
 /// A number for a message, as short as Rust writes it: `{}` in the everyday range
 /// `1e-4 ≤ |x| < 1e6` (and for 0, ±inf, NaN), `{:e}` outside it, so that a huge or tiny value
 /// never prints as hundreds of digits (`1e300`, not `1000…0`).
 pub fn format_number(x: f64) -> String {
-    let a = x.abs();
-    if !x.is_finite() || a == 0.0 || (1e-4..1e6).contains(&a) {
+    if writes_plainly(x) {
         format!("{x}")
     } else {
         format!("{x:e}")
