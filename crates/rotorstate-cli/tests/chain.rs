@@ -135,6 +135,20 @@ fn channels_then_estimate(r: &Rig, recording: &Path, more: &[&str]) -> (serde_js
     (summary, rotorstate_io::record::read_record(&est).unwrap())
 }
 
+/// The simulation's azimuth (written wrapped to [0, 2π)) unwrapped, rad.
+fn unwrapped_azimuth(sim: &Record) -> Vec<f64> {
+    let psi = sim.column("azimuth_rad").unwrap();
+    let mut turns = 0.0;
+    let mut out = Vec::with_capacity(psi.len());
+    for (i, &p) in psi.iter().enumerate() {
+        if i > 0 && p < psi[i - 1] - std::f64::consts::PI {
+            turns += std::f64::consts::TAU;
+        }
+        out.push(p + turns);
+    }
+    out
+}
+
 /// Every blade's estimated flap against the simulation's truth over the whole revolutions of
 /// the second half: the rms error equals the predicted steady-state error to within 1 % (the
 /// filter's leftover start-up transient and the fit of non-whole revolutions, as in
@@ -145,7 +159,7 @@ fn check_estimate(r: &Rig, est: &Record) {
     let quantisation = l1 * 0.5 * VOLTS_PER_CODE * r.gain;
     let rows = est.rows();
     let psi = &r.sim.column("azimuth_rad").unwrap()[..rows];
-    let window = rotorstate::spectral::steady_revolutions(psi);
+    let window = rotorstate::spectral::steady_revolutions(&unwrapped_azimuth(&r.sim)[..rows]);
     eprintln!(
         "predicted {predicted:.4e}, quantisation bound {quantisation:.4e}, window {window:?}"
     );
@@ -175,13 +189,28 @@ fn check_estimate(r: &Rig, est: &Record) {
     }
 }
 
-/// `identify arx` runs on the chain's estimate as on the simulation's truth: the estimate file
-/// carries the pitch beside the estimated flap, every sample is used. Not checked: the poles.
-/// ARX(2,2,1) at 500 Hz is no model of this rotor — on the true flapping it gives an unstable
-/// pair (ζ ≈ −0.07 at 4.7 Hz), so agreement of the two fits would prove nothing; a pole check
-/// needs the paper's §VII set-up (resampling to 175 Hz, ARX(4,2)), which the chain does not
-/// yet resample to.
+/// `identify arx --detrend` on the chain's estimate finds the transfer function from blade 1's
+/// pitch to the estimated flap that the simulation's truth predicts for it. Reference: at the
+/// multisine's lines 1..4/rev, `P(n) = F_d D_1j G_j(n)` from the truth's empirical transfer
+/// functions through the sensor and the designed filter (`predicted_line_response`) — not the
+/// truth's flap response `G_1(n)` itself, from which the estimate differs by 28 % at 1/rev to
+/// 150 % at 4/rev through the filter's approximation error and mode 2's spillover; the test
+/// asserts that difference too, so that matching `P` is no accident of `P ≈ G_1`.
+///
+/// Three tolerances, one per link:
+/// - the estimate file's own line response (DFT ratio over the same window) is `P` to 1 %, the
+///   rms check of `check_estimate` seen line by line;
+/// - ARX(4,4,1) on the noise-free truth reproduces `G_1` to 1 % (0.1 % seen): with the means
+///   removed the fit is exact when the model holds the dynamics;
+/// - ARX(4,4,1) on the chain's estimate reproduces the estimate's own line response to 5 %: a
+///   fourth-order model (the flap's pair and the spilled-over second mode's) of a response
+///   that also carries the filter's own poles and its start-up transient, from 10-bit data.
+///   Seen: 2.1–4.6 %; the same fit to an estimate from unquantised accelerations is within
+///   2.3 %, and higher orders do not close the gap at 4/rev (ARX(10,10,1): 1.5 %).
+///
+/// Every sample of the estimate is used.
 fn check_identify(r: &Rig, est: &Record) {
+    use num_complex::Complex64;
     let est_path = r.dir.path().join("est.parquet");
     let sim_path = r.dir.path().join("sim.parquet");
     let fit = |input: &Path, y: &str| -> serde_json::Value {
@@ -195,21 +224,86 @@ fn check_identify(r: &Rig, est: &Record) {
             "--u",
             "b1_pitch_rad",
             "--orders",
-            "2,2,1",
+            "4,4,1",
+            "--detrend",
             "--json",
         ])
     };
+    // H(e^{jωT}) = Σ b_i z^{−(nk+i)} / Σ a_i z^{−i} of the fitted model at ω = nΩ.
+    let response = |model: &serde_json::Value, n: usize| -> Complex64 {
+        let coefficients = |v: &serde_json::Value| -> Vec<f64> {
+            v.as_array()
+                .unwrap()
+                .iter()
+                .map(|c| c.as_f64().unwrap())
+                .collect()
+        };
+        let a = coefficients(&model["a"]);
+        let b = coefficients(&model["b"][0]);
+        let nk = model["nk"][0].as_u64().unwrap() as i32;
+        let ts = model["sample_time_s"].as_f64().unwrap();
+        let z_inv = Complex64::from_polar(1.0, -(n as f64) * OMEGA * ts);
+        let num: Complex64 = (b.iter().enumerate())
+            .map(|(i, c)| c * z_inv.powi(nk + i as i32))
+            .sum();
+        let den: Complex64 = (a.iter().enumerate())
+            .map(|(i, c)| c * z_inv.powi(i as i32))
+            .sum();
+        num / den
+    };
     let chain = fit(&est_path, "b1_q1_est");
     let truth = fit(&sim_path, "b1_q1");
-    eprintln!(
-        "ARX poles from the chain {}, from the truth {}",
-        chain["poles"], truth["poles"]
-    );
-    assert_eq!(chain["poles"].as_array().map(Vec::len), Some(2), "{chain}");
     assert!(
-        chain["samples"].as_u64().unwrap() + 2 >= est.rows() as u64,
+        chain["samples"].as_u64().unwrap() + 4 >= est.rows() as u64,
         "{chain}"
     );
+    let rows = est.rows();
+    let window = rotorstate::spectral::steady_revolutions(&unwrapped_azimuth(&r.sim)[..rows]);
+    let lines = [1, 2, 3, 4];
+    let (predicted, flap) =
+        prediction::predicted_line_response(&r.sim, 0.1, &lines, window.clone());
+    let psi = r.sim.column("azimuth_rad").unwrap();
+    let (q_est, pitch) = (
+        est.column("b1_q1_est").unwrap(),
+        est.column("b1_pitch_rad").unwrap(),
+    );
+    for (i, &n) in lines.iter().enumerate() {
+        let (p, g) = (predicted[i], flap[i]);
+        let own = prediction::line(q_est, psi, n, window.clone())
+            / prediction::line(pitch, psi, n, window.clone());
+        let (h_chain, h_truth) = (response(&chain, n), response(&truth, n));
+        let off = |h: Complex64, reference: Complex64| (h - reference).norm() / reference.norm();
+        eprintln!(
+            "{n}/rev: predicted {:.4e}∠{:.1}°; estimate off it {:.2} %; chain ARX {:.4e}∠{:.1}° off \
+             the estimate {:.2} %; truth ARX off G_1 {:.2} %; G_1 off the prediction {:.0} %",
+            p.norm(),
+            p.arg().to_degrees(),
+            100.0 * off(own, p),
+            h_chain.norm(),
+            h_chain.arg().to_degrees(),
+            100.0 * off(h_chain, own),
+            100.0 * off(h_truth, g),
+            100.0 * off(g, p)
+        );
+        assert!(
+            off(own, p) < 0.01,
+            "{n}/rev: estimate {own} vs predicted {p}"
+        );
+        assert!(
+            off(h_truth, g) < 0.01,
+            "{n}/rev: ARX of the truth {h_truth} vs {g}"
+        );
+        assert!(
+            off(h_chain, own) < 0.05,
+            "{n}/rev: chain ARX {h_chain} vs {own}"
+        );
+        if n > 1 {
+            assert!(
+                off(g, p) > 0.2,
+                "{n}/rev: the prediction {p} is the flap's own {g}"
+            );
+        }
+    }
 }
 
 #[test]

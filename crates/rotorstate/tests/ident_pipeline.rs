@@ -30,6 +30,7 @@ fn spec(model: IdentModel, ts: f64) -> IdentSpec {
         model,
         sample_time_s: Some(ts),
         rotor_speed_rad_s: None,
+        remove_means: false,
     }
 }
 
@@ -137,6 +138,67 @@ fn poles_of_a_known_second_order_model_are_its_analytic_ones() {
     for (p, want) in zip_eq(&r.parameters, [-1.5, 0.7, 1.0, 0.5]) {
         assert_relative_eq!(p.value, want, epsilon = 1e-9);
     }
+}
+
+#[test]
+fn removing_the_means_fits_the_motion_about_an_operating_point_exactly() {
+    // The model of the test above in periodic steady state under a two-tone input of whole
+    // periods over the record, its output sitting on an offset of 50 (several times its standard deviation) that the model cannot hold
+    // (a rotor's coning under gravity): the data's means are exactly the offset and 0, so
+    // with them removed the data obey the model without error and ARX finds it to rounding.
+    let (n, ts) = (400, 0.01);
+    let tone = |t: usize| {
+        let w = TAU * t as f64 / n as f64;
+        (5.0 * w).sin() + 0.5 * (17.0 * w).cos()
+    };
+    let total = 20 * n;
+    let u: Vec<f64> = (0..total).map(tone).collect();
+    let mut y = vec![0.0; total];
+    for t in 2..total {
+        y[t] = 1.5 * y[t - 1] - 0.7 * y[t - 2] + u[t - 1] + 0.5 * u[t - 2];
+    }
+    let offset: Vec<f64> = y[total - n..].iter().map(|v| v + 50.0).collect();
+    let record = Record::new(vec![
+        Series::new("y", offset),
+        Series::new("u", u[total - n..].to_vec()),
+    ])
+    .unwrap();
+    let model = || {
+        IdentModel::poly(
+            Family::Arx,
+            &[2, 2, 1],
+            signals("y", &["u"]),
+            PemOptions::default(),
+        )
+        .unwrap()
+    };
+    let mut s = spec(model(), ts);
+    s.remove_means = true;
+    let r = s.fit(&record).unwrap();
+    for (p, want) in zip_eq(&r.parameters, [-1.5, 0.7, 1.0, 0.5]) {
+        assert_relative_eq!(p.value, want, epsilon = 1e-8);
+    }
+    assert_relative_eq!(r.removed_means[0], 50.0, epsilon = 1e-9);
+    assert!(r.removed_means[1].abs() < 1e-12, "{:?}", r.removed_means);
+    assert!(r.warnings.is_empty(), "{:?}", r.warnings);
+    // The simulated output is in the record's unit, the offset added back: once its start
+    // from rest has decayed (|z| = 0.84 per sample, below 1e-15 after 200), it is the data.
+    let sim = r.simulation.as_ref().unwrap();
+    let data = record.column("y").unwrap();
+    for (got, want) in zip_eq(&sim[n / 2..], &data[n / 2..]) {
+        assert_relative_eq!(*got, *want, epsilon = 1e-8);
+    }
+    // Without: the offset is fitted, and the report says so.
+    let r = spec(model(), ts).fit(&record).unwrap();
+    let a1 = r.parameters[0].value;
+    assert!((a1 + 1.5).abs() > 1e-2, "a1 = {a1}");
+    assert!(
+        r.warnings
+            .iter()
+            .any(|w| w.contains("--detrend") && w.contains("output y")),
+        "{:?}",
+        r.warnings
+    );
 }
 
 #[test]
@@ -299,6 +361,7 @@ fn rigid_flap_in_hover_has_the_analytic_frequency_and_damping() {
         model,
         sample_time_s: None,
         rotor_speed_rad_s: None,
+        remove_means: false,
     }
     .fit(&record)
     .unwrap();

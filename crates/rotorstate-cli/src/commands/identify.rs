@@ -67,6 +67,11 @@ struct PolyArgs {
     /// middle of a response).
     #[arg(long, default_value_t = 0)]
     transient_samples: usize,
+    /// Subtract each column's mean before the fit, so the model describes the motion about the
+    /// operating point (the rotor's coning and collective) — MATLAB's `detrend(data, 0)`,
+    /// SIPPY's `centering='MeanVal'`. The simulation plot adds the output's mean back.
+    #[arg(long)]
+    detrend: bool,
     /// Rotor speed (`8 Hz`, `480 rpm`, or rad/s), to give the poles of a polynomial model per
     /// rev (PARX takes the speed from the azimuth).
     #[arg(long)]
@@ -174,6 +179,7 @@ fn fit_and_print(
         model,
         sample_time_s: Some(ts),
         rotor_speed_rad_s,
+        remove_means: poly.is_some_and(|p| p.detrend),
     };
     let report = spec.fit(&record).with_context(|| {
         let what = render::what(&spec.model);

@@ -60,6 +60,7 @@ pub fn json(r: &IdentReport) -> Value {
         "largest_pole": finite(r.largest_pole),
         "stable": r.stable,
         "warnings": r.warnings,
+        "removed_means": r.removed_means.iter().map(|m| finite(*m)).collect::<Vec<_>>(),
     });
     if let Some(o) = out.as_object_mut() {
         if let Some(rotor) = &r.rotor {
@@ -176,6 +177,13 @@ fn write_report(o: &mut String, r: &IdentReport) -> fmt::Result {
             }
             writeln!(o)?;
         }
+    }
+    if !r.removed_means.is_empty() {
+        let names = r.outputs.iter().take(1).chain(&r.inputs);
+        let means: Vec<String> = (names.zip(&r.removed_means))
+            .map(|(n, m)| format!("{n} {}", num(*m, 6)))
+            .collect();
+        writeln!(o, "means removed before the fit: {}", means.join(", "))?;
     }
     writeln!(
         o,

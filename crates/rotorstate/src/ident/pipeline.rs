@@ -130,6 +130,11 @@ pub struct IdentSpec {
     /// Rotor speed, rad/s, for the poles per rev of a polynomial model (the periodic models
     /// take it from the azimuth).
     pub rotor_speed_rad_s: Option<f64>,
+    /// Subtract each signal's mean before a polynomial or PARX fit (docs/model.md §6): the
+    /// model then describes the motion about the operating point — the coning and collective
+    /// of a trimmed rotor — rather than spending its parameters on a constant offset it has no
+    /// term for. The periodic coefficients carry their own constant term and ignore this.
+    pub remove_means: bool,
 }
 
 impl Fit<Record> for IdentSpec {
@@ -144,29 +149,87 @@ impl Fit<Record> for IdentSpec {
                 .map_err(|e| IdentError::Record(e.to_string()))?,
         };
         match &self.model {
-            IdentModel::Poly { spec, signals } => {
-                poly_report(record, ts, spec, signals, self.rotor_speed_rad_s)
-            }
+            IdentModel::Poly { spec, signals } => poly_report(
+                record,
+                ts,
+                spec,
+                signals,
+                self.rotor_speed_rad_s,
+                self.remove_means,
+            ),
             IdentModel::Parx {
                 orders,
                 form,
                 signals,
                 azimuth,
-            } => parx_report(record, ts, orders, *form, signals, azimuth),
+            } => parx_report(
+                record,
+                ts,
+                orders,
+                *form,
+                signals,
+                azimuth,
+                self.remove_means,
+            ),
             IdentModel::Periodic(p) => periodic_report(record, ts, p),
         }
     }
 }
 
-/// The input–output data of `signals` in `record`.
-fn io_data(record: &Record, ts: f64, s: &Signals) -> Result<IoData, IdentError> {
-    let y = column(record, &s.output)?.to_vec();
-    let u = s
+/// The input–output data of `signals` in `record`, with each signal's mean removed when
+/// `remove_means` ([`crate::numerics::remove_mean`]); also the means removed (output first,
+/// then the inputs in order; empty when none were).
+fn io_data(
+    record: &Record,
+    ts: f64,
+    s: &Signals,
+    remove_means: bool,
+) -> Result<(IoData, Vec<f64>), IdentError> {
+    let mut y = column(record, &s.output)?.to_vec();
+    let mut u = s
         .inputs
         .iter()
         .map(|c| Ok(column(record, c)?.to_vec()))
         .collect::<Result<Vec<_>, IdentError>>()?;
-    IoData::new(vec![y], u, ts, vec![s.output.clone()], s.inputs.clone())
+    let means = if remove_means {
+        let signals = std::iter::once(&mut y).chain(u.iter_mut());
+        signals.map(|x| crate::numerics::remove_mean(x)).collect()
+    } else {
+        Vec::new()
+    };
+    let data = IoData::new(vec![y], u, ts, vec![s.output.clone()], s.inputs.clone())?;
+    Ok((data, means))
+}
+
+/// A signal whose mean exceeds this many standard deviations is fitted about an offset
+/// ([`offset_warning`]).
+const OFFSET_STANDARD_DEVIATIONS: f64 = 1.0;
+
+/// A warning when the output of a fit without mean removal sits on an offset larger than its
+/// own variation ([`OFFSET_STANDARD_DEVIATIONS`]): the polynomial models have no constant
+/// term, so their parameters are spent on the offset (a rotor's coning, its collective).
+fn offset_warning(data: &IoData, signals: &Signals) -> Option<String> {
+    let y = data.y(0);
+    let n = y.len().max(1) as f64;
+    let mean = y.iter().sum::<f64>() / n;
+    let sd = (y.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n).sqrt();
+    (mean.abs() > OFFSET_STANDARD_DEVIATIONS * sd).then(|| {
+        format!(
+            "the output {} has mean {mean:.4e}, {:.1} times its standard deviation, and the \
+             model has no constant term: it fits the offset; remove the means (identify \
+             --detrend) to fit the motion about the operating point",
+            signals.output,
+            mean.abs() / sd
+        )
+    })
+}
+
+/// The simulated output in the record's unit: the removed output mean (`means[0]`) added back.
+fn about_the_record(mut simulation: Vec<f64>, means: &[f64]) -> Vec<f64> {
+    if let Some(&y_mean) = means.first() {
+        simulation.iter_mut().for_each(|v| *v += y_mean);
+    }
+    simulation
 }
 
 fn poly_report(
@@ -175,8 +238,9 @@ fn poly_report(
     spec: &ModelSpec,
     signals: &Signals,
     omega: Option<f64>,
+    remove_means: bool,
 ) -> Result<IdentReport, IdentError> {
-    let data = io_data(record, ts, signals)?;
+    let (data, means) = io_data(record, ts, signals, remove_means)?;
     let fitted = spec.fit(&data)?;
     let validation = validate(&fitted.model, &data, VALIDATION_LAGS)?;
     let simulation = fitted.model.simulate(&data.inputs())?;
@@ -213,8 +277,15 @@ fn poly_report(
         largest_pole: fitted.largest_pole,
         stable: fitted.is_stable(),
         rotor: None,
-        warnings: fitted.warnings(),
-        simulation: Some(simulation),
+        warnings: (fitted.warnings().into_iter())
+            .chain(
+                (!remove_means)
+                    .then(|| offset_warning(&data, signals))
+                    .flatten(),
+            )
+            .collect(),
+        simulation: Some(about_the_record(simulation, &means)),
+        removed_means: means,
         model: FittedModel::Poly {
             model: fitted.model,
             search: fitted.search,
@@ -261,8 +332,9 @@ fn parx_report(
     form: ParxForm,
     signals: &Signals,
     azimuth: &AzimuthSource,
+    remove_means: bool,
 ) -> Result<IdentReport, IdentError> {
-    let data = io_data(record, ts, signals)?;
+    let (data, means) = io_data(record, ts, signals, remove_means)?;
     let rotor = RotorAzimuth::from_record(record, azimuth, ts)?;
     let fit = parx(&data, &rotor.psi, orders, form)?;
     let (y, u) = (data.y(0), data.inputs());
@@ -324,6 +396,9 @@ fn parx_report(
     if largest_pole >= 1.0 {
         warnings.push(unstable_warning(Family::Parx, largest_pole, what));
     }
+    if !remove_means {
+        warnings.extend(offset_warning(&data, signals));
+    }
     let names = parx_names(&fit);
     let values: Vec<f64> = fit.coefficients.iter().flatten().copied().collect();
     Ok(IdentReport {
@@ -342,7 +417,8 @@ fn parx_report(
             revolutions: rotor.revolutions,
         }),
         warnings,
-        simulation: Some(simulation),
+        simulation: Some(about_the_record(simulation, &means)),
+        removed_means: means,
         model: FittedModel::Parx(fit),
     })
 }
@@ -492,6 +568,7 @@ fn periodic_report(record: &Record, ts: f64, p: &PeriodicBlade) -> Result<IdentR
         }),
         warnings,
         simulation: None,
+        removed_means: Vec::new(),
         model: FittedModel::Periodic {
             blade: p.blade,
             fit,

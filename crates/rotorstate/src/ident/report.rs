@@ -161,9 +161,12 @@ pub struct IdentReport {
     /// Doubts a reader must see (one sentence each, without a `warning:` prefix).
     pub warnings: Vec<String>,
     /// The model's output simulated from the inputs alone over the record (the same samples
-    /// as the output column), for the polynomial models and PARX; `None` for the periodic
-    /// coefficients.
+    /// as the output column, in its unit: a removed output mean is added back), for the
+    /// polynomial models and PARX; `None` for the periodic coefficients.
     pub simulation: Option<Vec<f64>>,
+    /// The means removed before the fit ([`IdentSpec::remove_means`](super::IdentSpec)):
+    /// the output's, then each input's, in their units; empty when none were removed.
+    pub removed_means: Vec<f64>,
     /// The model.
     pub model: FittedModel,
 }

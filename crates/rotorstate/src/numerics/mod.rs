@@ -85,6 +85,20 @@ pub fn check_revolutions(azimuth: &[f64], what: &str) -> Result<f64, ShortRecord
     }
 }
 
+/// Subtract the mean `x̄ = Σ xᵢ / n` from every sample in place and return `x̄` (in the unit of
+/// the samples; 0 for an empty slice) — removing a signal's operating point before a linear
+/// fit (docs/model.md §6), as MATLAB's `detrend(x, 0)`.
+pub fn remove_mean(x: &mut [f64]) -> f64 {
+    if x.is_empty() {
+        return 0.0;
+    }
+    let mean = x.iter().sum::<f64>() / x.len() as f64;
+    for v in x.iter_mut() {
+        *v -= mean;
+    }
+    mean
+}
+
 /// Largest number of harmonics (n/rev lines, harmonics of a fit, of an objective or of a filter's
 /// error report) any computation accepts. The blade models carry a handful of modes below
 /// 10/rev; a thousand harmonics bound the work (and the output) far above anything meaningful.
@@ -276,6 +290,17 @@ impl LinearTable {
 mod tests {
     use super::*;
     use approx::assert_relative_eq;
+
+    #[test]
+    fn remove_mean_leaves_a_zero_mean_signal_and_returns_the_mean() {
+        // Worked by hand: (1 + 2 + 3 + 6)/4 = 3.
+        let mut x = [1.0, 2.0, 3.0, 6.0];
+        assert_relative_eq!(remove_mean(&mut x), 3.0, epsilon = 1e-15);
+        for (got, want) in x.iter().zip([-2.0, -1.0, 0.0, 3.0]) {
+            assert_relative_eq!(*got, want, epsilon = 1e-15);
+        }
+        assert_relative_eq!(remove_mean(&mut []), 0.0);
+    }
 
     #[test]
     fn bounded_svd_refuses_non_finite_entries_instead_of_spinning() {

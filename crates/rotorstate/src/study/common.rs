@@ -145,8 +145,9 @@ pub(crate) fn unwrap(psi: &[f64]) -> Vec<f64> {
 
 /// Mean-removed copy.
 pub(crate) fn detrend(v: &[f64]) -> Vec<f64> {
-    let m = v.iter().sum::<f64>() / v.len().max(1) as f64;
-    v.iter().map(|x| x - m).collect()
+    let mut d = v.to_vec();
+    crate::numerics::remove_mean(&mut d);
+    d
 }
 
 /// Variance (mean-removed).
