@@ -10,6 +10,7 @@
 //! the roots of `p_0 zⁿ + p_1 zⁿ⁻¹ + … + p_n`, so the same slice serves both readings; a
 //! polynomial is *stable* when all those roots lie strictly inside the unit circle.
 
+pub mod butterworth;
 mod discretise;
 mod error;
 pub mod poly;
@@ -17,6 +18,7 @@ mod sos;
 mod ss;
 mod tf;
 
+pub use butterworth::{Biquad, Butterworth, FilterState};
 pub use discretise::{discretise, Discretisation};
 pub use error::LtiError;
 pub use poly::{

@@ -19,8 +19,8 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 
-use super::filter::{Butterworth, FilterState};
 use super::params::{AdcSpec, MeasurementSpec};
+use crate::lti::{Butterworth, FilterState};
 
 /// Quantise an acceleration `a` (m/s²) through the ADC; returns the reconstructed acceleration
 /// and whether the voltage was outside `[−V_fs, V_fs)` (saturated).
@@ -147,11 +147,7 @@ impl MeasurementChain {
                 clean[i] = y0[i] * (1.0 + u) - y1[i] * u;
             }
         } else {
-            let (l2, l1, l0) = (
-                0.5 * u * (u + 1.0),
-                -u * (u + 2.0),
-                0.5 * (u + 1.0) * (u + 2.0),
-            );
+            let [l2, l1, l0] = crate::spectral::lagrange3(u);
             for i in 0..c {
                 clean[i] = l2 * y2[i] + l1 * y1[i] + l0 * y0[i];
             }

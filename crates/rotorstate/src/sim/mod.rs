@@ -29,7 +29,6 @@
 //! ```
 
 mod error;
-pub mod filter;
 pub mod integrator;
 mod kernel;
 pub mod measurement;

@@ -79,6 +79,21 @@ pub enum SpectralError {
     /// Too few 1/rev pulses or not strictly increasing pulse times.
     #[error("pulse times: {0}")]
     Pulses(String),
+    /// A column of a record holds a NaN or infinite sample.
+    #[error(
+        "column {column} has {value} at row {row}: fill or cut the record first (a lost frame?)"
+    )]
+    NotFiniteColumn {
+        /// The column.
+        column: String,
+        /// Row, from 0.
+        row: usize,
+        /// The value found.
+        value: f64,
+    },
+    /// The record cannot be used (no uniform `time_s`, columns of different lengths).
+    #[error(transparent)]
+    Record(crate::record::RecordError),
     /// The azimuth record does not cover a single whole revolution.
     #[error(
         "azimuth spans {span_rad} rad, less than one whole revolution between multiples of 2π"

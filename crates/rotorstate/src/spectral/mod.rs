@@ -9,6 +9,7 @@
 mod azimuth;
 mod error;
 mod quantity;
+mod resample;
 mod welch;
 mod window;
 
@@ -18,6 +19,10 @@ pub use azimuth::{
 };
 pub use error::SpectralError;
 pub use quantity::{peaks, Quantity, SpectrumColumn};
+pub(crate) use resample::lagrange3;
+pub use resample::{
+    ResampleReport, ResampleSpec, Resampled, DEFAULT_CUTOFF_FRACTION, DEFAULT_ORDER, MAX_ORDER,
+};
 pub use welch::{CrossSpectra, Detrend, Scaling, WelchPlan, WelchSpec};
 pub use window::Window;
 

@@ -1,5 +1,6 @@
-//! Digital Butterworth low-pass filters as cascaded second-order sections (the anti-alias filter
-//! of the measurement chain, docs/model.md §2).
+//! Digital Butterworth low-pass filters as cascaded second-order sections: the anti-alias filter
+//! of the measurement chain (docs/model.md §2.1) and of resampling (docs/model.md §7.4), run
+//! forward, or forward and backward for zero phase.
 //!
 //! Design: the analog Butterworth prototype of order `n` (poles `e^{iπ(2k+n−1)/(2n)}`), scaled to
 //! the pre-warped cut-off `W = tan(π f_c/f_s)` and mapped by the bilinear transform, so the
@@ -131,6 +132,28 @@ impl FilterState {
             v = y;
         }
         v
+    }
+}
+
+impl Butterworth {
+    /// Zero-phase filtering of a whole signal: forward, then backward over the result, each
+    /// pass started settled on its first sample ([`FilterState::settle`]), so a constant passes
+    /// unchanged and there is no start-up step. The response is `|H(e^{jωT})|²` with no phase
+    /// — scipy's `sosfiltfilt(sos, x, padtype=None)`. Units are those of `x`.
+    pub fn forward_backward(&self, x: &[f64]) -> Vec<f64> {
+        let pass = |input: &mut dyn Iterator<Item = f64>, first: f64| -> Vec<f64> {
+            let mut state = FilterState::new(self);
+            state.settle(self, first);
+            input.map(|v| state.process(self, v)).collect()
+        };
+        let Some(&first) = x.first() else {
+            return Vec::new();
+        };
+        let forward = pass(&mut x.iter().copied(), first);
+        let last = forward[forward.len() - 1];
+        let mut out = pass(&mut forward.iter().rev().copied(), last);
+        out.reverse();
+        out
     }
 }
 
