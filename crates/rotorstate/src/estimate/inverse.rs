@@ -567,20 +567,14 @@ impl InverseFilter {
                 ]
             })
             .collect();
+        // `s = ±√λ_k` of every eigenvalue: a complex λ comes with its conjugate, whose roots
+        // are the conjugates of λ's, so the 2K roots are listed once each.
         let det_roots: Vec<PoleReport> = model
-            .roots
+            .lambda
             .iter()
-            .flat_map(|&(s, w)| {
-                [
-                    PoleReport {
-                        re: s * omega,
-                        im: w * omega,
-                    },
-                    PoleReport {
-                        re: -s * omega,
-                        im: -w * omega,
-                    },
-                ]
+            .flat_map(|l| {
+                let r = l.sqrt() * omega;
+                [r, -r].map(|s| PoleReport { re: s.re, im: s.im })
             })
             .collect();
         let pairs: Vec<(Complex64, Complex64)> = factors

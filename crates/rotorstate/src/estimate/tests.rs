@@ -124,28 +124,57 @@ fn inverse_filter_k1_is_the_papers_closed_form() {
 
 #[test]
 fn det_roots_from_the_eigenproblem_are_roots_of_the_cofactor_determinant() {
-    let blade = bl_blade(3);
-    let r = blade.radius;
-    let spec = InverseFilterSpec::new(
-        3,
-        vec![0.2 * r, 0.55 * r, 0.95 * r],
-        AlphaSpec::Given(2.0),
-        4,
-        4000.0,
-    );
-    let f = spec.design(&blade).unwrap();
-    let det = f.det_polynomial();
-    assert_eq!(det.degree(), Some(6));
-    let scale = det
-        .coefficients()
-        .iter()
-        .enumerate()
-        .map(|(k, c)| c.abs() * 27f64.powi(k as i32))
-        .fold(0.0, f64::max);
-    for p in &f.report().det_roots {
-        let v = det.eval(Complex64::new(p.re, p.im));
-        assert!(v.norm() < 1e-9 * scale, "det D_K at root {p:?} = {v}");
+    // Each listed root is a root of det D_K computed by cofactors, and the 2K listed are
+    // distinct, so they are all of its 2K roots — off-axis ones with their conjugates (the
+    // hingeless 1 m rotor at 1200 rpm with sensors at 0.5 R and 0.9 R has λ complex).
+    let hingeless = crate::scenario::Config::from_toml(
+        "[rotor]\nblades = 4\nradius = 1.0\nhinge_offset = 0.1\nroot_cutout = 0.1\n\
+         chord = 0.08\nlift_slope = 5.73\ntwist = \"-8 deg\"\nspeed = \"1200 rpm\"\n\
+         [blade]\nroot = \"cantilever\"\nmodes = 3\nmass_per_length = 0.8\n\
+         flap_stiffness = 60.0\ndamping_ratio = 0.01\nelements = 40\n\
+         [sensors]\nstations = [0.5, 0.9]\n",
+    )
+    .unwrap()
+    .check()
+    .unwrap();
+    let hingeless = hingeless.blade.modes_at(hingeless.rotor.speed()).unwrap();
+    let mut off_axis = 0;
+    for stations in [vec![0.2, 0.55, 0.95], vec![0.3, 0.7], vec![0.5, 0.9]] {
+        let k = stations.len();
+        let blade = if stations == [0.5, 0.9] {
+            hingeless.clone()
+        } else {
+            bl_blade(k)
+        };
+        let r = blade.radius;
+        let x = stations.iter().map(|s| s * r).collect();
+        let spec = InverseFilterSpec::new(k, x, AlphaSpec::Given(2.0), 4, 4000.0);
+        let f = spec.design(&blade).unwrap();
+        let det = f.det_polynomial();
+        assert_eq!(det.degree(), Some(2 * k));
+        let scale = det
+            .coefficients()
+            .iter()
+            .enumerate()
+            .map(|(k, c)| c.abs() * 27f64.powi(k as i32))
+            .fold(0.0, f64::max);
+        let roots: Vec<Complex64> = (f.report().det_roots.iter())
+            .map(|p| Complex64::new(p.re, p.im))
+            .collect();
+        assert_eq!(roots.len(), 2 * k);
+        for (i, p) in roots.iter().enumerate() {
+            let v = det.eval(*p);
+            assert!(v.norm() < 1e-9 * scale, "det D_K at root {p} = {v}");
+            for q in &roots[i + 1..] {
+                assert!(
+                    (p - q).norm() > 1e-6 * p.norm(),
+                    "{p} listed twice: {roots:?}"
+                );
+            }
+            off_axis += usize::from(p.re.abs() > 1e-9 * p.norm() && p.im.abs() > 1e-9 * p.norm());
+        }
     }
+    assert_eq!(off_axis, 4, "the hingeless pair's four off-axis roots");
 }
 
 #[test]
