@@ -84,6 +84,9 @@ pub fn channels_json(r: &ChannelsReport, sync: Option<&SyncSummary>) -> Value {
         "unexpected_words": r.counts.unexpected,
         "ramp_jumps": r.ramp.as_ref().map(|r| r.jump_count),
         "ramp_lost_samples": r.ramp.as_ref().map(|r| r.lost_samples),
+        "ramp_jumps_at_samples": r.ramp.as_ref().map(|r| r.jumps.iter().map(|j| j.sample).collect::<Vec<_>>()),
+        "gap_rows": r.gap_rows,
+        "gaps": r.gaps.iter().map(|g| json!({"time_s": g.time_s, "rows": g.rows})).collect::<Vec<_>>(),
         "rotor_speed_hz": r.rotor_speed_hz,
         "carriage_speed_m_s": r.carriage.map(|c| c.speed),
         "mapped": r.mapped.iter().map(|c| json!({"id": c.id, "name": c.name, "unit": c.unit})).collect::<Vec<_>>(),
@@ -131,11 +134,28 @@ pub fn channels_text(
         Some(r) if r.jumps.is_empty() => writeln!(s, "ramp channel: no jumps — no telemetry lost"),
         Some(r) => writeln!(
             s,
-            "ramp channel: {} jump(s) — telemetry lost there",
-            r.jump_count
+            "ramp channel: {} jump(s), {} sample(s) lost",
+            r.jump_count, r.lost_samples
         ),
         None => writeln!(s, "no ramp channel in the map: lost data cannot be checked"),
     };
+    /// Gaps listed one by one in the text (all are in the JSON).
+    const LISTED: usize = 10;
+    for g in r.gaps.iter().take(LISTED) {
+        let _ = writeln!(
+            s,
+            "  telemetry lost at t = {:.4} s: {} row(s) of NaN keep the later rows at their time",
+            g.time_s, g.rows
+        );
+    }
+    if r.gaps.len() > LISTED {
+        let more = r.gaps.len() - LISTED;
+        let _ = writeln!(
+            s,
+            "  … and {more} more gap(s), {} rows of NaN in all",
+            r.gap_rows
+        );
+    }
     if let Some(f) = r.rotor_speed_hz {
         let rpm = f * 60.0;
         let _ = writeln!(

@@ -27,7 +27,7 @@ use super::error::DaqError;
 use super::format::FrameFormat;
 use super::signals::{
     CarriageTracker, PulseDetector, RampCheck, RampReport, RampStats, RampTracker,
-    POSITION_PULSE_SPACING,
+    MAX_LISTED_JUMPS, POSITION_PULSE_SPACING,
 };
 use super::sync::{Frame, FrameSink, FrameSynchronizer, SyncSettings, SyncSummary};
 use super::tagged::{
@@ -130,6 +130,12 @@ pub struct ChannelsReport {
     pub frames: Option<u64>,
     /// The ramp's verdict on lost telemetry, when the map has a ramp channel.
     pub ramp: Option<RampReport>,
+    /// Where the output holds rows of NaN for telemetry the ramp says was lost and no row
+    /// accounts for (tagged words: the card drops whole scans), so that later rows keep their
+    /// true time; the first [`MAX_LISTED_JUMPS`].
+    pub gaps: Vec<TelemetryGap>,
+    /// Rows of NaN inserted for lost telemetry, in all.
+    pub gap_rows: u64,
     /// 1/rev pulses found, when the map has a usable `one-per-rev` channel.
     pub pulses: Option<u64>,
     /// Mean rotor speed from the 1/rev pulses, Hz (two pulses or more).
@@ -142,6 +148,15 @@ pub struct ChannelsReport {
     pub columns: Vec<String>,
     /// The doubts, in the order they arose.
     pub warnings: Vec<ChannelsWarning>,
+}
+
+/// Telemetry lost inside a record: rows of NaN stand for it in the output.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TelemetryGap {
+    /// Time of the first lost row, s.
+    pub time_s: f64,
+    /// Rows lost.
+    pub rows: u64,
 }
 
 /// Where a [`ChannelsRun`] puts its rows.
@@ -373,6 +388,12 @@ struct Scans {
     ready: Vec<f64>,
     warnings: Vec<ChannelsWarning>,
     told: usize,
+    /// Row of the last ramp sample.
+    last_ramp_row: Option<u64>,
+    /// Where rows of NaN stand for lost telemetry (the first [`MAX_LISTED_JUMPS`]).
+    gaps: Vec<TelemetryGap>,
+    /// Rows of NaN inserted in all.
+    gap_rows: u64,
 }
 
 impl Scans {
@@ -438,16 +459,28 @@ impl Scans {
             ready: Vec::new(),
             warnings: Vec::new(),
             told: 0,
+            last_ramp_row: None,
+            gaps: Vec::new(),
+            gap_rows: 0,
         })
     }
 
-    /// One scan: a code per slot, [`MISSING_CODE`] where the word is missing.
+    /// One scan: a code per slot, [`MISSING_CODE`] where the word is missing. A jump of the
+    /// ramp that rows already account for (incomplete scans, lost PCM frame periods) adds
+    /// nothing; the samples it says were lost beyond them become rows of NaN first, so every
+    /// later row keeps its true time (docs/model.md §8.4).
     fn scan(&mut self, scan: &[u16]) {
         let present = |s: Option<usize>| s.map(|s| scan[s]).filter(|&c| c != MISSING_CODE);
-        let k = self.k;
         if let (Some(r), Some(c)) = (&mut self.ramp, present(self.ramp_slot)) {
-            r.push(c);
+            let lost = r.push(c).map_or(0, |j| j.lost_samples);
+            let rows_between = self.last_ramp_row.map_or(0, |r| self.k - r - 1);
+            let unseen = lost.saturating_sub(rows_between);
+            if unseen > 0 {
+                self.lost_rows(unseen);
+            }
+            self.last_ramp_row = Some(self.k);
         }
+        let k = self.k;
         if let (Some(t), Some(c)) = (&mut self.carriage, present(self.carriage_slot)) {
             if let Some(s) = t.push(k, c) {
                 self.carriage_sum += s.speed;
@@ -463,6 +496,27 @@ impl Scans {
         for (i, (c, s)) in self.mapped.iter().enumerate() {
             self.row[offset + i] = c.from_code(scan[*s]);
         }
+        self.finish_row(pulse_at);
+    }
+
+    /// `n` rows of telemetry the ramp says were lost: their times, NaN in every channel.
+    fn lost_rows(&mut self, n: u64) {
+        if self.gaps.len() < MAX_LISTED_JUMPS {
+            let time_s = self.k as f64 / self.fs;
+            self.gaps.push(TelemetryGap { time_s, rows: n });
+        }
+        self.gap_rows += n;
+        let offset = 1 + usize::from(self.azimuth.is_some());
+        for _ in 0..n {
+            self.row[0] = self.k as f64 / self.fs;
+            self.row[offset..].fill(f64::NAN);
+            self.finish_row(None);
+        }
+    }
+
+    /// The row in `self.row` is complete: count it and pass it on (through the azimuth, when
+    /// there is one), with the time of a 1/rev pulse found in it.
+    fn finish_row(&mut self, pulse_at: Option<f64>) {
         self.k += 1;
         match &mut self.azimuth {
             Some(az) => {
@@ -692,6 +746,8 @@ impl ChannelsRun {
             counts,
             frames,
             ramp,
+            gaps: scans.gaps,
+            gap_rows: scans.gap_rows,
             pulses,
             rotor_speed_hz,
             carriage: (scans.carriage_n > 0).then(|| CarriageSummary {

@@ -46,7 +46,7 @@ pub use channel_map::{
 pub use channels::{
     channels_of_pcm, channels_of_words, CarriageSummary, ChannelCount, ChannelsError,
     ChannelsReport, ChannelsRun, ChannelsSink, ChannelsSpec, ChannelsWarning, FrameFeed,
-    RecordCollector, Survey, BLOCK_ROWS, PCM_FIRST_CHANNEL,
+    RecordCollector, Survey, TelemetryGap, BLOCK_ROWS, PCM_FIRST_CHANNEL,
 };
 pub use error::DaqError;
 pub use format::{

@@ -168,13 +168,11 @@ pub struct RampTracker {
 }
 
 impl RampTracker {
-    /// Take the next code of the ramp channel.
-    pub fn push(&mut self, code: u16) {
+    /// Take the next code of the ramp channel; the jump it ends, if it ends one.
+    pub fn push(&mut self, code: u16) -> Option<RampJump> {
         let i = self.index;
         self.index += 1;
-        let Some(prev) = self.last.replace(code) else {
-            return;
-        };
+        let prev = self.last.replace(code)?;
         let mut d = f64::from(code) - f64::from(prev);
         let across_reset = d < -self.span / 2.0;
         let tol = if across_reset {
@@ -184,19 +182,22 @@ impl RampTracker {
         } else {
             self.tolerance
         };
-        if (d - self.step).abs() > tol {
-            let lost = ((d / self.step).round() - 1.0).max(0.0) as u64;
-            self.jump_count += 1;
-            self.lost_samples += lost;
-            if self.report_jumps.len() < MAX_LISTED_JUMPS {
-                self.report_jumps.push(RampJump {
-                    sample: i,
-                    jump: d,
-                    lost_samples: lost,
-                    across_reset,
-                });
-            }
+        if !((d - self.step).abs() > tol) {
+            return None;
         }
+        let lost = ((d / self.step).round() - 1.0).max(0.0) as u64;
+        self.jump_count += 1;
+        self.lost_samples += lost;
+        let jump = RampJump {
+            sample: i,
+            jump: d,
+            lost_samples: lost,
+            across_reset,
+        };
+        if self.report_jumps.len() < MAX_LISTED_JUMPS {
+            self.report_jumps.push(jump);
+        }
+        Some(jump)
     }
 
     /// The report.
@@ -229,7 +230,7 @@ pub fn ramp_jumps(codes: &[u16], check: RampCheck) -> Result<RampReport, DaqErro
     }
     let mut t = stats.tracker(check)?;
     for &c in codes {
-        t.push(c);
+        let _ = t.push(c);
     }
     Ok(t.finish())
 }

@@ -126,6 +126,52 @@ fn tagged_words_come_back_as_the_record_within_half_a_code_under_the_projects_na
 }
 
 #[test]
+fn scans_the_card_dropped_come_back_as_nan_rows_at_their_true_time() {
+    // The recording of `tagged()` with the 30 scans of rows 200..230 cut out (the card lost
+    // them): the ramp rises 31 steps across the cut, so 30 rows of NaN stand in for them and
+    // every row keeps its time k/200 s, with the values after the cut those of the truth.
+    let card = BufferCard {
+        mask: ChannelMask::from_channels([2, 3, 7, 10]).unwrap(),
+        divide: 1,
+        first_channel: 1,
+    };
+    let (words, _) = tagged_recording(&record(), &spec().map, &card, 44).unwrap();
+    let per_scan = words.len() / 450;
+    assert_eq!(per_scan * 450, words.len());
+    let cut: Vec<u16> = [&words[..200 * per_scan], &words[230 * per_scan..]].concat();
+    let (out, report) = channels_of_words(&spec(), &cut).unwrap();
+    assert_eq!(report.counts.scans, 420);
+    assert_eq!(out.rows(), 450);
+    assert_eq!(report.gap_rows, 30);
+    assert_eq!(report.gaps.len(), 1);
+    assert!(
+        (report.gaps[0].time_s - 1.0).abs() < 1e-12,
+        "{:?}",
+        report.gaps
+    );
+    assert_eq!(report.ramp.as_ref().map(|r| r.lost_samples), Some(30));
+    for (k, t) in out.column("time_s").unwrap().iter().enumerate() {
+        assert!((t - k as f64 / 200.0).abs() < 1e-12, "row {k}: {t}");
+    }
+    let truth = record();
+    let half_code = 0.5 * VOLTS_PER_CODE * 20.0 * (1.0 + 1e-12);
+    let acc = out.column("b1_acc1_mps2").unwrap();
+    for (k, (v, t)) in acc
+        .iter()
+        .zip(truth.column("b1_acc1_mps2").unwrap())
+        .enumerate()
+    {
+        if (200..230).contains(&k) {
+            assert!(v.is_nan(), "row {k}: {v}");
+        } else {
+            assert!((v - t).abs() <= half_code, "row {k}: {v} vs {t}");
+        }
+    }
+    let speed = report.rotor_speed_hz.unwrap();
+    assert!((speed - 10.3 / TAU).abs() < 1e-3 * speed, "{speed}");
+}
+
+#[test]
 fn pcm_frames_give_the_same_rows_as_tagged_words_and_lost_frames_become_nan_rows() {
     let (tagged, _) = tagged();
     let format = FrameFormat::prdl();
