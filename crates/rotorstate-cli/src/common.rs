@@ -6,7 +6,10 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use rotorstate::config::units::format_number;
+use rotorstate::blade::BladeModes;
+use rotorstate::config::units::{format_number, positive_at_most, rotor_speed};
+use rotorstate::estimate::{AlphaSpec, ErrorMetric};
+use rotorstate::record::{Record, META_CONFIG};
 use rotorstate::scenario::{Config, Setup};
 use rotorstate_io::config::{load, Source};
 
@@ -51,6 +54,25 @@ impl ConfigArgs {
         Ok(rotorstate_io::config::merged_text(source, &self.overrides)?)
     }
 
+    /// The configuration named by `--preset` or `--config`, else the one embedded in the
+    /// `record` read from `file` ([`META_CONFIG`]), with the overrides; and its TOML text after
+    /// them (what travels with an output made from the record).
+    pub fn or_embedded(&self, record: &Record, file: &Path) -> Result<(Config, String)> {
+        if self.preset.is_some() || self.config.is_some() {
+            let (_, merged) = self.merged_text("")?;
+            return Ok((self.load("")?, merged));
+        }
+        let text = record.metadata.get(META_CONFIG).with_context(|| {
+            format!(
+                "{} carries no configuration; give --preset or --config for the nominal blade",
+                file.display()
+            )
+        })?;
+        let context = "the configuration embedded in the input";
+        let merged = rotorstate::scenario::merged_toml(text, &self.overrides).context(context)?;
+        Ok((Config::from_toml(&merged).context(context)?, merged))
+    }
+
     /// The checked configuration.
     pub fn setup(&self, default_preset: &str) -> Result<Setup> {
         let name = match self.source(default_preset) {
@@ -59,6 +81,62 @@ impl ConfigArgs {
         };
         self.load(default_preset)?.check().with_context(|| name)
     }
+}
+
+/// The inverse filter's design rule, shared by `design-filter` and `estimate`:
+/// `--error-bound E [--metric M] | --alpha A`, at harmonics `--harmonics H`.
+#[derive(Args, Debug, Clone)]
+pub struct DesignRuleArgs {
+    /// Approximation-error bound E of the design rule: the largest α with error ≤ E at every
+    /// harmonic 1..H (inverse filter).
+    #[arg(long, default_value_t = 0.05, conflicts_with = "alpha")]
+    pub error_bound: f64,
+    /// The error the bound applies to: magnitude (the paper's ε = |1 − |g||) or complex
+    /// (|F D_K − I| = |g − 1|, phase included).
+    #[arg(long, default_value = "magnitude")]
+    pub metric: ErrorMetric,
+    /// A given degree of stability α instead, per rev (α/Ω) — the value `design-filter` prints.
+    #[arg(long)]
+    pub alpha: Option<f64>,
+    /// Harmonics 1..H at which the error is bounded and reported (and of the harmonic
+    /// estimator).
+    #[arg(long, default_value_t = 8)]
+    pub harmonics: usize,
+}
+
+/// Largest degree of stability α/Ω accepted by `--alpha`, per rev: a filter pole a thousand
+/// times faster than the rotor is far beyond any useful design.
+const MAX_ALPHA_PER_REV: f64 = 1e3;
+
+impl DesignRuleArgs {
+    /// α given (`--alpha` per rev times the rotor `speed`, rad/s) or by the error bound.
+    pub fn alpha(&self, speed: f64) -> Result<AlphaSpec> {
+        Ok(match self.alpha {
+            Some(per_rev) => AlphaSpec::Given(
+                positive_at_most(per_rev, "--alpha", "per rev", MAX_ALPHA_PER_REV)? * speed,
+            ),
+            None => AlphaSpec::ErrorBound {
+                bound: self.error_bound,
+                metric: self.metric,
+            },
+        })
+    }
+}
+
+/// The configuration (`default_preset` when none is named), the rotor speed (rad/s) and the
+/// blade's modes at that speed.
+pub fn nominal(
+    config: &ConfigArgs,
+    speed: &SpeedArg,
+    default_preset: &str,
+) -> Result<(Setup, f64, BladeModes)> {
+    let setup = config.setup(default_preset)?;
+    let omega = speed.or(setup.rotor.speed())?;
+    let modes = setup
+        .blade
+        .modes_at(omega)
+        .with_context(|| format!("computing blade modes at {}", speed.source(omega)))?;
+    Ok((setup, omega, modes))
 }
 
 /// `--omega SPEED`: evaluate at another rotor speed.
@@ -73,7 +151,7 @@ impl SpeedArg {
     /// The speed given, or `default` (rad/s).
     pub fn or(&self, default: f64) -> Result<f64> {
         match &self.omega {
-            Some(t) => parse_speed(t, "--omega"),
+            Some(t) => Ok(rotor_speed(t, "--omega")?),
             None => Ok(default),
         }
     }
@@ -109,29 +187,6 @@ pub fn guard_outputs(inputs: &[Option<&Path>], outputs: &[Option<&Path>]) -> Res
     let outputs: Vec<&Path> = outputs.iter().flatten().copied().collect();
     rotorstate_io::atomic::check_outputs(&inputs, &outputs)?;
     Ok(())
-}
-
-/// Parse a rotor speed given on the command line (`"8 Hz"`, `"480 rpm"`, `27` rad/s).
-pub fn parse_speed(text: &str, option: &str) -> Result<f64> {
-    let q = rotorstate::config::units::Rate::parse(text)
-        .map_err(|e| anyhow::anyhow!("{option} {e}"))?;
-    if !(q.value() > 0.0 && q.value().is_finite()) {
-        anyhow::bail!("{option} = {} must be a rotor speed > 0", text.trim());
-    }
-    Ok(q.value())
-}
-
-/// `value` of `option` when it is finite, > 0 and at most `max` (in `unit`), or an error
-/// naming the option, the value and the range.
-pub fn positive_at_most(value: f64, option: &str, unit: &str, max: f64) -> Result<f64> {
-    if !(value > 0.0 && value <= max) {
-        anyhow::bail!(
-            "{option} = {} {unit} must be > 0 and at most {} {unit}",
-            format_number(value),
-            format_number(max)
-        );
-    }
-    Ok(value)
 }
 
 /// A progress bar of `len` steps drawn by the indicatif `template`, or a hidden one when

@@ -51,25 +51,6 @@ enum Command {
     Study(commands::study::Args),
 }
 
-/// A closed pipe on stdout or stderr (`rotorstate … --json | head`) ends the run quietly
-/// ([`rotorstate_io::atomic::exit_if_broken_pipe`]). Any other panic is a bug: one line.
-fn quiet_on_broken_pipe() {
-    std::panic::set_hook(Box::new(|info| {
-        let payload = info.payload();
-        let text = payload
-            .downcast_ref::<String>()
-            .map(String::as_str)
-            .or_else(|| payload.downcast_ref::<&str>().copied())
-            .unwrap_or("panic");
-        rotorstate_io::atomic::exit_if_broken_pipe(text);
-        let at = info
-            .location()
-            .map(|l| format!(" at {}:{}", l.file(), l.line()))
-            .unwrap_or_default();
-        eprintln!("error: internal error (a bug; please report it): {text}{at}");
-    }));
-}
-
 /// `--help` and `--version` print as usual; a command line that cannot be parsed gets one line
 /// naming the option and the value (clap's first line, without the usage block), exit status 1.
 fn usage_error(e: clap::Error) -> ! {
@@ -95,7 +76,7 @@ fn usage_error(e: clap::Error) -> ! {
 
 fn main() {
     rotorstate_io::atomic::clean_up_on_signals();
-    quiet_on_broken_pipe();
+    rotorstate_io::atomic::install_panic_hook();
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         Err(e) => usage_error(e),

@@ -68,6 +68,31 @@ pub fn exit_if_broken_pipe(panic_message: &str) {
     }
 }
 
+/// Install the panic hook of a command-line program: a closed pipe on stdout or stderr
+/// (`rotorstate … --json | head`) ends the run quietly ([`exit_if_broken_pipe`]); any other
+/// panic is a bug, reported on one line of stderr with where it happened
+/// (`error: internal error (a bug; please report it): … at file:line`).
+pub fn install_panic_hook() {
+    std::panic::set_hook(Box::new(|info| {
+        let text = panic_text(info.payload());
+        exit_if_broken_pipe(text);
+        let at = info
+            .location()
+            .map(|l| format!(" at {}:{}", l.file(), l.line()))
+            .unwrap_or_default();
+        eprintln!("error: internal error (a bug; please report it): {text}{at}");
+    }));
+}
+
+/// The message of a panic's payload (a `String` or a `&str`), else `panic`.
+fn panic_text(payload: &(dyn std::any::Any + Send)) -> &str {
+    payload
+        .downcast_ref::<String>()
+        .map(String::as_str)
+        .or_else(|| payload.downcast_ref::<&str>().copied())
+        .unwrap_or("panic")
+}
+
 /// [`remove_pending`], then hold the register locked for good, so that no new temporary can be
 /// started (a writer that tries blocks until the process ends). For a handler that ends the
 /// process next.
@@ -464,6 +489,17 @@ pub fn check_output_dir(inputs: &[&Path], dir: &Path) -> Result<(), OutputClash>
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn panic_text_reads_either_payload() {
+        let owned: Box<dyn std::any::Any + Send> =
+            Box::new(String::from("Broken pipe (os error 32)"));
+        assert_eq!(panic_text(owned.as_ref()), "Broken pipe (os error 32)");
+        let fixed: Box<dyn std::any::Any + Send> = Box::new("index out of bounds");
+        assert_eq!(panic_text(fixed.as_ref()), "index out of bounds");
+        let other: Box<dyn std::any::Any + Send> = Box::new(42_u8);
+        assert_eq!(panic_text(other.as_ref()), "panic");
+    }
 
     fn names(dir: &Path) -> Vec<String> {
         let mut v: Vec<String> = std::fs::read_dir(dir)

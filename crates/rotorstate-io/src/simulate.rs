@@ -5,11 +5,14 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
+use rotorstate::config::units::{format_number, toml_float};
 use rotorstate::record::{META_CONFIG, META_SEED, META_SOURCE, META_VERSION};
+use rotorstate::scenario::Setup;
 use rotorstate::sim::{RunSummary, SimError, Simulation};
 use rotorstate::study::StudyRecord;
 use thiserror::Error;
 
+use crate::atomic::{OutputDirError, PendingDir};
 use crate::pitch::read_pitch_csv;
 use crate::record::{write_record, RecordIoError, RecordWriter, Schema};
 
@@ -23,6 +26,15 @@ pub enum SimulateFileError {
     /// A pitch series does not fit the run.
     #[error(transparent)]
     Pitch(SimError),
+    /// The configuration cannot be simulated.
+    #[error("{what}")]
+    Setup {
+        /// Where the configuration came from, and the key to blame if one is.
+        what: String,
+        /// Why.
+        #[source]
+        error: SimError,
+    },
     /// The run failed.
     #[error("simulating {what}")]
     Run {
@@ -35,6 +47,53 @@ pub enum SimulateFileError {
     /// The summary could not be serialised.
     #[error(transparent)]
     Json(#[from] serde_json::Error),
+}
+
+/// A run's settings given besides its configuration (a command line's `--duration`, `--rate`,
+/// `--snr`, `--seed`), each setting one key of the configuration (docs/model.md §5.8).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct RunSettings {
+    /// Run length as written, with a unit or in s (`simulation.duration`, e.g. `20s`).
+    pub duration: Option<String>,
+    /// Output samples per second, Hz (`simulation.rate`).
+    pub rate: Option<f64>,
+    /// Signal-to-noise ratio of the accelerometers, dB (`measurement.snr_db`).
+    pub snr_db: Option<f64>,
+    /// Seed of noise and PRBS inputs (`simulation.seed`).
+    pub seed: Option<u64>,
+}
+
+impl RunSettings {
+    /// The settings given, as `key=value` overrides (applied after any `--set`).
+    pub fn overrides(&self) -> Vec<String> {
+        let set = |key: &str, v: Option<String>| v.map(|v| format!("{key}={v}"));
+        let duration = (self.duration.as_ref()).map(|d| format!("\"{}\"", d.trim_matches('"')));
+        [
+            set("simulation.duration", duration),
+            set("simulation.rate", self.rate.map(toml_float)),
+            set("measurement.snr_db", self.snr_db.map(toml_float)),
+            set("simulation.seed", self.seed.map(|s| s.to_string())),
+        ]
+        .into_iter()
+        .flatten()
+        .collect()
+    }
+}
+
+/// The simulation of a checked configuration from `source` (`preset NAME` or its file). A rotor
+/// too slow for the periodic solution is blamed on the key that sets its speed
+/// (`rotor.speed = … rad/s`).
+pub fn new_simulation(setup: &Setup, source: &str) -> Result<Simulation, SimulateFileError> {
+    Simulation::new(setup).map_err(|error| {
+        let what = match error {
+            SimError::TooSlow { .. } => {
+                let speed = format_number(setup.rotor.speed());
+                format!("{source}: rotor.speed = {speed} rad/s")
+            }
+            _ => source.to_string(),
+        };
+        SimulateFileError::Setup { what, error }
+    })
 }
 
 /// Read the simulation's pitch-series files (paths relative to `base`, the configuration
@@ -94,6 +153,53 @@ pub fn write_study_records(
     Ok(files)
 }
 
+/// Why a study's directory could not be written.
+#[derive(Debug, Error)]
+#[non_exhaustive]
+pub enum StudyDirError {
+    /// A record could not be written.
+    #[error(transparent)]
+    Record(#[from] RecordIoError),
+    /// A text file could not be written.
+    #[error("writing {0}")]
+    Write(String, #[source] std::io::Error),
+    /// The directory could not be moved into place.
+    #[error(transparent)]
+    Dir(#[from] OutputDirError),
+    /// The report could not be rendered.
+    #[error(transparent)]
+    Report(Box<dyn std::error::Error + Send + Sync>),
+}
+
+/// Write a study's directory (docs/model.md §3.6 and the papers' reproduction): into `pending`,
+/// each record as `{name}.parquet` with the provenance's metadata ([`write_study_records`]),
+/// `metrics.json` (the text given), `config.toml` (the provenance's configuration) and
+/// `report.html`, rendered by `report_html` from the names of the other files; then move the
+/// directory into place ([`PendingDir::commit`]). Returns the names written, relative to the
+/// directory: `report.html` first, then the records, `metrics.json` and `config.toml`.
+pub fn write_study_dir<E: std::error::Error + Send + Sync + 'static>(
+    pending: PendingDir,
+    records: &[StudyRecord],
+    p: &Provenance<'_>,
+    metrics_json: &str,
+    report_html: impl FnOnce(&[String]) -> Result<String, E>,
+) -> Result<Vec<String>, StudyDirError> {
+    let dir = pending.path().to_path_buf();
+    let mut files = write_study_records(&dir, records, p)?;
+    let write = |name: &str, text: &str| {
+        let path = dir.join(name);
+        std::fs::write(&path, text).map_err(|e| StudyDirError::Write(path.display().to_string(), e))
+    };
+    write("metrics.json", metrics_json)?;
+    write("config.toml", p.config)?;
+    files.extend(["metrics.json".to_string(), "config.toml".to_string()]);
+    let html = report_html(&files).map_err(|e| StudyDirError::Report(Box::new(e)))?;
+    write("report.html", &html)?;
+    pending.commit()?;
+    files.insert(0, "report.html".to_string());
+    Ok(files)
+}
+
 /// Run `sim` streaming every row to the table `out` (columns [`Simulation::columns`], units in
 /// the names, docs/model.md §11); metadata: version, provenance, units, and the run's summary
 /// (`rotorstate.summary`, JSON). `progress` is called with the fraction done.
@@ -121,4 +227,102 @@ pub fn simulate_to_file(
         summary_json,
     )]))?;
     Ok(summary)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rotorstate::record::{Record, Series};
+    use rotorstate::scenario::Config;
+
+    #[test]
+    fn a_study_directory_holds_its_records_metrics_configuration_and_report() {
+        let parent = tempfile::tempdir().unwrap();
+        let out = parent.path().join("study");
+        let record = Record::new(vec![Series::new("time_s", vec![0.0, 0.5])]).unwrap();
+        let records = [StudyRecord {
+            name: "run".into(),
+            record,
+        }];
+        let p = Provenance {
+            source: "preset x",
+            config: "[rotor]\n",
+            seed: 7,
+        };
+        let pending = PendingDir::beside(&out).unwrap();
+        let mut seen = Vec::new();
+        let files = write_study_dir(pending, &records, &p, "{}", |f: &[String]| {
+            seen = f.to_vec();
+            Ok::<_, std::io::Error>(format!("<p>{}</p>", f.join(" ")))
+        })
+        .unwrap();
+        assert_eq!(seen, ["run.parquet", "metrics.json", "config.toml"]);
+        assert_eq!(files[0], "report.html");
+        assert_eq!(files[1..], seen[..]);
+        let read = |name: &str| std::fs::read_to_string(out.join(name)).unwrap();
+        assert_eq!(
+            read("report.html"),
+            "<p>run.parquet metrics.json config.toml</p>"
+        );
+        assert_eq!(read("metrics.json"), "{}");
+        assert_eq!(read("config.toml"), "[rotor]\n");
+        let back = crate::record::read_record(&out.join("run.parquet")).unwrap();
+        assert_eq!(back.get("time_s").unwrap(), &[0.0, 0.5][..]);
+        assert_eq!(back.metadata.get(META_SEED).map(String::as_str), Some("7"));
+    }
+
+    #[test]
+    fn run_settings_set_their_keys() {
+        let settings = RunSettings {
+            duration: Some("\"500 ms\"".into()),
+            rate: Some(2000.0),
+            snr_db: Some(30.0),
+            seed: Some(9),
+        };
+        let overrides = settings.overrides();
+        let setup = Config::preset_with_overrides("bittanti-lovera", &overrides)
+            .unwrap()
+            .check()
+            .unwrap();
+        assert_eq!(setup.simulation.duration, 0.5);
+        assert_eq!(setup.simulation.rate, 2000.0);
+        assert_eq!(setup.simulation.measurement.snr_db, Some(30.0));
+        assert_eq!(setup.simulation.seed, 9);
+        assert!(RunSettings::default().overrides().is_empty());
+    }
+
+    #[test]
+    fn a_rotor_too_slow_is_blamed_on_its_speed() {
+        let overrides = ["rotor.speed=1e-4".to_string()];
+        let config = Config::preset_with_overrides("bittanti-lovera", &overrides).unwrap();
+        let e = new_simulation(&config.check().unwrap(), "preset bittanti-lovera").unwrap_err();
+        assert!(matches!(
+            e,
+            SimulateFileError::Setup {
+                error: SimError::TooSlow { .. },
+                ..
+            }
+        ));
+        assert_eq!(
+            e.to_string(),
+            "preset bittanti-lovera: rotor.speed = 0.0001 rad/s"
+        );
+    }
+
+    #[test]
+    fn a_report_that_fails_to_render_leaves_no_directory() {
+        let parent = tempfile::tempdir().unwrap();
+        let out = parent.path().join("study");
+        let p = Provenance {
+            source: "s",
+            config: "",
+            seed: 1,
+        };
+        let pending = PendingDir::beside(&out).unwrap();
+        let fail = |_: &[String]| Err(std::io::Error::other("no plot"));
+        let e = write_study_dir(pending, &[], &p, "{}", fail).unwrap_err();
+        assert_eq!(e.to_string(), "no plot");
+        assert!(!out.exists());
+        assert_eq!(std::fs::read_dir(parent.path()).unwrap().count(), 0);
+    }
 }

@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use anyhow::{bail, Context, Result};
+use anyhow::{Context, Result};
 use clap::Subcommand;
 use rotorstate::daq::calibrate;
 use rotorstate_io::balance::{read_load_cases, read_run_voltages};
@@ -52,14 +52,8 @@ pub fn calibrate_command(args: CalibrateArgs) -> Result<()> {
     let mut run_samples = None;
     if let Some(run) = &a.apply {
         let v = read_run_voltages(run)?;
-        if a.zero_row == 0 || a.zero_row > v.len() {
-            let rows = v.len();
-            bail!(
-                "--zero-row = {} must be between 1 and the run's {rows} rows",
-                a.zero_row
-            );
-        }
-        let y = cal.apply_run(&v, &v[a.zero_row - 1]);
+        let y = cal.apply_run_zeroed_at(&v, a.zero_row);
+        let y = y.map_err(|e| e.renamed(&[("zero_row", "--zero-row")]))?;
         if let Some(out) = &a.out {
             write_text(out, &loads_csv(&y))?;
         }

@@ -7,7 +7,9 @@ use rotorstate::blade::CampbellSpec;
 use rotorstate_report::campbell::campbell_chart;
 use rotorstate_report::render::campbell as render;
 
-use crate::common::{parse_speed, print_json, write_text, ConfigArgs};
+use rotorstate::config::units::rotor_speed;
+
+use crate::common::{print_json, write_text, ConfigArgs};
 
 /// Arguments of `rotorstate campbell`.
 #[derive(clap::Args, Debug)]
@@ -36,7 +38,7 @@ pub fn run(args: Args) -> Result<()> {
     crate::common::guard_outputs(&[args.config.file()], &[args.svg.as_deref()])?;
     let setup = args.config.setup("prdl")?;
     let top = match &args.omega_max {
-        Some(t) => parse_speed(t, "--omega-max")?,
+        Some(t) => rotor_speed(t, "--omega-max")?,
         None => 1.5 * setup.rotor.speed(),
     };
     if !(2..=10_000).contains(&args.points) {

@@ -4,7 +4,6 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Result};
 use clap::Subcommand;
-use rotorstate::config::ConfigError;
 use rotorstate::daq::SyncSettings;
 use rotorstate::daq::{ChannelMask, ChannelsSpec};
 use rotorstate_io::decode::{channels_file, decode_file, ChannelsNote, DecodeSpec};
@@ -105,30 +104,6 @@ fn warn_if_mostly_lost(frames: u64, lost: u64, raw: &Path) {
     }
 }
 
-/// A refused synchroniser setting named by its option (`--check`, not `sync.check`).
-fn as_option(e: ConfigError) -> ConfigError {
-    match e {
-        ConfigError::Field {
-            field,
-            value,
-            expected,
-        } => {
-            let field = match field.as_str() {
-                "sync.max_sync_errors" => "--max-sync-errors".to_string(),
-                "sync.check" => "--check".to_string(),
-                "sync.flywheel" => "--flywheel".to_string(),
-                _ => field,
-            };
-            ConfigError::Field {
-                field,
-                value,
-                expected,
-            }
-        }
-        other => other,
-    }
-}
-
 /// `daq decode`: arguments → [`rotorstate_io::decode::decode_file`] → the summary.
 fn decode(a: DecodeArgs) -> Result<()> {
     let format_file = (a.format != "prdl").then(|| Path::new(&a.format));
@@ -144,7 +119,14 @@ fn decode(a: DecodeArgs) -> Result<()> {
     };
     // The options are checked before the file is opened (the synchroniser checks them again),
     // and a refused one is named as the option it was given by.
-    settings.check_for(&format).map_err(as_option)?;
+    let options = [
+        ("sync.max_sync_errors", "--max-sync-errors"),
+        ("sync.check", "--check"),
+        ("sync.flywheel", "--flywheel"),
+    ];
+    settings
+        .check_for(&format)
+        .map_err(|e| e.renamed(&options))?;
     let (_, size) = open_regular(&a.raw)?;
     let (raw, out, frame_rate) = (&a.raw, a.out.as_deref(), a.frame_rate);
     let spec = DecodeSpec {

@@ -5,16 +5,13 @@ use std::path::PathBuf;
 
 use anyhow::{bail, Context, Result};
 use rotorstate::estimate::{
-    record_azimuth, AlphaSpec, Arrangement, ErrorMetric, EstimatorSpec, Method, ObserverGains,
-    Rotor,
+    record_azimuth, Arrangement, EstimatorSpec, Method, ObserverGains, Rotor,
 };
 use rotorstate::record::{Record, META_CONFIG, META_VERSION};
-use rotorstate::scenario::Config;
-use rotorstate_io::config::{load, Source};
 use rotorstate_io::record::{read_record, write_record};
 use rotorstate_report::render::estimate::EstimateSummary;
 
-use crate::common::print_json;
+use crate::common::{print_json, ConfigArgs, DesignRuleArgs};
 
 /// Which estimator.
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
@@ -25,24 +22,6 @@ pub enum MethodArg {
     Kinematic,
     /// The harmonic estimator of the periodic steady state.
     Harmonic,
-}
-
-/// The error the inverse filter's bound applies to.
-#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
-pub enum MetricArg {
-    /// The paper's ε = |1 − |g||.
-    Magnitude,
-    /// |F D_K − I| = |g − 1| (phase included).
-    Complex,
-}
-
-impl From<MetricArg> for ErrorMetric {
-    fn from(metric: MetricArg) -> ErrorMetric {
-        match metric {
-            MetricArg::Magnitude => ErrorMetric::Magnitude,
-            MetricArg::Complex => ErrorMetric::Complex,
-        }
-    }
 }
 
 /// Arguments of `rotorstate estimate`.
@@ -60,16 +39,10 @@ pub struct Args {
     /// other columns (see --keep).
     #[arg(long)]
     out: PathBuf,
-    /// The nominal configuration the estimator is designed on (default: the one embedded in
-    /// the input file).
-    #[arg(long, conflicts_with = "config")]
-    preset: Option<String>,
-    /// A TOML configuration file for the nominal blade and sensor stations.
-    #[arg(long)]
-    config: Option<PathBuf>,
-    /// Override a configuration key (repeatable).
-    #[arg(long = "set", value_name = "KEY=VALUE")]
-    overrides: Vec<String>,
+    // The nominal configuration the estimator is designed on (default: the one embedded in the
+    // input file).
+    #[command(flatten)]
+    config: ConfigArgs,
     /// Modes K to estimate.
     #[arg(long, default_value_t = 1)]
     modes: usize,
@@ -77,20 +50,8 @@ pub struct Args {
     /// kinematic observer).
     #[arg(long, value_delimiter = ',')]
     use_sensors: Vec<usize>,
-    /// Inverse filter: the approximation-error bound E of the design rule (the largest α with
-    /// error ≤ E at harmonics 1..H).
-    #[arg(long, default_value_t = 0.05, conflicts_with = "alpha")]
-    error_bound: f64,
-    /// Inverse filter: the error the bound applies to.
-    #[arg(long, value_enum, default_value = "magnitude")]
-    metric: MetricArg,
-    /// Inverse filter: a given degree of stability α instead, per rev (α/Ω) — the value
-    /// `design-filter` prints.
-    #[arg(long)]
-    alpha: Option<f64>,
-    /// Harmonics 1..H (filter design, harmonic estimator, error report).
-    #[arg(long, default_value_t = 8)]
-    harmonics: usize,
+    #[command(flatten)]
+    rule: DesignRuleArgs,
     /// Take the azimuth from this 1/rev pulse channel (rising edges at ψ = 0 of the reference
     /// blade, interpolated between pulses, extrapolated at the first and last revolution's speed)
     /// instead of the `azimuth_rad` column.
@@ -109,41 +70,11 @@ pub struct Args {
 }
 
 impl Args {
-    /// The configuration named on the command line, else the one embedded in the input, and
-    /// its TOML text after the overrides (what travels with the output).
-    fn config(&self, input: &Record) -> Result<(Config, String)> {
-        let source = match (&self.preset, &self.config) {
-            (Some(p), _) => Some(Source::Preset(p)),
-            (None, Some(c)) => Some(Source::File(c)),
-            (None, None) => None,
-        };
-        if let Some(source) = source {
-            let (_, merged) = rotorstate_io::config::merged_text(source.clone(), &self.overrides)?;
-            return Ok((load(source, &self.overrides)?, merged));
-        }
-        let text = input.metadata.get(META_CONFIG).with_context(|| {
-            format!(
-                "{} carries no configuration; give --preset or --config for the nominal blade",
-                self.input.display()
-            )
-        })?;
-        let context = "the configuration embedded in the input";
-        let merged = rotorstate::scenario::merged_toml(text, &self.overrides).context(context)?;
-        Ok((Config::from_toml(&merged).context(context)?, merged))
-    }
-
     /// The estimator asked for.
     fn spec(&self, rotor_speed: f64) -> Result<EstimatorSpec> {
         let method = match self.method {
             MethodArg::Inverse => Method::Inverse {
-                alpha: match self.alpha {
-                    Some(a) if a > 0.0 && a.is_finite() => AlphaSpec::Given(a * rotor_speed),
-                    Some(a) => anyhow::bail!("--alpha = {a} /rev must be a finite number > 0"),
-                    None => AlphaSpec::ErrorBound {
-                        bound: self.error_bound,
-                        metric: self.metric.into(),
-                    },
-                },
+                alpha: self.rule.alpha(rotor_speed)?,
             },
             MethodArg::Kinematic => Method::Kinematic {
                 gains: ObserverGains::thesis(),
@@ -156,7 +87,7 @@ impl Args {
             method,
             modes: self.modes,
             sensors: self.use_sensors.clone(),
-            harmonics: self.harmonics,
+            harmonics: self.rule.harmonics,
         })
     }
 }
@@ -177,9 +108,9 @@ fn check_sensor_options(a: &Args, n_sensors: usize) -> Result<()> {
 
 /// Run the subcommand.
 pub fn run(a: Args) -> Result<()> {
-    crate::common::guard_outputs(&[Some(&a.input), a.config.as_deref()], &[Some(&a.out)])?;
+    crate::common::guard_outputs(&[Some(&a.input), a.config.file()], &[Some(&a.out)])?;
     let input = read_record(&a.input)?;
-    let (config, config_text) = a.config(&input)?;
+    let (config, config_text) = a.config.or_embedded(&input, &a.input)?;
     let setup = config.check().context("nominal configuration")?;
     check_sensor_options(&a, setup.sensors.len())?;
     let name = a.input.display().to_string();
@@ -208,7 +139,7 @@ pub fn run(a: Args) -> Result<()> {
         radius_m: rotor.radius,
         rotor_speed_rad_s: omega,
         sample_rate_hz: fs,
-        metric: a.metric.into(),
+        metric: a.rule.metric,
         out: &a.out,
     };
     let design = summary.design_json(&run).to_string();

@@ -13,7 +13,7 @@ use rotorstate::record::Record;
 use rotorstate_report::render::identify as render;
 
 use super::data::{Input, InputArgs};
-use crate::common::{parse_speed, print_json};
+use crate::common::print_json;
 
 /// Arguments of `rotorstate identify`.
 #[derive(clap::Args, Debug)]
@@ -166,7 +166,7 @@ fn fit_and_print(
     json: bool,
 ) -> Result<()> {
     let rotor_speed_rad_s = (poly.and_then(|p| p.rotor_speed.as_deref()))
-        .map(|s| parse_speed(s, "--rotor-speed"))
+        .map(|s| rotorstate::config::units::rotor_speed(s, "--rotor-speed"))
         .transpose()?;
     let plots = poly.and_then(|p| p.plots.as_deref());
     let Input { record, ts, .. } = input.load()?;

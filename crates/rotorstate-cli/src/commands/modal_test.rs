@@ -3,8 +3,9 @@
 
 use std::path::PathBuf;
 
-use anyhow::{bail, Context, Result};
+use anyhow::{anyhow, bail, Context, Result};
 use rotorstate::blade::FitOptions;
+use rotorstate::config::units::{QuantityKind, Time, TimeKind};
 use rotorstate::modal_test::{
     blade_shape_toml, default_exp_window, process_impact_test, ImpactOptions,
 };
@@ -71,24 +72,18 @@ pub struct Args {
     json: bool,
 }
 
-/// Seconds from `0.05s`, `50ms` or `0.05`.
+/// Seconds from `0.05s`, `50ms` or `0.05` (read as the configuration reads a time,
+/// [`Time::parse`]), or a one-line error naming `option`.
 fn seconds(text: &str, option: &str) -> Result<f64> {
-    let t = text.trim();
-    let (number, scale) = if let Some(v) = t.strip_suffix("ms") {
-        (v, 1e-3)
-    } else if let Some(v) = t.strip_suffix('s') {
-        (v, 1.0)
-    } else {
-        (t, 1.0)
-    };
-    let v: f64 = number
-        .trim()
-        .parse()
-        .map_err(|_| anyhow::anyhow!("{option} = {text:?} is not a duration (`0.05s`, `50ms`)"))?;
-    if !(v.is_finite() && v > 0.0) {
+    let t = Time::parse(text).map_err(|e| match TimeKind::parse(text) {
+        Some(_) => anyhow!("{option}: {e}"),
+        None if text.trim().parse::<f64>().is_ok() => anyhow!("{option}: {e}"),
+        None => anyhow!("{option} = {text:?} is not a duration (`0.05s`, `50ms`)"),
+    })?;
+    if !(t.value().is_finite() && t.value() > 0.0) {
         bail!("{option} = {text} must be a positive duration");
     }
-    Ok(v * scale)
+    Ok(t.value())
 }
 
 /// Run the subcommand.

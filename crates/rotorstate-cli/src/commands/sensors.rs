@@ -1,10 +1,10 @@
 //! `rotorstate sensors`: what accelerometers at given stations see (docs/model.md §2, §3.1).
 
-use anyhow::{Context, Result};
-use rotorstate::sensor::{check_stations, SensorArray, StationConfig};
+use anyhow::Result;
+use rotorstate::sensor::SensorArray;
 use rotorstate_report::render::sensors::SensorsSummary;
 
-use crate::common::{print_json, ConfigArgs, SpeedArg};
+use crate::common::{nominal, print_json, ConfigArgs, SpeedArg};
 
 /// Arguments of `rotorstate sensors`.
 #[derive(clap::Args, Debug)]
@@ -31,19 +31,9 @@ pub struct Args {
 
 /// Run the subcommand.
 pub fn run(args: Args) -> Result<()> {
-    let setup = args.config.setup("prdl")?;
-    let omega = args.speed.or(setup.rotor.speed())?;
+    let (setup, omega, modes) = nominal(&args.config, &args.speed, "prdl")?;
     let (r, e) = (setup.rotor.radius(), setup.rotor.hinge_offset());
-    let stations = if args.at.is_empty() {
-        setup.sensors.clone()
-    } else {
-        let parsed: Vec<StationConfig> = args.at.iter().map(|s| StationConfig::parse(s)).collect();
-        check_stations(&parsed, "--at", r, e)?
-    };
-    let modes = setup
-        .blade
-        .modes_at(omega)
-        .with_context(|| format!("computing blade modes at {}", args.speed.source(omega)))?;
+    let stations = setup.stations_or_configured(&args.at, "--at")?;
     let array = SensorArray::new(&modes, &stations)?;
     let k = args
         .modes

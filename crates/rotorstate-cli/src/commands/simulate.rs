@@ -3,11 +3,10 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use anyhow::{Context, Result};
-use rotorstate::config::units::{format_number, toml_float};
-use rotorstate::sim::{SimError, Simulation};
+use anyhow::Result;
 use rotorstate_io::record::sidecar_path;
-use rotorstate_io::simulate::{attach_pitch_files, simulate_to_file, Provenance};
+use rotorstate_io::simulate::{attach_pitch_files, new_simulation, simulate_to_file};
+use rotorstate_io::simulate::{Provenance, RunSettings};
 
 use crate::common::{progress_bar, ConfigArgs};
 
@@ -40,34 +39,17 @@ pub struct Args {
 pub fn run(args: Args) -> Result<()> {
     crate::common::guard_outputs(&[args.config.file()], &[Some(&args.out)])?;
     let mut cfg = args.config.clone();
-    let set = |key: &str, v: Option<String>| v.map(|v| format!("{key}={v}"));
-    let duration = args
-        .duration
-        .as_ref()
-        .map(|d| format!("\"{}\"", d.trim_matches('"')));
-    cfg.overrides.extend(
-        [
-            set("simulation.duration", duration),
-            set("simulation.rate", args.rate.map(toml_float)),
-            set("measurement.snr_db", args.snr.map(toml_float)),
-            set("simulation.seed", args.seed.map(|s| s.to_string())),
-        ]
-        .into_iter()
-        .flatten(),
-    );
+    let settings = RunSettings {
+        duration: args.duration.clone(),
+        rate: args.rate,
+        snr_db: args.snr,
+        seed: args.seed,
+    };
+    cfg.overrides.extend(settings.overrides());
     let default = "bittanti-lovera";
     let (source, merged) = cfg.merged_text(default)?;
     let setup = cfg.setup(default)?;
-    // A rotor too slow for the periodic solution: blame the key that sets the speed.
-    let mut sim = Simulation::new(&setup)
-        .map_err(|e| match e {
-            SimError::TooSlow { .. } => anyhow::Error::new(e).context(format!(
-                "rotor.speed = {} rad/s",
-                format_number(setup.rotor.speed())
-            )),
-            e => anyhow::Error::new(e),
-        })
-        .with_context(|| source.clone())?;
+    let mut sim = new_simulation(&setup, &source)?;
     let base = cfg
         .config
         .as_ref()

@@ -8,9 +8,9 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use indicatif::ProgressBar;
 use rotorstate::study::{self, Stage, StudyKind, StudyOptions};
-use rotorstate_io::simulate::{write_study_records, Provenance};
+use rotorstate_io::simulate::{write_study_dir, Provenance};
 
-use crate::common::{progress_bar, write_text, ConfigArgs};
+use crate::common::{progress_bar, ConfigArgs};
 
 /// Arguments of `rotorstate study`.
 #[derive(clap::Args, Debug)]
@@ -64,8 +64,8 @@ impl Bars {
 pub const MAX_MONTE_CARLO: usize = 10_000;
 
 /// Run the subcommand: check the arguments and the configuration, run the study
-/// ([`rotorstate::study::run`]), write its records, `metrics.json`, `config.toml` and
-/// `report.html` into a pending directory and move it into place.
+/// ([`rotorstate::study::run`]), write its directory
+/// ([`rotorstate_io::simulate::write_study_dir`]).
 pub fn run(args: Args) -> Result<()> {
     if args.monte_carlo > MAX_MONTE_CARLO {
         anyhow::bail!(
@@ -105,19 +105,10 @@ pub fn run(args: Args) -> Result<()> {
         config: &merged,
         seed: args.seed,
     };
-    let mut files = write_study_records(pending.path(), study.records(), &p)?;
-    files.push("metrics.json".into());
-    files.push("config.toml".into());
     let metrics = rotorstate_report::study::metrics_json(&study, &source, wall)?;
-    write_text(
-        &pending.path().join("metrics.json"),
-        &serde_json::to_string_pretty(&metrics)?,
-    )?;
-    write_text(&pending.path().join("config.toml"), &merged)?;
-    let html = rotorstate_report::study::html(&study, &merged, &files)?;
-    write_text(&pending.path().join("report.html"), &html)?;
-    pending.commit()?;
-
+    let metrics = serde_json::to_string_pretty(&metrics)?;
+    let html = |files: &[String]| rotorstate_report::study::html(&study, &merged, files);
+    let files = write_study_dir(pending, study.records(), &p, &metrics, html)?;
     println!(
         "study {} of {source} in {wall:.1} s{}",
         kind.name(),
@@ -126,7 +117,7 @@ pub fn run(args: Args) -> Result<()> {
     for line in rotorstate_report::study::summary(&study) {
         println!("{line}");
     }
-    for f in std::iter::once(&"report.html".to_string()).chain(&files) {
+    for f in &files {
         println!("wrote {}", out.join(f).display());
     }
     Ok(())

@@ -3,7 +3,7 @@
 
 use std::fmt::{self, Write};
 
-use rotorstate::placement::{Objective, PlacementReport, PlacementSpec};
+use rotorstate::placement::{Objective, PlacementError, PlacementReport, PlacementSpec};
 use serde_json::{json, Value};
 
 use super::format::{finite, num};
@@ -15,6 +15,43 @@ pub fn objective_name(objective: &Objective) -> &'static str {
         Objective::Condition => "condition",
         Objective::EffectiveIndependence => "efi",
     }
+}
+
+/// The one-line message of the library's refusal of `spec`, worded with the options of
+/// `place` its values came from (`modes` is `--modes` if given, else they default from
+/// `--count`): `placing sensors with --min-spacing = 0.6: …`; a search too large for
+/// `--max-evaluations` says what to change.
+pub fn error_text(e: &PlacementError, spec: &PlacementSpec, modes: Option<usize>) -> String {
+    let list = |v: &[f64]| v.iter().map(f64::to_string).collect::<Vec<_>>().join(",");
+    let modes = match modes {
+        Some(m) => format!("--modes = {m}"),
+        None => format!(
+            "--count = {} (the modes default to {})",
+            spec.sensors, spec.modes
+        ),
+    };
+    let option = match e {
+        PlacementError::TooManyEvaluations { needed, limit, free, candidates } => return format!(
+            "the search would evaluate the objective {needed} times ({free} free sensors among {candidates} candidates), more than --max-evaluations = {limit}: use a coarser --grid, a larger --min-spacing, --fixed sensors, or raise --max-evaluations"
+        ),
+        PlacementError::Spacing(_) | PlacementError::SpacingWiderThanBounds { .. } => {
+            format!("--min-spacing = {}", spec.min_spacing)
+        }
+        PlacementError::CandidateOffBlade { .. } => {
+            format!("--candidates = {}", list(spec.candidates.as_deref().unwrap_or(&[])))
+        }
+        PlacementError::Bounds { .. } => {
+            format!("--bounds = {}", list(&[spec.bounds.0, spec.bounds.1]))
+        }
+        PlacementError::FixedOffBlade { .. } | PlacementError::TooManyFixed { .. } => {
+            format!("--fixed = {}", list(&spec.fixed))
+        }
+        PlacementError::Count(c) if c.field == "grid" => format!("--grid = {}", spec.grid),
+        PlacementError::Count(c) if c.field == "modes" => modes,
+        PlacementError::Modes { .. } | PlacementError::TooFewSensors { .. } => modes,
+        _ => return format!("placing sensors: {e}"),
+    };
+    format!("placing sensors with {option}: {e}")
 }
 
 /// The placement as JSON: objective, modes, the refined best and the best candidate (stations
@@ -90,4 +127,52 @@ fn write_text(o: &mut String, spec: &PlacementSpec, report: &PlacementReport) ->
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_refusal_is_worded_with_the_option_its_value_came_from() {
+        use rotorstate::spillover::SpilloverArrangement::Inverse;
+        let spec = PlacementSpec {
+            min_spacing: 0.6,
+            fixed: vec![0.5, 2.0],
+            ..PlacementSpec::new(3, 3, Inverse, Objective::Condition)
+        };
+        let spacing = PlacementError::Spacing(0.6);
+        let t = error_text(&spacing, &spec, None);
+        assert_eq!(t, "placing sensors with --min-spacing = 0.6: minimum spacing = 0.6 R must be finite and ≥ 0");
+        let off = PlacementError::FixedOffBlade {
+            station: 2.0,
+            root: 0.05,
+        };
+        assert!(error_text(&off, &spec, None).starts_with("placing sensors with --fixed = 0.5,2: "));
+        let few = PlacementError::TooFewSensors {
+            objective: "condition",
+            modes: 3,
+            needed: 3,
+            given: 2,
+        };
+        let t = error_text(&few, &spec, None);
+        assert!(
+            t.starts_with("placing sensors with --count = 3 (the modes default to 3): "),
+            "{t}"
+        );
+        assert!(error_text(&few, &spec, Some(4)).starts_with("placing sensors with --modes = 4: "));
+        let many = PlacementError::TooManyEvaluations {
+            needed: 9,
+            limit: 5,
+            free: 2,
+            candidates: 4,
+        };
+        let t = error_text(&many, &spec, None);
+        assert!(t.starts_with("the search would evaluate the objective 9 times (2 free sensors among 4 candidates), more than --max-evaluations = 5"), "{t}");
+        let other = PlacementError::Spillover("bad weights".into());
+        assert_eq!(
+            error_text(&other, &spec, None),
+            "placing sensors: spillover objective: bad weights"
+        );
+    }
 }

@@ -22,8 +22,6 @@ pub struct Spectrum<'a> {
     pub spec: &'a WelchSpec,
     /// Segments averaged.
     pub segments: usize,
-    /// The window's name.
-    pub window: &'a str,
     /// Frequencies, Hz.
     pub f: &'a [f64],
     /// The quantity's columns, a value per frequency.
@@ -84,7 +82,7 @@ pub fn text(s: &Spectrum<'_>, out: Option<&Path>) -> String {
         s.spec.fs,
         s.segments,
         s.spec.nperseg,
-        s.window
+        s.spec.window.name()
     );
     if s.what == Quantity::Psd {
         let first = &s.columns[0].values;
@@ -104,7 +102,9 @@ pub fn text(s: &Spectrum<'_>, out: Option<&Path>) -> String {
 }
 
 /// The library's error about a channel (named by its role `x`, `y` or `u`) worded with the
-/// column names `x`, `y` and the `file`; other errors are given back.
+/// column names `x`, `y` and the `file`, and its refusal of the segment sizes worded with the
+/// options (`--nperseg` longer than the record, `--overlap` not below `--nperseg`, `--x` and
+/// `--y` of different lengths); other errors are given back.
 pub fn named_error(
     e: SpectralError,
     x: &str,
@@ -129,9 +129,52 @@ pub fn named_error(
             column(channel),
             index + 1
         ),
+        SpectralError::SegmentLongerThanData { len, nperseg, .. } => {
+            format!("--nperseg = {nperseg} is longer than the record of {len} samples in {file}")
+        }
+        SpectralError::Field { field: "noverlap", value, expected } => {
+            format!("--overlap = {value} {}", expected.replace("nperseg", "--nperseg"))
+        }
+        SpectralError::LengthMismatch { len_first, len_second, .. } => {
+            format!("--x {x} has {len_first} samples but --y {y} has {len_second}")
+        }
         SpectralError::TooFewSegments { segments, len, nperseg } => format!(
             "the coherence needs at least 2 segments, but the {len} samples of {file} hold {segments} of --nperseg = {nperseg}: give a smaller --nperseg (a single segment's coherence is 1 whatever the data)"
         ),
         e => return Err(e),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn size_errors_are_worded_with_the_options() {
+        let spec = WelchSpec {
+            noverlap: Some(300),
+            ..WelchSpec::new(100.0, 256)
+        };
+        let e = spec.plan_for(1000).unwrap_err();
+        let m = named_error(e, "u", "y", "io.csv").unwrap();
+        assert_eq!(m, "--overlap = 300 must be smaller than --nperseg = 256");
+        let e = WelchSpec::new(100.0, 256).plan_for(100).unwrap_err();
+        let m = named_error(e, "u", "y", "io.csv").unwrap();
+        assert_eq!(
+            m,
+            "--nperseg = 256 is longer than the record of 100 samples in io.csv"
+        );
+        let mut plan = WelchSpec::new(100.0, 4).plan().unwrap();
+        let e = plan
+            .quantity(Quantity::Csd, &[0.0; 8], Some(&[0.0; 6]))
+            .unwrap_err();
+        let m = named_error(e, "u", "y", "io.csv").unwrap();
+        assert_eq!(m, "--x u has 8 samples but --y y has 6");
+        let other = SpectralError::Field {
+            field: "fs",
+            value: "0 Hz".into(),
+            expected: "must be finite and positive".into(),
+        };
+        assert_eq!(named_error(other.clone(), "u", "y", "f"), Err(other));
+    }
 }

@@ -17,6 +17,17 @@ pub struct AmplitudeSource<'a> {
     pub source: &'a str,
 }
 
+/// The `warning:` line for spillover amplitudes fitted from `path` over its whole record of
+/// `revolutions` (fewer than [`rotorstate::numerics::MIN_REVOLUTIONS`]: the start-up
+/// transient is included, [`rotorstate::spillover::MeasuredAmplitudes::whole_record`]).
+pub fn whole_record_warning(path: &std::path::Path, revolutions: f64) -> String {
+    format!(
+        "warning: {}: the azimuth spans only {revolutions:.4} revolutions (fewer than {}): the spillover amplitudes are fitted over the whole record, start-up transient included, and are rough",
+        path.display(),
+        rotorstate::numerics::MIN_REVOLUTIONS
+    )
+}
+
 /// The report as JSON: arrangement, stations `x/R`, mode counts, the objective
 /// `Σ_n ‖T(jnΩ)‖²`, the worst-case gain per harmonic and estimated mode, and the bias
 /// `T(jnΩ) q_S,n` (rad) where amplitudes were given.
@@ -89,4 +100,24 @@ fn write_text(
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_whole_record_warning_names_the_file_and_the_revolutions() {
+        let w = whole_record_warning(std::path::Path::new("sim.csv"), 1.5);
+        assert!(
+            w.starts_with(
+                "warning: sim.csv: the azimuth spans only 1.5000 revolutions (fewer than "
+            ),
+            "{w}"
+        );
+        assert!(
+            w.ends_with("start-up transient included, and are rough"),
+            "{w}"
+        );
+    }
 }

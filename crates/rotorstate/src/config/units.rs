@@ -12,6 +12,8 @@ use serde::de::{self, Deserializer, Visitor};
 use serde::Deserialize;
 use uom::si::f64 as q;
 
+use super::ConfigError;
+
 /// A kind of physical quantity: how to read a unit string into an SI value.
 pub trait QuantityKind {
     /// Name used in error messages ("length").
@@ -347,11 +349,76 @@ pub type Time = Quantity<TimeKind>;
 /// Moment of inertia in kg·m².
 pub type Inertia = Quantity<InertiaKind>;
 
+/// A rotor speed written as a [`Rate`] (`"8 Hz"`, `"480 rpm"`, `27` rad/s) for `field`, in
+/// rad/s (docs/model.md §10); it must be finite and > 0.
+///
+/// # Errors
+/// [`ConfigError::Parse`] naming `field` and the text when it is not a rate, or not > 0.
+pub fn rotor_speed(text: &str, field: &str) -> Result<f64, ConfigError> {
+    let q = Rate::parse(text).map_err(|e| ConfigError::Parse(format!("{field} {e}")))?;
+    if !(q.value() > 0.0 && q.value().is_finite()) {
+        let text = text.trim();
+        return Err(ConfigError::Parse(format!(
+            "{field} = {text} must be a rotor speed > 0"
+        )));
+    }
+    Ok(q.value())
+}
+
+/// `value` of `field` (in `unit`) when it is > 0 and at most `max`, else a
+/// [`ConfigError::Field`] naming the field, the value and the range
+/// (`--rate = 0 Hz must be > 0 and at most 1e6 Hz`); NaN is refused.
+pub fn positive_at_most(value: f64, field: &str, unit: &str, max: f64) -> Result<f64, ConfigError> {
+    if !(value > 0.0 && value <= max) {
+        return Err(super::field(
+            field,
+            format!("{} {unit}", format_number(value)),
+            format!("must be > 0 and at most {} {unit}", format_number(max)),
+        ));
+    }
+    Ok(value)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use approx::assert_relative_eq;
     use std::f64::consts::PI;
+
+    #[test]
+    fn a_rotor_speed_is_read_in_rad_per_s_and_must_be_positive() {
+        assert_relative_eq!(rotor_speed("8 Hz", "--omega").unwrap(), 16.0 * PI);
+        assert_relative_eq!(rotor_speed("480 rpm", "--omega").unwrap(), 16.0 * PI);
+        assert_eq!(rotor_speed(" 27 ", "--omega"), Ok(27.0));
+        for bad in ["0", "-3 Hz", "nan", "inf"] {
+            let e = rotor_speed(bad, "--omega").unwrap_err().to_string();
+            assert_eq!(
+                e,
+                format!("--omega = {} must be a rotor speed > 0", bad.trim())
+            );
+        }
+        let e = rotor_speed("fast", "--omega").unwrap_err().to_string();
+        assert!(
+            e.starts_with("--omega \"fast\" is not a rotational speed"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn positive_at_most_refuses_outside_zero_to_max() {
+        assert_eq!(positive_at_most(1e3, "--alpha", "per rev", 1e3), Ok(1e3));
+        assert_eq!(positive_at_most(0.5, "--alpha", "per rev", 1e3), Ok(0.5));
+        for bad in [0.0, -1.0, f64::NAN, 1e300] {
+            let e = positive_at_most(bad, "--rate", "Hz", 1e6)
+                .unwrap_err()
+                .to_string();
+            let v = format_number(bad);
+            assert_eq!(
+                e,
+                format!("--rate = {v} Hz must be > 0 and at most 1000000 Hz")
+            );
+        }
+    }
 
     /// TOML literals typed by hand; each parses back to the same value (NaN aside).
     #[test]

@@ -33,6 +33,7 @@
 use nalgebra::{DMatrix, Matrix6};
 
 use super::error::DaqError;
+use crate::config::ConfigError;
 
 /// Names of the six load components, in the order of `y`.
 pub const BALANCE_COMPONENTS: [&str; 6] = ["X", "L", "M", "Z", "Y", "N"];
@@ -238,6 +239,26 @@ impl BalanceCalibration {
         run.iter()
             .map(|x| apply(&self.h, x, zero_voltages, &[0.0; 6]))
             .collect()
+    }
+
+    /// Loads of every reading of a run whose zero reading is its row `zero_row` (from 1), as
+    /// [`BalanceCalibration::apply_run`] (docs/model.md §8.5).
+    ///
+    /// # Errors
+    /// [`ConfigError::Field`] `zero_row` when the run has no such row.
+    pub fn apply_run_zeroed_at(
+        &self,
+        run: &[[f64; 6]],
+        zero_row: usize,
+    ) -> Result<Vec<[f64; 6]>, ConfigError> {
+        match zero_row.checked_sub(1).and_then(|i| run.get(i)) {
+            Some(zero) => Ok(self.apply_run(run, zero)),
+            None => Err(crate::config::field(
+                "zero_row",
+                zero_row,
+                format!("must be between 1 and the run's {} rows", run.len()),
+            )),
+        }
     }
 
     /// Residuals `y_d − H x_d` of every sample of the cases, per component.

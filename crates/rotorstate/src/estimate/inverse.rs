@@ -79,6 +79,16 @@ impl ErrorMetric {
     }
 }
 
+/// `magnitude` or `complex` ([`ErrorMetric::name`]); anything else is refused with the names
+/// ([`crate::config::choice`]).
+impl std::str::FromStr for ErrorMetric {
+    type Err = crate::config::ConfigError;
+    fn from_str(text: &str) -> Result<Self, Self::Err> {
+        let all = [ErrorMetric::Magnitude, ErrorMetric::Complex];
+        crate::config::choice(text, &all.map(|m| (m.name(), m)))
+    }
+}
+
 /// Specification of an inverse-model filter: plain data, designed by
 /// [`InverseFilterSpec::design`].
 #[derive(Debug, Clone, PartialEq, Serialize)]

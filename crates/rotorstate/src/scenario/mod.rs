@@ -95,6 +95,23 @@ pub struct Setup {
     pub simulation: SimulationSpec,
 }
 
+impl Setup {
+    /// Sensor stations, radii in m: those `given` (radius fractions `x/R` or radii with a unit,
+    /// checked on this rotor's blade and named as `field` in an error), else the configuration's
+    /// `[sensors]` ([`crate::sensor::stations_or_configured`], docs/model.md §2).
+    ///
+    /// # Errors
+    /// [`ConfigError`] naming `field` for a station off the blade, or when neither gives one.
+    pub fn stations_or_configured(
+        &self,
+        given: &[String],
+        field: &str,
+    ) -> Result<Vec<f64>, ConfigError> {
+        let (radius, root) = (self.rotor.radius(), self.rotor.hinge_offset());
+        crate::sensor::stations_or_configured(given, field, &self.sensors, radius, root)
+    }
+}
+
 impl Config {
     /// Parse a TOML document.
     pub fn from_toml(text: &str) -> Result<Config, ConfigError> {

@@ -232,3 +232,19 @@ fn the_channel_maps_rig_sections_are_the_configurations_sections() {
     expected.sort_unstable();
     assert_eq!(fields, expected);
 }
+
+#[test]
+fn stations_are_those_given_else_the_configured_ones() {
+    let text = format!("{BASE}\n[sensors]\nspan_fractions = [0.5]\n");
+    let setup = Config::from_toml(&text).unwrap().check().unwrap();
+    // R = 8 m: the fraction 0.5 is 4 m, "2 m" is 2 m.
+    assert_eq!(setup.stations_or_configured(&[], "--at").unwrap(), [4.0]);
+    let given = ["0.25".to_string(), "2 m".to_string()];
+    assert_eq!(
+        setup.stations_or_configured(&given, "--at").unwrap(),
+        [2.0, 2.0]
+    );
+    let off = ["1.5".to_string()];
+    let e = setup.stations_or_configured(&off, "--sensors").unwrap_err();
+    assert!(e.to_string().contains("--sensors"), "{e}");
+}

@@ -8,6 +8,7 @@
 
 mod azimuth;
 mod error;
+mod names;
 mod quantity;
 mod welch;
 mod window;

@@ -66,6 +66,15 @@ pub enum SpilloverError {
     },
 }
 
+/// `inverse` or `kinematic` ([`SpilloverArrangement::name`]); anything else is refused with
+/// the names ([`crate::config::choice`]).
+impl std::str::FromStr for SpilloverArrangement {
+    type Err = crate::config::ConfigError;
+    fn from_str(text: &str) -> Result<Self, Self::Err> {
+        crate::config::choice(text, &Self::NAMED)
+    }
+}
+
 /// Which estimator's spillover.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 pub enum SpilloverArrangement {
@@ -83,6 +92,12 @@ impl SpilloverArrangement {
             SpilloverArrangement::Kinematic => "kinematic",
         }
     }
+
+    /// Both arrangements, by [`SpilloverArrangement::name`].
+    const NAMED: [(&'static str, SpilloverArrangement); 2] = [
+        ("inverse", SpilloverArrangement::Inverse),
+        ("kinematic", SpilloverArrangement::Kinematic),
+    ];
 
     /// The modes K that `sensors` accelerometers estimate: one sensor per mode for the inverse
     /// filter (docs/model.md §3.2), two for the kinematic observer (§3.1).

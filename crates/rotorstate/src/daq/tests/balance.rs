@@ -126,6 +126,31 @@ fn applying_h_to_a_run_gives_the_loads() {
     assert!(c.residuals(&cs).iter().flatten().all(|r| r.abs() < 1e-8));
 }
 
+#[test]
+fn a_run_zeroed_at_a_row_is_the_run_applied_with_that_row_as_zero() {
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let cs = cases(&true_h(), 0.0, 5, &mut rng);
+    let c = calibrate(&cs).unwrap();
+    let run = &cs.last().unwrap().voltages;
+    let y = c.apply_run_zeroed_at(run, 2).unwrap();
+    // Row 2 is its own zero: no load; every row as by hand, y = H (x − x₂).
+    assert!(y[1].iter().all(|v| v.abs() < 1e-12));
+    for (x, yi) in crate::testing::zip_eq(run, &y) {
+        for i in 0..6 {
+            let by_hand: f64 = (0..6).map(|j| c.h[(i, j)] * (x[j] - run[1][j])).sum();
+            assert_relative_eq!(yi[i], by_hand, epsilon = 1e-9);
+        }
+    }
+    for bad in [0, run.len() + 1, usize::MAX] {
+        let e = c.apply_run_zeroed_at(run, bad).unwrap_err().to_string();
+        let rows = run.len();
+        assert_eq!(
+            e,
+            format!("zero_row = {bad} must be between 1 and the run's {rows} rows")
+        );
+    }
+}
+
 /// Cases 1–5 with channel N off (its recorded voltage set to 0), and a last case with it on.
 fn partial_cases(h: &Matrix6<f64>, sigma: f64, combined: bool) -> (Vec<LoadCase>, Vec<LoadCase>) {
     let mut rng = ChaCha8Rng::seed_from_u64(11);
