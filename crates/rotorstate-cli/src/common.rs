@@ -11,7 +11,7 @@ use rotorstate::config::units::{format_number, positive_at_most, rotor_speed};
 use rotorstate::estimate::{AlphaSpec, ErrorMetric};
 use rotorstate::record::{Record, META_CONFIG};
 use rotorstate::scenario::{Config, Setup};
-use rotorstate_io::config::{load, Source};
+use rotorstate_io::config::{load, load_setup, Source};
 
 /// `--preset NAME | --config FILE [--set key=value]...`
 #[derive(Args, Debug, Clone)]
@@ -73,13 +73,9 @@ impl ConfigArgs {
         Ok((Config::from_toml(&merged).context(context)?, merged))
     }
 
-    /// The checked configuration.
+    /// The checked configuration ([`rotorstate_io::config::load_setup`]).
     pub fn setup(&self, default_preset: &str) -> Result<Setup> {
-        let name = match self.source(default_preset) {
-            Source::File(path) => path.display().to_string(),
-            Source::Preset(name) => format!("preset {name}"),
-        };
-        self.load(default_preset)?.check().with_context(|| name)
+        Ok(load_setup(self.source(default_preset), &self.overrides)?)
     }
 }
 

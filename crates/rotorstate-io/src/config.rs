@@ -3,7 +3,7 @@
 use std::path::Path;
 
 use rotorstate::config::ConfigError;
-use rotorstate::scenario::Config;
+use rotorstate::scenario::{Config, Setup};
 use thiserror::Error;
 
 /// A configuration that could not be loaded.
@@ -44,12 +44,31 @@ pub enum Source<'a> {
     File(&'a Path),
 }
 
+impl Source<'_> {
+    /// How messages name the source: `preset NAME`, or the file's path.
+    pub fn name(&self) -> String {
+        match self {
+            Source::Preset(name) => format!("preset {name}"),
+            Source::File(path) => path.display().to_string(),
+        }
+    }
+}
+
+/// Load a configuration as [`load`] does and check it ([`Config::check`]): the [`Setup`] a run
+/// uses, or an error naming the source (`preset NAME: rotor.radius = …`).
+pub fn load_setup(source: Source<'_>, overrides: &[String]) -> Result<Setup, LoadError> {
+    let path = source.name();
+    load(source, overrides)?
+        .check()
+        .map_err(|error| LoadError::Config { path, error })
+}
+
 /// Load and parse a configuration, applying `key=value` overrides (not yet checked).
 pub fn load(source: Source<'_>, overrides: &[String]) -> Result<Config, LoadError> {
     match source {
         Source::Preset(name) => {
             Config::preset_with_overrides(name, overrides).map_err(|error| LoadError::Config {
-                path: format!("preset {name}"),
+                path: source.name(),
                 error,
             })
         }
@@ -57,7 +76,7 @@ pub fn load(source: Source<'_>, overrides: &[String]) -> Result<Config, LoadErro
             let text =
                 crate::input::read_input_text(path, crate::input::TEXT_LIMIT, "a configuration")?;
             Config::from_toml_with_overrides(&text, overrides).map_err(|error| LoadError::Config {
-                path: path.display().to_string(),
+                path: source.name(),
                 error,
             })
         }
@@ -72,20 +91,17 @@ pub fn merged_text(
     source: Source<'_>,
     overrides: &[String],
 ) -> Result<(String, String), LoadError> {
-    let (name, text) = match source {
-        Source::Preset(name) => (
-            format!("preset {name}"),
-            rotorstate::scenario::preset_text(name)
-                .map_err(|error| LoadError::Config {
-                    path: format!("preset {name}"),
-                    error,
-                })?
-                .to_string(),
-        ),
-        Source::File(path) => (
-            path.display().to_string(),
-            crate::input::read_input_text(path, crate::input::TEXT_LIMIT, "a configuration")?,
-        ),
+    let name = source.name();
+    let text = match source {
+        Source::Preset(preset) => rotorstate::scenario::preset_text(preset)
+            .map_err(|error| LoadError::Config {
+                path: name.clone(),
+                error,
+            })?
+            .to_string(),
+        Source::File(path) => {
+            crate::input::read_input_text(path, crate::input::TEXT_LIMIT, "a configuration")?
+        }
     };
     let merged =
         rotorstate::scenario::merged_toml(&text, overrides).map_err(|error| LoadError::Config {
@@ -98,6 +114,18 @@ pub fn merged_text(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_setup_that_fails_its_check_is_named_by_its_source() {
+        let bad = ["rotor.hinge_offset=100".to_string()];
+        let e = load_setup(Source::Preset("bittanti-lovera"), &bad).unwrap_err();
+        assert!(e.to_string().starts_with("preset bittanti-lovera: rotor.hinge_offset = 100"), "{e}");
+        let ok = load_setup(Source::Preset("bittanti-lovera"), &[]).unwrap();
+        let direct = Config::preset_with_overrides("bittanti-lovera", &[]).unwrap().check();
+        assert_eq!(Ok(ok), direct);
+        assert_eq!(Source::File(Path::new("a/b.toml")).name(), "a/b.toml");
+        assert_eq!(Source::Preset("prdl").name(), "preset prdl");
+    }
 
     #[test]
     fn errors_name_the_file_line_and_column_on_one_line() {
