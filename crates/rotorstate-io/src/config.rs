@@ -119,9 +119,15 @@ mod tests {
     fn a_setup_that_fails_its_check_is_named_by_its_source() {
         let bad = ["rotor.hinge_offset=100".to_string()];
         let e = load_setup(Source::Preset("bittanti-lovera"), &bad).unwrap_err();
-        assert!(e.to_string().starts_with("preset bittanti-lovera: rotor.hinge_offset = 100"), "{e}");
+        assert!(
+            e.to_string()
+                .starts_with("preset bittanti-lovera: rotor.hinge_offset = 100"),
+            "{e}"
+        );
         let ok = load_setup(Source::Preset("bittanti-lovera"), &[]).unwrap();
-        let direct = Config::preset_with_overrides("bittanti-lovera", &[]).unwrap().check();
+        let direct = Config::preset_with_overrides("bittanti-lovera", &[])
+            .unwrap()
+            .check();
         assert_eq!(Ok(ok), direct);
         assert_eq!(Source::File(Path::new("a/b.toml")).name(), "a/b.toml");
         assert_eq!(Source::Preset("prdl").name(), "preset prdl");

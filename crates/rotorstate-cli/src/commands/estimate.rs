@@ -26,6 +26,10 @@ pub enum MethodArg {
 
 /// Arguments of `rotorstate estimate`.
 #[derive(clap::Args, Debug)]
+#[command(
+    after_help = "The nominal configuration is --preset or --config, else the one \
+    embedded in the input file."
+)]
 pub struct Args {
     /// inverse (one sensor per mode), kinematic (two per mode) or harmonic (periodic steady state).
     #[arg(long, value_enum)]
@@ -39,8 +43,6 @@ pub struct Args {
     /// other columns (see --keep).
     #[arg(long)]
     out: PathBuf,
-    // The nominal configuration the estimator is designed on (default: the one embedded in the
-    // input file).
     #[command(flatten)]
     config: ConfigArgs,
     /// Modes K to estimate.

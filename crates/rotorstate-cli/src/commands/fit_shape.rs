@@ -39,8 +39,8 @@ pub struct Args {
 pub fn run(args: Args) -> Result<()> {
     let table = read_csv(&args.data)?;
     let source = args.data.display().to_string();
-    let xi = match &args.xi_column {
-        Some(c) => column(&table, &source, c)?,
+    let (xi_name, xi) = match &args.xi_column {
+        Some(c) => (c.as_str(), column(&table, &source, c)?),
         None => column_any(&table, &source, &["xi", "span_fraction"])?,
     };
     let eta = column(&table, &source, &args.eta_column)?;
@@ -48,11 +48,6 @@ pub fn run(args: Args) -> Result<()> {
         first_power: args.first_power,
         max_power: args.max_power,
         critical_f: args.critical_f,
-    };
-    let xi_name = match &args.xi_column {
-        Some(c) => c.as_str(),
-        None if table.get("xi").is_some() => "xi",
-        None => "span_fraction",
     };
     let fit = fit_shape(xi, eta, &options).with_context(|| {
         format!(

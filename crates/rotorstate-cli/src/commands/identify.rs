@@ -221,12 +221,9 @@ fn parx(a: &ParxArgs) -> Result<IdentModel> {
 fn periodic(a: &PeriodicArgs) -> IdentModel {
     IdentModel::Periodic(PeriodicBlade {
         spec: PeriodicSpec {
-            n_modes: a.modes,
-            harmonics: a.harmonics,
             coupled: a.coupled,
-            with_constant: true,
             lambda: a.forgetting,
-            p0: 1e6,
+            ..PeriodicSpec::new(a.modes, a.harmonics)
         },
         blade: a.blade,
         blades: a.blades,

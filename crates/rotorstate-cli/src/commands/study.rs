@@ -7,6 +7,7 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 use indicatif::ProgressBar;
+use rotorstate::config::ConfigError;
 use rotorstate::study::{self, Stage, StudyKind, StudyOptions};
 use rotorstate_io::simulate::{write_study_dir, Provenance};
 
@@ -22,7 +23,7 @@ pub struct Args {
     #[arg(long)]
     out: PathBuf,
     /// Repeat the robustness study N times over random noise, station and shape errors
-    /// (at most [`MAX_MONTE_CARLO`]).
+    /// (at most 10000).
     #[arg(long, default_value_t = 0)]
     monte_carlo: usize,
     /// Seed of the noise; Monte Carlo run i uses a seed derived from it.
@@ -59,26 +60,11 @@ impl Bars {
     }
 }
 
-/// Largest `--monte-carlo` run count: a study of more runs would take days and its per-run
-/// results would not fit in memory.
-pub const MAX_MONTE_CARLO: usize = 10_000;
-
 /// Run the subcommand: check the arguments and the configuration, run the study
 /// ([`rotorstate::study::run`]), write its directory
 /// ([`rotorstate_io::simulate::write_study_dir`]).
 pub fn run(args: Args) -> Result<()> {
-    if args.monte_carlo > MAX_MONTE_CARLO {
-        anyhow::bail!(
-            "--monte-carlo = {} must be at most {MAX_MONTE_CARLO} runs",
-            args.monte_carlo
-        );
-    }
-    let default = "bittanti-lovera";
-    let cfg = &args.config;
-    let (source, merged) = cfg.merged_text(default)?;
     // Check everything before any work or any directory is created.
-    let setup = cfg.setup(default)?;
-    let kind = StudyKind::for_setup(&setup, cfg.preset.as_deref());
     let mut options = if args.quick {
         StudyOptions::quick()
     } else {
@@ -86,6 +72,13 @@ pub fn run(args: Args) -> Result<()> {
     };
     options.seed = args.seed;
     options.monte_carlo = args.monte_carlo;
+    let options_named = |e: ConfigError| e.renamed(&[("monte_carlo", "--monte-carlo")]);
+    options.check().map_err(options_named)?;
+    let default = "bittanti-lovera";
+    let cfg = &args.config;
+    let (source, merged) = cfg.merged_text(default)?;
+    let setup = cfg.setup(default)?;
+    let kind = StudyKind::for_setup(&setup, cfg.preset.as_deref());
 
     let out = &args.out;
     // Before any work: the directory must be replaceable and must not hold the configuration.

@@ -70,16 +70,20 @@ pub fn column<'a>(
     })
 }
 
-/// The first of `names` that is a column of a Record read from `source`, or an error naming
-/// them all (`no column "xi" or "span_fraction"`).
-pub fn column_any<'a>(
+/// The first of `names` that is a column of a Record read from `source`, with its name, or an
+/// error naming them all (`no column "xi" or "span_fraction"`).
+pub fn column_any<'a, 'n>(
     record: &'a Record,
     source: &str,
-    names: &[&str],
-) -> Result<&'a [f64], RecordIoError> {
-    match names.iter().find_map(|n| record.get(n)) {
-        Some(c) => Ok(c),
-        None => column(record, source, &names.join("\" or \"")),
+    names: &[&'n str],
+) -> Result<(&'n str, &'a [f64]), RecordIoError> {
+    match names.iter().find_map(|&n| record.get(n).map(|c| (n, c))) {
+        Some(found) => Ok(found),
+        None => Err(RecordIoError::NoColumn {
+            path: source.to_string(),
+            column: names.join("\" or \""),
+            available: record.names().collect::<Vec<_>>().join(", "),
+        }),
     }
 }
 
@@ -87,6 +91,22 @@ pub fn column_any<'a>(
 mod tests {
     use super::*;
     use rotorstate::record::Series;
+
+    #[test]
+    fn column_any_gives_the_first_present_with_its_name() {
+        let record = Record::new(vec![
+            Series::new("span_fraction", vec![0.5, 1.0]),
+            Series::new("eta", vec![0.2, 1.0]),
+        ])
+        .unwrap();
+        let names = ["xi", "span_fraction", "eta"];
+        let (name, values) = column_any(&record, "s.csv", &names).unwrap();
+        assert_eq!((name, values), ("span_fraction", &[0.5, 1.0][..]));
+        let e = column_any(&record, "s.csv", &["xi", "x"])
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("s.csv: no column \"xi\" or \"x\""), "{e}");
+    }
 
     #[test]
     fn a_record_survives_both_formats() {

@@ -74,6 +74,22 @@ pub struct PeriodicSpec {
     pub p0: f64,
 }
 
+impl PeriodicSpec {
+    /// The thesis's regression of `n_modes` modes with `harmonics` harmonics per coefficient
+    /// (docs/model.md §6.4): each mode's equation on its own states (uncoupled), the forcing
+    /// term estimated, no forgetting (`λ = 1`), and a diffuse prior `P = 10⁶ I`.
+    pub fn new(n_modes: usize, harmonics: usize) -> PeriodicSpec {
+        PeriodicSpec {
+            n_modes,
+            harmonics,
+            coupled: false,
+            with_constant: true,
+            lambda: 1.0,
+            p0: 1e6,
+        }
+    }
+}
+
 /// Estimated coefficients of one mode's equation.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ModeCoefficients {
@@ -364,14 +380,21 @@ mod tests {
     use super::*;
 
     fn spec(n_modes: usize, harmonics: usize) -> PeriodicSpec {
-        PeriodicSpec {
-            n_modes,
-            harmonics,
+        PeriodicSpec::new(n_modes, harmonics)
+    }
+
+    #[test]
+    fn the_thesis_spec_is_uncoupled_with_forcing_no_forgetting_and_a_diffuse_prior() {
+        let s = PeriodicSpec::new(2, 3);
+        let expected = PeriodicSpec {
+            n_modes: 2,
+            harmonics: 3,
             coupled: false,
             with_constant: true,
             lambda: 1.0,
             p0: 1e6,
-        }
+        };
+        assert_eq!(s, expected);
     }
 
     #[test]

@@ -63,6 +63,9 @@ pub enum StudyError {
     /// A sensor set is unusable.
     #[error(transparent)]
     Sensor(#[from] crate::sensor::SensorError),
+    /// The options are out of range ([`StudyOptions::check`]).
+    #[error(transparent)]
+    Options(#[from] crate::config::ConfigError),
     /// The configuration does not suit the study.
     #[error("study: {0}")]
     Setup(String),
@@ -138,7 +141,27 @@ impl Default for StudyOptions {
     }
 }
 
+/// Largest number of Monte Carlo runs a study accepts ([`StudyOptions::monte_carlo`]): more
+/// would take days, and their per-run results would not fit in memory (docs/model.md §3.6).
+pub const MAX_MONTE_CARLO: usize = 10_000;
+
 impl StudyOptions {
+    /// Check the options before any work: at most [`MAX_MONTE_CARLO`] Monte Carlo runs.
+    ///
+    /// # Errors
+    /// [`ConfigError::Field`](crate::config::ConfigError::Field) `monte_carlo` when above it.
+    pub fn check(&self) -> Result<(), crate::config::ConfigError> {
+        if self.monte_carlo > MAX_MONTE_CARLO {
+            let expected = format!("must be at most {MAX_MONTE_CARLO} runs");
+            return Err(crate::config::field(
+                "monte_carlo",
+                self.monte_carlo,
+                expected,
+            ));
+        }
+        Ok(())
+    }
+
     /// Short records for tests: the same sections, fewer seconds.
     pub fn quick() -> Self {
         StudyOptions {
@@ -221,6 +244,7 @@ pub fn run(
     options: &StudyOptions,
     progress: &mut dyn FnMut(Stage, f64),
 ) -> Result<Study, StudyError> {
+    options.check()?;
     Ok(match kind {
         StudyKind::BittantiLovera => {
             Study::BittantiLovera(Box::new(bittanti_lovera(setup, options, progress)?))

@@ -124,3 +124,28 @@ fn monte_carlo_reports_progress_and_is_reproducible_from_its_seed() {
     assert_eq!(fa.first(), Some(&0.0));
     assert_eq!(fa.last(), Some(&1.0));
 }
+
+#[test]
+fn more_monte_carlo_runs_than_the_limit_are_refused_before_any_work() {
+    let ok = StudyOptions {
+        monte_carlo: MAX_MONTE_CARLO,
+        ..StudyOptions::quick()
+    };
+    assert_eq!(ok.check(), Ok(()));
+    let too_many = StudyOptions {
+        monte_carlo: MAX_MONTE_CARLO + 1,
+        ..StudyOptions::quick()
+    };
+    let e = too_many.check().unwrap_err().to_string();
+    assert_eq!(e, "monte_carlo = 10001 must be at most 10000 runs");
+    let setup = crate::scenario::Config::preset("bittanti-lovera")
+        .unwrap()
+        .check()
+        .unwrap();
+    let mut stages = 0;
+    let run = run(StudyKind::BittantiLovera, &setup, &too_many, &mut |_, _| {
+        stages += 1
+    });
+    assert!(matches!(run, Err(StudyError::Options(_))));
+    assert_eq!(stages, 0);
+}
