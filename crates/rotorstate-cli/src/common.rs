@@ -170,6 +170,26 @@ pub fn print_json<T: serde::Serialize>(value: &T) -> Result<()> {
     Ok(())
 }
 
+/// Print the command's result: `as_json()` as pretty JSON when `json` (`--json`) is set, else
+/// `as_text()` as it is.
+pub fn print_either<J: serde::Serialize>(
+    json: bool,
+    as_json: impl FnOnce() -> J,
+    as_text: impl FnOnce() -> String,
+) -> Result<()> {
+    if json {
+        return print_json(&as_json());
+    }
+    print!("{}", as_text());
+    Ok(())
+}
+
+/// `Wrote PATH` on a line of its own when a file was written, else nothing.
+pub fn wrote(path: Option<&Path>) -> String {
+    path.map(|p| format!("Wrote {}\n", p.display()))
+        .unwrap_or_default()
+}
+
 /// Print an error and its causes on one line to stderr
 /// ([`rotorstate_report::render::one_line`]).
 pub fn report_error(e: &anyhow::Error) {

@@ -4,7 +4,7 @@ use anyhow::{Context, Result};
 use rotorstate::scenario::blade_summary;
 use rotorstate_report::render::blade as render;
 
-use crate::common::{print_json, ConfigArgs, SpeedArg};
+use crate::common::{print_either, ConfigArgs, SpeedArg};
 
 /// Arguments of `rotorstate blade`.
 #[derive(clap::Args, Debug)]
@@ -27,9 +27,9 @@ pub fn run(args: Args) -> Result<()> {
     let omega = args.speed.or(setup.rotor.speed())?;
     let summary = blade_summary(&setup, omega)
         .with_context(|| format!("computing blade modes at {}", args.speed.source(omega)))?;
-    if args.json {
-        return print_json(&render::json(&summary));
-    }
-    print!("{}", render::text(&summary, args.elastodyn));
-    Ok(())
+    print_either(
+        args.json,
+        || render::json(&summary),
+        || render::text(&summary, args.elastodyn),
+    )
 }

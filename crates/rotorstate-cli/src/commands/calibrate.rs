@@ -8,7 +8,7 @@ use rotorstate::daq::calibrate;
 use rotorstate_io::balance::{read_load_cases, read_run_voltages};
 use rotorstate_report::render::calibrate::{json, loads_csv, text, Calibrated};
 
-use crate::common::{print_json, write_text};
+use crate::common::{print_either, write_text};
 
 /// Arguments of `rotorstate calibrate`.
 #[derive(clap::Args, Debug)]
@@ -66,9 +66,5 @@ pub fn calibrate_command(args: CalibrateArgs) -> Result<()> {
         cases: cases.len(),
         run_samples,
     };
-    if a.json {
-        return print_json(&json(&c));
-    }
-    print!("{}", text(&c, a.out.as_deref()));
-    Ok(())
+    print_either(a.json, || json(&c), || text(&c, a.out.as_deref()))
 }

@@ -9,7 +9,7 @@ use rotorstate_report::render::campbell as render;
 
 use rotorstate::config::units::rotor_speed;
 
-use crate::common::{print_json, write_text, ConfigArgs};
+use crate::common::{print_either, write_text, wrote, ConfigArgs};
 
 /// Arguments of `rotorstate campbell`.
 #[derive(clap::Args, Debug)]
@@ -63,12 +63,6 @@ pub fn run(args: Args) -> Result<()> {
         .to_svg()?;
         write_text(path, &svg)?;
     }
-    if args.json {
-        return print_json(&render::json(&sweep));
-    }
-    print!("{}", render::text(&spec, &sweep));
-    if let Some(path) = &args.svg {
-        println!("Wrote {}", path.display());
-    }
-    Ok(())
+    let text = || render::text(&spec, &sweep) + &wrote(args.svg.as_deref());
+    print_either(args.json, || render::json(&sweep), text)
 }

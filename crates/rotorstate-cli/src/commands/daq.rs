@@ -11,7 +11,7 @@ use rotorstate_io::decode::{load_channel_map, load_frame_format};
 use rotorstate_io::telemetry::open_regular;
 use rotorstate_report::render::daq as render;
 
-use crate::common::{byte_progress, print_json};
+use crate::common::{byte_progress, print_either};
 
 /// Arguments of `rotorstate daq`.
 #[derive(clap::Args, Debug)]
@@ -140,11 +140,11 @@ fn decode(a: DecodeArgs) -> Result<()> {
     let report = decode_file(&spec, |done, _| bar.set_position(done))?;
     bar.finish_and_clear();
     warn_if_mostly_lost(report.frames, report.lost_frames, &a.raw);
-    if a.json {
-        return print_json(&report);
-    }
-    print!("{}", render::decode_text(&a.raw, &report, a.out.as_deref()));
-    Ok(())
+    print_either(
+        a.json,
+        || &report,
+        || render::decode_text(&a.raw, &report, a.out.as_deref()),
+    )
 }
 
 /// `daq channels`: arguments → [`rotorstate_io::decode::channels_file`] (two streaming passes
@@ -176,13 +176,9 @@ fn channels(a: ChannelsArgs) -> Result<()> {
         ChannelsNote::MostlyLost(s) => warn_if_mostly_lost(s.frames, s.lost_frames, &a.file),
     };
     let (report, sync) = channels_file(&spec, &a.file, format.as_ref(), a.out.as_deref(), note)?;
-    if a.json {
-        return print_json(&render::channels_json(&report, sync.as_ref()));
-    }
-    let (file, out) = (&a.file, a.out.as_deref());
-    print!(
-        "{}",
-        render::channels_text(file, &report, sync.as_ref(), out)
-    );
-    Ok(())
+    let (file, out, sync) = (&a.file, a.out.as_deref(), sync.as_ref());
+    let json = || render::channels_json(&report, sync);
+    print_either(a.json, json, || {
+        render::channels_text(file, &report, sync, out)
+    })
 }

@@ -11,7 +11,7 @@ use rotorstate::record::{Record, META_CONFIG, META_VERSION};
 use rotorstate_io::record::{read_record, write_record};
 use rotorstate_report::render::estimate::EstimateSummary;
 
-use crate::common::{print_json, ConfigArgs, DesignRuleArgs};
+use crate::common::{print_either, ConfigArgs, DesignRuleArgs};
 
 /// Which estimator.
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
@@ -154,11 +154,7 @@ pub fn run(a: Args) -> Result<()> {
     for w in summary.warnings(&run) {
         eprintln!("warning: {w}");
     }
-    if a.json {
-        return print_json(&summary.json(&run));
-    }
-    print!("{}", summary.text(&run));
-    Ok(())
+    print_either(a.json, || summary.json(&run), || summary.text(&run))
 }
 
 /// Copy the input's columns the output lacks: those named in `keep` (all when empty, none

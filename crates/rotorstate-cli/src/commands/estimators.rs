@@ -16,7 +16,7 @@ use rotorstate_report::spillover::gain_along_span_chart;
 
 use rotorstate::config::units::positive_at_most;
 
-use crate::common::{nominal, print_json, progress_bar, write_text};
+use crate::common::{nominal, print_either, progress_bar, write_text, wrote};
 use crate::common::{ConfigArgs, DesignRuleArgs, SpeedArg};
 
 /// The configuration of `design-filter`, `spillover` and `place` when none is named.
@@ -56,11 +56,11 @@ pub fn design_filter(a: DesignArgs) -> Result<()> {
         .design(&modes)
         .context("designing the inverse-model filter")?;
     let r = filter.report();
-    if a.json {
-        return print_json(r);
-    }
-    print!("{}", render::design_filter::text(r, a.rule.harmonics));
-    Ok(())
+    print_either(
+        a.json,
+        || r,
+        || render::design_filter::text(r, a.rule.harmonics),
+    )
 }
 
 /// Arguments of `rotorstate spillover`.
@@ -118,19 +118,13 @@ pub fn spillover(a: SpilloverArgs) -> Result<()> {
         let chart = gain_along_span_chart(per_harmonic);
         write_text(path, &chart.to_svg()?)?;
     }
-    if a.json {
-        return print_json(&render::spillover::json(&report));
-    }
     let source = a.amplitudes_from.as_ref().map(|p| p.display().to_string());
     let amplitudes = source.as_deref().map(|source| AmplitudeSource {
         blade: a.blade,
         source,
     });
-    print!("{}", render::spillover::text(&report, amplitudes));
-    if let Some(path) = &a.svg {
-        println!("Wrote {}", path.display());
-    }
-    Ok(())
+    let text = || render::spillover::text(&report, amplitudes) + &wrote(a.svg.as_deref());
+    print_either(a.json, || render::spillover::json(&report), text)
 }
 
 /// Arguments of `rotorstate place`.
@@ -232,11 +226,8 @@ pub fn place_sensors(a: PlaceArgs) -> Result<()> {
     let report = place_with_progress(&modes, &spec, &|done| bar.set_position(done));
     let report = report.map_err(worded)?;
     bar.finish_and_clear();
-    if a.json {
-        return print_json(&render::place::json(&spec, &report));
-    }
-    print!("{}", render::place::text(&spec, &report));
-    Ok(())
+    let json = || render::place::json(&spec, &report);
+    print_either(a.json, json, || render::place::text(&spec, &report))
 }
 
 /// Spillover amplitudes of `--blade` from `--amplitudes-from` (the library's fit, which checks

@@ -8,7 +8,7 @@ use rotorstate::blade::{fit_shape, FitOptions};
 use rotorstate_io::record::{column, column_any, read_csv};
 use rotorstate_report::render::fit_shape as render;
 
-use crate::common::print_json;
+use crate::common::print_either;
 
 /// Arguments of `rotorstate fit-shape`.
 #[derive(clap::Args, Debug)]
@@ -57,9 +57,9 @@ pub fn run(args: Args) -> Result<()> {
         )
     })?;
     let elastodyn = elastodyn_coefficients(xi, eta).ok();
-    if args.json {
-        return print_json(&render::json(&fit, &options, elastodyn));
-    }
-    print!("{}", render::text(&fit, &options, elastodyn, &source));
-    Ok(())
+    print_either(
+        args.json,
+        || render::json(&fit, &options, elastodyn),
+        || render::text(&fit, &options, elastodyn, &source),
+    )
 }

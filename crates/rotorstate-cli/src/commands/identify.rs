@@ -13,7 +13,7 @@ use rotorstate::record::Record;
 use rotorstate_report::render::identify as render;
 
 use super::data::{Input, InputArgs};
-use crate::common::print_json;
+use crate::common::print_either;
 
 /// Arguments of `rotorstate identify`.
 #[derive(clap::Args, Debug)]
@@ -185,14 +185,10 @@ fn fit_and_print(
     if let Some(dir) = plots {
         write_plots(dir, &report, &record)?;
     }
-    if json {
-        return print_json(&render::json(&report));
-    }
-    print!("{}", render::text(&report));
-    if let Some(dir) = plots {
-        println!("validation plots written to {}", dir.display());
-    }
-    Ok(())
+    let written =
+        |dir: &std::path::Path| format!("validation plots written to {}\n", dir.display());
+    let text = || render::text(&report) + &plots.map(written).unwrap_or_default();
+    print_either(json, || render::json(&report), text)
 }
 
 fn poly(family: Family, a: &PolyArgs) -> Result<IdentModel> {

@@ -12,7 +12,7 @@ use rotorstate::modal_test::{
 use rotorstate_io::impact::{read_impact_file, write_frf_file};
 use rotorstate_report::render::modal_test::{self as render, ImpactTest};
 
-use crate::common::{print_json, write_text};
+use crate::common::{print_either, write_text};
 
 /// Input format of `--input`.
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
@@ -132,9 +132,5 @@ pub fn run(args: Args) -> Result<()> {
         exp_window,
         written: &written,
     };
-    if args.json {
-        return print_json(&render::json(&t));
-    }
-    print!("{}", render::text(&t));
-    Ok(())
+    print_either(args.json, || render::json(&t), || render::text(&t))
 }

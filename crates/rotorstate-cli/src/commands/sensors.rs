@@ -4,7 +4,7 @@ use anyhow::Result;
 use rotorstate::sensor::SensorArray;
 use rotorstate_report::render::sensors::SensorsSummary;
 
-use crate::common::{nominal, print_json, ConfigArgs, SpeedArg};
+use crate::common::{nominal, print_either, ConfigArgs, SpeedArg};
 
 /// Arguments of `rotorstate sensors`.
 #[derive(clap::Args, Debug)]
@@ -53,11 +53,7 @@ pub fn run(args: Args) -> Result<()> {
         blade_modes: modes.count(),
         dimensional: args.dimensional,
     };
-    if args.json {
-        print_json(&summary.json())?;
-    } else {
-        print!("{}", summary.text());
-    }
+    print_either(args.json, || summary.json(), || summary.text())?;
     // A set that cannot separate the modes is an error (exit status 1), after the table that shows why.
     array.check_kinematic(k)?;
     Ok(())

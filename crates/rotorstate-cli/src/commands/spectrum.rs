@@ -8,7 +8,7 @@ use rotorstate::spectral::{Detrend, Quantity, Scaling, WelchSpec, Window};
 use rotorstate_report::render::spectrum::{self as render, named_error, Spectrum};
 
 use super::data::InputArgs;
-use crate::common::{print_json, write_text};
+use crate::common::{print_either, write_text};
 
 /// Arguments of `rotorstate spectrum`.
 #[derive(clap::Args, Debug)]
@@ -94,9 +94,9 @@ pub fn run(args: Args) -> Result<()> {
     if let Some(path) = &args.out {
         write_text(path, &render::csv(&s))?;
     }
-    if args.json {
-        return print_json(&render::json(&s));
-    }
-    print!("{}", render::text(&s, args.out.as_deref()));
-    Ok(())
+    print_either(
+        args.json,
+        || render::json(&s),
+        || render::text(&s, args.out.as_deref()),
+    )
 }
