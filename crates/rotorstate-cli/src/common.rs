@@ -198,12 +198,7 @@ pub fn report_error(e: &anyhow::Error) {
 
 /// Refuse, before any work, a run whose output files would overwrite one of its input files or
 /// each other (by file identity; a table's sidecar `<file>.json` counts with it).
-pub fn guard_outputs(inputs: &[Option<&Path>], outputs: &[Option<&Path>]) -> Result<()> {
-    let inputs: Vec<&Path> = inputs.iter().flatten().copied().collect();
-    let outputs: Vec<&Path> = outputs.iter().flatten().copied().collect();
-    rotorstate_io::atomic::check_outputs(&inputs, &outputs)?;
-    Ok(())
-}
+pub use rotorstate_io::atomic::check_given_outputs as guard_outputs;
 
 /// A progress bar of `len` steps drawn by the indicatif `template`, or a hidden one when
 /// `visible` is false or stderr is not a terminal.

@@ -437,8 +437,26 @@ fn identity(p: &Path) -> Identity {
 /// Refuse a run whose `outputs` (files) overwrite one of its `inputs` or each other; each path's
 /// sidecar `<path>.json` counts with it. Call before any work.
 pub fn check_outputs(inputs: &[&Path], outputs: &[&Path]) -> Result<(), OutputClash> {
+    check_outputs_of(inputs.iter().copied(), outputs.iter().copied())
+}
+
+/// [`check_outputs`] of the files a command line names, an optional input or output being
+/// `None` when it was not given.
+pub fn check_given_outputs(
+    inputs: &[Option<&Path>],
+    outputs: &[Option<&Path>],
+) -> Result<(), OutputClash> {
+    check_outputs_of(
+        inputs.iter().flatten().copied(),
+        outputs.iter().flatten().copied(),
+    )
+}
+
+fn check_outputs_of<'a>(
+    inputs: impl Iterator<Item = &'a Path>,
+    outputs: impl Iterator<Item = &'a Path>,
+) -> Result<(), OutputClash> {
     let ins: Vec<(PathBuf, Identity)> = inputs
-        .iter()
         .flat_map(|p| with_sidecar(p).map(|q| (q.clone(), identity(&q))))
         .collect();
     let mut seen: Vec<(&Path, Identity)> = Vec::new();
@@ -574,6 +592,10 @@ mod tests {
         // A table's sidecar counts with it.
         let sidecar = dir.path().join("good.csv.json");
         assert!(check_outputs(&[&input], &[&sidecar]).is_err());
+        let given = check_given_outputs(&[None, Some(&input)], &[Some(&sidecar), None]);
+        let plain = check_outputs(&[&input], &[&sidecar]).unwrap_err();
+        assert_eq!(given.unwrap_err().to_string(), plain.to_string());
+        check_given_outputs(&[Some(&input), None], &[None]).unwrap();
         // Two outputs on one (not yet existing) path.
         let new = dir.path().join("new.csv");
         let e = check_outputs(&[&input], &[&new, &dir.path().join("./new.csv")]).unwrap_err();

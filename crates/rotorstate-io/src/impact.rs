@@ -81,12 +81,42 @@ pub enum ImpactFileError {
     },
 }
 
-/// The impact records of `path`: UFF 58 time records when `uff` is true (by default, when the
-/// extension is `.uff` or `.unv`), else the long-format CSV of the module docs.
-pub fn read_impact_file(path: &Path, uff: Option<bool>) -> Result<ImpactRecords, ImpactFileError> {
-    let ext = path.extension().and_then(|e| e.to_str());
+/// The layout of an impact-test file.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ImpactFormat {
+    /// The long-format CSV of the module docs: `time_s`, `force_n`, `response_mps2`
+    /// [, `station_xi`][, `hit`].
+    Csv,
+    /// UFF 58 time records (ASCII or binary).
+    Uff,
+}
+
+impl ImpactFormat {
+    /// The format a file's extension implies: `.uff` or `.unv` → UFF, anything else → CSV.
+    pub fn of(path: &Path) -> ImpactFormat {
+        match path.extension().and_then(|e| e.to_str()) {
+            Some("uff" | "unv") => ImpactFormat::Uff,
+            _ => ImpactFormat::Csv,
+        }
+    }
+}
+
+/// `csv` or `uff` ([`rotorstate::config::choice`]).
+impl std::str::FromStr for ImpactFormat {
+    type Err = rotorstate::config::ConfigError;
+    fn from_str(text: &str) -> Result<Self, Self::Err> {
+        let named = [("csv", ImpactFormat::Csv), ("uff", ImpactFormat::Uff)];
+        rotorstate::config::choice(text, &named)
+    }
+}
+
+/// The impact records of `path` in `format` (by default, [`ImpactFormat::of`] its extension).
+pub fn read_impact_file(
+    path: &Path,
+    format: Option<ImpactFormat>,
+) -> Result<ImpactRecords, ImpactFileError> {
     let name = path.display().to_string();
-    if uff.unwrap_or(matches!(ext, Some("uff" | "unv"))) {
+    if format.unwrap_or(ImpactFormat::of(path)) == ImpactFormat::Uff {
         let sets = crate::uff::read_uff58_file(path)?;
         return impact_from_uff(&sets)
             .map_err(|error| ImpactFileError::UffContent { path: name, error });
@@ -398,6 +428,18 @@ pub fn frf_datasets(result: &ModalTestResult) -> Vec<Uff58> {
 mod tests {
     use super::*;
     use crate::uff::{read_uff58, write_uff58};
+
+    #[test]
+    fn the_format_is_named_or_taken_from_the_extension() {
+        assert_eq!("uff".parse::<ImpactFormat>(), Ok(ImpactFormat::Uff));
+        assert_eq!("csv".parse::<ImpactFormat>(), Ok(ImpactFormat::Csv));
+        let e = "xlsx".parse::<ImpactFormat>().unwrap_err().to_string();
+        assert_eq!(e, "expected csv or uff");
+        assert_eq!(ImpactFormat::of(Path::new("hits.unv")), ImpactFormat::Uff);
+        assert_eq!(ImpactFormat::of(Path::new("a/hits.uff")), ImpactFormat::Uff);
+        assert_eq!(ImpactFormat::of(Path::new("hits.csv")), ImpactFormat::Csv);
+        assert_eq!(ImpactFormat::of(Path::new("hits")), ImpactFormat::Csv);
+    }
 
     fn time_record(node: i32, case: i32, force: bool, v: Vec<f64>) -> Uff58 {
         let mut d = dataset(

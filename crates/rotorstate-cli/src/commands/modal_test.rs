@@ -9,19 +9,10 @@ use rotorstate::config::units::{QuantityKind, Time, TimeKind};
 use rotorstate::modal_test::{
     blade_shape_toml, default_exp_window, process_impact_test, ImpactOptions,
 };
-use rotorstate_io::impact::{read_impact_file, write_frf_file};
+use rotorstate_io::impact::{read_impact_file, write_frf_file, ImpactFormat};
 use rotorstate_report::render::modal_test::{self as render, ImpactTest};
 
 use crate::common::{print_either, write_text};
-
-/// Input format of `--input`.
-#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Format {
-    /// Long-format CSV: time_s, force_n, response_mps2[, station_xi][, hit].
-    Csv,
-    /// UFF 58 time records (ASCII or binary).
-    Uff,
-}
 
 /// Arguments of `rotorstate modal-test`.
 #[derive(clap::Args, Debug)]
@@ -29,9 +20,11 @@ pub struct Args {
     /// Hammer force and response records (see README.md, "Impact testing", for the layouts).
     #[arg(long)]
     input: PathBuf,
-    /// Input format (default: from the extension, `.uff`/`.unv` → uff, else csv).
-    #[arg(long, value_enum)]
-    format: Option<Format>,
+    /// Input format: csv (long-format: time_s, force_n, response_mps2[, station_xi][, hit]) or
+    /// uff (UFF 58 time records, ASCII or binary). Default: from the extension, `.uff`/`.unv` →
+    /// uff, else csv.
+    #[arg(long)]
+    format: Option<ImpactFormat>,
     /// Force window: time kept after the pulse onset (`0.05s`, `50ms`, or seconds).
     #[arg(long, default_value = "0.05s")]
     force_window: String,
@@ -92,8 +85,7 @@ pub fn run(args: Args) -> Result<()> {
         &[Some(&args.input)],
         &[args.out.as_deref(), args.frf_out.as_deref()],
     )?;
-    let uff = args.format.map(|f| f == Format::Uff);
-    let records = read_impact_file(&args.input, uff)?;
+    let records = read_impact_file(&args.input, args.format)?;
     let options = ImpactOptions {
         force_window: seconds(&args.force_window, "--force-window")?,
         exp_window: match &args.exp_window {
