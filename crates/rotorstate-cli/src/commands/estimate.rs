@@ -5,24 +5,13 @@ use std::path::PathBuf;
 
 use anyhow::{bail, Context, Result};
 use rotorstate::estimate::{
-    record_azimuth, Arrangement, EstimatorSpec, Method, ObserverGains, Rotor,
+    record_azimuth, Arrangement, EstimatorSpec, Method, MethodKind, ObserverGains, Rotor,
 };
 use rotorstate::record::{Record, META_CONFIG, META_VERSION};
 use rotorstate_io::record::{read_record, write_record};
 use rotorstate_report::render::estimate::EstimateSummary;
 
 use crate::common::{print_either, ConfigArgs, DesignRuleArgs};
-
-/// Which estimator.
-#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
-pub enum MethodArg {
-    /// The inverse-model filter, one sensor per mode.
-    Inverse,
-    /// The kinematic observer, two sensors per mode.
-    Kinematic,
-    /// The harmonic estimator of the periodic steady state.
-    Harmonic,
-}
 
 /// Arguments of `rotorstate estimate`.
 #[derive(clap::Args, Debug)]
@@ -32,8 +21,8 @@ pub enum MethodArg {
 )]
 pub struct Args {
     /// inverse (one sensor per mode), kinematic (two per mode) or harmonic (periodic steady state).
-    #[arg(long, value_enum)]
-    method: MethodArg,
+    #[arg(long)]
+    method: MethodKind,
     /// Input: a file from `rotorstate simulate` (Parquet or CSV) or a recording with columns
     /// `time_s`, `azimuth_rad` and `b{k}_acc{i}_mps2`.
     #[arg(long)]
@@ -75,13 +64,13 @@ impl Args {
     /// The estimator asked for.
     fn spec(&self, rotor_speed: f64) -> Result<EstimatorSpec> {
         let method = match self.method {
-            MethodArg::Inverse => Method::Inverse {
+            MethodKind::Inverse => Method::Inverse {
                 alpha: self.rule.alpha(rotor_speed)?,
             },
-            MethodArg::Kinematic => Method::Kinematic {
+            MethodKind::Kinematic => Method::Kinematic {
                 gains: ObserverGains::thesis(),
             },
-            MethodArg::Harmonic => Method::Harmonic {
+            MethodKind::Harmonic => Method::Harmonic {
                 arrangement: Arrangement::Inverse,
             },
         };

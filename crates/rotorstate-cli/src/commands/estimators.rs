@@ -5,7 +5,9 @@ use std::path::PathBuf;
 
 use anyhow::{bail, Context, Result};
 use rotorstate::estimate::InverseFilterSpec;
-use rotorstate::placement::{evaluations_needed, place_with_progress, Objective, PlacementSpec};
+use rotorstate::placement::{
+    evaluations_needed, place_with_progress, ObjectiveKind, PlacementSpec,
+};
 use rotorstate::sensor::SensorArray;
 use rotorstate::spillover::{
     amplitudes_from_record, gain_along_span, spillover_report, SpilloverArrangement, SpilloverError,
@@ -140,9 +142,11 @@ pub struct PlaceArgs {
     /// Modes K to estimate (default: the sensors for the inverse filter, half for the kinematic observer).
     #[arg(long)]
     modes: Option<usize>,
-    /// What the placement minimises.
-    #[arg(long, value_enum, default_value = "spillover")]
-    objective: ObjectiveArg,
+    /// What the placement minimises: spillover (the bias Σ_n ‖T(jnΩ)‖² over harmonics 1..H),
+    /// condition (the condition number of the sensor matrix) or efi (effective independence,
+    /// the largest det of the Fisher information).
+    #[arg(long, default_value = "spillover")]
+    objective: ObjectiveKind,
     /// inverse or kinematic sensor model.
     #[arg(long, default_value = "inverse")]
     method: SpilloverArrangement,
@@ -172,17 +176,6 @@ pub struct PlaceArgs {
     json: bool,
 }
 
-/// The objective of `place`.
-#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
-pub enum ObjectiveArg {
-    /// The spillover bias `Σ_n ‖T(jnΩ)‖²` over harmonics 1..H.
-    Spillover,
-    /// The condition number of the sensor matrix.
-    Condition,
-    /// Effective independence (largest det of the Fisher information).
-    Efi,
-}
-
 /// Evaluations above which `place` shows a progress bar (when stderr is a terminal).
 const PROGRESS_EVALUATIONS: u64 = 200_000;
 
@@ -191,19 +184,11 @@ pub fn place_sensors(a: PlaceArgs) -> Result<()> {
     let (_, _, modes) = nominal(&a.config, &a.speed, BITTANTI_LOVERA)?;
     let arr = a.method;
     rotorstate::numerics::check_count("--count", a.count, 1, usize::MAX)?;
-    if a.objective == ObjectiveArg::Spillover {
+    if a.objective == ObjectiveKind::Spillover {
         rotorstate::numerics::check_harmonics("--harmonics", a.harmonics)?;
     }
     let k = a.modes.unwrap_or(arr.modes_for(a.count));
-    let objective = match a.objective {
-        ObjectiveArg::Spillover => Objective::Spillover {
-            harmonics: a.harmonics,
-            weights: Vec::new(),
-            amplitudes: None,
-        },
-        ObjectiveArg::Condition => Objective::Condition,
-        ObjectiveArg::Efi => Objective::EffectiveIndependence,
-    };
+    let objective = a.objective.objective(a.harmonics);
     if a.bounds.len() != 2 {
         bail!(
             "--bounds needs two radius fractions low,high; got {:?}",

@@ -10,11 +10,7 @@ use super::format::{finite, num};
 
 /// The objective's name on the command line: `spillover`, `condition` or `efi`.
 pub fn objective_name(objective: &Objective) -> &'static str {
-    match objective {
-        Objective::Spillover { .. } => "spillover",
-        Objective::Condition => "condition",
-        Objective::EffectiveIndependence => "efi",
-    }
+    objective.kind().name()
 }
 
 /// The one-line message of the library's refusal of `spec`, worded with the options of

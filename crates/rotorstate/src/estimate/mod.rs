@@ -23,8 +23,8 @@ pub use inverse::{
 pub use kinematic::{KinematicObserver, KinematicObserverSpec, KinematicReport, ObserverGains};
 pub use motion::{PeriodicMotion, SampledMotion};
 pub use pipeline::{
-    record_azimuth, Designed, EstimateRun, EstimatorSpec, HarmonicErrorRow, Method, ModeError,
-    PipelineError, Rotor,
+    record_azimuth, Designed, EstimateRun, EstimatorSpec, HarmonicErrorRow, Method, MethodKind,
+    ModeError, PipelineError, Rotor,
 };
 pub use robustness::{evaluate, fit_harmonics, ErrorStats, RobustnessReport};
 pub use stream::{

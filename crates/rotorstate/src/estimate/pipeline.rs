@@ -36,6 +36,31 @@ pub enum Method {
     },
 }
 
+/// An estimator by name, as a command line or a script chooses it: `inverse`, `kinematic` or
+/// `harmonic` ([`Method::name`]; docs/model.md §3.1–§3.3).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MethodKind {
+    /// `inverse`: [`Method::Inverse`].
+    Inverse,
+    /// `kinematic`: [`Method::Kinematic`].
+    Kinematic,
+    /// `harmonic`: [`Method::Harmonic`].
+    Harmonic,
+}
+
+/// `inverse`, `kinematic` or `harmonic` ([`crate::config::choice`]).
+impl std::str::FromStr for MethodKind {
+    type Err = crate::config::ConfigError;
+    fn from_str(text: &str) -> Result<Self, Self::Err> {
+        let named = [
+            ("inverse", MethodKind::Inverse),
+            ("kinematic", MethodKind::Kinematic),
+            ("harmonic", MethodKind::Harmonic),
+        ];
+        crate::config::choice(text, &named)
+    }
+}
+
 impl Method {
     /// The name used on the command line and in metadata.
     pub fn name(&self) -> &'static str {
@@ -451,6 +476,35 @@ impl EstimatorSpec {
 mod tests {
     use super::*;
     use crate::estimate::PeriodicMotion;
+
+    #[test]
+    fn a_method_kind_is_read_by_the_name_its_method_carries() {
+        let methods = [
+            (
+                MethodKind::Inverse,
+                Method::Inverse {
+                    alpha: AlphaSpec::Given(1.0),
+                },
+            ),
+            (
+                MethodKind::Kinematic,
+                Method::Kinematic {
+                    gains: ObserverGains::thesis(),
+                },
+            ),
+            (
+                MethodKind::Harmonic,
+                Method::Harmonic {
+                    arrangement: Arrangement::Inverse,
+                },
+            ),
+        ];
+        for (kind, method) in methods {
+            assert_eq!(method.name().parse::<MethodKind>(), Ok(kind));
+        }
+        let e = "magic".parse::<MethodKind>().unwrap_err().to_string();
+        assert_eq!(e, "expected inverse, kinematic or harmonic");
+    }
     use crate::record::Series;
     use crate::sensor::SensorArray;
     use crate::testing::{bl_blade, harmonics};

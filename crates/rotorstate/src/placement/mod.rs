@@ -170,7 +170,63 @@ pub enum Objective {
     EffectiveIndependence,
 }
 
+/// A placement objective by name, as a command line or a script chooses it (docs/model.md §4).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ObjectiveKind {
+    /// `spillover`: [`Objective::Spillover`].
+    Spillover,
+    /// `condition`: [`Objective::Condition`].
+    Condition,
+    /// `efi`: [`Objective::EffectiveIndependence`].
+    Efi,
+}
+
+impl ObjectiveKind {
+    /// Every kind, by [`ObjectiveKind::name`].
+    const ALL: [ObjectiveKind; 3] = [Self::Spillover, Self::Condition, Self::Efi];
+
+    /// The name used on the command line and in reports: `spillover`, `condition` or `efi`.
+    pub fn name(self) -> &'static str {
+        match self {
+            ObjectiveKind::Spillover => "spillover",
+            ObjectiveKind::Condition => "condition",
+            ObjectiveKind::Efi => "efi",
+        }
+    }
+
+    /// The objective of this kind: the spillover bias over harmonics `1..=harmonics` with unit
+    /// weights and worst-case (unit) amplitudes; the other two take no options.
+    pub fn objective(self, harmonics: usize) -> Objective {
+        match self {
+            ObjectiveKind::Spillover => Objective::Spillover {
+                harmonics,
+                weights: Vec::new(),
+                amplitudes: None,
+            },
+            ObjectiveKind::Condition => Objective::Condition,
+            ObjectiveKind::Efi => Objective::EffectiveIndependence,
+        }
+    }
+}
+
+/// `spillover`, `condition` or `efi` ([`crate::config::choice`]).
+impl std::str::FromStr for ObjectiveKind {
+    type Err = crate::config::ConfigError;
+    fn from_str(text: &str) -> Result<Self, Self::Err> {
+        crate::config::choice(text, &Self::ALL.map(|k| (k.name(), k)))
+    }
+}
+
 impl Objective {
+    /// Which kind of objective this is.
+    pub fn kind(&self) -> ObjectiveKind {
+        match self {
+            Objective::Spillover { .. } => ObjectiveKind::Spillover,
+            Objective::Condition => ObjectiveKind::Condition,
+            Objective::EffectiveIndependence => ObjectiveKind::Efi,
+        }
+    }
+
     fn name(&self) -> &'static str {
         match self {
             Objective::Spillover { .. } => "the spillover objective",

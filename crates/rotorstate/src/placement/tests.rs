@@ -207,3 +207,22 @@ fn no_sensors_no_modes_or_no_harmonics_are_errors_not_panics() {
         .to_string()
         .starts_with("harmonics = 0 must be between 1 and 1000"));
 }
+
+#[test]
+fn an_objective_kind_is_named_and_builds_its_objective() {
+    for kind in [
+        ObjectiveKind::Spillover,
+        ObjectiveKind::Condition,
+        ObjectiveKind::Efi,
+    ] {
+        assert_eq!(kind.name().parse::<ObjectiveKind>(), Ok(kind));
+        assert_eq!(kind.objective(5).kind(), kind);
+    }
+    assert_eq!(ObjectiveKind::Spillover.objective(5), spill(5));
+    assert_eq!(
+        ObjectiveKind::Efi.objective(5),
+        Objective::EffectiveIndependence
+    );
+    let e = "beauty".parse::<ObjectiveKind>().unwrap_err().to_string();
+    assert_eq!(e, "expected spillover, condition or efi");
+}
