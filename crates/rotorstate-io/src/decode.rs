@@ -36,6 +36,9 @@ pub enum DecodeError {
     /// The summary could not be serialised into the output's metadata.
     #[error(transparent)]
     Json(#[from] serde_json::Error),
+    /// The specification is refused ([`DecodeSpec::check`]).
+    #[error(transparent)]
+    Spec(#[from] ConfigError),
     /// A tagged-word file without a word.
     #[error("{path}: the file is empty: no tagged words found")]
     Empty {
@@ -150,6 +153,25 @@ pub struct DecodeSpec<'a> {
     pub out: Option<&'a Path>,
 }
 
+impl DecodeSpec<'_> {
+    /// Check the settings before the file is opened: a frame rate > 0 frames/s (`frame_rate`)
+    /// and the synchroniser's settings for the format ([`SyncSettings::check_for`]).
+    ///
+    /// # Errors
+    /// [`ConfigError::Field`] naming the field (`frame_rate`, `sync.check`, …).
+    pub fn check(&self) -> Result<(), ConfigError> {
+        if !(self.frame_rate > 0.0 && self.frame_rate.is_finite()) {
+            let rate = self.frame_rate;
+            return Err(rotorstate::config::field(
+                "frame_rate",
+                rate,
+                "must be > 0 frames/s",
+            ));
+        }
+        self.settings.check_for(&self.format)
+    }
+}
+
 /// Most lost spans listed in the output file's metadata (all are counted in `gaps`).
 pub const METADATA_SPANS: usize = 10_000;
 
@@ -252,6 +274,7 @@ pub fn decode_file(
     spec: &DecodeSpec<'_>,
     mut progress: impl FnMut(u64, u64),
 ) -> Result<DecodeReport, DecodeError> {
+    spec.check()?;
     let data_words = spec.format.data_words();
     let width = 2 + data_words;
     let mut sink = DecodeSink::open(spec)?;
@@ -444,6 +467,29 @@ mod tests {
         };
         let report = decode_file(&spec, |_, _| {}).unwrap();
         assert_eq!((report.frames, report.lost_frames), (29, 1));
+        for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+            let e = DecodeSpec {
+                frame_rate: bad,
+                ..spec.clone()
+            }
+            .check()
+            .unwrap_err();
+            assert_eq!(
+                e.to_string(),
+                format!("frame_rate = {bad} must be > 0 frames/s")
+            );
+        }
+        let loose = SyncSettings {
+            check: 0,
+            ..SyncSettings::default()
+        };
+        let e = DecodeSpec {
+            settings: loose,
+            ..spec.clone()
+        }
+        .check()
+        .unwrap_err();
+        assert!(e.to_string().starts_with("sync.check = 0"), "{e}");
         assert_eq!(report.lost[0].time_s.to_bits(), (29.0f64 / 500.0).to_bits());
         let t = crate::record::read_csv(&out).unwrap();
         let (frame, time) = (t.column("frame").unwrap(), t.column("time_s").unwrap());

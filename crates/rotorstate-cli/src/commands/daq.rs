@@ -109,25 +109,11 @@ fn decode(a: DecodeArgs) -> Result<()> {
     let format_file = (a.format != "prdl").then(|| Path::new(&a.format));
     crate::common::guard_outputs(&[Some(&a.raw), format_file], &[a.out.as_deref()])?;
     let format = load_frame_format("--format", &a.format)?;
-    if !(a.frame_rate > 0.0 && a.frame_rate.is_finite()) {
-        bail!("--frame-rate = {} must be > 0 frames/s", a.frame_rate);
-    }
     let settings = SyncSettings {
         max_sync_errors: a.max_sync_errors,
         check: a.check,
         flywheel: a.flywheel,
     };
-    // The options are checked before the file is opened (the synchroniser checks them again),
-    // and a refused one is named as the option it was given by.
-    let options = [
-        ("sync.max_sync_errors", "--max-sync-errors"),
-        ("sync.check", "--check"),
-        ("sync.flywheel", "--flywheel"),
-    ];
-    settings
-        .check_for(&format)
-        .map_err(|e| e.renamed(&options))?;
-    let (_, size) = open_regular(&a.raw)?;
     let (raw, out, frame_rate) = (&a.raw, a.out.as_deref(), a.frame_rate);
     let spec = DecodeSpec {
         raw,
@@ -136,6 +122,16 @@ fn decode(a: DecodeArgs) -> Result<()> {
         frame_rate,
         out,
     };
+    // The options are checked before the file is opened (the decoder checks them again), and
+    // a refused one is named as the option it was given by.
+    let options = [
+        ("frame_rate", "--frame-rate"),
+        ("sync.max_sync_errors", "--max-sync-errors"),
+        ("sync.check", "--check"),
+        ("sync.flywheel", "--flywheel"),
+    ];
+    spec.check().map_err(|e| e.renamed(&options))?;
+    let (_, size) = open_regular(&a.raw)?;
     let bar = byte_progress("decoding", size);
     let report = decode_file(&spec, |done, _| bar.set_position(done))?;
     bar.finish_and_clear();
@@ -155,13 +151,9 @@ fn channels(a: ChannelsArgs) -> Result<()> {
     let format_file =
         (!matches!(a.format.as_str(), "tagged" | "prdl")).then(|| Path::new(&a.format));
     crate::common::guard_outputs(&[Some(&a.file), map_file, format_file], &[a.out.as_deref()])?;
-    if !(a.rate > 0.0 && a.rate.is_finite()) {
-        bail!(
-            "--rate = {} must be > 0 Hz (the sample rate of each channel)",
-            a.rate
-        );
-    }
     let mut spec = ChannelsSpec::new(load_channel_map("--map", &a.map)?, a.rate);
+    spec.check_rate()
+        .map_err(|e| e.renamed(&[("rate", "--rate")]))?;
     // Options are checked before the file is read.
     let mask = |m: &str| ChannelMask::parse(m).map_err(|e| anyhow::anyhow!("--mask = {e}"));
     spec.mask = a.mask.as_deref().map(mask).transpose()?;

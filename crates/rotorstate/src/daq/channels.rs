@@ -268,15 +268,19 @@ impl ChannelsSpec {
         self.mask.unwrap_or_else(|| survey.found())
     }
 
-    fn check_rate(&self) -> Result<(), DaqError> {
+    /// Check the sample rate before any pass: > 0 Hz and finite (both passes check it again).
+    ///
+    /// # Errors
+    /// [`ConfigError::Field`](crate::config::ConfigError::Field) `rate`.
+    pub fn check_rate(&self) -> Result<(), crate::config::ConfigError> {
         if self.rate > 0.0 && self.rate.is_finite() {
             return Ok(());
         }
-        Err(DaqError::Config(crate::config::field(
+        Err(crate::config::field(
             "rate",
             self.rate,
             "must be > 0 Hz (the sample rate of each channel)",
-        )))
+        ))
     }
 
     /// The second pass over tagged words, after `survey` saw them all.

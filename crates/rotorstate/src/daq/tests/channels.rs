@@ -189,3 +189,18 @@ fn a_recording_of_less_than_a_ramp_cycle_and_one_that_is_not_scans_are_refused()
         "{e}"
     );
 }
+
+#[test]
+fn a_sample_rate_not_above_zero_is_refused_before_any_pass() {
+    assert_eq!(
+        ChannelsSpec::new(ChannelMap::prdl(), 1000.0).check_rate(),
+        Ok(())
+    );
+    for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+        let e = ChannelsSpec::new(ChannelMap::prdl(), bad)
+            .check_rate()
+            .unwrap_err();
+        let expected = format!("rate = {bad} must be > 0 Hz (the sample rate of each channel)");
+        assert_eq!(e.to_string(), expected);
+    }
+}
