@@ -222,7 +222,4 @@ pub fn byte_progress(what: &str, total: u64) -> ProgressBar {
 }
 
 /// Write a text file atomically (temporary name, then rename).
-pub fn write_text(path: &std::path::Path, text: &str) -> Result<()> {
-    rotorstate_io::write_atomically::<std::io::Error>(path, |w| w.write_all(text.as_bytes()))
-        .with_context(|| format!("writing {}", path.display()))
-}
+pub use rotorstate_io::atomic::write_text;

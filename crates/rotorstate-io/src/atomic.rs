@@ -242,6 +242,47 @@ where
     Ok(())
 }
 
+/// A text file or directory that could not be written: what was being done and where.
+#[derive(Debug, thiserror::Error)]
+#[error("{action} {path}")]
+pub struct WriteError {
+    /// `writing` or `creating`.
+    pub action: &'static str,
+    /// The file or directory.
+    pub path: String,
+    /// Why.
+    #[source]
+    pub error: std::io::Error,
+}
+
+/// Write `text` to `path` atomically ([`write_atomically`]).
+pub fn write_text(path: &Path, text: &str) -> Result<(), WriteError> {
+    write_atomically::<std::io::Error>(path, |w| w.write_all(text.as_bytes())).map_err(|error| {
+        WriteError {
+            action: "writing",
+            path: path.display().to_string(),
+            error,
+        }
+    })
+}
+
+/// Write `(name, text)` files into the directory `dir`, created if absent, each atomically
+/// ([`write_text`]); for a set of plots or reports beside each other.
+pub fn write_text_files<N: AsRef<Path>, T: AsRef<str>>(
+    dir: &Path,
+    files: impl IntoIterator<Item = (N, T)>,
+) -> Result<(), WriteError> {
+    std::fs::create_dir_all(dir).map_err(|error| WriteError {
+        action: "creating",
+        path: dir.display().to_string(),
+        error,
+    })?;
+    for (name, text) in files {
+        write_text(&dir.join(name), text.as_ref())?;
+    }
+    Ok(())
+}
+
 /// The name of the marker file that identifies a directory written by [`PendingDir`]: such a
 /// directory may be replaced by a later run; any other non-empty directory is refused.
 pub const DIR_MARKER: &str = ".rotorstate-output";
@@ -507,6 +548,25 @@ pub fn check_output_dir(inputs: &[&Path], dir: &Path) -> Result<(), OutputClash>
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn text_files_are_written_into_their_directory_and_errors_name_the_path() {
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path().join("plots");
+        write_text_files(&dir, [("a.svg", "<svg/>"), ("b.txt", "b\n")]).unwrap();
+        assert_eq!(
+            std::fs::read_to_string(dir.join("a.svg")).unwrap(),
+            "<svg/>"
+        );
+        assert_eq!(std::fs::read_to_string(dir.join("b.txt")).unwrap(), "b\n");
+        assert_eq!(names(&dir), ["a.svg", "b.txt"]);
+        let file = dir.join("a.svg");
+        let e = write_text_files(&file, [("c", "")]).unwrap_err();
+        assert_eq!(e.to_string(), format!("creating {}", file.display()));
+        let e = write_text(&tmp.path().join("none/x.txt"), "x").unwrap_err();
+        assert_eq!(e.action, "writing");
+        assert!(e.path.ends_with("none/x.txt"), "{}", e.path);
+    }
 
     #[test]
     fn panic_text_reads_either_payload() {

@@ -6,10 +6,9 @@ use anyhow::{bail, Context, Result};
 use clap::Subcommand;
 
 use rotorstate::ident::{
-    AzimuthSource, Family, Fit, IdentModel, IdentReport, IdentSpec, ParxForm, PemOptions,
-    PeriodicBlade, PeriodicSpec, Signals,
+    AzimuthSource, Family, Fit, IdentModel, IdentSpec, ParxForm, PemOptions, PeriodicBlade,
+    PeriodicSpec, Signals,
 };
-use rotorstate::record::Record;
 use rotorstate_report::render::identify as render;
 
 use super::data::{Input, InputArgs};
@@ -183,7 +182,8 @@ fn fit_and_print(
         eprintln!("warning: {w}");
     }
     if let Some(dir) = plots {
-        write_plots(dir, &report, &record)?;
+        let svgs = rotorstate_report::validation::identification_plots(&report, &record)?;
+        rotorstate_io::atomic::write_text_files(dir, svgs)?;
     }
     let written =
         |dir: &std::path::Path| format!("validation plots written to {}\n", dir.display());
@@ -226,13 +226,4 @@ fn periodic(a: &PeriodicArgs) -> IdentModel {
         suffix: a.suffix.clone(),
         azimuth: azimuth("azimuth_rad", &a.pulses),
     })
-}
-
-fn write_plots(dir: &std::path::Path, report: &IdentReport, record: &Record) -> Result<()> {
-    let plots = rotorstate_report::validation::identification_plots(report, record)?;
-    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    for (name, svg) in plots {
-        crate::common::write_text(&dir.join(name), &svg)?;
-    }
-    Ok(())
 }
