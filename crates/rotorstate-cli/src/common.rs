@@ -11,7 +11,7 @@ use rotorstate::config::units::{format_number, positive_at_most, rotor_speed};
 use rotorstate::estimate::{AlphaSpec, ErrorMetric};
 use rotorstate::record::{Record, META_CONFIG};
 use rotorstate::scenario::{Config, Setup};
-use rotorstate_io::config::{load, load_setup, Source};
+use rotorstate_io::config::{load_setup, load_with_text, Source};
 
 /// `--preset NAME | --config FILE [--set key=value]...`
 #[derive(Args, Debug, Clone)]
@@ -42,11 +42,6 @@ impl ConfigArgs {
         }
     }
 
-    /// The configuration as written (with overrides), defaulting to `default_preset`.
-    pub fn load(&self, default_preset: &str) -> Result<Config> {
-        Ok(load(self.source(default_preset), &self.overrides)?)
-    }
-
     /// Where the configuration comes from (`preset NAME` or the file) and its TOML text after the
     /// overrides — what travels with simulated data and reports.
     pub fn merged_text(&self, default_preset: &str) -> Result<(String, String)> {
@@ -59,8 +54,7 @@ impl ConfigArgs {
     /// them (what travels with an output made from the record).
     pub fn or_embedded(&self, record: &Record, file: &Path) -> Result<(Config, String)> {
         if self.preset.is_some() || self.config.is_some() {
-            let (_, merged) = self.merged_text("")?;
-            return Ok((self.load("")?, merged));
+            return Ok(load_with_text(self.source(""), &self.overrides)?);
         }
         let text = record.metadata.get(META_CONFIG).with_context(|| {
             format!(
@@ -68,9 +62,7 @@ impl ConfigArgs {
                 file.display()
             )
         })?;
-        let context = "the configuration embedded in the input";
-        let merged = rotorstate::scenario::merged_toml(text, &self.overrides).context(context)?;
-        Ok((Config::from_toml(&merged).context(context)?, merged))
+        Ok(rotorstate_io::config::embedded(text, &self.overrides)?)
     }
 
     /// The checked configuration ([`rotorstate_io::config::load_setup`]).

@@ -111,9 +111,51 @@ pub fn merged_text(
     Ok((name, merged))
 }
 
+/// The configuration as [`load`] reads it, and its TOML text after the overrides
+/// ([`merged_text`]): what a run uses and what travels with its output.
+pub fn load_with_text(
+    source: Source<'_>,
+    overrides: &[String],
+) -> Result<(Config, String), LoadError> {
+    let (_, merged) = merged_text(source.clone(), overrides)?;
+    Ok((load(source, overrides)?, merged))
+}
+
+/// The configuration embedded in a record (the TOML `text` of its
+/// [`rotorstate::record::META_CONFIG`] metadata) with the overrides, and its text after them;
+/// errors are named `the configuration embedded in the input`.
+pub fn embedded(text: &str, overrides: &[String]) -> Result<(Config, String), LoadError> {
+    let path = "the configuration embedded in the input";
+    let error = |error| LoadError::Config {
+        path: path.to_string(),
+        error,
+    };
+    let merged = rotorstate::scenario::merged_toml(text, overrides).map_err(error)?;
+    Ok((Config::from_toml(&merged).map_err(error)?, merged))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_configuration_comes_with_its_text_after_the_overrides() {
+        let set = ["rotor.speed=30.0".to_string()];
+        let source = Source::Preset("bittanti-lovera");
+        let (config, text) = load_with_text(source.clone(), &set).unwrap();
+        assert_eq!(config, load(source.clone(), &set).unwrap());
+        assert_eq!(text, merged_text(source, &set).unwrap().1);
+        assert_eq!(config.check().unwrap().rotor.speed(), 30.0);
+        let (again, same) = embedded(&text, &[]).unwrap();
+        assert_eq!((again, same), (config, text.clone()));
+        let (slower, _) = embedded(&text, &["rotor.speed=20.0".to_string()]).unwrap();
+        assert_eq!(slower.check().unwrap().rotor.speed(), 20.0);
+        let e = embedded("[rotor\n", &[]).unwrap_err().to_string();
+        assert!(
+            e.starts_with("the configuration embedded in the input:1:"),
+            "{e}"
+        );
+    }
 
     #[test]
     fn a_setup_that_fails_its_check_is_named_by_its_source() {

@@ -10,6 +10,7 @@ use indicatif::ProgressBar;
 use rotorstate::config::ConfigError;
 use rotorstate::study::{self, Stage, StudyKind, StudyOptions};
 use rotorstate_io::simulate::{write_study_dir, Provenance};
+use rotorstate_report::render::study::StudyRun;
 
 use crate::common::{progress_bar, ConfigArgs};
 
@@ -102,16 +103,18 @@ pub fn run(args: Args) -> Result<()> {
     let metrics = serde_json::to_string_pretty(&metrics)?;
     let html = |files: &[String]| rotorstate_report::study::html(&study, &merged, files);
     let files = write_study_dir(pending, study.records(), &p, &metrics, html)?;
-    println!(
-        "study {} of {source} in {wall:.1} s{}",
-        kind.name(),
-        if args.quick { " (quick)" } else { "" }
+    let (study, source, out, files) = (&study, &source, &args.out, &files);
+    let (wall_s, quick) = (wall, args.quick);
+    print!(
+        "{}",
+        rotorstate_report::render::study::text(&StudyRun {
+            study,
+            source,
+            wall_s,
+            quick,
+            out,
+            files,
+        })
     );
-    for line in rotorstate_report::study::summary(&study) {
-        println!("{line}");
-    }
-    for f in &files {
-        println!("wrote {}", out.join(f).display());
-    }
     Ok(())
 }

@@ -18,6 +18,7 @@ pub mod sensors;
 pub mod simulate;
 pub mod spectrum;
 pub mod spillover;
+pub mod study;
 
 pub use format::{finite, num};
 

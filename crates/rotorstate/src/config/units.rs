@@ -413,10 +413,7 @@ mod tests {
                 .unwrap_err()
                 .to_string();
             let v = format_number(bad);
-            assert_eq!(
-                e,
-                format!("--rate = {v} Hz must be > 0 and at most 1000000 Hz")
-            );
+            assert_eq!(e, format!("--rate = {v} Hz must be > 0 and at most 1e6 Hz"));
         }
     }
 

@@ -253,11 +253,12 @@ impl BalanceCalibration {
     ) -> Result<Vec<[f64; 6]>, ConfigError> {
         match zero_row.checked_sub(1).and_then(|i| run.get(i)) {
             Some(zero) => Ok(self.apply_run(run, zero)),
-            None => Err(crate::config::field(
-                "zero_row",
-                zero_row,
-                format!("must be between 1 and the run's {} rows", run.len()),
-            )),
+            // The row as given, every digit (a count, not a measurement to shorten).
+            None => Err(ConfigError::Field {
+                field: "zero_row".into(),
+                value: zero_row.to_string(),
+                expected: format!("must be between 1 and the run's {} rows", run.len()),
+            }),
         }
     }
 

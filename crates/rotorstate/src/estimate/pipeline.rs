@@ -504,6 +504,12 @@ mod tests {
         }
         let e = "magic".parse::<MethodKind>().unwrap_err().to_string();
         assert_eq!(e, "expected inverse, kinematic or harmonic");
+        use crate::estimate::ErrorMetric;
+        for m in [ErrorMetric::Magnitude, ErrorMetric::Complex] {
+            assert_eq!(m.name().parse::<ErrorMetric>(), Ok(m));
+        }
+        let e = "fuzzy".parse::<ErrorMetric>().unwrap_err().to_string();
+        assert_eq!(e, "expected magnitude or complex");
     }
     use crate::record::Series;
     use crate::sensor::SensorArray;

@@ -237,8 +237,11 @@ fn the_channel_maps_rig_sections_are_the_configurations_sections() {
 fn stations_are_those_given_else_the_configured_ones() {
     let text = format!("{BASE}\n[sensors]\nspan_fractions = [0.5]\n");
     let setup = Config::from_toml(&text).unwrap().check().unwrap();
-    // R = 8 m: the fraction 0.5 is 4 m, "2 m" is 2 m.
-    assert_eq!(setup.stations_or_configured(&[], "--at").unwrap(), [4.0]);
+    // R = 8 m, e = 0.3 m: the span fraction 0.5 is e + 0.5 (R − e); the radius fraction 0.25 is
+    // 2 m, as is "2 m".
+    let configured = setup.stations_or_configured(&[], "--at").unwrap();
+    assert_relative_eq!(configured[0], 0.3 + 0.5 * (8.0 - 0.3), epsilon = 1e-12);
+    assert_eq!(configured.len(), 1);
     let given = ["0.25".to_string(), "2 m".to_string()];
     assert_eq!(
         setup.stations_or_configured(&given, "--at").unwrap(),

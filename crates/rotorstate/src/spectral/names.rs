@@ -67,8 +67,6 @@ impl FromStr for Quantity {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::estimate::ErrorMetric;
-    use crate::spillover::SpilloverArrangement;
 
     /// `text` parsed, or the error's message.
     fn parse<T: FromStr<Err = ConfigError>>(text: &str) -> Result<T, String> {
@@ -87,10 +85,6 @@ mod tests {
         assert_eq!(parse("csd"), Ok(Quantity::Csd));
         assert_eq!(parse("frf"), Ok(Quantity::Frf));
         assert_eq!(parse("coherence"), Ok(Quantity::Coherence));
-        assert_eq!(parse("magnitude"), Ok(ErrorMetric::Magnitude));
-        assert_eq!(parse("complex"), Ok(ErrorMetric::Complex));
-        assert_eq!(parse("inverse"), Ok(SpilloverArrangement::Inverse));
-        assert_eq!(parse("kinematic"), Ok(SpilloverArrangement::Kinematic));
     }
 
     #[test]
@@ -113,10 +107,6 @@ mod tests {
         );
         let q = parse::<Quantity>("Psd");
         assert_eq!(q, Err("expected psd, csd, frf or coherence".into()));
-        let m = parse::<ErrorMetric>("fuzzy");
-        assert_eq!(m, Err("expected magnitude or complex".into()));
-        let a = parse::<SpilloverArrangement>("telepathic");
-        assert_eq!(a, Err("expected inverse or kinematic".into()));
     }
 
     #[test]

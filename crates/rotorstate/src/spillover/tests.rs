@@ -118,3 +118,18 @@ fn rigid_flap_spillover_at_one_per_rev_is_the_closed_form() {
         "spillover amplitudes: need 2 spillover modes × 2 harmonics, got 1 modes × [1] harmonics"
     );
 }
+
+#[test]
+fn an_arrangement_is_read_by_its_name() {
+    for a in [
+        SpilloverArrangement::Inverse,
+        SpilloverArrangement::Kinematic,
+    ] {
+        assert_eq!(a.name().parse::<SpilloverArrangement>(), Ok(a));
+    }
+    let e = "telepathic"
+        .parse::<SpilloverArrangement>()
+        .unwrap_err()
+        .to_string();
+    assert_eq!(e, "expected inverse or kinematic");
+}
