@@ -146,16 +146,6 @@ fn signals(a: &PolyArgs) -> Signals {
     }
 }
 
-fn azimuth(column: &str, pulses: &Option<String>) -> AzimuthSource {
-    match pulses {
-        Some(c) => AzimuthSource::Pulses {
-            column: c.clone(),
-            threshold: None,
-        },
-        None => AzimuthSource::Column(column.to_string()),
-    }
-}
-
 /// Fit `model` to the input file and print the report (and write the plots a polynomial or
 /// PARX model's `poly` arguments ask for).
 fn fit_and_print(
@@ -205,7 +195,7 @@ fn parx(a: &ParxArgs) -> Result<IdentModel> {
         (None, Some(n)) => ParxForm::PerPhase { period: n },
         _ => bail!("give --harmonics H (Fourier form) or --per-phase N (samples per revolution)"),
     };
-    let source = azimuth(&a.azimuth, &a.pulses);
+    let source = AzimuthSource::column_or_pulses(&a.azimuth, a.pulses.as_deref());
     Ok(IdentModel::parx(
         &a.poly.orders,
         form,
@@ -224,6 +214,6 @@ fn periodic(a: &PeriodicArgs) -> IdentModel {
         blade: a.blade,
         blades: a.blades,
         suffix: a.suffix.clone(),
-        azimuth: azimuth("azimuth_rad", &a.pulses),
+        azimuth: AzimuthSource::column_or_pulses("azimuth_rad", a.pulses.as_deref()),
     })
 }

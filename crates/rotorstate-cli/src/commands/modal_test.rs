@@ -3,9 +3,9 @@
 
 use std::path::PathBuf;
 
-use anyhow::{anyhow, bail, Context, Result};
+use anyhow::{Context, Result};
 use rotorstate::blade::FitOptions;
-use rotorstate::config::units::{QuantityKind, Time, TimeKind};
+use rotorstate::config::units::positive_duration;
 use rotorstate::modal_test::{
     blade_shape_toml, default_exp_window, process_impact_test, ImpactOptions,
 };
@@ -65,20 +65,6 @@ pub struct Args {
     json: bool,
 }
 
-/// Seconds from `0.05s`, `50ms` or `0.05` (read as the configuration reads a time,
-/// [`Time::parse`]), or a one-line error naming `option`.
-fn seconds(text: &str, option: &str) -> Result<f64> {
-    let t = Time::parse(text).map_err(|e| match TimeKind::parse(text) {
-        Some(_) => anyhow!("{option}: {e}"),
-        None if text.trim().parse::<f64>().is_ok() => anyhow!("{option}: {e}"),
-        None => anyhow!("{option} = {text:?} is not a duration (`0.05s`, `50ms`)"),
-    })?;
-    if !(t.value().is_finite() && t.value() > 0.0) {
-        bail!("{option} = {text} must be a positive duration");
-    }
-    Ok(t.value())
-}
-
 /// Run the subcommand.
 pub fn run(args: Args) -> Result<()> {
     crate::common::guard_outputs(
@@ -87,9 +73,9 @@ pub fn run(args: Args) -> Result<()> {
     )?;
     let records = read_impact_file(&args.input, args.format)?;
     let options = ImpactOptions {
-        force_window: seconds(&args.force_window, "--force-window")?,
+        force_window: positive_duration(&args.force_window, "--force-window")?,
         exp_window: match &args.exp_window {
-            Some(t) => seconds(t, "--exp-window")?,
+            Some(t) => positive_duration(t, "--exp-window")?,
             None => default_exp_window(&records.hits, records.sample_rate),
         },
         modes: args.modes,

@@ -365,6 +365,29 @@ pub fn rotor_speed(text: &str, field: &str) -> Result<f64, ConfigError> {
     Ok(q.value())
 }
 
+/// A positive duration written as a [`Time`] (`0.05s`, `50ms`, `"2 min"`, or a number of
+/// seconds) for `field`, in s (docs/model.md §10).
+///
+/// # Errors
+/// [`ConfigError::Parse`] naming `field` and the text: not a time (`--exp-window = "soon" is
+/// not a duration (`0.05s`, `50ms`)`), beyond [`TimeKind::LIMIT`], or not > 0.
+pub fn positive_duration(text: &str, field: &str) -> Result<f64, ConfigError> {
+    let t = Time::parse(text).map_err(|e| {
+        // A time beyond the limit is named by the limit; anything else is not a duration.
+        let is_time = TimeKind::parse(text).is_some() || text.trim().parse::<f64>().is_ok();
+        ConfigError::Parse(if is_time {
+            format!("{field}: {e}")
+        } else {
+            format!("{field} = {text:?} is not a duration (`0.05s`, `50ms`)")
+        })
+    })?;
+    if !(t.value().is_finite() && t.value() > 0.0) {
+        let message = format!("{field} = {text} must be a positive duration");
+        return Err(ConfigError::Parse(message));
+    }
+    Ok(t.value())
+}
+
 /// `value` of `field` (in `unit`) when it is > 0 and at most `max`, else a
 /// [`ConfigError::Field`] naming the field, the value and the range
 /// (`--rate = 0 Hz must be > 0 and at most 1e6 Hz`); NaN is refused.
@@ -401,6 +424,27 @@ mod tests {
         assert!(
             e.starts_with("--omega \"fast\" is not a rotational speed"),
             "{e}"
+        );
+    }
+
+    #[test]
+    fn a_positive_duration_is_read_in_seconds() {
+        assert_relative_eq!(positive_duration("0.05s", "--w").unwrap(), 0.05);
+        assert_relative_eq!(positive_duration("50ms", "--w").unwrap(), 0.05);
+        assert_relative_eq!(positive_duration(" 0.05 ", "--w").unwrap(), 0.05);
+        assert_relative_eq!(positive_duration("2 min", "--w").unwrap(), 120.0);
+        let e = |t| positive_duration(t, "--w").unwrap_err().to_string();
+        assert_eq!(
+            e("soon"),
+            "--w = \"soon\" is not a duration (`0.05s`, `50ms`)"
+        );
+        for bad in ["0", "-1", "nan", "inf", "-2 s"] {
+            assert_eq!(e(bad), format!("--w = {bad} must be a positive duration"));
+        }
+        assert!(
+            e("1e300").starts_with("--w: 1e300 is out of range"),
+            "{}",
+            e("1e300")
         );
     }
 

@@ -30,6 +30,20 @@ impl Default for AzimuthSource {
     }
 }
 
+impl AzimuthSource {
+    /// The 1/rev pulse column `pulses` when one is named (threshold halfway between its
+    /// extremes), else the azimuth column `column` (docs/model.md §7.2).
+    pub fn column_or_pulses(column: &str, pulses: Option<&str>) -> AzimuthSource {
+        match pulses {
+            Some(c) => AzimuthSource::Pulses {
+                column: c.to_string(),
+                threshold: None,
+            },
+            None => AzimuthSource::Column(column.to_string()),
+        }
+    }
+}
+
 /// The azimuth of every sample with the rotor speed derived from it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RotorAzimuth {
@@ -135,6 +149,18 @@ fn unwrap(psi: &[f64]) -> Vec<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn pulses_when_named_else_the_column() {
+        let pulses = AzimuthSource::column_or_pulses("psi", Some("tacho"));
+        let expected = AzimuthSource::Pulses {
+            column: "tacho".into(),
+            threshold: None,
+        };
+        assert_eq!(pulses, expected);
+        let column = AzimuthSource::column_or_pulses("psi", None);
+        assert_eq!(column, AzimuthSource::Column("psi".into()));
+    }
     use crate::record::Series;
     use approx::assert_relative_eq;
 
