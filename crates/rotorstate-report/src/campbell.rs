@@ -1,6 +1,6 @@
 //! The Campbell diagram: blade frequencies against rotor speed with the n/rev lines.
 
-use rotorstate::blade::CampbellData;
+use rotorstate::blade::{CampbellData, CampbellSweep};
 
 use crate::plot::{LineChart, PlotError, Series};
 
@@ -52,4 +52,45 @@ pub fn campbell_chart(
     chart.y_range = Some((0.0, top.max(1e-9)));
     chart.x_range = Some((s0, s1));
     Ok(chart)
+}
+
+/// The Campbell diagram of `sweep` as SVG, titled `Campbell diagram`: its `1..=per_rev` n/rev
+/// lines and the operating speed `operating_speed` (rad/s) marked ([`campbell_chart`]).
+pub fn campbell_svg(
+    sweep: &CampbellSweep,
+    per_rev: u32,
+    operating_speed: f64,
+) -> Result<String, PlotError> {
+    campbell_chart(
+        &sweep.data,
+        "Campbell diagram",
+        per_rev,
+        Some(operating_speed),
+    )?
+    .to_svg()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rotorstate::blade::CampbellSpec;
+    use rotorstate::scenario::Config;
+
+    #[test]
+    fn the_campbell_svg_is_titled_and_marks_the_lines_and_the_operating_speed() {
+        let setup = Config::preset("prdl").unwrap().check().unwrap();
+        let speed = setup.rotor.speed();
+        let spec = CampbellSpec {
+            top: 1.5 * speed,
+            points: 20,
+            per_rev: 3,
+        };
+        let sweep = spec.run(&setup.blade).unwrap();
+        let svg = campbell_svg(&sweep, 3, speed).unwrap();
+        assert!(svg.starts_with("<svg"), "{}", &svg[..40]);
+        assert!(svg.contains("Campbell diagram"));
+        assert!(svg.contains("n/rev") && svg.contains("mode 1"));
+        let hz = speed / (2.0 * std::f64::consts::PI);
+        assert!(svg.contains(&format!("operating speed {hz:.2} Hz")));
+    }
 }

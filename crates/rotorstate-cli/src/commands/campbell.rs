@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 use rotorstate::blade::CampbellSpec;
-use rotorstate_report::campbell::campbell_chart;
+use rotorstate_report::campbell::campbell_svg;
 use rotorstate_report::render::campbell as render;
 
 use rotorstate::config::units::rotor_speed;
@@ -54,14 +54,10 @@ pub fn run(args: Args) -> Result<()> {
         .run(&setup.blade)
         .context("computing the Campbell diagram")?;
     if let Some(path) = &args.svg {
-        let svg = campbell_chart(
-            &sweep.data,
-            "Campbell diagram",
-            args.per_rev,
-            Some(setup.rotor.speed()),
-        )?
-        .to_svg()?;
-        write_text(path, &svg)?;
+        write_text(
+            path,
+            &campbell_svg(&sweep, args.per_rev, setup.rotor.speed())?,
+        )?;
     }
     let text = || render::text(&spec, &sweep) + &wrote(args.svg.as_deref());
     print_either(args.json, || render::json(&sweep), text)

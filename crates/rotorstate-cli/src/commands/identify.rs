@@ -139,13 +139,6 @@ pub fn run(args: Args) -> Result<()> {
     fit_and_print(model, &a.input, Some(a), a.json)
 }
 
-fn signals(a: &PolyArgs) -> Signals {
-    Signals {
-        output: a.y.clone(),
-        inputs: a.u.clone(),
-    }
-}
-
 /// Fit `model` to the input file and print the report (and write the plots a polynomial or
 /// PARX model's `poly` arguments ask for).
 fn fit_and_print(
@@ -186,7 +179,12 @@ fn poly(family: Family, a: &PolyArgs) -> Result<IdentModel> {
         transient_samples: a.transient_samples,
         ..PemOptions::default()
     };
-    Ok(IdentModel::poly(family, &a.orders, signals(a), options)?)
+    Ok(IdentModel::poly(
+        family,
+        &a.orders,
+        Signals::new(&a.y, &a.u),
+        options,
+    )?)
 }
 
 fn parx(a: &ParxArgs) -> Result<IdentModel> {
@@ -199,7 +197,7 @@ fn parx(a: &ParxArgs) -> Result<IdentModel> {
     Ok(IdentModel::parx(
         &a.poly.orders,
         form,
-        signals(&a.poly),
+        Signals::new(&a.poly.y, &a.poly.u),
         source,
     )?)
 }

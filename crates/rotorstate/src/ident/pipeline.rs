@@ -34,6 +34,16 @@ pub struct Signals {
     pub inputs: Vec<String>,
 }
 
+impl Signals {
+    /// The output column and the input columns of a model.
+    pub fn new(output: &str, inputs: &[String]) -> Signals {
+        Signals {
+            output: output.to_string(),
+            inputs: inputs.to_vec(),
+        }
+    }
+}
+
 /// The periodic flap/bending coefficients of one blade (docs/model.md §6.4).
 #[derive(Debug, Clone, PartialEq)]
 pub struct PeriodicBlade {
