@@ -1,6 +1,6 @@
 //! `rotorstate simulate`: run the rotor simulator (docs/model.md §5) and write the time series.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::Result;
@@ -50,11 +50,9 @@ pub fn run(args: Args) -> Result<()> {
     let (source, merged) = cfg.merged_text(default)?;
     let setup = cfg.setup(default)?;
     let mut sim = new_simulation(&setup, &source)?;
-    let base = cfg
-        .config
-        .as_ref()
-        .and_then(|p| p.parent().map(|d| d.to_path_buf()));
-    attach_pitch_files(&mut sim, &base.unwrap_or_default())?;
+    // Pitch files are named relative to the configuration file's directory.
+    let base = cfg.file().and_then(Path::parent).unwrap_or(Path::new(""));
+    attach_pitch_files(&mut sim, base)?;
     let samples = setup.simulation.samples() as u64;
     let template = "{spinner} simulating [{bar:40}] {percent}% eta {eta}";
     let bar = progress_bar(template, 1000, samples >= PROGRESS_SAMPLES);
