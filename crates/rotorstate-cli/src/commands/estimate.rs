@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use anyhow::{bail, Context, Result};
 use rotorstate::estimate::{
-    record_azimuth, Arrangement, EstimatorSpec, Method, MethodKind, ObserverGains, Rotor,
+    record_azimuth, Arrangement, EstimatorSpec, Method, MethodKind, ObserverGains,
 };
 use rotorstate::record::{Record, META_CONFIG, META_VERSION};
 use rotorstate_io::record::{read_record, write_record};
@@ -115,12 +115,7 @@ pub fn run(a: Args) -> Result<()> {
     let azimuth = record_azimuth(&input, a.pulses.as_deref(), a.pulse_threshold, fs)
         .with_context(|| name.clone())?;
     let spec = a.spec(omega)?;
-    let rotor = Rotor {
-        modes: &modes,
-        stations: &setup.sensors,
-        blades: setup.rotor.blades(),
-        radius: setup.rotor.radius(),
-    };
+    let rotor = setup.estimation_rotor(&modes);
     let mut run = spec
         .run(rotor, &input, &azimuth, fs)
         .with_context(|| format!("estimating from {name}"))?;

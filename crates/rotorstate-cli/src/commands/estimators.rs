@@ -10,11 +10,11 @@ use rotorstate::placement::{
 };
 use rotorstate::sensor::SensorArray;
 use rotorstate::spillover::{
-    amplitudes_from_record, gain_along_span, spillover_report, SpilloverArrangement, SpilloverError,
+    amplitudes_from_record, spillover_report, SpilloverArrangement, SpilloverError,
 };
 use rotorstate_report::render;
 use rotorstate_report::render::spillover::{whole_record_warning, AmplitudeSource};
-use rotorstate_report::spillover::gain_along_span_chart;
+use rotorstate_report::spillover::gain_along_span_svg;
 
 use rotorstate::config::units::positive_at_most;
 
@@ -116,9 +116,7 @@ pub fn spillover(a: SpilloverArgs) -> Result<()> {
     let report = spillover_report(&array, a.modes, arr, a.harmonics, amplitudes.as_deref())
         .context("spillover analysis")?;
     if let Some(path) = &a.svg {
-        let per_harmonic = gain_along_span(&modes, a.harmonics.min(4), 120)?;
-        let chart = gain_along_span_chart(per_harmonic);
-        write_text(path, &chart.to_svg()?)?;
+        write_text(path, &gain_along_span_svg(&modes, a.harmonics)?)?;
     }
     let source = a.amplitudes_from.as_ref().map(|p| p.display().to_string());
     let amplitudes = source.as_deref().map(|source| AmplitudeSource {

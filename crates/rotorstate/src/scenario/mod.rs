@@ -110,6 +110,20 @@ impl Setup {
         let (radius, root) = (self.rotor.radius(), self.rotor.hinge_offset());
         crate::sensor::stations_or_configured(given, field, &self.sensors, radius, root)
     }
+
+    /// What the estimation pipeline needs of this rotor ([`crate::estimate::Rotor`]): the
+    /// nominal blade `modes` at its speed, the configured stations, the blade count, the radius.
+    pub fn estimation_rotor<'a>(
+        &'a self,
+        modes: &'a crate::blade::BladeModes,
+    ) -> crate::estimate::Rotor<'a> {
+        crate::estimate::Rotor {
+            modes,
+            stations: &self.sensors,
+            blades: self.rotor.blades(),
+            radius: self.rotor.radius(),
+        }
+    }
 }
 
 impl Config {

@@ -251,3 +251,14 @@ fn stations_are_those_given_else_the_configured_ones() {
     let e = setup.stations_or_configured(&off, "--sensors").unwrap_err();
     assert!(e.to_string().contains("--sensors"), "{e}");
 }
+
+#[test]
+fn the_estimation_rotor_is_the_configured_one() {
+    let text = format!("{BASE}\n[sensors]\nstations = [2.0, 6.0]\n");
+    let setup = Config::from_toml(&text).unwrap().check().unwrap();
+    let modes = setup.blade.modes_at(27.0).unwrap();
+    let rotor = setup.estimation_rotor(&modes);
+    assert_eq!((rotor.blades, rotor.radius), (4, 8.0));
+    assert_eq!(rotor.stations, [2.0, 6.0]);
+    assert!(std::ptr::eq(rotor.modes, &modes));
+}
