@@ -7,9 +7,9 @@ use anyhow::{bail, Context, Result};
 use rotorstate::estimate::{
     record_azimuth, Arrangement, EstimatorSpec, Method, MethodKind, ObserverGains,
 };
-use rotorstate::record::{Record, META_CONFIG, META_VERSION};
+use rotorstate::record::Record;
 use rotorstate_io::record::{read_record, write_record};
-use rotorstate_report::render::estimate::EstimateSummary;
+use rotorstate_report::render::estimate::{output_metadata, EstimateSummary};
 
 use crate::common::{print_either, ConfigArgs, DesignRuleArgs};
 
@@ -129,11 +129,8 @@ pub fn run(a: Args) -> Result<()> {
         out: &a.out,
     };
     let design = summary.design_json(&run).to_string();
-    let meta = &mut run.record.metadata;
-    meta.insert(META_VERSION.into(), env!("CARGO_PKG_VERSION").into());
-    meta.insert(META_CONFIG.into(), config_text);
-    meta.insert("rotorstate.estimate".into(), design);
-    meta.insert("rotorstate.estimate.input".into(), name);
+    let metadata = output_metadata(design, config_text, name);
+    run.record.metadata.extend(metadata);
     write_record(&a.out, &run.record)?;
     for w in summary.warnings(&run) {
         eprintln!("warning: {w}");

@@ -1,11 +1,29 @@
 //! `rotorstate estimate`: what an [`EstimateRun`] did (docs/model.md §3, §3.4) as the design
 //! recorded in the output's metadata, as JSON and as the error table.
 
+use std::collections::BTreeMap;
 use std::fmt::{self, Write};
 use std::path::Path;
 
 use rotorstate::estimate::{AlphaSpec, ErrorMetric, EstimateRun, EstimatorSpec, Method};
+use rotorstate::record::{META_CONFIG, META_VERSION};
 use serde_json::{json, Value};
+
+/// The metadata an estimate output carries besides the input's (docs/model.md §3.4): this
+/// version (`rotorstate.version`), the nominal configuration's TOML text (`rotorstate.config`),
+/// the design ([`EstimateSummary::design_json`], `rotorstate.estimate`) and the input file
+/// (`rotorstate.estimate.input`).
+pub fn output_metadata(design: String, config: String, input: String) -> BTreeMap<String, String> {
+    BTreeMap::from([
+        (
+            META_VERSION.to_string(),
+            env!("CARGO_PKG_VERSION").to_string(),
+        ),
+        (META_CONFIG.to_string(), config),
+        ("rotorstate.estimate".to_string(), design),
+        ("rotorstate.estimate.input".to_string(), input),
+    ])
+}
 
 /// What one `rotorstate estimate` run was asked; its methods show an [`EstimateRun`] of it.
 #[derive(Debug, Clone, Copy)]
@@ -146,5 +164,27 @@ impl EstimateSummary<'_> {
             }
         }
         writeln!(o, "wrote {}", self.out.display())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_output_metadata_names_version_configuration_design_and_input() {
+        let m = output_metadata("{}".into(), "[rotor]".into(), "sim.csv".into());
+        let keys: Vec<&str> = m.keys().map(String::as_str).collect();
+        let expected = [
+            "rotorstate.config",
+            "rotorstate.estimate",
+            "rotorstate.estimate.input",
+            "rotorstate.version",
+        ];
+        assert_eq!(keys, expected);
+        assert_eq!(m["rotorstate.config"], "[rotor]");
+        assert_eq!(m["rotorstate.estimate"], "{}");
+        assert_eq!(m["rotorstate.estimate.input"], "sim.csv");
+        assert_eq!(m["rotorstate.version"], env!("CARGO_PKG_VERSION"));
     }
 }
