@@ -36,10 +36,7 @@ impl ConfigArgs {
     /// Where the configuration comes from: the file, else the preset (`default_preset` when
     /// none is named).
     fn source<'a>(&'a self, default_preset: &'a str) -> Source<'a> {
-        match (&self.config, &self.preset) {
-            (Some(path), _) => Source::File(path),
-            (None, name) => Source::Preset(name.as_deref().unwrap_or(default_preset)),
-        }
+        Source::given(self.file(), self.preset.as_deref(), default_preset)
     }
 
     /// Where the configuration comes from (`preset NAME` or the file) and its TOML text after the

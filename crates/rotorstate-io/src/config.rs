@@ -44,7 +44,20 @@ pub enum Source<'a> {
     File(&'a Path),
 }
 
-impl Source<'_> {
+impl<'a> Source<'a> {
+    /// The source a command line names: the file `config` when given, else the preset
+    /// `preset`, else `default_preset`.
+    pub fn given(
+        config: Option<&'a Path>,
+        preset: Option<&'a str>,
+        default_preset: &'a str,
+    ) -> Self {
+        match config {
+            Some(path) => Source::File(path),
+            None => Source::Preset(preset.unwrap_or(default_preset)),
+        }
+    }
+
     /// How messages name the source: `preset NAME`, or the file's path.
     pub fn name(&self) -> String {
         match self {
@@ -173,6 +186,16 @@ mod tests {
         assert_eq!(Ok(ok), direct);
         assert_eq!(Source::File(Path::new("a/b.toml")).name(), "a/b.toml");
         assert_eq!(Source::Preset("prdl").name(), "preset prdl");
+        let file = Path::new("r.toml");
+        assert_eq!(
+            Source::given(Some(file), Some("prdl"), "x"),
+            Source::File(file)
+        );
+        assert_eq!(
+            Source::given(None, Some("prdl"), "x"),
+            Source::Preset("prdl")
+        );
+        assert_eq!(Source::given(None, None, "x"), Source::Preset("x"));
     }
 
     #[test]

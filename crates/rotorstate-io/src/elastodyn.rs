@@ -24,8 +24,38 @@
 //! [`write_elastodyn_blade`] rescales a set that does not, and reports the factor.
 
 use std::io::Write;
+use std::path::Path;
 
 use thiserror::Error;
+
+/// An ElastoDyn blade file that could not be read: the file itself, or its content.
+#[derive(Debug, Error)]
+#[non_exhaustive]
+pub enum ElastoDynFileError {
+    /// The file could not be read (missing, a directory or a device, too large).
+    #[error(transparent)]
+    Read(#[from] crate::input::InputError),
+    /// The content is not a valid ElastoDyn blade file.
+    #[error("{path}")]
+    Content {
+        /// The file.
+        path: String,
+        /// What is wrong, and where.
+        #[source]
+        error: ElastoDynError,
+    },
+}
+
+/// Read the ElastoDyn blade file `path` ([`read_elastodyn_blade`], size-bounded, special files
+/// refused); an error names the file.
+pub fn read_elastodyn_blade_file(path: &Path) -> Result<ElastoDynBlade, ElastoDynFileError> {
+    let limit = crate::input::TEXT_LIMIT;
+    let text = crate::input::read_input_text(path, limit, "an ElastoDyn blade file")?;
+    read_elastodyn_blade(&text).map_err(|error| ElastoDynFileError::Content {
+        path: path.display().to_string(),
+        error,
+    })
+}
 
 /// An ElastoDyn blade file that cannot be read.
 #[derive(Debug, Error, Clone, PartialEq)]

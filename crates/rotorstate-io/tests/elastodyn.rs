@@ -368,3 +368,29 @@ fn negative_damping_and_non_positive_factors_are_refused_naming_the_line() {
         "line 11: AdjBlMs = 0 must be greater than 0"
     );
 }
+
+#[test]
+fn a_blade_file_is_read_as_its_text_and_errors_name_it() {
+    let path = format!(
+        "{}/tests/data/elastodyn_blade.dat",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let from_file = read_elastodyn_blade_file(std::path::Path::new(&path)).unwrap();
+    assert_eq!(from_file, read_elastodyn_blade(&text()).unwrap());
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.dat");
+    std::fs::write(&bad, "not an ElastoDyn file\n").unwrap();
+    let e = read_elastodyn_blade_file(&bad).unwrap_err();
+    let ElastoDynFileError::Content { path, error } = &e else {
+        panic!("{e}")
+    };
+    assert_eq!(
+        (path.as_str(), error),
+        (
+            bad.display().to_string().as_str(),
+            &read_elastodyn_blade("not an ElastoDyn file\n").unwrap_err()
+        )
+    );
+    let e = read_elastodyn_blade_file(dir.path()).unwrap_err();
+    assert!(matches!(e, ElastoDynFileError::Read(_)), "{e}");
+}

@@ -168,10 +168,11 @@ fn fit_and_print(
         let svgs = rotorstate_report::validation::identification_plots(&report, &record)?;
         rotorstate_io::atomic::write_text_files(dir, svgs)?;
     }
-    let written =
-        |dir: &std::path::Path| format!("validation plots written to {}\n", dir.display());
-    let text = || render::text(&report) + &plots.map(written).unwrap_or_default();
-    print_either(json, || render::json(&report), text)
+    print_either(
+        json,
+        || render::json(&report),
+        || render::text(&report, plots),
+    )
 }
 
 fn poly(family: Family, a: &PolyArgs) -> Result<IdentModel> {

@@ -2,9 +2,8 @@
 
 use std::path::PathBuf;
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use clap::Subcommand;
-use rotorstate_io::input::{read_input_text, TEXT_LIMIT};
 
 /// Arguments of `rotorstate import`.
 #[derive(clap::Args, Debug)]
@@ -28,9 +27,7 @@ enum What {
 pub fn run(args: Args) -> Result<()> {
     let What::Elastodyn { file } = args.what;
     // The reader's errors name the file (and refuse a directory or a device).
-    let text = read_input_text(&file, TEXT_LIMIT, "an ElastoDyn blade file")?;
-    let blade = rotorstate_io::elastodyn::read_elastodyn_blade(&text)
-        .with_context(|| file.display().to_string())?;
+    let blade = rotorstate_io::elastodyn::read_elastodyn_blade_file(&file)?;
     print!("{}", rotorstate_io::elastodyn::blade_section_toml(&blade));
     Ok(())
 }

@@ -133,11 +133,15 @@ fn model_json(model: &FittedModel) -> Vec<(String, Value)> {
 }
 
 /// The report as tables: the parameters, loss, FPE, AIC, fits (%), the validation's whiteness
-/// counts and the poles (frequency Hz, per rev, damping ratio), docs/model.md §6.6.
-pub fn text(r: &IdentReport) -> String {
+/// counts and the poles (frequency Hz, per rev, damping ratio), docs/model.md §6.6; then where
+/// the validation plots were written, if they were (`plots`).
+pub fn text(r: &IdentReport, plots: Option<&std::path::Path>) -> String {
     let mut s = String::new();
     // Writing into a String cannot fail.
     let _ = write_report(&mut s, r);
+    if let Some(dir) = plots {
+        let _ = writeln!(s, "validation plots written to {}", dir.display());
+    }
     s
 }
 
