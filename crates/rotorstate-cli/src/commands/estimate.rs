@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use anyhow::{bail, Context, Result};
 use rotorstate::estimate::{
-    record_azimuth, Arrangement, EstimatorSpec, Method, MethodKind, ObserverGains,
+    record_azimuth, Arrangement, EstimatorSpec, Method, MethodKind, ObserverGains, PipelineError,
 };
 use rotorstate::record::Record;
 use rotorstate_io::record::{read_record, write_record};
@@ -83,38 +83,31 @@ impl Args {
     }
 }
 
-/// Refuse `--use-sensors` numbers outside the configuration's `1..=n_sensors` and a
-/// `--pulse-threshold` that is not a finite level, before any work.
-fn check_sensor_options(a: &Args, n_sensors: usize) -> Result<()> {
-    if let Some(&s) = a.use_sensors.iter().find(|&&s| s == 0 || s > n_sensors) {
-        bail!("--use-sensors: sensor {s} is not one of the configuration's sensors 1..{n_sensors}");
-    }
-    if let Some(t) = a.pulse_threshold {
-        if !t.is_finite() {
-            bail!("--pulse-threshold = {t} must be a finite level of the pulse channel");
-        }
-    }
-    Ok(())
-}
-
 /// Run the subcommand.
 pub fn run(a: Args) -> Result<()> {
     crate::common::guard_outputs(&[Some(&a.input), a.config.file()], &[Some(&a.out)])?;
     let input = read_record(&a.input)?;
     let (config, config_text) = a.config.or_embedded(&input, &a.input)?;
     let setup = config.check().context("nominal configuration")?;
-    check_sensor_options(&a, setup.sensors.len())?;
+    let omega = setup.rotor.speed();
+    let spec = a.spec(omega)?;
+    // Before any work: sensor numbers the configuration lacks (the pipeline's own check) and a
+    // pulse threshold that is no level.
+    if let Err(e @ PipelineError::Sensor { .. }) = spec.sensors_used(setup.sensors.len()) {
+        return Err(anyhow::Error::new(e).context("--use-sensors"));
+    }
+    if let Some(t) = a.pulse_threshold.filter(|t| !t.is_finite()) {
+        bail!("--pulse-threshold = {t} must be a finite level of the pulse channel");
+    }
     let name = a.input.display().to_string();
     let ts = input.sample_time().with_context(|| name.clone())?;
     let fs = 1.0 / ts;
-    let omega = setup.rotor.speed();
     let modes = setup
         .blade
         .modes_at(omega)
         .context("computing the nominal blade modes")?;
     let azimuth = record_azimuth(&input, a.pulses.as_deref(), a.pulse_threshold, fs)
         .with_context(|| name.clone())?;
-    let spec = a.spec(omega)?;
     let rotor = setup.estimation_rotor(&modes);
     let mut run = spec
         .run(rotor, &input, &azimuth, fs)
