@@ -35,15 +35,8 @@ pub fn run(args: Args) -> Result<()> {
     let (r, e) = (setup.rotor.radius(), setup.rotor.hinge_offset());
     let stations = setup.stations_or_configured(&args.at, "--at")?;
     let array = SensorArray::new(&modes, &stations)?;
-    let k = args
-        .modes
-        .unwrap_or_else(|| array.default_kinematic_modes());
-    if k == 0 || k > modes.count() {
-        anyhow::bail!(
-            "--modes = {k} must be between 1 and the blade's {} modes",
-            modes.count()
-        );
-    }
+    let k = array.report_modes(args.modes);
+    let k = k.map_err(|e| e.renamed(&[("modes", "--modes")]))?;
     let summary = SensorsSummary {
         report: &array.sensitivity_report(k),
         stations_m: &stations,

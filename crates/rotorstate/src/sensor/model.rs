@@ -226,6 +226,26 @@ impl SensorArray {
         Ok(())
     }
 
+    /// The modes `modes` asked of [`SensorArray::sensitivity_report`], or its default
+    /// ([`SensorArray::default_kinematic_modes`]) when none are asked; it must be 1 to the
+    /// blade's modes.
+    ///
+    /// # Errors
+    /// [`ConfigError::Field`](crate::config::ConfigError::Field) `modes` outside that range.
+    pub fn report_modes(&self, modes: Option<usize>) -> Result<usize, crate::config::ConfigError> {
+        let k = modes.unwrap_or_else(|| self.default_kinematic_modes());
+        let n = self.mode_count();
+        if k == 0 || k > n {
+            // The count as given, every digit.
+            return Err(crate::config::ConfigError::Field {
+                field: "modes".into(),
+                value: k.to_string(),
+                expected: format!("must be between 1 and the blade's {n} modes"),
+            });
+        }
+        Ok(k)
+    }
+
     /// The kinematic observer's default number of modes: as many as the sensors can separate
     /// (two sensors per mode, docs/model.md §3.1), at least 1 and at most the blade's modes.
     pub fn default_kinematic_modes(&self) -> usize {

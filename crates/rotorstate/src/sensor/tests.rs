@@ -221,3 +221,18 @@ fn stations_named_or_configured() {
     let off = stations_or_configured(&["0.01".into()], "--sensors", &[], 2.0, 0.1).unwrap_err();
     assert!(off.to_string().starts_with("--sensors[1] = 0.01"), "{off}");
 }
+
+#[test]
+fn the_report_modes_default_to_what_the_sensors_separate_and_stay_within_the_blade() {
+    // One rigid mode; two sensors separate it.
+    let s = SensorArray::new(&rigid(8.0, 0.3, 27.0), &[0.8, 7.2]).unwrap();
+    assert_eq!(s.report_modes(None), Ok(1));
+    assert_eq!(s.report_modes(Some(1)), Ok(1));
+    for bad in [0, 2, usize::MAX] {
+        let e = s.report_modes(Some(bad)).unwrap_err().to_string();
+        assert_eq!(
+            e,
+            format!("modes = {bad} must be between 1 and the blade's 1 modes")
+        );
+    }
+}
