@@ -67,14 +67,12 @@ pub fn run(args: Args) -> Result<()> {
         detrend: args.detrend,
         scaling: args.scaling,
     };
-    let (y_name, file) = (
-        args.y.as_deref().unwrap_or_default(),
-        args.input.input.display(),
-    );
+    let y_name = args.y.as_deref().unwrap_or_default();
+    let file = args.input.input.display().to_string();
     // The library's refusals (sizes, checked against the record before anything is allocated;
     // channels named by role x, y; u, y for the FRF) worded with the options, columns and file.
     let named = |e| {
-        let named = named_error(e, &args.x, y_name, &file.to_string());
+        let named = named_error(e, &args.x, y_name, &file);
         named.map_or_else(anyhow::Error::from, |m| anyhow!(m))
     };
     let mut plan = spec.plan_for(x.len()).map_err(named)?;

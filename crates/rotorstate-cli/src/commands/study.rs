@@ -83,9 +83,7 @@ pub fn run(args: Args) -> Result<()> {
 
     let out = &args.out;
     // Before any work: the directory must be replaceable and must not hold the configuration.
-    if let Some(file) = cfg.file() {
-        rotorstate_io::atomic::check_output_dir(&[file], out)?;
-    }
+    rotorstate_io::atomic::check_output_dir(cfg.file().as_slice(), out)?;
     let pending = rotorstate_io::atomic::PendingDir::beside(out)?;
     let started = Instant::now();
     let mut bars = Bars::default();
