@@ -158,11 +158,17 @@ mod tests {
         let (config, text) = load_with_text(source.clone(), &set).unwrap();
         assert_eq!(config, load(source.clone(), &set).unwrap());
         assert_eq!(text, merged_text(source, &set).unwrap().1);
-        assert_eq!(config.check().unwrap().rotor.speed(), 30.0);
+        assert_eq!(
+            config.check().unwrap().rotor.speed().to_bits(),
+            30f64.to_bits()
+        );
         let (again, same) = embedded(&text, &[]).unwrap();
         assert_eq!((again, same), (config, text.clone()));
         let (slower, _) = embedded(&text, &["rotor.speed=20.0".to_string()]).unwrap();
-        assert_eq!(slower.check().unwrap().rotor.speed(), 20.0);
+        assert_eq!(
+            slower.check().unwrap().rotor.speed().to_bits(),
+            20f64.to_bits()
+        );
         let e = embedded("[rotor\n", &[]).unwrap_err().to_string();
         assert!(
             e.starts_with("the configuration embedded in the input:1:"),

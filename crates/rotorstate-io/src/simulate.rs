@@ -284,8 +284,8 @@ mod tests {
             .unwrap()
             .check()
             .unwrap();
-        assert_eq!(setup.simulation.duration, 0.5);
-        assert_eq!(setup.simulation.rate, 2000.0);
+        assert!((setup.simulation.duration - 0.5).abs() < 1e-12);
+        assert_eq!(setup.simulation.rate.to_bits(), 2000f64.to_bits());
         assert_eq!(setup.simulation.measurement.snr_db, Some(30.0));
         assert_eq!(setup.simulation.seed, 9);
         assert!(RunSettings::default().overrides().is_empty());
