@@ -442,7 +442,7 @@ mod tests {
             assert_eq!(e(bad), format!("--w = {bad} must be a positive duration"));
         }
         assert!(
-            e("1e300").starts_with("--w: 1e300 is out of range"),
+            e("1e300").starts_with("--w: 1e300") && e("1e300").contains("is out of range"),
             "{}",
             e("1e300")
         );

@@ -254,7 +254,8 @@ fn stations_are_those_given_else_the_configured_ones() {
 
 #[test]
 fn the_estimation_rotor_is_the_configured_one() {
-    let text = format!("{BASE}\n[sensors]\nstations = [2.0, 6.0]\n");
+    // Stations as radius fractions: 2 m and 6 m of R = 8 m.
+    let text = format!("{BASE}\n[sensors]\nstations = [0.25, 0.75]\n");
     let setup = Config::from_toml(&text).unwrap().check().unwrap();
     let modes = setup.blade.modes_at(27.0).unwrap();
     let rotor = setup.estimation_rotor(&modes);
