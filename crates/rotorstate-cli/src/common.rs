@@ -6,9 +6,12 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use rotorstate::config::units::format_number;
+use rotorstate::blade::BladeModes;
+use rotorstate::config::units::{format_number, positive_at_most, rotor_speed};
+use rotorstate::estimate::{AlphaSpec, ErrorMetric};
+use rotorstate::record::{Record, META_CONFIG};
 use rotorstate::scenario::{Config, Setup};
-use rotorstate_io::config::{load, Source};
+use rotorstate_io::config::{load_setup, load_with_text, Source};
 
 /// `--preset NAME | --config FILE [--set key=value]...`
 #[derive(Args, Debug, Clone)]
@@ -33,15 +36,7 @@ impl ConfigArgs {
     /// Where the configuration comes from: the file, else the preset (`default_preset` when
     /// none is named).
     fn source<'a>(&'a self, default_preset: &'a str) -> Source<'a> {
-        match (&self.config, &self.preset) {
-            (Some(path), _) => Source::File(path),
-            (None, name) => Source::Preset(name.as_deref().unwrap_or(default_preset)),
-        }
-    }
-
-    /// The configuration as written (with overrides), defaulting to `default_preset`.
-    pub fn load(&self, default_preset: &str) -> Result<Config> {
-        Ok(load(self.source(default_preset), &self.overrides)?)
+        Source::given(self.file(), self.preset.as_deref(), default_preset)
     }
 
     /// Where the configuration comes from (`preset NAME` or the file) and its TOML text after the
@@ -51,14 +46,82 @@ impl ConfigArgs {
         Ok(rotorstate_io::config::merged_text(source, &self.overrides)?)
     }
 
-    /// The checked configuration.
-    pub fn setup(&self, default_preset: &str) -> Result<Setup> {
-        let name = match self.source(default_preset) {
-            Source::File(path) => path.display().to_string(),
-            Source::Preset(name) => format!("preset {name}"),
-        };
-        self.load(default_preset)?.check().with_context(|| name)
+    /// The configuration named by `--preset` or `--config`, else the one embedded in the
+    /// `record` read from `file` ([`META_CONFIG`]), with the overrides; and its TOML text after
+    /// them (what travels with an output made from the record).
+    pub fn or_embedded(&self, record: &Record, file: &Path) -> Result<(Config, String)> {
+        if self.preset.is_some() || self.config.is_some() {
+            return Ok(load_with_text(self.source(""), &self.overrides)?);
+        }
+        let text = record.metadata.get(META_CONFIG).with_context(|| {
+            format!(
+                "{} carries no configuration; give --preset or --config for the nominal blade",
+                file.display()
+            )
+        })?;
+        Ok(rotorstate_io::config::embedded(text, &self.overrides)?)
     }
+
+    /// The checked configuration ([`rotorstate_io::config::load_setup`]).
+    pub fn setup(&self, default_preset: &str) -> Result<Setup> {
+        Ok(load_setup(self.source(default_preset), &self.overrides)?)
+    }
+}
+
+/// The inverse filter's design rule, shared by `design-filter` and `estimate`:
+/// `--error-bound E [--metric M] | --alpha A`, at harmonics `--harmonics H`.
+#[derive(Args, Debug, Clone)]
+pub struct DesignRuleArgs {
+    /// Approximation-error bound E of the design rule: the largest α with error ≤ E at every
+    /// harmonic 1..H (inverse filter).
+    #[arg(long, default_value_t = 0.05, conflicts_with = "alpha")]
+    pub error_bound: f64,
+    /// The error the bound applies to: magnitude (the paper's ε = |1 − |g||) or complex
+    /// (|F D_K − I| = |g − 1|, phase included).
+    #[arg(long, default_value = "magnitude")]
+    pub metric: ErrorMetric,
+    /// A given degree of stability α instead, per rev (α/Ω) — the value `design-filter` prints.
+    #[arg(long)]
+    pub alpha: Option<f64>,
+    /// Harmonics 1..H at which the error is bounded and reported (and of the harmonic
+    /// estimator).
+    #[arg(long, default_value_t = 8)]
+    pub harmonics: usize,
+}
+
+/// Largest degree of stability α/Ω accepted by `--alpha`, per rev: a filter pole a thousand
+/// times faster than the rotor is far beyond any useful design.
+const MAX_ALPHA_PER_REV: f64 = 1e3;
+
+impl DesignRuleArgs {
+    /// α given (`--alpha` per rev times the rotor `speed`, rad/s) or by the error bound.
+    pub fn alpha(&self, speed: f64) -> Result<AlphaSpec> {
+        Ok(match self.alpha {
+            Some(per_rev) => AlphaSpec::Given(
+                positive_at_most(per_rev, "--alpha", "per rev", MAX_ALPHA_PER_REV)? * speed,
+            ),
+            None => AlphaSpec::ErrorBound {
+                bound: self.error_bound,
+                metric: self.metric,
+            },
+        })
+    }
+}
+
+/// The configuration (`default_preset` when none is named), the rotor speed (rad/s) and the
+/// blade's modes at that speed.
+pub fn nominal(
+    config: &ConfigArgs,
+    speed: &SpeedArg,
+    default_preset: &str,
+) -> Result<(Setup, f64, BladeModes)> {
+    let setup = config.setup(default_preset)?;
+    let omega = speed.or(setup.rotor.speed())?;
+    let modes = setup
+        .blade
+        .modes_at(omega)
+        .with_context(|| format!("computing blade modes at {}", speed.source(omega)))?;
+    Ok((setup, omega, modes))
 }
 
 /// `--omega SPEED`: evaluate at another rotor speed.
@@ -73,7 +136,7 @@ impl SpeedArg {
     /// The speed given, or `default` (rad/s).
     pub fn or(&self, default: f64) -> Result<f64> {
         match &self.omega {
-            Some(t) => parse_speed(t, "--omega"),
+            Some(t) => Ok(rotor_speed(t, "--omega")?),
             None => Ok(default),
         }
     }
@@ -96,6 +159,26 @@ pub fn print_json<T: serde::Serialize>(value: &T) -> Result<()> {
     Ok(())
 }
 
+/// Print the command's result: `as_json()` as pretty JSON when `json` (`--json`) is set, else
+/// `as_text()` as it is.
+pub fn print_either<J: serde::Serialize>(
+    json: bool,
+    as_json: impl FnOnce() -> J,
+    as_text: impl FnOnce() -> String,
+) -> Result<()> {
+    if json {
+        return print_json(&as_json());
+    }
+    print!("{}", as_text());
+    Ok(())
+}
+
+/// `Wrote PATH` on a line of its own when a file was written, else nothing.
+pub fn wrote(path: Option<&Path>) -> String {
+    path.map(|p| format!("Wrote {}\n", p.display()))
+        .unwrap_or_default()
+}
+
 /// Print an error and its causes on one line to stderr
 /// ([`rotorstate_report::render::one_line`]).
 pub fn report_error(e: &anyhow::Error) {
@@ -104,35 +187,7 @@ pub fn report_error(e: &anyhow::Error) {
 
 /// Refuse, before any work, a run whose output files would overwrite one of its input files or
 /// each other (by file identity; a table's sidecar `<file>.json` counts with it).
-pub fn guard_outputs(inputs: &[Option<&Path>], outputs: &[Option<&Path>]) -> Result<()> {
-    let inputs: Vec<&Path> = inputs.iter().flatten().copied().collect();
-    let outputs: Vec<&Path> = outputs.iter().flatten().copied().collect();
-    rotorstate_io::atomic::check_outputs(&inputs, &outputs)?;
-    Ok(())
-}
-
-/// Parse a rotor speed given on the command line (`"8 Hz"`, `"480 rpm"`, `27` rad/s).
-pub fn parse_speed(text: &str, option: &str) -> Result<f64> {
-    let q = rotorstate::config::units::Rate::parse(text)
-        .map_err(|e| anyhow::anyhow!("{option} {e}"))?;
-    if !(q.value() > 0.0 && q.value().is_finite()) {
-        anyhow::bail!("{option} = {} must be a rotor speed > 0", text.trim());
-    }
-    Ok(q.value())
-}
-
-/// `value` of `option` when it is finite, > 0 and at most `max` (in `unit`), or an error
-/// naming the option, the value and the range.
-pub fn positive_at_most(value: f64, option: &str, unit: &str, max: f64) -> Result<f64> {
-    if !(value > 0.0 && value <= max) {
-        anyhow::bail!(
-            "{option} = {} {unit} must be > 0 and at most {} {unit}",
-            format_number(value),
-            format_number(max)
-        );
-    }
-    Ok(value)
-}
+pub use rotorstate_io::atomic::check_given_outputs as guard_outputs;
 
 /// A progress bar of `len` steps drawn by the indicatif `template`, or a hidden one when
 /// `visible` is false or stderr is not a terminal.
@@ -156,7 +211,4 @@ pub fn byte_progress(what: &str, total: u64) -> ProgressBar {
 }
 
 /// Write a text file atomically (temporary name, then rename).
-pub fn write_text(path: &std::path::Path, text: &str) -> Result<()> {
-    rotorstate_io::write_atomically::<std::io::Error>(path, |w| w.write_all(text.as_bytes()))
-        .with_context(|| format!("writing {}", path.display()))
-}
+pub use rotorstate_io::atomic::write_text;

@@ -68,6 +68,31 @@ pub fn exit_if_broken_pipe(panic_message: &str) {
     }
 }
 
+/// Install the panic hook of a command-line program: a closed pipe on stdout or stderr
+/// (`rotorstate … --json | head`) ends the run quietly ([`exit_if_broken_pipe`]); any other
+/// panic is a bug, reported on one line of stderr with where it happened
+/// (`error: internal error (a bug; please report it): … at file:line`).
+pub fn install_panic_hook() {
+    std::panic::set_hook(Box::new(|info| {
+        let text = panic_text(info.payload());
+        exit_if_broken_pipe(text);
+        let at = info
+            .location()
+            .map(|l| format!(" at {}:{}", l.file(), l.line()))
+            .unwrap_or_default();
+        eprintln!("error: internal error (a bug; please report it): {text}{at}");
+    }));
+}
+
+/// The message of a panic's payload (a `String` or a `&str`), else `panic`.
+fn panic_text(payload: &(dyn std::any::Any + Send)) -> &str {
+    payload
+        .downcast_ref::<String>()
+        .map(String::as_str)
+        .or_else(|| payload.downcast_ref::<&str>().copied())
+        .unwrap_or("panic")
+}
+
 /// [`remove_pending`], then hold the register locked for good, so that no new temporary can be
 /// started (a writer that tries blocks until the process ends). For a handler that ends the
 /// process next.
@@ -214,6 +239,47 @@ where
         w.flush()?;
     }
     pending.commit()?;
+    Ok(())
+}
+
+/// A text file or directory that could not be written: what was being done and where.
+#[derive(Debug, thiserror::Error)]
+#[error("{action} {path}")]
+pub struct WriteError {
+    /// `writing` or `creating`.
+    pub action: &'static str,
+    /// The file or directory.
+    pub path: String,
+    /// Why.
+    #[source]
+    pub error: std::io::Error,
+}
+
+/// Write `text` to `path` atomically ([`write_atomically`]).
+pub fn write_text(path: &Path, text: &str) -> Result<(), WriteError> {
+    write_atomically::<std::io::Error>(path, |w| w.write_all(text.as_bytes())).map_err(|error| {
+        WriteError {
+            action: "writing",
+            path: path.display().to_string(),
+            error,
+        }
+    })
+}
+
+/// Write `(name, text)` files into the directory `dir`, created if absent, each atomically
+/// ([`write_text`]); for a set of plots or reports beside each other.
+pub fn write_text_files<N: AsRef<Path>, T: AsRef<str>>(
+    dir: &Path,
+    files: impl IntoIterator<Item = (N, T)>,
+) -> Result<(), WriteError> {
+    std::fs::create_dir_all(dir).map_err(|error| WriteError {
+        action: "creating",
+        path: dir.display().to_string(),
+        error,
+    })?;
+    for (name, text) in files {
+        write_text(&dir.join(name), text.as_ref())?;
+    }
     Ok(())
 }
 
@@ -412,8 +478,26 @@ fn identity(p: &Path) -> Identity {
 /// Refuse a run whose `outputs` (files) overwrite one of its `inputs` or each other; each path's
 /// sidecar `<path>.json` counts with it. Call before any work.
 pub fn check_outputs(inputs: &[&Path], outputs: &[&Path]) -> Result<(), OutputClash> {
+    check_outputs_of(inputs.iter().copied(), outputs.iter().copied())
+}
+
+/// [`check_outputs`] of the files a command line names, an optional input or output being
+/// `None` when it was not given.
+pub fn check_given_outputs(
+    inputs: &[Option<&Path>],
+    outputs: &[Option<&Path>],
+) -> Result<(), OutputClash> {
+    check_outputs_of(
+        inputs.iter().flatten().copied(),
+        outputs.iter().flatten().copied(),
+    )
+}
+
+fn check_outputs_of<'a>(
+    inputs: impl Iterator<Item = &'a Path>,
+    outputs: impl Iterator<Item = &'a Path>,
+) -> Result<(), OutputClash> {
     let ins: Vec<(PathBuf, Identity)> = inputs
-        .iter()
         .flat_map(|p| with_sidecar(p).map(|q| (q.clone(), identity(&q))))
         .collect();
     let mut seen: Vec<(&Path, Identity)> = Vec::new();
@@ -464,6 +548,36 @@ pub fn check_output_dir(inputs: &[&Path], dir: &Path) -> Result<(), OutputClash>
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn text_files_are_written_into_their_directory_and_errors_name_the_path() {
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path().join("plots");
+        write_text_files(&dir, [("a.svg", "<svg/>"), ("b.txt", "b\n")]).unwrap();
+        assert_eq!(
+            std::fs::read_to_string(dir.join("a.svg")).unwrap(),
+            "<svg/>"
+        );
+        assert_eq!(std::fs::read_to_string(dir.join("b.txt")).unwrap(), "b\n");
+        assert_eq!(names(&dir), ["a.svg", "b.txt"]);
+        let file = dir.join("a.svg");
+        let e = write_text_files(&file, [("c", "")]).unwrap_err();
+        assert_eq!(e.to_string(), format!("creating {}", file.display()));
+        let e = write_text(&tmp.path().join("none/x.txt"), "x").unwrap_err();
+        assert_eq!(e.action, "writing");
+        assert!(e.path.ends_with("none/x.txt"), "{}", e.path);
+    }
+
+    #[test]
+    fn panic_text_reads_either_payload() {
+        let owned: Box<dyn std::any::Any + Send> =
+            Box::new(String::from("Broken pipe (os error 32)"));
+        assert_eq!(panic_text(owned.as_ref()), "Broken pipe (os error 32)");
+        let fixed: Box<dyn std::any::Any + Send> = Box::new("index out of bounds");
+        assert_eq!(panic_text(fixed.as_ref()), "index out of bounds");
+        let other: Box<dyn std::any::Any + Send> = Box::new(42_u8);
+        assert_eq!(panic_text(other.as_ref()), "panic");
+    }
 
     fn names(dir: &Path) -> Vec<String> {
         let mut v: Vec<String> = std::fs::read_dir(dir)
@@ -538,6 +652,10 @@ mod tests {
         // A table's sidecar counts with it.
         let sidecar = dir.path().join("good.csv.json");
         assert!(check_outputs(&[&input], &[&sidecar]).is_err());
+        let given = check_given_outputs(&[None, Some(&input)], &[Some(&sidecar), None]);
+        let plain = check_outputs(&[&input], &[&sidecar]).unwrap_err();
+        assert_eq!(given.unwrap_err().to_string(), plain.to_string());
+        check_given_outputs(&[Some(&input), None], &[None]).unwrap();
         // Two outputs on one (not yet existing) path.
         let new = dir.path().join("new.csv");
         let e = check_outputs(&[&input], &[&new, &dir.path().join("./new.csv")]).unwrap_err();

@@ -3,7 +3,7 @@
 use std::path::Path;
 
 use rotorstate::config::ConfigError;
-use rotorstate::scenario::Config;
+use rotorstate::scenario::{Config, Setup};
 use thiserror::Error;
 
 /// A configuration that could not be loaded.
@@ -44,12 +44,44 @@ pub enum Source<'a> {
     File(&'a Path),
 }
 
+impl<'a> Source<'a> {
+    /// The source a command line names: the file `config` when given, else the preset
+    /// `preset`, else `default_preset`.
+    pub fn given(
+        config: Option<&'a Path>,
+        preset: Option<&'a str>,
+        default_preset: &'a str,
+    ) -> Self {
+        match config {
+            Some(path) => Source::File(path),
+            None => Source::Preset(preset.unwrap_or(default_preset)),
+        }
+    }
+
+    /// How messages name the source: `preset NAME`, or the file's path.
+    pub fn name(&self) -> String {
+        match self {
+            Source::Preset(name) => format!("preset {name}"),
+            Source::File(path) => path.display().to_string(),
+        }
+    }
+}
+
+/// Load a configuration as [`load`] does and check it ([`Config::check`]): the [`Setup`] a run
+/// uses, or an error naming the source (`preset NAME: rotor.radius = …`).
+pub fn load_setup(source: Source<'_>, overrides: &[String]) -> Result<Setup, LoadError> {
+    let path = source.name();
+    load(source, overrides)?
+        .check()
+        .map_err(|error| LoadError::Config { path, error })
+}
+
 /// Load and parse a configuration, applying `key=value` overrides (not yet checked).
 pub fn load(source: Source<'_>, overrides: &[String]) -> Result<Config, LoadError> {
     match source {
         Source::Preset(name) => {
             Config::preset_with_overrides(name, overrides).map_err(|error| LoadError::Config {
-                path: format!("preset {name}"),
+                path: source.name(),
                 error,
             })
         }
@@ -57,7 +89,7 @@ pub fn load(source: Source<'_>, overrides: &[String]) -> Result<Config, LoadErro
             let text =
                 crate::input::read_input_text(path, crate::input::TEXT_LIMIT, "a configuration")?;
             Config::from_toml_with_overrides(&text, overrides).map_err(|error| LoadError::Config {
-                path: path.display().to_string(),
+                path: source.name(),
                 error,
             })
         }
@@ -72,20 +104,17 @@ pub fn merged_text(
     source: Source<'_>,
     overrides: &[String],
 ) -> Result<(String, String), LoadError> {
-    let (name, text) = match source {
-        Source::Preset(name) => (
-            format!("preset {name}"),
-            rotorstate::scenario::preset_text(name)
-                .map_err(|error| LoadError::Config {
-                    path: format!("preset {name}"),
-                    error,
-                })?
-                .to_string(),
-        ),
-        Source::File(path) => (
-            path.display().to_string(),
-            crate::input::read_input_text(path, crate::input::TEXT_LIMIT, "a configuration")?,
-        ),
+    let name = source.name();
+    let text = match source {
+        Source::Preset(preset) => rotorstate::scenario::preset_text(preset)
+            .map_err(|error| LoadError::Config {
+                path: name.clone(),
+                error,
+            })?
+            .to_string(),
+        Source::File(path) => {
+            crate::input::read_input_text(path, crate::input::TEXT_LIMIT, "a configuration")?
+        }
     };
     let merged =
         rotorstate::scenario::merged_toml(&text, overrides).map_err(|error| LoadError::Config {
@@ -95,9 +124,85 @@ pub fn merged_text(
     Ok((name, merged))
 }
 
+/// The configuration as [`load`] reads it, and its TOML text after the overrides
+/// ([`merged_text`]): what a run uses and what travels with its output.
+pub fn load_with_text(
+    source: Source<'_>,
+    overrides: &[String],
+) -> Result<(Config, String), LoadError> {
+    let (_, merged) = merged_text(source.clone(), overrides)?;
+    Ok((load(source, overrides)?, merged))
+}
+
+/// The configuration embedded in a record (the TOML `text` of its
+/// [`rotorstate::record::META_CONFIG`] metadata) with the overrides, and its text after them;
+/// errors are named `the configuration embedded in the input`.
+pub fn embedded(text: &str, overrides: &[String]) -> Result<(Config, String), LoadError> {
+    let path = "the configuration embedded in the input";
+    let error = |error| LoadError::Config {
+        path: path.to_string(),
+        error,
+    };
+    let merged = rotorstate::scenario::merged_toml(text, overrides).map_err(error)?;
+    Ok((Config::from_toml(&merged).map_err(error)?, merged))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_configuration_comes_with_its_text_after_the_overrides() {
+        let set = ["rotor.speed=30.0".to_string()];
+        let source = Source::Preset("bittanti-lovera");
+        let (config, text) = load_with_text(source.clone(), &set).unwrap();
+        assert_eq!(config, load(source.clone(), &set).unwrap());
+        assert_eq!(text, merged_text(source, &set).unwrap().1);
+        assert_eq!(
+            config.check().unwrap().rotor.speed().to_bits(),
+            30f64.to_bits()
+        );
+        let (again, same) = embedded(&text, &[]).unwrap();
+        assert_eq!((again, same), (config, text.clone()));
+        let (slower, _) = embedded(&text, &["rotor.speed=20.0".to_string()]).unwrap();
+        assert_eq!(
+            slower.check().unwrap().rotor.speed().to_bits(),
+            20f64.to_bits()
+        );
+        let e = embedded("[rotor\n", &[]).unwrap_err().to_string();
+        assert!(
+            e.starts_with("the configuration embedded in the input:1:"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn a_setup_that_fails_its_check_is_named_by_its_source() {
+        let bad = ["rotor.hinge_offset=100".to_string()];
+        let e = load_setup(Source::Preset("bittanti-lovera"), &bad).unwrap_err();
+        assert!(
+            e.to_string()
+                .starts_with("preset bittanti-lovera: rotor.hinge_offset = 100"),
+            "{e}"
+        );
+        let ok = load_setup(Source::Preset("bittanti-lovera"), &[]).unwrap();
+        let direct = Config::preset_with_overrides("bittanti-lovera", &[])
+            .unwrap()
+            .check();
+        assert_eq!(Ok(ok), direct);
+        assert_eq!(Source::File(Path::new("a/b.toml")).name(), "a/b.toml");
+        assert_eq!(Source::Preset("prdl").name(), "preset prdl");
+        let file = Path::new("r.toml");
+        assert_eq!(
+            Source::given(Some(file), Some("prdl"), "x"),
+            Source::File(file)
+        );
+        assert_eq!(
+            Source::given(None, Some("prdl"), "x"),
+            Source::Preset("prdl")
+        );
+        assert_eq!(Source::given(None, None, "x"), Source::Preset("x"));
+    }
 
     #[test]
     fn errors_name_the_file_line_and_column_on_one_line() {

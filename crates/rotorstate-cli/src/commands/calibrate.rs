@@ -2,13 +2,13 @@
 
 use std::path::PathBuf;
 
-use anyhow::{bail, Context, Result};
+use anyhow::{Context, Result};
 use clap::Subcommand;
 use rotorstate::daq::calibrate;
 use rotorstate_io::balance::{read_load_cases, read_run_voltages};
 use rotorstate_report::render::calibrate::{json, loads_csv, text, Calibrated};
 
-use crate::common::{print_json, write_text};
+use crate::common::{print_either, write_text};
 
 /// Arguments of `rotorstate calibrate`.
 #[derive(clap::Args, Debug)]
@@ -52,14 +52,8 @@ pub fn calibrate_command(args: CalibrateArgs) -> Result<()> {
     let mut run_samples = None;
     if let Some(run) = &a.apply {
         let v = read_run_voltages(run)?;
-        if a.zero_row == 0 || a.zero_row > v.len() {
-            let rows = v.len();
-            bail!(
-                "--zero-row = {} must be between 1 and the run's {rows} rows",
-                a.zero_row
-            );
-        }
-        let y = cal.apply_run(&v, &v[a.zero_row - 1]);
+        let y = cal.apply_run_zeroed_at(&v, a.zero_row);
+        let y = y.map_err(|e| e.renamed(&[("zero_row", "--zero-row")]))?;
         if let Some(out) = &a.out {
             write_text(out, &loads_csv(&y))?;
         }
@@ -72,9 +66,5 @@ pub fn calibrate_command(args: CalibrateArgs) -> Result<()> {
         cases: cases.len(),
         run_samples,
     };
-    if a.json {
-        return print_json(&json(&c));
-    }
-    print!("{}", text(&c, a.out.as_deref()));
-    Ok(())
+    print_either(a.json, || json(&c), || text(&c, a.out.as_deref()))
 }

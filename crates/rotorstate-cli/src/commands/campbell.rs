@@ -4,10 +4,12 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 use rotorstate::blade::CampbellSpec;
-use rotorstate_report::campbell::campbell_chart;
+use rotorstate_report::campbell::campbell_svg;
 use rotorstate_report::render::campbell as render;
 
-use crate::common::{parse_speed, print_json, write_text, ConfigArgs};
+use rotorstate::config::units::rotor_speed;
+
+use crate::common::{print_either, write_text, wrote, ConfigArgs};
 
 /// Arguments of `rotorstate campbell`.
 #[derive(clap::Args, Debug)]
@@ -36,7 +38,7 @@ pub fn run(args: Args) -> Result<()> {
     crate::common::guard_outputs(&[args.config.file()], &[args.svg.as_deref()])?;
     let setup = args.config.setup("prdl")?;
     let top = match &args.omega_max {
-        Some(t) => parse_speed(t, "--omega-max")?,
+        Some(t) => rotor_speed(t, "--omega-max")?,
         None => 1.5 * setup.rotor.speed(),
     };
     if !(2..=10_000).contains(&args.points) {
@@ -52,21 +54,11 @@ pub fn run(args: Args) -> Result<()> {
         .run(&setup.blade)
         .context("computing the Campbell diagram")?;
     if let Some(path) = &args.svg {
-        let svg = campbell_chart(
-            &sweep.data,
-            "Campbell diagram",
-            args.per_rev,
-            Some(setup.rotor.speed()),
-        )?
-        .to_svg()?;
-        write_text(path, &svg)?;
+        write_text(
+            path,
+            &campbell_svg(&sweep, args.per_rev, setup.rotor.speed())?,
+        )?;
     }
-    if args.json {
-        return print_json(&render::json(&sweep));
-    }
-    print!("{}", render::text(&spec, &sweep));
-    if let Some(path) = &args.svg {
-        println!("Wrote {}", path.display());
-    }
-    Ok(())
+    let text = || render::text(&spec, &sweep) + &wrote(args.svg.as_deref());
+    print_either(args.json, || render::json(&sweep), text)
 }

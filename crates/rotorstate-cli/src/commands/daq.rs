@@ -4,7 +4,6 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Result};
 use clap::Subcommand;
-use rotorstate::config::ConfigError;
 use rotorstate::daq::SyncSettings;
 use rotorstate::daq::{ChannelMask, ChannelsSpec};
 use rotorstate_io::decode::{channels_file, decode_file, ChannelsNote, DecodeSpec};
@@ -12,7 +11,7 @@ use rotorstate_io::decode::{load_channel_map, load_frame_format};
 use rotorstate_io::telemetry::open_regular;
 use rotorstate_report::render::daq as render;
 
-use crate::common::{byte_progress, print_json};
+use crate::common::{byte_progress, print_either};
 
 /// Arguments of `rotorstate daq`.
 #[derive(clap::Args, Debug)]
@@ -105,47 +104,16 @@ fn warn_if_mostly_lost(frames: u64, lost: u64, raw: &Path) {
     }
 }
 
-/// A refused synchroniser setting named by its option (`--check`, not `sync.check`).
-fn as_option(e: ConfigError) -> ConfigError {
-    match e {
-        ConfigError::Field {
-            field,
-            value,
-            expected,
-        } => {
-            let field = match field.as_str() {
-                "sync.max_sync_errors" => "--max-sync-errors".to_string(),
-                "sync.check" => "--check".to_string(),
-                "sync.flywheel" => "--flywheel".to_string(),
-                _ => field,
-            };
-            ConfigError::Field {
-                field,
-                value,
-                expected,
-            }
-        }
-        other => other,
-    }
-}
-
 /// `daq decode`: arguments → [`rotorstate_io::decode::decode_file`] → the summary.
 fn decode(a: DecodeArgs) -> Result<()> {
     let format_file = (a.format != "prdl").then(|| Path::new(&a.format));
     crate::common::guard_outputs(&[Some(&a.raw), format_file], &[a.out.as_deref()])?;
     let format = load_frame_format("--format", &a.format)?;
-    if !(a.frame_rate > 0.0 && a.frame_rate.is_finite()) {
-        bail!("--frame-rate = {} must be > 0 frames/s", a.frame_rate);
-    }
     let settings = SyncSettings {
         max_sync_errors: a.max_sync_errors,
         check: a.check,
         flywheel: a.flywheel,
     };
-    // The options are checked before the file is opened (the synchroniser checks them again),
-    // and a refused one is named as the option it was given by.
-    settings.check_for(&format).map_err(as_option)?;
-    let (_, size) = open_regular(&a.raw)?;
     let (raw, out, frame_rate) = (&a.raw, a.out.as_deref(), a.frame_rate);
     let spec = DecodeSpec {
         raw,
@@ -154,15 +122,25 @@ fn decode(a: DecodeArgs) -> Result<()> {
         frame_rate,
         out,
     };
+    // The options are checked before the file is opened (the decoder checks them again), and
+    // a refused one is named as the option it was given by.
+    let options = [
+        ("frame_rate", "--frame-rate"),
+        ("sync.max_sync_errors", "--max-sync-errors"),
+        ("sync.check", "--check"),
+        ("sync.flywheel", "--flywheel"),
+    ];
+    spec.check().map_err(|e| e.renamed(&options))?;
+    let (_, size) = open_regular(&a.raw)?;
     let bar = byte_progress("decoding", size);
     let report = decode_file(&spec, |done, _| bar.set_position(done))?;
     bar.finish_and_clear();
     warn_if_mostly_lost(report.frames, report.lost_frames, &a.raw);
-    if a.json {
-        return print_json(&report);
-    }
-    print!("{}", render::decode_text(&a.raw, &report, a.out.as_deref()));
-    Ok(())
+    print_either(
+        a.json,
+        || &report,
+        || render::decode_text(&a.raw, &report, a.out.as_deref()),
+    )
 }
 
 /// `daq channels`: arguments → [`rotorstate_io::decode::channels_file`] (two streaming passes
@@ -173,13 +151,9 @@ fn channels(a: ChannelsArgs) -> Result<()> {
     let format_file =
         (!matches!(a.format.as_str(), "tagged" | "prdl")).then(|| Path::new(&a.format));
     crate::common::guard_outputs(&[Some(&a.file), map_file, format_file], &[a.out.as_deref()])?;
-    if !(a.rate > 0.0 && a.rate.is_finite()) {
-        bail!(
-            "--rate = {} must be > 0 Hz (the sample rate of each channel)",
-            a.rate
-        );
-    }
     let mut spec = ChannelsSpec::new(load_channel_map("--map", &a.map)?, a.rate);
+    spec.check_rate()
+        .map_err(|e| e.renamed(&[("rate", "--rate")]))?;
     // Options are checked before the file is read.
     let mask = |m: &str| ChannelMask::parse(m).map_err(|e| anyhow::anyhow!("--mask = {e}"));
     spec.mask = a.mask.as_deref().map(mask).transpose()?;
@@ -194,13 +168,9 @@ fn channels(a: ChannelsArgs) -> Result<()> {
         ChannelsNote::MostlyLost(s) => warn_if_mostly_lost(s.frames, s.lost_frames, &a.file),
     };
     let (report, sync) = channels_file(&spec, &a.file, format.as_ref(), a.out.as_deref(), note)?;
-    if a.json {
-        return print_json(&render::channels_json(&report, sync.as_ref()));
-    }
-    let (file, out) = (&a.file, a.out.as_deref());
-    print!(
-        "{}",
-        render::channels_text(file, &report, sync.as_ref(), out)
-    );
-    Ok(())
+    let (file, out, sync) = (&a.file, a.out.as_deref(), sync.as_ref());
+    let json = || render::channels_json(&report, sync);
+    print_either(a.json, json, || {
+        render::channels_text(file, &report, sync, out)
+    })
 }

@@ -5,52 +5,24 @@ use std::path::PathBuf;
 
 use anyhow::{bail, Context, Result};
 use rotorstate::estimate::{
-    record_azimuth, AlphaSpec, Arrangement, ErrorMetric, EstimatorSpec, Method, ObserverGains,
-    Rotor,
+    record_azimuth, Arrangement, EstimatorSpec, Method, MethodKind, ObserverGains, PipelineError,
 };
-use rotorstate::record::{Record, META_CONFIG, META_VERSION};
-use rotorstate::scenario::Config;
-use rotorstate_io::config::{load, Source};
+use rotorstate::record::Record;
 use rotorstate_io::record::{read_record, write_record};
-use rotorstate_report::render::estimate::EstimateSummary;
+use rotorstate_report::render::estimate::{output_metadata, EstimateSummary};
 
-use crate::common::print_json;
-
-/// Which estimator.
-#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
-pub enum MethodArg {
-    /// The inverse-model filter, one sensor per mode.
-    Inverse,
-    /// The kinematic observer, two sensors per mode.
-    Kinematic,
-    /// The harmonic estimator of the periodic steady state.
-    Harmonic,
-}
-
-/// The error the inverse filter's bound applies to.
-#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
-pub enum MetricArg {
-    /// The paper's ε = |1 − |g||.
-    Magnitude,
-    /// |F D_K − I| = |g − 1| (phase included).
-    Complex,
-}
-
-impl From<MetricArg> for ErrorMetric {
-    fn from(metric: MetricArg) -> ErrorMetric {
-        match metric {
-            MetricArg::Magnitude => ErrorMetric::Magnitude,
-            MetricArg::Complex => ErrorMetric::Complex,
-        }
-    }
-}
+use crate::common::{print_either, ConfigArgs, DesignRuleArgs};
 
 /// Arguments of `rotorstate estimate`.
 #[derive(clap::Args, Debug)]
+#[command(
+    after_help = "The nominal configuration is --preset or --config, else the one \
+    embedded in the input file."
+)]
 pub struct Args {
     /// inverse (one sensor per mode), kinematic (two per mode) or harmonic (periodic steady state).
-    #[arg(long, value_enum)]
-    method: MethodArg,
+    #[arg(long)]
+    method: MethodKind,
     /// Input: a file from `rotorstate simulate` (Parquet or CSV) or a recording with columns
     /// `time_s`, `azimuth_rad` and `b{k}_acc{i}_mps2`.
     #[arg(long)]
@@ -60,16 +32,8 @@ pub struct Args {
     /// other columns (see --keep).
     #[arg(long)]
     out: PathBuf,
-    /// The nominal configuration the estimator is designed on (default: the one embedded in
-    /// the input file).
-    #[arg(long, conflicts_with = "config")]
-    preset: Option<String>,
-    /// A TOML configuration file for the nominal blade and sensor stations.
-    #[arg(long)]
-    config: Option<PathBuf>,
-    /// Override a configuration key (repeatable).
-    #[arg(long = "set", value_name = "KEY=VALUE")]
-    overrides: Vec<String>,
+    #[command(flatten)]
+    config: ConfigArgs,
     /// Modes K to estimate.
     #[arg(long, default_value_t = 1)]
     modes: usize,
@@ -77,20 +41,8 @@ pub struct Args {
     /// kinematic observer).
     #[arg(long, value_delimiter = ',')]
     use_sensors: Vec<usize>,
-    /// Inverse filter: the approximation-error bound E of the design rule (the largest α with
-    /// error ≤ E at harmonics 1..H).
-    #[arg(long, default_value_t = 0.05, conflicts_with = "alpha")]
-    error_bound: f64,
-    /// Inverse filter: the error the bound applies to.
-    #[arg(long, value_enum, default_value = "magnitude")]
-    metric: MetricArg,
-    /// Inverse filter: a given degree of stability α instead, per rev (α/Ω) — the value
-    /// `design-filter` prints.
-    #[arg(long)]
-    alpha: Option<f64>,
-    /// Harmonics 1..H (filter design, harmonic estimator, error report).
-    #[arg(long, default_value_t = 8)]
-    harmonics: usize,
+    #[command(flatten)]
+    rule: DesignRuleArgs,
     /// Take the azimuth from this 1/rev pulse channel (rising edges at ψ = 0 of the reference
     /// blade, interpolated between pulses, extrapolated at the first and last revolution's speed)
     /// instead of the `azimuth_rad` column.
@@ -109,46 +61,16 @@ pub struct Args {
 }
 
 impl Args {
-    /// The configuration named on the command line, else the one embedded in the input, and
-    /// its TOML text after the overrides (what travels with the output).
-    fn config(&self, input: &Record) -> Result<(Config, String)> {
-        let source = match (&self.preset, &self.config) {
-            (Some(p), _) => Some(Source::Preset(p)),
-            (None, Some(c)) => Some(Source::File(c)),
-            (None, None) => None,
-        };
-        if let Some(source) = source {
-            let (_, merged) = rotorstate_io::config::merged_text(source.clone(), &self.overrides)?;
-            return Ok((load(source, &self.overrides)?, merged));
-        }
-        let text = input.metadata.get(META_CONFIG).with_context(|| {
-            format!(
-                "{} carries no configuration; give --preset or --config for the nominal blade",
-                self.input.display()
-            )
-        })?;
-        let context = "the configuration embedded in the input";
-        let merged = rotorstate::scenario::merged_toml(text, &self.overrides).context(context)?;
-        Ok((Config::from_toml(&merged).context(context)?, merged))
-    }
-
     /// The estimator asked for.
     fn spec(&self, rotor_speed: f64) -> Result<EstimatorSpec> {
         let method = match self.method {
-            MethodArg::Inverse => Method::Inverse {
-                alpha: match self.alpha {
-                    Some(a) if a > 0.0 && a.is_finite() => AlphaSpec::Given(a * rotor_speed),
-                    Some(a) => anyhow::bail!("--alpha = {a} /rev must be a finite number > 0"),
-                    None => AlphaSpec::ErrorBound {
-                        bound: self.error_bound,
-                        metric: self.metric.into(),
-                    },
-                },
+            MethodKind::Inverse => Method::Inverse {
+                alpha: self.rule.alpha(rotor_speed)?,
             },
-            MethodArg::Kinematic => Method::Kinematic {
+            MethodKind::Kinematic => Method::Kinematic {
                 gains: ObserverGains::thesis(),
             },
-            MethodArg::Harmonic => Method::Harmonic {
+            MethodKind::Harmonic => Method::Harmonic {
                 arrangement: Arrangement::Inverse,
             },
         };
@@ -156,49 +78,37 @@ impl Args {
             method,
             modes: self.modes,
             sensors: self.use_sensors.clone(),
-            harmonics: self.harmonics,
+            harmonics: self.rule.harmonics,
         })
     }
 }
 
-/// Refuse `--use-sensors` numbers outside the configuration's `1..=n_sensors` and a
-/// `--pulse-threshold` that is not a finite level, before any work.
-fn check_sensor_options(a: &Args, n_sensors: usize) -> Result<()> {
-    if let Some(&s) = a.use_sensors.iter().find(|&&s| s == 0 || s > n_sensors) {
-        bail!("--use-sensors: sensor {s} is not one of the configuration's sensors 1..{n_sensors}");
-    }
-    if let Some(t) = a.pulse_threshold {
-        if !t.is_finite() {
-            bail!("--pulse-threshold = {t} must be a finite level of the pulse channel");
-        }
-    }
-    Ok(())
-}
-
 /// Run the subcommand.
 pub fn run(a: Args) -> Result<()> {
-    crate::common::guard_outputs(&[Some(&a.input), a.config.as_deref()], &[Some(&a.out)])?;
+    crate::common::guard_outputs(&[Some(&a.input), a.config.file()], &[Some(&a.out)])?;
     let input = read_record(&a.input)?;
-    let (config, config_text) = a.config(&input)?;
+    let (config, config_text) = a.config.or_embedded(&input, &a.input)?;
     let setup = config.check().context("nominal configuration")?;
-    check_sensor_options(&a, setup.sensors.len())?;
+    let omega = setup.rotor.speed();
+    let spec = a.spec(omega)?;
+    // Before any work: sensor numbers the configuration lacks (the pipeline's own check) and a
+    // pulse threshold that is no level.
+    if let Err(e @ PipelineError::Sensor { .. }) = spec.sensors_used(setup.sensors.len()) {
+        return Err(anyhow::Error::new(e).context("--use-sensors"));
+    }
+    if let Some(t) = a.pulse_threshold.filter(|t| !t.is_finite()) {
+        bail!("--pulse-threshold = {t} must be a finite level of the pulse channel");
+    }
     let name = a.input.display().to_string();
     let ts = input.sample_time().with_context(|| name.clone())?;
     let fs = 1.0 / ts;
-    let omega = setup.rotor.speed();
     let modes = setup
         .blade
         .modes_at(omega)
         .context("computing the nominal blade modes")?;
     let azimuth = record_azimuth(&input, a.pulses.as_deref(), a.pulse_threshold, fs)
         .with_context(|| name.clone())?;
-    let spec = a.spec(omega)?;
-    let rotor = Rotor {
-        modes: &modes,
-        stations: &setup.sensors,
-        blades: setup.rotor.blades(),
-        radius: setup.rotor.radius(),
-    };
+    let rotor = setup.estimation_rotor(&modes);
     let mut run = spec
         .run(rotor, &input, &azimuth, fs)
         .with_context(|| format!("estimating from {name}"))?;
@@ -208,24 +118,17 @@ pub fn run(a: Args) -> Result<()> {
         radius_m: rotor.radius,
         rotor_speed_rad_s: omega,
         sample_rate_hz: fs,
-        metric: a.metric.into(),
+        metric: a.rule.metric,
         out: &a.out,
     };
     let design = summary.design_json(&run).to_string();
-    let meta = &mut run.record.metadata;
-    meta.insert(META_VERSION.into(), env!("CARGO_PKG_VERSION").into());
-    meta.insert(META_CONFIG.into(), config_text);
-    meta.insert("rotorstate.estimate".into(), design);
-    meta.insert("rotorstate.estimate.input".into(), name);
+    let metadata = output_metadata(design, config_text, name);
+    run.record.metadata.extend(metadata);
     write_record(&a.out, &run.record)?;
     for w in summary.warnings(&run) {
         eprintln!("warning: {w}");
     }
-    if a.json {
-        return print_json(&summary.json(&run));
-    }
-    print!("{}", summary.text(&run));
-    Ok(())
+    print_either(a.json, || summary.json(&run), || summary.text(&run))
 }
 
 /// Copy the input's columns the output lacks: those named in `keep` (all when empty, none

@@ -6,14 +6,13 @@ use anyhow::{bail, Context, Result};
 use clap::Subcommand;
 
 use rotorstate::ident::{
-    AzimuthSource, Family, Fit, IdentModel, IdentReport, IdentSpec, ParxForm, PemOptions,
-    PeriodicBlade, PeriodicSpec, Signals,
+    AzimuthSource, Family, Fit, IdentModel, IdentSpec, ParxForm, PemOptions, PeriodicBlade,
+    PeriodicSpec, Signals,
 };
-use rotorstate::record::Record;
 use rotorstate_report::render::identify as render;
 
 use super::data::{Input, InputArgs};
-use crate::common::{parse_speed, print_json};
+use crate::common::print_either;
 
 /// Arguments of `rotorstate identify`.
 #[derive(clap::Args, Debug)]
@@ -145,23 +144,6 @@ pub fn run(args: Args) -> Result<()> {
     fit_and_print(model, &a.input, Some(a), a.json)
 }
 
-fn signals(a: &PolyArgs) -> Signals {
-    Signals {
-        output: a.y.clone(),
-        inputs: a.u.clone(),
-    }
-}
-
-fn azimuth(column: &str, pulses: &Option<String>) -> AzimuthSource {
-    match pulses {
-        Some(c) => AzimuthSource::Pulses {
-            column: c.clone(),
-            threshold: None,
-        },
-        None => AzimuthSource::Column(column.to_string()),
-    }
-}
-
 /// Fit `model` to the input file and print the report (and write the plots a polynomial or
 /// PARX model's `poly` arguments ask for).
 fn fit_and_print(
@@ -171,7 +153,7 @@ fn fit_and_print(
     json: bool,
 ) -> Result<()> {
     let rotor_speed_rad_s = (poly.and_then(|p| p.rotor_speed.as_deref()))
-        .map(|s| parse_speed(s, "--rotor-speed"))
+        .map(|s| rotorstate::config::units::rotor_speed(s, "--rotor-speed"))
         .transpose()?;
     let plots = poly.and_then(|p| p.plots.as_deref());
     let Input { record, ts, .. } = input.load()?;
@@ -189,16 +171,14 @@ fn fit_and_print(
         eprintln!("warning: {w}");
     }
     if let Some(dir) = plots {
-        write_plots(dir, &report, &record)?;
+        let svgs = rotorstate_report::validation::identification_plots(&report, &record)?;
+        rotorstate_io::atomic::write_text_files(dir, svgs)?;
     }
-    if json {
-        return print_json(&render::json(&report));
-    }
-    print!("{}", render::text(&report));
-    if let Some(dir) = plots {
-        println!("validation plots written to {}", dir.display());
-    }
-    Ok(())
+    print_either(
+        json,
+        || render::json(&report),
+        || render::text(&report, plots),
+    )
 }
 
 fn poly(family: Family, a: &PolyArgs) -> Result<IdentModel> {
@@ -206,7 +186,12 @@ fn poly(family: Family, a: &PolyArgs) -> Result<IdentModel> {
         transient_samples: a.transient_samples,
         ..PemOptions::default()
     };
-    Ok(IdentModel::poly(family, &a.orders, signals(a), options)?)
+    Ok(IdentModel::poly(
+        family,
+        &a.orders,
+        Signals::new(&a.y, &a.u),
+        options,
+    )?)
 }
 
 fn parx(a: &ParxArgs) -> Result<IdentModel> {
@@ -215,11 +200,11 @@ fn parx(a: &ParxArgs) -> Result<IdentModel> {
         (None, Some(n)) => ParxForm::PerPhase { period: n },
         _ => bail!("give --harmonics H (Fourier form) or --per-phase N (samples per revolution)"),
     };
-    let source = azimuth(&a.azimuth, &a.pulses);
+    let source = AzimuthSource::column_or_pulses(&a.azimuth, a.pulses.as_deref());
     Ok(IdentModel::parx(
         &a.poly.orders,
         form,
-        signals(&a.poly),
+        Signals::new(&a.poly.y, &a.poly.u),
         source,
     )?)
 }
@@ -227,25 +212,13 @@ fn parx(a: &ParxArgs) -> Result<IdentModel> {
 fn periodic(a: &PeriodicArgs) -> IdentModel {
     IdentModel::Periodic(PeriodicBlade {
         spec: PeriodicSpec {
-            n_modes: a.modes,
-            harmonics: a.harmonics,
             coupled: a.coupled,
-            with_constant: true,
             lambda: a.forgetting,
-            p0: 1e6,
+            ..PeriodicSpec::new(a.modes, a.harmonics)
         },
         blade: a.blade,
         blades: a.blades,
         suffix: a.suffix.clone(),
-        azimuth: azimuth("azimuth_rad", &a.pulses),
+        azimuth: AzimuthSource::column_or_pulses("azimuth_rad", a.pulses.as_deref()),
     })
-}
-
-fn write_plots(dir: &std::path::Path, report: &IdentReport, record: &Record) -> Result<()> {
-    let plots = rotorstate_report::validation::identification_plots(report, record)?;
-    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    for (name, svg) in plots {
-        crate::common::write_text(&dir.join(name), &svg)?;
-    }
-    Ok(())
 }

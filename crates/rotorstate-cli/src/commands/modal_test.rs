@@ -3,24 +3,16 @@
 
 use std::path::PathBuf;
 
-use anyhow::{bail, Context, Result};
+use anyhow::{Context, Result};
 use rotorstate::blade::FitOptions;
+use rotorstate::config::units::positive_duration;
 use rotorstate::modal_test::{
     blade_shape_toml, default_exp_window, process_impact_test, ImpactOptions,
 };
-use rotorstate_io::impact::{read_impact_file, write_frf_file};
+use rotorstate_io::impact::{read_impact_file, write_frf_file, ImpactFormat};
 use rotorstate_report::render::modal_test::{self as render, ImpactTest};
 
-use crate::common::{print_json, write_text};
-
-/// Input format of `--input`.
-#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Format {
-    /// Long-format CSV: time_s, force_n, response_mps2[, station_xi][, hit].
-    Csv,
-    /// UFF 58 time records (ASCII or binary).
-    Uff,
-}
+use crate::common::{print_either, write_text};
 
 /// Arguments of `rotorstate modal-test`.
 #[derive(clap::Args, Debug)]
@@ -28,9 +20,11 @@ pub struct Args {
     /// Hammer force and response records (see README.md, "Impact testing", for the layouts).
     #[arg(long)]
     input: PathBuf,
-    /// Input format (default: from the extension, `.uff`/`.unv` → uff, else csv).
-    #[arg(long, value_enum)]
-    format: Option<Format>,
+    /// Input format: csv (long-format: time_s, force_n, response_mps2[, station_xi][, hit]) or
+    /// uff (UFF 58 time records, ASCII or binary). Default: from the extension, `.uff`/`.unv` →
+    /// uff, else csv.
+    #[arg(long)]
+    format: Option<ImpactFormat>,
     /// Force window: time kept after the pulse onset (`0.05s`, `50ms`, or seconds).
     #[arg(long, default_value = "0.05s")]
     force_window: String,
@@ -71,38 +65,17 @@ pub struct Args {
     json: bool,
 }
 
-/// Seconds from `0.05s`, `50ms` or `0.05`.
-fn seconds(text: &str, option: &str) -> Result<f64> {
-    let t = text.trim();
-    let (number, scale) = if let Some(v) = t.strip_suffix("ms") {
-        (v, 1e-3)
-    } else if let Some(v) = t.strip_suffix('s') {
-        (v, 1.0)
-    } else {
-        (t, 1.0)
-    };
-    let v: f64 = number
-        .trim()
-        .parse()
-        .map_err(|_| anyhow::anyhow!("{option} = {text:?} is not a duration (`0.05s`, `50ms`)"))?;
-    if !(v.is_finite() && v > 0.0) {
-        bail!("{option} = {text} must be a positive duration");
-    }
-    Ok(v * scale)
-}
-
 /// Run the subcommand.
 pub fn run(args: Args) -> Result<()> {
     crate::common::guard_outputs(
         &[Some(&args.input)],
         &[args.out.as_deref(), args.frf_out.as_deref()],
     )?;
-    let uff = args.format.map(|f| f == Format::Uff);
-    let records = read_impact_file(&args.input, uff)?;
+    let records = read_impact_file(&args.input, args.format)?;
     let options = ImpactOptions {
-        force_window: seconds(&args.force_window, "--force-window")?,
+        force_window: positive_duration(&args.force_window, "--force-window")?,
         exp_window: match &args.exp_window {
-            Some(t) => seconds(t, "--exp-window")?,
+            Some(t) => positive_duration(t, "--exp-window")?,
             None => default_exp_window(&records.hits, records.sample_rate),
         },
         modes: args.modes,
@@ -137,9 +110,5 @@ pub fn run(args: Args) -> Result<()> {
         exp_window,
         written: &written,
     };
-    if args.json {
-        return print_json(&render::json(&t));
-    }
-    print!("{}", render::text(&t));
-    Ok(())
+    print_either(args.json, || render::json(&t), || render::text(&t))
 }

@@ -1,10 +1,10 @@
 //! `rotorstate sensors`: what accelerometers at given stations see (docs/model.md §2, §3.1).
 
-use anyhow::{Context, Result};
-use rotorstate::sensor::{check_stations, SensorArray, StationConfig};
+use anyhow::Result;
+use rotorstate::sensor::SensorArray;
 use rotorstate_report::render::sensors::SensorsSummary;
 
-use crate::common::{print_json, ConfigArgs, SpeedArg};
+use crate::common::{nominal, print_either, ConfigArgs, SpeedArg};
 
 /// Arguments of `rotorstate sensors`.
 #[derive(clap::Args, Debug)]
@@ -31,29 +31,12 @@ pub struct Args {
 
 /// Run the subcommand.
 pub fn run(args: Args) -> Result<()> {
-    let setup = args.config.setup("prdl")?;
-    let omega = args.speed.or(setup.rotor.speed())?;
+    let (setup, omega, modes) = nominal(&args.config, &args.speed, "prdl")?;
     let (r, e) = (setup.rotor.radius(), setup.rotor.hinge_offset());
-    let stations = if args.at.is_empty() {
-        setup.sensors.clone()
-    } else {
-        let parsed: Vec<StationConfig> = args.at.iter().map(|s| StationConfig::parse(s)).collect();
-        check_stations(&parsed, "--at", r, e)?
-    };
-    let modes = setup
-        .blade
-        .modes_at(omega)
-        .with_context(|| format!("computing blade modes at {}", args.speed.source(omega)))?;
+    let stations = setup.stations_or_configured(&args.at, "--at")?;
     let array = SensorArray::new(&modes, &stations)?;
-    let k = args
-        .modes
-        .unwrap_or_else(|| array.default_kinematic_modes());
-    if k == 0 || k > modes.count() {
-        anyhow::bail!(
-            "--modes = {k} must be between 1 and the blade's {} modes",
-            modes.count()
-        );
-    }
+    let k = array.report_modes(args.modes);
+    let k = k.map_err(|e| e.renamed(&[("modes", "--modes")]))?;
     let summary = SensorsSummary {
         report: &array.sensitivity_report(k),
         stations_m: &stations,
@@ -63,11 +46,7 @@ pub fn run(args: Args) -> Result<()> {
         blade_modes: modes.count(),
         dimensional: args.dimensional,
     };
-    if args.json {
-        print_json(&summary.json())?;
-    } else {
-        print!("{}", summary.text());
-    }
+    print_either(args.json, || summary.json(), || summary.text())?;
     // A set that cannot separate the modes is an error (exit status 1), after the table that shows why.
     array.check_kinematic(k)?;
     Ok(())

@@ -7,10 +7,12 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 use indicatif::ProgressBar;
+use rotorstate::config::ConfigError;
 use rotorstate::study::{self, Stage, StudyKind, StudyOptions};
-use rotorstate_io::simulate::{write_study_records, Provenance};
+use rotorstate_io::simulate::{write_study_dir, Provenance};
+use rotorstate_report::render::study::StudyRun;
 
-use crate::common::{progress_bar, write_text, ConfigArgs};
+use crate::common::{progress_bar, ConfigArgs};
 
 /// Arguments of `rotorstate study`.
 #[derive(clap::Args, Debug)]
@@ -22,7 +24,7 @@ pub struct Args {
     #[arg(long)]
     out: PathBuf,
     /// Repeat the robustness study N times over random noise, station and shape errors
-    /// (at most [`MAX_MONTE_CARLO`]).
+    /// (at most 10000).
     #[arg(long, default_value_t = 0)]
     monte_carlo: usize,
     /// Seed of the noise; Monte Carlo run i uses a seed derived from it.
@@ -59,26 +61,11 @@ impl Bars {
     }
 }
 
-/// Largest `--monte-carlo` run count: a study of more runs would take days and its per-run
-/// results would not fit in memory.
-pub const MAX_MONTE_CARLO: usize = 10_000;
-
 /// Run the subcommand: check the arguments and the configuration, run the study
-/// ([`rotorstate::study::run`]), write its records, `metrics.json`, `config.toml` and
-/// `report.html` into a pending directory and move it into place.
+/// ([`rotorstate::study::run`]), write its directory
+/// ([`rotorstate_io::simulate::write_study_dir`]).
 pub fn run(args: Args) -> Result<()> {
-    if args.monte_carlo > MAX_MONTE_CARLO {
-        anyhow::bail!(
-            "--monte-carlo = {} must be at most {MAX_MONTE_CARLO} runs",
-            args.monte_carlo
-        );
-    }
-    let default = "bittanti-lovera";
-    let cfg = &args.config;
-    let (source, merged) = cfg.merged_text(default)?;
     // Check everything before any work or any directory is created.
-    let setup = cfg.setup(default)?;
-    let kind = StudyKind::for_setup(&setup, cfg.preset.as_deref());
     let mut options = if args.quick {
         StudyOptions::quick()
     } else {
@@ -86,12 +73,17 @@ pub fn run(args: Args) -> Result<()> {
     };
     options.seed = args.seed;
     options.monte_carlo = args.monte_carlo;
+    let options_named = |e: ConfigError| e.renamed(&[("monte_carlo", "--monte-carlo")]);
+    options.check().map_err(options_named)?;
+    let default = "bittanti-lovera";
+    let cfg = &args.config;
+    let (source, merged) = cfg.merged_text(default)?;
+    let setup = cfg.setup(default)?;
+    let kind = StudyKind::for_setup(&setup, cfg.preset.as_deref());
 
     let out = &args.out;
     // Before any work: the directory must be replaceable and must not hold the configuration.
-    if let Some(file) = cfg.file() {
-        rotorstate_io::atomic::check_output_dir(&[file], out)?;
-    }
+    rotorstate_io::atomic::check_output_dir(cfg.file().as_slice(), out)?;
     let pending = rotorstate_io::atomic::PendingDir::beside(out)?;
     let started = Instant::now();
     let mut bars = Bars::default();
@@ -105,29 +97,22 @@ pub fn run(args: Args) -> Result<()> {
         config: &merged,
         seed: args.seed,
     };
-    let mut files = write_study_records(pending.path(), study.records(), &p)?;
-    files.push("metrics.json".into());
-    files.push("config.toml".into());
     let metrics = rotorstate_report::study::metrics_json(&study, &source, wall)?;
-    write_text(
-        &pending.path().join("metrics.json"),
-        &serde_json::to_string_pretty(&metrics)?,
-    )?;
-    write_text(&pending.path().join("config.toml"), &merged)?;
-    let html = rotorstate_report::study::html(&study, &merged, &files)?;
-    write_text(&pending.path().join("report.html"), &html)?;
-    pending.commit()?;
-
-    println!(
-        "study {} of {source} in {wall:.1} s{}",
-        kind.name(),
-        if args.quick { " (quick)" } else { "" }
+    let metrics = serde_json::to_string_pretty(&metrics)?;
+    let html = |files: &[String]| rotorstate_report::study::html(&study, &merged, files);
+    let files = write_study_dir(pending, study.records(), &p, &metrics, html)?;
+    let (study, source, out, files) = (&study, &source, &args.out, &files);
+    let (wall_s, quick) = (wall, args.quick);
+    print!(
+        "{}",
+        rotorstate_report::render::study::text(&StudyRun {
+            study,
+            source,
+            wall_s,
+            quick,
+            out,
+            files,
+        })
     );
-    for line in rotorstate_report::study::summary(&study) {
-        println!("{line}");
-    }
-    for f in std::iter::once(&"report.html".to_string()).chain(&files) {
-        println!("wrote {}", out.join(f).display());
-    }
     Ok(())
 }

@@ -232,3 +232,34 @@ fn the_channel_maps_rig_sections_are_the_configurations_sections() {
     expected.sort_unstable();
     assert_eq!(fields, expected);
 }
+
+#[test]
+fn stations_are_those_given_else_the_configured_ones() {
+    let text = format!("{BASE}\n[sensors]\nspan_fractions = [0.5]\n");
+    let setup = Config::from_toml(&text).unwrap().check().unwrap();
+    // R = 8 m, e = 0.3 m: the span fraction 0.5 is e + 0.5 (R − e); the radius fraction 0.25 is
+    // 2 m, as is "2 m".
+    let configured = setup.stations_or_configured(&[], "--at").unwrap();
+    assert_relative_eq!(configured[0], 0.3 + 0.5 * (8.0 - 0.3), epsilon = 1e-12);
+    assert_eq!(configured.len(), 1);
+    let given = ["0.25".to_string(), "2 m".to_string()];
+    assert_eq!(
+        setup.stations_or_configured(&given, "--at").unwrap(),
+        [2.0, 2.0]
+    );
+    let off = ["1.5".to_string()];
+    let e = setup.stations_or_configured(&off, "--sensors").unwrap_err();
+    assert!(e.to_string().contains("--sensors"), "{e}");
+}
+
+#[test]
+fn the_estimation_rotor_is_the_configured_one() {
+    // Stations as radius fractions: 2 m and 6 m of R = 8 m.
+    let text = format!("{BASE}\n[sensors]\nstations = [0.25, 0.75]\n");
+    let setup = Config::from_toml(&text).unwrap().check().unwrap();
+    let modes = setup.blade.modes_at(27.0).unwrap();
+    let rotor = setup.estimation_rotor(&modes);
+    assert_eq!((rotor.blades, rotor.radius), (4, 8.0));
+    assert_eq!(rotor.stations, [2.0, 6.0]);
+    assert!(std::ptr::eq(rotor.modes, &modes));
+}
