@@ -153,11 +153,8 @@ impl SpeedArg {
     }
 }
 
-/// Print a value as pretty JSON on stdout.
-pub fn print_json<T: serde::Serialize>(value: &T) -> Result<()> {
-    println!("{}", serde_json::to_string_pretty(value)?);
-    Ok(())
-}
+/// The help of every command's `--json`.
+pub const JSON_HELP: &str = "Print the result as JSON instead of text.";
 
 /// Print the command's result: `as_json()` as pretty JSON when `json` (`--json`) is set, else
 /// `as_text()` as it is.
@@ -166,10 +163,10 @@ pub fn print_either<J: serde::Serialize>(
     as_json: impl FnOnce() -> J,
     as_text: impl FnOnce() -> String,
 ) -> Result<()> {
-    if json {
-        return print_json(&as_json());
+    match json {
+        true => println!("{}", serde_json::to_string_pretty(&as_json())?),
+        false => print!("{}", as_text()),
     }
-    print!("{}", as_text());
     Ok(())
 }
 

@@ -33,6 +33,8 @@ enum Command {
     Place(commands::estimators::PlaceArgs),
     /// Identify ARX, Box–Jenkins, OE, ARMAX, PARX models or the periodic flap/bending coefficients.
     Identify(commands::identify::Args),
+    /// Resample a record to a lower rate through a zero-phase anti-alias filter.
+    Resample(commands::resample::Args),
     /// Spectra: PSD, CSD, FRF (H1, H2) and coherence by Welch averaging.
     Spectrum(commands::spectrum::Args),
     /// The lab data path: decode PCM telemetry, extract tagged-word channels.
@@ -91,6 +93,7 @@ fn main() {
         Command::Spillover(a) => commands::estimators::spillover(a),
         Command::Place(a) => commands::estimators::place_sensors(a),
         Command::Identify(a) => commands::identify::run(a),
+        Command::Resample(a) => commands::resample::run(a),
         Command::Spectrum(a) => commands::spectrum::run(a),
         Command::Daq(a) => commands::daq::run(a),
         Command::Calibrate(a) => commands::calibrate::calibrate_command(a),

@@ -4,7 +4,7 @@ use anyhow::{Context, Result};
 use rotorstate::scenario::blade_summary;
 use rotorstate_report::render::blade as render;
 
-use crate::common::{print_either, ConfigArgs, SpeedArg};
+use crate::common::{print_either, ConfigArgs, SpeedArg, JSON_HELP};
 
 /// Arguments of `rotorstate blade`.
 #[derive(clap::Args, Debug)]
@@ -16,8 +16,7 @@ pub struct Args {
     /// Also print each mode as OpenFAST ElastoDyn coefficients (x² … x⁶, summing to 1).
     #[arg(long)]
     elastodyn: bool,
-    /// Print JSON instead of tables.
-    #[arg(long)]
+    #[arg(long, help = JSON_HELP)]
     json: bool,
 }
 

@@ -8,7 +8,7 @@ use rotorstate::daq::calibrate;
 use rotorstate_io::balance::{read_load_cases, read_run_voltages};
 use rotorstate_report::render::calibrate::{json, loads_csv, text, Calibrated};
 
-use crate::common::{print_either, write_text};
+use crate::common::{print_either, write_text, JSON_HELP};
 
 /// Arguments of `rotorstate calibrate`.
 #[derive(clap::Args, Debug)]
@@ -38,8 +38,7 @@ struct BalanceArgs {
     /// Write the run's loads (CSV) here.
     #[arg(long)]
     out: Option<PathBuf>,
-    /// Print JSON instead of tables.
-    #[arg(long)]
+    #[arg(long, help = JSON_HELP)]
     json: bool,
 }
 

@@ -9,7 +9,7 @@ use rotorstate_report::render::campbell as render;
 
 use rotorstate::config::units::rotor_speed;
 
-use crate::common::{print_either, write_text, wrote, ConfigArgs};
+use crate::common::{print_either, write_text, wrote, ConfigArgs, JSON_HELP};
 
 /// Arguments of `rotorstate campbell`.
 #[derive(clap::Args, Debug)]
@@ -28,8 +28,7 @@ pub struct Args {
     /// Write the Campbell diagram as SVG.
     #[arg(long)]
     svg: Option<PathBuf>,
-    /// Print JSON instead of tables.
-    #[arg(long)]
+    #[arg(long, help = JSON_HELP)]
     json: bool,
 }
 

@@ -11,7 +11,7 @@ use rotorstate_io::decode::{load_channel_map, load_frame_format};
 use rotorstate_io::telemetry::open_regular;
 use rotorstate_report::render::daq as render;
 
-use crate::common::{byte_progress, print_either};
+use crate::common::{byte_progress, print_either, JSON_HELP};
 
 /// Arguments of `rotorstate daq`.
 #[derive(clap::Args, Debug)]
@@ -54,8 +54,7 @@ struct DecodeArgs {
     /// (10-bit codes over −5..+5 V; Parquet: the codes stored as dictionary indices of volts).
     #[arg(long)]
     out: Option<PathBuf>,
-    /// Print the summary as JSON.
-    #[arg(long)]
+    #[arg(long, help = JSON_HELP)]
     json: bool,
 }
 
@@ -84,8 +83,7 @@ struct ChannelsArgs {
     /// places on a blade, `{name}_{unit}` otherwise.
     #[arg(long)]
     out: Option<PathBuf>,
-    /// Print the summary as JSON.
-    #[arg(long)]
+    #[arg(long, help = JSON_HELP)]
     json: bool,
 }
 

@@ -27,17 +27,6 @@ pub struct Input {
     pub ts: f64,
 }
 
-impl Input {
-    /// A column by name, or an error naming the file and the columns present.
-    pub fn column(&self, name: &str) -> Result<&[f64]> {
-        Ok(rotorstate_io::record::column(
-            &self.record,
-            &self.source,
-            name,
-        )?)
-    }
-}
-
 impl InputArgs {
     /// Load the file and find its sample time.
     pub fn load(&self) -> Result<Input> {

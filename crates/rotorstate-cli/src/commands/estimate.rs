@@ -11,7 +11,7 @@ use rotorstate::record::Record;
 use rotorstate_io::record::{read_record, write_record};
 use rotorstate_report::render::estimate::{output_metadata, EstimateSummary};
 
-use crate::common::{print_either, ConfigArgs, DesignRuleArgs};
+use crate::common::{print_either, ConfigArgs, DesignRuleArgs, JSON_HELP};
 
 /// Arguments of `rotorstate estimate`.
 #[derive(clap::Args, Debug)]
@@ -55,8 +55,7 @@ pub struct Args {
     /// output does not already hold; `none` for none).
     #[arg(long, value_delimiter = ',')]
     keep: Vec<String>,
-    /// Print the error report as JSON.
-    #[arg(long)]
+    #[arg(long, help = JSON_HELP)]
     json: bool,
 }
 

@@ -18,7 +18,7 @@ use rotorstate_report::spillover::gain_along_span_svg;
 
 use rotorstate::config::units::positive_at_most;
 
-use crate::common::{nominal, print_either, progress_bar, write_text, wrote};
+use crate::common::{nominal, print_either, progress_bar, write_text, wrote, JSON_HELP};
 use crate::common::{ConfigArgs, DesignRuleArgs, SpeedArg};
 
 /// The configuration of `design-filter`, `spillover` and `place` when none is named.
@@ -42,8 +42,7 @@ pub struct DesignArgs {
     /// Sample rate of the digital filter, Hz.
     #[arg(long, default_value_t = 1000.0)]
     rate: f64,
-    /// Print JSON instead of tables.
-    #[arg(long)]
+    #[arg(long, help = JSON_HELP)]
     json: bool,
 }
 
@@ -94,8 +93,7 @@ pub struct SpilloverArgs {
     /// Write an SVG of the worst-case bias gain along the span (one sensor, K = 1).
     #[arg(long)]
     svg: Option<PathBuf>,
-    /// Print JSON instead of tables.
-    #[arg(long)]
+    #[arg(long, help = JSON_HELP)]
     json: bool,
 }
 
@@ -169,8 +167,7 @@ pub struct PlaceArgs {
     /// Most objective evaluations the search may make (counted before it starts).
     #[arg(long, default_value_t = rotorstate::placement::DEFAULT_MAX_EVALUATIONS)]
     max_evaluations: u64,
-    /// Print JSON instead of tables.
-    #[arg(long)]
+    #[arg(long, help = JSON_HELP)]
     json: bool,
 }
 

@@ -8,7 +8,7 @@ use rotorstate::blade::{fit_shape, FitOptions};
 use rotorstate_io::record::{column, column_any, read_csv};
 use rotorstate_report::render::fit_shape as render;
 
-use crate::common::print_either;
+use crate::common::{print_either, JSON_HELP};
 
 /// Arguments of `rotorstate fit-shape`.
 #[derive(clap::Args, Debug)]
@@ -30,8 +30,7 @@ pub struct Args {
     /// Highest power tried (at most 12).
     #[arg(long, default_value_t = 8)]
     max_power: i32,
-    /// Print JSON instead of tables.
-    #[arg(long)]
+    #[arg(long, help = JSON_HELP)]
     json: bool,
 }
 

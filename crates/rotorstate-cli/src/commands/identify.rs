@@ -12,7 +12,7 @@ use rotorstate::ident::{
 use rotorstate_report::render::identify as render;
 
 use super::data::{Input, InputArgs};
-use crate::common::print_either;
+use crate::common::{print_either, JSON_HELP};
 
 /// Arguments of `rotorstate identify`.
 #[derive(clap::Args, Debug)]
@@ -75,8 +75,7 @@ struct PolyArgs {
     /// rev (PARX takes the speed from the azimuth).
     #[arg(long)]
     rotor_speed: Option<String>,
-    /// Print JSON instead of tables.
-    #[arg(long)]
+    #[arg(long, help = JSON_HELP)]
     json: bool,
 }
 
@@ -126,8 +125,7 @@ struct PeriodicArgs {
     /// Take the azimuth from this 1/rev pulse column instead of `azimuth_rad`.
     #[arg(long)]
     pulses: Option<String>,
-    /// Print JSON instead of tables.
-    #[arg(long)]
+    #[arg(long, help = JSON_HELP)]
     json: bool,
 }
 

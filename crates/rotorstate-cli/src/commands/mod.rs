@@ -12,6 +12,7 @@ pub mod identify;
 pub mod import;
 pub mod modal_test;
 pub mod preset;
+pub mod resample;
 pub mod sensors;
 pub mod simulate;
 pub mod spectrum;

@@ -12,7 +12,7 @@ use rotorstate::modal_test::{
 use rotorstate_io::impact::{read_impact_file, write_frf_file, ImpactFormat};
 use rotorstate_report::render::modal_test::{self as render, ImpactTest};
 
-use crate::common::{print_either, write_text};
+use crate::common::{print_either, write_text, JSON_HELP};
 
 /// Arguments of `rotorstate modal-test`.
 #[derive(clap::Args, Debug)]
@@ -60,8 +60,7 @@ pub struct Args {
     /// Write the averaged H1 and coherence per station as UFF 58 (ASCII) here.
     #[arg(long)]
     frf_out: Option<PathBuf>,
-    /// Print JSON instead of tables.
-    #[arg(long)]
+    #[arg(long, help = JSON_HELP)]
     json: bool,
 }
 

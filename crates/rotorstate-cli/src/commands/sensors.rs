@@ -4,7 +4,7 @@ use anyhow::Result;
 use rotorstate::sensor::SensorArray;
 use rotorstate_report::render::sensors::SensorsSummary;
 
-use crate::common::{nominal, print_either, ConfigArgs, SpeedArg};
+use crate::common::{nominal, print_either, ConfigArgs, SpeedArg, JSON_HELP};
 
 /// Arguments of `rotorstate sensors`.
 #[derive(clap::Args, Debug)]
@@ -24,8 +24,7 @@ pub struct Args {
     /// Also print the dimensional (SI) sensitivity matrix and its condition number.
     #[arg(long)]
     dimensional: bool,
-    /// Print JSON instead of tables.
-    #[arg(long)]
+    #[arg(long, help = JSON_HELP)]
     json: bool,
 }
 

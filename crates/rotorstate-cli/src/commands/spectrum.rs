@@ -8,7 +8,7 @@ use rotorstate::spectral::{Detrend, Quantity, Scaling, WelchSpec, Window};
 use rotorstate_report::render::spectrum::{self as render, named_error, Spectrum};
 
 use super::data::InputArgs;
-use crate::common::{print_either, write_text};
+use crate::common::{print_either, write_text, JSON_HELP};
 
 /// Arguments of `rotorstate spectrum`.
 #[derive(clap::Args, Debug)]
@@ -44,8 +44,7 @@ pub struct Args {
     /// Write the spectrum as CSV (frequency_hz and one column per quantity).
     #[arg(long)]
     out: Option<PathBuf>,
-    /// Print JSON instead of a summary.
-    #[arg(long)]
+    #[arg(long, help = JSON_HELP)]
     json: bool,
 }
 
@@ -53,9 +52,10 @@ pub struct Args {
 pub fn run(args: Args) -> Result<()> {
     crate::common::guard_outputs(&[Some(&args.input.input)], &[args.out.as_deref()])?;
     let input = args.input.load()?;
-    let x = input.column(&args.x)?;
+    let column = |name| rotorstate_io::record::column(&input.record, &input.source, name);
+    let x = column(&args.x)?;
     let y = match (&args.y, args.what) {
-        (Some(c), _) => Some(input.column(c)?),
+        (Some(c), _) => Some(column(c)?),
         (None, Quantity::Psd) => None,
         (None, w) => bail!("spectrum {w:?} needs --y (the second channel)"),
     };

@@ -14,6 +14,7 @@ pub mod format;
 pub mod identify;
 pub mod modal_test;
 pub mod place;
+pub mod resample;
 pub mod sensors;
 pub mod simulate;
 pub mod spectrum;
