@@ -165,6 +165,12 @@ fn controls() -> Vec<Case> {
             ok(any()),
         ),
         case(
+            "resample",
+            "resample --input io.csv --rate 50 --out r.csv",
+            vec![cp("io.csv")],
+            ok(stdout_has("→ 250 rows at 50 Hz")),
+        ),
+        case(
             "spectrum-frf",
             "spectrum frf --input io.csv --x u --y y --nperseg 256",
             vec![cp("io.csv")],
@@ -524,6 +530,11 @@ fn readers() -> Vec<(&'static str, &'static str, Vec<Fx>)> {
             vec![],
         ),
         ("identify-periodic", "identify periodic --input {}", vec![]),
+        (
+            "resample",
+            "resample --input {} --rate 50 --out r.csv",
+            vec![],
+        ),
         ("fit-shape", "fit-shape {}", vec![]),
         ("modal-test", "modal-test --input {}", vec![]),
         (
@@ -1805,6 +1816,25 @@ fn numeric_options() -> Vec<Case> {
         "--rate",
         &["nan", "inf", "-1", "0"],
     );
+    numeric(
+        &mut v,
+        "resample --input io.csv --out r.csv",
+        io,
+        "--rate",
+        &["nan", "inf", "-1", "0", "200", "1e300"],
+    );
+    for (option, values) in [
+        ("--order", &["0", "17"][..]),
+        ("--cutoff", &["nan", "inf", "-1", "0", "100"][..]),
+    ] {
+        numeric(
+            &mut v,
+            "resample --input io.csv --rate 50 --out r.csv",
+            io,
+            option,
+            values,
+        );
+    }
     numeric(
         &mut v,
         "daq decode run.pcm",

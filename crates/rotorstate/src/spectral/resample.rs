@@ -8,6 +8,7 @@
 use serde::Serialize;
 
 use super::SpectralError;
+use crate::config::units::format_number;
 use crate::lti::Butterworth;
 use crate::record::{Column, Record, Series};
 
@@ -131,11 +132,14 @@ impl ResampleSpec {
     fn check(&self, source_rate: f64) -> Result<f64, SpectralError> {
         let field = |field, value: f64, expected: String| SpectralError::Field {
             field,
-            value: value.to_string(),
+            value: format_number(value),
             expected,
         };
         if !(self.rate_hz > 0.0 && self.rate_hz < source_rate) {
-            let expected = format!("Hz must be > 0 and below the record's {source_rate} Hz");
+            let expected = format!(
+                "Hz must be > 0 and below the record's {} Hz",
+                format_number(source_rate)
+            );
             return Err(field("rate", self.rate_hz, expected));
         }
         if !(1..=MAX_ORDER).contains(&self.order) {
@@ -148,7 +152,7 @@ impl ResampleSpec {
         if !(cutoff > 0.0 && cutoff < 0.5 * source_rate) {
             let expected = format!(
                 "Hz must be > 0 and below the record's Nyquist frequency {} Hz",
-                0.5 * source_rate
+                format_number(0.5 * source_rate)
             );
             return Err(field("cutoff", cutoff, expected));
         }
