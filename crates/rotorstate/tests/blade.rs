@@ -104,6 +104,26 @@ fn uniform_cantilever_southwell_coefficients_are_the_classic_ones() {
     assert!(ko.southwell_coefficients()[0] > k[0] + 0.05);
 }
 
+/// The Southwell coefficient at speed, `K(Ω) = (ω² − ω_NR²)/Ω²`, on the uniform cantilever of
+/// the published frequencies above: at λ = 4, (5.5850² − 3.5160²)/16 = 1.1769 from Hodges &
+/// Rutkowski and Blevins — below the Rayleigh quotient 1.193 of the non-rotating shape, as
+/// Rayleigh's principle requires of the first mode — and it tends to that quotient as Ω → 0.
+#[test]
+fn southwell_at_speed_reproduces_the_published_rotating_frequency() {
+    let blade = uniform(RootCondition::Cantilever, 0.0, 1.0, 1.0, 1.0, 50, 2);
+    let at_4 = blade.modes_at(4.0).unwrap();
+    let published = (5.5850f64.powi(2) - 3.5160f64.powi(2)) / 16.0;
+    // The published frequencies carry 5 digits: 1e-4 relative each, 4e-4 on the difference.
+    assert_relative_eq!(at_4.southwell_at_speed(0), published, max_relative = 4e-4);
+    assert!(at_4.southwell_at_speed(0) < at_4.modes[0].southwell);
+    let slow = blade.modes_at(0.01).unwrap();
+    assert_relative_eq!(
+        slow.southwell_at_speed(0),
+        slow.modes[0].southwell,
+        max_relative = 1e-4
+    );
+}
+
 /// Hinged uniform blade: the non-rotating flap mode is the rigid line `(r − e)` with
 /// ω = 0, whose Rayleigh quotient is exactly `ν₁² = 1 + (3/2) e/(R − e)`; with e = 0 the line
 /// is an exact rotating mode (ω = Ω); for e > 0 a stiff blade approaches the rigid value.

@@ -8,7 +8,7 @@ use rotorstate::blade::{Description, RootCondition};
 use rotorstate::scenario::BladeSummary;
 use serde_json::{json, Value};
 
-use super::format::{hz, num, rpm};
+use super::format::{finite, hz, num, rpm};
 
 /// `hinged` or `cantilever`.
 fn root_name(root: RootCondition) -> &'static str {
@@ -55,6 +55,7 @@ pub fn json(s: &BladeSummary) -> Value {
             "nonrotating_frequency_hz": hz(m.nonrotating_frequency),
             "frequency_ratio": m.frequency / omega,
             "southwell": m.southwell,
+            "southwell_at_speed": finite(s.modes.southwell_at_speed(j)),
             "generalised_mass_kg": m.generalised_mass,
             "damping_ratio": m.damping_ratio,
             "tip_value": m.shape.value(rotor.radius()),
@@ -102,28 +103,35 @@ fn write_text(o: &mut String, s: &BladeSummary) -> fmt::Result {
     writeln!(o)?;
     writeln!(
         o,
-        "{:>4} {:>14} {:>17} {:>10} {:>12} {:>14} {:>8}",
+        "{:>4} {:>14} {:>17} {:>10} {:>9} {:>9} {:>14} {:>8}",
         "mode",
         "rotating (Hz)",
         "non-rotating (Hz)",
         "ν (/rev)",
-        "Southwell K",
+        "K at Ω",
+        "K₀",
         "gen. mass (kg)",
         "ζ"
     )?;
     for (j, m) in s.modes.modes.iter().enumerate() {
         writeln!(
             o,
-            "{:>4} {:>14} {:>17} {:>10} {:>12} {:>14} {:>8}",
+            "{:>4} {:>14} {:>17} {:>10} {:>9} {:>9} {:>14} {:>8}",
             j + 1,
             num(hz(m.frequency), 4),
             num(hz(m.nonrotating_frequency), 4),
             num(m.frequency / omega, 4),
+            num(s.modes.southwell_at_speed(j), 4),
             num(m.southwell, 4),
             num(m.generalised_mass, 5),
             num(m.damping_ratio, 4)
         )?;
     }
+    writeln!(
+        o,
+        "K at Ω = (ω² − ω_NR²)/Ω², the Southwell coefficient that gives the rotating frequency at \
+         this speed; K₀ = the given one, or the Rayleigh quotient of the non-rotating shape"
+    )?;
     writeln!(o)?;
     let inertia_source = if blade.flap_inertia_override().is_some() {
         "from blade.flap_inertia"

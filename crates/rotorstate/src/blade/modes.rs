@@ -15,7 +15,10 @@ pub struct Mode {
     pub frequency: f64,
     /// Non-rotating natural frequency `ω_NR,j`, rad/s (0 for a rigid flap).
     pub nonrotating_frequency: f64,
-    /// Southwell coefficient `K_j` in `ω_j² = ω_NR,j² + K_j Ω²` (docs/model.md §1.3), dimensionless.
+    /// Southwell coefficient `K_j` in `ω_j² = ω_NR,j² + K_j Ω²` (docs/model.md §1.3),
+    /// dimensionless: the given one of a modal blade, else the Rayleigh quotient of the
+    /// non-rotating shape (see [`BladeModes::southwell_at_speed`] for the one that reproduces
+    /// the rotating frequency at this speed).
     pub southwell: f64,
     /// Generalised mass `M_j = ∫_e^R m η_j² dr`, kg (η dimensionless).
     pub generalised_mass: f64,
@@ -40,6 +43,24 @@ impl BladeModes {
     /// Number of modes.
     pub fn count(&self) -> usize {
         self.modes.len()
+    }
+
+    /// The Southwell coefficient that reproduces mode `j`'s rotating frequency from its
+    /// non-rotating one at this speed, `K_j(Ω) = (ω_j² − ω_NR,j²)/Ω²` (docs/model.md §1.3),
+    /// dimensionless; NaN at `Ω = 0`. For a modal blade it is the given `K_j`; for a structural
+    /// blade the FEM's `ω_j` holds the shape's change with speed, so it differs from the
+    /// Rayleigh quotient [`Mode::southwell`] of the non-rotating shape (for the first mode it is
+    /// below it, by Rayleigh's principle, and tends to it as `Ω → 0`).
+    ///
+    /// # Panics
+    /// If `j` is not a mode index.
+    #[track_caller]
+    pub fn southwell_at_speed(&self, j: usize) -> f64 {
+        let m = &self.modes[j];
+        if self.rotor_speed == 0.0 {
+            return f64::NAN;
+        }
+        (m.frequency.powi(2) - m.nonrotating_frequency.powi(2)) / self.rotor_speed.powi(2)
     }
 
     /// Frequency ratio `ν_j = ω_j/Ω` of mode `j` (from 0), per rev. Infinite at `Ω = 0`.

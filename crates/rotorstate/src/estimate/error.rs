@@ -70,7 +70,7 @@ pub enum EstimateError {
         harmonic: usize,
     },
     /// A sample rate too low for the filter (see [`crate::estimate::InverseFilterSpec`]).
-    #[error("sample rate {sample_rate} Hz is too low for {what}: the fastest frequency of interest is {frequency_hz:.4} Hz and at least {samples_per_period} samples per period are needed, i.e. a sample rate of at least {required:.4} Hz")]
+    #[error("sample rate {sample_rate} Hz is too low for {what}: its fastest frequency, {fastest}, is {frequency_hz:.4} Hz and at least {samples_per_period} samples per period are needed, i.e. a sample rate of at least {required:.4} Hz")]
     SampleRateTooLow {
         /// The rate given, Hz.
         sample_rate: f64,
@@ -78,9 +78,22 @@ pub enum EstimateError {
         required: f64,
         /// The fastest frequency (pole magnitude or highest harmonic), Hz.
         frequency_hz: f64,
+        /// What that frequency is: `the highest harmonic H = 8`, `the magnitude |s| of the
+        /// fastest observer pole`, …
+        fastest: String,
         /// The rule's samples per period.
         samples_per_period: f64,
         /// What needs it.
         what: &'static str,
     },
+}
+
+/// What the fastest frequency of a sample-rate rule is: the magnitude of the fastest pole of
+/// the `what` (`observer`, `filter`) when `pole`, else the highest harmonic `h`.
+pub(crate) fn fastest_name(pole: bool, what: &str, h: usize) -> String {
+    if pole {
+        format!("the magnitude |s| of the fastest {what} pole")
+    } else {
+        format!("the highest harmonic H = {h}")
+    }
 }

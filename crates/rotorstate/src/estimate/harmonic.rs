@@ -112,6 +112,7 @@ impl HarmonicEstimatorSpec {
                 sample_rate: self.sample_rate,
                 required,
                 frequency_hz: h as f64 * omega / std::f64::consts::TAU,
+                fastest: super::error::fastest_name(false, "", h),
                 samples_per_period: (2 * h + 2) as f64 / h.max(1) as f64,
                 what: "the harmonic estimator",
             });

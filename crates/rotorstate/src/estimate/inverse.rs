@@ -406,6 +406,38 @@ pub struct InverseFilterReport {
     pub condition_number: f64,
     /// The digital filter as second-order sections, one cascade per output and sensor.
     pub sections: Vec<ChannelSections>,
+    /// Doubts a reader must see (one sentence each): a magnitude bound met while the complex
+    /// error, which includes the phase, stays large ([`phase_warning`]).
+    pub warnings: Vec<String>,
+}
+
+/// The complex error above which a design by the magnitude metric is doubted: the larger of
+/// this and twice the bound (a phase error of about 6° alone gives 0.1).
+pub const PHASE_WARNING_ERROR: f64 = 0.1;
+
+/// A warning when the design rule bounded the magnitude error `ε` (which ignores the phase) and
+/// the digital filter's complex error `‖F_d D_K − I‖` exceeds `max(2E, 0.1)` at some harmonic
+/// (docs/model.md §3.2): the estimate's error there is the complex one. Names the worst
+/// harmonic, its complex error and the phase of `g`.
+pub fn phase_warning(report: &InverseFilterReport, metric: ErrorMetric) -> Option<String> {
+    let bound = report.error_bound?;
+    if metric != ErrorMetric::Magnitude {
+        return None;
+    }
+    let worst = (report.errors.iter()).max_by(|a, b| {
+        a.discrete_complex_error
+            .total_cmp(&b.discrete_complex_error)
+    })?;
+    let limit = (2.0 * bound).max(PHASE_WARNING_ERROR);
+    (worst.discrete_complex_error > limit).then(|| {
+        format!(
+            "the magnitude error is within {bound} at every harmonic, but the complex error \
+             |F D_K − I| (phase included) reaches {:.3} at {}/rev: the estimate is off by that \
+             fraction there; bound the complex error (--metric complex) or choose other \
+             stations (place)",
+            worst.discrete_complex_error, worst.harmonic
+        )
+    })
 }
 
 /// A designed inverse-model filter, ready to stream (implements [`Estimator`]).
@@ -444,17 +476,19 @@ impl InverseFilter {
         let omega = model.omega;
         let factors = model.factors(alpha_bar);
         // Sample-rate rule.
-        let fastest = factors
+        let pole = factors
             .iter()
             .map(|(m, w)| (m * m + w * w).sqrt())
-            .fold(spec.harmonics as f64, f64::max)
-            * omega;
+            .fold(0.0, f64::max);
+        let fastest = pole.max(spec.harmonics as f64) * omega;
         let required = spec.min_samples_per_period * fastest / std::f64::consts::TAU;
         if spec.sample_rate < required {
+            let is_pole = pole >= spec.harmonics as f64;
             return Err(EstimateError::SampleRateTooLow {
                 sample_rate: spec.sample_rate,
                 required,
                 frequency_hz: fastest / std::f64::consts::TAU,
+                fastest: super::error::fastest_name(is_pole, "filter", spec.harmonics),
                 samples_per_period: spec.min_samples_per_period,
                 what: "the inverse-model filter",
             });
@@ -642,6 +676,7 @@ impl InverseFilter {
                 discretisation: spec.discretisation,
                 condition_number: condition_number(&(&model.a2 / array.radius())),
                 sections,
+                warnings: Vec::new(),
             },
             model,
             alpha_bar,
@@ -658,6 +693,12 @@ impl InverseFilter {
         filter.report.errors = (1..=spec.harmonics)
             .map(|h| filter.harmonic_error(&array, h))
             .collect();
+        if let AlphaSpec::ErrorBound { metric, .. } = spec.alpha {
+            filter
+                .report
+                .warnings
+                .extend(phase_warning(&filter.report, metric));
+        }
         Ok(filter)
     }
 

@@ -172,16 +172,19 @@ impl KinematicObserverSpec {
         array.check_kinematic(k)?;
         let omega = array.rotor_speed();
         let gains = self.gains.in_time(k, omega)?;
-        let fastest = gains
+        let pole = gains
             .iter()
             .map(|&(l1, l2)| observer_pole_magnitude(l1, l2))
-            .fold(self.harmonics as f64 * omega, f64::max);
+            .fold(0.0, f64::max);
+        let harmonic = self.harmonics as f64 * omega;
+        let fastest = pole.max(harmonic);
         let required = self.min_samples_per_period * fastest / std::f64::consts::TAU;
         if self.sample_rate < required {
             return Err(EstimateError::SampleRateTooLow {
                 sample_rate: self.sample_rate,
                 required,
                 frequency_hz: fastest / std::f64::consts::TAU,
+                fastest: super::error::fastest_name(pole >= harmonic, "observer", self.harmonics),
                 samples_per_period: self.min_samples_per_period,
                 what: "the kinematic observer",
             });

@@ -17,8 +17,8 @@ pub use harmonic::{
     HarmonicEstimatorSpec,
 };
 pub use inverse::{
-    AlphaSpec, ChannelSections, ErrorMetric, HarmonicError, InverseFilter, InverseFilterReport,
-    InverseFilterSpec, PoleReport,
+    phase_warning, AlphaSpec, ChannelSections, ErrorMetric, HarmonicError, InverseFilter,
+    InverseFilterReport, InverseFilterSpec, PoleReport, PHASE_WARNING_ERROR,
 };
 pub use kinematic::{KinematicObserver, KinematicObserverSpec, KinematicReport, ObserverGains};
 pub use motion::{PeriodicMotion, SampledMotion};

@@ -127,17 +127,7 @@ fn det_roots_from_the_eigenproblem_are_roots_of_the_cofactor_determinant() {
     // Each listed root is a root of det D_K computed by cofactors, and the 2K listed are
     // distinct, so they are all of its 2K roots — off-axis ones with their conjugates (the
     // hingeless 1 m rotor at 1200 rpm with sensors at 0.5 R and 0.9 R has λ complex).
-    let hingeless = crate::scenario::Config::from_toml(
-        "[rotor]\nblades = 4\nradius = 1.0\nhinge_offset = 0.1\nroot_cutout = 0.1\n\
-         chord = 0.08\nlift_slope = 5.73\ntwist = \"-8 deg\"\nspeed = \"1200 rpm\"\n\
-         [blade]\nroot = \"cantilever\"\nmodes = 3\nmass_per_length = 0.8\n\
-         flap_stiffness = 60.0\ndamping_ratio = 0.01\nelements = 40\n\
-         [sensors]\nstations = [0.5, 0.9]\n",
-    )
-    .unwrap()
-    .check()
-    .unwrap();
-    let hingeless = hingeless.blade.modes_at(hingeless.rotor.speed()).unwrap();
+    let hingeless = hingeless_modes();
     let mut off_axis = 0;
     for stations in [vec![0.2, 0.55, 0.95], vec![0.3, 0.7], vec![0.5, 0.9]] {
         let k = stations.len();
@@ -175,6 +165,77 @@ fn det_roots_from_the_eigenproblem_are_roots_of_the_cofactor_determinant() {
         }
     }
     assert_eq!(off_axis, 4, "the hingeless pair's four off-axis roots");
+}
+
+/// The hingeless 1 m rotor at 1200 rpm of the root test above.
+fn hingeless_modes() -> crate::blade::BladeModes {
+    let setup = crate::scenario::Config::from_toml(
+        "[rotor]\nblades = 4\nradius = 1.0\nhinge_offset = 0.1\nroot_cutout = 0.1\n\
+         chord = 0.08\nlift_slope = 5.73\ntwist = \"-8 deg\"\nspeed = \"1200 rpm\"\n\
+         [blade]\nroot = \"cantilever\"\nmodes = 3\nmass_per_length = 0.8\n\
+         flap_stiffness = 60.0\ndamping_ratio = 0.01\nelements = 40\n\
+         [sensors]\nstations = [0.5, 0.9]\n",
+    )
+    .unwrap()
+    .check()
+    .unwrap();
+    setup.blade.modes_at(setup.rotor.speed()).unwrap()
+}
+
+#[test]
+fn a_magnitude_bound_met_with_a_large_complex_error_is_doubted() {
+    // The hingeless pair 0.5 R, 0.9 R has det D_K roots off the axis, in the right half plane:
+    // moving them to −α changes the phase of g = det D_K / d_α though not its magnitude, so
+    // the magnitude rule is met while |F D_K − I| stays near |2 sin(φ/2)| of that phase.
+    let modes = hingeless_modes();
+    let bound = ErrorMetric::Magnitude;
+    let spec = InverseFilterSpec::new(
+        2,
+        vec![0.5, 0.9],
+        AlphaSpec::ErrorBound {
+            bound: 0.05,
+            metric: bound,
+        },
+        8,
+        5000.0,
+    );
+    let f = spec.design(&modes).unwrap();
+    let r = f.report();
+    assert!(r
+        .errors
+        .iter()
+        .all(|e| e.magnitude_error.abs() <= 0.05 + 1e-9));
+    let worst = r
+        .errors
+        .iter()
+        .map(|e| e.discrete_complex_error)
+        .fold(0.0, f64::max);
+    assert!(worst > 0.5, "{worst}");
+    assert_eq!(r.warnings.len(), 1, "{:?}", r.warnings);
+    assert!(
+        r.warnings[0].contains("--metric complex"),
+        "{}",
+        r.warnings[0]
+    );
+    // A design whose complex errors are small is not doubted: one sensor at 0.8 R of the
+    // articulated blade (its det D_K roots lie on the imaginary axis).
+    let blade = bl_blade(1);
+    let at = 0.8 * blade.radius;
+    let spec = InverseFilterSpec::new(
+        1,
+        vec![at],
+        AlphaSpec::ErrorBound {
+            bound: 0.05,
+            metric: bound,
+        },
+        8,
+        4000.0,
+    );
+    let f = spec.design(&blade).unwrap();
+    let worst = (f.report().errors.iter())
+        .map(|e| e.discrete_complex_error)
+        .fold(0.0, f64::max);
+    assert_eq!(f.report().warnings.is_empty(), worst <= 0.1, "{worst}");
 }
 
 #[test]
@@ -374,7 +435,7 @@ fn inverse_filter_bad_input_errors() {
     let err = InverseFilterSpec::new(1, vec![0.8], AlphaSpec::Given(1.0), 8, 200.0)
         .design(&blade)
         .unwrap_err();
-    assert_eq!(err.to_string(), "sample rate 200 Hz is too low for the inverse-model filter: the fastest frequency of interest is 34.3775 Hz and at least 8 samples per period are needed, i.e. a sample rate of at least 275.0197 Hz");
+    assert_eq!(err.to_string(), "sample rate 200 Hz is too low for the inverse-model filter: its fastest frequency, the highest harmonic H = 8, is 34.3775 Hz and at least 8 samples per period are needed, i.e. a sample rate of at least 275.0197 Hz");
 }
 
 #[test]
@@ -548,6 +609,12 @@ fn kinematic_observer_bad_sensor_sets() {
     .unwrap_err();
     assert!(
         matches!(err, EstimateError::SampleRateTooLow { required, .. } if (required - 8.0 * (15.0 + 215f64.sqrt()) * 27.0 / std::f64::consts::TAU).abs() < 1e-6),
+        "{err}"
+    );
+    // The message says what the fastest frequency is: here the observer's pole, not a harmonic.
+    assert!(
+        err.to_string()
+            .contains("its fastest frequency, the magnitude |s| of the fastest observer pole, is"),
         "{err}"
     );
 }
