@@ -28,7 +28,7 @@ pub use self::csv::{read_csv, read_csv_from};
 pub(crate) use self::format::write_sidecar;
 pub use self::format::{sidecar_path, Format, RecordIoError, Role};
 pub use self::pages::ColumnType;
-pub use self::writer::{RecordWriter, Schema, ROW_GROUP_ROWS, TYPED_GROUP_BYTES};
+pub use self::writer::{RecordWriter, Schema, LAYOUT_KEYS, ROW_GROUP_ROWS, TYPED_GROUP_BYTES};
 
 /// Read a CSV or Parquet file (format by extension) as a Record: the columns in file order,
 /// the units from the names ([`rotorstate::record::Series::new`]), the metadata from the

@@ -11,7 +11,9 @@
 //! Columns may be `DOUBLE`, `FLOAT`, `INT32` or `INT64` (integers without a logical type, or
 //! plain integer types; an `INT64` beyond ±2⁵³ is refused, not rounded), `REQUIRED` or
 //! `OPTIONAL`; a null is refused with its column and row. Nested and repeated columns, and
-//! decimals, dates and timestamps (whose numbers mean something else), are refused.
+//! decimals, dates and timestamps (whose numbers mean something else), are refused. An unnamed
+//! pandas index (`__index_level_N__`, listed in the footer's `pandas` metadata) is row labels,
+//! not a channel, and is not read.
 
 use std::collections::BTreeMap;
 
@@ -52,10 +54,21 @@ pub fn read_parquet(path: &std::path::Path) -> Result<Record, RecordIoError> {
         error,
     })?;
     let meta = reader.metadata();
+    let metadata = key_values(meta);
     let schema = meta.file_metadata().schema_descr();
-    let columns: Vec<String> = schema.columns().iter().map(|c| c.path().string()).collect();
-    for c in schema.columns() {
-        check_column(c)
+    // The leaf columns read (by position in the file) and their names: all but an unnamed
+    // pandas index.
+    let unnamed_index = pandas_unnamed_index(&metadata);
+    let (read, columns): (Vec<usize>, Vec<String>) = schema
+        .columns()
+        .iter()
+        .map(|c| c.path().string())
+        .enumerate()
+        .filter(|(_, name)| !unnamed_index.contains(name))
+        .unzip();
+    for &c in &read {
+        let c = schema.column(c);
+        check_column(&c)
             .map_err(|reason| content(&p, format!("column {}: {reason}", c.path().string())))?;
     }
     let group_rows = check_footer(meta, file_len).map_err(|r| content(&p, r))?;
@@ -74,13 +87,9 @@ pub fn read_parquet(path: &std::path::Path) -> Result<Record, RecordIoError> {
                 path: p.clone(),
                 error,
             })?;
-        for (c, col) in data.iter_mut().enumerate() {
-            let at = |reason: String| {
-                content(
-                    &p,
-                    format!("column {}, row group {g}: {reason}", columns[c]),
-                )
-            };
+        for ((name, &c), col) in columns.iter().zip(&read).zip(data.iter_mut()) {
+            let at =
+                |reason: String| content(&p, format!("column {name}, row group {g}: {reason}"));
             let r = rg.get_column_reader(c).map_err(|e| at(e.to_string()))?;
             let descr = schema.column(c);
             read_column(r, &descr, rows, first_row, col).map_err(at)?;
@@ -88,8 +97,36 @@ pub fn read_parquet(path: &std::path::Path) -> Result<Record, RecordIoError> {
         first_row += rows;
     }
     let mut record = Record::from_columns(columns, data).map_err(|e| content(&p, e.to_string()))?;
-    record.metadata = key_values(meta);
+    record.metadata = metadata;
     Ok(record)
+}
+
+/// The columns holding an unnamed pandas index: those the footer's `pandas` metadata lists in
+/// `index_columns` under pandas' own names `__index_level_N__`. pandas writes an index that is
+/// not a `RangeIndex` (a sample counter, a `DatetimeIndex`, the rows left by a filter) as such a
+/// column, and reads it back as the frame's index, not as a column: row labels, not a channel
+/// (filtered and resampled, or refused as a timestamp, they would be wrong either way). A named
+/// index (`df.set_index("time_s")`) is a column of its own name and is read.
+fn pandas_unnamed_index(metadata: &BTreeMap<String, String>) -> Vec<String> {
+    let Some(pandas) = metadata.get("pandas") else {
+        return Vec::new();
+    };
+    let Ok(pandas) = serde_json::from_str::<serde_json::Value>(pandas) else {
+        return Vec::new();
+    };
+    let is_unnamed = |n: &str| {
+        n.strip_prefix("__index_level_")
+            .and_then(|n| n.strip_suffix("__"))
+            .is_some_and(|d| !d.is_empty() && d.bytes().all(|b| b.is_ascii_digit()))
+    };
+    pandas["index_columns"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .filter_map(|c| c.as_str())
+        .filter(|n| is_unnamed(n))
+        .map(str::to_string)
+        .collect()
 }
 
 fn key_values(meta: &ParquetMetaData) -> BTreeMap<String, String> {
@@ -305,5 +342,104 @@ impl Chunk {
             ));
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::sync::Arc;
+
+    use parquet::data_type::{DoubleType, Int64Type};
+    use parquet::file::metadata::KeyValue;
+    use parquet::file::properties::WriterProperties;
+    use parquet::file::writer::SerializedFileWriter;
+    use parquet::schema::parser::parse_message_type;
+
+    use super::*;
+    use crate::record::{read_record, sidecar_path, write_record};
+
+    /// A file laid out as pandas writes a frame with a `DatetimeIndex` (an unnamed index
+    /// column of nanosecond timestamps, last), with footer keys `pandas` (when `pandas_key`)
+    /// and `ARROW:schema`.
+    fn pandas_like(path: &std::path::Path, index: &str, pandas_key: bool) {
+        let schema = format!(
+            "message schema {{ optional double b1_q1; \
+             optional int64 {index} (TIMESTAMP(NANOS,false)); }}"
+        );
+        let schema = Arc::new(parse_message_type(&schema).unwrap());
+        let pandas = format!(
+            r#"{{"index_columns": ["{index}"], "columns": [{{"name": "b1_q1"}}, {{"name": null, "field_name": "{index}"}}]}}"#
+        );
+        let mut kv = vec![KeyValue::new("ARROW:schema".into(), "/////w==".to_string())];
+        if pandas_key {
+            kv.push(KeyValue::new("pandas".into(), pandas));
+        }
+        let props = WriterProperties::builder()
+            .set_key_value_metadata(Some(kv))
+            .build();
+        let file = std::fs::File::create(path).unwrap();
+        let mut w = SerializedFileWriter::new(file, schema, Arc::new(props)).unwrap();
+        let mut rg = w.next_row_group().unwrap();
+        let mut c = rg.next_column().unwrap().unwrap();
+        c.typed::<DoubleType>()
+            .write_batch(&[0.5, 0.25, -1.0], Some(&[1, 1, 1]), None)
+            .unwrap();
+        c.close().unwrap();
+        let mut c = rg.next_column().unwrap().unwrap();
+        let ns = 1_700_000_000_000_000_000;
+        c.typed::<Int64Type>()
+            .write_batch(
+                &[ns, ns + 2_000_000, ns + 4_000_000],
+                Some(&[1, 1, 1]),
+                None,
+            )
+            .unwrap();
+        c.close().unwrap();
+        rg.close().unwrap();
+        w.close().unwrap();
+    }
+
+    #[test]
+    fn an_unnamed_pandas_index_is_row_labels_not_a_column() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("frame.parquet");
+        pandas_like(&path, "__index_level_0__", true);
+        let t = read_parquet(&path).unwrap();
+        assert_eq!(t.names().collect::<Vec<_>>(), ["b1_q1"]);
+        assert_eq!(t.get("b1_q1").unwrap(), [0.5, 0.25, -1.0]);
+        // The footer is read whole; the layout keys are not written again (LAYOUT_KEYS).
+        assert!(t.metadata.contains_key("pandas") && t.metadata.contains_key("ARROW:schema"));
+        for out in ["out.parquet", "out.csv"] {
+            let out = dir.path().join(out);
+            write_record(&out, &t).unwrap();
+            let back = read_record(&out).unwrap();
+            assert_eq!(back.names().collect::<Vec<_>>(), ["b1_q1"]);
+            let kept = |k: &String| crate::record::LAYOUT_KEYS.contains(&k.as_str());
+            assert!(
+                !back.metadata.keys().any(kept),
+                "{out:?}: {:?}",
+                back.metadata
+            );
+            let side = std::fs::read_to_string(sidecar_path(&out)).unwrap();
+            assert!(
+                !side.contains("ARROW") && !side.contains("pandas"),
+                "{side}"
+            );
+        }
+    }
+
+    #[test]
+    fn a_named_index_or_one_pandas_does_not_list_is_a_column() {
+        let dir = tempfile::tempdir().unwrap();
+        // Named `when`: a column of timestamps, refused as ever.
+        let path = dir.path().join("named.parquet");
+        pandas_like(&path, "when", true);
+        let e = read_parquet(&path).unwrap_err().to_string();
+        assert!(e.contains("column when: logical type Timestamp"), "{e}");
+        // pandas' name without the pandas metadata that says it is an index: a column.
+        let path = dir.path().join("bare.parquet");
+        pandas_like(&path, "__index_level_0__", false);
+        let e = read_parquet(&path).unwrap_err().to_string();
+        assert!(e.contains("column __index_level_0__: logical type"), "{e}");
     }
 }

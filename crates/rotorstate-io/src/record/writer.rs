@@ -27,6 +27,11 @@ pub const ROW_GROUP_ROWS: usize = 16_384;
 /// value while gathering): fewer, larger row groups keep the footer small (its metadata, about
 /// 600 bytes per column chunk, is held in memory until the end).
 pub const TYPED_GROUP_BYTES: usize = 24 << 20;
+/// Footer keys by which other writers describe their own file's layout — pyarrow's serialized
+/// Arrow schema, pandas' columns, dtypes and index — read into a Record's metadata with the
+/// rest of the footer: true of the file they came from, false of any file written from the
+/// Record (other columns, types and rows), so never written.
+pub const LAYOUT_KEYS: [&str; 2] = ["ARROW:schema", "pandas"];
 
 /// What a [`RecordWriter`] writes: the column names with their units and Parquet storage,
 /// and the rows per row group.
@@ -127,12 +132,14 @@ impl std::fmt::Debug for RecordWriter {
 
 impl RecordWriter {
     /// Start writing the columns of `schema` to `path` (format by extension), with key-value
-    /// `metadata` (stored in the Parquet footer and in the sidecar JSON).
+    /// `metadata` (stored in the Parquet footer and in the sidecar JSON) but its
+    /// [`LAYOUT_KEYS`].
     pub fn create(
         path: &Path,
         schema: &Schema,
-        metadata: BTreeMap<String, String>,
+        mut metadata: BTreeMap<String, String>,
     ) -> Result<RecordWriter, RecordIoError> {
+        metadata.retain(|k, _| !LAYOUT_KEYS.contains(&k.as_str()));
         if schema.types.len() != schema.names.len() {
             return Err(RecordIoError::Content {
                 path: path.display().to_string(),
