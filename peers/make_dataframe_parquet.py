@@ -33,7 +33,7 @@ against them, not against rotorstate:
   recursion holds on `b1_pitch_rad` → `b1_q1` exactly: `identify arx --orders 2,2,1` must give
   A = [1, −1.5, 0.7], B = [1, 0.5]. The record holds exactly two periods of the input, so the
   means of `b1_q1` and `b1_pitch_rad` satisfy the same DC relation and `identify arx --detrend`
-  must give the same coefficients.
+  must give the same coefficients, after removing the means 7.5 θ̄ and θ̄ = θ0 + 0.02/511.
 - `b1_qd1` = (x(t+1) − x(t−1)) · fs/2, and `b1_qdd1` = Ω² (−Mk q − Mc q̇/Ω + Mθ θ + C) with
   constant Mk, Mc, Mθ, C: the hover form of the thesis's periodic flap equation, so
   `identify periodic` must give those constants and zero harmonics.
@@ -134,6 +134,9 @@ def main(out):
     pl.DataFrame(cols).write_parquet(os.path.join(out, "polars_default.parquet"))
 
     f_tone = OMEGA / (2 * math.pi)
+    # A maximum-length sequence holds one +1 more than −1 per period: the record's mean pitch.
+    assert mls(ROWS).sum() == ROWS / 511
+    mean_pitch = THETA0 + DTHETA / 511
     expected = {
         "made_with": {
             "pandas": pd.__version__,
@@ -147,7 +150,8 @@ def main(out):
         "rotor_speed_rad_s": OMEGA,
         "azimuth_at_0_rad": PSI0,
         "arx": {"y": "b1_q1", "u": "b1_pitch_rad", "orders": [2, 2, 1],
-                "a": [1.0, -1.5, 0.7], "b": [1.0, 0.5], "tolerance": 1e-9},
+                "a": [1.0, -1.5, 0.7], "b": [1.0, 0.5], "tolerance": 1e-9,
+                "removed_means": [DC_GAIN * mean_pitch, mean_pitch]},
         "periodic": {"mk": MK, "mc": MC, "mtheta": MTHETA, "c": C},
         "tone": {"column": "b1_q2", "frequency_hz": f_tone, "nperseg": 500,
                  "peak_hz": round(f_tone * 500 / FS) * FS / 500},
