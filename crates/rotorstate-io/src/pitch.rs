@@ -1,4 +1,4 @@
-//! Individual-pitch time series read from CSV for a `[[pitch]] kind = "file"` input
+//! Individual-pitch time series read from CSV or Parquet for a `[[pitch]] kind = "file"` input
 //! (docs/model.md §5): a Record with a uniformly spaced `time_s` column from 0.
 
 use std::io::{BufRead, BufReader};
@@ -7,32 +7,23 @@ use std::path::Path;
 use rotorstate::record::Column;
 use rotorstate::rotor::PitchSeries;
 
-use crate::record::RecordIoError;
+use crate::record::{Format, RecordIoError, Role};
 
-/// Read an individual-pitch time series from a CSV file for a `[[pitch]] kind = "file"` input:
-/// a `time_s` column (uniformly spaced from 0) and either one `pitch_rad` column or
-/// `b1_pitch_rad`, `b2_pitch_rad`, … per blade. The rate is `1/Δt` of `time_s`.
+/// Read an individual-pitch time series from a CSV or Parquet file (by extension, as
+/// [`crate::record::read_record`]) for a `[[pitch]] kind = "file"` input: a `time_s` column
+/// (uniformly spaced from 0) and either one `pitch_rad` column or `b1_pitch_rad`,
+/// `b2_pitch_rad`, … per blade. The rate is `1/Δt` of `time_s`.
 pub fn read_pitch_csv(path: &Path) -> Result<PitchSeries, RecordIoError> {
     let p = path.display().to_string();
     let bad = |reason: String| RecordIoError::Content {
         path: p.clone(),
         reason,
     };
-    // A quick check that it is text with a header before the full read (a special file is
-    // refused, and no more than the file's size is read).
-    let (f, _) = crate::input::bounded_input(path)?;
-    let mut first = String::new();
-    // A header line is short: the first 64 KiB say whether this is one.
-    BufReader::new(std::io::Read::take(f, 64 << 10))
-        .read_line(&mut first)
-        .map_err(|error| RecordIoError::Io {
-            path: p.clone(),
-            error,
-        })?;
-    if !first.contains("time_s") {
-        return Err(bad(
-            "the first line must be a header with a time_s column".into()
-        ));
+    // A CSV file: a quick check that it is text with a header before the full read (a special
+    // file is refused, and no more than the file's size is read). A Parquet file is binary; its
+    // reader checks its footer against its size.
+    if matches!(Format::of(path, Role::Input)?, Format::Csv) {
+        check_csv_header(path)?;
     }
     let table = crate::record::read_record(path)?;
     let time = table
@@ -78,6 +69,26 @@ pub fn read_pitch_csv(path: &Path) -> Result<PitchSeries, RecordIoError> {
     Ok(PitchSeries { rate, columns })
 }
 
+/// The first line of a CSV pitch file is a header naming `time_s` (read from at most the first
+/// 64 KiB: a header line is short, and a special file is refused by the bounded open).
+fn check_csv_header(path: &Path) -> Result<(), RecordIoError> {
+    let (f, _) = crate::input::bounded_input(path)?;
+    let mut first = String::new();
+    BufReader::new(std::io::Read::take(f, 64 << 10))
+        .read_line(&mut first)
+        .map_err(|error| RecordIoError::Io {
+            path: path.display().to_string(),
+            error,
+        })?;
+    if !first.contains("time_s") {
+        return Err(RecordIoError::Content {
+            path: path.display().to_string(),
+            reason: "the first line must be a header with a time_s column".into(),
+        });
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -98,6 +109,11 @@ mod tests {
         let s = read_pitch_csv(&path).unwrap();
         assert!((s.rate - 500.0).abs() < 1e-9);
         assert_eq!(s.columns.len(), 3);
+        // The same series as Parquet (binary: no header line to look for).
+        let pq = dir.path().join("p.parquet");
+        let record = crate::record::read_record(&path).unwrap();
+        crate::record::write_record(&pq, &record).unwrap();
+        assert_eq!(read_pitch_csv(&pq).unwrap(), s);
         std::fs::write(&path, "time_s,pitch_rad\n0,0.1\n0.001,0.1\n0.003,0.1\n").unwrap();
         assert_eq!(
             read_pitch_csv(&path).unwrap_err().to_string(),
