@@ -66,7 +66,12 @@ fn every_parquet_reading_subcommand_reads_pandas_and_polars_files() {
         assert_eq!(record.rows(), rows, "{name}");
         let t = record.get("time_s").unwrap();
         for (k, &tk) in t.iter().enumerate() {
-            assert_eq!(tk, k as f64 / fs, "{name}: time_s[{k}]");
+            // Exactly numpy's arange(n) / 500.0.
+            assert_eq!(
+                tk.to_bits(),
+                (k as f64 / fs).to_bits(),
+                "{name}: time_s[{k}]"
+            );
         }
         // pandas' unnamed index (pandas_indexed: the sample counter 200, 201, …) is row
         // labels, not a channel.
