@@ -19,11 +19,12 @@ pub fn read_pitch_csv(path: &Path) -> Result<PitchSeries, RecordIoError> {
         path: p.clone(),
         reason,
     };
-    // A CSV file: a quick check that it is text with a header before the full read (a special
-    // file is refused, and no more than the file's size is read). A Parquet file is binary; its
-    // reader checks its footer against its size.
+    // A special file is refused first, whatever its name. A CSV file: a quick check that it is
+    // text with a header before the full read (no more than the file's size is read). A
+    // Parquet file is binary; its reader checks its footer against its size.
+    let (f, _) = crate::input::bounded_input(path)?;
     if matches!(Format::of(path, Role::Input)?, Format::Csv) {
-        check_csv_header(path)?;
+        check_csv_header(f, path)?;
     }
     let table = crate::record::read_record(path)?;
     let time = table
@@ -69,10 +70,9 @@ pub fn read_pitch_csv(path: &Path) -> Result<PitchSeries, RecordIoError> {
     Ok(PitchSeries { rate, columns })
 }
 
-/// The first line of a CSV pitch file is a header naming `time_s` (read from at most the first
-/// 64 KiB: a header line is short, and a special file is refused by the bounded open).
-fn check_csv_header(path: &Path) -> Result<(), RecordIoError> {
-    let (f, _) = crate::input::bounded_input(path)?;
+/// The first line of a CSV pitch file `f` is a header naming `time_s` (read from at most the
+/// first 64 KiB: a header line is short).
+fn check_csv_header(f: std::io::Take<std::fs::File>, path: &Path) -> Result<(), RecordIoError> {
     let mut first = String::new();
     BufReader::new(std::io::Read::take(f, 64 << 10))
         .read_line(&mut first)
