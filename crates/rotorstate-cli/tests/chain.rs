@@ -137,16 +137,7 @@ fn channels_then_estimate(r: &Rig, recording: &Path, more: &[&str]) -> (serde_js
 
 /// The simulation's azimuth (written wrapped to [0, 2π)) unwrapped, rad.
 fn unwrapped_azimuth(sim: &Record) -> Vec<f64> {
-    let psi = sim.column("azimuth_rad").unwrap();
-    let mut turns = 0.0;
-    let mut out = Vec::with_capacity(psi.len());
-    for (i, &p) in psi.iter().enumerate() {
-        if i > 0 && p < psi[i - 1] - std::f64::consts::PI {
-            turns += std::f64::consts::TAU;
-        }
-        out.push(p + turns);
-    }
-    out
+    rotorstate::spectral::unwrap_azimuth(sim.column("azimuth_rad").unwrap())
 }
 
 /// Every blade's estimated flap against the simulation's truth over the whole revolutions of

@@ -2,7 +2,7 @@
 //! taken from a [`Record`]: an azimuth column (rad, wrapped or not) or a 1/rev pulse column
 //! ([`crate::spectral::azimuth_from_pulses`], azimuth 0 at each pulse). docs/model.md §6.3–6.4.
 
-use std::f64::consts::{PI, TAU};
+use std::f64::consts::TAU;
 
 use super::IdentError;
 use crate::record::{Column, Record};
@@ -126,29 +126,12 @@ pub(crate) fn column<'a>(record: &'a Record, name: &str) -> Result<&'a [f64], Id
         .map_err(|e| IdentError::Record(e.to_string()))
 }
 
-/// Unwrap an azimuth record (rad): every sample-to-sample increment taken in `(−π, π]`, the
-/// policy of [`crate::numerics::check_revolutions`].
-fn unwrap(psi: &[f64]) -> Vec<f64> {
-    let mut out = Vec::with_capacity(psi.len());
-    let mut acc = match psi.first() {
-        Some(&p) => p,
-        None => return out,
-    };
-    out.push(acc);
-    for w in psi.windows(2) {
-        let mut d = (w[1] - w[0]).rem_euclid(TAU);
-        if d > PI {
-            d -= TAU;
-        }
-        acc += d;
-        out.push(acc);
-    }
-    out
-}
+use crate::spectral::unwrap_azimuth as unwrap;
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::f64::consts::PI;
 
     #[test]
     fn pulses_when_named_else_the_column() {

@@ -320,6 +320,28 @@ pub fn azimuth_from_pulses(
         .collect())
 }
 
+/// An azimuth record (rad) made continuous: every sample-to-sample step of more than π either
+/// way is a wrap, undone by a whole turn, so each increment lies in `[−π, π]` (the policy of
+/// [`crate::numerics::check_revolutions`]). Each sample keeps its value plus a whole number of
+/// turns, 2π exactly, so an unwrapped increasing record is exact.
+pub fn unwrap_azimuth(psi: &[f64]) -> Vec<f64> {
+    let tau = std::f64::consts::TAU;
+    let mut turns = 0.0;
+    let mut out = Vec::with_capacity(psi.len());
+    for (i, &p) in psi.iter().enumerate() {
+        if i > 0 {
+            let step = p - psi[i - 1];
+            if step < -std::f64::consts::PI {
+                turns += tau;
+            } else if step > std::f64::consts::PI {
+                turns -= tau;
+            }
+        }
+        out.push(p + turns);
+    }
+    out
+}
+
 /// The samples of the whole revolutions in the second half of a record with unwrapped azimuth
 /// `psi` (rad): from the first sample at a multiple of 2π after the middle, over as many whole
 /// revolutions as follow. The window over which estimator errors and steady-state harmonics are

@@ -16,7 +16,7 @@ mod window;
 
 pub use azimuth::{
     azimuth_from_pulses, harmonics_per_revolution, pulse_times, resample_uniform_azimuth,
-    steady_revolutions, AzimuthResampled, AzimuthTrack, SampledAzimuth,
+    steady_revolutions, unwrap_azimuth, AzimuthResampled, AzimuthTrack, SampledAzimuth,
 };
 pub use error::SpectralError;
 pub use quantity::{peaks, Quantity, SpectrumColumn};

@@ -196,7 +196,7 @@ impl ResampleSpec {
                     .collect(),
                 Treatment::Azimuth => {
                     unfiltered.push(s.name.clone());
-                    let psi = unwrap(&s.values);
+                    let psi = super::unwrap_azimuth(&s.values);
                     let tau = std::f64::consts::TAU;
                     (positions.iter())
                         .map(|&p| interpolate(&psi, p).rem_euclid(tau))
@@ -239,24 +239,4 @@ impl ResampleSpec {
             report,
         })
     }
-}
-
-/// An azimuth record wrapped to [0, 2π) made continuous (a drop of more than π between
-/// samples is a new revolution), rad.
-fn unwrap(psi: &[f64]) -> Vec<f64> {
-    let tau = std::f64::consts::TAU;
-    let mut turns = 0.0;
-    let mut out = Vec::with_capacity(psi.len());
-    for (i, &p) in psi.iter().enumerate() {
-        if i > 0 {
-            let step = p - psi[i - 1];
-            if step < -std::f64::consts::PI {
-                turns += tau;
-            } else if step > std::f64::consts::PI {
-                turns -= tau;
-            }
-        }
-        out.push(p + turns);
-    }
-    out
 }

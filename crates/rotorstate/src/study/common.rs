@@ -128,20 +128,8 @@ pub(crate) fn rms_diff(a: &[f64], b: &[f64], range: std::ops::Range<usize>) -> f
         .sqrt()
 }
 
-/// Unwrap an azimuth record (rad) by adding 2π at every backward jump.
-pub(crate) fn unwrap(psi: &[f64]) -> Vec<f64> {
-    let mut out = Vec::with_capacity(psi.len());
-    let mut add = 0.0;
-    let mut prev = f64::NAN;
-    for &p in psi {
-        if p < prev - std::f64::consts::PI {
-            add += std::f64::consts::TAU;
-        }
-        prev = p;
-        out.push(p + add);
-    }
-    out
-}
+/// Unwrap an azimuth record (rad) ([`crate::spectral::unwrap_azimuth`]).
+pub(crate) use crate::spectral::unwrap_azimuth as unwrap;
 
 /// Mean-removed copy.
 pub(crate) fn detrend(v: &[f64]) -> Vec<f64> {
