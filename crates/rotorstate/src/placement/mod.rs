@@ -7,8 +7,10 @@
 //!   real, so `T` is real. Without amplitudes, unit amplitudes of every spillover mode with the
 //!   worst phases: `‖T q̄‖² → Σ_j (Σ_s |T_js|)²` (the squared worst-case gains of
 //!   [`crate::spillover::SpilloverReport`]).
-//! - [`Objective::Condition`]: the condition number of the non-dimensional sensitivity matrix
-//!   `M` (docs/model.md §3.1; needs `2K` sensors).
+//! - [`Objective::Condition`]: the condition number of the matrix the arrangement's estimator
+//!   inverts: the mode shapes `[η_j(x_i)]` (K columns) for the inverse arrangement, the
+//!   non-dimensional sensitivity matrix `M` (docs/model.md §3.1; `2K` sensors) for the
+//!   kinematic one.
 //! - [`Objective::EffectiveIndependence`] (Kammer 1991): EfI removes, from a candidate set, the
 //!   sensors that contribute least to the determinant of the Fisher information `ΦᵀΦ`; as an
 //!   objective for a placement we minimise `−ln det(ΦᵀΦ)`. `Φ` is the non-dimensional
@@ -372,6 +374,11 @@ impl Evaluator<'_> {
                 }
             })
         };
+        // What the arrangement's estimator inverts: the mode shapes, or M.
+        let measured = || match self.spec.arrangement {
+            SpilloverArrangement::Inverse => DMatrix::from_fn(m, k, |i, j| rows[i].0[j]),
+            SpilloverArrangement::Kinematic => mnd(),
+        };
         match &self.spec.objective {
             Objective::Spillover {
                 harmonics,
@@ -409,12 +416,9 @@ impl Evaluator<'_> {
                 }
                 j_total
             }
-            Objective::Condition => crate::sensor::condition_number(&mnd()),
+            Objective::Condition => crate::sensor::condition_number(&measured()),
             Objective::EffectiveIndependence => {
-                let phi = match self.spec.arrangement {
-                    SpilloverArrangement::Inverse => DMatrix::from_fn(m, k, |i, j| rows[i].0[j]),
-                    SpilloverArrangement::Kinematic => mnd(),
-                };
+                let phi = measured();
                 let det = (phi.transpose() * &phi).determinant();
                 if det > 0.0 {
                     -det.ln()
@@ -624,8 +628,8 @@ fn check_spec(blade: &BladeModes, spec: &PlacementSpec) -> Result<Vec<f64>, Plac
     }
     let k = spec.modes;
     let needed = match (&spec.objective, spec.arrangement) {
-        (Objective::Condition, _) | (_, SpilloverArrangement::Kinematic) => 2 * k,
-        _ => k,
+        (_, SpilloverArrangement::Kinematic) => 2 * k,
+        (_, SpilloverArrangement::Inverse) => k,
     };
     if spec.sensors < needed {
         return Err(PlacementError::TooFewSensors {

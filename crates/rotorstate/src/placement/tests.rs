@@ -131,9 +131,25 @@ fn condition_and_effective_independence_objectives() {
     let xs: Vec<f64> = rep.best.stations.iter().map(|x| x * blade.radius).collect();
     let phi = nalgebra::DMatrix::from_fn(2, 2, |i, j| blade.modes[j].shape.value(xs[i]));
     assert!((rep.best.objective + phi.determinant().powi(2).ln()).abs() < 1e-10);
+    // The condition number with the inverse arrangement is that of the mode shapes the filter
+    // inverts, Φ = [η_j(x_i)] (K sensors), not of the kinematic M: the ratio of Φ's singular
+    // values from nalgebra's SVD at the stations found.
+    let mut spec = PlacementSpec::new(2, 2, SpilloverArrangement::Inverse, Objective::Condition);
+    spec.grid = 10;
+    spec.refine = false;
+    let rep = place(&blade, &spec).unwrap();
+    let xs: Vec<f64> = rep.best.stations.iter().map(|x| x * blade.radius).collect();
+    let phi = nalgebra::DMatrix::from_fn(2, 2, |i, j| blade.modes[j].shape.value(xs[i]));
+    let sv = phi.singular_values();
+    let cond = sv.max() / sv.min();
+    assert!(
+        (rep.best.objective - cond).abs() <= 1e-9 * cond,
+        "{} vs {cond}",
+        rep.best.objective
+    );
     let err = place(
         &blade,
-        &PlacementSpec::new(1, 1, SpilloverArrangement::Inverse, Objective::Condition),
+        &PlacementSpec::new(1, 1, SpilloverArrangement::Kinematic, Objective::Condition),
     )
     .unwrap_err();
     assert_eq!(err.to_string(), "the condition-number objective with 1 modes needs at least 2 sensors, but 1 were asked for");
