@@ -57,9 +57,6 @@ pub fn design_filter(a: DesignArgs) -> Result<()> {
         .design(&modes)
         .context("designing the inverse-model filter")?;
     let r = filter.report();
-    for w in &r.warnings {
-        eprintln!("warning: {w}");
-    }
     print_either(
         a.json,
         || r,

@@ -14,6 +14,9 @@ pub fn text(r: &InverseFilterReport, harmonics: usize) -> String {
     let mut s = String::new();
     // Writing into a String cannot fail.
     let _ = write_text(&mut s, r, harmonics);
+    for w in &r.warnings {
+        let _ = writeln!(s, "warning: {w}");
+    }
     s
 }
 
