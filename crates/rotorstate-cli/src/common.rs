@@ -66,6 +66,14 @@ impl ConfigArgs {
     pub fn setup(&self, default_preset: &str) -> Result<Setup> {
         Ok(load_setup(self.source(default_preset), &self.overrides)?)
     }
+
+    /// The configuration as written, with the overrides (not checked: [`Self::setup`] checks).
+    pub fn written(&self, default_preset: &str) -> Result<Config> {
+        Ok(rotorstate_io::config::load(
+            self.source(default_preset),
+            &self.overrides,
+        )?)
+    }
 }
 
 /// The inverse filter's design rule, shared by `design-filter` and `estimate`:

@@ -38,6 +38,10 @@ fn run(args: &[&str], out: &Path) {
     );
 }
 
+/// Keys added to `metrics.json` after the pin was made (new information, no changed result):
+/// the study's sample rate and the settings it did not use (issue #13).
+const ADDED_SINCE: [&str; 2] = ["metrics.settings_not_used", "metrics.results.sample_rate_hz"];
+
 /// Names of the JSON paths where two values differ (at most 20), for a readable failure.
 fn differences(path: &str, a: &Value, b: &Value, found: &mut Vec<String>) {
     if found.len() >= 20 {
@@ -48,9 +52,11 @@ fn differences(path: &str, a: &Value, b: &Value, found: &mut Vec<String>) {
             let keys = x.keys().chain(y.keys().filter(|k| !x.contains_key(*k)));
             // The run's wall-clock time is the one field that may differ.
             for key in keys.filter(|k| *k != "wall_s") {
+                let at = format!("{path}.{key}");
                 match (x.get(key), y.get(key)) {
-                    (Some(p), Some(q)) => differences(&format!("{path}.{key}"), p, q, found),
-                    _ => found.push(format!("{path}.{key}: present in one only")),
+                    (Some(p), Some(q)) => differences(&at, p, q, found),
+                    (None, Some(_)) if ADDED_SINCE.contains(&at.as_str()) => {}
+                    _ => found.push(format!("{at}: present in one only")),
                 }
             }
         }

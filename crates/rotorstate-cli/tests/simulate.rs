@@ -140,3 +140,44 @@ fn a_very_slow_rotor_is_refused_at_once_and_blade_answers_without_thrust() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// A multisine written in /rev runs at multiples of the rotor speed: with Schroeder's phases
+/// (φ_m = −π m(m − 1)/M, so 0 and −π for two components) the collective is
+/// `θ0 + A (cos Ωt − cos 3Ωt)` in closed form. The same entry with bare numbers is read as
+/// rad/s, and `simulate` says so.
+#[test]
+fn a_multisine_in_per_rev_runs_at_multiples_of_the_rotor_speed_and_bare_numbers_are_noted() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |frequencies: &str| {
+        let cfg = dir.path().join("rotor.toml");
+        let pitch = format!(
+            "[[pitch]]\nkind = \"multisine\"\namplitude = 0.01\nfrequencies = {frequencies}\n"
+        );
+        std::fs::write(&cfg, format!("{CONFIG}{pitch}")).unwrap();
+        let out = dir.path().join("run.parquet");
+        let o = Command::new(env!("CARGO_BIN_EXE_rotorstate"))
+            .args(["simulate", "--config"])
+            .arg(&cfg)
+            .args(["--duration", "0.5s", "--rate", "400", "--out"])
+            .arg(&out)
+            .output()
+            .unwrap();
+        let stdout = String::from_utf8_lossy(&o.stdout).to_string();
+        assert!(o.status.success(), "{stdout}{}", String::from_utf8_lossy(&o.stderr));
+        (read_record(&out).unwrap(), stdout)
+    };
+    let (t, stdout) = run("[\"1/rev\", \"3/rev\"]");
+    assert!(!stdout.contains("note:"), "{stdout}");
+    let (time, pitch) = (t.column("time_s").unwrap(), t.column("b1_pitch_rad").unwrap());
+    let omega = 30.0;
+    let theta0 = 8f64.to_radians();
+    for (ti, p) in time.iter().zip(pitch) {
+        let expected = theta0 + 0.01 * ((omega * ti).cos() - (3.0 * omega * ti).cos());
+        assert!((p - expected).abs() < 1e-12, "t = {ti}: {p} against {expected}");
+    }
+    let (_, stdout) = run("[1, 2]");
+    assert!(
+        stdout.contains("note: pitch[1].frequencies: [1, 2] read as rad/s (bare numbers)"),
+        "{stdout}"
+    );
+}

@@ -40,6 +40,34 @@ fn quick_study_writes_report_metrics_and_parquet() {
     assert!(dir.join("identification_A.parquet").exists());
 }
 
+/// `simulation.rate` is the study's sample rate (read back from the record's time column, not
+/// from what the study reports of itself), and a setting the study overrides is named as not
+/// used, in the printed result and in `metrics.json`.
+#[test]
+fn a_study_runs_at_the_configured_rate_and_names_the_settings_it_does_not_use() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("prdl");
+    let out = bin()
+        .args(["study", "--preset", "prdl", "--quick", "--out"])
+        .arg(&dir)
+        .args(["--set", "simulation.rate=2000", "--set", "simulation.seed=4"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let record = rotorstate_io::record::read_record(&dir.join("prdl_observer.parquet")).unwrap();
+    let t = record.column("time_s").unwrap();
+    let dt = (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64;
+    assert!((dt - 1.0 / 2000.0).abs() < 1e-12, "time step {dt} s");
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("metrics.json")).unwrap()).unwrap();
+    assert_eq!(m["results"]["sample_rate_hz"], 2000.0);
+    let notes = m["settings_not_used"].as_array().unwrap();
+    assert_eq!(notes.len(), 1, "{notes:?}");
+    assert!(notes[0].as_str().unwrap().starts_with("simulation.seed"));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("note: simulation.seed is not used"), "{stdout}");
+}
+
 #[test]
 fn quick_prdl_study_writes_its_report_metrics_and_record() {
     let tmp = tempfile::tempdir().unwrap();

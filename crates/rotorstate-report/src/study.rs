@@ -194,13 +194,16 @@ pub fn bittanti_lovera_html(
     let mut b = String::new();
     b += "<h1>rotorstate study — Bittanti &amp; Lovera, rotor state estimation</h1>";
     b += &format!(
-        "<p>A {}-mode articulated blade (frequencies {} /rev at Ω = {:.2} rad/s) simulated with quasi-steady strip aerodynamics; accelerometers on blade 1; estimators, spillover, placement and identification from the <code>rotorstate</code> library. Records: §VI {} s, Table 1 {} s, identification {} s{}.</p>",
+        "<p>A {}-mode articulated blade (frequencies {} /rev at Ω = {:.2} rad/s) simulated with quasi-steady strip aerodynamics; accelerometers on blade 1; estimators, spillover, placement and identification from the <code>rotorstate</code> library. Records: §VI {} s, Table 1 {} s at {} Hz, identification {} s at {} Hz (recorded at {} Hz){}.</p>",
         s.frequencies_per_rev.len(),
         join(&s.frequencies_per_rev, ", ", |f| format!("{f:.2}")),
         s.rotor_speed,
         s.options.transient_s,
         s.options.steady_s,
+        s.sample_rate_hz,
         s.options.ident_s,
+        s.identification.sample_rate_hz,
+        s.sample_rate_hz,
         if s.options.quick { " (quick run)" } else { "" }
     );
     b += &transients::html(&s.transients, &s.records)?;

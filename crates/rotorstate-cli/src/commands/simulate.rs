@@ -49,6 +49,7 @@ pub fn run(args: Args) -> Result<()> {
     let default = "bittanti-lovera";
     let (source, merged) = cfg.merged_text(default)?;
     let setup = cfg.setup(default)?;
+    let notes = cfg.written(default)?.unit_notes();
     let mut sim = new_simulation(&setup, &source)?;
     // Pitch files are named relative to the configuration file's directory.
     let base = cfg.file().and_then(Path::parent).unwrap_or(Path::new(""));
@@ -73,7 +74,7 @@ pub fn run(args: Args) -> Result<()> {
     ];
     print!(
         "{}",
-        rotorstate_report::render::simulate::text(&summary, &source, wall, &written)
+        rotorstate_report::render::simulate::text(&summary, &source, wall, &written, &notes)
     );
     Ok(())
 }

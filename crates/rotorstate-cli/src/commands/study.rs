@@ -79,6 +79,7 @@ pub fn run(args: Args) -> Result<()> {
     let cfg = &args.config;
     let (source, merged) = cfg.merged_text(default)?;
     let setup = cfg.setup(default)?;
+    let notes = study::unused_settings(&cfg.written(default)?);
     let kind = StudyKind::for_setup(&setup, cfg.preset.as_deref());
 
     let out = &args.out;
@@ -97,7 +98,7 @@ pub fn run(args: Args) -> Result<()> {
         config: &merged,
         seed: args.seed,
     };
-    let metrics = rotorstate_report::study::metrics_json(&study, &source, wall)?;
+    let metrics = rotorstate_report::study::metrics_json(&study, &source, wall, &notes)?;
     let metrics = serde_json::to_string_pretty(&metrics)?;
     let html = |files: &[String]| rotorstate_report::study::html(&study, &merged, files);
     let files = write_study_dir(pending, study.records(), &p, &metrics, html)?;
@@ -112,6 +113,7 @@ pub fn run(args: Args) -> Result<()> {
             quick,
             out,
             files,
+            notes: &notes,
         })
     );
     Ok(())

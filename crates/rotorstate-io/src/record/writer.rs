@@ -15,7 +15,7 @@ use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 
 use parquet::file::metadata::KeyValue;
-use rotorstate::record::{Column, Record};
+use rotorstate::record::{Record, META_UNITS};
 use rotorstate::sim::SampleSink;
 
 use super::format::{write_sidecar, Format, RecordIoError, Role};
@@ -45,11 +45,11 @@ pub struct Schema {
 
 impl Schema {
     /// Columns of these names, `DOUBLE`, in row groups of [`ROW_GROUP_ROWS`] rows; the units
-    /// are read from the names when they are the project's ([`Column::parse`], `""` otherwise).
+    /// are read from the names ([`rotorstate::record::unit_of`], `""` when unknown).
     pub fn new(names: Vec<String>) -> Schema {
         let units = names
             .iter()
-            .map(|n| Column::parse(n).map_or("", |c| c.unit()).to_string())
+            .map(|n| rotorstate::record::unit_of(n).to_string())
             .collect();
         let types = vec![ColumnType::Double; names.len()];
         Schema {
@@ -94,6 +94,16 @@ impl Schema {
         &self.units
     }
 
+    /// `{"name": "unit"}` of the columns whose unit is known, as JSON text ([`META_UNITS`]).
+    fn units_json(&self) -> String {
+        let known: serde_json::Map<String, serde_json::Value> = (self.names.iter())
+            .zip(&self.units)
+            .filter(|(_, u)| !u.is_empty())
+            .map(|(n, u)| (n.clone(), u.as_str().into()))
+            .collect();
+        serde_json::Value::Object(known).to_string()
+    }
+
     /// The number of columns.
     pub fn width(&self) -> usize {
         self.names.len()
@@ -133,13 +143,15 @@ impl std::fmt::Debug for RecordWriter {
 impl RecordWriter {
     /// Start writing the columns of `schema` to `path` (format by extension), with key-value
     /// `metadata` (stored in the Parquet footer and in the sidecar JSON) but its
-    /// [`LAYOUT_KEYS`].
+    /// [`LAYOUT_KEYS`], and the schema's units under [`META_UNITS`] (replacing any copied from
+    /// an input).
     pub fn create(
         path: &Path,
         schema: &Schema,
         mut metadata: BTreeMap<String, String>,
     ) -> Result<RecordWriter, RecordIoError> {
         metadata.retain(|k, _| !LAYOUT_KEYS.contains(&k.as_str()));
+        metadata.insert(META_UNITS.to_string(), schema.units_json());
         if schema.types.len() != schema.names.len() {
             return Err(RecordIoError::Content {
                 path: path.display().to_string(),
@@ -443,6 +455,8 @@ mod tests {
                     .unwrap();
             assert_eq!(side["rows"], rows);
             assert_eq!(side["rotorstate.seed"], 7);
+            // The units of the columns that have one travel with the file.
+            assert_eq!(side["rotorstate.units"], serde_json::json!({"time_s": "s"}));
         }
         // Nothing but the two tables and their sidecars is left in the directory.
         assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 4);

@@ -6,10 +6,21 @@ use rotorstate::sim::RunSummary;
 
 /// The text summary of a run of `source` (blades, modes, sensors, step; mode frequencies per
 /// rev; inflow, thrust coefficient and controls in degrees; peaks; noise; speed against real
-/// time from `wall` s), then the files written (`out` and its sidecar).
-pub fn text(s: &RunSummary, source: &str, wall: f64, written: &[String]) -> String {
+/// time from `wall` s), then the files written (`out` and its sidecar); `notes` (how the
+/// configuration's bare-number frequencies were read, [`rotorstate::scenario::Config::unit_notes`])
+/// as `note:` lines after the first.
+pub fn text(
+    s: &RunSummary,
+    source: &str,
+    wall: f64,
+    written: &[String],
+    notes: &[String],
+) -> String {
     let mut t = String::new();
     let _ = writeln!(t, "simulated {source}");
+    for n in notes {
+        let _ = writeln!(t, "  note: {n}");
+    }
     let _ = writeln!(
         t,
         "  {} blades x {} modes, {} sensors per blade; {:.3} s at {} Hz ({} rows), record {} Hz, {} x {:?} step{} of {:.3} ms",

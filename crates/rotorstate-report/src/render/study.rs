@@ -22,13 +22,20 @@ pub struct StudyRun<'a> {
     pub out: &'a Path,
     /// The files written, relative to `out`.
     pub files: &'a [String],
+    /// Settings of the configuration the study did not use
+    /// ([`rotorstate::study::unused_settings`]).
+    pub notes: &'a [String],
 }
 
-/// `study KIND of SOURCE in T s [(quick)]`, the summary lines, then `wrote PATH` per file.
+/// `study KIND of SOURCE in T s [(quick)]`, a `note:` line per setting not used, the summary
+/// lines, then `wrote PATH` per file.
 pub fn text(r: &StudyRun<'_>) -> String {
     let quick = if r.quick { " (quick)" } else { "" };
     let (kind, source, wall) = (r.study.kind().name(), r.source, r.wall_s);
     let mut t = format!("study {kind} of {source} in {wall:.1} s{quick}\n");
+    for n in r.notes {
+        let _ = writeln!(t, "note: {n}");
+    }
     for line in crate::study::summary(r.study) {
         let _ = writeln!(t, "{line}");
     }
@@ -58,6 +65,7 @@ mod tests {
             quick: true,
             out: Path::new("rep"),
             files: &files,
+            notes: &[],
         });
         let lines: Vec<&str> = t.lines().collect();
         let header = format!("study {} of preset prdl in 1.3 s (quick)", kind.name());

@@ -9,14 +9,20 @@ use serde_json::{json, Value};
 #[error("metrics.json: {0}")]
 pub struct MetricsError(#[from] serde_json::Error);
 
-/// The contents of `metrics.json`: `{"study", "source", "wall_s", "results"}`, `results` the
+/// The contents of `metrics.json`: `{"study", "source", "wall_s", "settings_not_used",
+/// "results"}` (`settings_not_used`: `notes`, [`rotorstate::study::unused_settings`]), `results` the
 /// study as it serialises plus the verdicts' words — `verdict` in each bittanti-lovera section,
 /// `verdicts` (sensors, observer, coefficients) for prdl. `wall_s` is the run's wall-clock
 /// time, s.
 ///
 /// # Errors
 /// [`MetricsError`] if the study cannot be serialised.
-pub fn metrics_json(study: &Study, source: &str, wall_s: f64) -> Result<Value, MetricsError> {
+pub fn metrics_json(
+    study: &Study,
+    source: &str,
+    wall_s: f64,
+    notes: &[String],
+) -> Result<Value, MetricsError> {
     let results = match study {
         Study::BittantiLovera(s) => {
             let mut r = serde_json::to_value(s)?;
@@ -43,6 +49,7 @@ pub fn metrics_json(study: &Study, source: &str, wall_s: f64) -> Result<Value, M
         "study": study.kind().name(),
         "source": source,
         "wall_s": wall_s,
+        "settings_not_used": notes,
         "results": results,
     }))
 }

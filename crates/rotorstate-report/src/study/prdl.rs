@@ -133,10 +133,11 @@ fn observer_figures(s: &PrdlStudy) -> Result<String, PlotError> {
 pub(super) fn html(s: &PrdlStudy) -> Result<String, PlotError> {
     let mut b = String::from("<h1>rotorstate study — PRDL model rotor (thesis chapter 5)</h1>");
     b += &format!(
-        "<p>3-bladed hingeless Froude-scaled rotor, Ω = {:.2} rad/s, frequency ratios {} /rev; hover with a multisine collective, {} s at 1000 Hz through the 25 Hz pre-filter.</p>",
+        "<p>3-bladed hingeless Froude-scaled rotor, Ω = {:.2} rad/s, frequency ratios {} /rev; hover with a multisine collective, {} s at {} Hz through the 25 Hz pre-filter.</p>",
         s.rotor_speed,
         join(&s.frequencies_per_rev, ", ", |f| format!("{f:.3}")),
-        s.duration_s
+        s.duration_s,
+        s.sample_rate_hz
     );
     b += "<h2>Four accelerometers</h2>";
     let rows: Vec<Vec<String>> = s

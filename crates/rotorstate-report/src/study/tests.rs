@@ -121,7 +121,7 @@ fn run(preset: &str) -> (Study, Value, String) {
     let setup = Config::preset(preset).unwrap().check().unwrap();
     let kind = StudyKind::for_setup(&setup, Some(preset));
     let s = study::run(kind, &setup, &StudyOptions::quick(), &mut |_, _| {}).unwrap();
-    let m = metrics_json(&s, &format!("preset {preset}"), 1.0).unwrap();
+    let m = metrics_json(&s, &format!("preset {preset}"), 1.0, &[]).unwrap();
     let page = html(&s, "[config]", &["metrics.json".into()]).unwrap();
     (s, m, page)
 }

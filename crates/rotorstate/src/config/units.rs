@@ -349,6 +349,105 @@ pub type Time = Quantity<TimeKind>;
 /// Moment of inertia in kg·m².
 pub type Inertia = Quantity<InertiaKind>;
 
+/// A frequency where a configuration asks for one: a [`Rate`] (a bare number in rad/s,
+/// `"2.5 Hz"`, `"150 rpm"`) or a multiple of the rotor speed, `"2/rev"` (also `"2 /rev"` and
+/// `"2 per rev"`), resolved against the rotor speed where the configuration is checked
+/// (docs/model.md §10). A bare number is legal SI, but easily meant as Hz or /rev:
+/// [`Frequency::is_bare_number`] lets the caller say how it was read.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Frequency {
+    /// A rate, stored in rad/s.
+    Absolute(Rate),
+    /// `n` times the rotor speed, `n` per rev.
+    PerRev {
+        /// Multiple of the rotor speed.
+        n: f64,
+        /// What the user wrote (`"2/rev"`), for messages.
+        written: String,
+    },
+}
+
+/// Largest multiple of the rotor speed a `"n/rev"` frequency may be.
+pub const MAX_PER_REV: f64 = 1000.0;
+
+impl Frequency {
+    /// Parse `"n/rev"`, else a [`Rate`] string or a bare number (rad/s).
+    ///
+    /// # Errors
+    /// A message naming the text and the accepted forms.
+    pub fn parse(text: &str) -> Result<Self, String> {
+        let t = text.trim();
+        let stem = ["per rev", "/rev", "/ rev"]
+            .iter()
+            .find_map(|suffix| t.strip_suffix(suffix));
+        match stem {
+            Some(n) => match n.trim().parse::<f64>() {
+                Ok(n) if n.is_finite() && n > 0.0 && n <= MAX_PER_REV => Ok(Frequency::PerRev {
+                    n,
+                    written: format!("\"{t}\""),
+                }),
+                _ => Err(format!(
+                    "\"{t}\" is not a frequency per rev: expected a number above 0 and at most {MAX_PER_REV} before /rev, e.g. \"2/rev\""
+                )),
+            },
+            None => Rate::parse(t).map(Frequency::Absolute).map_err(|e| {
+                format!("{e}, or a multiple of the rotor speed such as \"2/rev\"")
+            }),
+        }
+    }
+
+    /// The frequency in rad/s on a rotor turning at `rotor_speed` rad/s.
+    pub fn rad_s(&self, rotor_speed: f64) -> f64 {
+        match self {
+            Frequency::Absolute(r) => r.value(),
+            Frequency::PerRev { n, .. } => n * rotor_speed,
+        }
+    }
+
+    /// What the user wrote, for messages.
+    pub fn written(&self) -> &str {
+        match self {
+            Frequency::Absolute(r) => r.written(),
+            Frequency::PerRev { written, .. } => written,
+        }
+    }
+
+    /// Whether it was written as a bare number (read as rad/s), not a string with a unit.
+    pub fn is_bare_number(&self) -> bool {
+        matches!(self, Frequency::Absolute(r) if !r.written().starts_with('"'))
+    }
+}
+
+impl<'de> Deserialize<'de> for Frequency {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct V;
+        impl Visitor<'_> for V {
+            type Value = Frequency;
+            fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                write!(f, "a frequency: a number in rad/s, or a string such as \"2 Hz\" or \"2/rev\"")
+            }
+            fn visit_f64<E: de::Error>(self, v: f64) -> Result<Self::Value, E> {
+                let rate = Rate {
+                    si: v,
+                    written: format_si::<RateKind>(v),
+                    kind: PhantomData,
+                };
+                rate.within_limit().map(Frequency::Absolute).map_err(E::custom)
+            }
+            fn visit_i64<E: de::Error>(self, v: i64) -> Result<Self::Value, E> {
+                self.visit_f64(v as f64)
+            }
+            fn visit_u64<E: de::Error>(self, v: u64) -> Result<Self::Value, E> {
+                self.visit_f64(v as f64)
+            }
+            fn visit_str<E: de::Error>(self, v: &str) -> Result<Self::Value, E> {
+                Frequency::parse(v).map_err(E::custom)
+            }
+        }
+        deserializer.deserialize_any(V)
+    }
+}
+
 /// A rotor speed written as a [`Rate`] (`"8 Hz"`, `"480 rpm"`, `27` rad/s) for `field`, in
 /// rad/s (docs/model.md §10); it must be finite and > 0.
 ///

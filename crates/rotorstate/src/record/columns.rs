@@ -192,6 +192,51 @@ impl Column {
     }
 }
 
+/// Unit suffixes of column names outside [`Column`]'s (`pitch_rad`, `one_per_rev_V`,
+/// `b1_pitch_deg`), with their units.
+const UNIT_SUFFIXES: [(&str, &str); 11] = [
+    ("_mps2", "m/s^2"),
+    ("_rad", "rad"),
+    ("_deg", "deg"),
+    ("_hz", "Hz"),
+    ("_Hz", "Hz"),
+    ("_nm", "N*m"),
+    ("_s", "s"),
+    ("_m", "m"),
+    ("_n", "N"),
+    ("_V", "V"),
+    ("_v", "V"),
+];
+
+/// The unit of the column `name` (SI; `1` for dimensionless; `""` when the name does not say):
+/// [`Column::unit`] for the project's names; for other names the unit suffix
+/// ([`UNIT_SUFFIXES`]); a modal coordinate `q{j}_…`, `qd{j}_…`, `qdd{j}_…` (the studies'
+/// `q1_true`, `q1_estimated`) in the units of `q` (docs/model.md §0, §11).
+pub fn unit_of(name: &str) -> &'static str {
+    if let Some(c) = Column::parse(name) {
+        return c.unit();
+    }
+    if let Some((_, unit)) = UNIT_SUFFIXES.iter().find(|(s, _)| name.ends_with(s)) {
+        return unit;
+    }
+    let stem = name.split('_').next().unwrap_or(name);
+    for derivative in [
+        Derivative::Acceleration,
+        Derivative::Velocity,
+        Derivative::Position,
+    ] {
+        if stem.strip_prefix(derivative.tag()).and_then(number).is_some() {
+            let modal = Column::Modal {
+                blade: 1,
+                mode: 1,
+                derivative,
+            };
+            return modal.unit();
+        }
+    }
+    ""
+}
+
 impl std::fmt::Display for Column {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(&self.name())
@@ -236,6 +281,25 @@ pub fn blade_azimuth(psi: f64, blade: usize, blades: usize) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn units_come_from_the_projects_names_their_suffixes_and_the_modal_stem() {
+        for (name, unit) in [
+            ("time_s", "s"),
+            ("b2_acc3_mps2", "m/s^2"),
+            ("b1_q2", "1"),
+            ("b1_qd1_est", "1/s"),
+            ("hub_my_nm", "N*m"),
+            ("pitch_rad", "rad"),
+            ("one_per_rev_V", "V"),
+            ("q1_true", "1"),
+            ("qdd2_estimated", "1/s^2"),
+            ("strain_gauge", ""),
+            ("question", ""),
+        ] {
+            assert_eq!(unit_of(name), unit, "{name}");
+        }
+    }
 
     /// The decoded-frame and balance columns, typed out by hand (docs/model.md §8.1, §8.5).
     #[test]

@@ -9,7 +9,7 @@ use std::collections::BTreeMap;
 
 use thiserror::Error;
 
-pub use columns::{blade_azimuth, Column, Derivative};
+pub use columns::{blade_azimuth, unit_of, Column, Derivative};
 
 /// Metadata key of the configuration (TOML text) a record was made with.
 pub const META_CONFIG: &str = "rotorstate.config";
@@ -19,6 +19,9 @@ pub const META_SOURCE: &str = "rotorstate.source";
 pub const META_SEED: &str = "rotorstate.seed";
 /// Metadata key of the version of rotorstate that wrote the record.
 pub const META_VERSION: &str = "rotorstate.version";
+/// Metadata key of the columns' units, a JSON object `{"name": "unit"}` of every column whose
+/// unit is known ([`unit_of`]; `1` for dimensionless), written with every file.
+pub const META_UNITS: &str = "rotorstate.units";
 
 /// Why a record could not be built or used.
 #[derive(Debug, Error, Clone, PartialEq)]
@@ -57,19 +60,17 @@ pub enum RecordError {
 pub struct Series {
     /// The name (the project's names are made by [`Column::name`]).
     pub name: String,
-    /// The unit of the values (`Column::unit` for the project's names; `""` if unknown).
+    /// The unit of the values ([`unit_of`] the name; `""` if unknown).
     pub unit: String,
     /// The samples.
     pub values: Vec<f64>,
 }
 
 impl Series {
-    /// A column; its unit is read from the name when it is one of the project's.
+    /// A column; its unit is read from the name ([`unit_of`]).
     pub fn new(name: impl Into<String>, values: Vec<f64>) -> Series {
         let name = name.into();
-        let unit = Column::parse(&name)
-            .map(|c| c.unit().to_string())
-            .unwrap_or_default();
+        let unit = unit_of(&name).to_string();
         Series { name, unit, values }
     }
 }

@@ -26,7 +26,7 @@ use std::sync::Arc;
 use serde::{Deserialize, Deserializer};
 
 use super::RotorError;
-use crate::config::units::{Angle, Rate, Time};
+use crate::config::units::{Angle, Frequency, Time};
 use crate::config::{field, ConfigError};
 
 /// One `[[pitch]]` entry as written (docs/model.md §5): where the input acts, when it starts and
@@ -125,8 +125,8 @@ pub struct HarmonicConfig {
 pub struct MultisineConfig {
     /// Amplitude of each component.
     pub amplitude: Angle,
-    /// Component frequencies (`"1.5 Hz"`; a number is rad/s).
-    pub frequencies: Vec<Rate>,
+    /// Component frequencies: `"2/rev"`, `"1.5 Hz"`, or a number in rad/s.
+    pub frequencies: Vec<Frequency>,
 }
 
 /// `kind = "step"`: `A` from `start`.
@@ -143,10 +143,10 @@ pub struct StepConfig {
 pub struct ChirpConfig {
     /// Amplitude `A`.
     pub amplitude: Angle,
-    /// Start frequency.
-    pub from: Rate,
-    /// End frequency.
-    pub to: Rate,
+    /// Start frequency (`"0.5/rev"`, `"2 Hz"`, or rad/s).
+    pub from: Frequency,
+    /// End frequency, likewise.
+    pub to: Frequency,
     /// Sweep duration `T`.
     pub duration: Time,
 }
@@ -418,13 +418,14 @@ impl PitchConfig {
         })
     }
 
-    /// Check entry `index` (from 1) of `[[pitch]]` for a rotor of `blades` blades: the values
-    /// (the keys are settled by [`PitchConfig::from_table`]); `default_seed` seeds a PRBS
-    /// without its own seed.
+    /// Check entry `index` (from 1) of `[[pitch]]` for a rotor of `blades` blades turning at
+    /// `rotor_speed` rad/s (which `"n/rev"` frequencies multiply): the values (the keys are
+    /// settled by [`PitchConfig::from_table`]); `default_seed` seeds a PRBS without its own seed.
     pub fn check(
         &self,
         index: usize,
         blades: usize,
+        rotor_speed: f64,
         default_seed: u64,
     ) -> Result<PitchInput, ConfigError> {
         let name = |f: &str| format!("pitch[{index}].{f}");
@@ -458,19 +459,43 @@ impl PitchConfig {
         }
         let seed = default_seed.wrapping_add(index as u64);
         Ok(PitchInput {
-            signal: self.signal.check(&name, seed)?,
+            signal: self.signal.check(&name, rotor_speed, seed)?,
             target,
             start,
         })
     }
 }
 
+impl PitchConfig {
+    /// A note for entry `index` (from 1) when a frequency of its signal is written as a bare
+    /// number: legal (rad/s), but easily meant as Hz or /rev, so the caller says how it was read.
+    pub fn bare_frequency_note(&self, index: usize) -> Option<String> {
+        let (key, values): (&str, Vec<&Frequency>) = match &self.signal {
+            SignalConfig::Multisine(m) => ("frequencies", m.frequencies.iter().collect()),
+            SignalConfig::Chirp(c) => ("from, to", vec![&c.from, &c.to]),
+            _ => return None,
+        };
+        let bare: Vec<String> = values
+            .iter()
+            .filter(|f| f.is_bare_number())
+            .map(|f| crate::config::units::format_number(f.rad_s(0.0)))
+            .collect();
+        (!bare.is_empty()).then(|| {
+            format!(
+                "pitch[{index}].{key}: [{}] read as rad/s (bare numbers); write \"2 Hz\" or \"2/rev\" to say which",
+                bare.join(", ")
+            )
+        })
+    }
+}
+
 impl SignalConfig {
-    /// The checked signal; `name` makes a key's full name, `default_seed` seeds a PRBS without
-    /// its own seed.
+    /// The checked signal; `name` makes a key's full name, `rotor_speed` (rad/s) resolves
+    /// `"n/rev"` frequencies, `default_seed` seeds a PRBS without its own seed.
     fn check(
         &self,
         name: &dyn Fn(&str) -> String,
+        rotor_speed: f64,
         default_seed: u64,
     ) -> Result<PitchSignal, ConfigError> {
         let amplitude = |a: &Angle| -> Result<f64, ConfigError> {
@@ -516,7 +541,7 @@ impl SignalConfig {
                     .enumerate()
                     .map(|(i, w)| {
                         let key = format!("frequencies[{}]", i + 1);
-                        positive(w.value(), w.written(), &key, "must be > 0")
+                        positive(w.rad_s(rotor_speed), w.written(), &key, "must be > 0")
                     })
                     .collect::<Result<Vec<f64>, _>>()?;
                 PitchSignal::Multisine {
@@ -530,8 +555,8 @@ impl SignalConfig {
             },
             SignalConfig::Chirp(c) => PitchSignal::Chirp {
                 amplitude: amplitude(&c.amplitude)?,
-                from: positive(c.from.value(), c.from.written(), "from", "must be > 0")?,
-                to: positive(c.to.value(), c.to.written(), "to", "must be > 0")?,
+                from: positive(c.from.rad_s(rotor_speed), c.from.written(), "from", "must be > 0")?,
+                to: positive(c.to.rad_s(rotor_speed), c.to.written(), "to", "must be > 0")?,
                 duration: positive(
                     c.duration.value(),
                     c.duration.written(),
@@ -788,9 +813,38 @@ mod tests {
     use super::*;
     use approx::assert_relative_eq;
 
+    /// Rotor speed the test entries are checked at, rad/s.
+    const OMEGA: f64 = 40.0;
+
     fn input(text: &str) -> Result<PitchInput, ConfigError> {
         let table: toml::Table = text.parse().unwrap();
-        PitchConfig::from_table("pitch[1]", table)?.check(1, 3, 7)
+        PitchConfig::from_table("pitch[1]", table)?.check(1, 3, OMEGA, 7)
+    }
+
+    fn entry(text: &str) -> PitchConfig {
+        PitchConfig::from_table("pitch[1]", text.parse().unwrap()).unwrap()
+    }
+
+    #[test]
+    fn frequencies_per_rev_are_multiples_of_the_rotor_speed_and_bare_numbers_are_noted() {
+        let multi = input("kind = \"multisine\"\namplitude = 0.01\nfrequencies = [\"1/rev\", \"2 /rev\", \"0.5 per rev\", \"2 Hz\", 3]").unwrap();
+        let PitchSignal::Multisine { frequencies, .. } = multi.signal else {
+            panic!("not a multisine")
+        };
+        let tau = std::f64::consts::TAU;
+        assert_eq!(frequencies, [OMEGA, 2.0 * OMEGA, 0.5 * OMEGA, 2.0 * tau, 3.0]);
+        let chirp = input("kind = \"chirp\"\namplitude = 0.01\nfrom = \"0.5/rev\"\nto = \"4/rev\"\nduration = 2").unwrap();
+        assert!(matches!(chirp.signal, PitchSignal::Chirp { from, to, .. } if from == 0.5 * OMEGA && to == 4.0 * OMEGA));
+        let note = |t: &str| entry(t).bare_frequency_note(1);
+        assert_eq!(
+            note("kind = \"multisine\"\namplitude = 0.01\nfrequencies = [1, \"2/rev\", 3.5]").unwrap(),
+            "pitch[1].frequencies: [1, 3.5] read as rad/s (bare numbers); write \"2 Hz\" or \"2/rev\" to say which"
+        );
+        assert_eq!(note("kind = \"multisine\"\namplitude = 0.01\nfrequencies = [\"1/rev\", \"1 rad/s\"]"), None);
+        assert_eq!(
+            input("kind = \"multisine\"\namplitude = 0.01\nfrequencies = [\"-1/rev\"]").unwrap_err().to_string(),
+            "pitch[1].frequencies: \"-1/rev\" is not a frequency per rev: expected a number above 0 and at most 1000 before /rev, e.g. \"2/rev\""
+        );
     }
 
     #[test]

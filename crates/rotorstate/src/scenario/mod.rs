@@ -127,6 +127,22 @@ impl Setup {
 }
 
 impl Config {
+    /// How frequencies written as bare numbers were read (rad/s), one note per key
+    /// (`pitch[i]` signals, `measurement.anti_alias`): `simulate` prints them, so a multisine
+    /// at `[1, 2, 3, 4]` meant as Hz or /rev does not pass silently (docs/model.md §10).
+    pub fn unit_notes(&self) -> Vec<String> {
+        let mut notes: Vec<String> = (self.pitch.iter().enumerate())
+            .filter_map(|(i, p)| p.bare_frequency_note(i + 1))
+            .collect();
+        if let Some(f) = self.measurement.anti_alias.as_ref().filter(|f| f.is_bare_number()) {
+            notes.push(format!(
+                "measurement.anti_alias: {} read as rad/s (a bare number); write \"25 Hz\" or \"8/rev\" to say which",
+                crate::config::units::format_number(f.rad_s(0.0))
+            ));
+        }
+        notes
+    }
+
     /// Parse a TOML document.
     pub fn from_toml(text: &str) -> Result<Config, ConfigError> {
         Self::from_toml_with_overrides(text, &[])
@@ -181,6 +197,7 @@ impl Config {
             rotor.blades(),
             blade.mode_count(),
             sensors.len(),
+            rotor.speed(),
         )?;
         Ok(Setup {
             simulation,

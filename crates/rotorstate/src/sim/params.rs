@@ -17,7 +17,7 @@
 //!
 //! [measurement]
 //! snr_db = 20            # additive white noise, 10 log10(E[s²]/E[n²]) per channel over the record
-//! anti_alias = "25 Hz"   # Butterworth low-pass cut-off (-3 dB); a number is rad/s
+//! anti_alias = "25 Hz"   # Butterworth low-pass cut-off (-3 dB); or "8/rev"; a number is rad/s
 //! filter_order = 4
 //! record_rate = 1000     # Hz: accelerations are recorded (and filtered) at this rate, then
 //!                        # resampled to simulation.rate (default: simulation.rate)
@@ -30,7 +30,7 @@
 use serde::Deserialize;
 
 use super::integrator::Integrator;
-use crate::config::units::{Angle, Length, Rate, Time};
+use crate::config::units::{Angle, Frequency, Length, Time};
 use crate::config::{field, ConfigError};
 use crate::rotor::{PitchConfig, PitchInput};
 
@@ -92,7 +92,7 @@ pub struct MeasurementConfig {
     /// Signal-to-noise ratio, dB; no noise when omitted.
     pub snr_db: Option<f64>,
     /// Anti-alias low-pass cut-off (`"25 Hz"`); none when omitted.
-    pub anti_alias: Option<Rate>,
+    pub anti_alias: Option<Frequency>,
     /// Butterworth order (default 4).
     pub filter_order: Option<usize>,
     /// Record rate before resampling, Hz (default `simulation.rate`).
@@ -218,7 +218,8 @@ fn sample_rate(v: Option<f64>, name: &str, default: f64) -> Result<f64, ConfigEr
     Ok(r)
 }
 
-/// Check the simulation sections for a rotor of `blades` blades and `modes` modes per blade.
+/// Check the simulation sections for a rotor of `blades` blades and `modes` modes per blade
+/// turning at `rotor_speed` rad/s (`"n/rev"` frequencies are multiples of it).
 pub fn check_simulation(
     sim: &SimulationConfig,
     initial: &InitialConfig,
@@ -227,6 +228,7 @@ pub fn check_simulation(
     blades: usize,
     modes: usize,
     sensors: usize,
+    rotor_speed: f64,
 ) -> Result<SimulationSpec, ConfigError> {
     let duration = match &sim.duration {
         None => DEFAULT_DURATION,
@@ -263,7 +265,7 @@ pub fn check_simulation(
     let pitch = pitch
         .iter()
         .enumerate()
-        .map(|(i, p)| p.check(i + 1, blades, seed))
+        .map(|(i, p)| p.check(i + 1, blades, rotor_speed, seed))
         .collect::<Result<Vec<_>, _>>()?;
     let snr_db = match measurement.snr_db {
         None => None,
@@ -302,7 +304,7 @@ pub fn check_simulation(
             None
         }
         Some(w) => {
-            let fc = w.value() / std::f64::consts::TAU;
+            let fc = w.rad_s(rotor_speed) / std::f64::consts::TAU;
             let nyquist = 0.5 * record_rate.unwrap_or(rate);
             if !(fc > 0.0 && fc < nyquist) {
                 return Err(field(

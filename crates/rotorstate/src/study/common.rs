@@ -30,19 +30,21 @@ impl StudyRecord {
 pub const TRUE: [&str; 2] = ["q1_true", "q2_true"];
 /// Study column of mode `j`'s estimated modal coordinate (`q1_estimated`, …), as [`TRUE`].
 pub const ESTIMATED: [&str; 2] = ["q1_estimated", "q2_estimated"];
-/// Columns of the identification records (after `time_s`), all mean-removed, rad: the pitch,
-/// the true flapping recorded through the anti-alias filter and resampler, its estimate, and
-/// the estimate from noise-free accelerations (docs/model.md §6).
+/// Columns of the identification records (after `time_s`), all mean-removed: the pitch (rad),
+/// the true flapping `q1` recorded through the anti-alias filter and resampler, its estimate,
+/// and the estimate from noise-free accelerations (docs/model.md §6), named as [`TRUE`] and
+/// [`ESTIMATED`] are (`q1` is in the units of `q`, rad for this articulated blade's flap,
+/// docs/model.md §0).
 pub const IDENT_COLUMNS: [&str; 4] = [
     "pitch_rad",
-    "q1_true_rad",
-    "q1_estimated_rad",
-    "q1_noise_free_estimate_rad",
+    "q1_true",
+    "q1_estimated",
+    "q1_noise_free_estimate",
 ];
-/// Column of an identified ARX model's simulated flapping, rad.
-pub const ARX_SIMULATED: &str = "arx_simulated_rad";
-/// Column of an identified Box–Jenkins model's simulated flapping, rad.
-pub const BJ_SIMULATED: &str = "bj_simulated_rad";
+/// Column of an identified ARX model's simulated flapping `q1`.
+pub const ARX_SIMULATED: &str = "q1_arx_simulated";
+/// Column of an identified Box–Jenkins model's simulated flapping `q1`.
+pub const BJ_SIMULATED: &str = "q1_bj_simulated";
 
 /// A record from `(name, values)` pairs, `time_s` first.
 pub(crate) fn study_record(

@@ -234,6 +234,42 @@ impl Study {
     }
 }
 
+/// The settings of `config` a study does not use, each with what the study uses instead: a study
+/// sets its own record lengths, seeds, pitch inputs, measurement chains and initial conditions
+/// (the papers' experiments), and runs at `simulation.rate`. Printed with the study's results
+/// and written into `metrics.json` as `settings_not_used`, so an override that has no effect
+/// is said to have none.
+pub fn unused_settings(config: &crate::scenario::Config) -> Vec<String> {
+    let sim = &config.simulation;
+    let mut notes = Vec::new();
+    let mut note = |used: bool, what: &str| {
+        if used {
+            notes.push(what.to_string());
+        }
+    };
+    note(
+        sim.duration.is_some(),
+        "simulation.duration is not used: the study sets each record's length (--quick shortens them)",
+    );
+    note(
+        sim.seed.is_some(),
+        "simulation.seed is not used: the study's noise seed is --seed",
+    );
+    note(
+        !config.pitch.is_empty(),
+        "[[pitch]] is not used: the study applies the papers' pitch inputs",
+    );
+    note(
+        config.measurement != crate::sim::params::MeasurementConfig::default(),
+        "[measurement] is not used: the study sets each experiment's measurement chain",
+    );
+    note(
+        config.initial != crate::sim::params::InitialConfig::default(),
+        "[initial] is not used: the study starts each run on the periodic response",
+    );
+    notes
+}
+
 /// Run the study `kind` of `setup`; `progress(stage, fraction)`.
 ///
 /// # Errors

@@ -23,8 +23,6 @@ use crate::spillover::SpilloverArrangement;
 
 /// The thesis's pre-filter cut-off, Hz.
 pub const PREFILTER_HZ: f64 = 25.0;
-/// Sample rate of the prdl runs, Hz (the PCM system samples up to 1000 frames/s).
-pub const PRDL_RATE: f64 = 1000.0;
 /// Accelerometer SNR of the runs that compare the thesis's and the recommended stations, dB.
 pub const SENSOR_COMPARISON_SNR_DB: f64 = 20.0;
 
@@ -67,6 +65,8 @@ pub struct PrdlStudy {
     pub options: StudyOptions,
     /// Rotor speed, rad/s.
     pub rotor_speed: f64,
+    /// Sample rate of the runs (`simulation.rate`), Hz.
+    pub sample_rate_hz: f64,
     /// Rotating frequency ratios `ν_j`.
     pub frequencies_per_rev: Vec<f64>,
     /// The thesis's stations and the condition-number placement.
@@ -182,7 +182,8 @@ pub fn prdl(
     let (run, q, qd, qdd, obs) = observe(&s, &modes, &setup.sensors, &mut |f| {
         progress(Stage::Periodic, 0.4 * f)
     })?;
-    let skip = PRDL_RATE as usize;
+    // One second of start-up left out.
+    let skip = s.simulation.rate.round() as usize;
     let tq_recorded = recorded_modes(&s, &run, skip);
     let observer_rms_error: Vec<f64> = (0..K)
         .map(|j| observer_rms_error_of(&q, &tq_recorded, skip, j))
@@ -218,6 +219,7 @@ pub fn prdl(
     Ok(PrdlStudy {
         options: options.clone(),
         rotor_speed: omega,
+        sample_rate_hz: setup.simulation.rate,
         frequencies_per_rev: (0..modes.count()).map(|j| modes.frequency_ratio(j)).collect(),
         verdict,
         sensor_sets: vec![thesis, recommended],
@@ -307,14 +309,13 @@ fn sensor_sets(
     Ok((thesis, recommended, rec_m, rep.best.objective))
 }
 
-/// Hover, `duration` s at [`PRDL_RATE`] through the [`PREFILTER_HZ`] pre-filter, with a
+/// Hover, `duration` s at `simulation.rate` through the [`PREFILTER_HZ`] pre-filter, with a
 /// ten-component multisine collective (0.3 to 8.4 /rev, 0.5° each, Schroeder phases).
 fn hover_setup(setup: &Setup, duration: f64, seed: u64) -> Setup {
     let omega = setup.rotor.speed();
     let mut s = setup.clone();
     s.flight.advance_ratio = 0.0;
     s.simulation.duration = duration;
-    s.simulation.rate = PRDL_RATE;
     s.simulation.seed = seed;
     s.simulation.initial.periodic = true;
     s.simulation.measurement = MeasurementSpec {
@@ -344,8 +345,8 @@ fn recorded_modes(s: &Setup, run: &Run, skip: usize) -> Vec<Vec<f64>> {
     let refs: Vec<&[f64]> = raw.iter().map(|v| v.as_slice()).collect();
     record_through_chain(
         &s.simulation.measurement,
-        PRDL_RATE,
-        PRDL_RATE,
+        s.simulation.rate,
+        s.simulation.rate,
         run.sink.rows(),
         &refs,
     )
@@ -377,8 +378,8 @@ fn coefficients(
     // filter's lag is then common to both sides of the flap equation and cancels.
     let theta_recorded = record_through_chain(
         &s.simulation.measurement,
-        PRDL_RATE,
-        PRDL_RATE,
+        s.simulation.rate,
+        s.simulation.rate,
         n,
         &[&pitch],
     )
@@ -488,7 +489,7 @@ fn observe(
         stations_m.to_vec(),
         ObserverGains::thesis(),
         4,
-        PRDL_RATE,
+        s.simulation.rate,
     )
     .design(modes)?;
     let acc = run.accelerations(stations_m.len());

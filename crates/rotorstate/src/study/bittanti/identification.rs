@@ -6,7 +6,7 @@ use serde::Serialize;
 
 use super::{
     design_inverse, radii, run_setup, ANTI_ALIAS_HZ, APPROXIMATE_SHAPE_POWERS,
-    BJ_TRANSIENT_SAMPLES, FAST_RATE, HARMONICS, IDENT_RATE, ROOT_STATION, TIP_STATION,
+    BJ_TRANSIENT_SAMPLES, HARMONICS, IDENT_RATE, ROOT_STATION, TIP_STATION,
 };
 use crate::blade::{approximate_modes, BladeModes};
 use crate::estimate::{estimate_batch, Estimator};
@@ -267,7 +267,7 @@ impl<'a> IdentCase<'a> {
         s.simulation.measurement = MeasurementSpec {
             snr_db,
             anti_alias: Some((ANTI_ALIAS_HZ, 4)),
-            record_rate: Some(FAST_RATE),
+            record_rate: Some(self.setup.simulation.rate),
             adc: None,
             station_error: if station_error_m == 0.0 {
                 Vec::new()
@@ -296,9 +296,10 @@ impl<'a> IdentCase<'a> {
         // noise, and is not an identification error. The pitch is the commanded one, as in the
         // paper. The same trajectory is run raw at the record rate (one record interval longer,
         // so the last output instant is covered), which also gives the noise-free accelerations.
+        let fast = self.setup.simulation.rate;
         let mut raw_setup = s.clone();
-        raw_setup.simulation.rate = FAST_RATE;
-        raw_setup.simulation.duration = s.simulation.duration + 1.0 / FAST_RATE;
+        raw_setup.simulation.rate = fast;
+        raw_setup.simulation.duration = s.simulation.duration + 1.0 / fast;
         raw_setup.simulation.measurement = MeasurementSpec {
             station_error: s.simulation.measurement.station_error.clone(),
             ..MeasurementSpec::default()
@@ -309,7 +310,7 @@ impl<'a> IdentCase<'a> {
         signals.push(raw.modal(1, Derivative::Position));
         let refs: Vec<&[f64]> = signals.iter().map(|v| v.as_slice()).collect();
         let mut recorded =
-            record_through_chain(&s.simulation.measurement, FAST_RATE, IDENT_RATE, n, &refs);
+            record_through_chain(&s.simulation.measurement, fast, IDENT_RATE, n, &refs);
         let truth_full = recorded.pop().expect("flapping channel");
         let nominal = if approximate {
             approximate_modes(self.modes, &APPROXIMATE_SHAPE_POWERS, 41)?

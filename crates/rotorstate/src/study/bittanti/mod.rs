@@ -32,8 +32,9 @@ pub const TIP_STATION: f64 = 0.9;
 pub const HARMONICS: usize = 4;
 /// Error bound `E` of the inverse filter's design rule (docs/model.md §3.2), magnitude metric.
 pub const ALPHA_ERROR_BOUND: f64 = 0.05;
-/// Simulation output rate of §VI and Table 1, Hz.
-pub const FAST_RATE: f64 = 1000.0;
+/// Lowest `simulation.rate` the study accepts, Hz: the identification records are
+/// taken at that rate through the [`ANTI_ALIAS_HZ`] filter and resampled to [`IDENT_RATE`].
+pub const MIN_STUDY_RATE: f64 = 2.0 * IDENT_RATE;
 /// The paper's identification sample rate, Hz (§VII).
 pub const IDENT_RATE: f64 = 175.0;
 /// Powers of `ξ` in the approximate mode shapes of the §VIII robustness case (least-squares
@@ -55,6 +56,8 @@ pub struct BittantiLoveraStudy {
     pub frequencies_per_rev: Vec<f64>,
     /// Rotor speed `Ω`, rad/s.
     pub rotor_speed: f64,
+    /// Output rate of the §VI and Table 1 runs and record rate of §VII (`simulation.rate`), Hz.
+    pub sample_rate_hz: f64,
     /// §VI.
     pub transients: Transients,
     /// Table 1.
@@ -107,7 +110,8 @@ fn radii(setup: &Setup, fractions: &[f64]) -> Vec<f64> {
 }
 
 /// A copy of `setup` ready for one run: sensors, duration, rate, no measurement chain, no pitch
-/// inputs, start on the periodic response.
+/// inputs, start on the periodic response. §VI and Table 1 run at `simulation.rate` (the
+/// paper's 1000 Hz by default), §VII at [`IDENT_RATE`].
 fn run_setup(setup: &Setup, stations: &[f64], duration: f64, rate: f64, seed: u64) -> Setup {
     let mut s = setup.clone();
     s.sensors = radii(setup, stations);
@@ -135,6 +139,12 @@ pub fn bittanti_lovera(
     progress: &mut dyn FnMut(Stage, f64),
 ) -> Result<BittantiLoveraStudy, StudyError> {
     let omega = setup.rotor.speed();
+    if setup.simulation.rate < MIN_STUDY_RATE {
+        return Err(StudyError::Setup(format!(
+            "simulation.rate = {} Hz is too low for the bittanti-lovera study: expected at least {MIN_STUDY_RATE} Hz (twice the {IDENT_RATE} Hz identification rate)",
+            setup.simulation.rate
+        )));
+    }
     let modes = setup.blade.modes_at(omega)?;
     if modes.count() < 3 {
         return Err(StudyError::Setup(format!(
@@ -164,6 +174,7 @@ pub fn bittanti_lovera(
             .map(|j| modes.frequency_ratio(j))
             .collect(),
         rotor_speed: omega,
+        sample_rate_hz: setup.simulation.rate,
         transients,
         table1,
         placement,

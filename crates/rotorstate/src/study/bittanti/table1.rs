@@ -4,7 +4,7 @@
 use num_complex::Complex64;
 use serde::Serialize;
 
-use super::{cv, run_setup, FAST_RATE, HARMONICS, ROOT_STATION, TIP_STATION};
+use super::{cv, run_setup, HARMONICS, ROOT_STATION, TIP_STATION};
 use crate::blade::BladeModes;
 use crate::estimate::{fit_harmonics, Arrangement, ComplexValue, HarmonicEstimatorSpec};
 use crate::record::Derivative;
@@ -94,7 +94,7 @@ pub(super) fn run(
         forward,
         &[ROOT_STATION, TIP_STATION],
         options.steady_s,
-        FAST_RATE,
+        forward.simulation.rate,
         options.seed,
     );
     let steady = simulate(&setup, &mut |f| progress(Stage::Table1, 0.8 * f))?;
@@ -103,8 +103,9 @@ pub(super) fn run(
         .map(|j| fit_harmonics(&steady.modal(j, Derivative::Position), &psi, HARMONICS))
         .collect();
     let flap = modes.truncated(1)?;
-    let (root, revolutions) = first_harmonic(&steady, &flap, setup.sensors[0], 0)?;
-    let (tip, _) = first_harmonic(&steady, &flap, setup.sensors[1], 1)?;
+    let fs = setup.simulation.rate;
+    let (root, revolutions) = first_harmonic(&steady, &flap, setup.sensors[0], 0, fs)?;
+    let (tip, _) = first_harmonic(&steady, &flap, setup.sensors[1], 1, fs)?;
     let truth = true_h[0][1];
     let (root_error, tip_error) = ((root - truth).norm(), (tip - truth).norm());
     let table1 = Table1 {
@@ -122,16 +123,17 @@ pub(super) fn run(
     Ok((table1, true_h))
 }
 
-/// `β_1` from sensor `i` (at `x` m) alone, and the revolutions averaged.
+/// `β_1` from sensor `i` (at `x` m) alone, and the revolutions averaged; `fs` in Hz.
 fn first_harmonic(
     steady: &Run,
     flap: &BladeModes,
     x: f64,
     i: usize,
+    fs: f64,
 ) -> Result<(Complex64, u64), StudyError> {
     let acc = steady.accelerations(i + 1);
     let mut est =
-        HarmonicEstimatorSpec::new(1, vec![x], Arrangement::Inverse, HARMONICS, FAST_RATE)
+        HarmonicEstimatorSpec::new(1, vec![x], Arrangement::Inverse, HARMONICS, fs)
             .design(flap)?;
     let a = est.analyse(&[&acc[i]], &steady.azimuth());
     let h = a.harmonics[0][1];

@@ -4,7 +4,7 @@
 use serde::Serialize;
 
 use super::{
-    cv, design_inverse, radii, run_setup, FAST_RATE, HARMONICS, ROOT_STATION, TIP_STATION,
+    cv, design_inverse, radii, run_setup, HARMONICS, ROOT_STATION, TIP_STATION,
 };
 use crate::blade::BladeModes;
 use crate::estimate::{
@@ -142,15 +142,16 @@ pub(super) fn run(
         progress(Stage::Transients, 0.3 + 0.3 * f)
     })?;
     let xs = radii(setup, &stations);
+    let fs = setup.simulation.rate;
     let kinematic = |m: &BladeModes| {
-        KinematicObserverSpec::new(1, xs.clone(), ObserverGains::thesis(), HARMONICS, FAST_RATE)
+        KinematicObserverSpec::new(1, xs.clone(), ObserverGains::thesis(), HARMONICS, fs)
             .design(&m.truncated(1)?)
             .map_err(StudyError::from)
     };
     let mut kin_rigid = kinematic(&rigid_modes)?;
     let mut kin_flex = kinematic(modes)?;
-    let mut inv1 = design_inverse(1, vec![xs[0]], FAST_RATE, modes)?;
-    let mut inv2 = design_inverse(2, xs.clone(), FAST_RATE, modes)?;
+    let mut inv1 = design_inverse(1, vec![xs[0]], fs, modes)?;
+    let mut inv2 = design_inverse(2, xs.clone(), fs, modes)?;
     let (a1, a2) = (inv1.alpha() / omega, inv2.alpha() / omega);
     let cases = vec![
         Case {
@@ -221,7 +222,7 @@ fn offset_setups(
         forward,
         stations,
         options.transient_s,
-        FAST_RATE,
+        forward.simulation.rate,
         options.seed,
     );
     with_offsets(&mut flex, offsets.len());
