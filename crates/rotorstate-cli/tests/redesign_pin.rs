@@ -40,7 +40,10 @@ fn run(args: &[&str], out: &Path) {
 
 /// Keys added to `metrics.json` after the pin was made (new information, no changed result):
 /// the study's sample rate and the settings it did not use (issue #13).
-const ADDED_SINCE: [&str; 2] = ["metrics.settings_not_used", "metrics.results.sample_rate_hz"];
+const ADDED_SINCE: [&str; 2] = [
+    "metrics.settings_not_used",
+    "metrics.results.sample_rate_hz",
+];
 
 /// Names of the JSON paths where two values differ (at most 20), for a readable failure.
 fn differences(path: &str, a: &Value, b: &Value, found: &mut Vec<String>) {

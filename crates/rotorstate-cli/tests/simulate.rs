@@ -163,17 +163,27 @@ fn a_multisine_in_per_rev_runs_at_multiples_of_the_rotor_speed_and_bare_numbers_
             .output()
             .unwrap();
         let stdout = String::from_utf8_lossy(&o.stdout).to_string();
-        assert!(o.status.success(), "{stdout}{}", String::from_utf8_lossy(&o.stderr));
+        assert!(
+            o.status.success(),
+            "{stdout}{}",
+            String::from_utf8_lossy(&o.stderr)
+        );
         (read_record(&out).unwrap(), stdout)
     };
     let (t, stdout) = run("[\"1/rev\", \"3/rev\"]");
     assert!(!stdout.contains("note:"), "{stdout}");
-    let (time, pitch) = (t.column("time_s").unwrap(), t.column("b1_pitch_rad").unwrap());
+    let (time, pitch) = (
+        t.column("time_s").unwrap(),
+        t.column("b1_pitch_rad").unwrap(),
+    );
     let omega = 30.0;
     let theta0 = 8f64.to_radians();
     for (ti, p) in time.iter().zip(pitch) {
         let expected = theta0 + 0.01 * ((omega * ti).cos() - (3.0 * omega * ti).cos());
-        assert!((p - expected).abs() < 1e-12, "t = {ti}: {p} against {expected}");
+        assert!(
+            (p - expected).abs() < 1e-12,
+            "t = {ti}: {p} against {expected}"
+        );
     }
     let (_, stdout) = run("[1, 2]");
     assert!(

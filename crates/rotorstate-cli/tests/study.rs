@@ -50,10 +50,19 @@ fn a_study_runs_at_the_configured_rate_and_names_the_settings_it_does_not_use() 
     let out = bin()
         .args(["study", "--preset", "prdl", "--quick", "--out"])
         .arg(&dir)
-        .args(["--set", "simulation.rate=2000", "--set", "simulation.seed=4"])
+        .args([
+            "--set",
+            "simulation.rate=2000",
+            "--set",
+            "simulation.seed=4",
+        ])
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let record = rotorstate_io::record::read_record(&dir.join("prdl_observer.parquet")).unwrap();
     let t = record.column("time_s").unwrap();
     let dt = (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64;
@@ -65,7 +74,10 @@ fn a_study_runs_at_the_configured_rate_and_names_the_settings_it_does_not_use() 
     assert_eq!(notes.len(), 1, "{notes:?}");
     assert!(notes[0].as_str().unwrap().starts_with("simulation.seed"));
     let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(stdout.contains("note: simulation.seed is not used"), "{stdout}");
+    assert!(
+        stdout.contains("note: simulation.seed is not used"),
+        "{stdout}"
+    );
 }
 
 #[test]

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use anyhow::{bail, Context, Result};
 use rotorstate::estimate::InverseFilterSpec;
 use rotorstate::placement::{
-    evaluations_needed, place_with_progress, ObjectiveKind, PlacementSpec,
+    assess, evaluations_needed, place_with_progress, ObjectiveKind, PlacementSpec,
 };
 use rotorstate::sensor::SensorArray;
 use rotorstate::spillover::{
@@ -176,7 +176,7 @@ const PROGRESS_EVALUATIONS: u64 = 200_000;
 
 /// Run `rotorstate place`.
 pub fn place_sensors(a: PlaceArgs) -> Result<()> {
-    let (_, _, modes) = nominal(&a.config, &a.speed, BITTANTI_LOVERA)?;
+    let (setup, _, modes) = nominal(&a.config, &a.speed, BITTANTI_LOVERA)?;
     let arr = a.method;
     rotorstate::numerics::check_count("--count", a.count, 1, usize::MAX)?;
     if a.objective == ObjectiveKind::Spillover {
@@ -206,8 +206,11 @@ pub fn place_sensors(a: PlaceArgs) -> Result<()> {
     let report = place_with_progress(&modes, &spec, &|done| bar.set_position(done));
     let report = report.map_err(worded)?;
     bar.finish_and_clear();
-    let json = || render::place::json(&spec, &report);
-    print_either(a.json, json, || render::place::text(&spec, &report))
+    let verdict = assess(&modes, &spec, &report, setup.simulation.rate);
+    let json = || render::place::json(&spec, &report, &verdict);
+    print_either(a.json, json, || {
+        render::place::text(&spec, &report, &verdict)
+    })
 }
 
 /// Spillover amplitudes of `--blade` from `--amplitudes-from` (the library's fit, which checks

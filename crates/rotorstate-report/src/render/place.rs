@@ -3,7 +3,10 @@
 
 use std::fmt::{self, Write};
 
-use rotorstate::placement::{Objective, PlacementError, PlacementReport, PlacementSpec};
+use rotorstate::placement::{
+    Objective, PlacementError, PlacementReport, PlacementSpec, PlacementVerdict, CHECK_ERROR_BOUND,
+    CHECK_HARMONICS,
+};
 use serde_json::{json, Value};
 
 use super::format::{finite, num};
@@ -52,8 +55,9 @@ pub fn error_text(e: &PlacementError, spec: &PlacementSpec, modes: Option<usize>
 
 /// The placement as JSON: objective, modes, the refined best and the best candidate (stations
 /// `x/R` and objective), the runners-up, the one-sensor profile along the span, evaluations and
-/// candidates.
-pub fn json(spec: &PlacementSpec, report: &PlacementReport) -> Value {
+/// candidates; `verdict` (the objective's meaning, stations on a search bound, the inverse
+/// filter's own errors at the best stations) and `warnings` (the same in words).
+pub fn json(spec: &PlacementSpec, report: &PlacementReport, verdict: &PlacementVerdict) -> Value {
     let placed = |stations: &[f64], objective: f64| json!({"stations": stations, "objective": finite(objective)});
     json!({
         "objective": objective_name(&spec.objective),
@@ -64,16 +68,72 @@ pub fn json(spec: &PlacementSpec, report: &PlacementReport) -> Value {
         "profile": report.profile.as_ref().map(|p| p.iter().map(|&(x, v)| json!({"station": x, "objective": finite(v)})).collect::<Vec<_>>()),
         "evaluations": report.evaluations,
         "candidates": report.candidates,
+        "verdict": verdict,
+        "warnings": warnings(verdict),
     })
 }
 
+/// The verdict's warnings in words: a sensor stopped by a search bound, an inverse filter the
+/// design rule cannot make at the best stations, or one whose complex error at a harmonic is
+/// large (above 0.1) although its magnitude error meets the bound.
+pub fn warnings(v: &PlacementVerdict) -> Vec<String> {
+    let mut w: Vec<String> = v
+        .on_search_bound
+        .iter()
+        .map(|x| format!("the best placement puts a sensor on the search bound {x} R (not the end of the blade): the optimum may lie beyond it; widen --bounds to see"))
+        .collect();
+    if let Some(f) = &v.filter {
+        if let Some(reason) = &f.failure {
+            w.push(format!("the inverse filter cannot be designed at the best stations by the rule ε ≤ {CHECK_ERROR_BOUND} at harmonics 1..{CHECK_HARMONICS}: {reason}"));
+        }
+        let large: Vec<String> = (f.errors.iter())
+            .filter(|e| e.complex_error > 0.1)
+            .map(|e| format!("{:.2} at {}/rev", e.complex_error, e.harmonic))
+            .collect();
+        if !large.is_empty() {
+            w.push(format!("the inverse filter at the best stations leaves complex errors |F D_K − I| of {}: the estimate will be off in phase or magnitude there whatever the spillover (compare other sets with design-filter)", large.join(", ")));
+        }
+    }
+    w
+}
+
 /// The placement as text: the best stations `x/R` with their objective, the runners-up and
-/// every tenth point of the one-sensor profile.
-pub fn text(spec: &PlacementSpec, report: &PlacementReport) -> String {
+/// every tenth point of the one-sensor profile, then the verdict (the objective's meaning, the
+/// inverse filter at the best stations) and its warnings.
+pub fn text(spec: &PlacementSpec, report: &PlacementReport, verdict: &PlacementVerdict) -> String {
     let mut s = String::new();
     // Writing into a String cannot fail.
     let _ = write_text(&mut s, spec, report);
+    let _ = write_verdict(&mut s, verdict);
     s
+}
+
+fn write_verdict(o: &mut String, v: &PlacementVerdict) -> fmt::Result {
+    writeln!(o)?;
+    writeln!(o, "objective {}", v.objective_meaning)?;
+    if let Some(f) = &v.filter {
+        if let Some(alpha) = f.alpha_per_rev {
+            let errors: Vec<String> = (f.errors.iter())
+                .map(|e| {
+                    format!(
+                        "{}/rev ε {} |F D_K − I| {}",
+                        e.harmonic,
+                        num(e.magnitude_error, 4),
+                        num(e.complex_error, 4)
+                    )
+                })
+                .collect();
+            writeln!(
+                o,
+                "inverse filter at the best stations (rule ε ≤ {CHECK_ERROR_BOUND}, harmonics 1..{CHECK_HARMONICS}): α = {alpha:.4}/rev; {}",
+                errors.join("; ")
+            )?;
+        }
+    }
+    for w in warnings(v) {
+        writeln!(o, "warning: {w}")?;
+    }
+    Ok(())
 }
 
 fn write_text(o: &mut String, spec: &PlacementSpec, report: &PlacementReport) -> fmt::Result {

@@ -424,7 +424,10 @@ impl<'de> Deserialize<'de> for Frequency {
         impl Visitor<'_> for V {
             type Value = Frequency;
             fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-                write!(f, "a frequency: a number in rad/s, or a string such as \"2 Hz\" or \"2/rev\"")
+                write!(
+                    f,
+                    "a frequency: a number in rad/s, or a string such as \"2 Hz\" or \"2/rev\""
+                )
             }
             fn visit_f64<E: de::Error>(self, v: f64) -> Result<Self::Value, E> {
                 let rate = Rate {
@@ -432,7 +435,9 @@ impl<'de> Deserialize<'de> for Frequency {
                     written: format_si::<RateKind>(v),
                     kind: PhantomData,
                 };
-                rate.within_limit().map(Frequency::Absolute).map_err(E::custom)
+                rate.within_limit()
+                    .map(Frequency::Absolute)
+                    .map_err(E::custom)
             }
             fn visit_i64<E: de::Error>(self, v: i64) -> Result<Self::Value, E> {
                 self.visit_f64(v as f64)

@@ -39,6 +39,9 @@ use thiserror::Error;
 use crate::blade::BladeModes;
 use crate::spillover::SpilloverArrangement;
 
+mod verdict;
+pub use verdict::{assess, FilterCheck, PlacementVerdict, CHECK_ERROR_BOUND, CHECK_HARMONICS};
+
 /// Why a placement cannot be searched.
 #[derive(Debug, Error, Clone, PartialEq)]
 #[non_exhaustive]

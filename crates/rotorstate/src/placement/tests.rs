@@ -242,3 +242,54 @@ fn an_objective_kind_is_named_and_builds_its_objective() {
     let e = "beauty".parse::<ObjectiveKind>().unwrap_err().to_string();
     assert_eq!(e, "expected spillover, condition or efi");
 }
+
+/// A station stopped by a search bound is named, one at an optimum inside the bounds is not.
+/// The reference is the whole-blade optimum and the spillover objective computed independently
+/// (`spillover_report`) along the narrow bounds, which rises from their lower end.
+#[test]
+fn a_best_station_on_a_search_bound_is_named_and_the_filter_is_checked() {
+    let blade = bl_blade(4);
+    let mut wide = PlacementSpec::new(1, 1, SpilloverArrangement::Inverse, spill(4));
+    wide.bounds = (0.1, 1.0);
+    let free_best = place(&blade, &wide).unwrap().best.stations[0];
+    let lo = free_best + 0.05;
+    let narrow = PlacementSpec {
+        bounds: (lo, lo + 0.2),
+        ..wide.clone()
+    };
+    let j = |x: f64| reference_j(&blade, &[x], 1, SpilloverArrangement::Inverse, 4);
+    assert!(
+        (1..=20).all(|i| j(lo + 0.01 * i as f64) > j(lo)),
+        "the objective must rise from {lo} R for this test"
+    );
+    let rep = place(&blade, &narrow).unwrap();
+    let v = assess(&blade, &narrow, &rep, 1000.0);
+    assert_eq!(v.on_search_bound.len(), 1, "{:?}", v.on_search_bound);
+    assert!((v.on_search_bound[0] - lo).abs() < 1e-9);
+    assert!(v.objective_meaning.starts_with("spillover"));
+    let rep_wide = place(&blade, &wide).unwrap();
+    let v_wide = assess(&blade, &wide, &rep_wide, 1000.0);
+    assert!(
+        v_wide.on_search_bound.is_empty(),
+        "{:?}",
+        v_wide.on_search_bound
+    );
+    // The inverse filter by the rule ε ≤ 0.05: the bound binds at some harmonic (the rule takes
+    // the largest α), and |g − 1| ≥ ||g| − 1| at every harmonic (triangle inequality).
+    let f = v.filter.unwrap();
+    assert!(f.failure.is_none(), "{:?}", f.failure);
+    assert_eq!(f.errors.len(), CHECK_HARMONICS);
+    let worst = f
+        .errors
+        .iter()
+        .map(|e| e.magnitude_error)
+        .fold(0.0, f64::max);
+    assert!((worst - CHECK_ERROR_BOUND).abs() < 1e-3, "worst ε {worst}");
+    for e in &f.errors {
+        assert!(e.complex_error >= e.magnitude_error - 1e-12, "{e:?}");
+    }
+    // The kinematic arrangement has no inverse filter to check.
+    let kin = PlacementSpec::new(2, 1, SpilloverArrangement::Kinematic, Objective::Condition);
+    let rep = place(&blade, &kin).unwrap();
+    assert!(assess(&blade, &kin, &rep, 1000.0).filter.is_none());
+}

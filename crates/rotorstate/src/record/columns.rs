@@ -225,7 +225,11 @@ pub fn unit_of(name: &str) -> &'static str {
         Derivative::Velocity,
         Derivative::Position,
     ] {
-        if stem.strip_prefix(derivative.tag()).and_then(number).is_some() {
+        if stem
+            .strip_prefix(derivative.tag())
+            .and_then(number)
+            .is_some()
+        {
             let modal = Column::Modal {
                 blade: 1,
                 mode: 1,

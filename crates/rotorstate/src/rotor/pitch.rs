@@ -555,7 +555,12 @@ impl SignalConfig {
             },
             SignalConfig::Chirp(c) => PitchSignal::Chirp {
                 amplitude: amplitude(&c.amplitude)?,
-                from: positive(c.from.rad_s(rotor_speed), c.from.written(), "from", "must be > 0")?,
+                from: positive(
+                    c.from.rad_s(rotor_speed),
+                    c.from.written(),
+                    "from",
+                    "must be > 0",
+                )?,
                 to: positive(c.to.rad_s(rotor_speed), c.to.written(), "to", "must be > 0")?,
                 duration: positive(
                     c.duration.value(),
@@ -832,15 +837,26 @@ mod tests {
             panic!("not a multisine")
         };
         let tau = std::f64::consts::TAU;
-        assert_eq!(frequencies, [OMEGA, 2.0 * OMEGA, 0.5 * OMEGA, 2.0 * tau, 3.0]);
-        let chirp = input("kind = \"chirp\"\namplitude = 0.01\nfrom = \"0.5/rev\"\nto = \"4/rev\"\nduration = 2").unwrap();
-        assert!(matches!(chirp.signal, PitchSignal::Chirp { from, to, .. } if from == 0.5 * OMEGA && to == 4.0 * OMEGA));
+        assert_eq!(
+            frequencies,
+            [OMEGA, 2.0 * OMEGA, 0.5 * OMEGA, 2.0 * tau, 3.0]
+        );
+        let chirp = input(
+            "kind = \"chirp\"\namplitude = 0.01\nfrom = \"0.5/rev\"\nto = \"4/rev\"\nduration = 2",
+        )
+        .unwrap();
+        assert!(
+            matches!(chirp.signal, PitchSignal::Chirp { from, to, .. } if from == 0.5 * OMEGA && to == 4.0 * OMEGA)
+        );
         let note = |t: &str| entry(t).bare_frequency_note(1);
         assert_eq!(
             note("kind = \"multisine\"\namplitude = 0.01\nfrequencies = [1, \"2/rev\", 3.5]").unwrap(),
             "pitch[1].frequencies: [1, 3.5] read as rad/s (bare numbers); write \"2 Hz\" or \"2/rev\" to say which"
         );
-        assert_eq!(note("kind = \"multisine\"\namplitude = 0.01\nfrequencies = [\"1/rev\", \"1 rad/s\"]"), None);
+        assert_eq!(
+            note("kind = \"multisine\"\namplitude = 0.01\nfrequencies = [\"1/rev\", \"1 rad/s\"]"),
+            None
+        );
         assert_eq!(
             input("kind = \"multisine\"\namplitude = 0.01\nfrequencies = [\"-1/rev\"]").unwrap_err().to_string(),
             "pitch[1].frequencies: \"-1/rev\" is not a frequency per rev: expected a number above 0 and at most 1000 before /rev, e.g. \"2/rev\""

@@ -134,7 +134,12 @@ impl Config {
         let mut notes: Vec<String> = (self.pitch.iter().enumerate())
             .filter_map(|(i, p)| p.bare_frequency_note(i + 1))
             .collect();
-        if let Some(f) = self.measurement.anti_alias.as_ref().filter(|f| f.is_bare_number()) {
+        if let Some(f) = self
+            .measurement
+            .anti_alias
+            .as_ref()
+            .filter(|f| f.is_bare_number())
+        {
             notes.push(format!(
                 "measurement.anti_alias: {} read as rad/s (a bare number); write \"25 Hz\" or \"8/rev\" to say which",
                 crate::config::units::format_number(f.rad_s(0.0))

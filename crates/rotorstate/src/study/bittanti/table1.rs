@@ -133,8 +133,7 @@ fn first_harmonic(
 ) -> Result<(Complex64, u64), StudyError> {
     let acc = steady.accelerations(i + 1);
     let mut est =
-        HarmonicEstimatorSpec::new(1, vec![x], Arrangement::Inverse, HARMONICS, fs)
-            .design(flap)?;
+        HarmonicEstimatorSpec::new(1, vec![x], Arrangement::Inverse, HARMONICS, fs).design(flap)?;
     let a = est.analyse(&[&acc[i]], &steady.azimuth());
     let h = a.harmonics[0][1];
     Ok((Complex64::new(h.re, h.im), a.revolutions))

@@ -3,9 +3,7 @@
 
 use serde::Serialize;
 
-use super::{
-    cv, design_inverse, radii, run_setup, HARMONICS, ROOT_STATION, TIP_STATION,
-};
+use super::{cv, design_inverse, radii, run_setup, HARMONICS, ROOT_STATION, TIP_STATION};
 use crate::blade::BladeModes;
 use crate::estimate::{
     estimate_batch, fit_harmonics, ComplexValue, Estimator, KinematicObserverSpec, ObserverGains,
