@@ -67,6 +67,15 @@ impl ConfigArgs {
         Ok(load_setup(self.source(default_preset), &self.overrides)?)
     }
 
+    /// The checked rotor model alone ([`rotorstate_io::config::load_model_setup`]): for the
+    /// commands that use no sensors and run nothing.
+    pub fn model_setup(&self, default_preset: &str) -> Result<Setup> {
+        Ok(rotorstate_io::config::load_model_setup(
+            self.source(default_preset),
+            &self.overrides,
+        )?)
+    }
+
     /// The configuration as written, with the overrides (not checked: [`Self::setup`] checks).
     pub fn written(&self, default_preset: &str) -> Result<Config> {
         Ok(rotorstate_io::config::load(

@@ -191,3 +191,43 @@ fn a_multisine_in_per_rev_runs_at_multiples_of_the_rotor_speed_and_bare_numbers_
         "{stdout}"
     );
 }
+
+/// `blade` and `campbell` use the rotor model alone: a sensor off the blade or a bad sample
+/// rate in the same file is not theirs to refuse (the modes are those of the unchanged preset),
+/// while `simulate` still refuses it with the field named.
+#[test]
+fn blade_and_campbell_ignore_the_sections_of_a_run_that_simulate_refuses() {
+    let bad = [
+        "--set",
+        "sensors.stations=[1.5]",
+        "--set",
+        "simulation.rate=-1",
+    ];
+    let (code, plain, err) = rotorstate(&["blade", "--preset", "bittanti-lovera", "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let mut args = vec!["blade", "--preset", "bittanti-lovera", "--json"];
+    args.extend(bad);
+    let (code, with_bad, err) = rotorstate(&args);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(with_bad, plain);
+    let mut args = vec!["campbell", "--preset", "bittanti-lovera", "--json"];
+    args.extend(bad);
+    let (code, _, err) = rotorstate(&args);
+    assert_eq!(code, 0, "{err}");
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("o.parquet");
+    let mut args = vec![
+        "simulate",
+        "--preset",
+        "bittanti-lovera",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    args.extend(bad);
+    let (code, _, err) = rotorstate(&args);
+    assert_eq!(code, 1);
+    assert!(
+        err.contains("sensors.stations[1]") || err.contains("simulation.rate"),
+        "{err}"
+    );
+}

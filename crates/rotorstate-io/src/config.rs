@@ -76,6 +76,16 @@ pub fn load_setup(source: Source<'_>, overrides: &[String]) -> Result<Setup, Loa
         .map_err(|error| LoadError::Config { path, error })
 }
 
+/// [`load_setup`] of the rotor model alone ([`Config::model_only`]): the sections of a run are
+/// neither used nor checked.
+pub fn load_model_setup(source: Source<'_>, overrides: &[String]) -> Result<Setup, LoadError> {
+    let path = source.name();
+    load(source, overrides)?
+        .model_only()
+        .check()
+        .map_err(|error| LoadError::Config { path, error })
+}
+
 /// Load and parse a configuration, applying `key=value` overrides (not yet checked).
 pub fn load(source: Source<'_>, overrides: &[String]) -> Result<Config, LoadError> {
     match source {

@@ -22,7 +22,7 @@ pub struct Args {
 
 /// Run the subcommand.
 pub fn run(args: Args) -> Result<()> {
-    let setup = args.config.setup("prdl")?;
+    let setup = args.config.model_setup("prdl")?;
     let omega = args.speed.or(setup.rotor.speed())?;
     let summary = blade_summary(&setup, omega)
         .with_context(|| format!("computing blade modes at {}", args.speed.source(omega)))?;

@@ -35,7 +35,7 @@ pub struct Args {
 /// Run the subcommand.
 pub fn run(args: Args) -> Result<()> {
     crate::common::guard_outputs(&[args.config.file()], &[args.svg.as_deref()])?;
-    let setup = args.config.setup("prdl")?;
+    let setup = args.config.model_setup("prdl")?;
     let top = match &args.omega_max {
         Some(t) => rotor_speed(t, "--omega-max")?,
         None => 1.5 * setup.rotor.speed(),

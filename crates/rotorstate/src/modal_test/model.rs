@@ -91,6 +91,29 @@ pub struct HitCheck {
     pub double_hit: Option<f64>,
     /// Overloaded channels with their number of samples at full scale (or in the flat top).
     pub overload: Vec<(String, usize)>,
+    /// Offset removed from the force before the spectra, N ([`baseline`]; 0 for a hit left out).
+    pub force_offset: f64,
+    /// Offset removed from the response before the spectra, in its unit ([`baseline`]).
+    pub response_offset: f64,
+}
+
+/// Pre-trigger samples (before the pulse onset) needed to measure a channel's offset.
+pub const BASELINE_SAMPLES: usize = 8;
+
+/// The offset of a channel, removed before windowing so that a sensor's DC level does not
+/// become a 0 Hz "response" (docs/model.md §7.4): the mean of the pre-trigger samples
+/// `x[..onset]` when there are at least [`BASELINE_SAMPLES`]; otherwise the record's mean if
+/// `whole_record` (a response, whose free decay averages out), else 0 (a force pulse, whose mean
+/// is the impulse).
+pub fn baseline(x: &[f64], onset: usize, whole_record: bool) -> f64 {
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
+    if onset >= BASELINE_SAMPLES {
+        mean(&x[..onset.min(x.len())])
+    } else if whole_record {
+        mean(x)
+    } else {
+        0.0
+    }
 }
 
 impl HitCheck {
@@ -405,13 +428,15 @@ pub fn process_impact_test(
                 overloads.push((name.to_string(), c));
             }
         }
-        let check = HitCheck {
+        let mut check = HitCheck {
             hit: k + 1,
             label: h.label,
             station: h.station,
             peak_force: peak,
             double_hit: double_hit(&h.force, options.double_hit_fraction).map(|i| i as f64 / fs),
             overload: overloads,
+            force_offset: 0.0,
+            response_offset: 0.0,
         };
         let slot = match sums
             .iter()
@@ -429,13 +454,15 @@ pub fn process_impact_test(
                 .iter()
                 .position(|v| v.abs() >= 0.05 * peak)
                 .unwrap_or(0);
+            check.force_offset = baseline(&h.force, onset, false);
+            check.response_offset = baseline(&h.response, onset, true);
             let force_window = Window::Force {
                 width: onset.saturating_add(force_width),
             }
             .coefficients(n);
             for i in 0..n {
-                u[i] = h.force[i] * force_window[i];
-                y[i] = h.response[i] * exp[i];
+                u[i] = (h.force[i] - check.force_offset) * force_window[i];
+                y[i] = (h.response[i] - check.response_offset) * exp[i];
             }
             let cs = plan.cross_spectra_to_sum(&u, &y)?;
             let entry = &mut sums[slot];

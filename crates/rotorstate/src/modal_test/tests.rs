@@ -269,8 +269,9 @@ fn thesis_polynomial_beam_frequencies_shapes_checks_and_f_test() {
 /// REGRESSION PIN, not a reference: no independent value exists for what the thesis's F-test
 /// gives on these synthetic measurements. The thesis fitted order 5 to its own measured mode 1;
 /// here, at 8 stations, the exact thesis shape's ξ³ step has F = 4.713 against the critical 4.7,
-/// so a shape error of 0.3% (mode 2's residual and the noise) makes it F ≈ 4.67 and the test
-/// stops at order 2. The F-test itself is checked against the thesis's formula in
+/// so a shape error of 0.3% (mode 2's residual and the noise) makes it F ≈ 4.57 (4.67 before the
+/// pre-trigger offsets were removed, which takes the noise's pre-trigger mean out too) and the
+/// test stops at order 2. The F-test itself is checked against the thesis's formula in
 /// `thesis_polynomial_beam_frequencies_shapes_checks_and_f_test`; this pins the outcome so that a
 /// change in the processing chain (shape extraction, noise, stations) shows up, and checks that
 /// the order-2 fit still matches the true shape.
@@ -281,8 +282,8 @@ fn regression_pin_mode_1_measured_shape_stops_at_order_2() {
     let m = &result.modes[0];
     let steps: Vec<f64> = m.fit.table.iter().filter_map(|s| s.f_statistic).collect();
     assert!(
-        (4.6..4.7).contains(&steps[0]),
-        "ξ³ step F = {} (pinned ≈ 4.67)",
+        (4.52..4.62).contains(&steps[0]),
+        "ξ³ step F = {} (pinned ≈ 4.57)",
         steps[0]
     );
     assert_eq!(m.fit.order, 2, "{:?}", m.fit.table);
@@ -506,4 +507,57 @@ fn default_exp_window_is_a_quarter_of_the_record() {
         default_exp_window(&[], 1000.0).to_bits(),
         f64::MIN_POSITIVE.to_bits()
     );
+}
+
+/// A sensor's DC level is a pre-trigger offset, not a response: with 52.9 added to every
+/// response and 1.5 N to every force, the frequencies, damping and shapes are those of the
+/// offset-free test (both remove the same pre-trigger means, which differ by exactly the
+/// offsets), the offsets are reported, and H1 at 0 Hz is that of the offset-free test: near the
+/// accelerance's physical 0 (an accelerometer that starts and ends at rest has no DC response;
+/// the exponential window leaves about 1 % of the peak), where the offset alone would make it
+/// 52.9 Σ w_exp / F(0), thousands of times the peak.
+#[test]
+fn a_pre_trigger_offset_is_removed_before_the_spectra() {
+    let clean = beam_test(thesis_shape);
+    let offset: Vec<HitRecord> = clean
+        .iter()
+        .map(|h| HitRecord {
+            force: h.force.iter().map(|f| f + 1.5).collect(),
+            response: h.response.iter().map(|y| y + 52.9).collect(),
+            ..h.clone()
+        })
+        .collect();
+    let a = process_impact_test(&clean, &options()).unwrap();
+    let b = process_impact_test(&offset, &options()).unwrap();
+    for (ma, mb) in crate::testing::zip_eq(&a.modes, &b.modes) {
+        assert!((ma.frequency - mb.frequency).abs() < 1e-9 * ma.frequency);
+        for (sa, sb) in ma.shape.iter().zip(&mb.shape) {
+            assert!((sa - sb).abs() < 1e-9, "{sa} against {sb}");
+        }
+    }
+    let used = b.hits.iter().find(|c| c.used()).unwrap();
+    assert!(
+        (used.response_offset - 52.9).abs() < 0.1,
+        "{}",
+        used.response_offset
+    );
+    assert!(
+        (used.force_offset - 1.5).abs() < 0.1,
+        "{}",
+        used.force_offset
+    );
+    for (sa, sb) in crate::testing::zip_eq(&a.stations, &b.stations) {
+        let peak = sa.h1.iter().map(|h| h.norm()).fold(0.0, f64::max);
+        assert!(
+            (sb.h1[0] - sa.h1[0]).norm() < 1e-9 * peak,
+            "ξ = {}",
+            sb.station
+        );
+        assert!(
+            sa.h1[0].norm() < 0.03 * peak,
+            "ξ = {}: |H1(0)| = {}, peak {peak}",
+            sa.station,
+            sa.h1[0].norm()
+        );
+    }
 }

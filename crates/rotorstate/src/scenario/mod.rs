@@ -148,6 +148,20 @@ impl Config {
         notes
     }
 
+    /// The rotor model alone: this configuration with the sections of a run — `[sensors]`,
+    /// `[simulation]`, `[initial]`, `[[pitch]]`, `[measurement]`, `[[channel]]` — left at their
+    /// defaults, for the commands that use only the rotor, air, blade and flight (`blade`,
+    /// `campbell`): a sensor off the blade or a bad sample rate is not theirs to refuse.
+    pub fn model_only(&self) -> Config {
+        Config {
+            rotor: self.rotor.clone(),
+            air: self.air.clone(),
+            blade: self.blade.clone(),
+            flight: self.flight.clone(),
+            ..Config::default()
+        }
+    }
+
     /// Parse a TOML document.
     pub fn from_toml(text: &str) -> Result<Config, ConfigError> {
         Self::from_toml_with_overrides(text, &[])
