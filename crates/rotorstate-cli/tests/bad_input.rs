@@ -2022,6 +2022,13 @@ fn counts() -> Vec<Case> {
         &["0", huge, "4294967295"],
     );
     numeric(&mut v, "campbell", none, "--points", &["0", "1", huge]);
+    numeric(
+        &mut v,
+        "campbell --points 20",
+        none,
+        "--margin",
+        &["-1", "100", "nan", "inf"],
+    );
     numeric(&mut v, est, sim_csv, "--modes", &["0", "99"]);
     numeric(&mut v, est, sim_csv, "--use-sensors", &["0", "99"]);
     numeric(&mut v, est, sim_csv, "--harmonics", &["0", huge]);

@@ -151,7 +151,7 @@ fn fit_shape_selects_the_order_of_the_data_and_campbell_writes_svg() {
     assert_eq!(code, 0, "{err}");
     assert!(out.contains("mode 2 crosses"), "{out}");
     let text = std::fs::read_to_string(&svg).unwrap();
-    assert!(text.starts_with("<svg") && text.contains("rotor speed Ω (Hz)"));
+    assert!(text.starts_with("<svg") && text.contains("rotor speed Ω (rpm)"));
     let (code, _, err) = rotorstate(&[
         "fit-shape",
         dir.path().join("missing.csv").to_str().unwrap(),
@@ -160,6 +160,56 @@ fn fit_shape_selects_the_order_of_the_data_and_campbell_writes_svg() {
     assert!(
         err.starts_with("error: cannot read ") && err.contains("missing.csv"),
         "{err}"
+    );
+}
+
+/// The PRDL blade's mode 2 is a modal blade's Southwell curve `ω² = ω₀² + K Ω²` with
+/// `ω₀ = 2π · 15.62 Hz`, `K = 8.13` (presets/prdl.toml), so it crosses 5/rev at
+/// `Ω* = ω₀/√(25 − K)` (docs/model.md §1.3). With the operating speed set 8 % above `Ω*`, the
+/// campbell run warns of that crossing (and of no other: mode 2 crosses 4/rev at +35 % and
+/// 6/rev at −28 %, mode 1 far below) on stdout, in the JSON `warnings` and on the plot; with a
+/// 5 % margin it does not. Tolerance: linear interpolation over the 400-point grid errs by at
+/// most `h² K/(8 ω₀ (n − √K))` ≈ 5e-5 rad/s, 2e-4 % of the operating speed.
+#[test]
+fn campbell_warns_of_a_crossing_near_the_operating_speed() {
+    let w0 = 2.0 * std::f64::consts::PI * 15.62;
+    let exact = w0 / (25.0f64 - 8.13).sqrt();
+    let op_rpm = exact / 0.92 * 30.0 / std::f64::consts::PI;
+    let set = format!("rotor.speed=\"{op_rpm} rpm\"");
+    let base = [
+        "campbell", "--preset", "prdl", "--points", "400", "--set", &set,
+    ];
+    let v = json(&[&base[..], &["--json"]].concat());
+    let warnings = v["warnings"].as_array().unwrap();
+    assert_eq!(warnings.len(), 1, "{warnings:?}");
+    let w = warnings[0].as_str().unwrap();
+    let want = format!(
+        "mode 2 crosses 5/rev at {:.0} rpm, 8.0 % below the operating speed {op_rpm:.0} rpm (inside the ±10 % margin)",
+        exact * 30.0 / std::f64::consts::PI
+    );
+    assert_eq!(w, want);
+    let near: Vec<&serde_json::Value> = (v["crossings"].as_array().unwrap().iter())
+        .filter(|c| c["near_operating"] == true)
+        .collect();
+    assert_eq!(near.len(), 1);
+    let offset = near[0]["offset_percent"].as_f64().unwrap();
+    assert!((offset + 8.0).abs() < 1e-3, "{offset}");
+    let dir = tempfile::tempdir().unwrap();
+    let svg = dir.path().join("c.svg");
+    let (code, out, err) = rotorstate(&[&base[..], &["--svg", svg.to_str().unwrap()]].concat());
+    assert_eq!(code, 0, "{err}");
+    assert!(err.is_empty(), "{err}");
+    assert!(out.contains(&format!("warning: {want}\n")), "{out}");
+    let text = std::fs::read_to_string(&svg).unwrap();
+    assert!(text.contains("1 crossing within ±10 % of the operating speed"));
+    assert!(text.contains("mode 2 × 5/rev"));
+    let v = json(&[&base[..], &["--margin", "5", "--json"]].concat());
+    assert_eq!(v["warnings"].as_array().map(Vec::len), Some(0), "{v}");
+    let (code, _, err) = rotorstate(&[&base[..], &["--margin", "-1"]].concat());
+    assert_eq!(code, 1);
+    assert_eq!(
+        err.trim_end(),
+        "error: --margin = -1 must be a percentage of the operating speed, at least 0 and below 100"
     );
 }
 

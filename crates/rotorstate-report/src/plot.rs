@@ -73,6 +73,17 @@ impl Series {
     }
 }
 
+/// A text placed on a chart at a point in axis units (a line's label at its end, a note beside
+/// a marker); drawn with its left end at the point, raised a little, and not drawn when the
+/// point is outside the axes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Annotation {
+    /// The point, axis units.
+    pub at: (f64, f64),
+    /// The text.
+    pub text: String,
+}
+
 /// A line chart with labelled axes (the labels carry the units).
 #[derive(Debug, Clone, PartialEq)]
 pub struct LineChart {
@@ -92,6 +103,8 @@ pub struct LineChart {
     pub size: (u32, u32),
     /// Logarithmic x axis (frequency responses); points at `x ≤ 0` are not drawn.
     pub x_log: bool,
+    /// Texts on the plot.
+    pub annotations: Vec<Annotation>,
 }
 
 const PALETTE: [RGBColor; 8] = [
@@ -121,7 +134,17 @@ impl LineChart {
             y_range: None,
             size: (720, 420),
             x_log: false,
+            annotations: Vec::new(),
         }
+    }
+
+    /// Add a text at `at` (axis units).
+    pub fn annotate(mut self, at: (f64, f64), text: impl Into<String>) -> Self {
+        self.annotations.push(Annotation {
+            at,
+            text: text.into(),
+        });
+        self
     }
 
     /// The same chart with a logarithmic x axis.
@@ -462,6 +485,7 @@ impl Frame<'_> {
                 }
             }
         }
+        self.draw_annotations(&mut chart)?;
         if c.series.iter().any(|s| !s.label.is_empty()) {
             chart
                 .configure_series_labels()
@@ -473,6 +497,53 @@ impl Frame<'_> {
                 .draw()
                 .map_err(|e| draw_err(&e))?;
         }
+        Ok(())
+    }
+}
+
+impl Frame<'_> {
+    /// The chart's texts inside the axes: left-aligned at their point, or right-aligned when
+    /// the point is in the right fifth of the x range (so a label at a line's end stays inside).
+    fn draw_annotations<'a, DB, X>(
+        &self,
+        chart: &mut ChartContext<'a, DB, Cartesian2d<X, RangedCoordf64>>,
+    ) -> Result<(), PlotError>
+    where
+        DB: DrawingBackend + 'a,
+        X: Ranged<ValueType = f64> + ValueFormatter<f64>,
+    {
+        use plotters::style::text_anchor::{HPos, Pos, VPos};
+        let c = self.chart;
+        let k = self.k as i32;
+        let ((x0, x1), (y0, y1)) = (self.x, self.y);
+        let right = |x: f64| {
+            if c.x_log {
+                x.ln() > x1.ln() - 0.2 * (x1.ln() - x0.max(f64::MIN_POSITIVE).ln())
+            } else {
+                x > x1 - 0.2 * (x1 - x0)
+            }
+        };
+        let notes = c.annotations.iter().filter(|a| {
+            let (x, y) = a.at;
+            x >= x0 && x <= x1 && y >= y0 && y <= y1
+        });
+        chart
+            .draw_series(notes.map(|a| {
+                let (h, dx) = if right(a.at.0) {
+                    (HPos::Right, -3 * k)
+                } else {
+                    (HPos::Left, 3 * k)
+                };
+                let style = ("sans-serif", (11 * k) as f64)
+                    .into_font()
+                    .color(&RGBColor(60, 60, 60))
+                    .pos(Pos::new(h, VPos::Bottom));
+                EmptyElement::at(a.at) + Text::new(a.text.clone(), (dx, -2 * k), style)
+            }))
+            .map_err(|e| PlotError::Draw {
+                title: c.title.clone(),
+                reason: e.to_string(),
+            })?;
         Ok(())
     }
 }

@@ -3,8 +3,8 @@
 use std::path::PathBuf;
 
 use anyhow::{Context, Result};
-use rotorstate::blade::CampbellSpec;
-use rotorstate_report::campbell::campbell_svg;
+use rotorstate::blade::{CampbellSpec, DEFAULT_CROSSING_MARGIN};
+use rotorstate_report::campbell::{campbell_svg, Operating};
 use rotorstate_report::render::campbell as render;
 
 use rotorstate::config::units::rotor_speed;
@@ -25,7 +25,12 @@ pub struct Args {
     /// Highest n/rev line drawn and searched for crossings.
     #[arg(long, default_value_t = 8)]
     per_rev: u32,
-    /// Write the Campbell diagram as SVG.
+    /// Margin about the operating speed (rotor.speed), percent: a crossing of a mode with an
+    /// n/rev line within ±margin of it gives a warning (default 10, the common design rule).
+    #[arg(long, default_value_t = 100.0 * DEFAULT_CROSSING_MARGIN, allow_negative_numbers = true)]
+    margin: f64,
+    /// Write the Campbell diagram as SVG (rpm against Hz, n/rev lines labelled, crossings
+    /// marked, the operating speed and its margin drawn).
     #[arg(long)]
     svg: Option<PathBuf>,
     #[arg(long, help = JSON_HELP)]
@@ -44,6 +49,16 @@ pub fn run(args: Args) -> Result<()> {
         anyhow::bail!("--points = {} must be between 2 and 10000", args.points);
     }
     rotorstate::numerics::check_harmonics("--per-rev", args.per_rev as usize)?;
+    if !(args.margin >= 0.0 && args.margin < 100.0) {
+        anyhow::bail!(
+            "--margin = {} must be a percentage of the operating speed, at least 0 and below 100",
+            args.margin
+        );
+    }
+    let operating = Operating {
+        speed: setup.rotor.speed(),
+        margin: args.margin / 100.0,
+    };
     let spec = CampbellSpec {
         top,
         points: args.points,
@@ -53,11 +68,8 @@ pub fn run(args: Args) -> Result<()> {
         .run(&setup.blade)
         .context("computing the Campbell diagram")?;
     if let Some(path) = &args.svg {
-        write_text(
-            path,
-            &campbell_svg(&sweep, args.per_rev, setup.rotor.speed())?,
-        )?;
+        write_text(path, &campbell_svg(&sweep, args.per_rev, operating)?)?;
     }
-    let text = || render::text(&spec, &sweep) + &wrote(args.svg.as_deref());
-    print_either(args.json, || render::json(&sweep), text)
+    let text = || render::text(&spec, &sweep, operating) + &wrote(args.svg.as_deref());
+    print_either(args.json, || render::json(&sweep, operating), text)
 }

@@ -210,6 +210,31 @@ pub struct Crossing {
     pub speed: f64,
 }
 
+impl Crossing {
+    /// The frequency of the crossing, `ω = n Ω`, rad/s (on the `n/rev` line, so exact for the
+    /// interpolated speed).
+    pub fn frequency(&self) -> f64 {
+        self.per_rev as f64 * self.speed
+    }
+}
+
+/// The default margin about the operating speed inside which a crossing is a warning: ±10 %
+/// of the operating speed, the common rotorcraft design rule of keeping the blade frequencies
+/// clear of the `n/rev` lines over the normal range of rotor speed (docs/model.md §1.3).
+pub const DEFAULT_CROSSING_MARGIN: f64 = 0.10;
+
+/// A crossing that lies within the margin of the operating speed
+/// ([`CampbellSweep::near_operating`], docs/model.md §1.3).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NearCrossing {
+    /// The crossing.
+    pub crossing: Crossing,
+    /// The operating speed `Ω_op`, rad/s.
+    pub operating_speed: f64,
+    /// `(Ω_c − Ω_op)/Ω_op`, a fraction (negative: the crossing is below the operating speed).
+    pub offset: f64,
+}
+
 /// The frequencies of a [`CampbellSpec`] sweep and its crossings, mode by mode and `n` by `n`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CampbellSweep {
@@ -217,6 +242,38 @@ pub struct CampbellSweep {
     pub data: CampbellData,
     /// Crossings of the `1..=per_rev` lines at speeds above 0, ordered by mode then `n`.
     pub crossings: Vec<Crossing>,
+}
+
+impl CampbellSweep {
+    /// The crossings whose speed `Ω_c` lies within `margin` of the operating speed `Ω_op`:
+    /// `|Ω_c − Ω_op| ≤ margin · Ω_op` (`margin` a fraction, e.g. [`DEFAULT_CROSSING_MARGIN`]),
+    /// in the order of [`CampbellSweep::crossings`] (docs/model.md §1.3). A crossing is found only
+    /// inside the swept range, so a margin reaching above the sweep's top speed sees nothing
+    /// there.
+    ///
+    /// # Panics
+    /// If `operating_speed` is not finite and positive or `margin` is not finite and ≥ 0 (the
+    /// callers check their inputs).
+    #[track_caller]
+    pub fn near_operating(&self, operating_speed: f64, margin: f64) -> Vec<NearCrossing> {
+        assert!(
+            operating_speed.is_finite() && operating_speed > 0.0,
+            "operating speed {operating_speed} rad/s must be finite and positive"
+        );
+        assert!(
+            margin.is_finite() && margin >= 0.0,
+            "crossing margin {margin} must be finite and ≥ 0"
+        );
+        self.crossings
+            .iter()
+            .map(|&crossing| NearCrossing {
+                crossing,
+                operating_speed,
+                offset: (crossing.speed - operating_speed) / operating_speed,
+            })
+            .filter(|c| c.offset.abs() <= margin)
+            .collect()
+    }
 }
 
 impl CampbellSpec {
@@ -325,6 +382,79 @@ mod tests {
             Err(BladeError::BadSpeed { value }) if value < 0.0
         ));
     }
+    /// Campbell data built from the closed form `ω² = ω₀² + K Ω²` of a rotating blade
+    /// (docs/model.md §1.3), whose crossing with `n/rev` is `Ω* = ω₀/√(n² − K)`. Linear
+    /// interpolation of `g = ω − nΩ` over a step `h` errs by at most `h² max|g''|/8` in `g`,
+    /// hence by at most `h² max|g''| / (8 min|g'|)` in speed; with `g'' = K ω₀²/ω³ ≤ K/ω₀` and
+    /// `|g'| = n − KΩ/ω ≥ n − √K`, the bound is `h² K / (8 ω₀ (n − √K))`.
+    fn southwell_data(w0: f64, k: f64, h: f64, points: usize) -> CampbellData {
+        let speeds: Vec<f64> = (0..points).map(|i| h * i as f64).collect();
+        let f = speeds
+            .iter()
+            .map(|s| (w0 * w0 + k * s * s).sqrt())
+            .collect();
+        CampbellData {
+            mac: vec![vec![1.0; points]],
+            frequencies: vec![f],
+            speeds,
+        }
+    }
+
+    #[test]
+    fn interpolated_crossings_are_within_the_bound_of_the_closed_form() {
+        let (w0, k, h) = (20.0, 1.2, 2.0);
+        let data = southwell_data(w0, k, h, 31);
+        let mut errors = Vec::new();
+        for n in 2..=6u32 {
+            let nf = n as f64;
+            let exact = w0 / (nf * nf - k).sqrt();
+            let found = data.crossings(0, nf);
+            assert_eq!(found.len(), 1, "{n}/rev: {found:?}");
+            let bound = h * h * k / (8.0 * w0 * (nf - k.sqrt()));
+            let err = (found[0] - exact).abs();
+            assert!(err <= bound, "{n}/rev: error {err} above the bound {bound}");
+            errors.push(err);
+        }
+        // The grid is coarse enough that interpolation is not exact: the test sees the error.
+        assert!(errors.iter().any(|&e| e > 1e-4), "{errors:?}");
+        // Halving the step: the error stays within the bound, four times tighter.
+        let fine = southwell_data(w0, k, h / 2.0, 61).crossings(0, 3.0)[0];
+        let exact = w0 / (9.0 - k).sqrt();
+        let bound = (h / 2.0).powi(2) * k / (8.0 * w0 * (3.0 - k.sqrt()));
+        assert!((fine - exact).abs() <= bound, "{fine} against {exact}");
+    }
+
+    /// The crossing of 3/rev at `Ω* = ω₀/√(9 − K)` is reported against an operating speed set
+    /// 7.7 % above it, with the offset `(Ω* − Ω_op)/Ω_op` to the interpolation bound; outside
+    /// a 5 % margin it is not, and the 2/rev and 4/rev crossings are far from it.
+    #[test]
+    fn a_crossing_near_the_operating_speed_is_found_with_its_offset() {
+        let (w0, k, h) = (20.0, 1.2, 0.25);
+        let sweep = CampbellSweep {
+            crossings: (1..=6)
+                .flat_map(|n| {
+                    let data = southwell_data(w0, k, h, 121);
+                    let c = data.crossings(0, n as f64);
+                    c.into_iter().map(move |speed| Crossing {
+                        mode: 0,
+                        per_rev: n,
+                        speed,
+                    })
+                })
+                .collect(),
+            data: southwell_data(w0, k, h, 121),
+        };
+        let exact = w0 / (9.0 - k).sqrt();
+        let op = exact / (1.0 - 0.077);
+        let near = sweep.near_operating(op, DEFAULT_CROSSING_MARGIN);
+        assert_eq!(near.len(), 1, "{near:?}");
+        assert_eq!(near[0].crossing.per_rev, 3);
+        let bound = h * h * k / (8.0 * w0 * (3.0 - k.sqrt())) / op;
+        assert!((near[0].offset + 0.077).abs() <= bound, "{near:?}");
+        assert_relative_eq!(near[0].crossing.frequency(), 3.0 * near[0].crossing.speed);
+        assert!(sweep.near_operating(op, 0.05).is_empty());
+    }
+
     /// The sweep's crossing of the PRDL blade's mode 2 with 3/rev is the Southwell-form
     /// `Ω = ω_NR/√(9 − K)` (docs/model.md §1.3), and it starts at 0 and ends at `top`.
     #[test]

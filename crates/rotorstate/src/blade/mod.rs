@@ -11,7 +11,10 @@ mod modes;
 mod params;
 mod shape;
 
-pub use campbell::{campbell, CampbellData, CampbellSpec, CampbellSweep, Crossing};
+pub use campbell::{
+    campbell, CampbellData, CampbellSpec, CampbellSweep, Crossing, NearCrossing,
+    DEFAULT_CROSSING_MARGIN,
+};
 pub use design::{DesignNumbers, ThrustNumbers};
 pub use error::BladeError;
 pub use fem::FemModel;
