@@ -272,6 +272,12 @@ fn validation_numbers_and_plots() {
     assert!((v["largest_pole"].as_f64().unwrap() - r).abs() < 1e-8);
     let bode = std::fs::read_to_string(plots.join("frequency_response.svg")).unwrap();
     assert!(bode.contains("|G| (dB)") && bode.contains("arg G (deg)"));
+    // White-noise input: a coherence panel, no excited lines.
+    assert!(
+        bode.contains("Coherence γ² (Welch, 15 segments)"),
+        "coherence panel"
+    );
+    assert!(!bode.contains("excited lines"));
     let sim = std::fs::read_to_string(plots.join("simulation.svg")).unwrap();
     assert!(
         sim.contains("Whole record (20.0 s)"),
@@ -291,6 +297,123 @@ fn validation_numbers_and_plots() {
             std::fs::read_to_string(plots.join(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
         assert!(text.starts_with("<svg") && text.contains(title), "{name}");
     }
+}
+
+/// A multisine input on 4, 12 and 30 Hz (bins of the plots' Welch estimate: 4000 samples at
+/// 200 Hz give segments of 500, Δf = 0.4 Hz) through the ARX system of `write_data`: the Bode
+/// plot marks exactly those lines, in Hz (no azimuth column), above the coherence panel.
+#[test]
+fn identify_plots_mark_the_lines_of_a_multisine_input() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("ms.csv");
+    let (n, fs) = (4000, 200.0);
+    let tones = [(4.0, 1.0), (12.0, 0.7), (30.0, 0.5)];
+    let u: Vec<f64> = (0..n)
+        .map(|k| {
+            let t = k as f64 / fs;
+            (tones.iter().enumerate())
+                .map(|(m, (f, a))| a * (2.0 * std::f64::consts::PI * f * t + m as f64).cos())
+                .sum()
+        })
+        .collect();
+    let mut y = vec![0.0; n];
+    for t in 2..n {
+        y[t] = 1.5 * y[t - 1] - 0.7 * y[t - 2] + u[t - 1] + 0.5 * u[t - 2];
+    }
+    let mut text = String::from("time_s,u,y\n");
+    for k in 0..n {
+        text.push_str(&format!("{},{},{}\n", k as f64 / fs, u[k], y[k]));
+    }
+    std::fs::write(&csv, text).unwrap();
+    let plots = dir.path().join("plots");
+    let (code, _, err) = rotorstate(&[
+        "identify",
+        "arx",
+        "--input",
+        csv.to_str().unwrap(),
+        "--y",
+        "y",
+        "--u",
+        "u",
+        "--orders",
+        "2,2,1",
+        "--plots",
+        plots.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let bode = std::fs::read_to_string(plots.join("frequency_response.svg")).unwrap();
+    assert!(bode.contains("excited lines (input)") && bode.contains("Coherence γ²"));
+    for label in ["4.00 Hz", "12.00 Hz", "30.00 Hz"] {
+        assert!(bode.contains(label), "no mark {label}");
+    }
+    assert_eq!(bode.matches(" Hz\n</text>").count(), 3, "three marks");
+}
+
+/// `spectrum --out` writes the settings it was given, and the units, in the sidecar; `--plots`
+/// draws the PSD in dB with the n/rev marks of `--rotor-speed`.
+#[test]
+fn spectrum_writes_its_settings_beside_the_csv_and_a_plot() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("io.csv");
+    write_data(&csv);
+    let (out, plots) = (dir.path().join("psd.csv"), dir.path().join("plots"));
+    let (code, stdout, err) = rotorstate(&[
+        "spectrum",
+        "psd",
+        "--input",
+        csv.to_str().unwrap(),
+        "--x",
+        "sine",
+        "--nperseg",
+        "400",
+        "--overlap",
+        "100",
+        "--window",
+        "boxcar",
+        "--detrend",
+        "none",
+        "--scaling",
+        "spectrum",
+        "--out",
+        out.to_str().unwrap(),
+        "--plots",
+        plots.to_str().unwrap(),
+        "--rotor-speed",
+        "240 rpm",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(stdout.contains("psd.csv.json"), "{stdout}");
+    let side: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("psd.csv.json")).unwrap())
+            .unwrap();
+    let s = &side["rotorstate.spectrum"];
+    assert_eq!(
+        (
+            &s["window"],
+            &s["nperseg"],
+            &s["noverlap"],
+            &s["detrend"],
+            &s["scaling"]
+        ),
+        (
+            &"boxcar".into(),
+            &400.into(),
+            &100.into(),
+            &"none".into(),
+            &"spectrum".into()
+        )
+    );
+    // 4000 samples at 200 Hz (time_s): (4000 − 100)/300 = 13 segments, Δf = 0.5 Hz.
+    assert_eq!(s["sample_rate_hz"].as_f64(), Some(200.0));
+    assert_eq!(s["segments"], 13);
+    assert_eq!(s["frequency_resolution_hz"].as_f64(), Some(0.5));
+    assert_eq!(s["units"]["frequency_hz"], "Hz");
+    assert_eq!(s["units"]["psd"], "(unit(sine))^2");
+    assert_eq!(side["rows"], 201);
+    let svg = std::fs::read_to_string(plots.join("spectrum.svg")).unwrap();
+    assert!(svg.contains("PSD of sine") && svg.contains("dB re 1"));
+    // 4 Hz rotor, Nyquist 100 Hz: 24 harmonics drawn, 12 labelled (every second), 1/rev first.
+    assert!(svg.contains("1/rev") && svg.contains("24/rev") && !svg.contains("25/rev"));
 }
 
 /// A record with a 12 Hz sine `x`, a zero channel `z` and a channel `big` ~ 1e200, at 200 Hz.

@@ -10,7 +10,8 @@ use std::ops::Range;
 use num_complex::Complex64;
 use rotorstate::ident::{AzimuthSource, CorrelationTest, FittedModel, IdentReport, RotorAzimuth};
 use rotorstate::record::Record;
-use rotorstate::spectral::{steady_revolutions, WelchSpec};
+use rotorstate::spectral::{excited_lines, steady_revolutions, WelchSpec};
+use std::f64::consts::TAU;
 
 use crate::plot::{stacked_svg, LineChart, PlotError, Series};
 
@@ -158,6 +159,66 @@ pub fn bode_charts(model: &Bode, estimate: Option<(&Bode, &str)>) -> [LineChart;
     mag.size = (720, 360);
     phase.size = (720, 300);
     [mag, phase]
+}
+
+/// The magnitude-squared coherence `γ² = |G_uy|²/(G_uu G_yy)` (docs/model.md §7.1) over a
+/// logarithmic frequency axis (Hz), on 0..1: the panel below a Bode diagram, saying where the
+/// H1 estimate can be trusted (near 1) and where noise or nonlinearity dominate (near 0).
+pub fn coherence_chart(frequencies_hz: &[f64], coherence: &[f64], segments: usize) -> LineChart {
+    let mut chart = LineChart::new(
+        format!("Coherence γ² (Welch, {segments} segments)"),
+        "frequency (Hz)",
+        "γ²",
+    )
+    .log_x()
+    .with(Series::line(
+        "γ² = |G_uy|²/(G_uu G_yy)",
+        pairs(frequencies_hz, coherence),
+    ));
+    chart.y_range = Some((0.0, 1.05));
+    chart.size = (720, 240);
+    chart
+}
+
+/// Mark the excited lines `lines_hz` (Hz) of a multisine input on every chart of a figure as
+/// dashed vertical lines, labelled on the first chart in Hz, or per rev when the rotor speed
+/// `rotor_speed` (rad/s) is known (docs/model.md §7.1). The y extent of each mark is the
+/// chart's fixed range, or that of its data lines.
+pub fn mark_lines(charts: &mut [LineChart], lines_hz: &[f64], rotor_speed: Option<f64>) {
+    for (k, chart) in charts.iter_mut().enumerate() {
+        let ys = chart
+            .series
+            .iter()
+            .flat_map(|s| s.points.iter().map(|p| p.1));
+        let (lo, hi) = chart.y_range.unwrap_or_else(|| {
+            ys.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), y| {
+                (lo.min(y), hi.max(y))
+            })
+        });
+        if !(lo.is_finite() && hi.is_finite()) {
+            continue;
+        }
+        for (i, &f) in lines_hz.iter().enumerate() {
+            let label = if k == 0 && i == 0 {
+                "excited lines (input)"
+            } else {
+                ""
+            };
+            chart
+                .series
+                .push(Series::reference(label, vec![(f, lo), (f, hi)]));
+            if k == 0 {
+                let text = match rotor_speed {
+                    Some(w) => format!("{}/rev", crate::render::format::num(f * TAU / w, 2)),
+                    None => format!("{} Hz", crate::render::format::num(f, 2)),
+                };
+                chart.annotations.push(crate::plot::Annotation {
+                    at: (f, lo + 0.04 * (hi - lo)),
+                    text,
+                });
+            }
+        }
+    }
 }
 
 /// The samples of a readable window of a record of `n` samples every `ts` s: four whole
@@ -327,13 +388,22 @@ pub fn identification_plots(
     let f = log_frequencies(lo, nyquist, 400);
     let model_bode = Bode::of(&f, &model.frequency_response(0, &f));
     let h1 = Bode::of(&spectra.frequencies, &spectra.h1());
-    out.push((
-        "frequency_response.svg".into(),
-        stacked_svg(&bode_charts(
-            &model_bode,
-            Some((&h1, "H1 = G_uy/G_uu (Welch)")),
-        ))?,
-    ));
+    let mut charts = bode_charts(&model_bode, Some((&h1, "H1 = G_uy/G_uu (Welch)"))).to_vec();
+    // A single segment's coherence is 1 whatever the data: drawn only from two segments on.
+    if spectra.segments >= 2 {
+        let coherence = spectra.coherence();
+        charts.push(coherence_chart(
+            &spectra.frequencies,
+            &coherence,
+            spectra.segments,
+        ));
+    }
+    let rotor_speed = (report.rotor.map(|r| r.speed_rad_s))
+        .or(psi.as_ref().map(|p| p.mean_speed))
+        .filter(|w| w.is_finite() && *w > 0.0);
+    let lines = excited_lines(&spectra.frequencies, &spectra.guu);
+    mark_lines(&mut charts, &lines, rotor_speed);
+    out.push(("frequency_response.svg".into(), stacked_svg(&charts)?));
     Ok(out)
 }
 
@@ -406,6 +476,40 @@ mod tests {
             assert!((w[1] - w[0]).abs() < 90.0, "{w:?}");
         }
         assert!(b.phase_deg[499] < -180.0);
+    }
+
+    /// Excited lines at 4 and 12 Hz on a 4 Hz rotor are labelled 1.00/rev and 3.00/rev on the
+    /// first chart (Hz without a rotor speed) and drawn on every chart across its y extent; the
+    /// coherence panel is fixed to 0..1.05 and draws the given values.
+    #[test]
+    fn excited_lines_are_marked_per_rev_or_in_hz_and_the_coherence_is_on_0_to_1() {
+        let f = [1.0, 2.0, 4.0, 8.0, 12.0];
+        let coherence = [0.2, 0.5, 0.99, 0.4, 0.98];
+        let model = Bode::of(&f, &[Complex64::new(1.0, 1.0); 5]);
+        let mut charts = bode_charts(&model, None).to_vec();
+        charts.push(coherence_chart(&f, &coherence, 7));
+        assert_eq!(charts[2].y_range, Some((0.0, 1.05)));
+        assert_eq!(charts[2].series[0].points[2], (4.0, 0.99));
+        assert!(charts[2].title.contains("7 segments"));
+        mark_lines(&mut charts, &[4.0, 12.0], Some(2.0 * PI * 4.0));
+        let texts: Vec<&str> = charts[0]
+            .annotations
+            .iter()
+            .map(|a| a.text.as_str())
+            .collect();
+        assert_eq!(texts, ["1.00/rev", "3.00/rev"]);
+        for c in &charts {
+            let marks: Vec<&Series> = c.series.iter().filter(|s| s.reference).collect();
+            assert_eq!(marks.len(), 2, "{}", c.title);
+            assert_eq!(marks[1].points[0].0, 12.0);
+        }
+        assert_eq!(charts[2].series[1].points, vec![(4.0, 0.0), (4.0, 1.05)]);
+        let mut plain = bode_charts(&model, None).to_vec();
+        mark_lines(&mut plain, &[12.0], None);
+        assert_eq!(plain[0].annotations[0].text, "12.00 Hz");
+        let svg = stacked_svg(&charts).unwrap();
+        assert!(svg.contains("excited lines (input)") && svg.contains("3.00/rev"));
+        assert!(svg.contains("Coherence γ²"));
     }
 
     #[test]

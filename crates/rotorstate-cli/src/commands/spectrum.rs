@@ -8,7 +8,7 @@ use rotorstate::spectral::{Detrend, Quantity, Scaling, WelchSpec, Window};
 use rotorstate_report::render::spectrum::{self as render, named_error, Spectrum};
 
 use super::data::InputArgs;
-use crate::common::{print_either, write_text, JSON_HELP};
+use crate::common::{print_either, JSON_HELP};
 
 /// Arguments of `rotorstate spectrum`.
 #[derive(clap::Args, Debug)]
@@ -41,9 +41,20 @@ pub struct Args {
     /// Remove each segment's mean (constant) or not (none).
     #[arg(long, default_value = "constant")]
     detrend: Detrend,
-    /// Write the spectrum as CSV (frequency_hz and one column per quantity).
+    /// Write the spectrum as CSV (frequency_hz and one column per quantity), with the settings
+    /// (window, segment length, overlap, sample rate, detrend, scaling, units of each column) in
+    /// the sidecar FILE.csv.json.
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Write the plot spectrum.svg into this folder: a PSD or |CSD| in dB over Hz with the n/rev
+    /// harmonics marked when the rotor speed is known; an FRF as Bode (H1, H2) over the
+    /// coherence; a coherence on 0..1.
+    #[arg(long)]
+    plots: Option<PathBuf>,
+    /// Rotor speed (`8 Hz`, `480 rpm`, or rad/s) for the n/rev marks of the plot (default: the
+    /// mean speed of the input's azimuth_rad column, when it has one).
+    #[arg(long)]
+    rotor_speed: Option<String>,
     #[arg(long, help = JSON_HELP)]
     json: bool,
 }
@@ -51,6 +62,9 @@ pub struct Args {
 /// Run the subcommand.
 pub fn run(args: Args) -> Result<()> {
     crate::common::guard_outputs(&[Some(&args.input.input)], &[args.out.as_deref()])?;
+    let rotor_speed = (args.rotor_speed.as_deref())
+        .map(|s| rotorstate::config::units::rotor_speed(s, "--rotor-speed"))
+        .transpose()?;
     let input = args.input.load()?;
     let column = |name| rotorstate_io::record::column(&input.record, &input.source, name);
     let x = column(&args.x)?;
@@ -78,6 +92,11 @@ pub fn run(args: Args) -> Result<()> {
     let mut plan = spec.plan_for(x.len()).map_err(named)?;
     let columns = plan.quantity(args.what, x, y).map_err(named)?;
     let (f, segments) = (plan.frequencies(), plan.segments(x.len()));
+    let unit = |name: Option<&str>| {
+        (input.record.series().iter())
+            .find(|s| Some(s.name.as_str()) == name)
+            .map_or("", |s| s.unit.as_str())
+    };
     let (x, y, what, file) = (&args.x[..], args.y.as_deref(), args.what, &args.input.input);
     let s = Spectrum {
         what,
@@ -85,16 +104,29 @@ pub fn run(args: Args) -> Result<()> {
         y,
         file,
         spec: &spec,
+        noverlap: plan.noverlap(),
+        units: (unit(Some(x)), unit(y)),
         segments,
         f: &f,
         columns: &columns,
     };
     if let Some(path) = &args.out {
-        write_text(path, &render::csv(&s))?;
+        rotorstate_io::record::write_record(path, &render::record(&s))?;
+    }
+    if let Some(dir) = &args.plots {
+        // The azimuth column's mean speed when no --rotor-speed is given (none: no n/rev marks).
+        let from_azimuth = || {
+            let source = rotorstate::ident::AzimuthSource::default();
+            (rotorstate::ident::RotorAzimuth::from_record(&input.record, &source, input.ts).ok())
+                .map(|a| a.mean_speed)
+        };
+        let speed = rotor_speed.or_else(from_azimuth);
+        let svg = render::svg(&s, speed)?;
+        rotorstate_io::atomic::write_text_files(dir, [("spectrum.svg", svg)])?;
     }
     print_either(
         args.json,
         || render::json(&s),
-        || render::text(&s, args.out.as_deref()),
+        || render::text(&s, args.out.as_deref(), args.plots.as_deref()),
     )
 }

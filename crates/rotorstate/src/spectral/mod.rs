@@ -19,7 +19,7 @@ pub use azimuth::{
     steady_revolutions, unwrap_azimuth, AzimuthResampled, AzimuthTrack, SampledAzimuth,
 };
 pub use error::SpectralError;
-pub use quantity::{peaks, Quantity, SpectrumColumn};
+pub use quantity::{excited_lines, peaks, Quantity, SpectrumColumn};
 pub(crate) use resample::lagrange3;
 pub use resample::{
     ResampleReport, ResampleSpec, Resampled, DEFAULT_CUTOFF_FRACTION, DEFAULT_ORDER, MAX_ORDER,

@@ -27,6 +27,26 @@ impl FromStr for Window {
     }
 }
 
+impl Detrend {
+    /// The name [`FromStr`] reads: `constant` or `none`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Detrend::Constant => "constant",
+            Detrend::None => "none",
+        }
+    }
+}
+
+impl Scaling {
+    /// The name [`FromStr`] reads: `density` or `spectrum`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Scaling::Density => "density",
+            Scaling::Spectrum => "spectrum",
+        }
+    }
+}
+
 /// `constant` (subtract the segment mean) or `none`.
 impl FromStr for Detrend {
     type Err = ConfigError;
@@ -116,5 +136,11 @@ mod tests {
         }
         assert_eq!(Window::Exponential { tau: 2.0 }.name(), "exponential");
         assert_eq!(Window::Force { width: 3 }.name(), "force");
+        for d in [Detrend::Constant, Detrend::None] {
+            assert_eq!(parse(d.name()), Ok(d));
+        }
+        for s in [Scaling::Density, Scaling::Spectrum] {
+            assert_eq!(parse(s.name()), Ok(s));
+        }
     }
 }

@@ -83,11 +83,95 @@ pub fn peaks(values: &[f64]) -> Vec<usize> {
     out
 }
 
+/// Half-width, in bins, of the band around a line that counts as the line's power: the Hann
+/// window's main lobe is ±2 bins.
+const LINE_HALF_WIDTH: usize = 2;
+
+/// The lines an input's energy sits on — the excited frequencies of a multisine
+/// (docs/model.md §7.1): the local maxima of the input auto-spectrum `guu` at least 20 dB
+/// (a factor 100) above its median over the bins above DC, returned as their bin frequencies
+/// (Hz, from `frequencies`, so to within half a bin `Δf/2`), increasing — provided those lines
+/// with `±2` bins around each hold at least 90 % of the power above DC. A broadband input (noise,
+/// PRBS, a chirp) leaves most of its power outside any lines, and gives none.
+///
+/// # Panics
+/// If `frequencies` and `guu` differ in length.
+#[track_caller]
+pub fn excited_lines(frequencies: &[f64], guu: &[f64]) -> Vec<f64> {
+    assert_eq!(frequencies.len(), guu.len(), "a frequency per bin");
+    if guu.len() < 4 {
+        return Vec::new();
+    }
+    let mut sorted: Vec<f64> = guu[1..].to_vec();
+    sorted.sort_by(f64::total_cmp);
+    let median = sorted[sorted.len() / 2];
+    let mut lines: Vec<usize> = peaks(guu)
+        .into_iter()
+        .filter(|&i| guu[i] >= 100.0 * median && guu[i] > 0.0)
+        .collect();
+    lines.sort_unstable();
+    let mut in_lines = vec![false; guu.len()];
+    for &i in &lines {
+        let lo = i.saturating_sub(LINE_HALF_WIDTH).max(1);
+        let hi = (i + LINE_HALF_WIDTH).min(guu.len() - 1);
+        in_lines[lo..=hi].iter_mut().for_each(|b| *b = true);
+    }
+    let total: f64 = guu[1..].iter().sum();
+    let held: f64 = (1..guu.len())
+        .filter(|&i| in_lines[i])
+        .map(|i| guu[i])
+        .sum();
+    if lines.is_empty() || !(held >= 0.9 * total) {
+        return Vec::new();
+    }
+    lines.into_iter().map(|i| frequencies[i]).collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::spectral::WelchSpec;
     use approx::assert_relative_eq;
+
+    /// A multisine on 3, 7.5 and 12.25 Hz (bins of Δf = 0.25 Hz, each cosine of its own
+    /// amplitude) over white noise 40 dB below it: the excited lines are those three
+    /// frequencies; the noise alone, and a chirp, have none.
+    #[test]
+    fn the_lines_of_a_multisine_are_its_frequencies_and_broadband_input_has_none() {
+        let fs = 64.0;
+        let n = 16384;
+        let mut rng = 0x2545_f491_4f6c_dd1du64;
+        let mut noise = || {
+            // xorshift64*: uniform in (−0.5, 0.5), deterministic.
+            rng ^= rng >> 12;
+            rng ^= rng << 25;
+            rng ^= rng >> 27;
+            (rng.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let tones = [(3.0, 1.0), (7.5, 0.6), (12.25, 0.8)];
+        let u: Vec<f64> = (0..n)
+            .map(|k| {
+                let t = k as f64 / fs;
+                let s: f64 = (tones.iter().enumerate())
+                    .map(|(m, (f, a))| a * (2.0 * std::f64::consts::PI * f * t + m as f64).cos())
+                    .sum();
+                s + 0.01 * noise()
+            })
+            .collect();
+        let mut plan = WelchSpec::new(fs, 256).plan().unwrap();
+        let f = plan.frequencies();
+        let lines = excited_lines(&f, &plan.psd(&u).unwrap());
+        assert_eq!(lines, vec![3.0, 7.5, 12.25]);
+        let white: Vec<f64> = (0..n).map(|_| noise()).collect();
+        assert!(excited_lines(&f, &plan.psd(&white).unwrap()).is_empty());
+        let chirp: Vec<f64> = (0..n)
+            .map(|k| {
+                let t = k as f64 / fs;
+                (2.0 * std::f64::consts::PI * (0.5 + 0.05 * t) * t).sin()
+            })
+            .collect();
+        assert!(excited_lines(&f, &plan.psd(&chirp).unwrap()).is_empty());
+    }
 
     /// A plateau counts once, at its first sample; the ends never count.
     #[test]

@@ -246,6 +246,11 @@ impl WelchPlan {
             .collect()
     }
 
+    /// The overlap in samples: the specification's, or `nperseg / 2` when it gives none.
+    pub fn noverlap(&self) -> usize {
+        self.noverlap
+    }
+
     /// Number of segments for a record of `len` samples.
     pub fn segments(&self, len: usize) -> usize {
         let step = self.spec.nperseg - self.noverlap;
