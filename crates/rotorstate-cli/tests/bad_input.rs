@@ -165,6 +165,18 @@ fn controls() -> Vec<Case> {
             ok(any()),
         ),
         case(
+            "spectrum-psd-plots",
+            "spectrum psd --input sim.csv --x b1_q1 --nperseg 256 --out psd.csv --plots p",
+            sim_csv(),
+            ok(stdout_has("p/spectrum.svg")),
+        ),
+        case(
+            "spectrum-frf-plots",
+            "spectrum frf --input io.csv --x u --y y --nperseg 256 --plots p --rotor-speed '4 Hz'",
+            vec![cp("io.csv")],
+            ok(stdout_has("p/spectrum.svg")),
+        ),
+        case(
             "resample",
             "resample --input io.csv --rate 50 --out r.csv",
             vec![cp("io.csv")],
@@ -1702,6 +1714,13 @@ fn numeric_options() -> Vec<Case> {
         numeric(&mut v, base, none, "--omega", SPEEDS);
     }
     numeric(&mut v, "campbell --points 20", none, "--omega-max", SPEEDS);
+    numeric(
+        &mut v,
+        "spectrum psd --input io.csv --x u --nperseg 256 --plots p",
+        io,
+        "--rotor-speed",
+        SPEEDS,
+    );
     numeric(
         &mut v,
         "sensors",
