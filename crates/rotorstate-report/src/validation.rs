@@ -501,7 +501,7 @@ mod tests {
         for c in &charts {
             let marks: Vec<&Series> = c.series.iter().filter(|s| s.reference).collect();
             assert_eq!(marks.len(), 2, "{}", c.title);
-            assert_eq!(marks[1].points[0].0, 12.0);
+            assert_eq!(marks[1].points[0].0.to_bits(), 12f64.to_bits());
         }
         assert_eq!(charts[2].series[1].points, vec![(4.0, 0.0), (4.0, 1.05)]);
         let mut plain = bode_charts(&model, None).to_vec();

@@ -391,7 +391,7 @@ mod tests {
                 m
             }
         });
-        assert_eq!(peak.0, 8.0);
+        assert_eq!(peak.0.to_bits(), 8f64.to_bits());
         assert!((peak.1 - 2f64.log10() * 10.0).abs() < 1e-9, "{peak:?}");
         let marks: Vec<f64> = (chart.series.iter().filter(|l| l.reference))
             .map(|l| l.points[0].0)
