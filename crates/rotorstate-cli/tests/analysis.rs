@@ -347,6 +347,29 @@ fn identify_plots_mark_the_lines_of_a_multisine_input() {
         assert!(bode.contains(label), "no mark {label}");
     }
     assert_eq!(bode.matches(" Hz\n</text>").count(), 3, "three marks");
+    // With a 4 Hz rotor the same lines are 1, 3 and 7.5 per rev.
+    let base = [
+        "identify",
+        "arx",
+        "--input",
+        csv.to_str().unwrap(),
+        "--y",
+        "y",
+        "--u",
+        "u",
+        "--orders",
+        "2,2,1",
+        "--plots",
+        plots.to_str().unwrap(),
+        "--rotor-speed",
+        "4 Hz",
+    ];
+    let (code, _, err) = rotorstate(&base);
+    assert_eq!(code, 0, "{err}");
+    let bode = std::fs::read_to_string(plots.join("frequency_response.svg")).unwrap();
+    for label in ["1.00/rev", "3.00/rev", "7.50/rev"] {
+        assert!(bode.contains(label), "no mark {label}");
+    }
 }
 
 /// `spectrum --out` writes the settings it was given, and the units, in the sidecar; `--plots`

@@ -312,7 +312,9 @@ pub fn simulation_charts(
 
 /// Every validation plot of an identified model as `(file name, SVG text)`: residual
 /// autocorrelation and residual–input cross-correlations, simulation (window and whole-record
-/// statistics), poles and zeros, and the Bode diagram against the Welch H1 estimate — for
+/// statistics), poles and zeros, and the Bode diagram against the Welch H1 estimate above the
+/// coherence, the excited lines of a multisine input marked ([`mark_lines`]; per rev at
+/// `rotor_speed` rad/s when given, else at the report's or the record's azimuth speed) — for
 /// the polynomial models; the simulation for PARX; nothing for the periodic coefficients.
 ///
 /// # Errors
@@ -321,6 +323,7 @@ pub fn simulation_charts(
 pub fn identification_plots(
     report: &IdentReport,
     record: &Record,
+    rotor_speed: Option<f64>,
 ) -> Result<Vec<(String, String)>, PlotError> {
     let data_err = |reason: String| PlotError::Data {
         title: "identification plots".into(),
@@ -398,7 +401,7 @@ pub fn identification_plots(
             spectra.segments,
         ));
     }
-    let rotor_speed = (report.rotor.map(|r| r.speed_rad_s))
+    let rotor_speed = (rotor_speed.or(report.rotor.map(|r| r.speed_rad_s)))
         .or(psi.as_ref().map(|p| p.mean_speed))
         .filter(|w| w.is_finite() && *w > 0.0);
     let lines = excited_lines(&spectra.frequencies, &spectra.guu);

@@ -169,7 +169,11 @@ fn fit_and_print(
         eprintln!("warning: {w}");
     }
     if let Some(dir) = plots {
-        let svgs = rotorstate_report::validation::identification_plots(&report, &record)?;
+        let svgs = rotorstate_report::validation::identification_plots(
+            &report,
+            &record,
+            rotor_speed_rad_s,
+        )?;
         rotorstate_io::atomic::write_text_files(dir, svgs)?;
     }
     print_either(
