@@ -30,6 +30,13 @@ fn rpm(w: f64) -> f64 {
 /// operating speed as a labelled vertical line with its margin dashed either side, the
 /// crossings inside the margin marked apart and named on the plot, and the title saying how
 /// many there are. The frequency axis stops a little above the highest mode.
+///
+/// # Errors
+/// None as the code stands (the `Result` is kept for charts that cannot be drawn).
+///
+/// # Panics
+/// If `operating` has a speed that is not finite and positive or a negative or non-finite
+/// margin ([`CampbellSweep::near_operating`]).
 pub fn campbell_chart(
     sweep: &CampbellSweep,
     title: &str,
@@ -69,18 +76,7 @@ pub fn campbell_chart(
         speeds.first().copied().unwrap_or(0.0),
         speeds.last().copied().unwrap_or(1.0),
     );
-    for n in 1..=n_max {
-        // f = n Ω: in Hz against rpm, f = n · rpm / 60.
-        let line = |s: f64| n as f64 * s / 60.0;
-        chart = chart.with(Series::reference("", vec![(s0, line(s0)), (s1, line(s1))]));
-        // The label where the line leaves the plot: its right end, or just below the top.
-        let end = if line(s1) <= 0.97 * top {
-            (s1, line(s1))
-        } else {
-            (60.0 * 0.97 * top / n as f64, 0.97 * top)
-        };
-        chart = chart.annotate(end, format!("{n}/rev"));
-    }
+    chart = per_rev_lines(chart, n_max, (s0, s1), top);
     let is_near = |c: &rotorstate::blade::Crossing| near.iter().any(|m| m.crossing == *c);
     let marks = |near: bool| -> Vec<(f64, f64)> {
         (sweep.crossings.iter())
@@ -125,6 +121,23 @@ pub fn campbell_chart(
     chart.y_range = Some((0.0, top));
     chart.x_range = Some((s0, s1.max(s0 + 1e-9)));
     Ok(chart)
+}
+
+/// The `1/rev … n_max/rev` lines dashed over the speeds `s0..s1` (rpm), each labelled where it
+/// leaves a plot `top` Hz high: at its right end, or just below the top.
+fn per_rev_lines(mut chart: LineChart, n_max: u32, (s0, s1): (f64, f64), top: f64) -> LineChart {
+    for n in 1..=n_max {
+        // f = n Ω: in Hz against rpm, f = n · rpm / 60.
+        let line = |s: f64| n as f64 * s / 60.0;
+        chart = chart.with(Series::reference("", vec![(s0, line(s0)), (s1, line(s1))]));
+        let end = if line(s1) <= 0.97 * top {
+            (s1, line(s1))
+        } else {
+            (60.0 * 0.97 * top / n as f64, 0.97 * top)
+        };
+        chart = chart.annotate(end, format!("{n}/rev"));
+    }
+    chart
 }
 
 /// The Campbell diagram of `sweep` as SVG, titled `Campbell diagram`, with its `1..=per_rev`

@@ -248,12 +248,14 @@ fn level_chart(
     chart
 }
 
-/// The `--json` output: `what`, `sample_rate_hz`, `nperseg`, `frequency_hz` and the columns.
+/// The `--json` output: `what`, `sample_rate_hz`, `nperseg`, `settings` (as in the CSV's
+/// sidecar, [`settings`]), `frequency_hz` and the columns.
 pub fn json(s: &Spectrum<'_>) -> Value {
     let mut out = json!({
         "what": name(s.what),
         "sample_rate_hz": s.spec.fs,
         "nperseg": s.spec.nperseg,
+        "settings": settings(s),
         "frequency_hz": s.f,
     });
     for c in s.columns {
