@@ -92,24 +92,35 @@ pub struct Bode {
 }
 
 impl Bode {
-    /// The Bode data of a response `g` at `frequencies_hz` (same length; the shorter wins).
+    /// The Bode data of a response `g` at `frequencies_hz` (same length; the shorter wins). A
+    /// value that is not finite (an estimate undefined at a bin) gives NaN magnitude and phase
+    /// there, and the unwrapping carries on from the last finite phase.
     pub fn of(frequencies_hz: &[f64], g: &[Complex64]) -> Bode {
         let mut phase_deg: Vec<f64> = Vec::with_capacity(g.len());
+        let mut last: Option<f64> = None;
         for h in g {
             let p = h.arg().to_degrees();
-            let p = match phase_deg.last() {
-                Some(&prev) => p + 360.0 * ((prev - p) / 360.0).round(),
+            let p = match last {
+                Some(prev) => p + 360.0 * ((prev - p) / 360.0).round(),
                 None => p,
             };
+            if p.is_finite() {
+                last = Some(p);
+            }
             phase_deg.push(p);
         }
         let n = frequencies_hz.len().min(g.len());
+        let db = |h: &Complex64| {
+            let m = h.norm();
+            if m.is_nan() {
+                f64::NAN
+            } else {
+                20.0 * m.max(1e-300).log10()
+            }
+        };
         Bode {
             frequencies_hz: frequencies_hz[..n].to_vec(),
-            magnitude_db: g[..n]
-                .iter()
-                .map(|h| 20.0 * h.norm().max(1e-300).log10())
-                .collect(),
+            magnitude_db: g[..n].iter().map(db).collect(),
             phase_deg: phase_deg[..n].to_vec(),
         }
     }
@@ -123,10 +134,12 @@ impl Bode {
     }
 }
 
+/// The points `(f, v)` at positive frequencies with a finite value: a bin where an estimate is
+/// undefined (an FRF or coherence where the input has no power: 0/0) is left out of the line.
 fn pairs(x: &[f64], y: &[f64]) -> Vec<(f64, f64)> {
     x.iter()
         .zip(y)
-        .filter(|(f, _)| **f > 0.0)
+        .filter(|(f, v)| **f > 0.0 && f.is_finite() && v.is_finite())
         .map(|(&a, &b)| (a, b))
         .collect()
 }
@@ -513,6 +526,32 @@ mod tests {
         let svg = stacked_svg(&charts).unwrap();
         assert!(svg.contains("excited lines (input)") && svg.contains("3.00/rev"));
         assert!(svg.contains("Coherence γ²"));
+    }
+
+    /// An FRF with undefined bins (NaN where the input has no power) is drawn without them,
+    /// rather than refused.
+    #[test]
+    fn bins_that_are_not_finite_are_left_out_of_the_bode_lines() {
+        let f = [0.0, 1.0, 2.0, 3.0];
+        let g = [
+            Complex64::new(1.0, 0.0),
+            Complex64::new(f64::NAN, f64::NAN),
+            Complex64::new(2.0, 0.0),
+            Complex64::new(1.0, 1.0),
+        ];
+        let bode = Bode::of(&f, &g);
+        // The phase after the undefined bin is unwrapped from the last finite one: 45°.
+        assert!(
+            (bode.phase_deg[3] - 45.0).abs() < 1e-12,
+            "{:?}",
+            bode.phase_deg
+        );
+        let [mag, phase] = bode_charts(&bode, None);
+        assert_eq!(mag.series[0].points.len(), 2);
+        assert_eq!(phase.series[0].points.len(), 2);
+        let coherence = coherence_chart(&f, &[1.0, f64::NAN, 0.5, 0.2], 3);
+        assert_eq!(coherence.series[0].points.len(), 2);
+        assert!(stacked_svg(&[mag, phase, coherence]).is_ok());
     }
 
     #[test]
