@@ -165,6 +165,18 @@ fn controls() -> Vec<Case> {
             ok(any()),
         ),
         case(
+            "spectrum-psd-plots",
+            "spectrum psd --input sim.csv --x b1_q1 --nperseg 256 --out psd.csv --plots p",
+            sim_csv(),
+            ok(stdout_has("p/spectrum.svg")),
+        ),
+        case(
+            "spectrum-frf-plots",
+            "spectrum frf --input io.csv --x u --y y --nperseg 256 --plots p --rotor-speed '4 Hz'",
+            vec![cp("io.csv")],
+            ok(stdout_has("p/spectrum.svg")),
+        ),
+        case(
             "resample",
             "resample --input io.csv --rate 50 --out r.csv",
             vec![cp("io.csv")],
@@ -1704,6 +1716,13 @@ fn numeric_options() -> Vec<Case> {
     numeric(&mut v, "campbell --points 20", none, "--omega-max", SPEEDS);
     numeric(
         &mut v,
+        "spectrum psd --input io.csv --x u --nperseg 256 --plots p",
+        io,
+        "--rotor-speed",
+        SPEEDS,
+    );
+    numeric(
+        &mut v,
         "sensors",
         none,
         "--at",
@@ -2022,6 +2041,13 @@ fn counts() -> Vec<Case> {
         &["0", huge, "4294967295"],
     );
     numeric(&mut v, "campbell", none, "--points", &["0", "1", huge]);
+    numeric(
+        &mut v,
+        "campbell --points 20",
+        none,
+        "--margin",
+        &["-1", "100", "nan", "inf"],
+    );
     numeric(&mut v, est, sim_csv, "--modes", &["0", "99"]);
     numeric(&mut v, est, sim_csv, "--use-sensors", &["0", "99"]);
     numeric(&mut v, est, sim_csv, "--harmonics", &["0", huge]);
