@@ -8,7 +8,7 @@ use std::path::Path;
 
 use rotorstate::config::ConfigError;
 use rotorstate::daq::{
-    code_to_volts, mostly_lost, ChannelMap, ChannelMask, ChannelsError, ChannelsReport,
+    mostly_lost, word_to_volts, ChannelMap, ChannelMask, ChannelsError, ChannelsReport,
     ChannelsRun, ChannelsSink, ChannelsSpec, ChannelsWarning, DaqError, DecodeReport, Frame,
     FrameFeed, FrameFormat, FrameFormatConfig, FrameSink, SyncSettings, SyncSummary,
 };
@@ -181,6 +181,8 @@ pub const METADATA_SPANS: usize = 10_000;
 struct RowSink {
     rows: Vec<f64>,
     frame_rate: f64,
+    /// The format's word width, bits (the volts of a code depend on it).
+    word_bits: u32,
     writer: RecordWriter,
 }
 
@@ -189,10 +191,15 @@ impl FrameSink for RowSink {
         let index = frame.index as f64;
         self.rows.push(index / self.frame_rate);
         self.rows.push(index);
+        let bits = self.word_bits;
         self.rows
-            .extend(frame.data().iter().map(|&code| code_to_volts(code as u16)));
+            .extend(frame.data().iter().map(|&code| word_to_volts(code, bits)));
     }
 }
+
+/// The widest word whose volts (`5·2^(1−b)` times an integer of at most `5·2^(b−1)`) are all
+/// exact in `FLOAT` (24-bit significand); wider words are written as `DOUBLE`.
+const FLOAT_EXACT_BITS: u32 = 22;
 
 /// Where the frames go: nowhere (summary only), rows for a `RecordWriter`, or the Parquet
 /// frame writer (codes bit-packed as they arrive, docs/model.md §11.1).
@@ -228,13 +235,20 @@ impl DecodeSink {
             return Ok(DecodeSink::Frames(Box::new(w)));
         }
         let columns = decoded_frame_columns(format.data_words());
-        // Volts of codes are multiples of 10/1024 V, exact in `FLOAT` (the writer checks):
-        // half the bytes of `DOUBLE`, read back as the same `f64`.
+        // Volts of codes are multiples of 10/2^bits V, exact in `FLOAT` up to
+        // FLOAT_EXACT_BITS (the writer checks): half the bytes of `DOUBLE`, read back as the
+        // same `f64`.
         let mut types = vec![ColumnType::Double, ColumnType::Int64];
-        types.resize(columns.len(), ColumnType::Float);
+        let volts = if format.word_bits() <= FLOAT_EXACT_BITS {
+            ColumnType::Float
+        } else {
+            ColumnType::Double
+        };
+        types.resize(columns.len(), volts);
         Ok(DecodeSink::Rows(Box::new(RowSink {
             rows: Vec::new(),
             frame_rate: spec.frame_rate,
+            word_bits: format.word_bits(),
             writer: RecordWriter::create(out, &Schema::typed(columns, types), meta)?,
         })))
     }
@@ -442,6 +456,63 @@ mod tests {
     use super::*;
     use rotorstate::daq::BitWriter;
     use rotorstate::record::Column;
+
+    /// Frames of 12, 16, 24 and 32-bit words (and the PRDL's 10) decoded to CSV and Parquet:
+    /// the full-scale code `2^b − 1` reads `5 − 10/2^b` V, code 0 reads −5 V and code
+    /// `2^(b−1)` 0 V, typed out by hand (docs/model.md §8.1) — not the 10-bit scale, which put
+    /// a 12-bit full-scale word at 35 V.
+    #[test]
+    fn words_of_every_width_decode_to_their_own_full_scale() {
+        let pattern = 0xFE6B_2840u32;
+        let cases: [(u32, f64); 5] = [
+            (10, 4.990_234_375),
+            (12, 4.997_558_593_75),
+            (16, 4.999_847_412_109_375),
+            (24, 4.999_999_403_953_552),
+            (32, 4.999_999_997_671_694),
+        ];
+        let dir = tempfile::tempdir().unwrap();
+        for (bits, full_scale_volts) in cases {
+            let sync: Vec<u32> = if bits <= 16 {
+                let mask = (1u32 << bits) - 1;
+                vec![pattern >> (32 - bits), (pattern >> (32 - 2 * bits)) & mask]
+            } else {
+                vec![pattern >> (32 - bits)]
+            };
+            let format =
+                FrameFormat::new(bits, sync.len() + 3, &sync, rotorstate::daq::BitOrder::MsbFirst)
+                    .unwrap();
+            let full_scale = u32::MAX >> (32 - bits);
+            let mut w = BitWriter::new();
+            for _ in 0..12 {
+                let data = [full_scale, 0, 1 << (bits - 1)];
+                format.encode_frame(&format.frame_with_data(&data), &mut w);
+            }
+            let raw = dir.path().join(format!("r{bits}.pcm"));
+            std::fs::write(&raw, w.into_bytes()).unwrap();
+            for ext in ["csv", "parquet"] {
+                let out = dir.path().join(format!("f{bits}.{ext}"));
+                let spec = DecodeSpec {
+                    raw: &raw,
+                    format: format.clone(),
+                    settings: SyncSettings::default(),
+                    frame_rate: 100.0,
+                    out: Some(&out),
+                };
+                let report = decode_file(&spec, |_, _| {}).unwrap();
+                assert_eq!(report.frames, 11, "{bits} bits");
+                let t = crate::record::read_record(&out).unwrap();
+                let volts = |i: usize| t.column(&Column::Word { index: i }.name()).unwrap();
+                for row in 0..t.rows() {
+                    let got = [volts(1)[row], volts(2)[row], volts(3)[row]];
+                    let want = [full_scale_volts, -5.0, 0.0];
+                    for (g, v) in got.iter().zip(want) {
+                        assert!((g - v).abs() < 1e-15, "{bits} bits {ext}: {g} V, not {v} V");
+                    }
+                }
+            }
+        }
+    }
 
     /// 30 PRDL frames whose word i of frame k is the code (7k + i) mod 1024, decoded to CSV:
     /// every row holds `frame / rate` and the volts of its codes (`−5 + code · 10/1024` V, the

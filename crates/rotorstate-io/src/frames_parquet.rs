@@ -3,7 +3,7 @@
 //! the writer of `rotorstate daq decode --out x.parquet`.
 //!
 //! The table is the one [`crate::record::RecordWriter`] would write from rows
-//! `time_s, frame, ch1_v … chN_v` (volts of the data words, `V = −5 + code · 10/1024`), and
+//! `time_s, frame, ch1_v … chN_v` (volts of the data words, `V = −5 + code · 10/2^bits`), and
 //! every reader reads the same `f64` values from it, bit for bit; only the storage differs:
 //!
 //! - `ch{i}_v` are `DOUBLE` columns **dictionary-encoded with the code table**: each column
@@ -43,17 +43,17 @@ use parquet::file::metadata::{
 use parquet::file::statistics::Statistics;
 use parquet::file::writer::{SerializedPageWriter, TrackedWrite};
 use parquet::schema::types::{SchemaDescPtr, SchemaDescriptor, Type};
-use rotorstate::daq::{code_to_volts, Frame, FrameSink, VOLTS_PER_CODE};
+use rotorstate::daq::{volts_per_code, word_to_volts, Frame, FrameSink};
 
 use crate::record::RecordIoError;
 
 /// Encoded codes gathered per row group, in bytes (the memory the writer holds, with one
 /// `u64` frame index a row): 16 MiB is about 300 000 PRDL frames, 17 MB of raw stream.
 pub const FRAME_GROUP_BYTES: usize = 16 << 20;
-/// The widest data word stored as a code (the dictionary holds `2^bits` volts): the 10-bit
-/// codes [`code_to_volts`] is defined for.
+/// The widest data word stored as a code (the dictionary holds `2^bits` volts,
+/// [`word_to_volts`]: at most 1 024 entries); wider words go through the `RecordWriter`.
 pub const MAX_CODE_BITS: u32 = 10;
-/// Offset of the code-to-volts scale, V (`V = offset + code · VOLTS_PER_CODE`).
+/// Offset of the code-to-volts scale, V (`V = offset + code · 10/2^bits`).
 pub const VOLTS_OFFSET: f64 = -5.0;
 
 /// Room kept before each data page's codes for its header (bit width and run header).
@@ -183,14 +183,14 @@ impl FrameParquetWriter {
         let bits = bits as usize;
         let page_bytes = page_bytes(group_capacity, bits);
         let dictionary: Vec<u8> = (0..1u32 << bits)
-            .flat_map(|k| code_to_volts(k as u16).to_le_bytes())
+            .flat_map(|k| word_to_volts(k, bits as u32).to_le_bytes())
             .collect();
         metadata.insert(
             "rotorstate.daq.codes".into(),
             serde_json::json!({
                 "columns": format!("ch1_v..ch{data_words}_v"),
                 "bits": bits,
-                "volts_per_code": VOLTS_PER_CODE,
+                "volts_per_code": volts_per_code(bits as u32),
                 "offset_v": VOLTS_OFFSET,
                 "storage": "DOUBLE volts, dictionary-encoded: dictionary entry k holds the volts of code k \
                             (offset_v + k * volts_per_code), so the data pages hold the codes",

@@ -144,7 +144,8 @@ fn a_decoded_file_is_about_the_size_of_the_raw_stream() {
 }
 
 /// Frame indices with gaps of every size (1 to 2⁵³, within a `DELTA_BINARY_PACKED` block and
-/// across blocks and row groups) and narrower words (8 bits) read back exactly.
+/// across blocks and row groups) and narrower words (8 bits, on their own −5..+5 V scale)
+/// read back exactly.
 #[test]
 fn gaps_of_any_size_and_narrow_words_read_back_exactly() {
     let dir = tempfile::tempdir().unwrap();
@@ -184,9 +185,10 @@ fn gaps_of_any_size_and_narrow_words_read_back_exactly() {
             (*k as f64 / 250.0).to_bits()
         );
         for (i, &c) in codes.iter().enumerate() {
+            // 8-bit words over −5..+5 V: one code is 10/256 V.
             assert_eq!(
                 t.series()[2 + i].values[row].to_bits(),
-                (-5.0 + f64::from(c) * 10.0 / 1024.0).to_bits()
+                (-5.0 + f64::from(c) * 10.0 / 256.0).to_bits()
             );
         }
     }

@@ -69,7 +69,7 @@ pub use synthetic::{
     synthetic_tagged_card, synthetic_tagged_scan, RecordingTruth, SyntheticRecording,
 };
 pub use tagged::{
-    census, channel_of, code_of, code_to_volts, demultiplex, getchn, tag, words_from_le_bytes,
+    census, channel_of, code_of, code_to_volts, demultiplex, volts_per_code, word_to_volts, getchn, tag, words_from_le_bytes,
     words_to_le_bytes, BufferCard, ChannelCensus, ChannelMask, ChannelRecord, Demux, DemuxCounts,
     MaskError, RecordStatus, ScanDemux, UnexpectedWord, CHANNEL_BITS, MAX_CHANNEL, MISSING_CODE,
     VALUE_BITS, VOLTS_PER_CODE,

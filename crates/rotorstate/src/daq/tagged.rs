@@ -22,7 +22,8 @@ pub const CHANNEL_BITS: u32 = 6;
 pub const VALUE_BITS: u32 = 10;
 /// The largest channel identifier.
 pub const MAX_CHANNEL: u8 = 63;
-/// Volts per code: 10 V over 1024 codes.
+/// Volts per code of the 10-bit words: 10 V over 1024 codes ([`volts_per_code`] of
+/// [`VALUE_BITS`]).
 pub const VOLTS_PER_CODE: f64 = 10.0 / 1024.0;
 
 /// A tagged word from a channel identifier and a 10-bit code.
@@ -46,9 +47,24 @@ pub fn code_of(word: u16) -> u16 {
     word & ((1 << VALUE_BITS) - 1)
 }
 
-/// Volts of a 10-bit code: `V = −5 + code · 10/1024` (code 0 = −5 V, LSB 9.765625 mV).
+/// Volts of a 10-bit code: `V = −5 + code · 10/1024` (code 0 = −5 V, LSB 9.765625 mV);
+/// [`word_to_volts`] with [`VALUE_BITS`] (docs/model.md §8.2).
 pub fn code_to_volts(code: u16) -> f64 {
-    -5.0 + f64::from(code) * VOLTS_PER_CODE
+    word_to_volts(u32::from(code), VALUE_BITS)
+}
+
+/// Volts of one code of a `bits`-bit offset-binary word over −5..+5 V: `10 / 2^bits` V
+/// (10 bits: 9.765625 mV; docs/model.md §8.1). Exact in `f64` for every width 1..=32.
+pub fn volts_per_code(bits: u32) -> f64 {
+    10.0 / 2f64.powi(bits as i32)
+}
+
+/// Volts of a `bits`-bit offset-binary PCM data word over −5..+5 V (docs/model.md §8.1):
+/// `V = −5 + code · 10/2^bits`, so code 0 is −5 V, code `2^(bits−1)` is 0 V and the full-scale
+/// code `2^bits − 1` is one code below +5 V. `bits` is the frame format's `word_bits`
+/// (1..=[`MAX_WORD_BITS`](super::MAX_WORD_BITS)); the result is exact in `f64`.
+pub fn word_to_volts(code: u32, bits: u32) -> f64 {
+    -5.0 + f64::from(code) * volts_per_code(bits)
 }
 
 /// 16-bit words from the bytes of a tagged-word file, little-endian (IBM PC/AT).

@@ -74,6 +74,31 @@ fn getchn_flags_a_short_record_instead_of_padding() {
     assert_relative_eq!(getchn(&words, 2, 1).volts()[0], -5.0, max_relative = 1e-15);
 }
 
+/// Words of every width the frame formats allow span −5..+5 V: code 0 is −5 V, code
+/// `2^(b−1)` is 0 V and the full-scale code `2^b − 1` is `5 − 10/2^b` V, typed out by hand
+/// for 10, 12, 16, 24 and 32 bits (docs/model.md §8.1).
+#[test]
+fn words_of_any_width_map_full_scale_to_full_scale_volts() {
+    let cases: [(u32, u32, f64); 5] = [
+        (10, 1023, 4.990_234_375),
+        (12, 4095, 4.997_558_593_75),
+        (16, 65_535, 4.999_847_412_109_375),
+        (24, 16_777_215, 5.0 - 10.0 / 16_777_216.0),
+        (32, u32::MAX, 5.0 - 10.0 / 4_294_967_296.0),
+    ];
+    for (bits, full_scale, volts) in cases {
+        assert_eq!(word_to_volts(full_scale, bits).to_bits(), volts.to_bits(), "{bits} bits");
+        assert_eq!(word_to_volts(0, bits).to_bits(), (-5.0f64).to_bits());
+        assert_eq!(word_to_volts(1 << (bits - 1), bits).to_bits(), 0f64.to_bits());
+        assert_eq!(
+            volts_per_code(bits).to_bits(),
+            (10.0 / (1u64 << bits) as f64).to_bits()
+        );
+    }
+    // The 10-bit conversion is the one of the tagged words.
+    assert_eq!(code_to_volts(1023).to_bits(), word_to_volts(1023, 10).to_bits());
+}
+
 #[test]
 fn codes_map_to_volts_with_code_0_at_minus_5() {
     assert_relative_eq!(code_to_volts(0), -5.0, max_relative = 1e-15);
