@@ -206,10 +206,23 @@ fn number(text: &str) -> Option<usize> {
     text.parse().ok().filter(|&n| n >= 1)
 }
 
+/// A unit as the last part of a column name (docs/model.md §11), the one spelling of every
+/// column of the project: lower case, `/` written `p`, the power and product signs (`^`, `*`,
+/// `·`) and spaces left out — `V` → `v` (`ch1_v`), `m/s^2` → `mps2` (`b1_acc1_mps2`), `N*m` →
+/// `nm` (`hub_mx_nm`), `N` → `n`, `m/s` → `mps`, `rad` → `rad`.
+pub fn unit_suffix(unit: &str) -> String {
+    unit.chars()
+        .filter(|c| !matches!(c, '^' | '*' | '·' | ' '))
+        .map(|c| if c == '/' { 'p' } else { c })
+        .flat_map(char::to_lowercase)
+        .collect()
+}
+
 /// The column name of a mapped telemetry channel that is not one of the project's quantities
-/// (docs/model.md §8.3, §11): `{name}_{unit}` with `/` written `p` (`accel_1_V`, `speed_mps`).
+/// (docs/model.md §8.3, §11): `{name}_{unit}` with the unit spelled as every column's
+/// ([`unit_suffix`]: `one_per_rev_v`, `speed_mps`, `balance_x_n`).
 pub fn mapped_channel(name: &str, unit: &str) -> String {
-    format!("{name}_{}", unit.replace('/', "p"))
+    format!("{name}_{}", unit_suffix(unit))
 }
 
 /// The columns of a decoded PCM frame table (docs/model.md §8.1, §11): `time_s` (frame index
@@ -236,6 +249,32 @@ pub fn blade_azimuth(psi: f64, blade: usize, blades: usize) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Units are spelled in names as the project's own columns spell them, typed out by hand:
+    /// the suffixes of `ch1_v`, `b1_acc1_mps2`, `hub_fz_n`, `hub_mx_nm`, `azimuth_rad`.
+    #[test]
+    fn units_are_spelled_in_names_as_the_projects_columns_spell_them() {
+        let project: [(Column, &str); 5] = [
+            (Column::Word { index: 1 }, "v"),
+            (
+                Column::Acceleration {
+                    blade: 1,
+                    sensor: 1,
+                },
+                "mps2",
+            ),
+            (Column::HubThrust, "n"),
+            (Column::HubRoll, "nm"),
+            (Column::Azimuth, "rad"),
+        ];
+        for (column, suffix) in project {
+            assert_eq!(unit_suffix(column.unit()), suffix, "{column}");
+            assert!(column.name().ends_with(&format!("_{suffix}")), "{column}");
+        }
+        assert_eq!(mapped_channel("one_per_rev", "V"), "one_per_rev_v");
+        assert_eq!(mapped_channel("speed", "m/s"), "speed_mps");
+        assert_eq!(mapped_channel("torque", "N·m"), "torque_nm");
+    }
 
     /// The decoded-frame and balance columns, typed out by hand (docs/model.md §8.1, §8.5).
     #[test]

@@ -81,8 +81,8 @@ fn tagged_words_come_back_as_the_record_within_half_a_code_under_the_projects_na
         [
             "time_s",
             "azimuth_rad",
-            "one_per_rev_V",
-            "ramp_V",
+            "one_per_rev_v",
+            "ramp_v",
             "b1_pitch_rad",
             "b1_acc1_mps2"
         ]
