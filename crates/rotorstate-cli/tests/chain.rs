@@ -106,14 +106,20 @@ fn rig() -> Rig {
 /// Run `daq channels` on `recording` (extra arguments `more`), then `estimate` on its output;
 /// returns the channels summary and the estimate.
 fn channels_then_estimate(r: &Rig, recording: &Path, more: &[&str]) -> (serde_json::Value, Record) {
+    let mut args = vec!["channels", "--rate", RATE];
+    args.extend_from_slice(more);
+    daq_then_estimate(r, recording, &args)
+}
+
+/// Run `daq ACTION` (`action[0]`, with the rest of `action` as its options) on `recording`
+/// with the rig's map, then `estimate` on its output; returns the daq summary and the estimate.
+fn daq_then_estimate(r: &Rig, recording: &Path, action: &[&str]) -> (serde_json::Value, Record) {
     let run = r.dir.path().join("run.parquet");
     let rec = recording.to_str().unwrap();
     let map = r.rig.to_str().unwrap();
     let out = run.to_str().unwrap();
-    let mut args = vec![
-        "daq", "channels", rec, "--map", map, "--rate", RATE, "--out", out,
-    ];
-    args.extend_from_slice(more);
+    let mut args = vec!["daq", action[0], rec, "--map", map, "--out", out];
+    args.extend_from_slice(&action[1..]);
     args.push("--json");
     let summary = json(&args);
     let est = r.dir.path().join("est.parquet");
@@ -339,4 +345,25 @@ fn a_pcm_recording_of_a_simulation_reaches_estimate_and_identify() {
     assert_eq!(est.rows(), r.sim.rows() - 1);
     check_estimate(&r, &est);
     check_identify(&r, &est);
+}
+
+/// `daq decode --map rig.toml` on the PCM recording: the decoder's own command, through the
+/// same channels pipeline, gives `estimate` its columns without renaming (`azimuth_rad`,
+/// `b{k}_acc{i}_mps2`, `b1_pitch_rad`), and the estimate matches the simulation's truth as in
+/// the `daq channels` chain.
+#[test]
+fn a_pcm_recording_decoded_with_the_rig_map_reaches_estimate() {
+    let r = rig();
+    let (bytes, synthesis) =
+        rotorstate::daq::pcm_recording(&r.sim, &r.map, &FrameFormat::prdl()).unwrap();
+    assert!(synthesis.clipped.iter().all(|&c| c == 0), "{synthesis:?}");
+    let rec = r.dir.path().join("rec.pcm");
+    std::fs::write(&rec, bytes).unwrap();
+    let (summary, est) = daq_then_estimate(&r, &rec, &["decode", "--frame-rate", RATE]);
+    // The last frame has no sync after it to confirm it (docs/model.md §8.1).
+    assert_eq!(summary["frames"], r.sim.rows() - 1, "{summary}");
+    assert_eq!(summary["lost_frames"], 1);
+    assert_eq!(summary["channels"]["ramp_jumps"], 0);
+    assert_eq!(est.rows(), r.sim.rows() - 1);
+    check_estimate(&r, &est);
 }

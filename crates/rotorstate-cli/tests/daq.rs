@@ -536,9 +536,8 @@ fn channels_rows_are_the_generated_values_with_lost_words_marked_not_shifted() {
         assert!((psi - want).abs() < 1e-9, "row {k}: {psi} vs {want}");
     }
     for c in map.channels() {
-        let col = t
-            .column(&format!("{}_{}", c.name, c.unit.replace('/', "p")))
-            .unwrap();
+        // Every PRDL channel is in volts: `{name}_v`, the unit spelled as in `ch1_v`.
+        let col = t.column(&format!("{}_v", c.name)).unwrap();
         assert_eq!(col.len(), 3000);
         for (k, &x) in col.iter().enumerate() {
             let code = match c.id {
@@ -629,4 +628,222 @@ fn a_refused_sync_option_is_named_as_the_option() {
         assert!(err.starts_with(message), "{err}");
         assert_eq!(err.lines().count(), 1, "{err}");
     }
+}
+
+/// The key-value metadata of a table written by rotorstate, each value read as JSON (text
+/// that is not JSON as a string): of a Parquet file from its footer, of a CSV file from its
+/// sidecar `<file>.json`, as a user's `jq` reads it.
+fn metadata_of(out: &Path) -> std::collections::BTreeMap<String, serde_json::Value> {
+    let as_json = |v: &str| serde_json::from_str(v).unwrap_or(serde_json::Value::String(v.into()));
+    if out.extension().is_some_and(|e| e == "parquet") {
+        let t = rotorstate_io::record::read_record(out).unwrap();
+        return t
+            .metadata
+            .iter()
+            .map(|(k, v)| (k.clone(), as_json(v)))
+            .collect();
+    }
+    let side = std::fs::read_to_string(rotorstate_io::record::sidecar_path(out)).unwrap();
+    serde_json::from_str(&side).unwrap()
+}
+
+/// A map with typed calibrations for `daq decode --map`: data word 2 (channel 3) a strain in N,
+/// word 6 (channel 7) blade 1's pitch through a quadratic, word 9 (channel 10) blade 1's first
+/// accelerometer.
+const DECODE_MAP: &str = "[[channel]]\nid = 3\nname = \"strain\"\nunit = \"N\"\ngain = 2.0\noffset = -1.0\n\n\
+    [[channel]]\nid = 7\nname = \"pitch\"\nrole = \"blade-pitch\"\nunit = \"rad\"\npolynomial = [0.1, 0.01, 0.001]\nblade = 1\n\n\
+    [[channel]]\nid = 10\nname = \"acc\"\nrole = \"blade-acceleration\"\nunit = \"m/s^2\"\ngain = 98.1\noffset = 0.5\nblade = 1\nsensor = 1\n";
+
+/// `daq decode --map`: the frames of `decode_counts_a_dropout…` (frames 100..=104 lost in a
+/// dropout, 99 and 199 with no sync after them) come out under the map's names with its
+/// calibrations — each value the typed formula of the generator's code, `V = −5 + code·10/1024`
+/// —, the lost frame periods as rows of NaN at their time, and the output's metadata (Parquet
+/// footer, CSV sidecar) holds the map (names, source channels, gains, offsets, units) and the
+/// losses located.
+#[test]
+fn decode_with_a_map_writes_its_columns_and_records_the_map_and_the_losses() {
+    let format = FrameFormat::prdl();
+    let mut w = BitWriter::new();
+    for k in 0..200u32 {
+        if (100..105).contains(&k) {
+            format.encode_frame(&[0; 46], &mut w);
+        } else {
+            format.encode_frame(&format.frame_with_data(&data_of(k)), &mut w);
+        }
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let raw = dir.path().join("run.pcm");
+    std::fs::write(&raw, w.into_bytes()).unwrap();
+    let map = dir.path().join("map.toml");
+    std::fs::write(&map, DECODE_MAP).unwrap();
+    for ext in ["parquet", "csv"] {
+        let out = dir.path().join(format!("mapped.{ext}"));
+        let v = json(&[
+            "daq",
+            "decode",
+            raw.to_str().unwrap(),
+            "--map",
+            map.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--json",
+        ]);
+        assert_eq!(v["frames"], 193, "{v}");
+        assert_eq!(v["lost_frames"], 7);
+        assert_eq!(v["lost"][0]["first_frame"], 99);
+        // Every data word of the 6 lost frame periods inside the record.
+        assert_eq!(v["channels"]["missing_words"], 6 * 44);
+        let meta = metadata_of(&out);
+        let expected = serde_json::json!([
+            {"id": 3, "name": "strain", "column": "strain_n", "role": null, "unit": "N",
+             "gain": 2.0, "offset": -1.0, "polynomial": [-1.0, 2.0], "blade": null, "sensor": null},
+            {"id": 7, "name": "pitch", "column": "b1_pitch_rad", "role": "blade-pitch", "unit": "rad",
+             "gain": null, "offset": null, "polynomial": [0.1, 0.01, 0.001], "blade": 1, "sensor": null},
+            {"id": 10, "name": "acc", "column": "b1_acc1_mps2", "role": "blade-acceleration",
+             "unit": "m/s^2", "gain": 98.1, "offset": 0.5, "polynomial": [0.5, 98.1], "blade": 1,
+             "sensor": 1},
+        ]);
+        assert_eq!(meta["rotorstate.daq.channel_map"], expected, "{ext}");
+        let lost = &meta["rotorstate.daq.lost_telemetry"];
+        assert_eq!(lost["missing_words"], 6 * 44, "{lost}");
+        assert_eq!(
+            (lost["gap_count"].as_u64(), lost["gap_rows"].as_u64()),
+            (Some(0), Some(0))
+        );
+        assert_eq!(meta["rotorstate.daq.lost_frames"], 7);
+        let summary = &meta["rotorstate.daq.summary"];
+        assert_eq!(lost_spans(summary), [(99, 6), (199, 1)]);
+        assert_eq!(summary["lost"][0]["time_s"], 0.099);
+        assert_eq!(meta["rotorstate.daq.rate_hz"], 1000);
+    }
+    let t = rotorstate_io::record::read_record(&dir.path().join("mapped.parquet")).unwrap();
+    let names: Vec<&str> = t.names().collect();
+    assert_eq!(
+        names,
+        ["time_s", "strain_n", "b1_pitch_rad", "b1_acc1_mps2"]
+    );
+    assert_eq!(t.rows(), 199);
+    let volts = |k: usize, word: usize| -5.0 + ((k * 44 + word) % 1024) as f64 * 10.0 / 1024.0;
+    for k in 0..199 {
+        assert!((t.column("time_s").unwrap()[k] - k as f64 / 1000.0).abs() < 1e-15);
+        let row = [
+            t.column("strain_n").unwrap()[k],
+            t.column("b1_pitch_rad").unwrap()[k],
+            t.column("b1_acc1_mps2").unwrap()[k],
+        ];
+        if (99..105).contains(&k) {
+            assert!(row.iter().all(|x| x.is_nan()), "row {k}: {row:?}");
+            continue;
+        }
+        let (s, p, a) = (volts(k, 2), volts(k, 6), volts(k, 9));
+        let want = [
+            2.0 * s - 1.0,
+            0.1 + 0.01 * p + 0.001 * p * p,
+            98.1 * a + 0.5,
+        ];
+        for (g, x) in row.iter().zip(want) {
+            assert!(
+                (g - x).abs() <= 1e-12 * x.abs().max(1.0),
+                "row {k}: {g} vs {x}"
+            );
+        }
+    }
+    // Words of another width than the channels' 10 bits are refused naming the option, the
+    // file and the field, before the file is read.
+    let wide = dir.path().join("wide.toml");
+    std::fs::write(
+        &wide,
+        "word_bits = 12\nwords_per_frame = 10\nsync = [0xFE6, 0xB28]\n",
+    )
+    .unwrap();
+    let (code, _, err) = rotorstate(&[
+        "daq",
+        "decode",
+        raw.to_str().unwrap(),
+        "--format",
+        wide.to_str().unwrap(),
+        "--map",
+        map.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 1);
+    assert!(
+        err.starts_with("error: --format ") && err.contains("wide.toml: word_bits = 12"),
+        "{err}"
+    );
+    assert_eq!(err.lines().count(), 1, "{err}");
+}
+
+/// `daq channels --out` records the map it used and the telemetry lost: the PRDL tagged-word
+/// recording with the 10 scans of rows 1100..1110 cut out (the card lost them; the ramp rises
+/// 11 steps across the cut) has one gap of 10 rows at t = 1.1 s in the Parquet footer's and
+/// the CSV sidecar's metadata, and the channel columns are named with the unit as `ch1_v`
+/// spells it.
+#[test]
+fn channels_output_records_the_map_and_the_gaps_it_filled() {
+    let words = prdl_tagged(3000, &[]);
+    let per_scan = 13;
+    assert_eq!(words.len(), 3000 * per_scan);
+    let cut: Vec<u16> = [&words[..1100 * per_scan], &words[1110 * per_scan..]].concat();
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("run.tag");
+    std::fs::write(&file, words_to_le_bytes(&cut)).unwrap();
+    for ext in ["csv", "parquet"] {
+        let out = dir.path().join(format!("run.{ext}"));
+        let v = json(&[
+            "daq",
+            "channels",
+            file.to_str().unwrap(),
+            "--rate",
+            "1000",
+            "--out",
+            out.to_str().unwrap(),
+            "--json",
+        ]);
+        assert_eq!(
+            (v["gap_count"].as_u64(), v["gap_rows"].as_u64()),
+            (Some(1), Some(10)),
+            "{v}"
+        );
+        let meta = metadata_of(&out);
+        let lost = &meta["rotorstate.daq.lost_telemetry"];
+        assert_eq!(lost["gap_count"], 1, "{lost}");
+        assert_eq!(lost["gap_rows"], 10);
+        assert_eq!(lost["gaps_listed"], 1);
+        assert_eq!(lost["gaps"][0]["rows"], 10);
+        assert!(
+            (lost["gaps"][0]["time_s"].as_f64().unwrap() - 1.1).abs() < 1e-12,
+            "{lost}"
+        );
+        let map = meta["rotorstate.daq.channel_map"].as_array().unwrap();
+        // The PRDL map of docs/model.md §9.3: 13 channels, all in volts, uncalibrated.
+        let ids: Vec<u64> = map.iter().map(|c| c["id"].as_u64().unwrap()).collect();
+        assert_eq!(ids, [2, 3, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17]);
+        assert_eq!(map[0]["name"], "one_per_rev");
+        assert_eq!(map[0]["column"], "one_per_rev_v");
+        assert_eq!(map[0]["role"], "one-per-rev");
+        for c in map {
+            let calibration = (c["unit"].as_str(), c["gain"].as_f64(), c["offset"].as_f64());
+            assert_eq!(calibration, (Some("V"), Some(1.0), Some(0.0)), "{c}");
+        }
+        assert!(
+            !meta.contains_key("rotorstate.daq.summary"),
+            "tagged words have no frames"
+        );
+    }
+    let t = rotorstate_io::record::read_record(&dir.path().join("run.parquet")).unwrap();
+    assert_eq!(t.rows(), 3000);
+    let names: Vec<&str> = t.names().take(5).collect();
+    assert_eq!(
+        names,
+        [
+            "time_s",
+            "azimuth_rad",
+            "one_per_rev_v",
+            "ramp_v",
+            "pitch_blade_1_v"
+        ]
+    );
+    let ramp = t.column("ramp_v").unwrap();
+    assert!(ramp[1100..1110].iter().all(|x| x.is_nan()));
+    assert!(ramp[1099].is_finite() && ramp[1110].is_finite());
 }

@@ -10,7 +10,7 @@ use rotorstate::config::ConfigError;
 use rotorstate::daq::{
     mostly_lost, word_to_volts, ChannelMap, ChannelMask, ChannelsError, ChannelsReport,
     ChannelsRun, ChannelsSink, ChannelsSpec, ChannelsWarning, DaqError, DecodeReport, Frame,
-    FrameFeed, FrameFormat, FrameFormatConfig, FrameSink, SyncSettings, SyncSummary,
+    FrameFeed, FrameFormat, FrameFormatConfig, FrameSink, SyncSettings,
 };
 use rotorstate::record::columns::decoded_frame_columns;
 use rotorstate::record::Record;
@@ -305,23 +305,59 @@ pub fn decode_file(
     )?;
     let report = DecodeReport::new(&summary, spec.frame_rate, data_words);
     if !matches!(sink, DecodeSink::Summary) {
-        let mut extra = BTreeMap::new();
-        extra.insert(
-            "rotorstate.daq.lost_frames".into(),
-            summary.lost_frames.to_string(),
-        );
-        // The writer parses metadata back into a JSON tree for the sidecar (about 600 bytes a
-        // span): list at most METADATA_SPANS there.
-        let mut listed = report.clone();
-        listed.lost.truncate(METADATA_SPANS);
-        listed.lost_listed = listed.lost.len();
-        extra.insert(
-            "rotorstate.daq.summary".into(),
-            serde_json::to_string(&listed)?,
-        );
-        sink.finish(extra)?;
+        sink.finish(decode_metadata(&report)?)?;
     }
     Ok(report)
+}
+
+/// The output metadata of a decoded PCM stream (docs/model.md §8.1, §11): the frames lost
+/// (`rotorstate.daq.lost_frames`) and the decoding summary with the lost spans located
+/// (`rotorstate.daq.summary`: first frame, count, time in s, bit position; at most
+/// [`METADATA_SPANS`] listed, `lost_listed` says how many).
+fn decode_metadata(report: &DecodeReport) -> Result<BTreeMap<String, String>, serde_json::Error> {
+    let mut extra = BTreeMap::new();
+    extra.insert(
+        "rotorstate.daq.lost_frames".into(),
+        report.lost_frames.to_string(),
+    );
+    // The writer parses metadata back into a JSON tree for the sidecar (about 600 bytes a
+    // span): list at most METADATA_SPANS there.
+    let mut listed = report.clone();
+    listed.lost.truncate(METADATA_SPANS);
+    listed.lost_listed = listed.lost.len();
+    extra.insert(
+        "rotorstate.daq.summary".into(),
+        serde_json::to_string(&listed)?,
+    );
+    Ok(extra)
+}
+
+/// The output metadata of a channels extraction (docs/model.md §8.3, §8.4, §11): the channel
+/// map used (`rotorstate.daq.channel_map`: per channel its source `id`, `name`, output
+/// `column`, `role`, `unit`, `gain`, `offset`, `polynomial`, `blade`, `sensor` —
+/// [`rotorstate::daq::Channel`]'s serialisation), the telemetry lost and where
+/// (`rotorstate.daq.lost_telemetry`, [`rotorstate::daq::LostTelemetry`]), the sample rate
+/// (`rotorstate.daq.rate_hz`) and, of a PCM recording, the decoding summary with its lost
+/// frames located ([`decode_metadata`]).
+pub fn channels_metadata(
+    spec: &ChannelsSpec,
+    report: &ChannelsReport,
+    decoding: Option<&DecodeReport>,
+) -> Result<BTreeMap<String, String>, serde_json::Error> {
+    let mut extra = match decoding {
+        Some(d) => decode_metadata(d)?,
+        None => BTreeMap::new(),
+    };
+    extra.insert(
+        "rotorstate.daq.channel_map".into(),
+        serde_json::to_string(&report.mapped)?,
+    );
+    extra.insert(
+        "rotorstate.daq.lost_telemetry".into(),
+        serde_json::to_string(&report.lost_telemetry())?,
+    );
+    extra.insert("rotorstate.daq.rate_hz".into(), spec.rate.to_string());
+    Ok(extra)
 }
 
 /// A doubt raised while extracting channels, for the caller to show as it arises.
@@ -329,8 +365,23 @@ pub fn decode_file(
 pub enum ChannelsNote<'a> {
     /// The channels pipeline's warning (docs/model.md §8.2).
     Channels(&'a ChannelsWarning),
-    /// Most frame periods of the PCM file were lost (its synchroniser summary).
-    MostlyLost(&'a SyncSummary),
+    /// Most frame periods of the PCM file were lost (its decoding summary).
+    MostlyLost(&'a DecodeReport),
+}
+
+/// What kind of recording [`channels_file`] reads.
+#[derive(Debug, Clone, Copy)]
+pub enum Recording<'a> {
+    /// The buffer card's tagged words (docs/model.md §8.2).
+    Tagged,
+    /// A raw PCM bit stream (docs/model.md §8.1): data word `i` is channel `i + 1`.
+    Pcm {
+        /// Its frame format.
+        format: &'a FrameFormat,
+        /// The synchroniser's settings (`daq channels` takes the defaults, `daq decode --map`
+        /// its options).
+        settings: SyncSettings,
+    },
 }
 
 /// Each block of the library's channels run to the streaming table writer, the warnings to
@@ -360,8 +411,14 @@ impl<'a, N: FnMut(ChannelsNote<'_>)> ChannelsOut<'a, N> {
         Ok(ChannelsOut { file, writer, note })
     }
 
-    /// The run's end: its checks (an error names the file), the file persisted.
-    fn finish(mut self, run: ChannelsRun) -> Result<ChannelsReport, DecodeError> {
+    /// The run's end: its checks (an error names the file), the file persisted with the
+    /// map and the lost telemetry in its metadata ([`channels_metadata`]).
+    fn finish(
+        mut self,
+        spec: &ChannelsSpec,
+        run: ChannelsRun,
+        decoding: Option<&DecodeReport>,
+    ) -> Result<ChannelsReport, DecodeError> {
         let report = run.finish(&mut self).map_err(|e| match e {
             ChannelsError::Data(error) => DecodeError::Data {
                 path: self.file.display().to_string(),
@@ -370,7 +427,7 @@ impl<'a, N: FnMut(ChannelsNote<'_>)> ChannelsOut<'a, N> {
             ChannelsError::Sink(e) => e,
         })?;
         if let Some(w) = self.writer {
-            w.finish()?;
+            w.finish_with(channels_metadata(spec, &report, decoding)?)?;
         }
         Ok(report)
     }
@@ -393,21 +450,40 @@ impl<N: FnMut(ChannelsNote<'_>)> ChannelsSink for ChannelsOut<'_, N> {
 }
 
 /// Extract the channels of `file` (docs/model.md §8.2, §8.3) in two streaming passes: a
-/// tagged-word file when `format` is `None`, else a PCM bit stream of that frame format
-/// (decoded twice with the synchroniser's default settings; data word i is channel i + 1).
-/// Rows go to the table `out` (if any); warnings to `note` as they arise. Returns the report
-/// and, of a PCM file, the synchroniser's summary.
+/// tagged-word file, or a PCM bit stream ([`pcm_channels_file`]). Rows go to the table `out`
+/// (if any), with [`channels_metadata`]; warnings to `note` as they arise. Returns the report
+/// and, of a PCM file, the decoding summary.
 pub fn channels_file(
     spec: &ChannelsSpec,
     file: &Path,
-    format: Option<&FrameFormat>,
+    recording: Recording<'_>,
     out: Option<&Path>,
     mut note: impl FnMut(ChannelsNote<'_>),
-) -> Result<(ChannelsReport, Option<SyncSummary>), DecodeError> {
-    let Some(format) = format else {
-        return Ok((tagged_channels(spec, file, out, &mut note)?, None));
-    };
-    let settings = SyncSettings::default();
+) -> Result<(ChannelsReport, Option<DecodeReport>), DecodeError> {
+    match recording {
+        Recording::Tagged => Ok((tagged_channels(spec, file, out, &mut note)?, None)),
+        Recording::Pcm { format, settings } => {
+            let (report, decoding) = pcm_channels_file(spec, file, format, settings, out, note)?;
+            Ok((report, Some(decoding)))
+        }
+    }
+}
+
+/// The channels of a PCM bit stream `file` of `format` (docs/model.md §8.1–§8.3), decoded
+/// twice by the frame synchroniser with `settings` (data word i is channel i + 1, a lost
+/// frame period keeps its row with NaN in every channel): what `daq channels --format` and
+/// `daq decode --map` run. Returns the report and the decoding summary (lost frames located
+/// at `spec.rate` frames/s).
+pub fn pcm_channels_file(
+    spec: &ChannelsSpec,
+    file: &Path,
+    format: &FrameFormat,
+    settings: SyncSettings,
+    out: Option<&Path>,
+    mut note: impl FnMut(ChannelsNote<'_>),
+) -> Result<(ChannelsReport, DecodeReport), DecodeError> {
+    settings.check_for(format)?;
+    ChannelsSpec::check_format(format)?;
     let mut survey = spec.survey();
     decode_pcm_file(file, format, settings, &mut survey)?;
     let mut run = spec
@@ -419,10 +495,12 @@ pub fn channels_file(
     let mut out = ChannelsOut::create(file, out, &run, &mut note)?;
     let mut feed = FrameFeed::new(&mut run, &mut out);
     let summary = decode_pcm_file_with(file, format, settings, &mut feed, |f, _, _| f.check())?;
+    let decoding = DecodeReport::new(&summary, spec.rate, format.data_words());
     if mostly_lost(summary.frames, summary.lost_frames) {
-        (out.note)(ChannelsNote::MostlyLost(&summary));
+        (out.note)(ChannelsNote::MostlyLost(&decoding));
     }
-    Ok((out.finish(run)?, Some(summary)))
+    let report = out.finish(spec, run, Some(&decoding))?;
+    Ok((report, decoding))
 }
 
 /// Both passes over a tagged-word file (1 MiB chunks).
@@ -448,7 +526,7 @@ fn tagged_channels<N: FnMut(ChannelsNote<'_>)>(
     })?;
     let mut out = ChannelsOut::create(file, out, &run, note)?;
     for_each_tagged_chunk(file, |words, _, _| run.feed_words(words, &mut out))?;
-    out.finish(run)
+    out.finish(spec, run, None)
 }
 
 #[cfg(test)]
@@ -479,9 +557,13 @@ mod tests {
             } else {
                 vec![pattern >> (32 - bits)]
             };
-            let format =
-                FrameFormat::new(bits, sync.len() + 3, &sync, rotorstate::daq::BitOrder::MsbFirst)
-                    .unwrap();
+            let format = FrameFormat::new(
+                bits,
+                sync.len() + 3,
+                &sync,
+                rotorstate::daq::BitOrder::MsbFirst,
+            )
+            .unwrap();
             let full_scale = u32::MAX >> (32 - bits);
             let mut w = BitWriter::new();
             for _ in 0..12 {

@@ -4,10 +4,11 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Result};
 use clap::Subcommand;
-use rotorstate::daq::SyncSettings;
 use rotorstate::daq::{ChannelMask, ChannelsSpec};
-use rotorstate_io::decode::{channels_file, decode_file, ChannelsNote, DecodeSpec};
+use rotorstate::daq::{FrameFormat, SyncSettings};
+use rotorstate_io::decode::{channels_file, decode_file, pcm_channels_file};
 use rotorstate_io::decode::{load_channel_map, load_frame_format};
+use rotorstate_io::decode::{ChannelsNote, DecodeSpec, Recording};
 use rotorstate_io::telemetry::open_regular;
 use rotorstate_report::render::daq as render;
 
@@ -50,8 +51,16 @@ struct DecodeArgs {
     /// Frame rate, frames/s (the PRDL commutator runs up to 1000).
     #[arg(long, default_value_t = 1000.0)]
     frame_rate: f64,
+    /// Channel map (`prdl` or a channel-map or rig TOML file, as for `daq channels`): the
+    /// frames go through the channels pipeline at `--frame-rate` (data word i is channel
+    /// i + 1) and come out with the map's names, calibrations and units, `azimuth_rad` from the
+    /// 1/rev channel — `b{k}_acc{i}_mps2`, `b{k}_pitch_rad` for the channels it places on a
+    /// blade, the columns `estimate` reads. Words must be 10 bits.
+    #[arg(long)]
+    map: Option<String>,
     /// Output (.parquet or .csv): `time_s`, `frame`, and `ch{i}_v` per data word i (from 1), in V
-    /// (10-bit codes over −5..+5 V; Parquet: the codes stored as dictionary indices of volts).
+    /// (b-bit codes over −5..+5 V; Parquet: codes of up to 10 bits stored as dictionary indices
+    /// of volts); with `--map`, the columns of `daq channels`.
     #[arg(long)]
     out: Option<PathBuf>,
     #[arg(long, help = JSON_HELP)]
@@ -102,11 +111,31 @@ fn warn_if_mostly_lost(frames: u64, lost: u64, raw: &Path) {
     }
 }
 
+/// Refuse, before the file is read, a frame format (given as `--format NAME`) whose words the
+/// channels pipeline cannot take, naming the option.
+fn check_channels_format(name: &str, format: &FrameFormat) -> Result<()> {
+    ChannelsSpec::check_format(format).map_err(|e| anyhow::anyhow!("--format {name}: {e}"))
+}
+
+/// The `warning:` lines of a channels extraction from `file`, as they arise.
+fn channels_note(file: &Path) -> impl FnMut(ChannelsNote<'_>) + '_ {
+    move |n| match n {
+        ChannelsNote::Channels(w) => eprintln!("{}", render::channels_warning(file, w)),
+        ChannelsNote::MostlyLost(s) => warn_if_mostly_lost(s.frames, s.lost_frames, file),
+    }
+}
+
 /// `daq decode`: arguments → [`rotorstate_io::decode::decode_file`] → the summary.
 fn decode(a: DecodeArgs) -> Result<()> {
     let format_file = (a.format != "prdl").then(|| Path::new(&a.format));
-    crate::common::guard_outputs(&[Some(&a.raw), format_file], &[a.out.as_deref()])?;
+    let map_file = a.map.as_deref().filter(|&m| m != "prdl").map(Path::new);
+    crate::common::guard_outputs(&[Some(&a.raw), format_file, map_file], &[a.out.as_deref()])?;
     let format = load_frame_format("--format", &a.format)?;
+    let map = a
+        .map
+        .as_deref()
+        .map(|m| load_channel_map("--map", m))
+        .transpose()?;
     let settings = SyncSettings {
         max_sync_errors: a.max_sync_errors,
         check: a.check,
@@ -129,6 +158,10 @@ fn decode(a: DecodeArgs) -> Result<()> {
         ("sync.flywheel", "--flywheel"),
     ];
     spec.check().map_err(|e| e.renamed(&options))?;
+    if let Some(map) = map {
+        check_channels_format(&a.format, &spec.format)?;
+        return decode_mapped(&a, ChannelsSpec::new(map, frame_rate), &spec);
+    }
     let (_, size) = open_regular(&a.raw)?;
     let bar = byte_progress("decoding", size);
     let report = decode_file(&spec, |done, _| bar.set_position(done))?;
@@ -138,6 +171,21 @@ fn decode(a: DecodeArgs) -> Result<()> {
         a.json,
         || &report,
         || render::decode_text(&a.raw, &report, a.out.as_deref()),
+    )
+}
+
+/// `daq decode --map`: the frames through the channels pipeline
+/// ([`rotorstate_io::decode::pcm_channels_file`], the code path of `daq channels --format`)
+/// with the decoder's options → the decoding summary and the channels.
+fn decode_mapped(a: &DecodeArgs, channels: ChannelsSpec, spec: &DecodeSpec<'_>) -> Result<()> {
+    let (raw, out) = (&a.raw, a.out.as_deref());
+    let note = channels_note(raw);
+    let (report, decoding) =
+        pcm_channels_file(&channels, raw, &spec.format, spec.settings, out, note)?;
+    print_either(
+        a.json,
+        || render::decode_mapped_json(&decoding, &report),
+        || render::decode_mapped_text(raw, &decoding, &report, out),
     )
 }
 
@@ -161,11 +209,18 @@ fn channels(a: ChannelsArgs) -> Result<()> {
     if let (Some(_), Some(m)) = (&format, &a.mask) {
         bail!("--mask = {m}: a PCM frame carries every channel; --mask is for tagged-word files (--format tagged)");
     }
-    let note = |n: ChannelsNote<'_>| match n {
-        ChannelsNote::Channels(w) => eprintln!("{}", render::channels_warning(&a.file, w)),
-        ChannelsNote::MostlyLost(s) => warn_if_mostly_lost(s.frames, s.lost_frames, &a.file),
+    let recording = match &format {
+        Some(format) => {
+            check_channels_format(&a.format, format)?;
+            Recording::Pcm {
+                format,
+                settings: SyncSettings::default(),
+            }
+        }
+        None => Recording::Tagged,
     };
-    let (report, sync) = channels_file(&spec, &a.file, format.as_ref(), a.out.as_deref(), note)?;
+    let note = channels_note(&a.file);
+    let (report, sync) = channels_file(&spec, &a.file, recording, a.out.as_deref(), note)?;
     let (file, out, sync) = (&a.file, a.out.as_deref(), sync.as_ref());
     let json = || render::channels_json(&report, sync);
     print_either(a.json, json, || {

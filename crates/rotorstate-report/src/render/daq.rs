@@ -4,7 +4,7 @@
 use std::fmt::Write;
 use std::path::Path;
 
-use rotorstate::daq::{ChannelsReport, ChannelsWarning, DecodeReport, SyncSummary};
+use rotorstate::daq::{ChannelsReport, ChannelsWarning, DecodeReport};
 use serde_json::{json, Value};
 
 /// Lost spans printed in the text summary of `daq decode` (all are in `--json`).
@@ -13,7 +13,16 @@ pub const PRINTED_SPANS: usize = 20;
 /// The text summary of `daq decode` of `raw` (lost spans with their time, s, and first bit);
 /// `out` is the table written, if any.
 pub fn decode_text(raw: &Path, r: &DecodeReport, out: Option<&Path>) -> String {
-    let (raw, out) = (raw.display(), out.map(Path::display));
+    let mut s = decoding_lines(raw, r, out.is_some());
+    if let Some(out) = out {
+        let _ = writeln!(s, "wrote {}", out.display());
+    }
+    s
+}
+
+/// The decoding summary's lines; `in_metadata`: an output file lists the spans not printed.
+fn decoding_lines(raw: &Path, r: &DecodeReport, in_metadata: bool) -> String {
+    let raw = raw.display();
     let mut s = String::new();
     let _ = writeln!(
         s,
@@ -31,7 +40,7 @@ pub fn decode_text(raw: &Path, r: &DecodeReport, out: Option<&Path>) -> String {
         );
     }
     if r.gaps > PRINTED_SPANS as u64 {
-        let listed = if out.is_some() {
+        let listed = if in_metadata {
             " (listed in the output's rotorstate.daq.summary metadata)"
         } else {
             ""
@@ -47,9 +56,6 @@ pub fn decode_text(raw: &Path, r: &DecodeReport, out: Option<&Path>) -> String {
         "{} data channels per frame at {} frames/s",
         r.data_words_per_frame, r.frame_rate_hz
     );
-    if let Some(out) = out {
-        let _ = writeln!(s, "wrote {out}");
-    }
     s
 }
 
@@ -72,9 +78,11 @@ pub fn channels_warning(path: &Path, warning: &ChannelsWarning) -> String {
     }
 }
 
-/// The `--json` summary of `daq channels`: words per channel, scans, the ramp check, rotor
-/// speed (Hz), carriage speed (m/s), the mapped channels; of a PCM file also its frames.
-pub fn channels_json(r: &ChannelsReport, sync: Option<&SyncSummary>) -> Value {
+/// The `--json` summary of `daq channels`: words per channel, scans, the ramp check, the
+/// losses rows of NaN stand for (`gap_count`, `gap_rows`, `gaps` located), rotor speed (Hz),
+/// carriage speed (m/s), the mapped channels (as in the output's `rotorstate.daq.channel_map`
+/// metadata); of a PCM file also its frames.
+pub fn channels_json(r: &ChannelsReport, sync: Option<&DecodeReport>) -> Value {
     let mut v = json!({
         "words": r.words,
         "channels": r.channels.iter().map(|c| json!({"id": c.id, "words": c.words, "enabled": c.enabled})).collect::<Vec<_>>(),
@@ -85,11 +93,12 @@ pub fn channels_json(r: &ChannelsReport, sync: Option<&SyncSummary>) -> Value {
         "ramp_jumps": r.ramp.as_ref().map(|r| r.jump_count),
         "ramp_lost_samples": r.ramp.as_ref().map(|r| r.lost_samples),
         "ramp_jumps_at_samples": r.ramp.as_ref().map(|r| r.jumps.iter().map(|j| j.sample).collect::<Vec<_>>()),
+        "gap_count": r.gap_count,
         "gap_rows": r.gap_rows,
-        "gaps": r.gaps.iter().map(|g| json!({"time_s": g.time_s, "rows": g.rows})).collect::<Vec<_>>(),
+        "gaps": r.gaps,
         "rotor_speed_hz": r.rotor_speed_hz,
         "carriage_speed_m_s": r.carriage.map(|c| c.speed),
-        "mapped": r.mapped.iter().map(|c| json!({"id": c.id, "name": c.name, "unit": c.unit})).collect::<Vec<_>>(),
+        "mapped": r.mapped,
     });
     if let Some(s) = sync {
         v["frames"] = json!(s.frames);
@@ -103,7 +112,7 @@ pub fn channels_json(r: &ChannelsReport, sync: Option<&SyncSummary>) -> Value {
 pub fn channels_text(
     file: &Path,
     r: &ChannelsReport,
-    sync: Option<&SyncSummary>,
+    sync: Option<&DecodeReport>,
     out: Option<&Path>,
 ) -> String {
     let (file, out) = (file.display(), out.map(Path::display));
@@ -173,11 +182,31 @@ pub fn channels_text(
     let mapped: Vec<String> = r
         .mapped
         .iter()
-        .map(|c| format!("{} ({}, {})", c.id, c.name, c.unit))
+        .map(|c| format!("{} ({}, {}) → {}", c.id, c.name, c.unit, c.column_name()))
         .collect();
     let _ = writeln!(s, "mapped channels: {}", mapped.join(", "));
     if let Some(out) = out {
         let _ = writeln!(s, "wrote {out}");
     }
     s
+}
+
+/// The `--json` summary of `daq decode --map`: the decoding summary's keys (as without
+/// `--map`: frames, lost frames located, …) and the channels report under `channels`
+/// ([`channels_json`]).
+pub fn decode_mapped_json(decoding: &DecodeReport, channels: &ChannelsReport) -> Value {
+    let mut v = serde_json::to_value(decoding).unwrap_or(Value::Null);
+    v["channels"] = channels_json(channels, None);
+    v
+}
+
+/// The text summary of `daq decode --map` of `raw`: the decoding summary ([`decode_text`],
+/// lost frames located), then the channels ([`channels_text`]); `out` is the table written.
+pub fn decode_mapped_text(
+    raw: &Path,
+    decoding: &DecodeReport,
+    channels: &ChannelsReport,
+    out: Option<&Path>,
+) -> String {
+    decoding_lines(raw, decoding, out.is_some()) + &channels_text(raw, channels, None, out)
 }

@@ -17,7 +17,8 @@
 //! A channel that names its blade (and, for an accelerometer, its sensor) is written under the
 //! project's column name — `b{k}_acc{i}_mps2` (unit `m/s^2`) or `b{k}_pitch_rad` (unit `rad`) —
 //! so a recording reaches `rotorstate estimate` and `identify` with no renaming
-//! ([`Channel::column_name`]); any other channel is written as `{name}_{unit}`.
+//! ([`Channel::column_name`]); any other channel is written as `{name}_{unit}`, the unit in
+//! lower case with `/` written `p` (`one_per_rev_v`, `speed_mps`).
 //!
 //! The PRDL map of the thesis is embedded ([`ChannelMap::prdl`]).
 
@@ -166,8 +167,9 @@ pub struct Channel {
 
 impl Channel {
     /// The column name of the channel's engineering values: the project's name when the map
-    /// places it on a blade ([`Channel::column`]), else `{name}_{unit}` with `/` written `p`
-    /// (`accel_1_V`, `speed_mps`).
+    /// places it on a blade ([`Channel::column`]), else `{name}_{unit}` with the unit spelled
+    /// as in every column name ([`unit_suffix`](crate::record::columns::unit_suffix):
+    /// `accel_1_v`, `speed_mps`; docs/model.md §11).
     pub fn column_name(&self) -> String {
         match self.column {
             Some(column) => column.name(),
@@ -191,6 +193,40 @@ impl Channel {
             return f64::NAN;
         }
         self.from_volts(code_to_volts(code))
+    }
+}
+
+/// A channel as recorded in an output's metadata (`rotorstate.daq.channel_map`) and in the
+/// `mapped` list of `daq channels --json` (docs/model.md §8.3): `id` (the source channel:
+/// buffer-card tag, or PCM data word `id − 1`, the `ch{id}_v` column of an unmapped
+/// `daq decode`), `name`, `column` (the output column, [`Channel::column_name`]), `role`
+/// (kebab-case or `null`), `unit`, `gain` (units per volt) and `offset` (units at 0 V) of a
+/// linear calibration (`null` for another polynomial), `polynomial` (constant first, in
+/// volts), `blade` and `sensor` (from 1, `null` unless the map places the channel).
+impl serde::Serialize for Channel {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeStruct;
+        let (blade, sensor) = match self.column {
+            Some(Column::Acceleration { blade, sensor }) => (Some(blade), Some(sensor)),
+            Some(Column::Pitch { blade }) => (Some(blade), None),
+            _ => (None, None),
+        };
+        let (offset, gain) = match self.polynomial.as_slice() {
+            [offset, gain] => (Some(*offset), Some(*gain)),
+            _ => (None, None),
+        };
+        let mut s = serializer.serialize_struct("Channel", 10)?;
+        s.serialize_field("id", &self.id)?;
+        s.serialize_field("name", &self.name)?;
+        s.serialize_field("column", &self.column_name())?;
+        s.serialize_field("role", &self.role)?;
+        s.serialize_field("unit", &self.unit)?;
+        s.serialize_field("gain", &gain)?;
+        s.serialize_field("offset", &offset)?;
+        s.serialize_field("polynomial", &self.polynomial)?;
+        s.serialize_field("blade", &blade)?;
+        s.serialize_field("sensor", &sensor)?;
+        s.end()
     }
 }
 

@@ -134,6 +134,9 @@ pub struct ChannelsReport {
     /// accounts for (tagged words: the card drops whole scans), so that later rows keep their
     /// true time; the first [`MAX_LISTED_JUMPS`].
     pub gaps: Vec<TelemetryGap>,
+    /// Losses that rows of NaN stand for, in all (the first [`MAX_LISTED_JUMPS`] are in
+    /// `gaps`).
+    pub gap_count: u64,
     /// Rows of NaN inserted for lost telemetry, in all.
     pub gap_rows: u64,
     /// 1/rev pulses found, when the map has a usable `one-per-rev` channel.
@@ -150,13 +153,47 @@ pub struct ChannelsReport {
     pub warnings: Vec<ChannelsWarning>,
 }
 
-/// Telemetry lost inside a record: rows of NaN stand for it in the output.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// Telemetry lost inside a record: rows of NaN stand for it in the output (docs/model.md
+/// §8.4). Serialised as `{"time_s", "rows"}`.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct TelemetryGap {
     /// Time of the first lost row, s.
     pub time_s: f64,
     /// Rows lost.
     pub rows: u64,
+}
+
+/// The telemetry a record lost and where, as an output's metadata records it
+/// (`rotorstate.daq.lost_telemetry`, docs/model.md §8.4): the losses the ramp revealed that
+/// rows of NaN stand for — `gap_count` in all, `gap_rows` rows of NaN, the first
+/// [`MAX_LISTED_JUMPS`] located in `gaps` (`gaps_listed` of them) —, and the words missing
+/// from their scans (`missing_words`, NaN in their channel; of a PCM file, every word of a
+/// lost frame period).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct LostTelemetry {
+    /// Losses that rows of NaN stand for.
+    pub gap_count: u64,
+    /// Rows of NaN inserted for them.
+    pub gap_rows: u64,
+    /// Losses located in `gaps`.
+    pub gaps_listed: usize,
+    /// The first [`MAX_LISTED_JUMPS`] losses: time of the first lost row (s) and rows.
+    pub gaps: Vec<TelemetryGap>,
+    /// Words missing from their scans, every enabled channel together.
+    pub missing_words: u64,
+}
+
+impl ChannelsReport {
+    /// The lost telemetry of the record, counted and located.
+    pub fn lost_telemetry(&self) -> LostTelemetry {
+        LostTelemetry {
+            gap_count: self.gap_count,
+            gap_rows: self.gap_rows,
+            gaps_listed: self.gaps.len(),
+            gaps: self.gaps.clone(),
+            missing_words: self.counts.missing.iter().sum(),
+        }
+    }
 }
 
 /// Where a [`ChannelsRun`] puts its rows.
@@ -298,6 +335,22 @@ impl ChannelsSpec {
         ))
     }
 
+    /// Check, before any pass, that frames of `format` can go through the pipeline: words of
+    /// 10 bits, the channels' codes (docs/model.md §8.2).
+    ///
+    /// # Errors
+    /// [`ConfigError::Field`](crate::config::ConfigError::Field) `word_bits`.
+    pub fn check_format(format: &FrameFormat) -> Result<(), crate::config::ConfigError> {
+        if format.word_bits() == VALUE_BITS {
+            return Ok(());
+        }
+        Err(crate::config::field(
+            "word_bits",
+            format.word_bits(),
+            "must be 10 for channels: codes are 10-bit offset binary over −5..+5 V",
+        ))
+    }
+
     /// The second pass over tagged words, after `survey` saw them all.
     ///
     /// # Errors
@@ -330,13 +383,7 @@ impl ChannelsSpec {
     /// channel the frames do not carry.
     pub fn frames(&self, survey: &Survey, format: &FrameFormat) -> Result<ChannelsRun, DaqError> {
         self.check_rate()?;
-        if format.word_bits() != VALUE_BITS {
-            return Err(DaqError::Config(crate::config::field(
-                "word_bits",
-                format.word_bits(),
-                "must be 10 for channels: codes are 10-bit offset binary over −5..+5 V",
-            )));
-        }
+        Self::check_format(format)?;
         let channels: Vec<u8> = (0..format.data_words())
             .map(|i| usize::from(PCM_FIRST_CHANNEL) + i)
             .filter(|&c| c <= usize::from(MAX_CHANNEL))
@@ -396,6 +443,8 @@ struct Scans {
     last_ramp_row: Option<u64>,
     /// Where rows of NaN stand for lost telemetry (the first [`MAX_LISTED_JUMPS`]).
     gaps: Vec<TelemetryGap>,
+    /// Losses that rows of NaN stand for, in all.
+    gap_count: u64,
     /// Rows of NaN inserted in all.
     gap_rows: u64,
 }
@@ -465,6 +514,7 @@ impl Scans {
             told: 0,
             last_ramp_row: None,
             gaps: Vec::new(),
+            gap_count: 0,
             gap_rows: 0,
         })
     }
@@ -509,6 +559,7 @@ impl Scans {
             let time_s = self.k as f64 / self.fs;
             self.gaps.push(TelemetryGap { time_s, rows: n });
         }
+        self.gap_count += 1;
         self.gap_rows += n;
         let offset = 1 + usize::from(self.azimuth.is_some());
         for _ in 0..n {
@@ -751,6 +802,7 @@ impl ChannelsRun {
             frames,
             ramp,
             gaps: scans.gaps,
+            gap_count: scans.gap_count,
             gap_rows: scans.gap_rows,
             pulses,
             rotor_speed_hz,

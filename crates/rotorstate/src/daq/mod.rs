@@ -46,7 +46,7 @@ pub use channel_map::{
 pub use channels::{
     channels_of_pcm, channels_of_words, CarriageSummary, ChannelCount, ChannelsError,
     ChannelsReport, ChannelsRun, ChannelsSink, ChannelsSpec, ChannelsWarning, FrameFeed,
-    RecordCollector, Survey, TelemetryGap, BLOCK_ROWS, PCM_FIRST_CHANNEL,
+    LostTelemetry, RecordCollector, Survey, TelemetryGap, BLOCK_ROWS, PCM_FIRST_CHANNEL,
 };
 pub use error::DaqError;
 pub use format::{
@@ -69,10 +69,10 @@ pub use synthetic::{
     synthetic_tagged_card, synthetic_tagged_scan, RecordingTruth, SyntheticRecording,
 };
 pub use tagged::{
-    census, channel_of, code_of, code_to_volts, demultiplex, volts_per_code, word_to_volts, getchn, tag, words_from_le_bytes,
-    words_to_le_bytes, BufferCard, ChannelCensus, ChannelMask, ChannelRecord, Demux, DemuxCounts,
-    MaskError, RecordStatus, ScanDemux, UnexpectedWord, CHANNEL_BITS, MAX_CHANNEL, MISSING_CODE,
-    VALUE_BITS, VOLTS_PER_CODE,
+    census, channel_of, code_of, code_to_volts, demultiplex, getchn, tag, volts_per_code,
+    word_to_volts, words_from_le_bytes, words_to_le_bytes, BufferCard, ChannelCensus, ChannelMask,
+    ChannelRecord, Demux, DemuxCounts, MaskError, RecordStatus, ScanDemux, UnexpectedWord,
+    CHANNEL_BITS, MAX_CHANNEL, MISSING_CODE, VALUE_BITS, VOLTS_PER_CODE,
 };
 
 #[cfg(test)]

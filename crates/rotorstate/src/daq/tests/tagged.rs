@@ -87,16 +87,26 @@ fn words_of_any_width_map_full_scale_to_full_scale_volts() {
         (32, u32::MAX, 5.0 - 10.0 / 4_294_967_296.0),
     ];
     for (bits, full_scale, volts) in cases {
-        assert_eq!(word_to_volts(full_scale, bits).to_bits(), volts.to_bits(), "{bits} bits");
+        assert_eq!(
+            word_to_volts(full_scale, bits).to_bits(),
+            volts.to_bits(),
+            "{bits} bits"
+        );
         assert_eq!(word_to_volts(0, bits).to_bits(), (-5.0f64).to_bits());
-        assert_eq!(word_to_volts(1 << (bits - 1), bits).to_bits(), 0f64.to_bits());
+        assert_eq!(
+            word_to_volts(1 << (bits - 1), bits).to_bits(),
+            0f64.to_bits()
+        );
         assert_eq!(
             volts_per_code(bits).to_bits(),
             (10.0 / (1u64 << bits) as f64).to_bits()
         );
     }
     // The 10-bit conversion is the one of the tagged words.
-    assert_eq!(code_to_volts(1023).to_bits(), word_to_volts(1023, 10).to_bits());
+    assert_eq!(
+        code_to_volts(1023).to_bits(),
+        word_to_volts(1023, 10).to_bits()
+    );
 }
 
 #[test]
