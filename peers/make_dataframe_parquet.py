@@ -21,6 +21,9 @@ The files (one record, 1022 rows at 500 Hz, 2.044 s, the bittanti-lovera rotor's
   index, written as the file's last column.
 - polars_default.parquet: `polars.DataFrame.write_parquet(path)` — zstd, OPTIONAL columns,
   polars' own page and row-group layout.
+- pyarrow_brotli.parquet: the same record by `pyarrow.parquet.write_table(...,
+  compression="brotli")`, written by the sibling script make_brotli_parquet.py (pyarrow and
+  numpy only), which also lists it in expected.json.
 
 The signals have answers known in closed form (expected.json), so the test checks rotorstate
 against them, not against rotorstate:
@@ -50,8 +53,6 @@ import os
 import sys
 
 import numpy as np
-import pandas as pd
-import polars as pl
 import pyarrow as pa
 
 FS = 500.0
@@ -115,6 +116,11 @@ def record(rows, first):
 
 
 def main(out):
+    # Imported here so that the sibling scripts (make_brotli_parquet.py) can take `record` with
+    # pyarrow and numpy alone.
+    import pandas as pd
+    import polars as pl
+
     os.makedirs(out, exist_ok=True)
     cols = record(ROWS, 0)
     df = pd.DataFrame(cols)

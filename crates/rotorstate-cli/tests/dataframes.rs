@@ -314,3 +314,41 @@ fn every_parquet_reading_subcommand_reads_pandas_and_polars_files() {
         }
     }
 }
+
+/// The brotli file pyarrow wrote (`peers/make_brotli_parquet.py`) is one of the files the test
+/// above checks against the closed-form answers, and it is brotli in every column chunk — so
+/// those checks read brotli pages, not a plain file; its 1/rev tone reads back as
+/// `A cos ψ + B sin ψ` at every row.
+#[test]
+fn a_brotli_file_written_by_pyarrow_is_read() {
+    use parquet::basic::Compression;
+    use parquet::file::reader::{FileReader, SerializedFileReader};
+    let e = expected();
+    let path = data().join("pyarrow_brotli.parquet");
+    assert!(files(&e).contains(&path), "expected.json lists {path:?}");
+    let reader = SerializedFileReader::new(std::fs::File::open(&path).unwrap()).unwrap();
+    let groups = reader.metadata().row_groups();
+    assert!(!groups.is_empty());
+    for chunk in groups.iter().flat_map(|g| g.columns()) {
+        assert!(
+            matches!(chunk.compression(), Compression::BROTLI(_)),
+            "{}: {:?}",
+            chunk.column_path(),
+            chunk.compression()
+        );
+    }
+    let t = rotorstate_io::record::read_record(&path).unwrap();
+    assert_eq!(t.rows(), e["rows"].as_u64().unwrap() as usize);
+    let (fs, omega, psi0) = (
+        num(&e["sample_rate_hz"]),
+        num(&e["rotor_speed_rad_s"]),
+        num(&e["azimuth_at_0_rad"]),
+    );
+    // The spillover amplitude is A − jB of the tone A cos ψ + B sin ψ.
+    let (a, b) = (num(&e["spillover"]["re"]), -num(&e["spillover"]["im"]));
+    for (k, q2) in t.column("b1_q2").unwrap().iter().enumerate() {
+        let psi = psi0 + omega * k as f64 / fs;
+        let want = a * psi.cos() + b * psi.sin();
+        assert!((q2 - want).abs() < 1e-12, "row {k}: {q2} vs {want}");
+    }
+}

@@ -5,8 +5,8 @@
 //! Reading: [`read_record`] (either format), [`read_csv`] (CSV whatever the extension, no
 //! sidecar: the inputs that are always CSV). Parquet files from other tools are read too:
 //! `DOUBLE`, `FLOAT`, `INT32` and `INT64` columns, `REQUIRED` or `OPTIONAL` (a null is refused
-//! with its column and row), uncompressed or compressed with snappy, zstd, gzip or lz4 (brotli
-//! and LZO are not built in); sizes claimed inside a file are checked against its real size
+//! with its column and row), uncompressed or compressed with snappy, zstd, gzip, lz4 or brotli
+//! (LZO is not built in); sizes claimed inside a file are checked against its real size
 //! before anything is allocated from them. Writing: one streaming, atomic [`RecordWriter`]
 //! (a [`Schema`] of names, units and storage, then rows or columns in blocks), and
 //! [`write_record`] for a Record in memory.
