@@ -203,6 +203,20 @@ fn controls() -> Vec<Case> {
             ok(any()),
         ),
         case(
+            "daq-decode-map",
+            "daq decode run.pcm --map map.toml --json --out mapped.parquet",
+            vec![cp("run.pcm"), cp("map.toml")],
+            ok(Box::new(|o, _| {
+                let v: serde_json::Value =
+                    serde_json::from_str(&o.stdout).map_err(|e| e.to_string())?;
+                // The fixture map's two channels (once_per_rev, accel_1), 199 frames delivered.
+                let mapped = v["channels"]["mapped"].as_array().map_or(0, Vec::len);
+                (v["frames"] == 199 && mapped == 2)
+                    .then_some(())
+                    .ok_or_else(|| format!("decode --map gave {v}"))
+            })),
+        ),
+        case(
             "daq-channels",
             "daq channels run.tag --out ch.csv",
             vec![cp("run.tag")],
@@ -436,6 +450,12 @@ fn output_is_an_input() -> Vec<Case> {
             err(&["words.csv"]),
         ),
         case(
+            "daq-decode-out-is-map",
+            "daq decode run.pcm --map map.csv --out map.csv",
+            vec![cp("run.pcm"), cp_as("map.toml", "map.csv")],
+            err(&["map.csv"]),
+        ),
+        case(
             "daq-channels-out-is-map",
             "daq channels run.tag --map map.csv --out map.csv",
             vec![cp("run.tag"), cp_as("map.toml", "map.csv")],
@@ -552,6 +572,11 @@ fn readers() -> Vec<(&'static str, &'static str, Vec<Fx>)> {
         (
             "daq-decode-format",
             "daq decode run.pcm --format {}",
+            vec![cp("run.pcm")],
+        ),
+        (
+            "daq-decode-map",
+            "daq decode run.pcm --map {}",
             vec![cp("run.pcm")],
         ),
         ("daq-channels", "daq channels {}", vec![]),
@@ -1141,6 +1166,28 @@ fn malformed_files() -> Vec<Case> {
                 text("m.toml", "[[channel]]\nid = 99\nname = \"x\"\n"),
             ],
             err(&["m.toml", "99"]),
+        ),
+        case(
+            "daq-decode-map-id-out-of-range",
+            "daq decode run.pcm --map m.toml",
+            vec![
+                cp("run.pcm"),
+                text("m.toml", "[[channel]]\nid = 99\nname = \"x\"\n"),
+            ],
+            err(&["m.toml", "99"]),
+        ),
+        case(
+            "daq-decode-map-12-bit-words",
+            "daq decode run.pcm --format w.toml --map map.toml",
+            vec![
+                cp("run.pcm"),
+                cp("map.toml"),
+                text(
+                    "w.toml",
+                    "word_bits = 12\nwords_per_frame = 10\nsync = [0xFE6, 0xB28]\n",
+                ),
+            ],
+            err(&["w.toml", "word_bits", "12"]),
         ),
         case(
             "daq-map-duplicate-name",
