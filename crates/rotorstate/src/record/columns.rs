@@ -192,10 +192,11 @@ impl Column {
     }
 }
 
-/// Unit suffixes of column names outside [`Column`]'s (`pitch_rad`, `one_per_rev_V`,
-/// `b1_pitch_deg`), with their units.
-const UNIT_SUFFIXES: [(&str, &str); 11] = [
+/// Unit suffixes of column names outside [`Column`]'s (`pitch_rad`, `one_per_rev_v`,
+/// `speed_mps`), with their units ([`unit_suffix`] writes them lower case).
+const UNIT_SUFFIXES: [(&str, &str); 12] = [
     ("_mps2", "m/s^2"),
+    ("_mps", "m/s"),
     ("_rad", "rad"),
     ("_deg", "deg"),
     ("_hz", "Hz"),
@@ -255,10 +256,23 @@ fn number(text: &str) -> Option<usize> {
     text.parse().ok().filter(|&n| n >= 1)
 }
 
+/// A unit as the last part of a column name (docs/model.md §11), the one spelling of every
+/// column of the project: lower case, `/` written `p`, the power and product signs (`^`, `*`,
+/// `·`) and spaces left out — `V` → `v` (`ch1_v`), `m/s^2` → `mps2` (`b1_acc1_mps2`), `N*m` →
+/// `nm` (`hub_mx_nm`), `N` → `n`, `m/s` → `mps`, `rad` → `rad`.
+pub fn unit_suffix(unit: &str) -> String {
+    unit.chars()
+        .filter(|c| !matches!(c, '^' | '*' | '·' | ' '))
+        .map(|c| if c == '/' { 'p' } else { c })
+        .flat_map(char::to_lowercase)
+        .collect()
+}
+
 /// The column name of a mapped telemetry channel that is not one of the project's quantities
-/// (docs/model.md §8.3, §11): `{name}_{unit}` with `/` written `p` (`accel_1_V`, `speed_mps`).
+/// (docs/model.md §8.3, §11): `{name}_{unit}` with the unit spelled as every column's
+/// ([`unit_suffix`]: `one_per_rev_v`, `speed_mps`, `balance_x_n`).
 pub fn mapped_channel(name: &str, unit: &str) -> String {
-    format!("{name}_{}", unit.replace('/', "p"))
+    format!("{name}_{}", unit_suffix(unit))
 }
 
 /// The columns of a decoded PCM frame table (docs/model.md §8.1, §11): `time_s` (frame index
@@ -296,6 +310,8 @@ mod tests {
             ("hub_my_nm", "N*m"),
             ("pitch_rad", "rad"),
             ("one_per_rev_V", "V"),
+            ("one_per_rev_v", "V"),
+            ("carriage_mps", "m/s"),
             ("q1_true", "1"),
             ("qdd2_estimated", "1/s^2"),
             ("strain_gauge", ""),
@@ -303,6 +319,32 @@ mod tests {
         ] {
             assert_eq!(unit_of(name), unit, "{name}");
         }
+    }
+
+    /// Units are spelled in names as the project's own columns spell them, typed out by hand:
+    /// the suffixes of `ch1_v`, `b1_acc1_mps2`, `hub_fz_n`, `hub_mx_nm`, `azimuth_rad`.
+    #[test]
+    fn units_are_spelled_in_names_as_the_projects_columns_spell_them() {
+        let project: [(Column, &str); 5] = [
+            (Column::Word { index: 1 }, "v"),
+            (
+                Column::Acceleration {
+                    blade: 1,
+                    sensor: 1,
+                },
+                "mps2",
+            ),
+            (Column::HubThrust, "n"),
+            (Column::HubRoll, "nm"),
+            (Column::Azimuth, "rad"),
+        ];
+        for (column, suffix) in project {
+            assert_eq!(unit_suffix(column.unit()), suffix, "{column}");
+            assert!(column.name().ends_with(&format!("_{suffix}")), "{column}");
+        }
+        assert_eq!(mapped_channel("one_per_rev", "V"), "one_per_rev_v");
+        assert_eq!(mapped_channel("speed", "m/s"), "speed_mps");
+        assert_eq!(mapped_channel("torque", "N·m"), "torque_nm");
     }
 
     /// The decoded-frame and balance columns, typed out by hand (docs/model.md §8.1, §8.5).
