@@ -170,6 +170,30 @@ impl SpeedArg {
     }
 }
 
+/// Sensor stations as a command is given them (`--sensors`): radius fractions `x/R` or radii
+/// with a unit — or one `place --json` output file (`*.json`), whose best stations are taken
+/// (docs/model.md §4.4), so a placement feeds the design and the simulation as written.
+pub fn stations_arg(given: &[String], option: &str) -> Result<Vec<String>> {
+    let [file] = given else {
+        return Ok(given.to_vec());
+    };
+    if !file.ends_with(".json") {
+        return Ok(given.to_vec());
+    }
+    let text = std::fs::read_to_string(file).with_context(|| format!("{option} {file}"))?;
+    let placed: serde_json::Value = serde_json::from_str(&text).with_context(|| {
+        format!("{option} {file}: not JSON (expected the output of place --json)")
+    })?;
+    let stations = placed["best"]["stations"].as_array().with_context(|| {
+        format!("{option} {file}: no best.stations (expected the output of place --json)")
+    })?;
+    stations
+        .iter()
+        .map(|x| x.as_f64().map(|x| format!("{x}")))
+        .collect::<Option<Vec<String>>>()
+        .with_context(|| format!("{option} {file}: best.stations must be radius fractions"))
+}
+
 /// The help of every command's `--json`.
 pub const JSON_HELP: &str = "Print the result as JSON instead of text.";
 

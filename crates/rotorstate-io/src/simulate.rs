@@ -61,6 +61,21 @@ pub struct RunSettings {
     pub snr_db: Option<f64>,
     /// Seed of noise and PRBS inputs (`simulation.seed`).
     pub seed: Option<u64>,
+    /// Accelerometer stations (`sensors.stations`): radius fractions, or lengths with a unit.
+    pub sensors: Option<Vec<String>>,
+}
+
+/// Stations as a TOML array: a number stays a number (a radius fraction), anything else is
+/// quoted (a length with a unit, checked where the configuration is).
+fn toml_stations(stations: &[String]) -> String {
+    let items: Vec<String> = stations
+        .iter()
+        .map(|s| match s.trim().parse::<f64>() {
+            Ok(x) => toml_float(x),
+            Err(_) => format!("\"{}\"", s.trim().replace('"', "")),
+        })
+        .collect();
+    format!("[{}]", items.join(", "))
 }
 
 impl RunSettings {
@@ -73,6 +88,10 @@ impl RunSettings {
             set("simulation.rate", self.rate.map(toml_float)),
             set("measurement.snr_db", self.snr_db.map(toml_float)),
             set("simulation.seed", self.seed.map(|s| s.to_string())),
+            set(
+                "sensors.stations",
+                self.sensors.as_deref().map(toml_stations),
+            ),
         ]
         .into_iter()
         .flatten()
@@ -278,6 +297,7 @@ mod tests {
             rate: Some(2000.0),
             snr_db: Some(30.0),
             seed: Some(9),
+            sensors: Some(vec!["0.25".into(), "6 m".into()]),
         };
         let overrides = settings.overrides();
         let setup = Config::preset_with_overrides("bittanti-lovera", &overrides)
@@ -288,6 +308,8 @@ mod tests {
         assert_eq!(setup.simulation.rate.to_bits(), 2000f64.to_bits());
         assert_eq!(setup.simulation.measurement.snr_db, Some(30.0));
         assert_eq!(setup.simulation.seed, 9);
+        // bittanti-lovera: R = 8 m, so 0.25 R is 2 m.
+        assert_eq!(setup.sensors, [2.0, 6.0]);
         assert!(RunSettings::default().overrides().is_empty());
     }
 

@@ -29,6 +29,34 @@ enum Action {
     /// with engineering units from a channel map, lost-data check from the ramp, rotor speed
     /// from the 1/rev pulse.
     Channels(ChannelsArgs),
+    /// Write a simulated record as the lab would have recorded it — the buffer card's tagged
+    /// words or a PCM bit stream — through a channel map: the test recording of the lab path.
+    Synthesise(SynthesiseArgs),
+}
+
+#[derive(clap::Args, Debug)]
+struct SynthesiseArgs {
+    /// The record: a file from `rotorstate simulate` (Parquet or CSV) with the columns the map
+    /// names (`b{k}_acc{i}_mps2`, `b{k}_pitch_rad`, `azimuth_rad`, …); one frame per row.
+    input: PathBuf,
+    /// What to write: `tagged` (16-bit little-endian tagged words, the PRDL buffer card) or
+    /// `pcm` (a raw bit stream of `--format`).
+    #[arg(long = "as", default_value = "tagged")]
+    kind: rotorstate::daq::RecordingKind,
+    /// Frame format: `prdl` or a TOML frame-format file as for `daq decode` (its data words are
+    /// the channels of a frame, tagged or not).
+    #[arg(long, default_value = "prdl")]
+    format: String,
+    /// Channel map: `prdl` or a channel-map or rig TOML file, as for `daq channels`. Each
+    /// mapped column is turned back into volts through the inverse of its calibration and into
+    /// the nearest 10-bit code; the 1/rev and ramp channels are generated from the azimuth.
+    #[arg(long, default_value = "prdl")]
+    map: String,
+    /// The recording to write (written atomically).
+    #[arg(long)]
+    out: PathBuf,
+    #[arg(long, help = JSON_HELP)]
+    json: bool,
 }
 
 #[derive(clap::Args, Debug)]
@@ -101,6 +129,7 @@ pub fn run(args: Args) -> Result<()> {
     match args.action {
         Action::Decode(a) => decode(a),
         Action::Channels(a) => channels(a),
+        Action::Synthesise(a) => synthesise(a),
     }
 }
 
@@ -226,4 +255,35 @@ fn channels(a: ChannelsArgs) -> Result<()> {
     print_either(a.json, json, || {
         render::channels_text(file, &report, sync, out)
     })
+}
+
+/// `daq synthesise`: the record → [`rotorstate::daq::recording_bytes`] → the file, atomically,
+/// and what it holds.
+fn synthesise(a: SynthesiseArgs) -> Result<()> {
+    let map_file = (a.map != "prdl").then(|| Path::new(&a.map));
+    let format_file = (a.format != "prdl").then(|| Path::new(&a.format));
+    let inputs = [Some(a.input.as_path()), map_file, format_file];
+    crate::common::guard_outputs(&inputs, &[Some(&a.out)])?;
+    let map = load_channel_map("--map", &a.map)?;
+    let format = load_frame_format("--format", &a.format)?;
+    let record = rotorstate_io::record::read_record(&a.input)?;
+    let (bytes, report) = rotorstate::daq::recording_bytes(&record, &map, a.kind, &format)
+        .map_err(|e| anyhow::anyhow!("{}: {e}", a.input.display()))?;
+    rotorstate_io::atomic::write_atomically::<std::io::Error>(&a.out, |w| w.write_all(&bytes))
+        .map_err(|e| anyhow::anyhow!("writing {}: {e}", a.out.display()))?;
+    let rate = record.sample_time().ok().map(|dt| 1.0 / dt);
+    let s = render::Synthesis {
+        input: &a.input,
+        out: &a.out,
+        kind: a.kind,
+        map: &map,
+        report: &report,
+        bytes: bytes.len(),
+        rate_hz: rate,
+    };
+    print_either(
+        a.json,
+        || render::synthesis_json(&s),
+        || render::synthesis_text(&s),
+    )
 }

@@ -1,13 +1,15 @@
 //! `rotorstate estimate`: modal positions and velocities from blade accelerations in a recorded or
 //! simulated file (docs/model.md §3), through the library's [`EstimatorSpec`] pipeline.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
 use rotorstate::estimate::{
-    record_azimuth, Arrangement, EstimatorSpec, Method, MethodKind, ObserverGains, PipelineError,
+    record_azimuth, Arrangement, EstimatorSpec, FilterDesign, Method, MethodKind, ObserverGains,
+    PipelineError,
 };
 use rotorstate::record::Record;
+use rotorstate::scenario::Setup;
 use rotorstate_io::record::{read_record, write_record};
 use rotorstate_report::render::estimate::{output_metadata, EstimateSummary};
 
@@ -43,6 +45,11 @@ pub struct Args {
     use_sensors: Vec<usize>,
     #[command(flatten)]
     rule: DesignRuleArgs,
+    /// A filter designed with `design-filter --json` (inverse method): its modes, α and
+    /// harmonics, run on the file's sensors at its stations — the filter inspected is the one
+    /// used. Replaces --modes, --alpha, --error-bound, --harmonics and --use-sensors.
+    #[arg(long, conflicts_with_all = ["alpha", "use_sensors"])]
+    design: Option<PathBuf>,
     /// Take the azimuth from this 1/rev pulse channel (rising edges at ψ = 0 of the reference
     /// blade, interpolated between pulses, extrapolated at the first and last revolution's speed)
     /// instead of the `azimuth_rad` column.
@@ -89,7 +96,10 @@ pub fn run(a: Args) -> Result<()> {
     let (config, config_text) = a.config.or_embedded(&input, &a.input)?;
     let setup = config.check().context("nominal configuration")?;
     let omega = setup.rotor.speed();
-    let spec = a.spec(omega)?;
+    let mut spec = a.spec(omega)?;
+    if let Some(path) = &a.design {
+        from_design(&mut spec, path, &setup)?;
+    }
     // Before any work: sensor numbers the configuration lacks (the pipeline's own check) and a
     // pulse threshold that is no level.
     if let Err(e @ PipelineError::Sensor { .. }) = spec.sensors_used(setup.sensors.len()) {
@@ -128,6 +138,31 @@ pub fn run(a: Args) -> Result<()> {
         eprintln!("warning: {w}");
     }
     print_either(a.json, || summary.json(&run), || summary.text(&run))
+}
+
+/// The estimator of a `design-filter --json` file at `path`
+/// ([`rotorstate::estimate::FilterDesign`]): its modes, α, harmonics and the sensors at its
+/// stations among the configuration's.
+fn from_design(spec: &mut EstimatorSpec, path: &Path, setup: &Setup) -> Result<()> {
+    let named = |e: String| anyhow::anyhow!("--design {}: {e}", path.display());
+    if !matches!(spec.method, Method::Inverse { .. }) {
+        bail!(
+            "--design {}: a design-filter design is an inverse filter: use --method inverse",
+            path.display()
+        );
+    }
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("--design {}", path.display()))?;
+    let design = FilterDesign::from_json(&text).map_err(named)?;
+    spec.method = Method::Inverse {
+        alpha: design.alpha(setup.rotor.speed()).map_err(named)?,
+    };
+    spec.modes = design.modes;
+    spec.harmonics = design.harmonics();
+    spec.sensors = design
+        .sensors_in(&setup.sensors, setup.rotor.radius())
+        .map_err(named)?;
+    Ok(())
 }
 
 /// Copy the input's columns the output lacks: those named in `keep` (all when empty, none

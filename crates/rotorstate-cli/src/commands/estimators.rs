@@ -34,7 +34,8 @@ pub struct DesignArgs {
     /// Modes K to estimate (one sensor per mode).
     #[arg(long, default_value_t = 1)]
     modes: usize,
-    /// K sensor stations: radius fractions x/R or radii with a unit, comma-separated.
+    /// K sensor stations: radius fractions x/R or radii with a unit, comma-separated, or a
+    /// `place --json` output file (its best stations).
     #[arg(long, value_delimiter = ',', required = true)]
     sensors: Vec<String>,
     #[command(flatten)]
@@ -50,7 +51,8 @@ pub struct DesignArgs {
 pub fn design_filter(a: DesignArgs) -> Result<()> {
     let (setup, omega, modes) = nominal(&a.config, &a.speed, BITTANTI_LOVERA)?;
     rotorstate::numerics::check_harmonics("--harmonics", a.rule.harmonics)?;
-    let x = setup.stations_or_configured(&a.sensors, "--sensors")?;
+    let sensors = crate::common::stations_arg(&a.sensors, "--sensors")?;
+    let x = setup.stations_or_configured(&sensors, "--sensors")?;
     let rate = positive_at_most(a.rate, "--rate", "Hz", rotorstate::sim::params::MAX_RATE)?;
     let alpha = a.rule.alpha(omega)?;
     let filter = InverseFilterSpec::new(a.modes, x, alpha, a.rule.harmonics, rate)
@@ -146,8 +148,9 @@ pub struct PlaceArgs {
     /// inverse or kinematic sensor model.
     #[arg(long, default_value = "inverse")]
     method: SpilloverArrangement,
-    /// Span bounds as radius fractions low,high.
-    #[arg(long, value_delimiter = ',', default_value = "0.1,0.95")]
+    /// Span bounds as radius fractions low,high (default: 0.1 or 0.02 R outboard of the blade
+    /// root, whichever is further out, to 0.95).
+    #[arg(long, value_delimiter = ',')]
     bounds: Vec<f64>,
     /// Minimum spacing between sensors, radius fraction.
     #[arg(long, default_value_t = 0.05)]
@@ -184,14 +187,16 @@ pub fn place_sensors(a: PlaceArgs) -> Result<()> {
     }
     let k = a.modes.unwrap_or(arr.modes_for(a.count));
     let objective = a.objective.objective(a.harmonics);
-    if a.bounds.len() != 2 {
-        bail!(
+    let bounds = match a.bounds[..] {
+        [] => ((modes.root / modes.radius + 0.02).max(0.1), 0.95),
+        [low, high] => (low, high),
+        _ => bail!(
             "--bounds needs two radius fractions low,high; got {:?}",
             a.bounds
-        );
-    }
+        ),
+    };
     let spec = PlacementSpec {
-        bounds: (a.bounds[0], a.bounds[1]),
+        bounds,
         min_spacing: a.min_spacing,
         fixed: a.fixed.clone(),
         candidates: (!a.candidates.is_empty()).then(|| a.candidates.clone()),

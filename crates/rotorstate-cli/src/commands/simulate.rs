@@ -30,6 +30,10 @@ pub struct Args {
     /// Seed of noise and PRBS inputs (sets simulation.seed).
     #[arg(long)]
     seed: Option<u64>,
+    /// Accelerometer stations (sets sensors.stations): radius fractions x/R or radii with a
+    /// unit, comma-separated, or a `place --json` output file (its best stations).
+    #[arg(long, value_delimiter = ',')]
+    sensors: Vec<String>,
     /// Output file: .parquet or .csv (a sidecar <file>.json is written beside it).
     #[arg(long)]
     out: PathBuf,
@@ -44,6 +48,9 @@ pub fn run(args: Args) -> Result<()> {
         rate: args.rate,
         snr_db: args.snr,
         seed: args.seed,
+        sensors: (!args.sensors.is_empty())
+            .then(|| crate::common::stations_arg(&args.sensors, "--sensors"))
+            .transpose()?,
     };
     cfg.overrides.extend(settings.overrides());
     let default = "bittanti-lovera";

@@ -210,3 +210,73 @@ pub fn decode_mapped_text(
 ) -> String {
     decoding_lines(raw, decoding, out.is_some()) + &channels_text(raw, channels, None, out)
 }
+
+/// A synthesised recording (`daq synthesise`): what was read and written, and what the
+/// recording holds ([`rotorstate::daq::SynthesisReport`]).
+#[derive(Debug, Clone, Copy)]
+pub struct Synthesis<'a> {
+    /// The record read.
+    pub input: &'a std::path::Path,
+    /// The recording written.
+    pub out: &'a std::path::Path,
+    /// Tagged words or PCM.
+    pub kind: rotorstate::daq::RecordingKind,
+    /// The channel map used.
+    pub map: &'a rotorstate::daq::ChannelMap,
+    /// Frames, pulses and clipped samples.
+    pub report: &'a rotorstate::daq::SynthesisReport,
+    /// Size of the recording, bytes.
+    pub bytes: usize,
+    /// Frame rate (the record's sample rate), Hz, when the record has a regular `time_s`.
+    pub rate_hz: Option<f64>,
+}
+
+fn kind_name(kind: rotorstate::daq::RecordingKind) -> &'static str {
+    match kind {
+        rotorstate::daq::RecordingKind::Tagged => "tagged",
+        rotorstate::daq::RecordingKind::Pcm => "pcm",
+    }
+}
+
+/// `{"kind", "frames", "rate_hz", "pulses", "bytes", "clipped": {channel: samples}, "out"}`.
+pub fn synthesis_json(s: &Synthesis<'_>) -> serde_json::Value {
+    let clipped: serde_json::Map<String, serde_json::Value> = (s.map.channels().iter())
+        .zip(&s.report.clipped)
+        .map(|(c, n)| (c.name.clone(), (*n).into()))
+        .collect();
+    serde_json::json!({
+        "kind": kind_name(s.kind),
+        "frames": s.report.frames,
+        "rate_hz": s.rate_hz,
+        "pulses": s.report.pulses,
+        "bytes": s.bytes,
+        "clipped": clipped,
+        "out": s.out.display().to_string(),
+    })
+}
+
+/// The synthesis in words, a warning line per channel with clipped samples.
+pub fn synthesis_text(s: &Synthesis<'_>) -> String {
+    let rate = s
+        .rate_hz
+        .map(|r| format!(" at {} Hz", super::format::num(r, 6)))
+        .unwrap_or_default();
+    let mut t = format!(
+        "{} recording of {}: {} frames{rate}, {} 1/rev pulses, {} channels mapped, {} bytes\n",
+        kind_name(s.kind),
+        s.input.display(),
+        s.report.frames,
+        s.report.pulses,
+        s.map.channels().len(),
+        s.bytes
+    );
+    for (c, n) in s.map.channels().iter().zip(&s.report.clipped) {
+        if *n > 0 {
+            t += &format!(
+                "warning: channel {} ({}) clipped at the converter's range in {n} samples\n",
+                c.id, c.name
+            );
+        }
+    }
+    t + &format!("wrote {}\n", s.out.display())
+}

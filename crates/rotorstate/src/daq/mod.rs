@@ -54,7 +54,8 @@ pub use format::{
     MAX_WORD_BITS, PRDL_SYNC,
 };
 pub use recording::{
-    pcm_recording, synthesise_frames, tagged_recording, SynthesisReport, PULSE_CODES, RAMP_STEP,
+    pcm_recording, recording_bytes, synthesise_frames, tagged_recording, RecordingKind,
+    SynthesisReport, PULSE_CODES, RAMP_STEP,
 };
 pub use report::{mostly_lost, DecodeReport, LostSpanReport};
 pub use signals::{

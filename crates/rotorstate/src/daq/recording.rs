@@ -256,6 +256,56 @@ pub fn tagged_recording(
     Ok((words, report))
 }
 
+/// What kind of recording [`recording_bytes`] writes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RecordingKind {
+    /// The buffer card's tagged words, 16-bit little-endian (every mapped channel enabled,
+    /// frame-clock divide 1, data word 0 is channel 1: the PRDL card).
+    Tagged,
+    /// A raw PCM bit stream of the frame format.
+    Pcm,
+}
+
+/// `tagged` or `pcm` ([`crate::config::choice`]).
+impl std::str::FromStr for RecordingKind {
+    type Err = crate::config::ConfigError;
+    fn from_str(text: &str) -> Result<Self, Self::Err> {
+        crate::config::choice(
+            text,
+            &[
+                ("tagged", RecordingKind::Tagged),
+                ("pcm", RecordingKind::Pcm),
+            ],
+        )
+    }
+}
+
+/// The bytes of a recording of `record` as the lab would have written it (module docs): one
+/// frame of `format` per row, through `map`; the file `daq channels` (tagged words, or PCM with
+/// `--format`) and `daq decode --map` read back.
+///
+/// # Errors
+/// As [`synthesise_frames`].
+pub fn recording_bytes(
+    record: &Record,
+    map: &ChannelMap,
+    kind: RecordingKind,
+    format: &FrameFormat,
+) -> Result<(Vec<u8>, SynthesisReport), DaqError> {
+    match kind {
+        RecordingKind::Pcm => pcm_recording(record, map, format),
+        RecordingKind::Tagged => {
+            let card = BufferCard {
+                mask: map.mask(),
+                divide: 1,
+                first_channel: 1,
+            };
+            let (words, report) = tagged_recording(record, map, &card, format.data_words())?;
+            Ok((super::tagged::words_to_le_bytes(&words), report))
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -2,6 +2,7 @@
 //! harmonic estimator, all behind one streaming [`Estimator`] trait with a documented bad-sample
 //! policy, plus batch helpers and the robustness evaluation (paper §VIII).
 
+mod design_file;
 mod error;
 mod harmonic;
 mod inverse;
@@ -11,6 +12,7 @@ mod pipeline;
 mod robustness;
 mod stream;
 
+pub use design_file::FilterDesign;
 pub use error::EstimateError;
 pub use harmonic::{
     Arrangement, AzimuthSource, ComplexValue, HarmonicAnalysis, HarmonicEstimator,
