@@ -39,8 +39,8 @@ cd "$out"
 "$rs" resample --input estimate.parquet --rate 400 --out estimate_400.parquet > resample.txt
 
 # 7. Models from blade 1's pitch to its estimated flap: ARX and Box–Jenkins.
-"$rs" identify arx --input estimate_400.parquet --y b1_q1_est --u b1_pitch_rad --orders 4,4,1 --detrend --json > arx.json
-"$rs" identify bj --input estimate_400.parquet --y b1_q1_est --u b1_pitch_rad --orders 2,2,2,2,1 --detrend --json > bj.json
+"$rs" identify arx --input estimate_400.parquet --y b1_q1_est --u b1_pitch_rad --orders 6,6,1 --detrend --json > arx.json
+"$rs" identify bj --input estimate_400.parquet --y b1_q1_est --u b1_pitch_rad --orders 5,2,2,5,1 --detrend --json > bj.json
 
 # 8. The same run as the lab records it — the buffer card's tagged words and a PCM bit stream,
 #    through the rig's channel map — read back by `daq` and estimated with the same design.

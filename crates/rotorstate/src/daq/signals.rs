@@ -178,7 +178,7 @@ impl RampTracker {
         let tol = if across_reset {
             self.resets += 1;
             d += self.span;
-            self.tolerance + self.step
+            self.tolerance + 2.0 * self.step
         } else {
             self.tolerance
         };
@@ -219,8 +219,12 @@ impl RampTracker {
 /// With `step` the rise per sample and `span = max − min + step` the rise of one cycle, a
 /// difference `d = c[i] − c[i−1]` below `−span/2` is a reset and is unwrapped to `d + span`;
 /// an (unwrapped) `d` with `|d − step| > tolerance` is a jump, `round(d/step) − 1` samples lost.
-/// Across a reset the unwrapped difference is only known to within a step (the revolution is
-/// not a whole number of samples), so there the tolerance is widened by one step.
+/// Across a reset the unwrapped difference is only known to within two steps: the revolution is
+/// not a whole number of samples, and the sampled 1/rev pulse that resets the ramp moves by a
+/// sample when the passage falls near a sample instant (revolutions of 99, 100 and 101 samples
+/// at 1200 rpm and 2 kHz), while `span` is that of the longest revolution — so there the
+/// tolerance is widened by two steps, and a loss of up to two samples right at a reset is not
+/// seen.
 ///
 /// Two passes over `codes` ([`RampStats`], then [`RampTracker`]), as a streaming reader does.
 pub fn ramp_jumps(codes: &[u16], check: RampCheck) -> Result<RampReport, DaqError> {

@@ -234,6 +234,27 @@ fn ramp_jumps_are_found_where_samples_were_lost() {
     );
 }
 
+/// A ramp reset by a sampled 1/rev pulse whose passage falls on sample instants (1200 rpm at
+/// 2 kHz: 100 samples a revolution) restarts one sample early or late now and then —
+/// revolutions of 99, 100 and 101 samples. That is pulse jitter, not lost telemetry: no jump;
+/// a loss of 3 samples mid-revolution still is one.
+#[test]
+fn a_ramp_reset_a_sample_early_or_late_is_not_lost_telemetry() {
+    let lengths = [100, 101, 99, 100, 100, 101, 99, 100, 101, 100, 99, 100];
+    let codes: Vec<u16> = lengths
+        .iter()
+        .flat_map(|&n| (0..n).map(|i| 256 + 4 * i as u16))
+        .collect();
+    let r = ramp_jumps(&codes, RampCheck::default()).unwrap();
+    assert!(r.jumps.is_empty(), "{:?}", r.jumps);
+    assert_eq!(r.resets, lengths.len() - 1);
+    let mut lossy = codes.clone();
+    lossy.drain(550..553);
+    let r = ramp_jumps(&lossy, RampCheck::default()).unwrap();
+    assert_eq!(r.jumps.len(), 1, "{:?}", r.jumps);
+    assert_eq!((r.jumps[0].sample, r.jumps[0].lost_samples), (550, 3));
+}
+
 #[test]
 fn carriage_speed_from_pulses_every_10_ft() {
     // 5 ft/s: a pulse every 2 s; each pulse rises over 4 ms from 0 V (code 512) to 4.9 V.
