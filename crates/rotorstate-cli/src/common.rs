@@ -180,7 +180,7 @@ pub fn stations_arg(given: &[String], option: &str) -> Result<Vec<String>> {
     if !file.ends_with(".json") {
         return Ok(given.to_vec());
     }
-    let text = std::fs::read_to_string(file).with_context(|| format!("{option} {file}"))?;
+    let text = read_text_option(Path::new(file), option, "a place --json output")?;
     let placed: serde_json::Value = serde_json::from_str(&text).with_context(|| {
         format!("{option} {file}: not JSON (expected the output of place --json)")
     })?;
@@ -192,6 +192,14 @@ pub fn stations_arg(given: &[String], option: &str) -> Result<Vec<String>> {
         .map(|x| x.as_f64().map(|x| format!("{x}")))
         .collect::<Option<Vec<String>>>()
         .with_context(|| format!("{option} {file}: best.stations must be radius fractions"))
+}
+
+/// A small text file given to `option` (a JSON design or placement): a regular file of at
+/// most [`rotorstate_io::input::TEXT_LIMIT`] bytes of UTF-8, refused otherwise before it is
+/// read (a FIFO would hang the command, `/dev/zero` exhaust its memory).
+pub fn read_text_option(path: &Path, option: &str, what: &'static str) -> Result<String> {
+    rotorstate_io::read_input_text(path, rotorstate_io::input::TEXT_LIMIT, what)
+        .with_context(|| option.to_string())
 }
 
 /// The help of every command's `--json`.

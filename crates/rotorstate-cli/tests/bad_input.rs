@@ -27,6 +27,13 @@ fn sim_csv() -> Vec<Fx> {
     vec![cp("sim.csv"), cp("sim.csv.json")]
 }
 
+/// [`sim_csv`] and one more file.
+fn sim_csv_and(extra: Fx) -> Vec<Fx> {
+    let mut v = sim_csv();
+    v.push(extra);
+    v
+}
+
 /// The simulated bittanti-lovera record (Parquet) with its sidecar.
 fn sim_pq() -> Vec<Fx> {
     vec![cp("sim.parquet"), cp("sim.parquet.json")]
@@ -278,8 +285,37 @@ fn controls() -> Vec<Case> {
             vec![cp("bl.toml")],
             ok(any()),
         ),
+        case(
+            "daq-synthesise",
+            "daq synthesise sim.csv --map map.toml --out r.tag --json",
+            sim_csv_and(cp("map.toml")),
+            ok(Box::new(|o, _| {
+                let v: serde_json::Value =
+                    serde_json::from_str(&o.stdout).map_err(|e| e.to_string())?;
+                (v["kind"] == "tagged" && v["frames"].as_u64().is_some_and(|f| f > 0))
+                    .then_some(())
+                    .ok_or_else(|| format!("synthesise gave {v}"))
+            })),
+        ),
+        case(
+            "estimate-design",
+            "estimate --method inverse --input sim.csv --design d.json --out e.csv --json",
+            sim_csv_and(text("d.json", DESIGN)),
+            ok(Box::new(|o, _| {
+                let v: serde_json::Value =
+                    serde_json::from_str(&o.stdout).map_err(|e| e.to_string())?;
+                (v["alpha_per_rev"] == 0.3 && v["modes"] == 1)
+                    .then_some(())
+                    .ok_or_else(|| format!("estimate --design gave {v}"))
+            })),
+        ),
     ]
 }
+
+/// A K = 1 inverse-filter design of the bittanti-lovera rotor (27 rad/s) at its first sensor
+/// (0.1 R), as `design-filter --json` writes the keys `estimate --design` reads.
+const DESIGN: &str = r#"{"modes": 1, "stations": [0.1], "rotor_speed": 27.0, "alpha_per_rev": 0.3,
+"errors": [{}, {}, {}, {}], "sample_rate": 1000.0}"#;
 
 /// `identify arx --json` recovers the generating a = [1, −1.5, 0.7], b = [1, 0.5] of `io.csv`
 /// (the record is noise-free ARX, `fixtures::io_csv`).
@@ -468,6 +504,18 @@ fn output_is_an_input() -> Vec<Case> {
             err(&["map.csv"]),
         ),
         case(
+            "daq-synthesise-out-is-input",
+            "daq synthesise sim.csv --out sim.csv",
+            sim_csv(),
+            err(&["sim.csv"]),
+        ),
+        case(
+            "daq-synthesise-out-is-map",
+            "daq synthesise sim.csv --map map.csv --out map.csv",
+            sim_csv_and(cp_as("map.toml", "map.csv")),
+            err(&["map.csv"]),
+        ),
+        case(
             "daq-channels-out-is-map",
             "daq channels run.tag --map map.csv --out map.csv",
             vec![cp("run.tag"), cp_as("map.toml", "map.csv")],
@@ -592,6 +640,17 @@ fn readers() -> Vec<(&'static str, &'static str, Vec<Fx>)> {
             vec![cp("run.pcm")],
         ),
         ("daq-channels", "daq channels {}", vec![]),
+        ("daq-synthesise", "daq synthesise {} --out r.tag", vec![]),
+        (
+            "daq-synthesise-map",
+            "daq synthesise sim.csv --map {} --out r.tag",
+            sim_csv(),
+        ),
+        (
+            "estimate-design",
+            "estimate --method inverse --input sim.csv --design {} --out e.csv",
+            sim_csv(),
+        ),
         (
             "daq-channels-map",
             "daq channels run.tag --map {}",
@@ -1281,6 +1340,42 @@ fn malformed_files() -> Vec<Case> {
             vec![text("s.csv", "xi,zeta\n0,0\n0.5,0.2\n1,1\n")],
             err(&["s.csv", "eta"]),
         ),
+        case(
+            "estimate-design-not-json",
+            "estimate --method inverse --input sim.csv --design d.json --out e.csv",
+            sim_csv_and(text("d.json", "modes = 1\n")),
+            err(&["--design d.json", "not a design-filter --json output"]),
+        ),
+        case(
+            "estimate-design-station-without-sensor",
+            "estimate --method inverse --input sim.csv --design d.json --out e.csv",
+            sim_csv_and(text("d.json", &DESIGN.replace("[0.1]", "[0.2]"))),
+            err(&["--design d.json", "0.2 R"]),
+        ),
+        case(
+            "estimate-design-other-rotor-speed",
+            "estimate --method inverse --input sim.csv --design d.json --out e.csv",
+            sim_csv_and(text("d.json", &DESIGN.replace("27.0", "30.0"))),
+            err(&["--design d.json", "designed at Ω = 30 rad/s"]),
+        ),
+        case(
+            "estimate-design-kinematic",
+            "estimate --method kinematic --input sim.csv --design d.json --out e.csv",
+            sim_csv_and(text("d.json", DESIGN)),
+            err(&["--design d.json", "--method inverse"]),
+        ),
+        case(
+            "design-filter-sensors-not-a-placement",
+            "design-filter --sensors p.json",
+            vec![text("p.json", "{\"best\": {}}")],
+            err(&["--sensors p.json", "best.stations"]),
+        ),
+        case(
+            "simulate-sensors-missing-placement",
+            "simulate --sensors p.json --duration 0.5s --out o.csv",
+            none(),
+            err(&["--sensors", "p.json", "No such file"]),
+        ),
     ]
 }
 
@@ -1321,12 +1416,14 @@ type Choice = (
 
 fn configurations() -> Vec<Case> {
     let rotor = fixtures::ROTOR_TOML;
-    // `blade --config bad.toml` with one line of rotor.toml replaced (or text appended).
+    // `sensors --config bad.toml` with one line of rotor.toml replaced (or text appended):
+    // `sensors` checks every section it could be handed, while `blade` and `campbell` check
+    // the rotor model alone (a sensor off the blade is not theirs to refuse).
     let edited = |name: &str, from: &str, to: &str, needles: &[&str]| {
         assert!(rotor.contains(from), "{from}");
         case(
             &format!("config-{name}"),
-            "blade --config bad.toml",
+            "sensors --config bad.toml",
             vec![text("bad.toml", &rotor.replacen(from, to, 1))],
             err(&[&["bad.toml"], needles].concat()),
         )

@@ -312,6 +312,59 @@ fn every_parquet_reading_subcommand_reads_pandas_and_polars_files() {
             let q = est.get(&format!("b{b}_q1_est")).unwrap();
             assert!(q.iter().all(|x| x.is_finite()), "{name}: b{b}_q1_est");
         }
+
+        // daq synthesise: the file's blade-1 accelerometer as the buffer card's tagged words,
+        // read back by daq channels within half a code (5/1024 V through the map's gain).
+        let acc = record.get("b1_acc1_mps2").unwrap();
+        let (lo, hi) = acc
+            .iter()
+            .fold((f64::MAX, f64::MIN), |(l, h), &x| (l.min(x), h.max(x)));
+        let (offset, gain) = (0.5 * (lo + hi), 1.25 * 0.5 * (hi - lo) / 4.9);
+        let map = out("map.toml");
+        std::fs::write(
+            &map,
+            format!(
+                "[[channel]]\nid = 2\nname = \"one_per_rev\"\nrole = \"one-per-rev\"\n\n\
+                 [[channel]]\nid = 3\nname = \"ramp\"\nrole = \"ramp\"\n\n\
+                 [[channel]]\nid = 10\nname = \"acc\"\nrole = \"blade-acceleration\"\n\
+                 unit = \"m/s^2\"\ngain = {gain:?}\noffset = {offset:?}\nblade = 1\nsensor = 1\n"
+            ),
+        )
+        .unwrap();
+        let (tag, back) = (out("tag"), out("back.parquet"));
+        let m = map.to_str().unwrap();
+        let v = json(&[
+            "daq",
+            "synthesise",
+            f,
+            "--map",
+            m,
+            "--out",
+            tag.to_str().unwrap(),
+            "--json",
+        ]);
+        assert_eq!(v["frames"], rows, "{name}: {v}");
+        let rate = format!("{fs}");
+        let args = [
+            "daq",
+            "channels",
+            tag.to_str().unwrap(),
+            "--map",
+            m,
+            "--rate",
+            &rate,
+        ];
+        let (code, _, err) =
+            common::rotorstate(&[&args[..], &["--out", back.to_str().unwrap()]].concat());
+        assert_eq!(code, 0, "{name}: {err}");
+        let back = rotorstate_io::record::read_record(&back).unwrap();
+        let half_code = 0.5 * 10.0 / 1024.0 * gain;
+        for (got, want) in zip_eq(back.get("b1_acc1_mps2").unwrap(), acc) {
+            assert!(
+                (got - want).abs() <= half_code * (1.0 + 1e-9),
+                "{name}: {got} vs {want}"
+            );
+        }
     }
 }
 

@@ -26,6 +26,8 @@ use rotorstate::record::Record;
 use rotorstate_io::record::read_record;
 
 mod common;
+// Shared with estimators.rs and chain.rs; this test uses only `line`.
+#[allow(dead_code)]
 #[path = "common/prediction.rs"]
 mod prediction;
 

@@ -91,7 +91,10 @@ impl Args {
 
 /// Run the subcommand.
 pub fn run(a: Args) -> Result<()> {
-    crate::common::guard_outputs(&[Some(&a.input), a.config.file()], &[Some(&a.out)])?;
+    crate::common::guard_outputs(
+        &[Some(&a.input), a.config.file(), a.design.as_deref()],
+        &[Some(&a.out)],
+    )?;
     let input = read_record(&a.input)?;
     let (config, config_text) = a.config.or_embedded(&input, &a.input)?;
     let setup = config.check().context("nominal configuration")?;
@@ -151,8 +154,7 @@ fn from_design(spec: &mut EstimatorSpec, path: &Path, setup: &Setup) -> Result<(
             path.display()
         );
     }
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("--design {}", path.display()))?;
+    let text = crate::common::read_text_option(path, "--design", "a design-filter --json output")?;
     let design = FilterDesign::from_json(&text).map_err(named)?;
     spec.method = Method::Inverse {
         alpha: design.alpha(setup.rotor.speed()).map_err(named)?,

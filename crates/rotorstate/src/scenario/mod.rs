@@ -17,7 +17,9 @@ use crate::config::ConfigError;
 use crate::rotor::PitchConfig;
 use crate::rotor::{AirConfig, FlightConfig, FlightParams, RotorConfig, RotorParams};
 use crate::sensor::SensorConfig;
-use crate::sim::params::{check_simulation, InitialConfig, MeasurementConfig, SimulationConfig};
+use crate::sim::params::{
+    check_simulation, InitialConfig, MeasurementConfig, SimulatedRotor, SimulationConfig,
+};
 use crate::sim::{SimulationInput, SimulationSpec};
 
 pub mod summary;
@@ -213,10 +215,12 @@ impl Config {
             &self.initial,
             &self.pitch,
             &self.measurement,
-            rotor.blades(),
-            blade.mode_count(),
-            sensors.len(),
-            rotor.speed(),
+            SimulatedRotor {
+                blades: rotor.blades(),
+                modes: blade.mode_count(),
+                sensors: sensors.len(),
+                speed: rotor.speed(),
+            },
         )?;
         Ok(Setup {
             simulation,

@@ -218,18 +218,34 @@ fn sample_rate(v: Option<f64>, name: &str, default: f64) -> Result<f64, ConfigEr
     Ok(r)
 }
 
-/// Check the simulation sections for a rotor of `blades` blades and `modes` modes per blade
-/// turning at `rotor_speed` rad/s (`"n/rev"` frequencies are multiples of it).
+/// What the simulation sections are checked against: the rotor they simulate.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SimulatedRotor {
+    /// Number of blades b.
+    pub blades: usize,
+    /// Modes per blade N.
+    pub modes: usize,
+    /// Accelerometers per blade.
+    pub sensors: usize,
+    /// Rotor speed Ω, rad/s (`"n/rev"` frequencies are multiples of it).
+    pub speed: f64,
+}
+
+/// Check the simulation sections (`[simulation]`, `[initial]`, `[[pitch]]`, `[measurement]`;
+/// docs/model.md §10) for `rotor`.
 pub fn check_simulation(
     sim: &SimulationConfig,
     initial: &InitialConfig,
     pitch: &[PitchConfig],
     measurement: &MeasurementConfig,
-    blades: usize,
-    modes: usize,
-    sensors: usize,
-    rotor_speed: f64,
+    rotor: SimulatedRotor,
 ) -> Result<SimulationSpec, ConfigError> {
+    let SimulatedRotor {
+        blades,
+        modes,
+        speed: rotor_speed,
+        ..
+    } = rotor;
     let duration = match &sim.duration {
         None => DEFAULT_DURATION,
         Some(d) if d.value() > 0.0 && d.value() <= MAX_DURATION => d.value(),
@@ -267,6 +283,24 @@ pub fn check_simulation(
         .enumerate()
         .map(|(i, p)| p.check(i + 1, blades, rotor_speed, seed))
         .collect::<Result<Vec<_>, _>>()?;
+    Ok(SimulationSpec {
+        duration,
+        rate,
+        integrator,
+        substeps: sim.substeps,
+        seed,
+        initial,
+        pitch,
+        measurement: check_measurement(measurement, rate, rotor)?,
+    })
+}
+
+/// Check `[measurement]` for a record at `rate` Hz of `rotor`.
+fn check_measurement(
+    measurement: &MeasurementConfig,
+    rate: f64,
+    rotor: SimulatedRotor,
+) -> Result<MeasurementSpec, ConfigError> {
     let snr_db = match measurement.snr_db {
         None => None,
         Some(s) if s.is_finite() && (-40.0..=200.0).contains(&s) => Some(s),
@@ -292,7 +326,39 @@ pub fn check_simulation(
             Some(r)
         }
     };
-    let anti_alias = match &measurement.anti_alias {
+    let anti_alias = check_anti_alias(measurement, record_rate.unwrap_or(rate), rotor.speed)?;
+    let adc = check_adc(measurement)?;
+    let sensors = rotor.sensors;
+    let station_error = match &measurement.station_error {
+        None => Vec::new(),
+        Some(v) => {
+            if v.len() != sensors {
+                return Err(field(
+                    "measurement.station_error",
+                    format!("{} values", v.len()),
+                    format!("must have one value per sensor ({sensors})"),
+                ));
+            }
+            v.iter().map(|l| l.value()).collect()
+        }
+    };
+    Ok(MeasurementSpec {
+        snr_db,
+        anti_alias,
+        record_rate,
+        adc,
+        station_error,
+    })
+}
+
+/// The anti-alias filter (cut-off Hz, order) of `[measurement]` for a record at `record_rate`
+/// Hz, `"n/rev"` cut-offs at rotor speed `rotor_speed` rad/s.
+fn check_anti_alias(
+    measurement: &MeasurementConfig,
+    record_rate: f64,
+    rotor_speed: f64,
+) -> Result<Option<(f64, usize)>, ConfigError> {
+    Ok(match &measurement.anti_alias {
         None => {
             if let Some(o) = measurement.filter_order {
                 return Err(field(
@@ -305,7 +371,7 @@ pub fn check_simulation(
         }
         Some(w) => {
             let fc = w.rad_s(rotor_speed) / std::f64::consts::TAU;
-            let nyquist = 0.5 * record_rate.unwrap_or(rate);
+            let nyquist = 0.5 * record_rate;
             if !(fc > 0.0 && fc < nyquist) {
                 return Err(field(
                     "measurement.anti_alias",
@@ -323,8 +389,12 @@ pub fn check_simulation(
             }
             Some((fc, order))
         }
-    };
-    let adc = match measurement.adc_bits {
+    })
+}
+
+/// The converter of `[measurement]` (quantisation), when `adc_bits` is given.
+fn check_adc(measurement: &MeasurementConfig) -> Result<Option<AdcSpec>, ConfigError> {
+    Ok(match measurement.adc_bits {
         None => {
             for (k, given) in [
                 ("full_scale", measurement.full_scale.is_some()),
@@ -368,34 +438,5 @@ pub fn check_simulation(
                 gain,
             })
         }
-    };
-    let station_error = match &measurement.station_error {
-        None => Vec::new(),
-        Some(v) => {
-            if v.len() != sensors {
-                return Err(field(
-                    "measurement.station_error",
-                    format!("{} values", v.len()),
-                    format!("must have one value per sensor ({sensors})"),
-                ));
-            }
-            v.iter().map(|l| l.value()).collect()
-        }
-    };
-    Ok(SimulationSpec {
-        duration,
-        rate,
-        integrator,
-        substeps: sim.substeps,
-        seed,
-        initial,
-        pitch,
-        measurement: MeasurementSpec {
-            snr_db,
-            anti_alias,
-            record_rate,
-            adc,
-            station_error,
-        },
     })
 }
