@@ -17,12 +17,12 @@ fn data_of(k: u32) -> Vec<u32> {
     (0..44).map(|i| (k * 44 + i) % 1024).collect()
 }
 
-#[test]
-fn decode_counts_a_dropout_exactly_and_recovers_the_rest() {
+/// 200 PRDL frames of [`data_of`] in `run.pcm` of a new directory, frames 100..=104 lost in a
+/// dropout (all-zero bits instead of the frames).
+fn dropout_recording() -> (tempfile::TempDir, std::path::PathBuf) {
     let format = FrameFormat::prdl();
     let mut w = BitWriter::new();
     for k in 0..200u32 {
-        // Frames 100..=104 are lost in a dropout (all-zero bits instead of the frames).
         if (100..105).contains(&k) {
             format.encode_frame(&[0; 46], &mut w);
         } else {
@@ -32,6 +32,12 @@ fn decode_counts_a_dropout_exactly_and_recovers_the_rest() {
     let dir = tempfile::tempdir().unwrap();
     let raw = dir.path().join("run.pcm");
     std::fs::write(&raw, w.into_bytes()).unwrap();
+    (dir, raw)
+}
+
+#[test]
+fn decode_counts_a_dropout_exactly_and_recovers_the_rest() {
+    let (dir, raw) = dropout_recording();
     let out = dir.path().join("frames.csv");
     let v = json(&[
         "daq",
@@ -662,18 +668,7 @@ const DECODE_MAP: &str = "[[channel]]\nid = 3\nname = \"strain\"\nunit = \"N\"\n
 /// losses located.
 #[test]
 fn decode_with_a_map_writes_its_columns_and_records_the_map_and_the_losses() {
-    let format = FrameFormat::prdl();
-    let mut w = BitWriter::new();
-    for k in 0..200u32 {
-        if (100..105).contains(&k) {
-            format.encode_frame(&[0; 46], &mut w);
-        } else {
-            format.encode_frame(&format.frame_with_data(&data_of(k)), &mut w);
-        }
-    }
-    let dir = tempfile::tempdir().unwrap();
-    let raw = dir.path().join("run.pcm");
-    std::fs::write(&raw, w.into_bytes()).unwrap();
+    let (dir, raw) = dropout_recording();
     let map = dir.path().join("map.toml");
     std::fs::write(&map, DECODE_MAP).unwrap();
     for ext in ["parquet", "csv"] {

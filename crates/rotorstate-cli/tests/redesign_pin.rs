@@ -45,6 +45,11 @@ const ADDED_SINCE: [&str; 2] = [
     "metrics.results.sample_rate_hz",
 ];
 
+/// Values changed on purpose after the pin was made: the sidecar's `rotorstate.units`, a
+/// sentence on the conventions before issue #13, is now the unit of every column
+/// (`{"time_s": "s", …}`, docs/model.md §11), written by the one record writer.
+const CHANGED_SINCE: [&str; 1] = ["sidecar.rotorstate.units"];
+
 /// Names of the JSON paths where two values differ (at most 20), for a readable failure.
 fn differences(path: &str, a: &Value, b: &Value, found: &mut Vec<String>) {
     if found.len() >= 20 {
@@ -57,6 +62,7 @@ fn differences(path: &str, a: &Value, b: &Value, found: &mut Vec<String>) {
             for key in keys.filter(|k| *k != "wall_s") {
                 let at = format!("{path}.{key}");
                 match (x.get(key), y.get(key)) {
+                    (Some(_), Some(_)) if CHANGED_SINCE.contains(&at.as_str()) => {}
                     (Some(p), Some(q)) => differences(&at, p, q, found),
                     (None, Some(_)) if ADDED_SINCE.contains(&at.as_str()) => {}
                     _ => found.push(format!("{at}: present in one only")),

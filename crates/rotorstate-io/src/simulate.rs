@@ -228,11 +228,8 @@ pub fn simulate_to_file(
     p: &Provenance<'_>,
     progress: &mut dyn FnMut(f64),
 ) -> Result<RunSummary, SimulateFileError> {
-    let mut meta = p.metadata();
-    meta.insert(
-        "rotorstate.units".to_string(),
-        "SI; q in rad for a rigid flap, tip deflection over R for computed elastic modes, the shape's own scale for user shapes; qd 1/s, qdd 1/s^2".to_string(),
-    );
+    // The columns' units go in under META_UNITS, written by the RecordWriter.
+    let meta = p.metadata();
     let mut writer = RecordWriter::create(out, &Schema::new(sim.columns()), meta)?;
     let summary = sim
         .run(&mut writer, progress)

@@ -213,11 +213,14 @@ pub fn least_squares_polynomial(
 /// (docs/model.md §1.4) finds the extra coefficient significant:
 /// `F = ((V_n1 − V_n2)/V_n2) · (N − n2)/(n2 − n1)` with `n2 = n1 + 1`; the order stops at `n1`
 /// when `F < critical_f`. The highest order is `max_power`, and at most `N − 1` coefficients.
+/// A shape that changes sign `k` times between its stations (values within
+/// [`SIGN_CHANGE_FLOOR`] of the largest magnitude not counted) is fitted with `k + 1`
+/// coefficients at the least (Descartes' rule of signs), the F-test deciding only above that.
 ///
 /// # Errors
 /// [`BladeError::Fit`] for fewer than 3 points, non-finite values, non-increasing `ξ`, options
-/// out of range ([`FitOptions::check`]), a shape that is zero everywhere, or a rank-deficient
-/// design.
+/// out of range ([`FitOptions::check`]), a shape that is zero everywhere, a shape with more
+/// sign changes than the admissible coefficients can follow, or a rank-deficient design.
 pub fn fit_shape(xi: &[f64], eta: &[f64], options: &FitOptions) -> Result<ShapeFit, BladeError> {
     check_points(xi, eta, 3)?;
     options.check()?;
@@ -230,6 +233,17 @@ pub fn fit_shape(xi: &[f64], eta: &[f64], options: &FitOptions) -> Result<ShapeF
     let n_points = xi.len();
     let max_coefficients =
         ((options.max_power - options.first_power + 1) as usize).min(n_points - 1);
+    // A polynomial of n powers has at most n − 1 positive roots (Descartes' rule of signs),
+    // so a shape that changes sign k times between the stations needs k + 1 coefficients at
+    // the least: below that the F-test is not asked (a mode with a node is never fitted by ξ²).
+    let changes = sign_changes(eta);
+    let min_coefficients = changes + 1;
+    if min_coefficients > max_coefficients {
+        return Err(fit_error(format!(
+            "the shape changes sign {changes} times between the stations, which needs at least {min_coefficients} coefficients, but {n_points} points and powers {}..{} allow at most {max_coefficients}",
+            options.first_power, options.max_power
+        )));
+    }
     let mut table = Vec::new();
     let mut best: Option<(Vec<i32>, Vec<f64>)> = None;
     let mut previous_v = f64::NAN;
@@ -252,7 +266,7 @@ pub fn fit_shape(xi: &[f64], eta: &[f64], options: &FitOptions) -> Result<ShapeF
             f_statistic: f,
         });
         if let Some(f) = f {
-            if f < options.critical_f {
+            if n > min_coefficients && f < options.critical_f {
                 break;
             }
         }
@@ -268,6 +282,28 @@ pub fn fit_shape(xi: &[f64], eta: &[f64], options: &FitOptions) -> Result<ShapeF
         points: n_points,
         table,
     })
+}
+
+/// Values of a shape within this fraction of its largest magnitude count as zero in
+/// [`sign_changes`]: measurement noise near the root or at a node flips their sign.
+pub const SIGN_CHANGE_FLOOR: f64 = 0.05;
+
+/// The number of sign changes along `eta`, values within [`SIGN_CHANGE_FLOOR`] of the largest
+/// magnitude skipped.
+fn sign_changes(eta: &[f64]) -> usize {
+    let floor = SIGN_CHANGE_FLOOR * eta.iter().fold(0.0_f64, |m, y| m.max(y.abs()));
+    let mut signs = eta.iter().filter(|&&y| y.abs() > floor).map(|&y| y > 0.0);
+    let Some(mut last) = signs.next() else {
+        return 0;
+    };
+    let mut changes = 0;
+    for s in signs {
+        if s != last {
+            changes += 1;
+            last = s;
+        }
+    }
+    changes
 }
 
 /// OpenFAST ElastoDyn coefficients of a shape given at points: the least-squares fit over
@@ -405,6 +441,31 @@ mod tests {
     /// `1.6ξ² − 1.5ξ³ + 0.9ξ⁴` with Gaussian noise σ = 0.003: over ten seeds, the cubic order
     /// is chosen at least 8 times and never a lower one (a 4.7 critical value lets an extra
     /// coefficient through in roughly 5% of cases).
+    #[test]
+    fn a_shape_with_a_node_is_never_fitted_by_xi_squared_alone() {
+        // Mode 2 measured at four stations, negative inboard of a node and 1 at the tip. The
+        // plain F-test stops at one coefficient (V₁ = 1.172, V₂ = 0.625: F = 1.75 < 4.7) and
+        // gives η = 0.789 ξ², positive everywhere — the 0.806 ξ² of issue #13. One sign change
+        // asks for two coefficients at the least; the third is then significant (V₃ = 0.0055:
+        // F = 113). Reference: numpy.linalg.lstsq on powers 2, 3, 4 gives
+        // [−19.82095731, 48.18090556, −27.36351876] (printed to 8 decimals, so 1e-7).
+        let xi = [0.25, 0.5, 0.75, 1.0];
+        let eta = [-0.65, -0.6, 0.5, 1.0];
+        let fit = fit_shape(&xi, &eta, &FitOptions::default()).unwrap();
+        assert_eq!(fit.powers, vec![2, 3, 4]);
+        for (c, r) in fit
+            .coefficients
+            .iter()
+            .zip([-19.82095731, 48.18090556, -27.36351876])
+        {
+            assert!((c - r).abs() < 1e-7, "{c} against numpy {r}");
+        }
+        assert!(fit.eval(0.25) < 0.0 && fit.eval(1.0) > 0.0);
+        // Three sign changes at four stations need four coefficients: more than N − 1.
+        let e = fit_shape(&xi, &[-0.3, 0.1, -0.2, 1.0], &FitOptions::default()).unwrap_err();
+        assert!(e.to_string().contains("changes sign 3 times"), "{e}");
+    }
+
     #[test]
     fn f_test_picks_order_three_and_four() {
         for (shape, order) in [
