@@ -28,10 +28,11 @@ use thiserror::Error;
 use crate::scenario::Setup;
 
 pub use bittanti::{
-    bittanti_lovera, BittantiLoveraStudy, EstimatorRun, HarmonicComparison, IdentRow,
-    Identification, IdentificationVerdict, MonteCarlo, Percentiles, PlacementSection,
-    PlacementVerdict, Robustness, RobustnessRow, RobustnessVerdict, Table1, Table1Verdict,
-    Transients, TransientsVerdict,
+    bittanti_lovera, monte_carlo_seed, BittantiLoveraStudy, EstimatorRun, HarmonicComparison,
+    IdentRow, Identification, IdentificationVerdict, MonteCarlo, MonteCarloRun, MonteCarloSpec,
+    Percentiles, PlacementSection, PlacementVerdict, Robustness, RobustnessRow, RobustnessVerdict,
+    Table1, Table1Verdict, Transients, TransientsVerdict, MONTE_CARLO_SNR_DB,
+    MONTE_CARLO_STATION_STD,
 };
 pub use common::{
     SignalStats, StudyRecord, ARX_SIMULATED, BJ_SIMULATED, ESTIMATED, IDENT_COLUMNS, TRUE,

@@ -20,7 +20,10 @@ use crate::sim::MeasurementSpec;
 
 pub use identification::{IdentRow, Identification, IdentificationVerdict};
 pub use placement::{PlacementSection, PlacementVerdict};
-pub use robustness::{MonteCarlo, Percentiles, Robustness, RobustnessRow, RobustnessVerdict};
+pub use robustness::{
+    monte_carlo_seed, MonteCarlo, MonteCarloRun, MonteCarloSpec, Percentiles, Robustness,
+    RobustnessRow, RobustnessVerdict, MONTE_CARLO_SNR_DB, MONTE_CARLO_STATION_STD,
+};
 pub use table1::{Table1, Table1Verdict};
 pub use transients::{EstimatorRun, HarmonicComparison, Transients, TransientsVerdict};
 
@@ -127,6 +130,25 @@ fn run_setup(setup: &Setup, stations: &[f64], duration: f64, rate: f64, seed: u6
     s
 }
 
+/// The blade's modes at the rotor speed, once the setup is one the study can run: a rate of at
+/// least [`MIN_STUDY_RATE`] and 3 modes or more.
+fn check_study_setup(setup: &Setup) -> Result<BladeModes, StudyError> {
+    if setup.simulation.rate < MIN_STUDY_RATE {
+        return Err(StudyError::Setup(format!(
+            "simulation.rate = {} Hz is too low for the bittanti-lovera study: expected at least {MIN_STUDY_RATE} Hz (twice the {IDENT_RATE} Hz identification rate)",
+            setup.simulation.rate
+        )));
+    }
+    let modes = setup.blade.modes_at(setup.rotor.speed())?;
+    if modes.count() < 3 {
+        return Err(StudyError::Setup(format!(
+            "the bittanti-lovera study needs at least 3 blade modes (K = 2 plus spillover); blade.modes = {}",
+            modes.count()
+        )));
+    }
+    Ok(modes)
+}
+
 /// Run the paper's experiments (module docs of [`crate::study`]); `progress(stage, fraction)`.
 /// The sections run in the order Table 1, placement (from Table 1's harmonics), §VI, §VII,
 /// §VIII (from §VII's case A).
@@ -138,20 +160,8 @@ pub fn bittanti_lovera(
     options: &StudyOptions,
     progress: &mut dyn FnMut(Stage, f64),
 ) -> Result<BittantiLoveraStudy, StudyError> {
+    let modes = check_study_setup(setup)?;
     let omega = setup.rotor.speed();
-    if setup.simulation.rate < MIN_STUDY_RATE {
-        return Err(StudyError::Setup(format!(
-            "simulation.rate = {} Hz is too low for the bittanti-lovera study: expected at least {MIN_STUDY_RATE} Hz (twice the {IDENT_RATE} Hz identification rate)",
-            setup.simulation.rate
-        )));
-    }
-    let modes = setup.blade.modes_at(omega)?;
-    if modes.count() < 3 {
-        return Err(StudyError::Setup(format!(
-            "the bittanti-lovera study needs at least 3 blade modes (K = 2 plus spillover); blade.modes = {}",
-            modes.count()
-        )));
-    }
     let mu = if setup.flight.advance_ratio > 0.0 {
         setup.flight.advance_ratio
     } else {

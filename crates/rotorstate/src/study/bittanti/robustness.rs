@@ -9,6 +9,8 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use super::identification::{IdentCase, IdentRow, Identification};
+use crate::blade::BladeModes;
+use crate::scenario::Setup;
 use crate::study::{Stage, StudyError, StudyOptions};
 
 /// §VIII: the identification of case A repeated with a mis-designed filter.
@@ -181,35 +183,163 @@ pub(super) fn run(
     })
 }
 
-/// The robustness study over random noise (20 dB), station errors (σ = 0.01 R per sensor) and
-/// shapes (approximate in half the runs), in parallel; run `i` seeded by `seed·1_000_003 + i`.
-fn monte_carlo(
-    ident: &IdentCase<'_>,
-    options: &StudyOptions,
-    progress: &mut dyn FnMut(Stage, f64),
-) -> Result<MonteCarlo, StudyError> {
-    progress(Stage::MonteCarlo, 0.0);
+/// SNR of every Monte Carlo run, dB.
+pub const MONTE_CARLO_SNR_DB: f64 = 20.0;
+/// Standard deviation of a Monte Carlo run's station error, `x/R`.
+pub const MONTE_CARLO_STATION_STD: f64 = 0.01;
+
+/// The seed of Monte Carlo run `index` of a study seeded `seed`: `seed·1_000_003 + index`
+/// (wrapping), so runs can be spread over processes or machines and give the same numbers.
+pub fn monte_carlo_seed(seed: u64, index: usize) -> u64 {
+    seed.wrapping_mul(1_000_003).wrapping_add(index as u64)
+}
+
+/// One run of the robustness Monte Carlo (docs/model.md §3.6): its draws and the ARX results.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct MonteCarloRun {
+    /// Run index `i`.
+    pub index: usize,
+    /// Its seed, [`monte_carlo_seed`].
+    pub seed: u64,
+    /// The station error drawn for both sensors (true − nominal), `x/R`.
+    pub station_error: f64,
+    /// Whether this run's filter was designed with approximate shapes.
+    pub approximate_shapes: bool,
+    /// `Cov[ŷ − y]` of the identified ARX model, rad².
+    pub error_covariance: f64,
+    /// Its FPE, rad².
+    pub fpe: f64,
+    /// RMS error of the estimated flap against the truth, rad.
+    pub flap_rms_error: f64,
+}
+
+/// The robustness Monte Carlo of the bittanti-lovera study as a library pipeline (spec → run →
+/// summary): §VII's identification experiment repeated over random noise
+/// ([`MONTE_CARLO_SNR_DB`]), station errors (σ = [`MONTE_CARLO_STATION_STD`] R, the same draw for
+/// both sensors) and shapes (approximate in half the runs). Run `i` depends only on the setup,
+/// the record length and [`monte_carlo_seed`]`(seed, i)`, so [`MonteCarloSpec::run_one`] called
+/// anywhere — a rayon pool here, Dask workers from Python — gives the same rows, and
+/// [`MonteCarloSpec::summarise`] the same [`MonteCarlo`].
+#[derive(Debug, Clone)]
+pub struct MonteCarloSpec {
+    setup: Setup,
+    modes: BladeModes,
+    duration: f64,
+    seed: u64,
+}
+
+impl MonteCarloSpec {
+    /// The Monte Carlo of `setup` with identification records of `options.ident_s` s and master
+    /// seed `options.seed`, as `rotorstate study --monte-carlo` runs it.
+    ///
+    /// # Errors
+    /// [`StudyError`] when the setup cannot run the study (rate below the study's minimum,
+    /// fewer than 3 modes, a blade whose modes cannot be computed).
+    pub fn new(setup: &Setup, options: &StudyOptions) -> Result<MonteCarloSpec, StudyError> {
+        let modes = super::check_study_setup(setup)?;
+        Ok(MonteCarloSpec {
+            setup: setup.clone(),
+            modes,
+            duration: options.ident_s,
+            seed: options.seed,
+        })
+    }
+
+    /// Master seed.
+    pub fn seed(&self) -> u64 {
+        self.seed
+    }
+
+    /// Run `index` ([`MonteCarloRun`]).
+    ///
+    /// # Errors
+    /// [`StudyError`] when its simulation, design or fit fails.
+    pub fn run_one(&self, index: usize) -> Result<MonteCarloRun, StudyError> {
+        let ident = IdentCase::paper(&self.setup, &self.modes, self.duration);
+        run_one(&ident, self.seed, index)
+    }
+
+    /// Every run `0..runs` in parallel (rayon) and their summary; `progress(done, runs)` is
+    /// called on this thread as runs finish.
+    ///
+    /// # Errors
+    /// The first run's [`StudyError`], in index order.
+    pub fn run(
+        &self,
+        runs: usize,
+        progress: &mut dyn FnMut(usize, usize),
+    ) -> Result<MonteCarlo, StudyError> {
+        let ident = IdentCase::paper(&self.setup, &self.modes, self.duration);
+        let rows = run_all(&ident, self.seed, runs, progress)?;
+        Ok(self.summarise(&rows))
+    }
+
+    /// The summary of finished runs (percentiles over the runs given, in any order).
+    pub fn summarise(&self, rows: &[MonteCarloRun]) -> MonteCarlo {
+        summarise(self.seed, rows)
+    }
+}
+
+/// Run `index` of the Monte Carlo seeded `seed` on `ident`.
+fn run_one(ident: &IdentCase<'_>, seed: u64, index: usize) -> Result<MonteCarloRun, StudyError> {
     let r = ident.setup.rotor.radius();
-    let (snr, sigma) = (20.0, 0.01);
+    let run_seed = monte_carlo_seed(seed, index);
+    let mut rng = ChaCha8Rng::seed_from_u64(run_seed);
+    let z: f64 = StandardNormal.sample(&mut rng);
+    let approx: f64 = StandardNormal.sample(&mut rng);
+    let station_error = MONTE_CARLO_STATION_STD * z;
+    let row = ident
+        .run(
+            Some(MONTE_CARLO_SNR_DB),
+            station_error * r,
+            approx > 0.0,
+            run_seed,
+            &mut |_| {},
+        )
+        .and_then(|d| d.arx(&format!("mc{index}")).map(|r| r.0))?;
+    Ok(MonteCarloRun {
+        index,
+        seed: run_seed,
+        station_error,
+        approximate_shapes: approx > 0.0,
+        error_covariance: row.error_covariance,
+        fpe: row.fpe,
+        flap_rms_error: row.flap_rms_error,
+    })
+}
+
+fn summarise(seed: u64, rows: &[MonteCarloRun]) -> MonteCarlo {
+    let of = |f: fn(&MonteCarloRun) -> f64| Percentiles::of(rows.iter().map(f).collect());
+    MonteCarlo {
+        runs: rows.len(),
+        seed,
+        snr_db: MONTE_CARLO_SNR_DB,
+        station_error_std: MONTE_CARLO_STATION_STD,
+        approximate_shape_fraction: 0.5,
+        error_covariance: of(|r| r.error_covariance),
+        fpe: of(|r| r.fpe),
+        flap_rms_error: of(|r| r.flap_rms_error),
+    }
+}
+
+/// Runs `0..n` in rayon's pool from a scoped thread; this thread reports progress per finished
+/// run (the callback need not be thread-safe).
+fn run_all(
+    ident: &IdentCase<'_>,
+    seed: u64,
+    n: usize,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<Vec<MonteCarloRun>, StudyError> {
     use std::sync::atomic::{AtomicUsize, Ordering};
     let done = AtomicUsize::new(0);
-    let n = options.monte_carlo;
-    // The runs go to rayon's pool from a scoped thread; this thread reports progress per
-    // finished run (the callback need not be thread-safe).
-    let results: Vec<Result<(f64, f64, f64), StudyError>> = std::thread::scope(|scope| {
+    let results: Vec<Result<MonteCarloRun, StudyError>> = std::thread::scope(|scope| {
         let worker = scope.spawn(|| {
             (0..n)
                 .into_par_iter()
                 .map(|i| {
-                    let seed = options.seed.wrapping_mul(1_000_003).wrapping_add(i as u64);
-                    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-                    let z: f64 = StandardNormal.sample(&mut rng);
-                    let approx: f64 = StandardNormal.sample(&mut rng);
-                    let row = ident
-                        .run(Some(snr), sigma * r * z, approx > 0.0, seed, &mut |_| {})
-                        .and_then(|d| d.arx(&format!("mc{i}")).map(|r| r.0));
+                    let row = run_one(ident, seed, i);
                     done.fetch_add(1, Ordering::Relaxed);
-                    row.map(|row| (row.error_covariance, row.fpe, row.flap_rms_error))
+                    row
                 })
                 .collect()
         });
@@ -218,7 +348,7 @@ fn monte_carlo(
             let d = done.load(Ordering::Relaxed);
             if d != reported {
                 reported = d;
-                progress(Stage::MonteCarlo, d as f64 / n.max(1) as f64);
+                progress(d, n);
             }
             std::thread::sleep(std::time::Duration::from_millis(50));
         }
@@ -226,19 +356,20 @@ fn monte_carlo(
             .join()
             .unwrap_or_else(|e| std::panic::resume_unwind(e))
     });
-    let mut rows = Vec::with_capacity(n);
-    for r in results {
-        rows.push(r?);
-    }
+    results.into_iter().collect()
+}
+
+/// The study's Monte Carlo (see [`MonteCarloSpec`]) on its own identification case.
+fn monte_carlo(
+    ident: &IdentCase<'_>,
+    options: &StudyOptions,
+    progress: &mut dyn FnMut(Stage, f64),
+) -> Result<MonteCarlo, StudyError> {
+    progress(Stage::MonteCarlo, 0.0);
+    let n = options.monte_carlo;
+    let rows = run_all(ident, options.seed, n, &mut |d, n| {
+        progress(Stage::MonteCarlo, d as f64 / n.max(1) as f64)
+    })?;
     progress(Stage::MonteCarlo, 1.0);
-    Ok(MonteCarlo {
-        runs: n,
-        seed: options.seed,
-        snr_db: snr,
-        station_error_std: sigma,
-        approximate_shape_fraction: 0.5,
-        error_covariance: Percentiles::of(rows.iter().map(|r| r.0).collect()),
-        fpe: Percentiles::of(rows.iter().map(|r| r.1).collect()),
-        flap_rms_error: Percentiles::of(rows.iter().map(|r| r.2).collect()),
-    })
+    Ok(summarise(options.seed, &rows))
 }
