@@ -1,12 +1,14 @@
 #!/usr/bin/env bash
-# The project's test command (README, CI): the workspace suite, then the fuzz entry points on
-# their seeded corpus (stable toolchain), then a short real fuzz run of every cargo-fuzz target
-# when a nightly toolchain and cargo-fuzz are installed.
+# The project's test command (README, CI): the workspace suite, then the Python package (built
+# and installed by pip into its own virtual environment .venv-test, then its pytest suite), then
+# the fuzz entry points on their seeded corpus (stable toolchain), then a short real fuzz run of
+# every cargo-fuzz target when a nightly toolchain and cargo-fuzz are installed.
 #
 #   ./run-tests.sh                       everything
 #   FUZZ_SECONDS=60 ./run-tests.sh       longer fuzz runs (default 20 s per target)
 #   ROTORSTATE_SKIP_FUZZ_RUN=1 ...       skip the short fuzz run (the seeded corpus still runs)
 #   ROTORSTATE_SKIP_BROWSER=1 ...        skip the headless-Chromium report test (printed loudly)
+#   PYTHON=python3.12 ./run-tests.sh     the interpreter of the Python stage (default python3, ≥ 3.11)
 set -euo pipefail
 cd "$(dirname "$0")"
 
@@ -24,6 +26,31 @@ fi
 
 banner "workspace tests (cargo test --workspace)"
 cargo test --workspace
+
+banner "Python package (pip install . into .venv-test, then pytest python/tests)"
+# Its own virtual environment, so the machine's Python is left alone; the package is built from
+# this checkout by maturin (pyproject.toml, profile python-release, in target/) and reinstalled
+# every run. The suite compares against scipy, numpy, pandas, polars and pyarrow, and against the
+# messages of the `rotorstate` binary the workspace tests just built (target/debug).
+python="${PYTHON:-python3}"
+venv="$PWD/.venv-test"
+if ! "$python" -c 'import sys; sys.exit(sys.version_info < (3, 11))'; then
+    echo "error: the Python stage needs Python >= 3.11; $python is $("$python" --version 2>&1)" >&2
+    exit 1
+fi
+if [[ ! -x "$venv/bin/python" ]]; then
+    "$python" -m venv "$venv"
+fi
+vpy="$venv/bin/python"
+"$vpy" -m pip install --quiet --disable-pip-version-check --upgrade pip
+"$vpy" -m pip install --quiet --disable-pip-version-check \
+    maturin pytest numpy scipy pandas polars pyarrow
+started=$SECONDS
+# --no-build-isolation: the venv's maturin builds it (its PEP 517 hook runs `maturin` from PATH).
+PATH="$venv/bin:$PATH" "$vpy" -m pip install --disable-pip-version-check \
+    --no-deps --force-reinstall --no-build-isolation .
+echo "pip install . took $((SECONDS - started)) s"
+"$vpy" -m pytest python/tests -q -p no:cacheprovider
 
 banner "fuzz entry points on the seeded corpus (cargo test --manifest-path fuzz/Cargo.toml)"
 # In the workspace's target directory and test profile, so the dependencies built for the

@@ -6,9 +6,11 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use rotorstate::config::units::{format_number, toml_float};
-use rotorstate::record::{META_CONFIG, META_SEED, META_SOURCE, META_VERSION};
+use rotorstate::record::{
+    Record, Series, META_CONFIG, META_SEED, META_SOURCE, META_UNITS, META_VERSION,
+};
 use rotorstate::scenario::Setup;
-use rotorstate::sim::{RunSummary, SimError, Simulation};
+use rotorstate::sim::{RunSummary, SampleSink, SimError, Simulation};
 use rotorstate::study::StudyRecord;
 use thiserror::Error;
 
@@ -245,6 +247,70 @@ pub fn simulate_to_file(
     Ok(summary)
 }
 
+/// Rows of a simulation gathered column by column.
+struct ColumnSink {
+    columns: Vec<Vec<f64>>,
+}
+
+impl SampleSink for ColumnSink {
+    fn write_row(&mut self, row: &[f64]) -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
+        for (c, v) in self.columns.iter_mut().zip(row) {
+            c.push(*v);
+        }
+        Ok(())
+    }
+
+    fn write_rows(
+        &mut self,
+        rows: &[f64],
+        width: usize,
+    ) -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
+        for c in &mut self.columns {
+            c.reserve(rows.len() / width.max(1));
+        }
+        for row in rows.chunks_exact(width) {
+            self.write_row(row)?;
+        }
+        Ok(())
+    }
+}
+
+/// Run `sim` into a Record in memory: the columns, units and metadata of the table
+/// [`simulate_to_file`] writes (version, provenance, [`META_UNITS`] and `rotorstate.summary`),
+/// for callers that keep the run in memory (the Python package). `progress` is called with the
+/// fraction done.
+pub fn simulate_to_record(
+    sim: &mut Simulation,
+    p: &Provenance<'_>,
+    progress: &mut dyn FnMut(f64),
+) -> Result<(Record, RunSummary), SimulateFileError> {
+    let names = sim.columns();
+    let mut sink = ColumnSink {
+        columns: vec![Vec::new(); names.len()],
+    };
+    let summary = sim
+        .run(&mut sink, progress)
+        .map_err(|error| SimulateFileError::Run {
+            what: p.source.to_string(),
+            error,
+        })?;
+    let series = names
+        .into_iter()
+        .zip(sink.columns)
+        .map(|(n, v)| Series::new(n, v))
+        .collect();
+    let mut record =
+        Record::new(series).expect("the simulator's columns are distinct and of one length");
+    let mut meta = p.metadata();
+    meta.insert(META_UNITS.to_string(), Schema::of(&record).units_json());
+    meta.insert(
+        "rotorstate.summary".to_string(),
+        serde_json::to_string(&summary)?,
+    );
+    record.metadata = meta;
+    Ok((record, summary))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -308,6 +374,47 @@ mod tests {
         // bittanti-lovera: R = 8 m, so 0.25 R is 2 m.
         assert_eq!(setup.sensors, [2.0, 6.0]);
         assert!(RunSettings::default().overrides().is_empty());
+    }
+
+    #[test]
+    fn a_run_in_memory_is_the_table_simulate_writes() {
+        let overrides = RunSettings {
+            duration: Some("0.2 s".into()),
+            rate: Some(500.0),
+            snr_db: Some(30.0),
+            seed: Some(3),
+            sensors: None,
+        }
+        .overrides();
+        let source = "preset bittanti-lovera";
+        let setup = Config::preset_with_overrides("bittanti-lovera", &overrides)
+            .unwrap()
+            .check()
+            .unwrap();
+        let merged = rotorstate::scenario::merged_toml(
+            rotorstate::scenario::preset_text("bittanti-lovera").unwrap(),
+            &overrides,
+        )
+        .unwrap();
+        let p = Provenance {
+            source,
+            config: &merged,
+            seed: 3,
+        };
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("run.parquet");
+        let mut sim = new_simulation(&setup, source).unwrap();
+        let on_file = simulate_to_file(&mut sim, &out, &p, &mut |_| {}).unwrap();
+        let mut sim = new_simulation(&setup, source).unwrap();
+        let (record, in_memory) = simulate_to_record(&mut sim, &p, &mut |_| {}).unwrap();
+        assert_eq!(on_file, in_memory);
+        let back = crate::record::read_record(&out).unwrap();
+        assert_eq!(back.rows(), 101);
+        assert_eq!(record.series(), back.series());
+        assert_eq!(record.metadata, back.metadata);
+        let units: serde_json::Value = serde_json::from_str(&record.metadata[META_UNITS]).unwrap();
+        assert_eq!(units["time_s"], "s");
+        assert_eq!(units["b1_acc1_mps2"], "m/s^2");
     }
 
     #[test]

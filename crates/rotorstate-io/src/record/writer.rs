@@ -95,7 +95,7 @@ impl Schema {
     }
 
     /// `{"name": "unit"}` of the columns whose unit is known, as JSON text ([`META_UNITS`]).
-    fn units_json(&self) -> String {
+    pub fn units_json(&self) -> String {
         let known: serde_json::Map<String, serde_json::Value> = (self.names.iter())
             .zip(&self.units)
             .filter(|(_, u)| !u.is_empty())

@@ -176,6 +176,12 @@ impl Record {
         &self.series
     }
 
+    /// The columns in order, taken out of the record (its metadata is dropped with it: take
+    /// [`Record::metadata`] first), so that a caller can hand the samples on without a copy.
+    pub fn into_series(self) -> Vec<Series> {
+        self.series
+    }
+
     /// The column names in order.
     pub fn names(&self) -> impl Iterator<Item = &str> {
         self.series.iter().map(|s| s.name.as_str())
@@ -269,6 +275,16 @@ mod tests {
         assert_eq!(out.get("a"), Some(&[1.0, 2.0][..]));
         assert_eq!(out.get("b"), Some(&[3.0, 4.0][..]));
         assert!(out.copy_missing_from(&src, &["c".into()]).is_err());
+    }
+
+    /// The samples leave the record without a copy (the same allocation).
+    #[test]
+    fn into_series_hands_the_samples_on() {
+        let r = Record::new(vec![Series::new("time_s", vec![0.0, 0.5])]).unwrap();
+        let before = r.series()[0].values.as_ptr();
+        let series = r.into_series();
+        assert_eq!(series[0].values.as_ptr(), before);
+        assert_eq!(series[0].unit, "s");
     }
 
     #[test]

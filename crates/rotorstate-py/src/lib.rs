@@ -1,0 +1,30 @@
+//! The native module of the Python package `rotorstate` (`rotorstate._rotorstate`): thin
+//! bindings of the core library and its file formats, built by maturin (see the repository's
+//! `pyproject.toml`). The Python package `python/rotorstate` re-exports and documents it; the
+//! numerics stay in the Rust crates. Errors are raised as the `RotorstateError(ValueError)`
+//! family with the command line's one-line messages.
+
+mod config;
+mod errors;
+mod spectral;
+mod table;
+
+use pyo3::prelude::*;
+
+/// The native module: `Config`, `Table`, `blade_modes`, `simulate`, `read`, `write`, the Welch
+/// functions and the exception classes.
+#[pymodule]
+fn _rotorstate(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    errors::register(m)?;
+    m.add_class::<config::Config>()?;
+    m.add_class::<table::Table>()?;
+    m.add_function(wrap_pyfunction!(config::blade_modes, m)?)?;
+    m.add_function(wrap_pyfunction!(table::simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(table::read, m)?)?;
+    m.add_function(wrap_pyfunction!(table::write, m)?)?;
+    m.add_function(wrap_pyfunction!(spectral::welch, m)?)?;
+    m.add_function(wrap_pyfunction!(spectral::csd, m)?)?;
+    m.add_function(wrap_pyfunction!(spectral::coherence, m)?)?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}

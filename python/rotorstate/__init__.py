@@ -1,0 +1,133 @@
+"""rotorstate: blade modal states of a spinning rotor, from Python.
+
+A thin layer over the Rust crates of the same name (the numerics stay in Rust):
+
+- :class:`Config` — a configuration (``Config.preset("bittanti-lovera")``,
+  ``Config.from_toml(path)``) with the command line's ``--set`` overrides
+  (``config.set("rotor.speed", "8 Hz")``) and ``config.to_toml()``;
+- :func:`blade_modes` — the blade's modes at a rotor speed (``rotorstate blade``);
+- :func:`simulate` — the rotor simulator into a :class:`Table`, which pyarrow, pandas, polars and
+  DuckDB read through the Arrow PyCapsule interface (``pyarrow.table(t)``, ``polars.DataFrame(t)``);
+- :func:`read`, :func:`write` — the project's CSV and Parquet files;
+- :mod:`rotorstate.spectral` — ``welch``, ``csd``, ``coherence`` with scipy.signal's signatures.
+
+Units are SI throughout (docs/model.md of the repository); every column's unit is in its name
+(``time_s``, ``b1_acc1_mps2``) and in ``Table.units``.
+
+Errors are raised as :class:`RotorstateError` (a :class:`ValueError`) or one of its subclasses,
+with the one-line message the command line prints.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Optional, Union
+
+import numpy as np
+
+from . import _rotorstate
+from ._rotorstate import (
+    Config,
+    ConfigError,
+    DaqError,
+    EstimateError,
+    IdentError,
+    ModelError,
+    RecordError,
+    RotorstateError,
+    SimulationError,
+    SpectralError,
+    Table,
+    read,
+    simulate,
+    write,
+)
+from . import spectral
+
+__version__: str = _rotorstate.__version__
+
+__all__ = [
+    "BladeModes",
+    "Config",
+    "ConfigError",
+    "DaqError",
+    "EstimateError",
+    "IdentError",
+    "ModelError",
+    "RecordError",
+    "RotorstateError",
+    "SimulationError",
+    "SpectralError",
+    "Table",
+    "blade_modes",
+    "read",
+    "simulate",
+    "spectral",
+    "write",
+]
+
+
+@dataclass(frozen=True)
+class BladeModes:
+    """The blade's out-of-plane modes at one rotor speed, and the rotor's design numbers
+    (docs/model.md §1), as ``rotorstate blade`` computes them.
+
+    Per-mode arrays have one entry per mode, lowest first (mode ``j + 1`` at index ``j``).
+    """
+
+    rotor_speed: float
+    """Rotor speed ``Ω`` at which the frequencies hold, rad/s."""
+    radius: float
+    """Rotor radius ``R``, m."""
+    root: float
+    """Blade root ``e`` (hinge or point of fixity), m."""
+    frequency: np.ndarray
+    """Rotating natural frequencies ``ω_j``, rad/s."""
+    frequency_hz: np.ndarray
+    """Rotating natural frequencies ``ω_j / 2π``, Hz."""
+    nonrotating_frequency: np.ndarray
+    """Non-rotating natural frequencies ``ω_NR,j``, rad/s (0 for a rigid flap)."""
+    frequency_ratio: np.ndarray
+    """Frequency ratios ``ν_j = ω_j / Ω``, per rev."""
+    southwell: np.ndarray
+    """Southwell coefficients ``K_j`` (given, or the Rayleigh quotient of the non-rotating
+    shape), dimensionless."""
+    southwell_at_speed: np.ndarray
+    """``K_j(Ω) = (ω_j² − ω_NR,j²) / Ω²``, dimensionless (NaN at ``Ω = 0``)."""
+    generalised_mass: np.ndarray
+    """Generalised masses ``M_j = ∫ m η_j² dr``, kg."""
+    damping_ratio: np.ndarray
+    """Viscous damping ratios ``ζ_j``, dimensionless."""
+    span: np.ndarray
+    """Radii ``r`` at which the shapes are sampled, from root to tip, m."""
+    shapes: np.ndarray
+    """Mode shapes ``η_j(r)``, modes × span points, dimensionless (``z = R η q``)."""
+    elastodyn: np.ndarray
+    """OpenFAST ElastoDyn coefficients of each shape (x² … x⁶, summing to 1), modes × 5;
+    NaN for a mode whose tip value is zero."""
+    lock_number: float
+    """Lock number ``γ = ρ a c R⁴ / I_b``, dimensionless."""
+    flap_inertia: float
+    """Flap inertia ``I_b``, kg·m²."""
+    solidity: float
+    """Solidity ``σ = b c / (π R)``, dimensionless."""
+    tip_speed: float
+    """Tip speed ``Ω R``, m/s."""
+
+    @property
+    def count(self) -> int:
+        """The number of modes."""
+        return int(self.frequency.shape[0])
+
+
+def blade_modes(
+    config: Config, omega: Optional[Union[float, str]] = None, points: int = 101
+) -> BladeModes:
+    """The blade's modes of ``config`` at rotor speed ``omega`` (rad/s, or a text with a unit:
+    ``"8 Hz"``, ``"480 rpm"``; default ``rotor.speed``), as ``rotorstate blade`` computes them;
+    each shape sampled at ``points`` radii from root to tip.
+
+    Raises :class:`ConfigError` for a configuration or speed that is wrong, :class:`ModelError`
+    when the blade has no modes at that speed.
+    """
+    return BladeModes(**_rotorstate.blade_modes(config, omega, points))
