@@ -9,7 +9,11 @@ A thin layer over the Rust crates of the same name (the numerics stay in Rust):
 - :func:`simulate` — the rotor simulator into a :class:`Table`, which pyarrow, pandas, polars and
   DuckDB read through the Arrow PyCapsule interface (``pyarrow.table(t)``, ``polars.DataFrame(t)``);
 - :func:`read`, :func:`write` — the project's CSV and Parquet files;
-- :mod:`rotorstate.spectral` — ``welch``, ``csd``, ``coherence`` with scipy.signal's signatures.
+- :mod:`rotorstate.spectral` — ``welch``, ``csd``, ``coherence`` with scipy.signal's signatures;
+- :mod:`rotorstate.estimators` — :class:`InverseFilter`, :class:`KinematicObserver`,
+  :class:`HarmonicEstimator` (``.step``, ``.run``), :func:`estimate`, :func:`spillover`,
+  :func:`place`;
+- :mod:`rotorstate.identify` — ``arx``, ``bj``, ``oe``, ``armax``, ``parx``, ``periodic``.
 
 Units are SI throughout (docs/model.md of the repository); every column's unit is in its name
 (``time_s``, ``b1_acc1_mps2``) and in ``Table.units``.
@@ -44,6 +48,17 @@ from ._rotorstate import (
 )
 from . import spectral
 
+# Estimators, spillover and placement, identification (issue #14, part 2).
+from . import estimators, identify
+from .estimators import (
+    HarmonicEstimator,
+    InverseFilter,
+    KinematicObserver,
+    estimate,
+    place,
+    spillover,
+)
+
 __version__: str = _rotorstate.__version__
 
 __all__ = [
@@ -64,6 +79,15 @@ __all__ = [
     "simulate",
     "spectral",
     "write",
+    # Estimators, spillover and placement, identification (issue #14, part 2).
+    "HarmonicEstimator",
+    "InverseFilter",
+    "KinematicObserver",
+    "estimate",
+    "estimators",
+    "identify",
+    "place",
+    "spillover",
 ]
 
 

@@ -161,3 +161,257 @@ def coherence(
     detrend: str,
 ) -> Tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
     """``(f Hz, Cxy)`` in [0, 1]; see ``rotorstate.spectral.coherence``."""
+
+# ---- Estimators, spillover and placement, identification (issue #14, part 2) ----
+
+_F64 = npt.NDArray[np.float64]
+_Station = Union[float, str]
+_Speed = Union[float, str]
+
+class _Estimator:
+    """What every estimator shares: streaming ``step``, batch ``run``, ``reset``."""
+
+    def step(self, accelerations: _F64, azimuth: float) -> Tuple[_F64, _F64]:
+        """One scan: ``accelerations`` one per sensor (m/s², in the stations' order) and the
+        blade's ``azimuth`` (rad). Returns ``(q, qd)``, one per mode (dimensionless, 1/s)."""
+    def run(
+        self, accelerations: _F64, azimuth: _F64, return_valid: bool = False
+    ) -> Any:
+        """A batch: ``accelerations`` samples × sensors (m/s²; C-contiguous float64 read in
+        place), ``azimuth`` one per sample (rad), streamed on from the current state with the
+        GIL released. ``(q, qd)`` samples × modes, plus the validity per sample when
+        ``return_valid``."""
+    def reset(self) -> None:
+        """Forget all state (filter memory, held samples, counts)."""
+    @property
+    def valid(self) -> bool:
+        """Whether the last step's estimate is valid (false while settling)."""
+    @property
+    def diagnostics(self) -> dict[str, int]:
+        """Stream counts: samples, flagged samples, non-finite and saturated values, gaps, resets."""
+    @property
+    def modes(self) -> int:
+        """Modes K estimated."""
+    @property
+    def sensors(self) -> int:
+        """Sensors (accelerations per scan)."""
+    @property
+    def stations(self) -> _F64:
+        """Sensor stations, m from the rotation axis."""
+    @property
+    def stations_fraction(self) -> _F64:
+        """Sensor stations, radius fractions x/R."""
+    @property
+    def rotor_speed(self) -> float:
+        """Rotor speed Ω of the design, rad/s."""
+    @property
+    def rate(self) -> float:
+        """Sample rate, Hz."""
+    @property
+    def harmonics(self) -> int:
+        """Harmonics 1..H of the design."""
+
+class InverseFilter(_Estimator):
+    """The inverse-model filter of Bittanti & Lovera (docs/model.md §3.2): K sensors, K modes."""
+
+    @staticmethod
+    def design(
+        config: Config, modes: int = 2, sensors: Optional[Sequence[_Station]] = None,
+        error_bound: float = 0.05, metric: str = "magnitude", alpha: Optional[float] = None,
+        harmonics: int = 8, rate: float = 1000.0, omega: Optional[_Speed] = None,
+    ) -> InverseFilter:
+        """Design as ``rotorstate design-filter``: stations as radius fractions or lengths with
+        a unit (default the configuration's first K); α by the design rule (``error_bound`` on
+        the ``metric`` error, magnitude or complex) or ``alpha`` per rev; ``rate`` Hz."""
+    @property
+    def alpha(self) -> float:
+        """Degree of stability α, rad/s."""
+    @property
+    def alpha_per_rev(self) -> float:
+        """α/Ω, per rev."""
+    @property
+    def error_bound(self) -> Optional[float]:
+        """The design rule's bound, or None for a given α."""
+    @property
+    def poles(self) -> npt.NDArray[np.complex128]:
+        """Filter poles (roots of d_α), rad/s."""
+    @property
+    def det_roots(self) -> npt.NDArray[np.complex128]:
+        """Roots of det D_K(s), rad/s."""
+    @property
+    def condition_number(self) -> float:
+        """Condition number of the mode-shape matrix [η_j(x_i)]."""
+    @property
+    def magnitude_error(self) -> _F64:
+        """ε(α, n) = 1 − |g(jnΩ)| at n = 1..H (signed)."""
+    @property
+    def complex_error(self) -> _F64:
+        """‖F_d D_K − I‖₂ of the digital filter at n = 1..H."""
+    @property
+    def report(self) -> dict[str, Any]:
+        """The design report, as ``design-filter --json`` prints it."""
+
+class KinematicObserver(_Estimator):
+    """The kinematic observer (docs/model.md §3.1): 2K sensors, K modes."""
+
+    @staticmethod
+    def design(
+        config: Config, modes: int = 1, sensors: Optional[Sequence[_Station]] = None,
+        harmonics: int = 8, rate: float = 1000.0, omega: Optional[_Speed] = None,
+    ) -> KinematicObserver:
+        """Design with the thesis's gains (default stations: the configuration's first 2K)."""
+    @property
+    def gains(self) -> _F64:
+        """Gains per mode, modes × 2: l1 (1/s), l2 (1/s²)."""
+    @property
+    def condition_number(self) -> float:
+        """Condition number of the non-dimensional sensitivity matrix."""
+    @property
+    def report(self) -> dict[str, Any]:
+        """The design report."""
+
+class HarmonicEstimator(_Estimator):
+    """The harmonic estimator of the periodic steady state (docs/model.md §3.3)."""
+
+    @staticmethod
+    def design(
+        config: Config, modes: int = 1, sensors: Optional[Sequence[_Station]] = None,
+        harmonics: int = 8, rate: float = 1000.0, arrangement: str = "inverse",
+        omega: Optional[_Speed] = None,
+    ) -> HarmonicEstimator:
+        """Design (``arrangement`` inverse: K sensors, kinematic: 2K)."""
+    @property
+    def revolutions(self) -> int:
+        """Complete revolutions seen."""
+    def last_harmonic(self, j: int, n: int) -> Optional[complex]:
+        """The last revolution's harmonic n of mode j (both from 1), or None."""
+
+def estimate(
+    table: Table, method: str, config: Optional[Config], modes: int,
+    sensors: Optional[Sequence[int]], error_bound: float, metric: str,
+    alpha: Optional[float], harmonics: int, keep: bool, return_summary: bool,
+) -> Any:
+    """``rotorstate estimate`` on a table; see ``rotorstate.estimate``."""
+
+def spillover(
+    config: Config, modes: int = 1, sensors: Optional[Sequence[_Station]] = None,
+    method: str = "inverse", harmonics: int = 8, omega: Optional[_Speed] = None,
+) -> dict[str, Any]:
+    """``rotorstate spillover --json`` as a dict; see ``rotorstate.spillover``."""
+
+def place_sensors(
+    config: Config, count: int, modes: Optional[int] = None, objective: str = "spillover",
+    method: str = "inverse", bounds: Optional[Tuple[float, float]] = None,
+    min_spacing: float = 0.05, fixed: Optional[Sequence[float]] = None,
+    candidates: Optional[Sequence[float]] = None, grid: int = 50, harmonics: int = 8,
+    max_evaluations: int = ..., omega: Optional[_Speed] = None,
+) -> dict[str, Any]:
+    """``rotorstate place --json`` as a dict; see ``rotorstate.place``."""
+
+class Model:
+    """An identified model (``rotorstate.identify``): the report of ``identify --json`` and the
+    polynomials in q⁻¹ (monic ones with their leading 1)."""
+
+    @property
+    def family(self) -> str:
+        """``arx``, ``bj``, ``oe``, ``armax``, ``parx`` or ``periodic``."""
+    @property
+    def ts(self) -> float:
+        """Sample time, s."""
+    @property
+    def a(self) -> _F64:
+        """A(q⁻¹), monic (``[1]`` for BJ, OE)."""
+    @property
+    def b(self) -> _F64:
+        """B(q⁻¹) with the delay's leading zeros (inputs × coefficients for several inputs)."""
+    @property
+    def c(self) -> _F64:
+        """C(q⁻¹), monic."""
+    @property
+    def d(self) -> _F64:
+        """D(q⁻¹), monic."""
+    @property
+    def f(self) -> _F64:
+        """F(q⁻¹), monic (inputs × coefficients for several inputs)."""
+    @property
+    def nk(self) -> list[int]:
+        """Input delays, samples."""
+    @property
+    def parameter_names(self) -> list[str]:
+        """Parameter names in estimator order (a…, b…, c…, d…, f…)."""
+    @property
+    def parameters(self) -> _F64:
+        """Parameter values."""
+    @property
+    def std_errors(self) -> _F64:
+        """Standard errors √diag(covariance) (NaN where the estimator gives none)."""
+    @property
+    def loss(self) -> float:
+        """V = (1/N) Σ ε², output unit²."""
+    @property
+    def fpe(self) -> float:
+        """Akaike's final prediction error, output unit²."""
+    @property
+    def aic(self) -> float:
+        """N ln V + 2d."""
+    @property
+    def samples(self) -> int:
+        """Samples N of the criterion."""
+    @property
+    def fit_one_step_percent(self) -> float:
+        """One-step prediction fit, %."""
+    @property
+    def fit_simulation_percent(self) -> Optional[float]:
+        """Simulation fit, %."""
+    @property
+    def stable(self) -> bool:
+        """Whether every pole is inside the unit circle (Floquet multipliers for periodic models)."""
+    @property
+    def warnings(self) -> list[str]:
+        """Doubts a reader must see."""
+    @property
+    def poles(self) -> npt.NDArray[np.complex128]:
+        """Poles of the input-to-output dynamics, z-plane."""
+    @property
+    def pole_frequency_hz(self) -> _F64:
+        """|ln(z)/ts| / 2π, Hz."""
+    @property
+    def pole_damping_ratio(self) -> _F64:
+        """−Re(s)/|s|."""
+    @property
+    def pole_per_rev(self) -> _F64:
+        """Frequencies per rev (NaN without a rotor speed)."""
+    @property
+    def simulation(self) -> Optional[_F64]:
+        """The output simulated from the fit's inputs."""
+    @property
+    def report(self) -> dict[str, Any]:
+        """The report as ``identify --json`` prints it."""
+    def simulate(self, u: Any, azimuth: Optional[Any] = None) -> _F64:
+        """Noise-free simulation from rest, Σ B_i/(A F_i) u_i (PARX: with ``azimuth``, rad)."""
+    def predict(self, u: Any, y: Any, k: int = 1, azimuth: Optional[Any] = None) -> _F64:
+        """k-step-ahead prediction ŷ(t|t−k)."""
+    def residuals(self, u: Any, y: Any) -> _F64:
+        """One-step prediction errors (D/C)(A y − Σ (B_i/F_i) u_i)."""
+    def residual_tests(
+        self, u: Optional[Any] = None, y: Optional[Any] = None, lags: int = 25
+    ) -> dict[str, Any]:
+        """Residual whiteness and residual–input correlation against the 99 % band 2.58/√N."""
+
+def fit_poly(
+    family: str, y: Any, u: Any, orders: Sequence[int], ts: float = 1.0,
+    transient_samples: int = 0, detrend: bool = False, rotor_speed: Optional[float] = None,
+) -> Model:
+    """A polynomial model; see ``rotorstate.identify``."""
+
+def fit_parx(
+    y: Any, u: Any, orders: Sequence[int], azimuth: Any, harmonics: Optional[int] = None,
+    per_phase: Optional[int] = None, ts: float = 1.0, detrend: bool = False,
+) -> Model:
+    """A PARX model; see ``rotorstate.identify.parx``."""
+
+def fit_periodic(
+    table: Table, blade: int = 1, modes: int = 1, harmonics: int = 2, forgetting: float = 1.0,
+    coupled: bool = False, suffix: str = "", blades: Optional[int] = None,
+) -> Model:
+    """The periodic flap/bending coefficients; see ``rotorstate.identify.periodic``."""

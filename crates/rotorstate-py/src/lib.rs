@@ -8,6 +8,10 @@ mod config;
 mod errors;
 mod spectral;
 mod table;
+// Estimators, spillover and placement, identification (issue #14, part 2).
+mod estimate;
+mod ident;
+mod placement;
 
 use pyo3::prelude::*;
 
@@ -25,6 +29,17 @@ fn _rotorstate(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(spectral::welch, m)?)?;
     m.add_function(wrap_pyfunction!(spectral::csd, m)?)?;
     m.add_function(wrap_pyfunction!(spectral::coherence, m)?)?;
+    // Estimators, spillover and placement, identification (issue #14, part 2).
+    m.add_class::<estimate::InverseFilter>()?;
+    m.add_class::<estimate::KinematicObserver>()?;
+    m.add_class::<estimate::HarmonicEstimator>()?;
+    m.add_function(wrap_pyfunction!(estimate::estimate, m)?)?;
+    m.add_function(wrap_pyfunction!(placement::spillover, m)?)?;
+    m.add_function(wrap_pyfunction!(placement::place_sensors, m)?)?;
+    m.add_class::<ident::Model>()?;
+    m.add_function(wrap_pyfunction!(ident::fit_poly, m)?)?;
+    m.add_function(wrap_pyfunction!(ident::fit_parx, m)?)?;
+    m.add_function(wrap_pyfunction!(ident::fit_periodic, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }
