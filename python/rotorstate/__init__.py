@@ -25,7 +25,7 @@ with the one-line message the command line prints.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Optional, Union
+from typing import Optional, Sequence, Union
 
 import numpy as np
 
@@ -88,6 +88,9 @@ __all__ = [
     "identify",
     "place",
     "spillover",
+    # Campbell diagram and sensor sensitivity.
+    "campbell",
+    "sensitivity",
 ]
 
 
@@ -155,3 +158,47 @@ def blade_modes(
     when the blade has no modes at that speed.
     """
     return BladeModes(**_rotorstate.blade_modes(config, omega, points))
+
+
+def campbell(
+    config: Config,
+    omega_max: Optional[Union[float, str]] = None,
+    points: int = 100,
+    per_rev: int = 8,
+    margin: float = 10.0,
+) -> dict:
+    """The Campbell diagram of the configuration's blade, as ``rotorstate campbell --json``
+    (docs/model.md §1.3): ``speeds_hz`` / ``speeds_rpm`` (``points`` rotor speeds from rest to
+    ``omega_max``, rad/s or ``"10 Hz"``; default 1.5 × ``rotor.speed``), ``modes`` (each with its
+    ``frequency_hz`` at every speed), the ``crossings`` of the ``1..per_rev`` lines (``mode``,
+    ``per_rev``, ``speed_hz``, ``speed_rpm``, ``frequency_hz``, ``offset_percent`` from the
+    operating speed, ``near_operating``) — interpolated between sweep points — and a
+    ``warnings`` line for each crossing within ``margin`` percent of ``rotor.speed``. Numeric
+    lists are numpy arrays.
+    """
+    from .estimators import _arrays
+
+    return _arrays(_rotorstate.campbell(config, omega_max, points, per_rev, margin))
+
+
+def sensitivity(
+    config: Config,
+    stations: Optional[Sequence[Union[float, str]]] = None,
+    modes: Optional[int] = None,
+    omega: Optional[Union[float, str]] = None,
+    dimensional: bool = False,
+) -> dict:
+    """What accelerometers at ``stations`` see (``rotorstate sensors --json``, docs/model.md §2,
+    §3.1): radius fractions x/R or lengths with a unit (default the configuration's
+    ``[sensors]``), the first ``modes`` modes (default as many as the sensors can separate), at
+    ``omega`` (default ``rotor.speed``). Keys: ``stations`` (``radius_fraction``, ``radius_m``,
+    ``span_fraction``), ``characteristic_frequency_per_rev`` (Ω_j(x)/Ω, sensors × modes,
+    negative where Ω_j(x)² < 0), ``sensitivity_matrix`` (non-dimensional: accelerations over
+    Ω²R, time ψ = Ωt; row pairs ``[r̄ dη_j/dr̄, η_j]`` per sensor and mode, columns in
+    ``sensitivity_matrix_columns``), ``condition_number`` (None when the set cannot separate the
+    modes); with ``dimensional`` also the SI matrix and its condition number.
+    """
+    from .estimators import _arrays
+
+    given = None if stations is None else list(stations)
+    return _arrays(_rotorstate.sensitivity(config, given, modes, omega, dimensional))

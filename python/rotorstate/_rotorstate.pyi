@@ -4,7 +4,7 @@ Units are SI unless a name says otherwise; see docs/model.md of the repository.
 """
 
 from os import PathLike
-from typing import Any, Mapping, Optional, Sequence, Tuple, Union
+from typing import Any, List, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -161,6 +161,37 @@ def coherence(
     detrend: str,
 ) -> Tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
     """``(f Hz, Cxy)`` in [0, 1]; see ``rotorstate.spectral.coherence``."""
+
+def frf(
+    x: npt.NDArray[np.float64],
+    y: npt.NDArray[np.float64],
+    fs: float,
+    window: str,
+    tau: Optional[float],
+    nperseg: int,
+    noverlap: Optional[int],
+    detrend: str,
+    estimator: str,
+) -> Tuple[npt.NDArray[np.float64], npt.NDArray[np.complex128]]:
+    """``(f Hz, H)`` complex, unit_y/unit_x; see ``rotorstate.spectral.frf``."""
+
+def campbell(
+    config: Config,
+    omega_max: Optional[Union[float, str]] = None,
+    points: int = 100,
+    per_rev: int = 8,
+    margin: float = 10.0,
+) -> dict:
+    """What ``rotorstate campbell --json`` prints; see ``rotorstate.campbell``."""
+
+def sensitivity(
+    config: Config,
+    stations: Optional[List[Union[float, str]]] = None,
+    modes: Optional[int] = None,
+    omega: Optional[Union[float, str]] = None,
+    dimensional: bool = False,
+) -> dict:
+    """What ``rotorstate sensors --json`` prints; see ``rotorstate.sensitivity``."""
 
 # ---- Estimators, spillover and placement, identification (issue #14, part 2) ----
 

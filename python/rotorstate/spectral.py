@@ -24,7 +24,7 @@ import numpy as np
 from . import _rotorstate
 from ._rotorstate import SpectralError
 
-__all__ = ["welch", "csd", "coherence"]
+__all__ = ["welch", "csd", "coherence", "frf"]
 
 WindowArg = Union[str, Tuple[str, float, float]]
 
@@ -172,3 +172,27 @@ def coherence(
     w, tau = _window(window)
     n = _segment(min(a.shape[0], b.shape[0]), nperseg)
     return _rotorstate.coherence(a, b, float(fs), w, tau, n, noverlap, _detrend(detrend))
+
+
+def frf(
+    x,
+    y,
+    fs: float = 1.0,
+    window: WindowArg = "hann",
+    nperseg: Optional[int] = None,
+    noverlap: Optional[int] = None,
+    detrend: Union[str, bool] = "constant",
+    estimator: str = "H1",
+) -> Tuple[np.ndarray, np.ndarray]:
+    """Frequency response of ``y`` to ``x`` by Welch's method, with the conventions of
+    :func:`csd` and :func:`welch` (``rotorstate spectrum frf``).
+
+    ``estimator="H1"`` gives ``H1 = Pxy / Pxx`` (unbiased by noise on the output), ``"H2"``
+    gives ``H2 = Pyy / Pyx`` (unbiased by noise on the input), ``Pyx = conj(Pxy)``. Returns
+    ``(f, H)``: frequencies in Hz and the complex response in unit_y/unit_x. A channel without
+    power is refused (the ratio is 0/0).
+    """
+    a, b = _samples(x, "x"), _samples(y, "y")
+    w, tau = _window(window)
+    n = _segment(min(a.shape[0], b.shape[0]), nperseg)
+    return _rotorstate.frf(a, b, float(fs), w, tau, n, noverlap, _detrend(detrend), estimator)

@@ -11,6 +11,7 @@ mod table;
 // Estimators, spillover and placement, identification (issue #14, part 2).
 mod estimate;
 mod ident;
+mod modes;
 mod placement;
 
 use pyo3::prelude::*;
@@ -40,6 +41,10 @@ fn _rotorstate(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(ident::fit_poly, m)?)?;
     m.add_function(wrap_pyfunction!(ident::fit_parx, m)?)?;
     m.add_function(wrap_pyfunction!(ident::fit_periodic, m)?)?;
+    // Campbell diagram, sensor sensitivity, frequency responses.
+    m.add_function(wrap_pyfunction!(modes::campbell, m)?)?;
+    m.add_function(wrap_pyfunction!(modes::sensitivity, m)?)?;
+    m.add_function(wrap_pyfunction!(spectral::frf, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -14,7 +14,10 @@ use crate::errors::{error, raise, Kind};
 use crate::estimate::{named, nominal, station_texts};
 
 /// A JSON document as a Python object.
-fn loads<'py>(py: Python<'py>, value: &serde_json::Value) -> PyResult<Bound<'py, PyAny>> {
+pub(crate) fn loads<'py>(
+    py: Python<'py>,
+    value: &serde_json::Value,
+) -> PyResult<Bound<'py, PyAny>> {
     py.import("json")?
         .call_method1("loads", (value.to_string(),))
 }

@@ -170,3 +170,46 @@ pub(crate) fn coherence<'py>(
         .map_err(|e| error(Kind::Spectral, &e))?;
     Ok((PyArray1::from_vec(py, f), PyArray1::from_vec(py, c)))
 }
+
+/// `(f, H)`: the frequency response of `y` to `x` by Welch's method (unit_y/unit_x, complex),
+/// `H1 = Pxy/Pxx` (unbiased by output noise) or, with `estimator = "H2"`, `H2 = Pyy/Pyx`
+/// (unbiased by input noise); frequencies in Hz (docs/model.md §7.1). A channel without power
+/// is refused (the ratio is 0/0).
+#[pyfunction]
+#[pyo3(signature = (x, y, fs, window, tau, nperseg, noverlap, detrend, estimator))]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn frf<'py>(
+    py: Python<'py>,
+    x: PyReadonlyArray1<'py, f64>,
+    y: PyReadonlyArray1<'py, f64>,
+    fs: f64,
+    window: &str,
+    tau: Option<f64>,
+    nperseg: i64,
+    noverlap: Option<i64>,
+    detrend: &str,
+    estimator: &str,
+) -> PyResult<Spectrum<'py, Complex64>> {
+    let h2 = match estimator {
+        "H1" | "h1" => false,
+        "H2" | "h2" => true,
+        other => {
+            return Err(raise(
+                Kind::Spectral,
+                format!("estimator = {other:?}: expected \"H1\" or \"H2\""),
+            ))
+        }
+    };
+    let spec = spec(fs, window, tau, nperseg, noverlap, detrend, "density")?;
+    let (mut cx, mut cy) = (Vec::new(), Vec::new());
+    let (x, y) = (samples(&x, &mut cx), samples(&y, &mut cy));
+    let (f, h) = py
+        .detach(|| {
+            let mut plan = spec.plan_for(x.len())?;
+            let s = plan.cross_spectra(x, y)?;
+            let h = if h2 { s.h2() } else { s.h1() };
+            Ok::<_, rotorstate::spectral::SpectralError>((s.frequencies, h))
+        })
+        .map_err(|e| error(Kind::Spectral, &e))?;
+    Ok((PyArray1::from_vec(py, f), PyArray1::from_vec(py, h)))
+}
