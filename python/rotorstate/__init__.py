@@ -13,7 +13,14 @@ A thin layer over the Rust crates of the same name (the numerics stay in Rust):
 - :mod:`rotorstate.estimators` — :class:`InverseFilter`, :class:`KinematicObserver`,
   :class:`HarmonicEstimator` (``.step``, ``.run``), :func:`estimate`, :func:`spillover`,
   :func:`place`;
-- :mod:`rotorstate.identify` — ``arx``, ``bj``, ``oe``, ``armax``, ``parx``, ``periodic``.
+- :mod:`rotorstate.identify` — ``arx``, ``bj``, ``oe``, ``armax``, ``parx``, ``periodic``;
+- :func:`campbell`, :func:`sensitivity` — the Campbell diagram and what accelerometers see;
+- :mod:`rotorstate.daq` — telemetry (``decode``, ``channels``); :func:`calibrate_balance` (the
+  sting balance); :func:`modal_test` (impact testing); :func:`import_elastodyn` (an OpenFAST
+  blade file as a ``[blade]`` section);
+  :func:`study` — what ``rotorstate study`` runs, its ``metrics.json`` as a dict;
+- :class:`MonteCarlo` — the study's robustness Monte Carlo, run by run or in parallel, and
+  :mod:`rotorstate.campaign` — it, placement searches and recordings on Dask.
 
 Units are SI throughout (docs/model.md of the repository); every column's unit is in its name
 (``time_s``, ``b1_acc1_mps2``) and in ``Table.units``.
@@ -25,6 +32,7 @@ with the one-line message the command line prints.
 from __future__ import annotations
 
 from dataclasses import dataclass
+import os
 from typing import Optional, Sequence, Union
 
 import numpy as np
@@ -37,16 +45,27 @@ from ._rotorstate import (
     EstimateError,
     IdentError,
     ModelError,
+    MonteCarlo,
     RecordError,
     RotorstateError,
     SimulationError,
     SpectralError,
     Table,
+    calibrate_balance,
+    import_elastodyn,
+    modal_test,
     read,
     simulate,
     write,
 )
-from . import spectral
+from . import daq, spectral
+
+# Campaigns: a Config is pickled as its source, TOML text and overrides, a Table as its names,
+# units, float64 columns and metadata (for Dask workers).
+import copyreg as _copyreg
+
+_copyreg.pickle(Config, lambda c: (_rotorstate._config_from_state, _rotorstate._config_state(c)))
+_copyreg.pickle(Table, lambda t: (_rotorstate._table_from_state, _rotorstate._table_state(t)))
 
 # Estimators, spillover and placement, identification (issue #14, part 2).
 from . import estimators, identify
@@ -69,15 +88,21 @@ __all__ = [
     "EstimateError",
     "IdentError",
     "ModelError",
+    "MonteCarlo",
     "RecordError",
     "RotorstateError",
     "SimulationError",
     "SpectralError",
     "Table",
     "blade_modes",
+    "calibrate_balance",
+    "daq",
+    "import_elastodyn",
+    "modal_test",
     "read",
     "simulate",
     "spectral",
+    "study",
     "write",
     # Estimators, spillover and placement, identification (issue #14, part 2).
     "HarmonicEstimator",
@@ -145,6 +170,33 @@ class BladeModes:
     def count(self) -> int:
         """The number of modes."""
         return int(self.frequency.shape[0])
+
+
+def study(
+    preset_or_config: Union[str, Config],
+    out: Optional[Union[str, "os.PathLike[str]"]] = None,
+    quick: bool = False,
+    monte_carlo: int = 0,
+    seed: int = 1,
+) -> dict:
+    """Run a study as ``rotorstate study`` does and return its ``metrics.json`` as a dict:
+    ``study`` (``"bittanti-lovera"`` or ``"prdl"``), ``source``, ``wall_s`` (s),
+    ``settings_not_used``, ``results`` (the typed results of the core's study, every number of
+    the report; keys and units in the README's metrics.json section; NaN is ``None``, as in the
+    file).
+
+    ``preset_or_config``: a preset's name or a :class:`Config` (the bittanti-lovera study for a
+    hinged blade, the prdl study for a cantilever one, or by the preset's name); ``out``: also
+    write the report directory (``report.html``, ``metrics.json``, Parquet time series),
+    created or replaced atomically, only when it is empty or holds an earlier report;
+    ``quick``: short records; ``monte_carlo``: robustness runs, 0 to 10000; ``seed``: the noise
+    seed (Monte Carlo run ``i`` uses ``seed·1000003 + i``).
+
+    Raises :class:`ConfigError` for a bad configuration or option, :class:`RecordError` when
+    ``out`` cannot be written, and the study's error as its :class:`RotorstateError` subclass.
+    """
+    config = Config.preset(preset_or_config) if isinstance(preset_or_config, str) else preset_or_config
+    return _rotorstate.study(config, out, quick, monte_carlo, seed)
 
 
 def blade_modes(

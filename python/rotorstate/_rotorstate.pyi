@@ -446,3 +446,92 @@ def fit_periodic(
     coupled: bool = False, suffix: str = "", blades: Optional[int] = None,
 ) -> Model:
     """The periodic flap/bending coefficients; see ``rotorstate.identify.periodic``."""
+class MonteCarlo:
+    """The robustness Monte Carlo of the bittanti-lovera study (``rotorstate study
+    --monte-carlo``): run ``i`` depends only on the configuration, ``record_s`` and the seed
+    ``seed·1000003 + i``. Picklable (rebuilt from its configuration where it is unpickled)."""
+
+    def __init__(self, config: Config, record_s: float = 40.0, seed: int = 1) -> None:
+        """``record_s``: each run's identification record, s; ``seed``: the master seed."""
+    def run_one(self, index: int) -> dict[str, Any]:
+        """Run ``index``: ``index``, ``seed``, ``station_error`` (x/R), ``approximate_shapes``,
+        ``error_covariance`` (rad²), ``fpe`` (rad²), ``flap_rms_error`` (rad)."""
+    def run(self, runs: int) -> dict[str, Any]:
+        """Runs ``0..runs`` in parallel in this process (rayon) and their summary."""
+    def summarise(self, rows: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
+        """The summary of rows from ``run_one``: ``runs``, ``seed``, ``snr_db`` (dB),
+        ``station_error_std`` (x/R), ``approximate_shape_fraction``, ``error_covariance`` and
+        ``fpe`` (rad²), ``flap_rms_error`` (rad) as ``{"p5", "p50", "p95"}``, and ``rows``
+        sorted by index."""
+    def check_runs(self, runs: int) -> int:
+        """``runs`` checked (0 to 10000, else :class:`ConfigError`)."""
+    @property
+    def config(self) -> Config: ...
+    @property
+    def record_s(self) -> float:
+        """Each run's identification record, s."""
+    @property
+    def seed(self) -> int:
+        """The master seed."""
+
+def _config_state(config: Config) -> Tuple[str, str, list[str], str]: ...
+def _config_from_state(source: str, text: str, overrides: Sequence[str], base: _Path) -> Config: ...
+def _table_state(
+    table: Table,
+) -> Tuple[list[str], list[str], list[npt.NDArray[np.float64]], dict[str, str]]: ...
+def _table_from_state(
+    names: Sequence[str],
+    units: Sequence[str],
+    columns: Sequence[npt.NDArray[np.float64]],
+    metadata: Mapping[str, str],
+) -> Table: ...
+
+def study(
+    config: Config,
+    out: Optional[_Path] = None,
+    quick: bool = False,
+    monte_carlo: Optional[int] = None,
+    seed: Optional[int] = None,
+) -> dict[str, Any]:
+    """``rotorstate study``: its ``metrics.json`` as a dict; ``out`` also writes the report
+    directory. See ``rotorstate.study``."""
+
+def daq_decode(
+    path: _Path, format: str, max_sync_errors: int, check: int, flywheel: int, frame_rate: float
+) -> Table:
+    """``rotorstate daq decode --out``; see ``rotorstate.daq.decode``."""
+
+def daq_channels(
+    path: _Path, format: str, map: Optional[_Path], rate: float, mask: Optional[str]
+) -> Table:
+    """``rotorstate daq channels --out``; see ``rotorstate.daq.channels``."""
+
+def calibrate_balance(
+    cases: _Path, apply: Optional[_Path] = None, zero_row: int = 1
+) -> dict[str, Any]:
+    """The sting-balance calibration ``y = H x`` by least squares from a load-case CSV
+    (``rotorstate calibrate balance``): ``components``, ``h`` (6×6, load unit per V),
+    ``standard_errors``, ``residual_std`` and ``residual_rms`` (loads' units), ``samples``,
+    ``condition_number``, ``cases``, and ``loads`` (samples × 6) of the run ``apply`` zeroed at
+    its row ``zero_row`` (from 1), else None."""
+
+def import_elastodyn(path: _Path) -> str:
+    """An OpenFAST ElastoDyn blade file as the ``[blade]`` section of a configuration (TOML
+    text, what ``rotorstate import elastodyn`` prints): mass per length kg/m, flap stiffness
+    N·m², damping ratios, the shape coefficients as commented ``[[blade.shape]]`` entries."""
+
+def modal_test(
+    input: _Path,
+    format: Optional[str] = None,
+    force_window: Optional[Union[float, str]] = None,
+    exp_window: Optional[Union[float, str]] = None,
+    modes: int = 2,
+    critical_f: float = 4.7,
+    max_power: int = 8,
+    double_hit_fraction: float = 0.1,
+    force_full_scale: Optional[float] = None,
+    response_full_scale: Optional[float] = None,
+    max_frequency: Optional[float] = None,
+) -> dict[str, Any]:
+    """Impact-test processing as ``rotorstate modal-test --json``: hits, FRFs, natural
+    frequencies (Hz), damping ratios, shapes and their fits, and ``blade_shape_toml``."""

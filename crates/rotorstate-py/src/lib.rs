@@ -4,9 +4,12 @@
 //! numerics stay in the Rust crates. Errors are raised as the `RotorstateError(ValueError)`
 //! family with the command line's one-line messages.
 
+mod campaign;
 mod config;
 mod errors;
+mod lab;
 mod spectral;
+mod study;
 mod table;
 // Estimators, spillover and placement, identification (issue #14, part 2).
 mod estimate;
@@ -45,6 +48,19 @@ fn _rotorstate(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(modes::campbell, m)?)?;
     m.add_function(wrap_pyfunction!(modes::sensitivity, m)?)?;
     m.add_function(wrap_pyfunction!(spectral::frf, m)?)?;
+    // Campaigns: the Monte Carlo as a picklable spec, and the pickling of `Config` and `Table`.
+    m.add_class::<campaign::MonteCarlo>()?;
+    m.add_function(wrap_pyfunction!(campaign::config_state, m)?)?;
+    m.add_function(wrap_pyfunction!(campaign::config_from_state, m)?)?;
+    m.add_function(wrap_pyfunction!(campaign::table_state, m)?)?;
+    m.add_function(wrap_pyfunction!(campaign::table_from_state, m)?)?;
+    m.add_function(wrap_pyfunction!(study::study, m)?)?;
+    // The laboratory's data path: telemetry, balance calibration, ElastoDyn import.
+    m.add_function(wrap_pyfunction!(lab::daq_decode, m)?)?;
+    m.add_function(wrap_pyfunction!(lab::daq_channels, m)?)?;
+    m.add_function(wrap_pyfunction!(lab::calibrate_balance, m)?)?;
+    m.add_function(wrap_pyfunction!(lab::import_elastodyn, m)?)?;
+    m.add_function(wrap_pyfunction!(lab::modal_test, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

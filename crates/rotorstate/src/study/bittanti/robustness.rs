@@ -269,9 +269,21 @@ impl MonteCarloSpec {
         runs: usize,
         progress: &mut dyn FnMut(usize, usize),
     ) -> Result<MonteCarlo, StudyError> {
+        Ok(self.summarise(&self.run_rows(runs, progress)?))
+    }
+
+    /// Every run `0..runs` in parallel (rayon), in index order: the rows [`MonteCarloSpec::run`]
+    /// summarises; `progress(done, runs)` is called on this thread as runs finish.
+    ///
+    /// # Errors
+    /// The first run's [`StudyError`], in index order.
+    pub fn run_rows(
+        &self,
+        runs: usize,
+        progress: &mut dyn FnMut(usize, usize),
+    ) -> Result<Vec<MonteCarloRun>, StudyError> {
         let ident = IdentCase::paper(&self.setup, &self.modes, self.duration);
-        let rows = run_all(&ident, self.seed, runs, progress)?;
-        Ok(self.summarise(&rows))
+        run_all(&ident, self.seed, runs, progress)
     }
 
     /// The summary of finished runs (percentiles over the runs given, in any order).
