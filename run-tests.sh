@@ -44,7 +44,7 @@ fi
 vpy="$venv/bin/python"
 "$vpy" -m pip install --quiet --disable-pip-version-check --upgrade pip
 "$vpy" -m pip install --quiet --disable-pip-version-check \
-    maturin pytest numpy scipy pandas polars pyarrow "dask[distributed]"
+    maturin pytest numpy scipy pandas polars pyarrow duckdb "dask[distributed]"
 started=$SECONDS
 # --no-build-isolation: the venv's maturin builds it (its PEP 517 hook runs `maturin` from PATH).
 PATH="$venv/bin:$PATH" "$vpy" -m pip install --disable-pip-version-check \

@@ -13,6 +13,8 @@ Run by hand from the worktree root, in the test environment (the package and sci
   per-sample cost.
 - `InverseFilter.run` on 10⁶ samples against the Rust library's time for the same work (10⁶
   times its per-sample `Estimator::step` cost).
+- `rotorstate.spectral.welch` vs `scipy.signal.welch` on 10⁶ samples (Hann, 1024, 50 %), the
+  same array, results equal to 1e-10.
 
 The Rust figures: with `--rust PROFILE` (`release`: fat LTO, as the criterion benches;
 `python-release`: the profile the package is built in) the script builds and runs the examples
@@ -121,6 +123,14 @@ def main():
 
     t_run = median(7, run)
     rust_run = rust_ns * 1e-9 * n_run
+    import scipy.signal
+    from rotorstate import spectral
+    x = rng.standard_normal(1_000_000)
+    t_sw = median(7, lambda: scipy.signal.welch(x, fs=1000.0, nperseg=1024))
+    t_rw = median(7, lambda: spectral.welch(x, fs=1000.0, nperseg=1024))
+    np.testing.assert_allclose(spectral.welch(x, fs=1000.0, nperseg=1024)[1],
+                               scipy.signal.welch(x, fs=1000.0, nperseg=1024)[1], rtol=1e-10)
+    rows.append(("welch 1e6 samples, Hann 1024, 50 % (scipy.signal.welch)", t_sw, t_rw))
     print(f"{'task':62s} {'peer s':>10s} {'python s':>10s} {'ratio':>7s}")
     for name, tp, tr in rows:
         print(f"{name:62s} {tp:10.4g} {tr:10.4g} {tp / tr:7.1f}")

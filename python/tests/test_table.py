@@ -108,6 +108,19 @@ def test_polars_reads_the_table(table):
     assert again.equals(df)
 
 
+def test_duckdb_queries_the_table_in_place(table):
+    # DuckDB scans any object with __arrow_c_stream__ by its Python name; the answer is numpy's.
+    import duckdb
+
+    t = table  # noqa: F841 (DuckDB finds it by name)
+    [(rows, mean, peak)] = duckdb.sql(
+        "select count(*), avg(b1_q1), max(abs(b1_acc1_mps2)) from t"
+    ).fetchall()
+    assert rows == len(table["time_s"])
+    assert mean == pytest.approx(np.mean(table["b1_q1"]), rel=1e-12)
+    assert peak == np.max(np.abs(table["b1_acc1_mps2"]))
+
+
 def test_a_seed_repeats_a_run_and_another_seed_changes_the_noise():
     c = Config.preset("bittanti-lovera")
     a = rotorstate.simulate(c, 0.1, 500.0, snr=20.0, seed=5)
