@@ -29,13 +29,14 @@ import pathlib
 
 import numpy as np
 import scipy
+import scipy.signal
 
 HERE = pathlib.Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 import bench_ident_spectral as ref  # noqa: E402  (data, numpy/scipy peers)
 
 import rotorstate  # noqa: E402
-from rotorstate import identify  # noqa: E402
+from rotorstate import identify, spectral  # noqa: E402
 
 
 def median(reps, f):
@@ -123,8 +124,6 @@ def main():
 
     t_run = median(7, run)
     rust_run = rust_ns * 1e-9 * n_run
-    import scipy.signal
-    from rotorstate import spectral
     x = rng.standard_normal(1_000_000)
     t_sw = median(7, lambda: scipy.signal.welch(x, fs=1000.0, nperseg=1024))
     t_rw = median(7, lambda: spectral.welch(x, fs=1000.0, nperseg=1024))
