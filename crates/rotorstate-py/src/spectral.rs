@@ -8,9 +8,9 @@
 use num_complex::Complex64;
 use numpy::{PyArray1, PyReadonlyArray1};
 use pyo3::prelude::*;
-use rotorstate::spectral::{Detrend, Scaling, WelchSpec, Window};
+use rotorstate::spectral::{Detrend, Scaling, SpectralError, WelchPlan, WelchSpec, Window};
 
-use crate::errors::{error, raise, Kind, OrRaise};
+use crate::errors::{error, raise, Kind};
 
 /// One of the core's named choices, or the one-line error naming the argument.
 fn named<T: std::str::FromStr<Err = rotorstate::config::ConfigError>>(
@@ -83,6 +83,24 @@ fn samples<'a>(x: &'a PyReadonlyArray1<'_, f64>, copy: &'a mut Vec<f64>) -> &'a 
     }
 }
 
+/// `compute` on a plan of `spec` for `len` samples, with the interpreter released: the plan's
+/// frequencies (Hz) and the values, as numpy arrays.
+fn spectrum<'py, T: numpy::Element + Send>(
+    py: Python<'py>,
+    spec: &WelchSpec,
+    len: usize,
+    compute: impl FnOnce(&mut WelchPlan) -> Result<Vec<T>, SpectralError> + Send,
+) -> PyResult<Spectrum<'py, T>> {
+    let (f, v) = py
+        .detach(|| {
+            let mut plan = spec.plan_for(len)?;
+            let v = compute(&mut plan)?;
+            Ok::<_, SpectralError>((plan.frequencies(), v))
+        })
+        .map_err(|e| error(Kind::Spectral, &e))?;
+    Ok((PyArray1::from_vec(py, f), PyArray1::from_vec(py, v)))
+}
+
 /// `(f, Pxx)`: one-sided PSD of `x` by Welch's method (`x`'s unit²/Hz for `density`, unit² for
 /// `spectrum`), frequencies in Hz.
 #[pyfunction]
@@ -102,14 +120,7 @@ pub(crate) fn welch<'py>(
     let spec = spec(fs, window, tau, nperseg, noverlap, detrend, scaling)?;
     let mut copy = Vec::new();
     let x = samples(&x, &mut copy);
-    let (f, p) = py
-        .detach(|| {
-            let mut plan = spec.plan_for(x.len())?;
-            let p = plan.psd(x)?;
-            Ok::<_, rotorstate::spectral::SpectralError>((plan.frequencies(), p))
-        })
-        .or_raise()?;
-    Ok((PyArray1::from_vec(py, f), PyArray1::from_vec(py, p)))
+    spectrum(py, &spec, x.len(), |plan| plan.psd(x))
 }
 
 /// `(f, Pxy)`: one-sided cross spectral density `⟨conj(X)·Y⟩` of `x` and `y` (unit_x·unit_y/Hz
@@ -132,14 +143,7 @@ pub(crate) fn csd<'py>(
     let spec = spec(fs, window, tau, nperseg, noverlap, detrend, scaling)?;
     let (mut cx, mut cy) = (Vec::new(), Vec::new());
     let (x, y) = (samples(&x, &mut cx), samples(&y, &mut cy));
-    let (f, p) = py
-        .detach(|| {
-            let mut plan = spec.plan_for(x.len())?;
-            let p = plan.csd(x, y)?;
-            Ok::<_, rotorstate::spectral::SpectralError>((plan.frequencies(), p))
-        })
-        .or_raise()?;
-    Ok((PyArray1::from_vec(py, f), PyArray1::from_vec(py, p)))
+    spectrum(py, &spec, x.len(), |plan| plan.csd(x, y))
 }
 
 /// `(f, Cxy)`: magnitude-squared coherence `|Pxy|²/(Pxx Pyy)` of `x` and `y`, in [0, 1],
@@ -161,14 +165,7 @@ pub(crate) fn coherence<'py>(
     let spec = spec(fs, window, tau, nperseg, noverlap, detrend, "density")?;
     let (mut cx, mut cy) = (Vec::new(), Vec::new());
     let (x, y) = (samples(&x, &mut cx), samples(&y, &mut cy));
-    let (f, c) = py
-        .detach(|| {
-            let mut plan = spec.plan_for(x.len())?;
-            let c = plan.coherence(x, y)?;
-            Ok::<_, rotorstate::spectral::SpectralError>((plan.frequencies(), c))
-        })
-        .map_err(|e| error(Kind::Spectral, &e))?;
-    Ok((PyArray1::from_vec(py, f), PyArray1::from_vec(py, c)))
+    spectrum(py, &spec, x.len(), |plan| plan.coherence(x, y))
 }
 
 /// `(f, H)`: the frequency response of `y` to `x` by Welch's method (unit_y/unit_x, complex),
@@ -203,13 +200,8 @@ pub(crate) fn frf<'py>(
     let spec = spec(fs, window, tau, nperseg, noverlap, detrend, "density")?;
     let (mut cx, mut cy) = (Vec::new(), Vec::new());
     let (x, y) = (samples(&x, &mut cx), samples(&y, &mut cy));
-    let (f, h) = py
-        .detach(|| {
-            let mut plan = spec.plan_for(x.len())?;
-            let s = plan.cross_spectra(x, y)?;
-            let h = if h2 { s.h2() } else { s.h1() };
-            Ok::<_, rotorstate::spectral::SpectralError>((s.frequencies, h))
-        })
-        .map_err(|e| error(Kind::Spectral, &e))?;
-    Ok((PyArray1::from_vec(py, f), PyArray1::from_vec(py, h)))
+    spectrum(py, &spec, x.len(), |plan| {
+        let s = plan.cross_spectra(x, y)?;
+        Ok(if h2 { s.h2() } else { s.h1() })
+    })
 }
