@@ -15,8 +15,7 @@ use rotorstate::record::{Record, Series};
 use rotorstate::study::{MonteCarloRun, MonteCarloSpec, Percentiles, StudyOptions};
 
 use crate::config::{Config, Context};
-use crate::errors::{error, raise, Kind, OrRaise};
-use crate::study::study_error;
+use crate::errors::{error, raise, study_error, Kind, OrRaise};
 use crate::table::Table;
 
 /// Longest identification record a Monte Carlo run takes, s (an hour at the study's rates is

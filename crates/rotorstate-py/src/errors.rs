@@ -189,3 +189,16 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("DaqError", py.get_type::<DaqError>())?;
     Ok(())
 }
+
+/// The exception class of a study's error, by the module that reported it.
+pub(crate) fn study_error(e: &rotorstate::study::StudyError) -> Kind {
+    use rotorstate::study::StudyError as S;
+    match e {
+        S::Sim(_) => Kind::Simulation,
+        S::Estimate(_) | S::Placement(_) => Kind::Estimate,
+        S::Ident(_) => Kind::Ident,
+        S::Blade(_) | S::Sensor(_) => Kind::Model,
+        S::Options(_) | S::Setup(_) => Kind::Config,
+        _ => Kind::Any,
+    }
+}

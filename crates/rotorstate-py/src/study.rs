@@ -1,28 +1,16 @@
 //! The studies (`rotorstate::study`) seen from Python: `study`, what `rotorstate study` runs,
-//! returning its `metrics.json` as a dict; and the exception class of a `StudyError`.
+//! returning its `metrics.json` as a dict.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use pyo3::prelude::*;
-use rotorstate::study::{self as core, StudyError, StudyKind, StudyOptions};
+use rotorstate::study::{self as core, StudyKind, StudyOptions};
 use rotorstate_io::simulate::{write_study_dir, Provenance};
 
 use crate::campaign::whole;
 use crate::config::{Config, Context};
-use crate::errors::{error, Kind, OrRaise};
-
-/// The exception class of a study's error, by the module that reported it.
-pub(crate) fn study_error(e: &StudyError) -> Kind {
-    match e {
-        StudyError::Sim(_) => Kind::Simulation,
-        StudyError::Estimate(_) | StudyError::Placement(_) => Kind::Estimate,
-        StudyError::Ident(_) => Kind::Ident,
-        StudyError::Blade(_) | StudyError::Sensor(_) => Kind::Model,
-        StudyError::Options(_) | StudyError::Setup(_) => Kind::Config,
-        _ => Kind::Any,
-    }
-}
+use crate::errors::{error, study_error, Kind, OrRaise};
 
 /// `e` as a `RecordError` (files) or `RotorstateError`, after `what` as the command line's
 /// context.

@@ -20,6 +20,12 @@ fn hz(w: f64) -> f64 {
     w / (2.0 * std::f64::consts::PI)
 }
 
+/// A margin (a fraction) in percent, to 3 decimals without trailing zeros: `10`, `7.5`.
+pub fn percent(margin: f64) -> String {
+    let p = (margin * 1e5).round() / 1e3;
+    format!("{p}")
+}
+
 fn rpm(w: f64) -> f64 {
     w * 30.0 / std::f64::consts::PI
 }
@@ -55,7 +61,7 @@ pub fn campbell_chart(
         (n, Some(o)) => format!(
             "{title}: {n} crossing{} within ±{} % of the operating speed",
             if n == 1 { "" } else { "s" },
-            crate::render::campbell::percent(o.margin)
+            percent(o.margin)
         ),
     };
     let mut chart = LineChart::new(title, "rotor speed Ω (rpm)", "frequency (Hz)");
@@ -96,13 +102,10 @@ pub fn campbell_chart(
         }
         chart = chart.annotate(
             (rpm(o.speed), 0.5 * top),
-            format!("±{} %", crate::render::campbell::percent(o.margin)),
+            format!("±{} %", percent(o.margin)),
         );
         if !near.is_empty() {
-            let label = format!(
-                "within ±{} % of the operating speed",
-                crate::render::campbell::percent(o.margin)
-            );
+            let label = format!("within ±{} % of the operating speed", percent(o.margin));
             chart = chart.with(Series::points(label, marks(true)));
         }
         for m in &near {

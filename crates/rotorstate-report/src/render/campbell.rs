@@ -26,11 +26,7 @@ pub fn warning(near: &NearCrossing, margin: f64) -> String {
     )
 }
 
-/// A margin (a fraction) in percent, to 3 decimals without trailing zeros: `10`, `7.5`.
-pub fn percent(margin: f64) -> String {
-    let p = (margin * 1e5).round() / 1e3;
-    format!("{p}")
-}
+pub use crate::campbell::percent;
 
 /// The warnings of every crossing within `operating.margin` of the operating speed.
 pub fn warnings(sweep: &CampbellSweep, operating: Operating) -> Vec<String> {
