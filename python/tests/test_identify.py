@@ -82,6 +82,15 @@ def test_arx_equals_numpy_lstsq_on_the_same_regressors(inputs):
     assert r["loss"] == m.loss and r["aic"] == m.aic
     b = m.b if inputs == 2 else m.b[None, :]
     assert b.shape == (inputs, 3) and np.all(b[:, 0] == 0.0)  # nk = 1: a leading zero
+    # The simulation fit (made when first read): scipy.signal.lfilter's noise-free simulation
+    # Σ_i (B_i/A) u_i, over the rows the fit used (t ≥ the largest lag).
+    uu = u if u.ndim == 2 else u[:, None]
+    ys = sum(signal.lfilter(b[i], m.a, uu[:, i]) for i in range(inputs))
+    first = len(y) - m.samples
+    tail, err = y[first:], y[first:] - ys[first:]
+    expected = 100 * (1 - np.linalg.norm(err) / np.linalg.norm(tail - tail.mean()))
+    assert m.fit_simulation_percent == pytest.approx(expected, rel=1e-10)
+    assert m.fit_simulation_percent == r["fit_simulation_percent"]
 
 
 def test_simulate_and_predict_equal_lfilter():

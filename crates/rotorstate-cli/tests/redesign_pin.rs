@@ -50,6 +50,27 @@ const ADDED_SINCE: [&str; 2] = [
 /// (`{"time_s": "s", …}`, docs/model.md §11), written by the one record writer.
 const CHANGED_SINCE: [&str; 1] = ["sidecar.rotorstate.units"];
 
+/// Results recomputed on purpose by another method after the pin was made, compared to a
+/// relative tolerance instead of exactly: ARX is solved through the Cholesky factor of its
+/// Gram matrix with one step of refinement rather than by Householder QR (issue #14,
+/// docs/model.md §6.1), the same least-squares solution to rounding (the identification and
+/// the robustness study's identifications). Measured against the pin:
+/// parameters within 2e-15, the noise-free error covariance within 4e-12 (a difference of
+/// two close numbers), the simulation fit within 6e-14, relative; 1e-10 leaves room for the
+/// rounding of other machines and stays far below any change of method.
+const RECOMPUTED_SINCE: [(&str, f64); 2] = [
+    ("metrics.results.identification", 1e-10),
+    ("metrics.results.robustness", 1e-10),
+];
+
+/// Two numbers equal to `tolerance` relative to the larger magnitude.
+fn close(a: &Value, b: &Value, tolerance: f64) -> bool {
+    match (a.as_f64(), b.as_f64()) {
+        (Some(x), Some(y)) => (x - y).abs() <= tolerance * x.abs().max(y.abs()),
+        _ => a == b,
+    }
+}
+
 /// Names of the JSON paths where two values differ (at most 20), for a readable failure.
 fn differences(path: &str, a: &Value, b: &Value, found: &mut Vec<String>) {
     if found.len() >= 20 {
@@ -74,7 +95,12 @@ fn differences(path: &str, a: &Value, b: &Value, found: &mut Vec<String>) {
                 differences(&format!("{path}[{i}]"), p, q, found);
             }
         }
-        _ if a != b => found.push(format!("{path}: pinned {a}, now {b}")),
+        _ if a != b => {
+            let recomputed = RECOMPUTED_SINCE.iter().find(|(p, _)| path.starts_with(p));
+            if !recomputed.is_some_and(|&(_, tolerance)| close(a, b, tolerance)) {
+                found.push(format!("{path}: pinned {a}, now {b}"));
+            }
+        }
         _ => {}
     }
 }

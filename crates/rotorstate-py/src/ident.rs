@@ -206,7 +206,8 @@ pub(crate) fn fit_poly(
             Vec::new()
         };
         let data = IoData::new(vec![y], u, ts, vec!["y".into()], names)?;
-        let fitted = spec.fit(&data)?;
+        // The least squares alone; the simulation fit is made when it is read.
+        let fitted = spec.fit_one_step(&data)?;
         Ok(PolyFit {
             fitted,
             data,
@@ -216,6 +217,7 @@ pub(crate) fn fit_poly(
             rotor_speed,
             detrend,
             report: OnceLock::new(),
+            simulation_fit: OnceLock::new(),
         })
     });
     let fit = fit.map_err(|e| {
@@ -370,6 +372,26 @@ struct PolyFit {
     detrend: bool,
     /// The pipeline's report (`identify --json`), made on first use.
     report: OnceLock<IdentReport>,
+    /// The simulation fit, %, made on first use when the fit left it out (ARX, whose least
+    /// squares alone is `ModelSpec::fit_one_step`).
+    simulation_fit: OnceLock<Option<f64>>,
+}
+
+impl PolyFit {
+    /// The simulation fit, %, over the rows the fit used (`t ≥` the largest lag for ARX).
+    fn simulation_fit_percent(&self) -> Option<f64> {
+        if let Some(v) = self.fitted.report.fit_simulation_percent {
+            return Some(v);
+        }
+        *self.simulation_fit.get_or_init(|| {
+            let from = self.data.len() - self.fitted.report.n_samples;
+            let u = self.data.inputs();
+            self.fitted
+                .model
+                .simulation_fit_percent(self.data.y(0), &u, from)
+                .ok()
+        })
+    }
 }
 
 /// What a `Model` holds.
@@ -464,7 +486,7 @@ impl Model {
                     samples: r.n_samples,
                     parameters: r.n_params,
                     fit_one_step_percent: r.fit_one_step_percent,
-                    fit_simulation_percent: r.fit_simulation_percent,
+                    fit_simulation_percent: p.simulation_fit_percent(),
                     condition_number: Some(r.condition_number),
                 }
             }

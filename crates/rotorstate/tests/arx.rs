@@ -141,7 +141,13 @@ fn streaming_in_chunks_equals_batch() {
         acc.push_block(yc, &[uc]);
     }
     let s = acc.finish().unwrap();
-    assert_eq!(s.model, batch.model);
+    // The batch fit solves the normal equations by Cholesky with one refinement step (its
+    // Gram fast path; the column-scaled regressors here have condition number 25), the
+    // streaming one rotates the rows in by QR: the same solution to rounding, ~κ·ε ≈ 1e-14.
+    for (p, q) in zip_eq(&theta_of(&s), &theta_of(&batch)) {
+        assert_relative_eq!(*p, *q, max_relative = 1e-12);
+    }
+    assert_eq!(s.model.nk, batch.model.nk);
     assert_relative_eq!(
         s.report.fit_one_step_percent,
         batch.report.fit_one_step_percent,
@@ -253,4 +259,41 @@ fn bad_input_gives_clear_errors() {
             .to_string(),
         "channel `u` has 99 samples, expected 100 like the first output"
     );
+}
+
+/// Nearly collinear inputs (the second a copy of the first with a 1e-6 perturbation): the Gram
+/// matrix's condition bound is far above 10⁴, so the batch fit rotates the rows in by QR, as
+/// the accumulator fed the whole record in one block does — the two agree to the last bit,
+/// which the Cholesky path would not give.
+#[test]
+fn ill_conditioned_regressors_are_solved_by_qr() {
+    let u1 = prbs(2000, 5);
+    let jitter = prbs(2000, 11);
+    let u2: Vec<f64> = zip_eq(&u1, &jitter).map(|(a, b)| a + 1e-6 * b).collect();
+    let e = prbs(2000, 9);
+    let y: Vec<f64> = filter(&[0.0, 1.0], &[1.0, -0.8], &u1)
+        .unwrap()
+        .iter()
+        .zip(&e)
+        .map(|(a, b)| a + 0.1 * b)
+        .collect();
+    let orders = ArxOrders {
+        na: 1,
+        nb: vec![1, 1],
+        nk: vec![1, 1],
+    };
+    let batch = arx(
+        &IoData::miso(y.clone(), vec![u1.clone(), u2.clone()], 1.0).unwrap(),
+        &orders,
+    )
+    .unwrap();
+    assert!(
+        batch.report.condition_number > 1e4,
+        "{}",
+        batch.report.condition_number
+    );
+    let mut acc = ArxAccumulator::new(orders).unwrap();
+    acc.push_block(&y, &[&u1, &u2]);
+    let s = acc.finish().unwrap();
+    assert_eq!(s.model, batch.model);
 }

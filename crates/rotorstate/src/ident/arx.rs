@@ -1,7 +1,10 @@
-//! ARX by streaming QR least squares, with order search (docs/model.md §6.1).
+//! ARX by least squares (docs/model.md §6.1): a whole record through the Cholesky factor of the
+//! Gram matrix of its lagged products when the regressors are well conditioned, else (and for
+//! streaming) by QR rotations of the rows; with order search.
 
-use super::model::{aic, fit_percent, fpe, parameter_names, FitReport, PolyModel};
-use super::qr::{QrAccumulator, CONDITION_LIMIT};
+use super::lagged::{Lag, Signals, GRAM_CONDITION_GUARD};
+use super::model::{aic, fpe, parameter_names, FitReport, PolyModel};
+use super::qr::{dot, LsSolution, QrAccumulator, CONDITION_LIMIT};
 use super::{IdentError, IoData};
 use std::ops::RangeInclusive;
 
@@ -183,6 +186,24 @@ impl ArxAccumulator {
         self.m2 += delta * (y - self.mean);
     }
 
+    /// The output statistics of a block of rows, merged into the running ones (the pairwise
+    /// update of Chan, Golub & LeVeque: the block's own mean and sum of squared deviations,
+    /// then the correction for the difference of the means).
+    fn stats_block(&mut self, y: &[f64]) {
+        if y.is_empty() {
+            return;
+        }
+        let nb = y.len() as f64;
+        let mean_b = y.iter().sum::<f64>() / nb;
+        let m2_b: f64 = y.iter().map(|v| (v - mean_b) * (v - mean_b)).sum();
+        let na = self.rows as f64;
+        let n = na + nb;
+        let delta = mean_b - self.mean;
+        self.mean += delta * nb / n;
+        self.m2 += m2_b + delta * delta * na * nb / n;
+        self.rows += y.len();
+    }
+
     fn flush(&mut self) {
         self.qr
             .add_block(&mut self.block, BLOCK.min(self.pending.max(1)));
@@ -253,31 +274,35 @@ impl ArxAccumulator {
         if head == y.len() {
             return;
         }
-        // rows t = lag..len, all lags inside the slices (t − lag ≥ 0)
-        for t in head..y.len() {
-            if self.count + t - head < lag {
-                // fewer than `lag` samples seen in total: no row yet (only at the very start)
-                continue;
-            }
-            let r = self.pending;
+        // rows t = lag..len, all lags inside the slices (t − lag ≥ 0), copied column by
+        // column into the pending block
+        let mut t = head;
+        while t < y.len() {
+            let r0 = self.pending;
+            let take = (BLOCK - r0).min(y.len() - t);
             let mut j = 0;
             for k in 1..=self.orders.na {
-                self.block[j * BLOCK + r] = -y[t - k];
+                let col = &mut self.block[j * BLOCK + r0..][..take];
+                for (c, v) in col.iter_mut().zip(&y[t - k..t - k + take]) {
+                    *c = -v;
+                }
                 j += 1;
             }
             for (i, ui) in u.iter().enumerate() {
                 let nk = self.orders.nk[i];
                 for k in 0..self.orders.nb[i] {
-                    self.block[j * BLOCK + r] = ui[t - nk - k];
+                    self.block[j * BLOCK + r0..][..take]
+                        .copy_from_slice(&ui[t - nk - k..t - nk - k + take]);
                     j += 1;
                 }
             }
-            self.block[j * BLOCK + r] = y[t];
-            self.pending += 1;
+            self.block[j * BLOCK + r0..][..take].copy_from_slice(&y[t..t + take]);
+            self.stats_block(&y[t..t + take]);
+            self.pending += take;
             if self.pending == BLOCK {
                 self.flush();
             }
-            self.stats(y[t]);
+            t += take;
         }
         // bring the ring history up to date with the last lag + 1 samples
         let m = lag + 1;
@@ -323,63 +348,186 @@ impl ArxAccumulator {
             }
             qr.add_block(&mut blk, p);
         }
-        let sol = qr.solve(CONDITION_LIMIT)?;
-        let n = sol.rows;
-        let d = self.orders.n_params();
-        let loss = sol.rss / n as f64;
-        let na = self.orders.na;
-        let mut a = vec![1.0];
-        a.extend_from_slice(&sol.theta[..na]);
-        let mut b = Vec::new();
-        let mut j = na;
-        for &nb in &self.orders.nb {
-            b.push(sol.theta[j..j + nb].to_vec());
-            j += nb;
-        }
-        let ni = self.orders.nb.len();
-        let model = PolyModel {
-            a,
-            b,
-            nk: self.orders.nk.clone(),
-            c: vec![1.0],
-            d: vec![1.0],
-            f: vec![vec![1.0]; ni],
+        Ok(arx_fit(
+            &self.orders,
+            qr.solve(CONDITION_LIMIT)?,
+            self.m2,
             ts,
-        };
-        let report = FitReport {
-            loss,
-            fpe: fpe(loss, d, n),
-            aic: aic(loss, d, n),
-            n_samples: n,
-            n_params: d,
-            covariance: sol.inv_gram * loss,
-            parameter_names: parameter_names(na, &self.orders.nb, 0, 0, &vec![0; ni]),
-            fit_one_step_percent: 100.0 * (1.0 - (sol.rss / self.m2).sqrt()),
-            fit_simulation_percent: None,
-            condition_number: sol.condition,
-        };
-        Ok(ArxFit { model, report })
+        ))
     }
 }
 
-/// Estimate an ARX model (SISO or MISO, single output) by QR least squares on the rows
-/// `t = max_lag … N−1`; the report has both fits over those samples.
+/// The ARX model and report from the least-squares solution `sol` of the rows `[φᵀ, y]`,
+/// `m2 = Σ (y − ȳ)²` over the same rows and the sample time `ts` (s).
+fn arx_fit(orders: &ArxOrders, sol: LsSolution, m2: f64, ts: f64) -> ArxFit {
+    let n = sol.rows;
+    let d = orders.n_params();
+    let loss = sol.rss / n as f64;
+    let na = orders.na;
+    let mut a = vec![1.0];
+    a.extend_from_slice(&sol.theta[..na]);
+    let mut b = Vec::new();
+    let mut j = na;
+    for &nb in &orders.nb {
+        b.push(sol.theta[j..j + nb].to_vec());
+        j += nb;
+    }
+    let ni = orders.nb.len();
+    let model = PolyModel {
+        a,
+        b,
+        nk: orders.nk.clone(),
+        c: vec![1.0],
+        d: vec![1.0],
+        f: vec![vec![1.0]; ni],
+        ts,
+    };
+    let report = FitReport {
+        loss,
+        fpe: fpe(loss, d, n),
+        aic: aic(loss, d, n),
+        n_samples: n,
+        n_params: d,
+        covariance: sol.inv_gram * loss,
+        parameter_names: parameter_names(na, &orders.nb, 0, 0, &vec![0; ni]),
+        fit_one_step_percent: 100.0 * (1.0 - (sol.rss / m2).sqrt()),
+        fit_simulation_percent: None,
+        condition_number: sol.condition,
+    };
+    ArxFit { model, report }
+}
+
+/// The triangular factor of the ARX rows of a whole record by Cholesky of their Gram matrix,
+/// each entry one long lagged dot product of the signals read in place (no regressor matrix is
+/// built), when the column-scaled regressors are well conditioned enough for the normal
+/// equations to keep about eight significant digits (`QrAccumulator::from_gram`); `None`
+/// otherwise, and the rows are then rotated in by Householder reflections.
+fn gram_factor(y: &[f64], u: &[&[f64]], orders: &ArxOrders) -> Option<QrAccumulator> {
+    let lag = orders.max_lag();
+    let x: Vec<&[f64]> = std::iter::once(y).chain(u.iter().copied()).collect();
+    let mut cols: Vec<Lag> = (1..=orders.na).map(|k| Lag::neg(0, k)).collect();
+    for (i, (&nb, &nk)) in orders.nb.iter().zip(&orders.nk).enumerate() {
+        cols.extend((0..nb).map(|k| Lag::pos(1 + i, nk + k)));
+    }
+    cols.push(Lag::pos(0, 0));
+    let signals = Signals {
+        x: &x,
+        pad: 0,
+        t0: lag,
+        n: y.len(),
+    };
+    let n1 = cols.len();
+    let mut gram = vec![0.0; n1 * n1];
+    signals.products(&cols, &cols, true, &mut gram);
+    QrAccumulator::from_gram(&gram, n1 - 1, y.len() - lag, GRAM_CONDITION_GUARD)
+}
+
+/// One step of iterative refinement of a least-squares solution `theta` from the normal
+/// equations (the corrected semi-normal equations of Björck, 1987): the residuals
+/// `e = y − Φθ` and `g = Φᵀe` in one pass over the signals (in pieces of 256 rows, nothing
+/// stored), the correction `δ = R₁₁⁻¹R₁₁⁻ᵀ g` from the Cholesky factor `qr`, and the residual
+/// sum of squares `‖y − Φ(θ + δ)‖² = eᵀe − δᵀg` (exact for the corrected θ, as `Gδ = g`). With
+/// the factor's condition bound at most 10⁴, the corrected θ and the sum of squares are as
+/// accurate as a QR solution's; the sum is computed from the residuals themselves, not from
+/// the Gram matrix (where a close fit would leave it to cancellation).
+fn refine(
+    y: &[f64],
+    u: &[&[f64]],
+    orders: &ArxOrders,
+    qr: &QrAccumulator,
+    theta: &[f64],
+) -> (Vec<f64>, f64) {
+    const PIECE: usize = 256;
+    let lag = orders.max_lag();
+    // each regressor column as (signal, delay, sign)
+    let mut cols: Vec<(&[f64], usize, f64)> = (1..=orders.na).map(|k| (y, k, -1.0)).collect();
+    for (i, (&nb, &nk)) in orders.nb.iter().zip(&orders.nk).enumerate() {
+        cols.extend((0..nb).map(|k| (u[i], nk + k, 1.0)));
+    }
+    let d = cols.len();
+    let mut g = vec![0.0; d];
+    let mut ee = 0.0;
+    let mut e = [0.0f64; PIECE];
+    let mut t = lag;
+    while t < y.len() {
+        let m = PIECE.min(y.len() - t);
+        let e = &mut e[..m];
+        e.copy_from_slice(&y[t..t + m]);
+        for (&(x, k, sign), th) in cols.iter().zip(theta) {
+            let c = sign * th;
+            for (ei, xi) in e.iter_mut().zip(&x[t - k..t - k + m]) {
+                *ei -= c * xi;
+            }
+        }
+        for (&(x, k, sign), gj) in cols.iter().zip(g.iter_mut()) {
+            *gj += sign * dot(&x[t - k..t - k + m], e);
+        }
+        ee += dot(e, e);
+        t += m;
+    }
+    // R₁₁ᵀ w = g, then R₁₁ δ = w
+    let mut w = vec![0.0; d];
+    for i in 0..d {
+        let v = g[i] - (0..i).map(|k| qr.r(k, i) * w[k]).sum::<f64>();
+        w[i] = v / qr.r(i, i);
+    }
+    let mut delta = vec![0.0; d];
+    for i in (0..d).rev() {
+        let v = w[i] - (i + 1..d).map(|k| qr.r(i, k) * delta[k]).sum::<f64>();
+        delta[i] = v / qr.r(i, i);
+    }
+    let rss = (ee - dot(&delta, &g)).max(0.0);
+    let refined = theta.iter().zip(&delta).map(|(a, b)| a + b).collect();
+    (refined, rss)
+}
+
+/// Estimate an ARX model (SISO or MISO, single output) by least squares on the rows
+/// `t = max_lag … N−1` ([`arx_one_step`]); the report has both fits over those samples.
+///
+/// # Errors
+/// As [`arx_one_step`].
+pub fn arx(data: &IoData, orders: &ArxOrders) -> Result<ArxFit, IdentError> {
+    let mut fit = arx_one_step(data, orders)?;
+    let fit_simulation =
+        fit.model
+            .simulation_fit_percent(data.y(0), &data.inputs(), orders.max_lag())?;
+    fit.report.fit_simulation_percent = Some(fit_simulation);
+    Ok(fit)
+}
+
+/// [`arx`] without the simulation fit (`report.fit_simulation_percent` is `None`; compute it
+/// with [`PolyModel::simulation_fit_percent`] when it is wanted): the least squares alone,
+/// for the order search and for callers that report the simulation fit only when asked. The
+/// Gram matrix of the lagged products and its Cholesky factor when the regressors are well
+/// conditioned, else QR rotations of the rows (module documentation).
 ///
 /// # Errors
 /// [`IdentError::Channels`], [`IdentError::Field`] (absurd orders),
 /// [`IdentError::TooFewSamples`], [`IdentError::ConstantInput`],
 /// [`IdentError::NotPersistentlyExciting`].
-pub fn arx(data: &IoData, orders: &ArxOrders) -> Result<ArxFit, IdentError> {
+pub fn arx_one_step(data: &IoData, orders: &ArxOrders) -> Result<ArxFit, IdentError> {
     data.require_single_output()?;
     orders.check(data.n_inputs(), Some(data.len()))?;
     data.require_nonconstant_inputs()?;
-    let mut acc = ArxAccumulator::new(orders.clone())?;
     let u = data.inputs();
-    acc.push_block(data.y(0), &u);
-    let mut fit = acc.finish_with_ts(data.ts())?;
-    let ys = fit.model.simulate(&u)?;
-    fit.report.fit_simulation_percent = Some(fit_percent(data.y(0), &ys, orders.max_lag()));
-    Ok(fit)
+    let y = data.y(0);
+    match gram_factor(y, &u, orders) {
+        Some(qr) => {
+            // θ, the condition number and the covariance from the Cholesky factor; then θ and
+            // the residual sum of squares made as accurate as QR's by one refinement step
+            let mut sol = qr.solve(CONDITION_LIMIT)?;
+            (sol.theta, sol.rss) = refine(y, &u, orders, &qr, &sol.theta);
+            let rows = &y[orders.max_lag()..];
+            let mean = rows.iter().sum::<f64>() / rows.len() as f64;
+            let m2 = rows.iter().map(|v| (v - mean) * (v - mean)).sum();
+            Ok(arx_fit(orders, sol, m2, data.ts()))
+        }
+        None => {
+            let mut acc = ArxAccumulator::new(orders.clone())?;
+            acc.push_block(y, &u);
+            acc.finish_with_ts(data.ts())
+        }
+    }
 }
 
 /// One row of an ARX order search (MATLAB `arxstruc`).
@@ -446,7 +594,7 @@ pub fn arx_order_search(
                     Err(e) => return Err(e),
                     Ok(()) => {}
                 }
-                let fit = arx(data, &o)?;
+                let fit = arx_one_step(data, &o)?;
                 let validation_loss = match validation {
                     Some(v) => {
                         let e = fit.model.residuals(v.y(0), &v.inputs())?;

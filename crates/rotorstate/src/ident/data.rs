@@ -18,7 +18,28 @@ pub struct IoData {
 /// this leaves eight decades of headroom below `f64::MAX ≈ 1.8e308`.
 pub const MAX_SUM_SQUARES: f64 = 1e300;
 
+/// The sum of squares `Σ x²` in four interleaved partial sums (one pass the compiler
+/// vectorises); not finite when any sample is not.
+fn sum_squares(x: &[f64]) -> f64 {
+    let mut acc = [0.0f64; 4];
+    let mut chunks = x.chunks_exact(4);
+    for c in &mut chunks {
+        for (a, v) in acc.iter_mut().zip(c) {
+            *a += v * v;
+        }
+    }
+    let tail: f64 = chunks.remainder().iter().map(|v| v * v).sum();
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
+}
+
+/// A channel's samples are finite and its sum of squares is at most [`MAX_SUM_SQUARES`]; one
+/// pass over the samples when they are (a non-finite sample makes the sum non-finite, and only
+/// then is the first one looked for).
 fn check_finite(name: &str, x: &[f64]) -> Result<(), IdentError> {
+    let sum_squares = sum_squares(x);
+    if sum_squares <= MAX_SUM_SQUARES {
+        return Ok(());
+    }
     if let Some(index) = x.iter().position(|v| !v.is_finite()) {
         return Err(IdentError::NotFinite {
             channel: name.to_string(),
@@ -26,16 +47,12 @@ fn check_finite(name: &str, x: &[f64]) -> Result<(), IdentError> {
             value: x[index],
         });
     }
-    let sum_squares: f64 = x.iter().map(|v| v * v).sum();
-    if !(sum_squares <= MAX_SUM_SQUARES) {
-        return Err(IdentError::Overflow {
-            channel: name.to_string(),
-            sum_squares,
-            max: x.iter().fold(0.0, |m, v| m.max(v.abs())),
-            limit: MAX_SUM_SQUARES,
-        });
-    }
-    Ok(())
+    Err(IdentError::Overflow {
+        channel: name.to_string(),
+        sum_squares,
+        max: x.iter().fold(0.0, |m, v| m.max(v.abs())),
+        limit: MAX_SUM_SQUARES,
+    })
 }
 
 impl IoData {

@@ -6,7 +6,9 @@
 
 use num_complex::Complex64;
 
-use super::{arx, pem, ArxOrders, Convergence, FitReport, IdentError, IoData, PemOptions};
+use super::{
+    arx, arx_one_step, pem, ArxOrders, Convergence, FitReport, IdentError, IoData, PemOptions,
+};
 use super::{PemOrders, PolyModel};
 
 /// A model fitted to data (linfa's `Fit`): checked parameters in, a fitted result out. `D` is
@@ -239,9 +241,30 @@ impl Fit for ModelSpec {
     type Fitted = Identified;
 
     fn fit(&self, data: &IoData) -> Result<Identified, IdentError> {
+        self.fit_with(data, true)
+    }
+}
+
+impl ModelSpec {
+    /// [`Fit::fit`] leaving an ARX model's simulation fit out (`None`, the least squares
+    /// alone: [`arx_one_step`]) for a caller that computes it only when it is asked for
+    /// ([`PolyModel::simulation_fit_percent`](super::PolyModel::simulation_fit_percent)); the
+    /// prediction-error families are fitted exactly as by [`Fit::fit`].
+    ///
+    /// # Errors
+    /// As [`Fit::fit`].
+    pub fn fit_one_step(&self, data: &IoData) -> Result<Identified, IdentError> {
+        self.fit_with(data, false)
+    }
+
+    fn fit_with(&self, data: &IoData, simulation: bool) -> Result<Identified, IdentError> {
         let (model, report, search) = match self {
             ModelSpec::Arx(orders) => {
-                let fit = arx(data, orders)?;
+                let fit = if simulation {
+                    arx(data, orders)?
+                } else {
+                    arx_one_step(data, orders)?
+                };
                 (fit.model, fit.report, None)
             }
             ModelSpec::PredictionError {

@@ -24,8 +24,8 @@ mod rls;
 mod validation;
 
 pub use arx::{
-    arx, arx_order_search, select_order, ArxAccumulator, ArxFit, ArxOrders, OrderCriterion,
-    OrderRow, MAX_ORDER,
+    arx, arx_one_step, arx_order_search, select_order, ArxAccumulator, ArxFit, ArxOrders,
+    OrderCriterion, OrderRow, MAX_ORDER,
 };
 pub use azimuth::{AzimuthSource, RotorAzimuth};
 pub use data::{IoData, MAX_SUM_SQUARES};

@@ -1,7 +1,7 @@
 //! The general single-output polynomial model and its fit report (docs/model.md §6.1–6.2).
 
 use super::IdentError;
-use crate::lti::{filter, poly_eval_backward, poly_mul, poly_roots};
+use crate::lti::{filter, filter_continue, poly_eval_backward, poly_mul, poly_roots};
 use nalgebra::DMatrix;
 use num_complex::Complex64;
 use std::f64::consts::PI;
@@ -94,6 +94,49 @@ impl PolyModel {
             y.iter_mut().zip(&yi).for_each(|(a, b)| *a += b);
         }
         Ok(y)
+    }
+
+    /// The simulation fit `fit_percent(y, simulate(u), from)` computed piece by piece, without
+    /// storing the simulated output (each input's filter carries its state from one piece to
+    /// the next): the same figure, to the last bit, in a few kilobytes of memory.
+    ///
+    /// # Errors
+    /// As [`PolyModel::simulate`], and [`IdentError::LengthMismatch`] when `y` and `u` differ.
+    pub fn simulation_fit_percent(
+        &self,
+        y: &[f64],
+        u: &[&[f64]],
+        from: usize,
+    ) -> Result<f64, IdentError> {
+        const PIECE: usize = 4096;
+        self.check_inputs(u, y.len())?;
+        let nums: Vec<Vec<f64>> = (0..u.len()).map(|i| self.b_full(i)).collect();
+        let dens: Vec<Vec<f64>> = (0..u.len())
+            .map(|i| poly_mul(&self.a, &self.f[i]))
+            .collect();
+        let mut states: Vec<Vec<f64>> = nums
+            .iter()
+            .zip(&dens)
+            .map(|(b, a)| vec![0.0; b.len().max(a.len())])
+            .collect();
+        let from = from.min(y.len());
+        let (mut simulated, mut part) = (vec![0.0; PIECE], vec![0.0; PIECE]);
+        let mut num = 0.0;
+        for start in (0..y.len()).step_by(PIECE) {
+            let end = (start + PIECE).min(y.len());
+            let (sim, part) = (&mut simulated[..end - start], &mut part[..end - start]);
+            sim.fill(0.0);
+            for (i, ui) in u.iter().enumerate() {
+                filter_continue(&nums[i], &dens[i], &ui[start..end], part, &mut states[i])?;
+                sim.iter_mut().zip(part.iter()).for_each(|(a, b)| *a += b);
+            }
+            let first = start.max(from).min(end);
+            // one running sum in sample order, as `fit_percent` adds them
+            for (a, b) in y[first..end].iter().zip(&sim[first - start..]) {
+                num += (a - b).powi(2);
+            }
+        }
+        Ok(percent_of_deviation(num, &y[from..]))
     }
 
     /// One-step prediction errors `ε(t) = (D/C)(A y − Σ_i (B_i/F_i) u_i)` from rest.
@@ -245,8 +288,13 @@ pub(crate) fn aic(loss: f64, d: usize, n: usize) -> f64 {
 pub fn fit_percent(y: &[f64], yhat: &[f64], from: usize) -> f64 {
     let y = &y[from.min(y.len())..];
     let yhat = &yhat[from.min(yhat.len())..];
-    let mean = y.iter().sum::<f64>() / y.len().max(1) as f64;
     let num: f64 = y.iter().zip(yhat).map(|(a, b)| (a - b).powi(2)).sum();
+    percent_of_deviation(num, y)
+}
+
+/// `100(1 − √(num / ‖y − ȳ‖²))`: the fit of an error of sum of squares `num` on `y`.
+fn percent_of_deviation(num: f64, y: &[f64]) -> f64 {
+    let mean = y.iter().sum::<f64>() / y.len().max(1) as f64;
     let den: f64 = y.iter().map(|a| (a - mean).powi(2)).sum();
     100.0 * (1.0 - (num / den).sqrt())
 }
@@ -278,4 +326,41 @@ pub(crate) fn parameter_names(
         v.extend((1..=n).map(|k| format!("f{k}{}", tag(i))));
     }
     v
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The piecewise simulation fit is the whole simulation's fit to the last bit, for two
+    /// inputs with different delays and denominators and a length that is not a whole number
+    /// of pieces (the figure `identify` reports must not depend on how it was computed).
+    #[test]
+    fn simulation_fit_percent_is_fit_percent_of_simulate() {
+        let model = PolyModel {
+            a: vec![1.0, -1.2, 0.5],
+            b: vec![vec![0.3, 0.1], vec![-0.2]],
+            nk: vec![1, 3],
+            c: vec![1.0],
+            d: vec![1.0],
+            f: vec![vec![1.0], vec![1.0, -0.4]],
+            ts: 0.01,
+        };
+        let n = 3 * 4096 + 517;
+        let u1: Vec<f64> = (0..n).map(|k| ((k * 7919) % 23) as f64 - 11.0).collect();
+        let u2: Vec<f64> = (0..n).map(|k| (0.013 * k as f64).sin()).collect();
+        let u = [u1.as_slice(), u2.as_slice()];
+        let ys = model.simulate(&u).unwrap();
+        let y: Vec<f64> = ys
+            .iter()
+            .enumerate()
+            .map(|(k, v)| v + 0.3 * (((k * 104729) % 17) as f64 - 8.0))
+            .collect();
+        for from in [0, 3, 5000] {
+            let whole = fit_percent(&y, &ys, from);
+            let pieces = model.simulation_fit_percent(&y, &u, from).unwrap();
+            assert_eq!(whole.to_bits(), pieces.to_bits(), "from {from}");
+        }
+        assert!(model.simulation_fit_percent(&y[..10], &u, 0).is_err());
+    }
 }

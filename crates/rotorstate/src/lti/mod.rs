@@ -22,8 +22,8 @@ pub use butterworth::{Biquad, Butterworth, FilterState};
 pub use discretise::{discretise, Discretisation};
 pub use error::LtiError;
 pub use poly::{
-    filter, filter_into, poly_eval_backward, poly_from_roots, poly_mul, poly_roots,
-    reflect_unstable_roots,
+    filter, filter_continue, filter_into, poly_eval_backward, poly_from_roots, poly_mul,
+    poly_roots, reflect_unstable_roots,
 };
 pub use sos::{Section, SectionRunner, Sos};
 pub(crate) use ss::dot;

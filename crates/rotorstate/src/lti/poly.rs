@@ -160,6 +160,28 @@ pub fn filter_into(
     y: &mut [f64],
     z: &mut [f64],
 ) -> Result<(), LtiError> {
+    let n = b.len().max(a.len());
+    z.iter_mut().take(n).for_each(|v| *v = 0.0);
+    filter_continue(b, a, x, y, z)
+}
+
+/// [`filter_into`] continuing from the state `z` a previous call left (scipy's `zi`/`zf`): a
+/// signal filtered piece by piece, each piece with the state of the one before, gives exactly
+/// the output of filtering it whole.
+///
+/// # Errors
+/// As [`filter`].
+///
+/// # Panics
+/// As [`filter_into`].
+#[track_caller]
+pub fn filter_continue(
+    b: &[f64],
+    a: &[f64],
+    x: &[f64],
+    y: &mut [f64],
+    z: &mut [f64],
+) -> Result<(), LtiError> {
     check_poly("a", a)?;
     for (index, &value) in b.iter().enumerate() {
         if !value.is_finite() {
@@ -197,7 +219,6 @@ pub fn filter_into(
 /// Direct-form II transposed recursion with normalised coefficients of equal length `n`.
 fn filter_core(b: &[f64], a: &[f64], x: &[f64], y: &mut [f64], z: &mut [f64]) {
     let n = b.len();
-    z.iter_mut().for_each(|v| *v = 0.0);
     if n == 1 {
         for (yi, &xi) in y.iter_mut().zip(x) {
             *yi = b[0] * xi;
