@@ -19,8 +19,8 @@ Run by hand from the worktree root, in the test environment (the package and sci
 The Rust figures: with `--rust PROFILE` (`release`: fat LTO, as the criterion benches;
 `python-release`: the profile the package is built in) the script builds and runs the examples
 `bench_inverse_run` (the same filter, the same loop as `.run`, over 10⁶ samples) and
-`bench_ident_spectral` (ARX's QR alone and BJ) of that profile, the former also timing the
-binding's identification work (`IoData::new` + `Fit::fit`, ARX and BJ on the same records); without it the Rust
+`bench_ident_spectral` (ARX's streaming QR accumulator and BJ) of that profile, the former also timing the
+binding's identification work (`IoData::new` + `ModelSpec::fit_one_step`, ARX and BJ on the same records); without it the Rust
 step is ROTORSTATE_STEP_NS (default 51 ns: BENCHMARKS.md, "Streaming cost per sample", K = 2)
 and the Rust ARX/BJ columns are left out. Times are medians.
 """
@@ -134,8 +134,8 @@ def main():
     for name, tp, tr in rows:
         print(f"{name:62s} {tp:10.4g} {tr:10.4g} {tp / tr:7.1f}")
     if r is not None:
-        print(f"Rust library ({rust_profile()}): ARX QR alone {r['arx_4_2_1e6_s']:.4g} s, "
-              f"ARX Fit::fit (the binding's work: checks, QR, one-step and simulation fits) "
+        print(f"Rust library ({rust_profile()}): ARX streaming QR accumulator {r['arx_4_2_1e6_s']:.4g} s, "
+              f"ARX fit_one_step (the binding's work: checks, least squares, covariance, one-step fit) "
               f"{r['arx_fit_1e6_s']:.4g} s (python/rust {t_py / r['arx_fit_1e6_s']:.2f}); "
               f"BJ Fit::fit {r['bj_fit_1e4_s']:.4g} s (python/rust {t_bj / r['bj_fit_1e4_s']:.2f})")
     print(f"ARX max |θ_numpy − θ_rotorstate| = {d_arx:.3e}; BJ loss scipy {loss_scipy:.15f}, "

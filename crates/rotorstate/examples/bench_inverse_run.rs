@@ -3,8 +3,8 @@
 //! configuration the Python script designs) streamed over 10⁶ samples by `Estimator::step`,
 //! storing q and q̇ per sample as `InverseFilter.run` does, and by `estimate_batch`; and the
 //! work `rotorstate.identify.arx` / `.bj` do once the arrays are copied in: `IoData::new` and
-//! `Fit::fit` of the `ModelSpec` (ARX(4,2,1) on 10⁶ samples: QR, covariance, the one-step and
-//! simulation fits; BJ(2,2,4,4,1) on 10⁴) on the records of `bench_ident_spectral`. Prints one
+//! `ModelSpec::fit_one_step` (ARX(4,2,1) on 10⁶ samples: the least squares, covariance and
+//! one-step fit, the simulation fit left for when it is read; BJ(2,2,4,4,1) on 10⁴, whole) on the records of `bench_ident_spectral`. Prints one
 //! JSON object: median seconds of 7 runs and ns per sample. Run:
 //! `cargo run --release -p rotorstate --example bench_inverse_run` (or `--profile
 //! python-release`, the profile the Python package is built in).
@@ -20,7 +20,7 @@ use std::time::Instant;
 #[path = "../benches/shared/data.rs"]
 mod data;
 
-/// `Fit::fit` of `family` with `orders` on `y`, `u` (the data checked and owned as the Python
+/// `ModelSpec::fit_one_step` of `family` with `orders` on `y`, `u` (the data checked and owned as the Python
 /// binding makes them), median of 7.
 fn fit_time(family: Family, orders: &[i64], y: &[f64], u: &[f64]) -> f64 {
     let spec = ModelSpec::from_orders(family, orders, 1, PemOptions::default()).expect("orders");
@@ -33,7 +33,9 @@ fn fit_time(family: Family, orders: &[i64], y: &[f64], u: &[f64]) -> f64 {
             vec!["u".into()],
         )
         .expect("data");
-        black_box(spec.fit(&d).expect("fit"));
+        // what the binding runs: the least squares alone for ARX (its simulation fit is made
+        // when read), the whole prediction-error fit for BJ
+        black_box(spec.fit_one_step(&d).expect("fit"));
     })
 }
 

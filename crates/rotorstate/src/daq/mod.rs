@@ -1,7 +1,9 @@
 //! The lab data path (docs/model.md §8, thesis ch. 2 and §4.1): PCM frame synchronisation,
 //! the buffer card's tagged words and channel extraction, the channel map, the channels
 //! pipeline (tagged words or PCM frames → a Record in engineering units, [`ChannelsSpec`]),
-//! recordings synthesised from a Record, and the sting-balance calibration. No file I/O:
+//! recordings synthesised from a Record, the live pieces (a [`ScanDecoder`] of byte chunks into
+//! calibrated scans, a [`PulseTracker`] giving the azimuth and rotor speed at every sample),
+//! and the sting-balance calibration. No file I/O:
 //! everything works on byte slices, word slices and iterators;
 //! `rotorstate-io` reads the files.
 //!
@@ -27,8 +29,10 @@ mod channel_map;
 mod channels;
 mod error;
 mod format;
+mod pulse_azimuth;
 mod recording;
 mod report;
+mod scan_stream;
 mod signals;
 mod sync;
 mod synthetic;
@@ -53,11 +57,13 @@ pub use format::{
     BitOrder, BitWriter, FrameFormat, FrameFormatConfig, MAX_SYNC_BITS, MAX_WORDS_PER_FRAME,
     MAX_WORD_BITS, PRDL_SYNC,
 };
+pub use pulse_azimuth::{AzimuthSample, PulseTracker, PulseTrackerSpec, TrackState};
 pub use recording::{
     pcm_recording, recording_bytes, synthesise_frames, tagged_recording, RecordingKind,
     SynthesisReport, PULSE_CODES, RAMP_STEP,
 };
 pub use report::{mostly_lost, DecodeReport, LostSpanReport};
+pub use scan_stream::{Scan, ScanDecoder, StreamCounts};
 pub use signals::{
     carriage_speed, ramp_jumps, CarriageSpeed, CarriageTracker, PulseDetector, RampCheck, RampJump,
     RampReport, RampStats, RampTracker, MAX_LISTED_JUMPS, POSITION_PULSE_SPACING,

@@ -1,4 +1,6 @@
 mod balance;
 mod channels;
+mod pulse_azimuth;
+mod scan_stream;
 mod sync;
 mod tagged;

@@ -11,6 +11,7 @@ mod error;
 mod names;
 mod quantity;
 mod resample;
+mod revolution;
 mod welch;
 mod window;
 
@@ -24,6 +25,7 @@ pub(crate) use resample::lagrange3;
 pub use resample::{
     ResampleReport, ResampleSpec, Resampled, DEFAULT_CUTOFF_FRACTION, DEFAULT_ORDER, MAX_ORDER,
 };
+pub use revolution::{RevolutionFit, RevolutionHarmonics, MAX_HARMONICS};
 pub use welch::{CrossSpectra, Detrend, Scaling, WelchPlan, WelchSpec};
 pub use window::Window;
 
