@@ -49,6 +49,10 @@ enum Command {
     ModalTest(commands::modal_test::Args),
     /// Simulate the rotor and write its time series (CSV or Parquet).
     Simulate(commands::simulate::Args),
+    /// The live service: UDP scans in, modal states out, metrics, WebSocket, monitor page.
+    Serve(commands::serve::Args),
+    /// Send a simulated record as scan datagrams (at its pace × --speed, with --faults).
+    Replay(commands::replay::Args),
     /// Reproduce the papers end to end: estimators, spillover, placement, identification, report.
     Study(commands::study::Args),
 }
@@ -77,12 +81,15 @@ fn usage_error(e: clap::Error) -> ! {
 }
 
 fn main() {
-    rotorstate_io::atomic::clean_up_on_signals();
     rotorstate_io::atomic::install_panic_hook();
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         Err(e) => usage_error(e),
     };
+    // `serve` handles SIGINT/SIGTERM itself (a graceful stop that closes its recording).
+    if !matches!(cli.command, Command::Serve(_)) {
+        rotorstate_io::atomic::clean_up_on_signals();
+    }
     let result = match cli.command {
         Command::Blade(a) => commands::blade::run(a),
         Command::Campbell(a) => commands::campbell::run(a),
@@ -102,6 +109,8 @@ fn main() {
         Command::ModalTest(a) => commands::modal_test::run(a),
         Command::Simulate(a) => commands::simulate::run(a),
         Command::Study(a) => commands::study::run(a),
+        Command::Serve(a) => commands::serve::run(a),
+        Command::Replay(a) => commands::replay::run(a),
     };
     if let Err(e) = result {
         common::report_error(&e);

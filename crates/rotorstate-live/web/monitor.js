@@ -1,0 +1,1 @@
+placeholder (h-page replaces this file)
