@@ -7,6 +7,7 @@ use rotorstate::estimate::{
     Designed, Estimator, EstimatorSpec, ModalEstimate, PipelineError, Rotor,
 };
 use rotorstate::record::blade_azimuth;
+use rotorstate::spectral::{RevolutionFit, RevolutionHarmonics};
 
 use crate::layout::{decode_scan, ControlEncoder, DecodeError, ScanHeader};
 use crate::stats::Stats;
@@ -14,6 +15,10 @@ use crate::stats::Stats;
 /// A sender whose sequence number falls this far behind the next one expected has restarted:
 /// its scans are taken as a new stream (the estimators reset) instead of dropped as late.
 pub const RESTART_WINDOW: u64 = 4096;
+
+/// Harmonics `0..=HARMONICS_PER_REV` per rev of each blade's modal positions, fitted at every
+/// completed revolution for the monitor (docs/model.md §7.2.2).
+pub const HARMONICS_PER_REV: usize = 8;
 
 /// What the sequence number of a scan says about it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -112,6 +117,12 @@ pub struct Engine {
     last: Option<(f64, f64)>,
     rotor_speed: f64,
     alpha: Option<f64>,
+    /// Blade 1's azimuth unwrapped over the scans since the last reset, rad.
+    psi_unwrapped: f64,
+    /// Each blade's harmonics per revolution of its modal positions.
+    harmonics: Vec<RevolutionHarmonics>,
+    /// Blades whose revolution was completed (and fitted) by the last scan.
+    completed: Vec<bool>,
 }
 
 impl std::fmt::Debug for Engine {
@@ -144,6 +155,10 @@ impl Engine {
             estimators.push(estimator);
         }
         let k = spec.modes;
+        let harmonics = (0..rotor.blades)
+            .map(|_| RevolutionHarmonics::new(k, HARMONICS_PER_REV))
+            .collect::<Result<Vec<_>, _>>()
+            .expect("K ≥ 1 modes (checked by the design) and H = 8 ≤ MAX_HARMONICS");
         Ok(Engine {
             blades: rotor.blades,
             sensors,
@@ -163,6 +178,9 @@ impl Engine {
             last: None,
             rotor_speed: f64::NAN,
             alpha,
+            psi_unwrapped: f64::NAN,
+            harmonics,
+            completed: vec![false; rotor.blades],
         })
     }
 
@@ -202,6 +220,11 @@ impl Engine {
     /// two consecutive scans (NaN before two).
     pub fn rotor_speed(&self) -> f64 {
         self.rotor_speed
+    }
+
+    /// The harmonics of blade `b` (from 0) when its revolution was completed by the last scan.
+    pub fn revolution(&self, b: usize) -> Option<&RevolutionFit> {
+        self.completed[b].then(|| self.harmonics[b].last())
     }
 
     /// Every estimator back to its initial state (the reset of the sequence policy).
@@ -252,13 +275,19 @@ impl Engine {
         Outcome::Estimated(verdict)
     }
 
+    /// The rotor speed and the unwrapped azimuth from the wrapped increment `Δψ ∈ [0, 2π)` of
+    /// consecutive scans (a forward-turning rotor).
     fn track_speed(&mut self, head: &ScanHeader) {
-        if let Some((t, psi)) = self.last {
-            let dt = head.time - t;
-            let d = (head.azimuth - psi).rem_euclid(std::f64::consts::TAU);
-            if dt > 0.0 && d.is_finite() {
-                self.rotor_speed = d / dt;
+        match self.last {
+            Some((t, psi)) => {
+                let dt = head.time - t;
+                let d = (head.azimuth - psi).rem_euclid(std::f64::consts::TAU);
+                if dt > 0.0 && d.is_finite() {
+                    self.rotor_speed = d / dt;
+                }
+                self.psi_unwrapped += d;
             }
+            None => self.psi_unwrapped = head.azimuth,
         }
         self.last = Some((head.time, head.azimuth));
     }
@@ -275,6 +304,13 @@ impl Engine {
             let est = &mut self.estimators[b];
             let out = &mut self.estimates[b];
             est.step(&self.selected, psi, out);
+            // an invalid estimate (start-up, settling after a reset) breaks the revolution
+            let psi_h = if out.valid {
+                blade_azimuth(self.psi_unwrapped, b + 1, self.blades)
+            } else {
+                f64::NAN
+            };
+            self.completed[b] = self.harmonics[b].push(psi_h, &out.position).is_some();
             let resets = est.diagnostics().resets;
             if resets > self.policy_resets[b] {
                 stats.add(&stats.resets, resets - self.policy_resets[b]);

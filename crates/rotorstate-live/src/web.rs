@@ -42,6 +42,28 @@ pub struct MonitorSample {
     pub valid: Vec<bool>,
 }
 
+/// The harmonics per rev of one blade's modal positions over a completed revolution.
+#[derive(Debug, Clone)]
+pub struct HarmonicsSample {
+    /// Blade, from 0.
+    pub blade: usize,
+    /// Revolution number `r` (`2πr ≤ ψ < 2π(r+1)`, ψ unwrapped since the last reset).
+    pub revolution: i64,
+    /// Time of the scan that completed it, s.
+    pub time: f64,
+    /// `amplitude[k][n]`: mode `k`, harmonic `n = 0..=H` per rev, modal units.
+    pub amplitude: Vec<Vec<f64>>,
+}
+
+/// What the hot path hands the web side.
+#[derive(Debug, Clone)]
+pub enum MonitorMessage {
+    /// A decimated sample of every blade.
+    Sample(MonitorSample),
+    /// A blade's harmonics at a completed revolution.
+    Harmonics(HarmonicsSample),
+}
+
 /// What the web side knows of the service that does not change while it runs.
 #[derive(Debug, Clone)]
 pub struct ServiceInfo {
@@ -124,6 +146,8 @@ const GEOMETRY: u32 = 1;
 const ROTOR_STATE: u32 = 2;
 const STATUS: u32 = 3;
 const BLADE_MODES: u32 = 10;
+/// `/blade/<b>/harmonics` is channel `BLADE_HARMONICS + b − 1` (room for 1000 blades before).
+const BLADE_HARMONICS: u32 = 1010;
 
 impl WebState {
     /// The shared state.
@@ -239,6 +263,12 @@ impl WebState {
                 "schema": obj(json!({"scans_received": num, "scans_lost": num}))}),
         ];
         for b in 1..=self.info.blades {
+            ch.push(json!({"id": BLADE_HARMONICS + b as u32 - 1,
+                "topic": format!("/blade/{b}/harmonics"),
+                "encoding": "json", "schemaName": "rotorstate.BladeHarmonics",
+                "schemaEncoding": "jsonschema",
+                "schema": obj(json!({"revolution": num, "time_s": num, "per_rev": arr,
+                    "amplitude": arr}))}));
             ch.push(
                 json!({"id": BLADE_MODES + b as u32 - 1, "topic": format!("/blade/{b}/modes"),
                 "encoding": "json", "schemaName": "rotorstate.BladeModes",
@@ -290,7 +320,7 @@ fn json_f64(x: f64) -> Value {
 
 /// Gather the hot path's samples and send the batches (`/blade/*/modes`, `/rotor/state`) every
 /// `batch_every`, `/status` twice a second, until the hot path's sender is gone.
-pub async fn run_monitor(state: Arc<WebState>, mut rx: mpsc::Receiver<MonitorSample>) {
+pub async fn run_monitor(state: Arc<WebState>, mut rx: mpsc::Receiver<MonitorMessage>) {
     let mut tick = tokio::time::interval(state.settings.batch_every);
     tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
     let mut status_tick = tokio::time::interval(Duration::from_millis(500));
@@ -299,7 +329,16 @@ pub async fn run_monitor(state: Arc<WebState>, mut rx: mpsc::Receiver<MonitorSam
     loop {
         tokio::select! {
             s = rx.recv() => match s {
-                Some(s) => pending.push(s),
+                Some(MonitorMessage::Sample(s)) => pending.push(s),
+                Some(MonitorMessage::Harmonics(h)) => {
+                    let per_rev: Vec<usize> = (0..h.amplitude.first().map_or(0, Vec::len)).collect();
+                    let amplitude: Vec<Vec<Value>> = (h.amplitude.iter())
+                        .map(|a| a.iter().map(|&x| json_f64(x)).collect())
+                        .collect();
+                    let payload = json!({"revolution": h.revolution, "time_s": json_f64(h.time),
+                        "per_rev": per_rev, "amplitude": amplitude});
+                    state.broadcast(BLADE_HARMONICS + h.blade as u32, payload.to_string());
+                }
                 None => break,
             },
             _ = tick.tick() => {
