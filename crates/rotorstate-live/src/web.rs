@@ -1,6 +1,6 @@
 //! The web side (tokio + axum): `/metrics`, `/api/status`, the embedded monitor page and `/ws`,
-//! the Foxglove WebSocket protocol v1 in its JSON encoding (docs/live.md, "Endpoints";
-//! /work/notes/live-contract.md). The hot path hands it decimated [`MonitorSample`]s through a
+//! the Foxglove WebSocket protocol v1 in its JSON encoding (docs/live.md, "Endpoints").
+//! The hot path hands it decimated [`MonitorSample`]s through a
 //! bounded channel it never waits on; each WebSocket client has its own bounded queue whose
 //! overflow is dropped and counted, and a client stuck longer than the stall bound is
 //! disconnected.

@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """A development stand-in for `rotorstate serve`: serves the monitor page's assets and speaks the
-contract's Foxglove WebSocket protocol (docs/live-page.md, /work/notes/live-contract.md) with
+contract's Foxglove WebSocket protocol (docs/live.md, "Endpoints") with
 synthetic data, so the page can be built and checked in headless Chromium without the real server.
 
 Python standard library only (asyncio; the WebSocket framing of RFC 6455 is written out below).
