@@ -7,7 +7,7 @@
 #   ./run-tests.sh                       everything
 #   FUZZ_SECONDS=60 ./run-tests.sh       longer fuzz runs (default 20 s per target)
 #   ROTORSTATE_SKIP_FUZZ_RUN=1 ...       skip the short fuzz run (the seeded corpus still runs)
-#   ROTORSTATE_SKIP_BROWSER=1 ...        skip the headless-Chromium report test (printed loudly)
+#   ROTORSTATE_SKIP_BROWSER=1 ...        skip the headless-Chromium tests (report, monitor page; printed loudly)
 #   PYTHON=python3.12 ./run-tests.sh     the interpreter of the Python stage (default python3, ≥ 3.11)
 set -euo pipefail
 cd "$(dirname "$0")"
@@ -19,8 +19,8 @@ banner() { printf '\n==== %s\n' "$*"; }
 
 if [[ "${ROTORSTATE_SKIP_BROWSER:-}" == "1" ]]; then
     printf '\n**********************************************************************\n'
-    printf '* WARNING: ROTORSTATE_SKIP_BROWSER=1: the report is NOT rendered in  *\n'
-    printf '* Chromium; report_renders_in_headless_chromium... checks nothing.   *\n'
+    printf '* WARNING: ROTORSTATE_SKIP_BROWSER=1: the report and the live monitor *\n'
+    printf '* page are NOT rendered in Chromium; those two tests check nothing.  *\n'
     printf '**********************************************************************\n\n'
 fi
 
@@ -98,6 +98,6 @@ else
 fi
 
 if [[ "${ROTORSTATE_SKIP_BROWSER:-}" == "1" ]]; then
-    printf '\nWARNING: the headless-Chromium report test was SKIPPED (ROTORSTATE_SKIP_BROWSER=1).\n'
+    printf '\nWARNING: the headless-Chromium tests (report, monitor page) were SKIPPED (ROTORSTATE_SKIP_BROWSER=1).\n'
 fi
 echo "all tests passed"

@@ -12,7 +12,7 @@
 use rotorstate::estimate::{
     estimate_batch, AlphaSpec, Estimator, InverseFilterSpec, ModalEstimate,
 };
-use rotorstate::ident::{Family, Fit, IoData, ModelSpec, PemOptions};
+use rotorstate::ident::{Family, IoData, ModelSpec, PemOptions};
 use rotorstate::scenario::{preset_text, Config};
 use std::hint::black_box;
 use std::time::Instant;
