@@ -8,7 +8,9 @@ use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use rotorstate::blade::BladeModes;
 use rotorstate::config::units::{format_number, positive_at_most, rotor_speed};
-use rotorstate::estimate::{AlphaSpec, ErrorMetric};
+use rotorstate::estimate::{
+    AlphaSpec, Arrangement, ErrorMetric, EstimatorSpec, Method, MethodKind, ObserverGains,
+};
 use rotorstate::record::{Record, META_CONFIG};
 use rotorstate::scenario::{Config, Setup};
 use rotorstate_io::config::{load_setup, load_with_text, Source};
@@ -111,6 +113,36 @@ pub struct DesignRuleArgs {
 const MAX_ALPHA_PER_REV: f64 = 1e3;
 
 impl DesignRuleArgs {
+    /// The estimator `method` of `modes` modes from the `sensors` (numbered from 1; empty: the
+    /// first ones) with this design rule at the rotor `speed` (rad/s): what `estimate` and
+    /// `serve` design (the kinematic observer with the thesis's gains, the harmonic estimator
+    /// in the inverse arrangement).
+    pub fn estimator_spec(
+        &self,
+        method: MethodKind,
+        modes: usize,
+        sensors: &[usize],
+        speed: f64,
+    ) -> Result<EstimatorSpec> {
+        let method = match method {
+            MethodKind::Inverse => Method::Inverse {
+                alpha: self.alpha(speed)?,
+            },
+            MethodKind::Kinematic => Method::Kinematic {
+                gains: ObserverGains::thesis(),
+            },
+            MethodKind::Harmonic => Method::Harmonic {
+                arrangement: Arrangement::Inverse,
+            },
+        };
+        Ok(EstimatorSpec {
+            method,
+            modes,
+            sensors: sensors.to_vec(),
+            harmonics: self.harmonics,
+        })
+    }
+
     /// α given (`--alpha` per rev times the rotor `speed`, rad/s) or by the error bound.
     pub fn alpha(&self, speed: f64) -> Result<AlphaSpec> {
         Ok(match self.alpha {

@@ -5,8 +5,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
 use rotorstate::estimate::{
-    record_azimuth, Arrangement, EstimatorSpec, FilterDesign, Method, MethodKind, ObserverGains,
-    PipelineError,
+    record_azimuth, EstimatorSpec, FilterDesign, Method, MethodKind, PipelineError,
 };
 use rotorstate::record::Record;
 use rotorstate::scenario::Setup;
@@ -69,23 +68,7 @@ pub struct Args {
 impl Args {
     /// The estimator asked for.
     fn spec(&self, rotor_speed: f64) -> Result<EstimatorSpec> {
-        let method = match self.method {
-            MethodKind::Inverse => Method::Inverse {
-                alpha: self.rule.alpha(rotor_speed)?,
-            },
-            MethodKind::Kinematic => Method::Kinematic {
-                gains: ObserverGains::thesis(),
-            },
-            MethodKind::Harmonic => Method::Harmonic {
-                arrangement: Arrangement::Inverse,
-            },
-        };
-        Ok(EstimatorSpec {
-            method,
-            modes: self.modes,
-            sensors: self.use_sensors.clone(),
-            harmonics: self.rule.harmonics,
-        })
+        (self.rule).estimator_spec(self.method, self.modes, &self.use_sensors, rotor_speed)
     }
 }
 

@@ -12,7 +12,7 @@ use std::time::Duration;
 
 use anyhow::{bail, Context, Result};
 use rotorstate::config::units::positive_at_most;
-use rotorstate::estimate::{Arrangement, EstimatorSpec, Method, MethodKind, ObserverGains};
+use rotorstate::estimate::{EstimatorSpec, MethodKind};
 use rotorstate_live::recorder::Rotation;
 use rotorstate_live::web::WebSettings;
 use rotorstate_live::{Cidr, Engine, ServeSpec};
@@ -82,23 +82,7 @@ pub struct Args {
 
 /// The estimator asked for (as `rotorstate estimate` builds it).
 fn spec(a: &Args, rotor_speed: f64) -> Result<EstimatorSpec> {
-    let method = match a.method {
-        MethodKind::Inverse => Method::Inverse {
-            alpha: a.rule.alpha(rotor_speed)?,
-        },
-        MethodKind::Kinematic => Method::Kinematic {
-            gains: ObserverGains::thesis(),
-        },
-        MethodKind::Harmonic => Method::Harmonic {
-            arrangement: Arrangement::Inverse,
-        },
-    };
-    Ok(EstimatorSpec {
-        method,
-        modes: a.modes,
-        sensors: a.use_sensors.clone(),
-        harmonics: a.rule.harmonics,
-    })
+    (a.rule).estimator_spec(a.method, a.modes, &a.use_sensors, rotor_speed)
 }
 
 /// A random token (from the OS's randomness through the std hasher's seed).
