@@ -225,7 +225,7 @@ def test_bad_input_raises_ident_errors_with_the_command_line_messages(tmp_path):
     bad[5] = np.nan
     with pytest.raises(rotorstate.IdentError) as e:
         identify.arx(bad, u, orders=(4, 2, 1))
-    assert str(e.value) == "identifying a ARX model of y: y[5] = NaN is not finite"
+    assert str(e.value) == "identifying an ARX model of y: y[5] = NaN is not finite"
     # Lengths that differ.
     with pytest.raises(rotorstate.IdentError) as e:
         identify.arx(y, u[:-1], orders=(4, 2, 1))

@@ -58,9 +58,15 @@ const CHANGED_SINCE: [&str; 1] = ["sidecar.rotorstate.units"];
 /// parameters within 2e-15, the noise-free error covariance within 4e-12 (a difference of
 /// two close numbers), the simulation fit within 6e-14, relative; 1e-10 leaves room for the
 /// rounding of other machines and stays far below any change of method.
-const RECOMPUTED_SINCE: [(&str, f64); 2] = [
+///
+/// The simulator's sidecar summary: its floats used to lose one unit in the last place in a
+/// JSON round trip through serde_json's default (approximate) float parser; with its exact
+/// `float_roundtrip` parser (session 10) they are the computed values, one ulp (2e-16
+/// relative) from the pinned ones; 1e-15 allows that ulp and nothing more.
+const RECOMPUTED_SINCE: [(&str, f64); 3] = [
     ("metrics.results.identification", 1e-10),
     ("metrics.results.robustness", 1e-10),
+    ("sidecar.rotorstate.summary", 1e-15),
 ];
 
 /// Two numbers equal to `tolerance` relative to the larger magnitude.

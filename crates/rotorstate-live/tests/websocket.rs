@@ -250,15 +250,23 @@ fn foxglove_clients_get_geometry_and_the_estimates_of_the_control_stream() {
         }
         for (i, seq) in m["seq"].as_array().unwrap().iter().enumerate() {
             let c = &control[&seq.as_u64().unwrap()];
-            // The server writes the shortest round-trip decimal (ryu); serde_json's default
-            // parser reads it back to within one unit in the last place (its exact parser is
-            // the `float_roundtrip` feature): 2 ulp.
-            let close = |a: f64, b: f64| (a - b).abs() <= 2.0 * f64::EPSILON * b.abs();
+            // The server writes the shortest round-trip decimal (ryu) and serde_json reads it
+            // back exactly (the workspace enables its `float_roundtrip` parser): bit for bit.
             for j in 0..2 {
                 let q = m["position"][j][i].as_f64().unwrap();
-                assert!(close(q, c.position[2][j]), "{q} {}", c.position[2][j]);
+                assert_eq!(
+                    q.to_bits(),
+                    c.position[2][j].to_bits(),
+                    "{q} {}",
+                    c.position[2][j]
+                );
                 let qd = m["velocity"][j][i].as_f64().unwrap();
-                assert!(close(qd, c.velocity[2][j]), "{qd} {}", c.velocity[2][j]);
+                assert_eq!(
+                    qd.to_bits(),
+                    c.velocity[2][j].to_bits(),
+                    "{qd} {}",
+                    c.velocity[2][j]
+                );
             }
             assert_eq!(m["valid"][i].as_bool().unwrap(), c.valid[2]);
             checked += 1;

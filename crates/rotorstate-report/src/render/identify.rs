@@ -13,7 +13,14 @@ use super::format::{complex, finite, hz, num};
 pub fn what(model: &IdentModel) -> String {
     match model {
         IdentModel::Poly { spec, signals } => {
-            format!("a {} model of {}", spec.family().label(), signals.output)
+            let label = spec.family().label();
+            // "an ARX", "an OE", "an ARMAX", "a Box–Jenkins": the letters as they are read
+            let article = if label.starts_with(['A', 'E', 'I', 'O', 'U']) {
+                "an"
+            } else {
+                "a"
+            };
+            format!("{article} {label} model of {}", signals.output)
         }
         IdentModel::Parx { signals, .. } => format!("a PARX model of {}", signals.output),
         IdentModel::Periodic(p) => format!("the periodic coefficients of blade {}", p.blade),

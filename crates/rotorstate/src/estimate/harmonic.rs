@@ -459,9 +459,14 @@ impl Guarded for HarmonicEstimator {
     fn clear_filter(&mut self) {
         self.clear();
     }
-    /// The running fit, extrapolated to the current azimuth, whatever the guard did.
+    /// The running fit, extrapolated to the current azimuth, whatever the guard did; zeros
+    /// (and invalid) before the first complete revolution, so that an output reused across a
+    /// reset shows nothing of the fit before it.
     fn finish(&mut self, out: &mut ModalEstimate, valid: bool) -> bool {
-        if self.have {
+        if !self.have {
+            out.position.fill(0.0);
+            out.velocity.fill(0.0);
+        } else {
             let h = self.h;
             let psi = self.psi_now();
             let e1 = Complex64::new(psi.cos(), psi.sin());

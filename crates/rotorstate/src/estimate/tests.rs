@@ -693,6 +693,28 @@ fn harmonic_estimator_streams_the_last_revolution() {
     }
 }
 
+/// After a reset the harmonic estimator has no fit until a complete revolution has passed: an
+/// output reused across the reset is zeroed (and invalid), not left holding the old fit.
+#[test]
+fn harmonic_estimator_output_is_zero_after_reset_until_a_revolution() {
+    let blade = bl_blade(1);
+    let array = SensorArray::new(&blade, &[4.0]).unwrap();
+    let rec = motion(1, 3).sample(&array, 500.0, 400);
+    let mut est = HarmonicEstimatorSpec::new(1, vec![4.0], Arrangement::Inverse, 3, 500.0)
+        .design(&blade)
+        .unwrap();
+    let mut out = ModalEstimate::new(1);
+    let row = |k: usize| [rec.channel_slices()[0][k]];
+    for k in 0..400 {
+        est.step(&row(k), rec.azimuth[k], &mut out);
+    }
+    assert!(out.valid && out.position[0] != 0.0);
+    est.reset();
+    est.step(&row(0), rec.azimuth[0], &mut out);
+    assert!(!out.valid);
+    assert_eq!((out.position[0], out.velocity[0]), (0.0, 0.0));
+}
+
 #[test]
 fn harmonic_estimator_bias_is_the_spillover_matrix_times_the_spillover_harmonics() {
     // N = 4 > K = 2: the error of the harmonic estimator equals T(jnΩ) q_S,n to 1e-6 relative.
