@@ -3,13 +3,14 @@
 //! the scans (gaps, late, duplicate, restart) and the control datagram of each scan. No
 //! numerics here: every estimate is the core estimator's `step`.
 
+use rotorstate::daq::{DaqError, PulseTracker, PulseTrackerSpec, TrackState};
 use rotorstate::estimate::{
     Designed, Estimator, EstimatorSpec, ModalEstimate, PipelineError, Rotor,
 };
 use rotorstate::record::blade_azimuth;
 use rotorstate::spectral::{RevolutionFit, RevolutionHarmonics};
 
-use crate::layout::{decode_scan, ControlEncoder, DecodeError, ScanHeader};
+use crate::layout::{decode_scan_flagged, ControlEncoder, DecodeError, ScanHeader, FLAG_PULSE};
 use crate::stats::Stats;
 
 /// A sender whose sequence number falls this far behind the next one expected has restarted:
@@ -19,6 +20,20 @@ pub const RESTART_WINDOW: u64 = 4096;
 /// Harmonics `0..=HARMONICS_PER_REV` per rev of each blade's modal positions, fitted at every
 /// completed revolution for the monitor (docs/model.md §7.2.2).
 pub const HARMONICS_PER_REV: usize = 8;
+
+/// The rising-edge threshold of the 1/rev pulse level in pulse-channel scans unless one is
+/// given, V: halfway up a 0–5 V TTL pulse (docs/live.md, "Pulse-channel scans").
+pub const DEFAULT_PULSE_THRESHOLD_V: f64 = 2.5;
+
+/// The 1/rev pulse tracker of pulse-channel scans (docs/model.md §7.2.1) and its state.
+#[derive(Debug, Clone)]
+struct Pulse {
+    tracker: PulseTracker,
+    /// The tracker as built: a reset copies it back (no allocation).
+    fresh: PulseTracker,
+    /// Whether the last scan's tracker was locked (the estimators were stepped).
+    locked: bool,
+}
 
 /// What the sequence number of a scan says about it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -123,6 +138,14 @@ pub struct Engine {
     harmonics: Vec<RevolutionHarmonics>,
     /// Blades whose revolution was completed (and fitted) by the last scan.
     completed: Vec<bool>,
+    /// Sample rate of the scans, Hz.
+    fs: f64,
+    /// The pulse tracker (`None`: pulse-channel scans refused as `flags`).
+    pulse: Option<Pulse>,
+    /// Whether the current stream's scans carry the pulse level (`None` before the first).
+    pulse_mode: Option<bool>,
+    /// K NaN values: the estimates sent while the pulse tracker is not locked.
+    nan: Vec<f64>,
 }
 
 impl std::fmt::Debug for Engine {
@@ -159,7 +182,7 @@ impl Engine {
             .map(|_| RevolutionHarmonics::new(k, HARMONICS_PER_REV))
             .collect::<Result<Vec<_>, _>>()
             .expect("K ≥ 1 modes (checked by the design) and H = 8 ≤ MAX_HARMONICS");
-        Ok(Engine {
+        let mut engine = Engine {
             blades: rotor.blades,
             sensors,
             used: used.iter().map(|i| i - 1).collect(),
@@ -181,7 +204,44 @@ impl Engine {
             psi_unwrapped: f64::NAN,
             harmonics,
             completed: vec![false; rotor.blades],
-        })
+            fs,
+            pulse: None,
+            pulse_mode: None,
+            nan: vec![f64::NAN; k],
+        };
+        // Refused only for a rate the design refused already: pulse scans then stay refused.
+        let _ = engine.set_pulse_threshold(DEFAULT_PULSE_THRESHOLD_V);
+        Ok(engine)
+    }
+
+    /// Take pulse-channel scans with a [`PulseTracker`] of `spec` (docs/model.md §7.2.1; its
+    /// `sample_rate_hz` should be the scans' rate).
+    ///
+    /// # Errors
+    /// As [`PulseTrackerSpec::check`] (the engine is left unchanged).
+    pub fn set_pulse_tracker(&mut self, spec: PulseTrackerSpec) -> Result<(), DaqError> {
+        let tracker = PulseTracker::new(spec)?;
+        self.pulse = Some(Pulse {
+            fresh: tracker.clone(),
+            tracker,
+            locked: false,
+        });
+        Ok(())
+    }
+
+    /// As [`Engine::set_pulse_tracker`] with the core's default tracker
+    /// ([`PulseTrackerSpec::new`]) at the scans' rate and the rising-edge threshold
+    /// `threshold_v`, V (the engine's default: [`DEFAULT_PULSE_THRESHOLD_V`]).
+    ///
+    /// # Errors
+    /// A non-finite threshold ([`PulseTrackerSpec::check`]).
+    pub fn set_pulse_threshold(&mut self, threshold_v: f64) -> Result<(), DaqError> {
+        self.set_pulse_tracker(PulseTrackerSpec::new(self.fs, threshold_v))
+    }
+
+    /// The pulse tracker of pulse-channel scans (`None` if they are refused).
+    pub fn pulse_tracker(&self) -> Option<&PulseTracker> {
+        self.pulse.as_ref().map(|p| &p.tracker)
     }
 
     /// Blades B.
@@ -227,8 +287,17 @@ impl Engine {
         self.completed[b].then(|| self.harmonics[b].last())
     }
 
-    /// Every estimator back to its initial state (the reset of the sequence policy).
+    /// Every estimator back to its initial state, and the pulse tracker too (the reset of the
+    /// sequence policy).
     pub fn reset(&mut self) {
+        self.reset_estimators();
+        if let Some(p) = &mut self.pulse {
+            p.tracker.clone_from(&p.fresh);
+            p.locked = false;
+        }
+    }
+
+    fn reset_estimators(&mut self) {
         for (e, r) in self.estimators.iter_mut().zip(&mut self.policy_resets) {
             e.reset();
             *r = 0;
@@ -240,8 +309,15 @@ impl Engine {
     /// Take one datagram: decode it, track its sequence number, step every blade's estimator
     /// and encode the control datagram; counts go to `stats`. Allocates nothing.
     pub fn process(&mut self, bytes: &[u8], stats: &Stats) -> Outcome {
-        let head = match decode_scan(bytes, self.blades, self.sensors, &mut self.accelerations) {
-            Ok(h) => h,
+        let decoded =
+            decode_scan_flagged(bytes, self.blades, self.sensors, &mut self.accelerations);
+        let (head, pulse) = match decoded {
+            Ok((_, flags)) if flags & FLAG_PULSE != 0 && self.pulse.is_none() => {
+                let e = DecodeError::Flags(flags);
+                stats.malformed(&e);
+                return Outcome::Malformed(e);
+            }
+            Ok((h, flags)) => (h, flags & FLAG_PULSE != 0),
             Err(e) => {
                 stats.malformed(&e);
                 return Outcome::Malformed(e);
@@ -269,10 +345,52 @@ impl Engine {
             }
             SeqVerdict::First | SeqVerdict::InOrder => {}
         }
+        if self.pulse_mode != Some(pulse) {
+            // A stream that switches between azimuth and pulse level starts again.
+            if self.pulse_mode.is_some() {
+                stats.add(&stats.resets, 1);
+                self.reset();
+            }
+            self.pulse_mode = Some(pulse);
+        }
         self.header = head;
-        self.track_speed(&head);
-        self.step_blades(stats);
+        if pulse {
+            self.pulse_scan(stats);
+        } else {
+            self.track_speed(&head);
+            self.step_blades(stats);
+        }
         Outcome::Estimated(verdict)
+    }
+
+    /// A pulse-channel scan: the tracker turns the level into ψ (unwrapped, rad) and Ω; while
+    /// it is not locked the estimators are not stepped and every blade is sent invalid with NaN
+    /// estimates (an unlock resets the estimators, counted).
+    fn pulse_scan(&mut self, stats: &Stats) {
+        let p = self.pulse.as_mut().expect("checked by process");
+        let s = p.tracker.push(self.header.azimuth);
+        self.header.azimuth = s.psi_rad;
+        if s.state == TrackState::NotLocked {
+            if p.locked {
+                p.locked = false;
+                stats.add(&stats.resets, 1);
+                self.reset_estimators();
+            }
+            self.control.header(&self.header, f64::NAN);
+            for b in 0..self.blades {
+                self.estimates[b].valid = false;
+                self.completed[b] = self.harmonics[b]
+                    .push(f64::NAN, &self.estimates[b].position)
+                    .is_some();
+                self.control.blade(b, false, &self.nan, &self.nan);
+            }
+            return;
+        }
+        p.locked = true;
+        self.rotor_speed = s.speed_rad_s;
+        self.psi_unwrapped = s.psi_rad;
+        self.last = Some((self.header.time, s.psi_rad));
+        self.step_blades(stats);
     }
 
     /// The rotor speed and the unwrapped azimuth from the wrapped increment `Δψ ∈ [0, 2π)` of

@@ -70,8 +70,9 @@ pub enum DecodeError {
         /// Sensors configured.
         expected_sensors: usize,
     },
-    /// Flags this service does not handle (the pulse channel, unknown bits).
-    #[error("flags {0:#06x} not supported yet (bit 0, the 1/rev pulse channel, needs the streaming pulse tracker)")]
+    /// Flags this service does not handle: unknown bits, or bit 0 (the 1/rev pulse channel)
+    /// where the azimuth is required.
+    #[error("flags {0:#06x} not supported (only bit 0, the 1/rev pulse channel, is defined)")]
     Flags(u16),
 }
 
@@ -158,13 +159,30 @@ fn check_len(found: usize, expected: usize) -> Result<(), DecodeError> {
 
 /// Decode a scan of `blades` × `sensors` from `bytes`, writing the accelerations (m/s²,
 /// `[blade][sensor]` row-major) into `accelerations` (which must hold `blades × sensors`
-/// values; a shorter one gives [`DecodeError::Counts`]). Allocates nothing.
+/// values; a shorter one gives [`DecodeError::Counts`]). The azimuth field must be the azimuth:
+/// a scan with [`FLAG_PULSE`] is refused as [`DecodeError::Flags`] (see
+/// [`decode_scan_flagged`]). Allocates nothing.
 pub fn decode_scan(
     bytes: &[u8],
     blades: usize,
     sensors: usize,
     accelerations: &mut [f64],
 ) -> Result<ScanHeader, DecodeError> {
+    match decode_scan_flagged(bytes, blades, sensors, accelerations)? {
+        (head, 0) => Ok(head),
+        (_, flags) => Err(DecodeError::Flags(flags)),
+    }
+}
+
+/// As [`decode_scan`], but a scan with flag [`FLAG_PULSE`] is accepted too: the flags are
+/// returned with the header (0 or [`FLAG_PULSE`]; then [`ScanHeader::azimuth`] holds the
+/// 1/rev pulse level, V). Other bits give [`DecodeError::Flags`]. Allocates nothing.
+pub fn decode_scan_flagged(
+    bytes: &[u8],
+    blades: usize,
+    sensors: usize,
+    accelerations: &mut [f64],
+) -> Result<(ScanHeader, u16), DecodeError> {
     check_frame(bytes, SCAN_MAGIC, SCAN_HEADER)?;
     let flags = u16_at(bytes, 6);
     let (b, s) = (u16_at(bytes, 32), u16_at(bytes, 34));
@@ -180,17 +198,28 @@ pub fn decode_scan(
         });
     }
     check_len(bytes.len(), scan_len(blades, sensors))?;
-    if flags != 0 {
+    if flags & !FLAG_PULSE != 0 {
         return Err(DecodeError::Flags(flags));
     }
     for (i, a) in accelerations.iter_mut().enumerate() {
         *a = f64_at(bytes, SCAN_HEADER + 8 * i);
     }
-    Ok(ScanHeader {
+    let head = ScanHeader {
         seq: u64_at(bytes, 8),
         time: f64_at(bytes, 16),
         azimuth: f64_at(bytes, 24),
-    })
+    };
+    Ok((head, flags))
+}
+
+/// Set the flags of an encoded scan (`out` from [`encode_scan`]): [`FLAG_PULSE`] marks its
+/// azimuth field as the 1/rev pulse level, V.
+///
+/// # Panics
+/// If `out` is shorter than a scan header.
+pub fn set_scan_flags(out: &mut [u8], flags: u16) {
+    assert!(out.len() >= SCAN_HEADER, "an encoded scan");
+    out[6..8].copy_from_slice(&flags.to_le_bytes());
 }
 
 /// Encode a scan into `out` (cleared first): `accelerations` are `blades × sensors` values
@@ -391,6 +420,20 @@ mod tests {
             "counts"
         );
         assert!(decode_scan(&bytes, 3, 2, &mut a).is_ok());
+        // The pulse flag: refused where the azimuth is needed, accepted by the flagged decoder
+        // (the same fields); any other bit refused by both.
+        let mut p = bytes.clone();
+        set_scan_flags(&mut p, FLAG_PULSE);
+        let (ph, pf) = decode_scan_flagged(&p, 3, 2, &mut a).unwrap();
+        assert_eq!(
+            (ph, pf),
+            (decode_scan(&bytes, 3, 2, &mut a).unwrap(), FLAG_PULSE)
+        );
+        set_scan_flags(&mut p, FLAG_PULSE | 2);
+        assert_eq!(
+            decode_scan_flagged(&p, 3, 2, &mut a).unwrap_err().kind(),
+            "flags"
+        );
     }
 
     #[test]

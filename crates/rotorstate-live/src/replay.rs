@@ -7,7 +7,24 @@ use std::time::{Duration, Instant};
 use rand::{RngExt, SeedableRng};
 use rotorstate::record::{Column, Record};
 
-use crate::layout::{encode_scan, ScanHeader};
+use crate::layout::{encode_scan, set_scan_flags, ScanHeader, FLAG_PULSE};
+
+/// The high level of the 1/rev pulse [`Scans::with_pulse_level`] sends, V.
+pub const PULSE_HIGH_V: f64 = 5.0;
+
+/// The 1/rev pulse level at azimuth `psi` (rad) that [`Scans::with_pulse_level`] sends, V: a
+/// linear rise from 0 to [`PULSE_HIGH_V`] over the first quarter revolution after each 2πn,
+/// high up to half a revolution, 0 V after. The 2.5 V crossing is at `ψ = 2πn + π/4`; between
+/// two samples on the ramp (a rotor turning less than π/4 per sample) the linear interpolation
+/// of a pulse tracker finds it exactly.
+pub fn pulse_level(psi: f64) -> f64 {
+    let w = psi.rem_euclid(std::f64::consts::TAU);
+    if w < std::f64::consts::PI {
+        PULSE_HIGH_V * (w / std::f64::consts::FRAC_PI_2).min(1.0)
+    } else {
+        0.0
+    }
+}
 
 /// The scans of a record: `time_s`, `azimuth_rad` and every `b{k}_acc{i}_mps2`.
 #[derive(Debug, Clone)]
@@ -22,6 +39,8 @@ pub struct Scans {
     pub azimuth: Vec<f64>,
     /// `channels[b * S + i]`: blade b+1's sensor i+1, m/s², one value per row.
     pub channels: Vec<Vec<f64>>,
+    /// The scans' flags ([`FLAG_PULSE`]: `azimuth` holds the 1/rev pulse level, V).
+    pub flags: u16,
 }
 
 impl Scans {
@@ -56,7 +75,20 @@ impl Scans {
             time: col(Column::Time.name())?,
             azimuth: col(Column::Azimuth.name())?,
             channels,
+            flags: 0,
         })
+    }
+
+    /// The same scans sending the 1/rev pulse level ([`pulse_level`] of each row's azimuth, V)
+    /// instead of the azimuth, flagged [`FLAG_PULSE`] (docs/live.md, "Pulse-channel scans").
+    pub fn with_pulse_level(mut self) -> Self {
+        if self.flags & FLAG_PULSE == 0 {
+            for a in &mut self.azimuth {
+                *a = pulse_level(*a);
+            }
+            self.flags |= FLAG_PULSE;
+        }
+        self
     }
 
     /// Rows.
@@ -79,6 +111,9 @@ impl Scans {
             azimuth: self.azimuth[k],
         };
         encode_scan(out, &head, self.blades, self.sensors, acc);
+        if self.flags != 0 {
+            set_scan_flags(out, self.flags);
+        }
     }
 }
 
@@ -385,5 +420,32 @@ mod tests {
         for bad in ["gap", "gap@x", "pause@3", "nope@3", "garbage=2", "seed=x"] {
             assert!(bad.parse::<FaultSpec>().is_err(), "{bad}");
         }
+    }
+
+    #[test]
+    fn the_pulse_level_gives_the_core_tracker_the_true_speed_and_azimuth() {
+        use rotorstate::daq::{PulseTracker, PulseTrackerSpec, TrackState};
+        let (fs, omega, psi0) = (2000.0, 37.0, 1.0);
+        let psi = |k: usize| omega * k as f64 / fs + psi0;
+        let mut t = PulseTracker::new(PulseTrackerSpec::new(fs, 2.5)).unwrap();
+        let mut first = None;
+        for k in 0..3000 {
+            let s = t.push(pulse_level(psi(k)));
+            if s.pulse && first.is_none() {
+                first = Some(k);
+            }
+            if s.state == TrackState::Locked {
+                assert!(
+                    (s.speed_rad_s - omega).abs() < 1e-9 * omega,
+                    "{}",
+                    s.speed_rad_s
+                );
+                // Pulse 0 at the first 2πn + π/4 crossing after the start (2π + π/4 here).
+                let want = psi(k) - std::f64::consts::TAU - std::f64::consts::PI / 4.0;
+                assert!((s.psi_rad - want).abs() < 1e-9, "{} {want}", s.psi_rad);
+            }
+        }
+        assert!(t.pulses() == 8 && first.is_some());
+        assert!(pulse_level(std::f64::consts::PI * 1.5) == 0.0 && pulse_level(2.0) == PULSE_HIGH_V);
     }
 }

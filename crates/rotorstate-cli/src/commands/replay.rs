@@ -27,6 +27,10 @@ pub struct Args {
     /// Sequence number of the first row.
     #[arg(long, default_value_t = 0)]
     first_seq: u64,
+    /// Send the 1/rev pulse level (V, flags bit 0) instead of the azimuth: 0 → 5 V linearly
+    /// over the first quarter revolution after each 2πn, 5 V to half a revolution, then 0 V.
+    #[arg(long)]
+    pulse: bool,
     /// Send the record this many times in a row (sequence numbers continuing).
     #[arg(long, default_value_t = 1)]
     repeat: u64,
@@ -49,6 +53,11 @@ pub fn run(a: Args) -> Result<()> {
     let scans = Scans::from_record(&record)
         .map_err(anyhow::Error::msg)
         .context(name.clone())?;
+    let scans = if a.pulse {
+        scans.with_pulse_level()
+    } else {
+        scans
+    };
     let mut total = ReplayReport::default();
     let mut seq = a.first_seq;
     for i in 0..a.repeat.max(1) {

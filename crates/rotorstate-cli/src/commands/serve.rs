@@ -43,6 +43,9 @@ pub struct Args {
     /// Sample rate of the scans, Hz (default: the configuration's simulation.rate).
     #[arg(long)]
     rate: Option<f64>,
+    /// Rising-edge threshold of the 1/rev pulse level of pulse-channel scans (flags bit 0), V.
+    #[arg(long, default_value_t = rotorstate_live::engine::DEFAULT_PULSE_THRESHOLD_V)]
+    pulse_threshold: f64,
     /// Where scans arrive: udp://HOST:PORT (port 0: any free port).
     #[arg(long, default_value = "udp://127.0.0.1:9000")]
     input: String,
@@ -154,7 +157,10 @@ pub fn run(a: Args) -> Result<()> {
         .modes_at(omega)
         .context("computing the nominal blade modes")?;
     let rotor = setup.estimation_rotor(&modes);
-    let engine = Engine::design(&spec, rotor, fs).context("designing the estimators")?;
+    let mut engine = Engine::design(&spec, rotor, fs).context("designing the estimators")?;
+    engine
+        .set_pulse_threshold(a.pulse_threshold)
+        .context("--pulse-threshold")?;
     let input = rotorstate_live::udp_url(&a.input, "--input").map_err(anyhow::Error::msg)?;
     let http = rotorstate_live::socket_addr(&a.http, "--http").map_err(anyhow::Error::msg)?;
     let publish = (a.publish.iter())
