@@ -8,7 +8,6 @@ use rotorstate::estimate::{
     Designed, Estimator, EstimatorSpec, ModalEstimate, PipelineError, Rotor,
 };
 use rotorstate::record::blade_azimuth;
-use rotorstate::spectral::{RevolutionFit, RevolutionHarmonics};
 
 use crate::layout::{decode_scan_flagged, ControlEncoder, DecodeError, ScanHeader, FLAG_PULSE};
 use crate::stats::Stats;
@@ -16,10 +15,6 @@ use crate::stats::Stats;
 /// A sender whose sequence number falls this far behind the next one expected has restarted:
 /// its scans are taken as a new stream (the estimators reset) instead of dropped as late.
 pub const RESTART_WINDOW: u64 = 4096;
-
-/// Harmonics `0..=HARMONICS_PER_REV` per rev of each blade's modal positions, fitted at every
-/// completed revolution for the monitor (docs/model.md §7.2.2).
-pub const HARMONICS_PER_REV: usize = 8;
 
 /// The rising-edge threshold of the 1/rev pulse level in pulse-channel scans unless one is
 /// given, V: halfway up a 0–5 V TTL pulse (docs/live.md, "Pulse-channel scans").
@@ -134,10 +129,6 @@ pub struct Engine {
     alpha: Option<f64>,
     /// Blade 1's azimuth unwrapped over the scans since the last reset, rad.
     psi_unwrapped: f64,
-    /// Each blade's harmonics per revolution of its modal positions.
-    harmonics: Vec<RevolutionHarmonics>,
-    /// Blades whose revolution was completed (and fitted) by the last scan.
-    completed: Vec<bool>,
     /// Sample rate of the scans, Hz.
     fs: f64,
     /// The pulse tracker (`None`: pulse-channel scans refused as `flags`).
@@ -178,10 +169,6 @@ impl Engine {
             estimators.push(estimator);
         }
         let k = spec.modes;
-        let harmonics = (0..rotor.blades)
-            .map(|_| RevolutionHarmonics::new(k, HARMONICS_PER_REV))
-            .collect::<Result<Vec<_>, _>>()
-            .expect("K ≥ 1 modes (checked by the design) and H = 8 ≤ MAX_HARMONICS");
         let mut engine = Engine {
             blades: rotor.blades,
             sensors,
@@ -202,8 +189,6 @@ impl Engine {
             rotor_speed: f64::NAN,
             alpha,
             psi_unwrapped: f64::NAN,
-            harmonics,
-            completed: vec![false; rotor.blades],
             fs,
             pulse: None,
             pulse_mode: None,
@@ -282,9 +267,10 @@ impl Engine {
         self.rotor_speed
     }
 
-    /// The harmonics of blade `b` (from 0) when its revolution was completed by the last scan.
-    pub fn revolution(&self, b: usize) -> Option<&RevolutionFit> {
-        self.completed[b].then(|| self.harmonics[b].last())
+    /// Blade 1's azimuth unwrapped over the scans since the last reset, rad (the pulse
+    /// tracker's ψ for pulse-channel scans); NaN before the first scan.
+    pub fn azimuth_unwrapped(&self) -> f64 {
+        self.psi_unwrapped
     }
 
     /// Every estimator back to its initial state, and the pulse tracker too (the reset of the
@@ -379,9 +365,6 @@ impl Engine {
             self.control.header(&self.header, f64::NAN);
             for b in 0..self.blades {
                 self.estimates[b].valid = false;
-                self.completed[b] = self.harmonics[b]
-                    .push(f64::NAN, &self.estimates[b].position)
-                    .is_some();
                 self.control.blade(b, false, &self.nan, &self.nan);
             }
             return;
@@ -422,13 +405,6 @@ impl Engine {
             let est = &mut self.estimators[b];
             let out = &mut self.estimates[b];
             est.step(&self.selected, psi, out);
-            // an invalid estimate (start-up, settling after a reset) breaks the revolution
-            let psi_h = if out.valid {
-                blade_azimuth(self.psi_unwrapped, b + 1, self.blades)
-            } else {
-                f64::NAN
-            };
-            self.completed[b] = self.harmonics[b].push(psi_h, &out.position).is_some();
             let resets = est.diagnostics().resets;
             if resets > self.policy_resets[b] {
                 stats.add(&stats.resets, resets - self.policy_resets[b]);

@@ -15,9 +15,7 @@ use crate::engine::{Engine, Outcome};
 use crate::layout::MAX_DATAGRAM;
 use crate::recorder::{Recorder, RecordingStatus};
 use crate::stats::Stats;
-use crate::web::{
-    HarmonicsSample, MonitorMessage, MonitorSample, ServiceInfo, WebSettings, WebState,
-};
+use crate::web::{MonitorSample, ServiceInfo, WebSettings, WebState};
 
 /// Receive buffer asked for the scan socket, bytes (the kernel caps it at net.core.rmem_max).
 pub const INPUT_RECV_BUFFER: usize = 8 << 20;
@@ -265,7 +263,7 @@ pub fn start(spec: ServeSpec) -> Result<Running, ServeError> {
     let http_addr = listener
         .local_addr()
         .map_err(socket_error("--http", spec.http))?;
-    let (tap_tx, tap_rx) = mpsc::channel::<MonitorMessage>(1024);
+    let (tap_tx, tap_rx) = mpsc::channel::<MonitorSample>(1024);
     runtime.spawn(crate::web::run_monitor(state.clone(), tap_rx));
     let web_done = spawn_http(&runtime, listener, state, shutdown.clone());
     let hot = HotPath {
@@ -330,7 +328,7 @@ struct HotPath {
     publish: Vec<SocketAddr>,
     allow_from: Vec<Cidr>,
     stats: Arc<Stats>,
-    tap: mpsc::Sender<MonitorMessage>,
+    tap: mpsc::Sender<MonitorSample>,
     monitor_every: usize,
     recorder: Option<Recorder>,
     shutdown: Arc<AtomicBool>,
@@ -371,7 +369,6 @@ impl HotPath {
                 if estimated % self.monitor_every as u64 == 0 {
                     self.tap_sample();
                 }
-                self.tap_harmonics();
                 estimated += 1;
                 self.record();
             }
@@ -400,38 +397,14 @@ impl HotPath {
             seq: h.seq,
             time: h.time,
             azimuth: h.azimuth,
+            azimuth_unwrapped: self.engine.azimuth_unwrapped(),
             rotor_speed: self.engine.rotor_speed(),
             position: e.iter().flat_map(|e| e.position.iter().copied()).collect(),
             velocity: e.iter().flat_map(|e| e.velocity.iter().copied()).collect(),
             valid: e.iter().map(|e| e.valid).collect(),
         };
-        if self.tap.try_send(MonitorMessage::Sample(sample)).is_err() {
+        if self.tap.try_send(sample).is_err() {
             self.stats.add(&self.stats.monitor_dropped, 1);
-        }
-    }
-
-    /// The harmonics of every blade whose revolution the last scan completed (once per
-    /// revolution and blade); dropped (counted) when the web side has no room.
-    fn tap_harmonics(&self) {
-        for b in 0..self.engine.blades() {
-            let Some(fit) = self.engine.revolution(b) else {
-                continue;
-            };
-            let sample = HarmonicsSample {
-                blade: b,
-                revolution: fit.revolution(),
-                time: self.engine.header().time,
-                amplitude: (0..fit.modes())
-                    .map(|k| fit.amplitude(k).to_vec())
-                    .collect(),
-            };
-            if self
-                .tap
-                .try_send(MonitorMessage::Harmonics(sample))
-                .is_err()
-            {
-                self.stats.add(&self.stats.monitor_dropped, 1);
-            }
         }
     }
 

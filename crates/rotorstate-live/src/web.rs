@@ -20,6 +20,8 @@ use axum::Router;
 use serde_json::{json, Value};
 use tokio::sync::mpsc;
 
+use rotorstate::spectral::RevolutionHarmonics;
+
 use crate::recorder::RecordingStatus;
 use crate::stats::Stats;
 
@@ -32,6 +34,8 @@ pub struct MonitorSample {
     pub time: f64,
     /// Azimuth of blade 1, rad.
     pub azimuth: f64,
+    /// Azimuth of blade 1 unwrapped since the estimators' last reset, rad.
+    pub azimuth_unwrapped: f64,
     /// Rotor speed, rad/s.
     pub rotor_speed: f64,
     /// `position[b * K + j]`.
@@ -42,27 +46,10 @@ pub struct MonitorSample {
     pub valid: Vec<bool>,
 }
 
-/// The harmonics per rev of one blade's modal positions over a completed revolution.
-#[derive(Debug, Clone)]
-pub struct HarmonicsSample {
-    /// Blade, from 0.
-    pub blade: usize,
-    /// Revolution number `r` (`2πr ≤ ψ < 2π(r+1)`, ψ unwrapped since the last reset).
-    pub revolution: i64,
-    /// Time of the scan that completed it, s.
-    pub time: f64,
-    /// `amplitude[k][n]`: mode `k`, harmonic `n = 0..=H` per rev, modal units.
-    pub amplitude: Vec<Vec<f64>>,
-}
-
-/// What the hot path hands the web side.
-#[derive(Debug, Clone)]
-pub enum MonitorMessage {
-    /// A decimated sample of every blade.
-    Sample(MonitorSample),
-    /// A blade's harmonics at a completed revolution.
-    Harmonics(HarmonicsSample),
-}
+/// Harmonics `0..=HARMONICS_PER_REV` per rev of each blade's modal positions, fitted at every
+/// completed revolution from the monitor's decimated samples (docs/model.md §7.2.2), off the
+/// hot path.
+pub const HARMONICS_PER_REV: usize = 8;
 
 /// What the web side knows of the service that does not change while it runs.
 #[derive(Debug, Clone)]
@@ -320,24 +307,19 @@ fn json_f64(x: f64) -> Value {
 
 /// Gather the hot path's samples and send the batches (`/blade/*/modes`, `/rotor/state`) every
 /// `batch_every`, `/status` twice a second, until the hot path's sender is gone.
-pub async fn run_monitor(state: Arc<WebState>, mut rx: mpsc::Receiver<MonitorMessage>) {
+pub async fn run_monitor(state: Arc<WebState>, mut rx: mpsc::Receiver<MonitorSample>) {
     let mut tick = tokio::time::interval(state.settings.batch_every);
     tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
     let mut status_tick = tokio::time::interval(Duration::from_millis(500));
     let mut pending: Vec<MonitorSample> = Vec::new();
     let (blades, k) = (state.info.blades, state.info.modes);
+    let mut revolutions = Revolutions::new(blades, k);
     loop {
         tokio::select! {
             s = rx.recv() => match s {
-                Some(MonitorMessage::Sample(s)) => pending.push(s),
-                Some(MonitorMessage::Harmonics(h)) => {
-                    let per_rev: Vec<usize> = (0..h.amplitude.first().map_or(0, Vec::len)).collect();
-                    let amplitude: Vec<Vec<Value>> = (h.amplitude.iter())
-                        .map(|a| a.iter().map(|&x| json_f64(x)).collect())
-                        .collect();
-                    let payload = json!({"revolution": h.revolution, "time_s": json_f64(h.time),
-                        "per_rev": per_rev, "amplitude": amplitude});
-                    state.broadcast(BLADE_HARMONICS + h.blade as u32, payload.to_string());
+                Some(s) => {
+                    revolutions.push(&state, &s);
+                    pending.push(s);
                 }
                 None => break,
             },
@@ -353,6 +335,45 @@ pub async fn run_monitor(state: Arc<WebState>, mut rx: mpsc::Receiver<MonitorMes
                 pending.clear();
             }
             _ = status_tick.tick() => state.broadcast(STATUS, state.status().to_string()),
+        }
+    }
+}
+
+/// Each blade's harmonics per revolution (the core's `RevolutionHarmonics`) fed with the
+/// decimated samples; `None` when the modes cannot be fitted (no harmonics channel data then).
+struct Revolutions(Option<Vec<RevolutionHarmonics>>);
+
+impl Revolutions {
+    fn new(blades: usize, modes: usize) -> Self {
+        let all = (0..blades)
+            .map(|_| RevolutionHarmonics::new(modes, HARMONICS_PER_REV).ok())
+            .collect();
+        Revolutions(all)
+    }
+
+    /// Add a sample of every blade (an invalid estimate breaks its revolution) and send the
+    /// harmonics of each blade whose revolution it completed.
+    fn push(&mut self, state: &WebState, s: &MonitorSample) {
+        let Some(all) = self.0.as_mut() else {
+            return;
+        };
+        let blades = all.len();
+        let k = s.position.len() / blades.max(1);
+        for (b, h) in all.iter_mut().enumerate() {
+            let psi = if s.valid[b] {
+                rotorstate::record::blade_azimuth(s.azimuth_unwrapped, b + 1, blades)
+            } else {
+                f64::NAN
+            };
+            let Some(fit) = h.push(psi, &s.position[b * k..(b + 1) * k]) else {
+                continue;
+            };
+            let amplitude: Vec<Vec<Value>> = (0..fit.modes())
+                .map(|j| fit.amplitude(j).iter().map(|&x| json_f64(x)).collect())
+                .collect();
+            let payload = json!({"revolution": fit.revolution(), "time_s": json_f64(s.time),
+                "per_rev": (0..=fit.harmonics()).collect::<Vec<_>>(), "amplitude": amplitude});
+            state.broadcast(BLADE_HARMONICS + b as u32, payload.to_string());
         }
     }
 }
