@@ -75,9 +75,11 @@ pub struct Args {
     /// Close a recording file after this many seconds.
     #[arg(long)]
     rotate_s: Option<f64>,
-    /// Rate of the monitor samples (WebSocket `/blade/*/modes`), Hz.
-    #[arg(long, default_value_t = 100.0)]
-    monitor_hz: f64,
+    /// Rate of the monitor samples (WebSocket `/blade/*/modes`, and the per-revolution
+    /// harmonics fitted from them), Hz. Default: the larger of 100 Hz and 24 samples per
+    /// revolution (the harmonics 0..8 per rev need at least 17), at most the scan rate.
+    #[arg(long)]
+    monitor_hz: Option<f64>,
     /// A WebSocket client stuck this long (s) is disconnected.
     #[arg(long, default_value_t = 2.0)]
     stall_s: f64,
@@ -171,7 +173,10 @@ pub fn run(a: Args) -> Result<()> {
         .map(|c| c.parse::<Cidr>())
         .collect::<Result<Vec<_>, _>>()
         .map_err(anyhow::Error::msg)?;
-    let monitor_hz = positive_at_most(a.monitor_hz, "--monitor-hz", "Hz", fs)?;
+    let monitor_hz = match a.monitor_hz {
+        Some(hz) => positive_at_most(hz, "--monitor-hz", "Hz", fs)?,
+        None => (24.0 * omega / std::f64::consts::TAU).max(100.0).min(fs),
+    };
     let web = web_settings(&a, http)?;
     let method = spec.method.name().to_string();
     let mut metadata = BTreeMap::new();
